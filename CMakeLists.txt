@@ -1,0 +1,38 @@
+# Fringe: real-time structured-light 3D capture. Targets only: no global flags, no GLOB.
+cmake_minimum_required(VERSION 3.22)
+project(Fringe VERSION 0.1.0 LANGUAGES CXX)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(FRINGE_BUILD_TESTS "Build the test suite" ON)
+option(FRINGE_WERROR "Treat warnings as errors" OFF)
+
+# Warning and language settings travel as an interface target that every Fringe target links.
+add_library(fringe_build_settings INTERFACE)
+add_library(fringe::build_settings ALIAS fringe_build_settings)
+target_compile_features(fringe_build_settings INTERFACE cxx_std_20)
+target_compile_options(fringe_build_settings INTERFACE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+    -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual>
+  $<$<AND:$<BOOL:${FRINGE_WERROR}>,$<CXX_COMPILER_ID:GNU,Clang>>:-Werror>)
+
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+find_package(hwy REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs structured_light phase_unwrapping)
+find_package(OpenEXR 3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+
+add_subdirectory(core)
+add_subdirectory(decode)
+add_subdirectory(capture)
+add_subdirectory(io)
+add_subdirectory(tools)
+
+if(FRINGE_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

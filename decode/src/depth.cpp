@@ -1,0 +1,65 @@
+// The seed's uncalibrated depth model and point packing, in one pass over the frame.
+#include "fringe/decode/depth.h"
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace fringe::decode {
+
+std::vector<std::string> SeedDepthModel::check() const {
+  std::vector<std::string> problems;
+  if (!std::isfinite(zscale) || zscale == 0.0) problems.push_back("zscale must be finite and non-zero");
+  if (!std::isfinite(zskew)) problems.push_back("zskew must be finite (0 disables the plane term)");
+  return problems;
+}
+
+std::size_t computeSeedDepth(ImageView<float> unwrapped, ImageView<const uint8_t> state,
+                             ImageView<const uint8_t> texture, const uint8_t* rgb,
+                             const SeedDepthModel& model, ImageView<float> depth,
+                             CloudPoint* cloud) {
+  const int width = unwrapped.width();
+  const int height = unwrapped.height();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float zscale = float(model.zscale);
+  const float inv_skew = model.zskew == 0.0 ? 0.0f : float(1.0 / model.zskew);
+  const float per_radian = float(1.0 / (2.0 * std::numbers::pi));
+  const bool vertical = model.orientation == FringeOrientation::kVertical;
+  const float half_w = 0.5f * float(width);
+  const float half_h = 0.5f * float(height);
+  std::size_t count = 0;
+  for (int y = 0; y < height; ++y) {
+    float* u = unwrapped.row(y);
+    const uint8_t* s = state.row(y);
+    const uint8_t* t = texture.row(y);
+    const uint8_t* c = rgb ? rgb + std::size_t(y) * std::size_t(width) * 3 : nullptr;
+    float* d = depth.row(y);
+    const float row_plane = 0.5f - (float(y) - half_h) * inv_skew;
+    const float py = half_h - float(y);
+    for (int x = 0; x < width; ++x) {
+      if (s[x] != pixel_state::kUnwrapped) {
+        d[x] = nan;
+        u[x] = nan;
+        continue;
+      }
+      const float plane = vertical ? 0.5f - (float(x) - half_w) * inv_skew : row_plane;
+      const float z = (u[x] * per_radian - plane) * zscale;
+      d[x] = z;
+      CloudPoint& p = cloud[count++];
+      p.x = float(x) - half_w;
+      p.y = py;
+      p.z = z;
+      if (c) {
+        p.r = c[3 * x];
+        p.g = c[3 * x + 1];
+        p.b = c[3 * x + 2];
+      } else {
+        p.r = p.g = p.b = t[x];
+      }
+      p.pad = 0;
+    }
+  }
+  return count;
+}
+
+}  // namespace fringe::decode

@@ -1,0 +1,13 @@
+# fringe::io — image loading, PLY/OBJ/PNG/EXR writers, all written atomically.
+add_library(fringe_io
+  src/atomic_file.cpp
+  src/image_io.cpp
+  src/png_writer.cpp
+  src/exr_io.cpp
+  src/cloud_writers.cpp
+)
+add_library(fringe::io ALIAS fringe_io)
+target_include_directories(fringe_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(fringe_io
+  PUBLIC fringe::core fringe::decode
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR PkgConfig::PNG)

@@ -1,0 +1,65 @@
+// Image loading through OpenCV's codecs.
+#include "fringe/io/image_io.h"
+
+#include <filesystem>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace fringe::io {
+
+Result<LoadedImage> loadImage(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return notFound(path + ": no such file");
+  if (std::filesystem::is_directory(path, ec)) return badInput(path + ": is a folder, not an image");
+  cv::Mat mat;
+  try {
+    mat = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+  } catch (const cv::Exception& e) {
+    return badInput(path + ": cannot decode image (" + e.err + ")");
+  }
+  if (mat.empty()) return badInput(path + ": not a readable image (corrupt or unsupported format)");
+  if (mat.depth() != CV_8U && mat.depth() != CV_16U) {
+    return badInput(path + ": unsupported sample type (frames must be 8- or 16-bit unsigned)");
+  }
+  const int channels = mat.channels();
+  if (channels != 1 && channels != 3 && channels != 4) {
+    return badInput(path + ": unsupported channel count " + std::to_string(channels));
+  }
+  LoadedImage image;
+  image.width = mat.cols;
+  image.height = mat.rows;
+  image.bit_depth = mat.depth() == CV_8U ? 8 : 16;
+  image.colour = channels >= 3;
+  cv::Mat luma;
+  if (channels == 1) {
+    luma = mat;
+  } else {
+    cv::cvtColor(mat, luma, channels == 3 ? cv::COLOR_BGR2GRAY : cv::COLOR_BGRA2GRAY);
+    cv::Mat rgb8;
+    cv::Mat rgb;
+    cv::cvtColor(mat, rgb, channels == 3 ? cv::COLOR_BGR2RGB : cv::COLOR_BGRA2RGB);
+    if (rgb.depth() == CV_16U) {
+      rgb.convertTo(rgb8, CV_8U, 1.0 / 257.0);
+    } else {
+      rgb8 = rgb;
+    }
+    image.rgb.reset(image.width * 3, image.height);
+    for (int y = 0; y < image.height; ++y) {
+      std::memcpy(image.rgb.row(y), rgb8.ptr<uint8_t>(y), std::size_t(image.width) * 3);
+    }
+  }
+  if (image.bit_depth == 8) {
+    image.luma8.reset(image.width, image.height);
+    for (int y = 0; y < image.height; ++y) {
+      std::memcpy(image.luma8.row(y), luma.ptr<uint8_t>(y), std::size_t(image.width));
+    }
+  } else {
+    image.luma16.reset(image.width, image.height);
+    for (int y = 0; y < image.height; ++y) {
+      std::memcpy(image.luma16.row(y), luma.ptr<uint16_t>(y), std::size_t(image.width) * 2);
+    }
+  }
+  return image;
+}
+
+}  // namespace fringe::io

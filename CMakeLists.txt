@@ -16,6 +16,8 @@ target_compile_features(fringe_build_settings INTERFACE cxx_std_20)
 target_compile_options(fringe_build_settings INTERFACE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
     -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Woverloaded-virtual>
+  # GCC 12 reports std::string concatenation at -O3 as overlapping memcpy (GCC bug 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>
   $<$<AND:$<BOOL:${FRINGE_WERROR}>,$<CXX_COMPILER_ID:GNU,Clang>>:-Werror>)
 
 find_package(Threads REQUIRED)

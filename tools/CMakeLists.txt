@@ -1,0 +1,23 @@
+# The fringe executable: subcommands in fringe/, benchmarks and their baselines in bench/.
+add_library(fringe_bench STATIC
+  bench/seed_baseline.cpp
+  bench/opencv_baseline.cpp
+)
+target_link_libraries(fringe_bench
+  PUBLIC fringe::core
+  PRIVATE fringe::build_settings opencv_core opencv_structured_light opencv_phase_unwrapping)
+
+add_library(fringe_cli STATIC
+  fringe/args.cpp
+  fringe/decode_command.cpp
+  fringe/patterns_command.cpp
+  fringe/demo_command.cpp
+  bench/bench_command.cpp
+)
+target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
+target_link_libraries(fringe_cli
+  PUBLIC fringe::core fringe::decode fringe::io fringe::capture
+  PRIVATE fringe_bench opencv_core nlohmann_json::nlohmann_json)
+
+add_executable(fringe fringe/main.cpp)
+target_link_libraries(fringe PRIVATE fringe_cli)

@@ -76,6 +76,17 @@ Status writePng8(const std::string& path, ImageView<const uint8_t> pixels, int w
                       [&](int y, uint8_t* row) { std::memcpy(row, pixels.row(y), bytes); });
 }
 
+Status writePng16(const std::string& path, ImageView<const uint16_t> pixels) {
+  return writePngRows(path, pixels.width(), pixels.height(), 16, PNG_COLOR_TYPE_GRAY,
+                      std::size_t(pixels.width()) * 2, {}, [&](int y, uint8_t* row) {
+                        const uint16_t* p = pixels.row(y);
+                        for (int x = 0; x < pixels.width(); ++x) {
+                          row[2 * x] = uint8_t(p[x] >> 8);  // PNG samples are big-endian
+                          row[2 * x + 1] = uint8_t(p[x] & 0xff);
+                        }
+                      });
+}
+
 Result<DepthPngEncoding> writeDepthPng16(const std::string& path, ImageView<const float> depth,
                                          const std::string& unit) {
   float lo = std::numeric_limits<float>::infinity();

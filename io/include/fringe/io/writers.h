@@ -32,6 +32,9 @@ Result<MeshStats> writeObjGridMesh(const std::string& path, ImageView<const floa
 // 8-bit PNG, grey (channels 1) or RGB (channels 3, `pixels` width*3 bytes a row).
 Status writePng8(const std::string& path, ImageView<const uint8_t> pixels, int width, int channels);
 
+// 16-bit grey PNG.
+Status writePng16(const std::string& path, ImageView<const uint16_t> pixels);
+
 // 16-bit depth PNG: 0 = no data; code c >= 1 means depth = offset + (c - 1) / scale. The
 // encoding is stored in the file's tEXt chunks (fringe:depth_offset, fringe:depth_scale,
 // fringe:depth_unit, fringe:depth_formula) and returned for the report.

@@ -1,0 +1,179 @@
+// Strict option parsing for the fringe command line.
+#include "args.h"
+
+#include <charconv>
+#include <cmath>
+#include <sstream>
+
+namespace fringe::tools {
+
+ArgParser::ArgParser(std::string command, std::string synopsis, std::string description)
+    : command_(std::move(command)), synopsis_(std::move(synopsis)),
+      description_(std::move(description)) {}
+
+void ArgParser::flag(const std::string& name, const std::string& help) {
+  specs_.push_back({name, "", help, "", false});
+}
+
+void ArgParser::option(const std::string& name, const std::string& value_name,
+                       const std::string& help, const std::string& default_text) {
+  specs_.push_back({name, value_name, help, default_text, true});
+}
+
+void ArgParser::alias(char short_name, const std::string& name) { aliases_[short_name] = name; }
+
+const ArgParser::Spec* ArgParser::find(const std::string& name) const {
+  for (const Spec& s : specs_) {
+    if (s.name == name) return &s;
+  }
+  return nullptr;
+}
+
+Status ArgParser::parse(int argc, char** argv) {
+  bool options_done = false;
+  for (int i = 0; i < argc; ++i) {
+    std::string arg = argv[i];
+    if (options_done || arg.size() < 2 || arg[0] != '-' || arg == "-") {
+      positionals_.push_back(arg);
+      continue;
+    }
+    if (arg == "--") {
+      options_done = true;
+      continue;
+    }
+    if (arg == "--help" || arg == "-h") {
+      help_ = true;
+      continue;
+    }
+    std::string name;
+    std::optional<std::string> inline_value;
+    if (arg[1] == '-') {
+      name = arg.substr(2);
+      const auto eq = name.find('=');
+      if (eq != std::string::npos) {
+        inline_value = name.substr(eq + 1);
+        name = name.substr(0, eq);
+      }
+    } else {
+      if (arg.size() != 2 || !aliases_.count(arg[1])) {
+        // A negative number given as a positional is not an option.
+        double unused;
+        const auto r = std::from_chars(arg.data(), arg.data() + arg.size(), unused);
+        if (r.ec == std::errc() && r.ptr == arg.data() + arg.size()) {
+          positionals_.push_back(arg);
+          continue;
+        }
+        return invalidArgument("unknown option '" + arg + "'");
+      }
+      name = aliases_.at(arg[1]);
+    }
+    const Spec* spec = find(name);
+    if (!spec) return invalidArgument("unknown option '--" + name + "'");
+    if (!spec->takes_value) {
+      if (inline_value) return invalidArgument("option --" + name + " takes no value");
+      values_[name] = "1";
+      continue;
+    }
+    if (inline_value) {
+      values_[name] = *inline_value;
+    } else {
+      if (i + 1 >= argc) return invalidArgument("option --" + name + " needs a value (" + spec->value_name + ")");
+      values_[name] = argv[++i];
+    }
+  }
+  return Status::ok();
+}
+
+std::optional<std::string> ArgParser::get(const std::string& name) const {
+  const auto it = values_.find(name);
+  if (it == values_.end()) return std::nullopt;
+  return it->second;
+}
+
+Result<double> ArgParser::getDouble(const std::string& name, double fallback, double lo,
+                                    double hi) const {
+  const auto text = get(name);
+  if (!text) return fallback;
+  double value = 0.0;
+  const char* begin = text->data();
+  const char* end = begin + text->size();
+  const auto r = std::from_chars(begin, end, value);
+  if (text->empty() || r.ec != std::errc() || r.ptr != end || !std::isfinite(value)) {
+    return invalidArgument("--" + name + " must be a number, got '" + *text + "'");
+  }
+  if (value < lo || value > hi) {
+    std::ostringstream m;
+    m << "--" << name << " must be between " << lo << " and " << hi << ", got " << *text;
+    return invalidArgument(m.str());
+  }
+  return value;
+}
+
+Result<int> ArgParser::getInt(const std::string& name, int fallback, int lo, int hi) const {
+  const auto text = get(name);
+  if (!text) return fallback;
+  int value = 0;
+  const char* begin = text->data();
+  const char* end = begin + text->size();
+  const auto r = std::from_chars(begin, end, value);
+  if (text->empty() || r.ec != std::errc() || r.ptr != end) {
+    return invalidArgument("--" + name + " must be a whole number, got '" + *text + "'");
+  }
+  if (value < lo || value > hi) {
+    return invalidArgument("--" + name + " must be between " + std::to_string(lo) + " and " +
+                           std::to_string(hi) + ", got " + *text);
+  }
+  return value;
+}
+
+Result<std::string> ArgParser::getChoice(const std::string& name, const std::string& fallback,
+                                         const std::vector<std::string>& choices) const {
+  const auto text = get(name);
+  if (!text) return fallback;
+  for (const auto& c : choices) {
+    if (c == *text) return *text;
+  }
+  std::string list;
+  for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
+  return invalidArgument("--" + name + " must be one of " + list + ", got '" + *text + "'");
+}
+
+std::string ArgParser::help() const {
+  std::ostringstream out;
+  out << "Usage: fringe " << command_ << " " << synopsis_ << "\n\n" << description_ << "\n\nOptions:\n";
+  for (const Spec& s : specs_) {
+    std::string left = "  ";
+    for (const auto& [c, n] : aliases_) {
+      if (n == s.name) left += std::string("-") + c + ", ";
+    }
+    left += "--" + s.name;
+    if (s.takes_value) left += " " + s.value_name;
+    out << left;
+    if (left.size() < 30) {
+      out << std::string(30 - left.size(), ' ');
+    } else {
+      out << "\n" << std::string(30, ' ');
+    }
+    out << s.help;
+    if (!s.default_text.empty()) out << " [default: " << s.default_text << "]";
+    out << "\n";
+  }
+  out << "  -h, --help                  show this help\n";
+  return out.str();
+}
+
+Result<std::pair<int, int>> parseSize(const std::string& text) {
+  const auto x = text.find('x');
+  if (x == std::string::npos) return invalidArgument("size must be WIDTHxHEIGHT, got '" + text + "'");
+  int w = 0, h = 0;
+  const char* b = text.data();
+  const auto r1 = std::from_chars(b, b + x, w);
+  const auto r2 = std::from_chars(b + x + 1, b + text.size(), h);
+  if (r1.ec != std::errc() || r1.ptr != b + x || r2.ec != std::errc() || r2.ptr != b + text.size() ||
+      w < 1 || h < 1 || w > 16384 || h > 16384) {
+    return invalidArgument("size must be WIDTHxHEIGHT with sides 1..16384, got '" + text + "'");
+  }
+  return std::make_pair(w, h);
+}
+
+}  // namespace fringe::tools

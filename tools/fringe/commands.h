@@ -1,0 +1,42 @@
+// The fringe subcommands. Each takes the arguments after its name and returns the process exit
+// code: 0 success, 2 usage or bad input, 1 runtime failure. Errors are one line on stderr.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "fringe/core/result.h"
+#include "fringe/decode/decoder.h"
+#include "fringe/io/image_io.h"
+
+namespace fringe::tools {
+
+int runDecode(int argc, char** argv);
+int runPatterns(int argc, char** argv);
+int runDemo(int argc, char** argv);
+int runBench(int argc, char** argv);
+
+// Prints "fringe <command>: <message>" and returns the exit code for the status.
+int reportFailure(const std::string& command, const Status& status);
+
+// What `fringe decode` writes, shared with `fringe demo`.
+struct OutputSelection {
+  bool ply = true, obj = true, exr = true, png = true;
+  bool ascii_ply = false;
+  double mesh_max_step = -1.0;  // depth units; < 0: a quarter of |zscale|
+};
+Result<OutputSelection> parseFormats(const std::string& list);
+
+struct DecodeJob {
+  std::vector<std::string> inputs;  // file names, for the report
+  std::string output_dir;
+  decode::DecodeOptions options;
+  OutputSelection outputs;
+  double load_ms = 0.0;
+};
+
+// Decodes three loaded frames and writes DIR/cloud.ply, mesh.obj, depth.exr, phase.exr,
+// depth.png, texture.png and report.json. Prints one summary line to stdout.
+Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>& frames);
+
+}  // namespace fringe::tools

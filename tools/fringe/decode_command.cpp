@@ -1,0 +1,313 @@
+// `fringe decode`: three fringe images in, point cloud, mesh, depth and phase maps out.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "args.h"
+#include "commands.h"
+#include "fringe/core/clock.h"
+#include "fringe/decode/simd.h"
+#include "fringe/io/atomic_file.h"
+#include "fringe/io/writers.h"
+
+namespace fringe::tools {
+namespace {
+
+ArgParser makeDecodeParser() {
+  ArgParser p("decode", "IMG1 IMG2 IMG3 -o DIR [options]",
+              "Decodes three phase-shifted fringe images (shifts of 2pi/3, in either direction and any\n"
+              "rotation of the three) into a point cloud, mesh, depth map and phase map. Colour\n"
+              "images are converted to luma; 16-bit images keep their precision. Uncalibrated depth\n"
+              "uses the seed's model: depth = (phase_cycles - plane_phase) * zscale, with\n"
+              "plane_phase = 0.5 - (c - N/2) / zskew along the fringe axis.");
+  p.option("output", "DIR", "output folder (created if missing)");
+  p.alias('o', "output");
+  p.option("noise-threshold", "N", "minimum fringe amplitude, 8-bit grey levels (0-255); darker pixels are masked", "8");
+  p.option("zscale", "S", "depth units per fringe period of phase (seed model)", "130");
+  p.option("zskew", "K", "reference plane skew, pixels per period; 0 disables it (seed model)", "24");
+  p.option("orientation", "auto|vertical|horizontal", "fringe orientation: vertical stripes vary along x", "auto");
+  p.option("shift", "auto|forward|reverse", "phase-shift direction of the three frames", "auto");
+  p.option("unwrap", "quality|fast", "spatial unwrapping: quality-guided, or scan-line span fill", "quality");
+  p.option("levels", "N", "quality bands for quality-guided unwrapping (2-16)", "6");
+  p.option("min-region", "PIXELS", "drop connected regions smaller than this (1 keeps all)", "64");
+  p.option("erode", "PIXELS", "erode ragged mask edges by this radius (0-16)", "0");
+  p.option("saturation", "LEVEL", "sample level (native units) counted as saturated", "255, or the 16-bit maximum");
+  p.option("formats", "LIST", "outputs: any of ply,obj,exr,png (report.json is always written)", "ply,obj,exr,png");
+  p.option("mesh-max-step", "D", "largest depth step a mesh triangle may span, depth units", "zscale/4");
+  p.flag("ascii", "write cloud.ply as ASCII instead of binary little-endian");
+  return p;
+}
+
+// Fills DecodeOptions from parsed arguments; every problem is reported with its option name.
+Result<decode::DecodeOptions> decodeOptionsFrom(const ArgParser& p) {
+  decode::DecodeOptions o;
+  auto noise = p.getDouble("noise-threshold", 8.0, 0.0, 255.0);
+  if (!noise) return noise.status();
+  o.noise_threshold = float(*noise);
+  auto zscale = p.getDouble("zscale", 130.0, -1e9, 1e9);
+  if (!zscale) return zscale.status();
+  if (*zscale == 0.0) return invalidArgument("--zscale must not be 0");
+  o.zscale = *zscale;
+  auto zskew = p.getDouble("zskew", 24.0, -1e9, 1e9);
+  if (!zskew) return zskew.status();
+  o.zskew = *zskew;
+  auto orientation = p.getChoice("orientation", "auto", {"auto", "vertical", "horizontal"});
+  if (!orientation) return orientation.status();
+  if (*orientation != "auto") o.orientation = decode::parseOrientation(*orientation);
+  auto shift = p.getChoice("shift", "auto", {"auto", "forward", "reverse"});
+  if (!shift) return shift.status();
+  if (*shift != "auto") o.direction = decode::parseShiftDirection(*shift);
+  auto unwrap = p.getChoice("unwrap", "quality", {"quality", "fast"});
+  if (!unwrap) return unwrap.status();
+  o.unwrap.mode = *unwrap == "quality" ? decode::UnwrapMode::kQuality : decode::UnwrapMode::kFast;
+  auto levels = p.getInt("levels", 6, 2, 16);
+  if (!levels) return levels.status();
+  o.unwrap.levels = *levels;
+  auto min_region = p.getInt("min-region", 64, 1, 1 << 30);
+  if (!min_region) return min_region.status();
+  o.unwrap.min_region_pixels = *min_region;
+  auto erode = p.getInt("erode", 0, 0, 16);
+  if (!erode) return erode.status();
+  o.erode_pixels = *erode;
+  if (p.has("saturation")) {
+    auto saturation = p.getDouble("saturation", 0.0, 1.0, 65535.0);
+    if (!saturation) return saturation.status();
+    o.saturation_level = float(*saturation);
+  }
+  const auto problems = o.check();
+  if (!problems.empty()) return invalidArgument(problems.front());
+  return o;
+}
+
+nlohmann::json timingsJson(const decode::DecodeTimings& t, double load_ms, double write_ms) {
+  return {{"load", load_ms},        {"wrap", t.wrap_ms},   {"analyse", t.analyse_ms},
+          {"quality", t.quality_ms}, {"unwrap", t.unwrap_ms}, {"depth_and_cloud", t.depth_ms},
+          {"decode_total", t.total_ms}, {"write", write_ms}};
+}
+
+}  // namespace
+
+int reportFailure(const std::string& command, const Status& status) {
+  std::fprintf(stderr, "fringe %s: %s\n", command.c_str(), status.message().c_str());
+  return exitCodeFor(status.code());
+}
+
+Result<OutputSelection> parseFormats(const std::string& list) {
+  OutputSelection s;
+  s.ply = s.obj = s.exr = s.png = false;
+  std::stringstream in(list);
+  std::string item;
+  bool any = false;
+  while (std::getline(in, item, ',')) {
+    if (item == "ply") s.ply = true;
+    else if (item == "obj") s.obj = true;
+    else if (item == "exr") s.exr = true;
+    else if (item == "png") s.png = true;
+    else return invalidArgument("--formats: unknown format '" + item + "' (expected ply, obj, exr, png)");
+    any = true;
+  }
+  if (!any) return invalidArgument("--formats needs at least one of ply, obj, exr, png");
+  return s;
+}
+
+Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>& frames) {
+  for (int i = 1; i < 3; ++i) {
+    const auto& f = frames[std::size_t(i)];
+    if (f.width != frames[0].width || f.height != frames[0].height) {
+      return badInput("image " + std::to_string(i + 1) + " (" + job.inputs[std::size_t(i)] + ") is " +
+                      std::to_string(f.width) + "x" + std::to_string(f.height) + " but image 1 is " +
+                      std::to_string(frames[0].width) + "x" + std::to_string(frames[0].height));
+    }
+    if (f.bit_depth != frames[0].bit_depth) {
+      return badInput("image " + std::to_string(i + 1) + " is " + std::to_string(f.bit_depth) +
+                      "-bit but image 1 is " + std::to_string(frames[0].bit_depth) + "-bit");
+    }
+  }
+  // The cloud's colour: per channel the brightest of the three frames (the seed's "lightest"
+  // blend), which shows the surface as if fully lit.
+  Image<uint8_t> rgb;
+  const bool colour = frames[0].colour && frames[1].colour && frames[2].colour;
+  if (colour) {
+    rgb.reset(frames[0].width * 3, frames[0].height);
+    for (int y = 0; y < rgb.height(); ++y) {
+      const uint8_t* a = frames[0].rgb.row(y);
+      const uint8_t* b = frames[1].rgb.row(y);
+      const uint8_t* c = frames[2].rgb.row(y);
+      uint8_t* o = rgb.row(y);
+      for (int x = 0; x < rgb.width(); ++x) o[x] = std::max(a[x], std::max(b[x], c[x]));
+    }
+  }
+
+  decode::ThreePhaseDecoder decoder(job.options);
+  Status status;
+  if (frames[0].bit_depth == 8) {
+    status = decoder.decode({frames[0].luma8.cview(), frames[1].luma8.cview(), frames[2].luma8.cview()},
+                            colour ? rgb.data() : nullptr);
+  } else {
+    status = decoder.decode({frames[0].luma16.cview(), frames[1].luma16.cview(), frames[2].luma16.cview()},
+                            16, colour ? rgb.data() : nullptr);
+  }
+  if (!status.isOk()) return status;
+  const decode::DecodeResult& r = decoder.result();
+
+  FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(job.output_dir));
+  const std::filesystem::path dir(job.output_dir);
+  auto path = [&](const char* name) { return (dir / name).string(); };
+  Stopwatch write_timer;
+  nlohmann::json outputs = nlohmann::json::object();
+  const double mesh_step = job.outputs.mesh_max_step >= 0.0 ? job.outputs.mesh_max_step
+                                                             : 0.25 * std::fabs(job.options.zscale);
+  if (job.outputs.ply) {
+    FRINGE_RETURN_IF_ERROR(io::writePly(path("cloud.ply"), r.cloud_storage.data(), r.cloud_size,
+                                        job.outputs.ascii_ply));
+    outputs["cloud.ply"] = {{"points", r.cloud_size}, {"format", job.outputs.ascii_ply ? "ascii" : "binary_little_endian"}};
+  }
+  if (job.outputs.obj) {
+    auto mesh = io::writeObjGridMesh(path("mesh.obj"), r.depth.cview(), float(mesh_step),
+                                     job.outputs.png ? "texture.png" : "");
+    if (!mesh) return mesh.status();
+    outputs["mesh.obj"] = {{"vertices", mesh->vertices}, {"triangles", mesh->triangles},
+                           {"dropped_at_discontinuities", mesh->dropped_triangles},
+                           {"max_depth_step", mesh_step}};
+  }
+  if (job.outputs.exr) {
+    // confidence: fringe amplitude as a fraction of half the 8-bit range, 0 where no depth.
+    Image<float> confidence(r.width, r.height);
+    Image<float> luminance(r.width, r.height);
+    for (int y = 0; y < r.height; ++y) {
+      for (int x = 0; x < r.width; ++x) {
+        const bool ok = r.state.at(x, y) == decode::pixel_state::kUnwrapped;
+        confidence.at(x, y) = ok ? std::min(1.0f, r.modulation.at(x, y) / 127.5f) : 0.0f;
+        luminance.at(x, y) = float(r.texture.at(x, y)) / 255.0f;
+      }
+    }
+    FRINGE_RETURN_IF_ERROR(io::writeExr(path("depth.exr"), {{"Z", r.depth.cview()},
+                                                            {"confidence", confidence.cview()},
+                                                            {"Y", luminance.cview()}}));
+    FRINGE_RETURN_IF_ERROR(io::writeExr(path("phase.exr"), {{"phase", r.unwrapped.cview()}}));
+    outputs["depth.exr"] = {{"channels", {"Z", "confidence", "Y"}}, {"no_data", "NaN"}};
+    outputs["phase.exr"] = {{"channels", {"phase"}}, {"unit", "radians"}, {"no_data", "NaN"}};
+  }
+  nlohmann::json depth_png;
+  if (job.outputs.png) {
+    auto enc = io::writeDepthPng16(path("depth.png"), r.depth.cview(), "zscale units (uncalibrated)");
+    if (!enc) return enc.status();
+    depth_png = {{"offset", enc->offset}, {"scale", enc->scale}, {"unit", enc->unit},
+                 {"formula", "depth = offset + (code - 1) / scale; code 0 = no data"}};
+    outputs["depth.png"] = depth_png;
+    if (colour) {
+      FRINGE_RETURN_IF_ERROR(io::writePng8(path("texture.png"), rgb.cview(), r.width, 3));
+    } else {
+      FRINGE_RETURN_IF_ERROR(io::writePng8(path("texture.png"), r.texture.cview(), r.width, 1));
+    }
+    outputs["texture.png"] = {{"channels", colour ? 3 : 1}};
+  }
+  const double write_ms = write_timer.elapsedMs();
+
+  const uint64_t total = uint64_t(r.width) * uint64_t(r.height);
+  const auto& u = r.unwrap_stats;
+  nlohmann::json regions = nlohmann::json::array();
+  int removed_regions = 0;
+  for (const auto& region : u.regions) {
+    if (!region.kept) {
+      ++removed_regions;
+      continue;
+    }
+    if (regions.size() < 100) {
+      regions.push_back({{"seed_x", region.seed_x}, {"seed_y", region.seed_y}, {"pixels", region.pixels}});
+    }
+  }
+  const double inconsistency = decode::unwrapInconsistency(r.unwrapped.cview(), r.state.cview());
+  nlohmann::json report = {
+      {"fringe_version", "0.1.0"},
+      {"command", "decode"},
+      {"inputs", job.inputs},
+      {"image", {{"width", r.width}, {"height", r.height}, {"bit_depth", frames[0].bit_depth}, {"colour", colour}}},
+      {"parameters",
+       {{"noise_threshold", job.options.noise_threshold},
+        {"zscale", job.options.zscale},
+        {"zskew", job.options.zskew},
+        {"orientation", job.options.orientation ? decode::toString(*job.options.orientation) : "auto"},
+        {"shift", job.options.direction ? decode::toString(*job.options.direction) : "auto"},
+        {"unwrap", decode::toString(job.options.unwrap.mode)},
+        {"levels", job.options.unwrap.levels},
+        {"min_region", job.options.unwrap.min_region_pixels},
+        {"erode", job.options.erode_pixels},
+        {"saturation", job.options.saturation_level ? nlohmann::json(*job.options.saturation_level) : nlohmann::json("max code")}}},
+      {"orientation", {{"value", decode::toString(r.orientation)}, {"detected", r.orientation_detected}}},
+      {"shift_direction", {{"value", decode::toString(r.direction)}, {"detected", r.direction_detected}}},
+      {"pixels",
+       {{"total", total},
+        {"valid", r.cloud_size},
+        {"dark", r.wrap_stats.dark},
+        {"saturated", r.wrap_stats.saturated},
+        {"removed_small_regions_or_eroded", total - r.cloud_size - r.wrap_stats.dark - r.wrap_stats.saturated}}},
+      {"valid_fraction", double(r.cloud_size) / double(total)},
+      {"regions", {{"count", u.regions_kept}, {"removed_small", removed_regions}, {"list", regions}}},
+      {"unwrap_inconsistency", inconsistency},
+      {"depth_unit", "zscale units (uncalibrated seed model)"},
+      {"simd_target", decode::activeSimdTarget()},
+      {"timings_ms", timingsJson(r.timings, job.load_ms, write_ms)},
+      {"outputs", outputs}};
+  FRINGE_RETURN_IF_ERROR(io::writeFileAtomically(path("report.json"), report.dump(2) + "\n"));
+
+  std::printf("decoded %dx%d: %zu valid points (%.1f%%), %d region%s, %s fringes, %s shift, "
+              "decode %.2f ms -> %s\n",
+              r.width, r.height, r.cloud_size, 100.0 * double(r.cloud_size) / double(total),
+              u.regions_kept, u.regions_kept == 1 ? "" : "s", decode::toString(r.orientation),
+              decode::toString(r.direction), r.timings.total_ms, job.output_dir.c_str());
+  return Status::ok();
+}
+
+int runDecode(int argc, char** argv) {
+  ArgParser parser = makeDecodeParser();
+  Status status = parser.parse(argc, argv);
+  if (!status.isOk()) return reportFailure("decode", invalidArgument(status.message() + " (see fringe decode --help)"));
+  if (parser.helpRequested()) {
+    std::fputs(parser.help().c_str(), stdout);
+    return 0;
+  }
+  const auto& files = parser.positionals();
+  if (files.size() != 3) {
+    return reportFailure("decode", invalidArgument("expected exactly 3 images, got " +
+                                                   std::to_string(files.size()) +
+                                                   " (see fringe decode --help)"));
+  }
+  const auto output = parser.get("output");
+  if (!output || output->empty()) {
+    return reportFailure("decode", invalidArgument("missing -o DIR (the output folder)"));
+  }
+  auto options = decodeOptionsFrom(parser);
+  if (!options) return reportFailure("decode", options.status());
+  auto formats = parseFormats(parser.get("formats").value_or("ply,obj,exr,png"));
+  if (!formats) return reportFailure("decode", formats.status());
+  formats->ascii_ply = parser.has("ascii");
+  if (parser.has("mesh-max-step")) {
+    auto step = parser.getDouble("mesh-max-step", 0.0, 0.0, 1e12);
+    if (!step) return reportFailure("decode", step.status());
+    formats->mesh_max_step = *step;
+  }
+
+  DecodeJob job;
+  job.inputs = files;
+  job.output_dir = *output;
+  job.options = *options;
+  job.outputs = *formats;
+  Stopwatch load_timer;
+  std::array<io::LoadedImage, 3> frames;
+  for (std::size_t i = 0; i < 3; ++i) {
+    auto image = io::loadImage(files[i]);
+    if (!image) return reportFailure("decode", image.status());
+    frames[i] = std::move(image.value());
+  }
+  job.load_ms = load_timer.elapsedMs();
+  status = decodeAndWrite(job, frames);
+  if (!status.isOk()) return reportFailure("decode", status);
+  return 0;
+}
+
+}  // namespace fringe::tools

@@ -1,0 +1,49 @@
+// The fringe command line: dispatches to the subcommands.
+#include <cstdio>
+#include <cstring>
+#include <string>
+
+#include "commands.h"
+
+namespace {
+
+constexpr const char* kUsage =
+    "Fringe — real-time structured-light 3D capture.\n"
+    "\n"
+    "Usage: fringe <command> [options]     (fringe <command> --help for its options)\n"
+    "\n"
+    "Commands:\n"
+    "  demo       render a synthetic fringe capture, decode it, compare with the truth\n"
+    "  decode     three fringe images -> point cloud, mesh, depth and phase maps, report\n"
+    "  patterns   write the three-phase fringe patterns to project\n"
+    "  bench      benchmarks (`fringe bench decode`), side by side with the baselines\n"
+    "\n"
+    "Environment:\n"
+    "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
+    "  FRINGE_SIMD=avx2              restrict the SIMD kernels to one target (see fringe bench)\n"
+    "\n"
+    "Exit codes: 0 success, 2 usage or bad input, 1 runtime failure.\n";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fputs(kUsage, stderr);
+    return 2;
+  }
+  const std::string command = argv[1];
+  if (command == "--help" || command == "-h" || command == "help") {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  if (command == "--version") {
+    std::puts("fringe 0.1.0");
+    return 0;
+  }
+  if (command == "decode") return fringe::tools::runDecode(argc - 2, argv + 2);
+  if (command == "patterns") return fringe::tools::runPatterns(argc - 2, argv + 2);
+  if (command == "demo") return fringe::tools::runDemo(argc - 2, argv + 2);
+  if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);
+  std::fprintf(stderr, "fringe: unknown command '%s' (see fringe --help)\n", command.c_str());
+  return 2;
+}

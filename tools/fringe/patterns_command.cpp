@@ -1,0 +1,82 @@
+// `fringe patterns`: writes the three-phase patterns to project.
+#include <cstdio>
+#include <filesystem>
+
+#include "args.h"
+#include "commands.h"
+#include "fringe/decode/patterns.h"
+#include "fringe/io/atomic_file.h"
+#include "fringe/io/writers.h"
+
+namespace fringe::tools {
+
+int runPatterns(int argc, char** argv) {
+  ArgParser p("patterns", "-o DIR [options]",
+              "Writes the three phase-shifted sinusoidal fringe patterns as DIR/i1.png, i2.png,\n"
+              "i3.png (shifts -2pi/3, 0, +2pi/3). Project them in that order and decode the\n"
+              "captures with `fringe decode`.");
+  p.option("output", "DIR", "output folder (created if missing)");
+  p.alias('o', "output");
+  p.option("width", "PIXELS", "projector width", "1024");
+  p.option("height", "PIXELS", "projector height", "768");
+  p.option("period", "PIXELS", "fringe period, projector pixels (>= 3)", "32");
+  p.option("orientation", "vertical|horizontal", "vertical stripes vary along x", "vertical");
+  p.option("gamma", "G", "projector gamma to pre-compensate (1 = linear patterns)", "1");
+  p.option("bit-depth", "8|16", "bits per pattern sample", "8");
+  Status status = p.parse(argc, argv);
+  if (!status.isOk()) return reportFailure("patterns", invalidArgument(status.message() + " (see fringe patterns --help)"));
+  if (p.helpRequested()) {
+    std::fputs(p.help().c_str(), stdout);
+    return 0;
+  }
+  if (!p.positionals().empty()) {
+    return reportFailure("patterns", invalidArgument("unexpected argument '" + p.positionals()[0] + "'"));
+  }
+  const auto output = p.get("output");
+  if (!output || output->empty()) return reportFailure("patterns", invalidArgument("missing -o DIR"));
+  decode::PatternOptions o;
+  auto width = p.getInt("width", 1024, 1, 16384);
+  auto height = p.getInt("height", 768, 1, 16384);
+  auto period = p.getDouble("period", 32.0, 3.0, 65536.0);
+  auto orientation = p.getChoice("orientation", "vertical", {"vertical", "horizontal"});
+  auto gamma = p.getDouble("gamma", 1.0, 0.1, 10.0);
+  auto depth = p.getChoice("bit-depth", "8", {"8", "16"});
+  for (const Status* s : {&width.status(), &height.status(), &period.status(), &orientation.status(),
+                          &gamma.status(), &depth.status()}) {
+    if (!s->isOk()) return reportFailure("patterns", *s);
+  }
+  o.width = *width;
+  o.height = *height;
+  o.period = *period;
+  o.orientation = *decode::parseOrientation(*orientation);
+  o.gamma = *gamma;
+  o.bit_depth = *depth == "8" ? 8 : 16;
+  const auto problems = o.check();
+  if (!problems.empty()) return reportFailure("patterns", invalidArgument(problems.front()));
+
+  status = io::prepareOutputDirectory(*output);
+  if (!status.isOk()) return reportFailure("patterns", status);
+  const std::filesystem::path dir(*output);
+  if (o.bit_depth == 8) {
+    auto patterns = decode::generateThreePhasePatterns8(o);
+    if (!patterns) return reportFailure("patterns", patterns.status());
+    for (int k = 0; k < 3; ++k) {
+      const std::string name = (dir / ("i" + std::to_string(k + 1) + ".png")).string();
+      status = io::writePng8(name, (*patterns)[std::size_t(k)].cview(), o.width, 1);
+      if (!status.isOk()) return reportFailure("patterns", status);
+    }
+  } else {
+    auto patterns = decode::generateThreePhasePatterns16(o);
+    if (!patterns) return reportFailure("patterns", patterns.status());
+    for (int k = 0; k < 3; ++k) {
+      const std::string name = (dir / ("i" + std::to_string(k + 1) + ".png")).string();
+      status = io::writePng16(name, (*patterns)[std::size_t(k)].cview());
+      if (!status.isOk()) return reportFailure("patterns", status);
+    }
+  }
+  std::printf("wrote %s/i1.png i2.png i3.png: %dx%d, period %g px, %s fringes, gamma %g\n",
+              output->c_str(), o.width, o.height, o.period, decode::toString(o.orientation), o.gamma);
+  return 0;
+}
+
+}  // namespace fringe::tools

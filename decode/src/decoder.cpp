@@ -108,13 +108,13 @@ Status ThreePhaseDecoder::decodeImpl(const FrameTriplet<T>& frames, float max_va
   }
   r.timings.analyse_ms = lap.lapMs();
 
-  QualityHistogram histogram;
+  int best_index = -1;
   if (options_.unwrap.mode == UnwrapMode::kQuality) {
-    rankPixelQuality(r.wrapped.cview(), r.modulation.cview(), r.state.view(), &histogram);
+    best_index = rankPixelQuality(r.wrapped.cview(), r.modulation.cview(), r.state.view());
   }
   r.timings.quality_ms = lap.lapMs();
 
-  unwrapper_.unwrap(r.wrapped.cview(), r.modulation.cview(), r.state.view(), histogram,
+  unwrapper_.unwrap(r.wrapped.cview(), r.modulation.cview(), r.state.view(), best_index,
                     options_.unwrap, r.unwrapped.view(), &r.unwrap_stats);
   r.timings.unwrap_ms = lap.lapMs();
 

@@ -14,7 +14,7 @@ std::vector<std::string> SeedDepthModel::check() const {
   return problems;
 }
 
-std::size_t computeSeedDepth(ImageView<float> unwrapped, ImageView<const uint8_t> state,
+std::size_t computeSeedDepthReference(ImageView<float> unwrapped, ImageView<const uint8_t> state,
                              ImageView<const uint8_t> texture, const uint8_t* rgb,
                              const SeedDepthModel& model, ImageView<float> depth,
                              CloudPoint* cloud) {

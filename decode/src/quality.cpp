@@ -1,6 +1,8 @@
 // Reliability ranking, fringe analysis and erosion over the state byte.
 #include "fringe/decode/quality.h"
 
+#include "quality_math.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -9,58 +11,34 @@
 namespace fringe::decode {
 namespace {
 
-constexpr float kTwoPi = float(2.0 * std::numbers::pi);
-constexpr float kInvTwoPi = float(1.0 / (2.0 * std::numbers::pi));
-
-inline float wrapToPi(float d) { return d - kTwoPi * std::nearbyint(d * kInvTwoPi); }
-
-inline bool isValid(uint8_t s) { return s <= pixel_state::kMaxBadness; }
+using detail::isValid;
+using detail::wrapToPi;
 
 }  // namespace
 
-void rankPixelQuality(ImageView<const float> phase, ImageView<const float> modulation,
-                      ImageView<uint8_t> state, QualityHistogram* histogram) {
-  constexpr float kMissingNeighbour = 1.0f;  // radians
-  constexpr float kNoiseTerm = 2.45f;        // 3 sigma of phase noise at B = 1 grey level
-  constexpr float kSteps = 64.0f;            // quantisation steps per radian
+int rankPixelQualityReference(ImageView<const float> phase, ImageView<const float> modulation,
+                              ImageView<uint8_t> state) {
   const int width = phase.width();
   const int height = phase.height();
-  QualityHistogram h;
   int best = 256;
+  int best_index = -1;
   for (int y = 0; y < height; ++y) {
-    const float* w = phase.row(y);
     const float* wu = y > 0 ? phase.row(y - 1) : nullptr;
     const float* wd = y + 1 < height ? phase.row(y + 1) : nullptr;
-    const float* b = modulation.row(y);
-    uint8_t* s = state.row(y);
     const uint8_t* su = y > 0 ? state.row(y - 1) : nullptr;
     const uint8_t* sd = y + 1 < height ? state.row(y + 1) : nullptr;
+    uint8_t* s = state.row(y);
     for (int x = 0; x < width; ++x) {
       if (!isValid(s[x])) continue;
-      // Ranking rewrites valid states with values that stay <= kMaxBadness, so neighbours
-      // already ranked in this pass still read as valid.
-      float cost = kNoiseTerm / std::max(b[x], 1e-3f);
-      if (x > 0 && x + 1 < width && isValid(s[x - 1]) && isValid(s[x + 1])) {
-        cost += std::fabs(wrapToPi(w[x - 1] - w[x]) - wrapToPi(w[x] - w[x + 1]));
-      } else {
-        cost += kMissingNeighbour;
-      }
-      if (wu && wd && isValid(su[x]) && isValid(sd[x])) {
-        cost += std::fabs(wrapToPi(wu[x] - w[x]) - wrapToPi(w[x] - wd[x]));
-      } else {
-        cost += kMissingNeighbour;
-      }
-      const int q = int(std::min(cost * kSteps, float(pixel_state::kMaxBadness)));
-      s[x] = uint8_t(q);
-      ++h.counts[std::size_t(q)];
+      const uint8_t q = detail::badnessAt(phase.row(y), wu, wd, s, su, sd, modulation.row(y)[x], x, width);
+      s[x] = q;
       if (q < best) {
         best = q;
-        h.best_index = y * width + x;
+        best_index = y * width + x;
       }
     }
   }
-  for (int q = 0; q <= pixel_state::kMaxBadness; ++q) h.valid += h.counts[std::size_t(q)];
-  *histogram = h;
+  return best_index;
 }
 
 FringeAnalysis analyseFringes(ImageView<const float> phase, ImageView<const uint8_t> state) {

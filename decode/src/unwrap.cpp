@@ -3,9 +3,11 @@
 
 #include <cassert>
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <numbers>
 
+#include "byte_scan.h"
 #include "fringe/decode/types.h"
 
 namespace fringe::decode {
@@ -32,12 +34,15 @@ const char* toString(UnwrapMode mode) { return mode == UnwrapMode::kQuality ? "q
 std::vector<std::string> UnwrapOptions::check() const {
   std::vector<std::string> problems;
   if (levels < 2 || levels > 16) problems.push_back("quality levels must be 2..16");
+  if (!(band_radians > 0.0 && band_radians <= 2.0)) {
+    problems.push_back("quality band width must be 0..2 radians");
+  }
   if (min_region_pixels < 1) problems.push_back("minimum region size must be at least 1 pixel");
   return problems;
 }
 
 void PhaseUnwrapper::unwrap(ImageView<const float> wrapped, ImageView<const float> modulation,
-                            ImageView<uint8_t> state, const QualityHistogram& histogram,
+                            ImageView<uint8_t> state, int best_index,
                             const UnwrapOptions& options, ImageView<float> unwrapped,
                             UnwrapStats* stats) {
   assert(wrapped.contiguous() && modulation.contiguous() && state.contiguous() &&
@@ -49,24 +54,11 @@ void PhaseUnwrapper::unwrap(ImageView<const float> wrapped, ImageView<const floa
   width_ = wrapped.width();
   height_ = wrapped.height();
 
-  // Bands of badness from histogram quantiles: the best half, the next quarter, ...
+  // Absolute bands of badness, band_radians wide; the last takes the rest.
   level_count_ = options.mode == UnwrapMode::kQuality ? options.levels : 1;
-  if (level_count_ > 1 && histogram.valid > 0) {
-    uint64_t cumulative = 0;
-    int level = 0;
-    double fraction = 0.5;
-    for (int q = 0; q <= kMaxBadness && level < level_count_ - 1; ++q) {
-      cumulative += histogram.counts[std::size_t(q)];
-      while (level < level_count_ - 1 && double(cumulative) >= fraction * double(histogram.valid)) {
-        threshold_[std::size_t(level)] = uint8_t(q);
-        ++level;
-        fraction = 1.0 - (1.0 - fraction) * 0.5;
-      }
-    }
-    for (; level < level_count_; ++level) threshold_[std::size_t(level)] = kMaxBadness;
-  } else {
-    level_count_ = 1;
-    threshold_[0] = kMaxBadness;
+  for (int level = 0; level < level_count_; ++level) {
+    const double limit = options.band_radians * (level + 1) * double(kBadnessStepsPerRadian);
+    threshold_[std::size_t(level)] = uint8_t(std::min(limit, double(kMaxBadness)));
   }
   threshold_[std::size_t(level_count_ - 1)] = kMaxBadness;
   for (int q = 0, level = 0; q < 256; ++q) {
@@ -75,7 +67,12 @@ void PhaseUnwrapper::unwrap(ImageView<const float> wrapped, ImageView<const floa
   }
   for (auto& stack : stacks_) stack.clear();
 
-  UnwrapStats result;
+  // Reuse the caller's region list so steady-state decoding does not allocate.
+  UnwrapStats scratch_stats;
+  UnwrapStats& result = stats ? *stats : scratch_stats;
+  result.regions.clear();
+  result.unwrapped_pixels = result.removed_pixels = 0;
+  result.regions_kept = 0;
   auto finishRegion = [&](int seed_index, uint64_t pixels, bool kept) {
     result.regions.push_back({seed_index % width_, seed_index / width_, pixels, kept});
     if (kept) {
@@ -93,7 +90,7 @@ void PhaseUnwrapper::unwrap(ImageView<const float> wrapped, ImageView<const floa
   };
 
   // The first region grows from the image's best pixel, which is the best of its region.
-  int first_seed = histogram.best_index;
+  int first_seed = best_index;
   if (first_seed < 0 || !isValid(state_.data()[first_seed])) {
     // Fast mode has no ranking: take the strongest fringe on a sparse grid whose 4-neighbours
     // are valid too.
@@ -148,7 +145,6 @@ void PhaseUnwrapper::unwrap(ImageView<const float> wrapped, ImageView<const floa
     }
     ++i;
   }
-  if (stats) *stats = std::move(result);
 }
 
 uint64_t PhaseUnwrapper::fillRegion(int seed_index) {
@@ -182,10 +178,9 @@ uint64_t PhaseUnwrapper::processLevel(int level) {
     const float* w = wrapped_.row(y);
     float* u = unwrapped_.row(y);
 
-    int xl = x0;
-    while (xl > 0 && s[xl - 1] <= allowed) --xl;
-    int xr = x0;
-    while (xr + 1 < width_ && s[xr + 1] <= allowed) ++xr;
+    // Run extent: [xl, xr], bounded by bytes above `allowed` (or the image edge).
+    const int xl = detail::lastAboveDown(s, x0 - 1, -1, allowed) + 1;
+    const int xr = detail::firstAbove(s, x0 + 1, width_, allowed) - 1;
 
     // Unwrap the run: one rounding at the seed, then integer fringe orders along the row.
     const float w0 = w[x0];
@@ -218,20 +213,20 @@ uint64_t PhaseUnwrapper::processLevel(int level) {
       if (ny < 0 || ny >= height_) continue;
       const uint8_t* ns = state_.row(ny);
       const int base = ny * width_;
-      int x = xl;
+      // Skip what is already unwrapped or invalid (above kMaxBadness) 16 bytes at a time.
+      int x = detail::firstAtMost(ns, xl, xr + 1, kMaxBadness);
       while (x <= xr) {
         const uint8_t v = ns[x];
         if (v <= allowed) {
           stack.push_back({base + x, u[x]});
-          do ++x;
-          while (x <= xr && ns[x] <= allowed);
+          x = detail::firstAbove(ns, x + 1, xr + 1, allowed);
         } else if (v <= kMaxBadness) {
           const uint8_t band = level_of_[v];
           pushDeferred(base + x, u[x]);
           do ++x;
           while (x <= xr && ns[x] > allowed && ns[x] <= kMaxBadness && level_of_[ns[x]] == band);
         } else {
-          ++x;
+          x = detail::firstAtMost(ns, x + 1, xr + 1, kMaxBadness);
         }
       }
     }

@@ -49,9 +49,14 @@ void printRow(const Row& r, bool json) {
   stages.setf(std::ios::fixed);
   stages.precision(2);
   for (const auto& [k, v] : r.stages) stages << k << " " << v << "  ";
-  if (r.total_ms > 0) {
-    std::printf("%-10s %-16s total %9.2f ms %9.1f fps   %s%s\n", r.size.c_str(), r.method.c_str(),
-                r.total_ms, 1000.0 / r.total_ms, stages.str().c_str(), r.note.c_str());
+  if (r.total_ms > 0 || !r.stages.empty()) {
+    if (r.total_ms > 0) {
+      std::printf("%-10s %-16s total %9.2f ms %9.1f fps   %s%s\n", r.size.c_str(), r.method.c_str(),
+                  r.total_ms, 1000.0 / r.total_ms, stages.str().c_str(), r.note.c_str());
+    } else {
+      std::printf("%-10s %-16s %s%s\n", r.size.c_str(), r.method.c_str(), stages.str().c_str(),
+                  r.note.c_str());
+    }
   } else {
     std::printf("%-10s %-16s %s\n", r.size.c_str(), r.method.c_str(), r.note.c_str());
   }

@@ -33,7 +33,12 @@ struct CloudPoint {
 // Writes depth for unwrapped pixels (NaN elsewhere), sets `unwrapped` to NaN where the pixel
 // has no phase, and packs one CloudPoint per unwrapped pixel into `cloud` (room for every
 // pixel, caller-owned), coloured from `rgb` (interleaved, width*3 bytes per row) when given,
-// else from the grey `texture`. Returns the number of points.
+// else from the grey `texture`. Returns the number of points. computeSeedDepthReference is the
+// scalar definition; computeSeedDepth the SIMD path (equal within float rounding).
+std::size_t computeSeedDepthReference(ImageView<float> unwrapped, ImageView<const uint8_t> state,
+                                      ImageView<const uint8_t> texture, const uint8_t* rgb,
+                                      const SeedDepthModel& model, ImageView<float> depth,
+                                      CloudPoint* cloud);
 std::size_t computeSeedDepth(ImageView<float> unwrapped, ImageView<const uint8_t> state,
                              ImageView<const uint8_t> texture, const uint8_t* rgb,
                              const SeedDepthModel& model, ImageView<float> depth,

@@ -10,22 +10,20 @@
 
 namespace fringe::decode {
 
-// Histogram of badness values (0..kMaxBadness) over valid pixels, plus the best pixel.
-struct QualityHistogram {
-  std::array<uint32_t, 256> counts{};
-  uint64_t valid = 0;
-  int best_index = -1;  // a pixel with the lowest badness, -1 when no pixel is valid
-};
-
-// Ranks every valid pixel (state <= kMaxBadness) by badness, written into the state byte:
+// Ranks every valid pixel (state <= kMaxBadness) by badness, written into the state byte, and
+// returns the index (y * width + x) of the first pixel of lowest badness, -1 if none is valid:
 //   badness = |second difference of wrapped phase| along x + along y + 2.45 / B    [radians]
 // quantised at 64 steps per radian and clipped to kMaxBadness. A second difference is blind to
 // the fringe carrier (a steady phase ramp costs nothing), large across noise and phase
 // discontinuities; 2.45 / B is three standard deviations of phase noise for one grey level
 // of sensor noise at fringe amplitude B. A missing neighbour costs 1 radian, so region edges
-// are unwrapped last.
-void rankPixelQuality(ImageView<const float> phase, ImageView<const float> modulation,
-                      ImageView<uint8_t> state, QualityHistogram* histogram);
+// are unwrapped last. rankPixelQualityReference is the definition (scalar); rankPixelQuality
+// the SIMD path, equal to it within one quantisation step.
+constexpr float kBadnessStepsPerRadian = 64.0f;
+int rankPixelQualityReference(ImageView<const float> phase, ImageView<const float> modulation,
+                              ImageView<uint8_t> state);
+int rankPixelQuality(ImageView<const float> phase, ImageView<const float> modulation,
+                     ImageView<uint8_t> state);
 
 struct FringeAnalysis {
   FringeOrientation orientation = FringeOrientation::kVertical;

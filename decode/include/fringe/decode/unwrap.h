@@ -7,9 +7,11 @@
 // pixel as an integer, so runs cost a few cycles per pixel.
 //
 //  - kQuality: multilevel quality-guided (after Zhang, Li & Yau 2007). Valid pixels are split
-//    into `levels` bands of badness by histogram quantiles (best half, next quarter, ...); the
+//    into `levels` bands of badness, band_radians wide (the last band takes the rest); the
 //    fill covers band 0 before it enters band 1, and so on, so paths run through reliable
-//    pixels first and noisy pixels are reached last, from reliable neighbours.
+//    pixels first and noisy pixels are reached last, from reliable neighbours. The bands are
+//    absolute, not quantiles: pixels whose badness is far below the pi that breaks unwrapping
+//    are equally safe, share band 0 and are filled in long runs.
 //  - kFast: one band: a scan-line (span) flood fill in row runs, the same path rules without
 //    the ordering. Needs no ranking pass.
 //
@@ -34,6 +36,7 @@ const char* toString(UnwrapMode mode);
 struct UnwrapOptions {
   UnwrapMode mode = UnwrapMode::kQuality;
   int levels = 6;               // quality bands, 2..16 (kQuality only)
+  double band_radians = 0.3;    // width of each band in badness, radians (kQuality only)
   int min_region_pixels = 64;   // smaller regions are dropped as noise; 1 keeps everything
   std::vector<std::string> check() const;
 };
@@ -56,10 +59,11 @@ class PhaseUnwrapper {
  public:
   // Unwraps in place over `state`: on return every unwrapped pixel has state kUnwrapped and
   // its phase (radians) in `unwrapped`; other pixels of `unwrapped` are left untouched.
-  // For kQuality, `state` must hold ranked badness (rankPixelQuality) and `histogram` its
-  // histogram; for kFast any valid code and a histogram whose best_index may be -1.
+  // For kQuality, `state` must hold ranked badness (rankPixelQuality) and `best_index` the
+  // best pixel it returned; for kFast any valid codes and best_index -1 (a strong pixel is
+  // then picked by fringe amplitude).
   void unwrap(ImageView<const float> wrapped, ImageView<const float> modulation,
-              ImageView<uint8_t> state, const QualityHistogram& histogram,
+              ImageView<uint8_t> state, int best_index,
               const UnwrapOptions& options, ImageView<float> unwrapped, UnwrapStats* stats);
 
  private:

@@ -1,0 +1,196 @@
+// SIMD versions of the per-pixel passes after the wrapped phase: quality ranking and the seed
+// depth model with point packing. Compiled per Highway target like wrapped_phase_simd.cpp; the
+// definitions are quality.cpp's and depth.cpp's reference functions.
+#undef HWY_TARGET_INCLUDE
+#define HWY_TARGET_INCLUDE "stages_simd.cpp"
+#include <hwy/foreach_target.h>  // IWYU pragma: keep
+// Highway must come after foreach_target.
+#include <hwy/highway.h>
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "fringe/decode/depth.h"
+#include "fringe/decode/quality.h"
+#include "quality_math.h"
+
+HWY_BEFORE_NAMESPACE();
+namespace fringe::decode {
+namespace HWY_NAMESPACE {
+namespace hn = hwy::HWY_NAMESPACE;
+
+template <class D, class V>
+HWY_INLINE V wrapVec(D d, V x) {
+  const V pi = hn::Set(d, detail::kPi);
+  const V two_pi = hn::Set(d, detail::kTwoPi);
+  x = hn::IfThenElse(hn::Gt(x, pi), hn::Sub(x, two_pi), x);
+  x = hn::IfThenElse(hn::Lt(x, hn::Neg(pi)), hn::Add(x, two_pi), x);
+  return x;
+}
+
+int rankImage(ImageView<const float> phase, ImageView<const float> modulation,
+              ImageView<uint8_t> state) {
+  const hn::ScalableTag<float> df;
+  const hn::Rebind<int32_t, decltype(df)> di;
+  const hn::Rebind<uint8_t, decltype(df)> du8;
+  const int lanes = int(hn::Lanes(df));
+  const int width = phase.width();
+  const int height = phase.height();
+  const auto valid_limit = hn::Set(di, int32_t(pixel_state::kMaxBadness) + 1);
+  const auto missing = hn::Set(df, detail::kMissingNeighbourCost);
+  const auto noise = hn::Set(df, detail::kNoiseCost);
+  const auto tiny = hn::Set(df, 1e-3f);
+  const auto steps = hn::Set(df, kBadnessStepsPerRadian);
+  const auto max_badness = hn::Set(df, float(pixel_state::kMaxBadness));
+  const auto none = hn::Set(di, 255);
+  int best = 256;
+  int best_index = -1;
+  for (int y = 0; y < height; ++y) {
+    const float* HWY_RESTRICT w = phase.row(y);
+    const float* HWY_RESTRICT b = modulation.row(y);
+    uint8_t* s = state.row(y);
+    const bool inner = y > 0 && y + 1 < height;
+    const float* wu = y > 0 ? phase.row(y - 1) : nullptr;
+    const float* wd = y + 1 < height ? phase.row(y + 1) : nullptr;
+    const uint8_t* su = y > 0 ? state.row(y - 1) : nullptr;
+    const uint8_t* sd = y + 1 < height ? state.row(y + 1) : nullptr;
+    int row_min = 256;
+    auto scalarAt = [&](int x) {
+      if (!detail::isValid(s[x])) return;
+      s[x] = detail::badnessAt(w, wu, wd, s, su, sd, b[x], x, width);
+      row_min = std::min(row_min, int(s[x]));
+    };
+    int x = 0;
+    if (inner) {
+      scalarAt(0);
+      x = 1;
+      auto vmin = none;
+      for (; x + lanes <= width - 1; x += lanes) {
+        const auto sc = hn::PromoteTo(di, hn::LoadU(du8, s + x));
+        const auto vc = hn::Lt(sc, valid_limit);
+        if (hn::AllFalse(di, vc)) continue;
+        const auto vh = hn::And(hn::Lt(hn::PromoteTo(di, hn::LoadU(du8, s + x - 1)), valid_limit),
+                                hn::Lt(hn::PromoteTo(di, hn::LoadU(du8, s + x + 1)), valid_limit));
+        const auto vv = hn::And(hn::Lt(hn::PromoteTo(di, hn::LoadU(du8, su + x)), valid_limit),
+                                hn::Lt(hn::PromoteTo(di, hn::LoadU(du8, sd + x)), valid_limit));
+        const auto w0 = hn::LoadU(df, w + x);
+        const auto h = hn::Abs(hn::Sub(wrapVec(df, hn::Sub(hn::LoadU(df, w + x - 1), w0)),
+                                       wrapVec(df, hn::Sub(w0, hn::LoadU(df, w + x + 1)))));
+        const auto v = hn::Abs(hn::Sub(wrapVec(df, hn::Sub(hn::LoadU(df, wu + x), w0)),
+                                       wrapVec(df, hn::Sub(w0, hn::LoadU(df, wd + x)))));
+        // An approximate reciprocal (12+ bits) is plenty for a cost quantised at 1/64 rad.
+        auto cost = hn::Mul(noise, hn::ApproximateReciprocal(hn::Max(hn::LoadU(df, b + x), tiny)));
+        cost = hn::Add(cost, hn::IfThenElse(hn::RebindMask(df, vh), h, missing));
+        cost = hn::Add(cost, hn::IfThenElse(hn::RebindMask(df, vv), v, missing));
+        const auto q = hn::ConvertTo(di, hn::Min(hn::Mul(cost, steps), max_badness));
+        hn::StoreU(hn::DemoteTo(du8, hn::IfThenElse(vc, q, sc)), du8, s + x);
+        vmin = hn::Min(vmin, hn::IfThenElse(vc, q, none));
+      }
+      row_min = std::min(row_min, int(hn::GetLane(hn::MinOfLanes(di, vmin))));
+    }
+    for (; x < width; ++x) scalarAt(x);
+    if (row_min < best) {
+      best = row_min;
+      for (int i = 0; i < width; ++i) {
+        if (s[i] == row_min) {
+          best_index = y * width + i;
+          break;
+        }
+      }
+    }
+  }
+  return best_index;
+}
+
+std::size_t depthAndCloud(ImageView<float> unwrapped, ImageView<const uint8_t> state,
+                          ImageView<const uint8_t> texture, const uint8_t* rgb,
+                          const SeedDepthModel& model, ImageView<float> depth, CloudPoint* cloud) {
+  const hn::ScalableTag<float> df;
+  const hn::Rebind<int32_t, decltype(df)> di;
+  const hn::Rebind<uint8_t, decltype(df)> du8;
+  const int lanes = int(hn::Lanes(df));
+  const int width = unwrapped.width();
+  const int height = unwrapped.height();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float zscale = float(model.zscale);
+  const float inv_skew = model.zskew == 0.0 ? 0.0f : float(1.0 / model.zskew);
+  const float per_radian = float(1.0 / (2.0 * std::numbers::pi));
+  const bool vertical = model.orientation == FringeOrientation::kVertical;
+  const float half_w = 0.5f * float(width);
+  const float half_h = 0.5f * float(height);
+  const auto vnan = hn::Set(df, nan);
+  const auto unwrapped_code = hn::Set(di, pixel_state::kUnwrapped);
+  std::size_t count = 0;
+  for (int y = 0; y < height; ++y) {
+    float* HWY_RESTRICT u = unwrapped.row(y);
+    const uint8_t* HWY_RESTRICT s = state.row(y);
+    float* HWY_RESTRICT d = depth.row(y);
+    const float row_plane = 0.5f - (float(y) - half_h) * inv_skew;
+    // plane(x) = a + c * x along x for vertical fringes, a constant for horizontal ones.
+    const float a = vertical ? 0.5f + half_w * inv_skew : row_plane;
+    const float c = vertical ? -inv_skew : 0.0f;
+    int x = 0;
+    for (; x + lanes <= width; x += lanes) {
+      const auto ok = hn::RebindMask(df, hn::Eq(hn::PromoteTo(di, hn::LoadU(du8, s + x)), unwrapped_code));
+      const auto plane = hn::MulAdd(hn::Iota(df, float(x)), hn::Set(df, c), hn::Set(df, a));
+      const auto uv = hn::LoadU(df, u + x);
+      const auto z = hn::Mul(hn::Sub(hn::Mul(uv, hn::Set(df, per_radian)), plane), hn::Set(df, zscale));
+      hn::StoreU(hn::IfThenElse(ok, z, vnan), df, d + x);
+      hn::BlendedStore(vnan, hn::Not(ok), df, u + x);
+    }
+    for (; x < width; ++x) {
+      if (s[x] != pixel_state::kUnwrapped) {
+        d[x] = nan;
+        u[x] = nan;
+        continue;
+      }
+      d[x] = (u[x] * per_radian - (a + c * float(x))) * zscale;
+    }
+    // Pack the row's points while it is still in cache.
+    const uint8_t* t = texture.row(y);
+    const uint8_t* colour = rgb ? rgb + std::size_t(y) * std::size_t(width) * 3 : nullptr;
+    const float py = half_h - float(y);
+    for (int i = 0; i < width; ++i) {
+      if (s[i] != pixel_state::kUnwrapped) continue;
+      CloudPoint& p = cloud[count++];
+      p.x = float(i) - half_w;
+      p.y = py;
+      p.z = d[i];
+      if (colour) {
+        p.r = colour[3 * i];
+        p.g = colour[3 * i + 1];
+        p.b = colour[3 * i + 2];
+      } else {
+        p.r = p.g = p.b = t[i];
+      }
+      p.pad = 0;
+    }
+  }
+  return count;
+}
+
+}  // namespace HWY_NAMESPACE
+}  // namespace fringe::decode
+HWY_AFTER_NAMESPACE();
+
+#if HWY_ONCE
+namespace fringe::decode {
+
+HWY_EXPORT(rankImage);
+HWY_EXPORT(depthAndCloud);
+
+int rankPixelQuality(ImageView<const float> phase, ImageView<const float> modulation,
+                     ImageView<uint8_t> state) {
+  return HWY_DYNAMIC_DISPATCH(rankImage)(phase, modulation, state);
+}
+
+std::size_t computeSeedDepth(ImageView<float> unwrapped, ImageView<const uint8_t> state,
+                             ImageView<const uint8_t> texture, const uint8_t* rgb,
+                             const SeedDepthModel& model, ImageView<float> depth,
+                             CloudPoint* cloud) {
+  return HWY_DYNAMIC_DISPATCH(depthAndCloud)(unwrapped, state, texture, rgb, model, depth, cloud);
+}
+
+}  // namespace fringe::decode
+#endif  // HWY_ONCE

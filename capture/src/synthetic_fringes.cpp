@@ -101,7 +101,9 @@ Result<SyntheticCapture> renderSyntheticFringes(const SyntheticOptions& o) {
     for (int x = 0; x < o.width; ++x) {
       const Surface s = surfaceAt(o, x + 0.5, y + 0.5);
       const double carrier = two_pi * (o.vertical_fringes ? x + 0.5 : y + 0.5) / o.period_pixels;
-      const double phase = carrier + s.relief;
+      // The seed's pattern convention (see decode/patterns.h): the decoded phase falls along
+      // the projector axis, so the truth is the negated projector phase.
+      const double phase = -(carrier + s.relief);
       capture.region.at(x, y) = s.region;
       capture.true_phase.at(x, y) =
           s.region ? float(phase) : std::numeric_limits<float>::quiet_NaN();

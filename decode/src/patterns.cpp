@@ -26,7 +26,7 @@ std::vector<std::string> PatternOptions::check() const {
 
 double patternIntensity(const PatternOptions& options, int step, double x, double y) {
   const double u = options.orientation == FringeOrientation::kVertical ? x : y;
-  const double phase = 2.0 * std::numbers::pi * u / options.period +
+  const double phase = 2.0 * std::numbers::pi * u / options.period -
                        double(step - 1) * 2.0 * std::numbers::pi / 3.0;
   const double linear = 0.5 + 0.5 * std::cos(phase);
   return options.gamma == 1.0 ? linear : std::pow(linear, 1.0 / options.gamma);

@@ -72,7 +72,7 @@ FringeAnalysis analyseFringes(ImageView<const float> phase, ImageView<const uint
   analysis.orientation = vertical ? FringeOrientation::kVertical : FringeOrientation::kHorizontal;
   const double mean_signed = vertical ? (nx ? sum_dx / double(nx) : 0.0)
                                       : (ny ? sum_dy / double(ny) : 0.0);
-  analysis.direction = mean_signed >= 0.0 ? ShiftDirection::kForward : ShiftDirection::kReverse;
+  analysis.direction = mean_signed <= 0.0 ? ShiftDirection::kForward : ShiftDirection::kReverse;
   analysis.period_pixels = std::fabs(mean_signed) > 1e-9 ? 2.0 * std::numbers::pi / std::fabs(mean_signed) : 0.0;
   analysis.samples = vertical ? nx : ny;
   return analysis;
@@ -93,7 +93,7 @@ ShiftDirection detectShiftDirection(ImageView<const float> phase, ImageView<cons
       if (!vertical && isValid(sd[x])) sum += wrapToPi(wd[x] - w[x]);
     }
   }
-  return sum >= 0.0 ? ShiftDirection::kForward : ShiftDirection::kReverse;
+  return sum <= 0.0 ? ShiftDirection::kForward : ShiftDirection::kReverse;
 }
 
 void negatePhase(ImageView<float> phase) {

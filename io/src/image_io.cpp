@@ -1,23 +1,76 @@
 // Image loading through OpenCV's codecs.
 #include "fringe/io/image_io.h"
 
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace fringe::io {
+namespace {
+
+// Redirects file descriptor 2 into a temporary file for its lifetime; finish() restores it and
+// returns the first line written meanwhile, trimmed. Used around third-party decoders only, on
+// the loading thread.
+class StderrCapture {
+ public:
+  StderrCapture() {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    saved_ = ::dup(2);
+    if (file_ && saved_ >= 0) ::dup2(::fileno(file_), 2);
+  }
+  ~StderrCapture() { finish(); }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+
+  std::string finish() {
+    if (saved_ < 0) return {};
+    std::fflush(stderr);
+    ::dup2(saved_, 2);
+    ::close(saved_);
+    saved_ = -1;
+    std::string first_line;
+    if (file_) {
+      std::rewind(file_);
+      char buffer[512];
+      if (std::fgets(buffer, sizeof(buffer), file_)) first_line = buffer;
+      std::fclose(file_);
+      file_ = nullptr;
+    }
+    while (!first_line.empty() && (first_line.back() == '\n' || first_line.back() == '\r')) first_line.pop_back();
+    return first_line;
+  }
+
+ private:
+  FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
+}  // namespace
 
 Result<LoadedImage> loadImage(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return notFound(path + ": no such file");
   if (std::filesystem::is_directory(path, ec)) return badInput(path + ": is a folder, not an image");
   cv::Mat mat;
+  std::string codec_message;
   try {
+    // Codec libraries (libpng, libjpeg) print their own warnings and errors on stderr; catch
+    // them so a user sees one line from Fringe, with the codec's reason folded in.
+    StderrCapture capture;
     mat = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+    codec_message = capture.finish();
   } catch (const cv::Exception& e) {
     return badInput(path + ": cannot decode image (" + e.err + ")");
   }
-  if (mat.empty()) return badInput(path + ": not a readable image (corrupt or unsupported format)");
+  if (mat.empty()) {
+    return badInput(path + ": not a readable image (corrupt or unsupported format" +
+                    (codec_message.empty() ? std::string() : ": " + codec_message) + ")");
+  }
   if (mat.depth() != CV_8U && mat.depth() != CV_16U) {
     return badInput(path + ": unsupported sample type (frames must be 8- or 16-bit unsigned)");
   }

@@ -1,4 +1,5 @@
 // The fringe command line: dispatches to the subcommands.
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -27,6 +28,9 @@ constexpr const char* kUsage =
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Past a file-size limit, write() should fail with EFBIG (reported like a full disk) rather
+  // than kill the process mid-file.
+  std::signal(SIGXFSZ, SIG_IGN);
   if (argc < 2) {
     std::fputs(kUsage, stderr);
     return 2;

@@ -13,7 +13,7 @@ namespace fringe::tools {
 int runPatterns(int argc, char** argv) {
   ArgParser p("patterns", "-o DIR [options]",
               "Writes the three phase-shifted sinusoidal fringe patterns as DIR/i1.png, i2.png,\n"
-              "i3.png (shifts -2pi/3, 0, +2pi/3). Project them in that order and decode the\n"
+              "i3.png, in the seed's (ThreePhase's) order and sign. Project them in that order and decode the\n"
               "captures with `fringe decode`.");
   p.option("output", "DIR", "output folder (created if missing)");
   p.alias('o', "output");

@@ -43,7 +43,9 @@ struct SyntheticOptions {
 struct SyntheticCapture {
   std::array<Image<uint8_t>, 3> frames8;    // bit_depth 8
   std::array<Image<uint16_t>, 3> frames16;  // bit_depth 16
-  Image<float> true_phase;   // unwrapped phase, radians; NaN where the projector does not reach
+  // Unwrapped phase as the decoder reports it for these frames (the seed's sign: it falls
+  // along the fringe axis), radians; NaN where the projector does not reach.
+  Image<float> true_phase;
   Image<uint8_t> region;     // 0 = background without fringes, 1.. = object index
 };
 

@@ -1,8 +1,10 @@
 // Three-phase sinusoidal fringe patterns for the projector.
 //
-// Pattern k (k = 0, 1, 2) is I_k(u) = 0.5 + 0.5 cos(2 pi u / period + (k - 1) 2 pi / 3), where u is
-// the projector column (vertical fringes) or row (horizontal fringes) measured at the pixel
-// centre. Decoding frames captured in this order gives the phase 2 pi u / period (mod 2 pi).
+// Pattern k (k = 0, 1, 2) is I_k(u) = 0.5 + 0.5 cos(2 pi u / period - (k - 1) 2 pi / 3), where u is
+// the projector column (vertical fringes) or row (horizontal fringes). This is the seed's
+// (ThreePhase's) pattern set: decoding frames captured in this order with the seed's formula
+// gives the phase -2 pi u / period (mod 2 pi), which falls along u; that sign is kept so
+// ThreePhase users' zscale and zskew carry over unchanged.
 #pragma once
 
 #include <array>

@@ -33,8 +33,8 @@ struct FringeAnalysis {
 };
 
 // Looks at wrapped-phase differences between valid neighbours (every 4th row and column is
-// enough) to tell which axis the phase varies along, and whether it increases along that axis
-// (forward) or decreases (frames given in reverse order).
+// enough) to tell which axis the phase varies along, and whether it falls along that axis
+// (forward, the seed's order) or rises (frames given in reverse order).
 FringeAnalysis analyseFringes(ImageView<const float> phase, ImageView<const uint8_t> state);
 
 // Phase along the axis for a known orientation only.

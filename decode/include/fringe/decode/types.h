@@ -14,7 +14,9 @@ namespace fringe::decode {
 enum class FringeOrientation { kVertical, kHorizontal };
 
 // The order in which three frames step through the pattern's phase. kForward is the order of
-// the seed's patterns (i1, i2, i3 = shifts -2pi/3, 0, +2pi/3); kReverse is that order backwards.
+// the seed's patterns i1, i2, i3 (and of `fringe patterns`): decoded with the seed's formula
+// the phase falls along the fringe axis. kReverse is that order backwards; the decoder negates
+// its phase so both orders give the same surface.
 enum class ShiftDirection { kForward, kReverse };
 
 const char* toString(FringeOrientation orientation);

@@ -1,0 +1,38 @@
+# Tests, labelled by what they need: unit (nothing), integration (the built fringe binary),
+# realdata (../shared/data/real beside the clone; skipped with a reason when absent).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+get_filename_component(FRINGE_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" ABSOLUTE)
+
+add_library(fringe_test_support STATIC support/test_support.cpp)
+target_include_directories(fringe_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(fringe_test_support PUBLIC fringe::core fringe::decode fringe::capture GTest::gtest)
+target_compile_definitions(fringe_test_support PUBLIC
+  FRINGE_SHARED_DIR="${FRINGE_SHARED_DIR}"
+  FRINGE_BINARY="$<TARGET_FILE:fringe>")
+
+function(fringe_test name label)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE fringe_test_support fringe::build_settings GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+fringe_test(test_core unit unit/test_core.cpp)
+fringe_test(test_wrapped_phase unit unit/test_wrapped_phase.cpp)
+fringe_test(test_patterns unit unit/test_patterns.cpp)
+fringe_test(test_unwrap unit unit/test_unwrap.cpp)
+fringe_test(test_decoder unit unit/test_decoder.cpp)
+fringe_test(test_no_allocation unit unit/test_no_allocation.cpp)
+fringe_test(test_io unit unit/test_io.cpp)
+target_link_libraries(test_io PRIVATE fringe::io OpenEXR::OpenEXR PkgConfig::PNG)
+fringe_test(test_args unit unit/test_args.cpp ${PROJECT_SOURCE_DIR}/tools/fringe/args.cpp)
+target_include_directories(test_args PRIVATE ${PROJECT_SOURCE_DIR}/tools/fringe)
+
+fringe_test(test_cli integration integration/test_cli.cpp)
+target_link_libraries(test_cli PRIVATE fringe::io nlohmann_json::nlohmann_json)
+add_dependencies(test_cli fringe)
+
+fringe_test(test_realdata realdata realdata/test_realdata.cpp)
+target_link_libraries(test_realdata PRIVATE fringe::io nlohmann_json::nlohmann_json)
+add_dependencies(test_realdata fringe)

@@ -1,0 +1,126 @@
+// Shared test helpers.
+#include "test_support.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+namespace fringe::test {
+
+TempDir::TempDir() {
+  std::string pattern = (std::filesystem::temp_directory_path() / "fringe-test-XXXXXX").string();
+  if (!::mkdtemp(pattern.data())) std::abort();
+  path_ = pattern;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  // Restore write permission on anything a test locked, so removal succeeds.
+  for (auto& entry : std::filesystem::recursive_directory_iterator(path_, ec)) {
+    std::filesystem::permissions(entry.path(), std::filesystem::perms::owner_all,
+                                 std::filesystem::perm_options::add, ec);
+  }
+  std::filesystem::permissions(path_, std::filesystem::perms::owner_all,
+                               std::filesystem::perm_options::add, ec);
+  std::filesystem::remove_all(path_, ec);
+}
+
+namespace {
+std::string quote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) {
+    if (c == '\'') q += "'\\''";
+    else q += c;
+  }
+  return q + "'";
+}
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+}  // namespace
+
+CommandResult runFringe(const std::vector<std::string>& args) {
+  TempDir capture;
+  std::string command = quote(FRINGE_BINARY);
+  for (const auto& a : args) command += " " + quote(a);
+  command += " >" + quote(capture.file("out")) + " 2>" + quote(capture.file("err")) + " </dev/null";
+  const int status = std::system(command.c_str());
+  CommandResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = slurp(capture.file("out"));
+  r.err = slurp(capture.file("err"));
+  return r;
+}
+
+std::string realDataDir(const std::string& set) {
+  const std::filesystem::path dir = std::filesystem::path(FRINGE_SHARED_DIR) / "data" / "real" / set;
+  std::error_code ec;
+  return std::filesystem::is_directory(dir, ec) ? dir.string() : "";
+}
+
+float wrapPhase(float phase) {
+  const double two_pi = 2.0 * std::numbers::pi;
+  return float(phase - two_pi * std::floor((phase + std::numbers::pi) / two_pi));
+}
+
+PhaseComparison comparePhase(ImageView<const float> unwrapped, ImageView<const float> truth,
+                             ImageView<const uint8_t> labels) {
+  const double two_pi = 2.0 * std::numbers::pi;
+  std::map<int, std::map<long, uint64_t>> offsets;  // label -> turns -> count
+  for (int y = 0; y < truth.height(); ++y) {
+    for (int x = 0; x < truth.width(); ++x) {
+      const float t = truth.at(x, y);
+      const float u = unwrapped.at(x, y);
+      if (labels.at(x, y) == 0 || std::isnan(t) || std::isnan(u)) continue;
+      ++offsets[labels.at(x, y)][std::lround((double(u) - double(t)) / two_pi)];
+    }
+  }
+  std::map<int, long> best;
+  for (auto& [label, histogram] : offsets) {
+    uint64_t top = 0;
+    for (auto& [turns, count] : histogram) {
+      if (count > top) {
+        top = count;
+        best[label] = turns;
+      }
+    }
+  }
+  PhaseComparison c;
+  double sq = 0.0;
+  uint64_t good = 0;
+  for (int y = 0; y < truth.height(); ++y) {
+    for (int x = 0; x < truth.width(); ++x) {
+      const float t = truth.at(x, y);
+      const uint8_t label = labels.at(x, y);
+      if (label == 0 || std::isnan(t)) continue;
+      const float u = unwrapped.at(x, y);
+      if (std::isnan(u)) {
+        ++c.missing;
+        continue;
+      }
+      ++c.compared;
+      const double e = double(u) - double(t) - double(best[label]) * two_pi;
+      if (std::fabs(e) > std::numbers::pi) {
+        ++c.wrong;
+      } else {
+        sq += e * e;
+        ++good;
+      }
+    }
+  }
+  c.rms = good ? std::sqrt(sq / double(good)) : 0.0;
+  return c;
+}
+
+}  // namespace fringe::test

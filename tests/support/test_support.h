@@ -1,0 +1,54 @@
+// Helpers shared by the tests: temporary folders, running the fringe binary, comparing phase
+// maps with a known truth up to the per-region offset that spatial unwrapping leaves.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "fringe/core/image.h"
+
+namespace fringe::test {
+
+// A fresh folder under the system temp dir, removed (recursively) on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+// Runs the built fringe binary with `args` (shell-quoted here), capturing both streams.
+CommandResult runFringe(const std::vector<std::string>& args);
+
+// Path of ../shared/data/real/<set>, or "" when the shared data is absent.
+std::string realDataDir(const std::string& set);
+
+// Unwrapping errors against a truth (radians; NaN = no truth): per connected label of
+// `labels` (0 = ignore), the most common whole-turn offset between `unwrapped` and `truth` is
+// removed, and pixels still more than pi off are counted. Pixels with NaN `unwrapped` are
+// counted in `missing`.
+struct PhaseComparison {
+  uint64_t compared = 0;
+  uint64_t wrong = 0;    // off by at least one fringe
+  uint64_t missing = 0;  // truth exists, no unwrapped phase
+  double rms = 0.0;      // radians, over the pixels that are not wrong
+};
+PhaseComparison comparePhase(ImageView<const float> unwrapped, ImageView<const float> truth,
+                             ImageView<const uint8_t> labels);
+
+// Wraps an unwrapped phase into [-pi, pi].
+float wrapPhase(float phase);
+
+}  // namespace fringe::test

@@ -1,0 +1,80 @@
+// Pattern generation: decoding the generated patterns gives the projector coordinate, gamma
+// pre-compensation cancels a projector's gamma, and options are validated.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "fringe/decode/patterns.h"
+#include "fringe/decode/wrapped_phase.h"
+#include "test_support.h"
+
+namespace fringe::decode {
+namespace {
+
+TEST(Patterns, DecodeToTheProjectorCoordinate) {
+  for (const auto orientation : {FringeOrientation::kVertical, FringeOrientation::kHorizontal}) {
+    PatternOptions o;
+    o.width = 96;
+    o.height = 64;
+    o.period = 16;
+    o.orientation = orientation;
+    auto patterns = generateThreePhasePatterns8(o);
+    ASSERT_TRUE(patterns);
+    Image<float> phase(o.width, o.height), modulation(o.width, o.height);
+    Image<uint8_t> texture(o.width, o.height), state(o.width, o.height);
+    wrapPhaseReference({(*patterns)[0].cview(), (*patterns)[1].cview(), (*patterns)[2].cview()},
+                       WrapParams{}, {phase.view(), modulation.view(), texture.view(), state.view()});
+    for (int y = 0; y < o.height; y += 7) {
+      for (int x = 0; x < o.width; x += 5) {
+        const double u = orientation == FringeOrientation::kVertical ? x : y;
+        const float expected = test::wrapPhase(float(-2.0 * std::numbers::pi * u / o.period));
+        double d = std::fabs(phase.at(x, y) - expected);
+        d = std::min(d, 2.0 * std::numbers::pi - d);
+        EXPECT_LT(d, 0.01) << toString(orientation) << " at " << x << "," << y;
+      }
+    }
+  }
+}
+
+TEST(Patterns, GammaPreCompensationYieldsASinusoidThroughThatGamma) {
+  PatternOptions o;
+  o.gamma = 2.2;
+  for (double x = 0.0; x < 64.0; x += 1.0) {
+    for (int step = 0; step < 3; ++step) {
+      const double emitted = std::pow(patternIntensity(o, step, x, 0.0), o.gamma);
+      const double linear = 0.5 + 0.5 * std::cos(2.0 * std::numbers::pi * x / o.period -
+                                                 (step - 1) * 2.0 * std::numbers::pi / 3.0);
+      EXPECT_NEAR(emitted, linear, 1e-12);
+    }
+  }
+}
+
+TEST(Patterns, SixteenBitPatternsUseTheFullRange) {
+  PatternOptions o;
+  o.width = 64;
+  o.height = 2;
+  o.bit_depth = 16;
+  auto patterns = generateThreePhasePatterns16(o);
+  ASSERT_TRUE(patterns);
+  uint16_t lo = 65535, hi = 0;
+  for (std::size_t i = 0; i < (*patterns)[1].pixelCount(); ++i) {
+    lo = std::min(lo, (*patterns)[1].data()[i]);
+    hi = std::max(hi, (*patterns)[1].data()[i]);
+  }
+  EXPECT_GT(hi, 65000);
+  EXPECT_LT(lo, 500);
+}
+
+TEST(Patterns, RejectsBadOptions) {
+  PatternOptions o;
+  o.period = 2.0;
+  o.gamma = 0.0;
+  o.width = 0;
+  const auto problems = o.check();
+  EXPECT_EQ(problems.size(), 3u);
+  EXPECT_FALSE(generateThreePhasePatterns8(o));
+}
+
+}  // namespace
+}  // namespace fringe::decode

@@ -20,13 +20,12 @@ namespace fringe::decode {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
+// wrapToPi for a difference of two wrapped phases: subtract the nearest whole turn. Equal to
+// the reference's compare-and-step except at exactly +-pi, where either answer is +-pi.
 template <class D, class V>
 HWY_INLINE V wrapVec(D d, V x) {
-  const V pi = hn::Set(d, detail::kPi);
-  const V two_pi = hn::Set(d, detail::kTwoPi);
-  x = hn::IfThenElse(hn::Gt(x, pi), hn::Sub(x, two_pi), x);
-  x = hn::IfThenElse(hn::Lt(x, hn::Neg(pi)), hn::Add(x, two_pi), x);
-  return x;
+  const V turns = hn::Round(hn::Mul(x, hn::Set(d, float(1.0 / (2.0 * std::numbers::pi)))));
+  return hn::NegMulAdd(turns, hn::Set(d, detail::kTwoPi), x);
 }
 
 int rankImage(ImageView<const float> phase, ImageView<const float> modulation,

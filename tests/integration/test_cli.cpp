@@ -94,10 +94,11 @@ TEST_F(Cli, DecodeWritesEveryOutputAndAReport) {
   test::TempDir out;
   const auto r = decode(goodFrames(), out.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* name : {"cloud.ply", "mesh.obj", "depth.exr", "phase.exr", "depth.png", "texture.png", "report.json"}) {
+  for (const char* name : {"cloud.ply", "mesh.obj", "depth.exr", "phase.exr", "depth.png", "texture.png",
+                           "depth-preview.png", "report.json"}) {
     EXPECT_TRUE(fs::exists(out.file(name))) << name;
   }
-  EXPECT_EQ(countEntries(out.path()), 7u) << "no temporary files may remain";
+  EXPECT_EQ(countEntries(out.path()), 8u) << "no temporary files may remain";
   const auto report = nlohmann::json::parse(slurp(out.file("report.json")));
   EXPECT_EQ(report["image"]["width"], 320);
   EXPECT_EQ(report["regions"]["count"], 1);

@@ -1,5 +1,7 @@
 // `fringe decode`: three fringe images in, point cloud, mesh, depth and phase maps out.
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -205,6 +207,33 @@ Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>
       FRINGE_RETURN_IF_ERROR(io::writePng8(path("texture.png"), r.texture.cview(), r.width, 1));
     }
     outputs["texture.png"] = {{"channels", colour ? 3 : 1}};
+    // A picture to look at: depth shaded near (bright) to far (dark) over 2nd..98th
+    // percentile, no data black. For eyes only; depth.png/depth.exr carry the numbers.
+    std::vector<float> finite;
+    finite.reserve(r.cloud_size);
+    for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {
+      if (std::isfinite(r.depth.data()[i])) finite.push_back(r.depth.data()[i]);
+    }
+    std::sort(finite.begin(), finite.end());
+    const float lo = finite[finite.size() / 50];
+    const float hi = finite[finite.size() - 1 - finite.size() / 50];
+    Image<uint8_t> preview(r.width * 3, r.height);
+    for (int y = 0; y < r.height; ++y) {
+      for (int x = 0; x < r.width; ++x) {
+        const float d = r.depth.at(x, y);
+        uint8_t* p = preview.row(y) + 3 * x;
+        if (!std::isfinite(d)) {
+          p[0] = p[1] = p[2] = 0;
+          continue;
+        }
+        const float t = hi > lo ? std::clamp((d - lo) / (hi - lo), 0.0f, 1.0f) : 0.5f;
+        p[0] = uint8_t(40 + 215 * t);                          // warm where the depth value is high
+        p[1] = uint8_t(40 + 200 * (1.0f - std::fabs(2.0f * t - 1.0f)));
+        p[2] = uint8_t(40 + 215 * (1.0f - t));
+      }
+    }
+    FRINGE_RETURN_IF_ERROR(io::writePng8(path("depth-preview.png"), preview.cview(), r.width, 3));
+    outputs["depth-preview.png"] = {{"range", {lo, hi}}, {"note", "for viewing only"}};
   }
   const double write_ms = write_timer.elapsedMs();
 

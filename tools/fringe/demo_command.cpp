@@ -103,7 +103,8 @@ int runDemo(int argc, char** argv) {
                 lit ? 100.0 * double(n) / double(lit) : 0.0, n ? std::sqrt(sq / double(n)) : 0.0,
                 static_cast<unsigned long long>(wrong), wrong == 1 ? "" : "s");
   }
-  std::printf("outputs: %s/cloud.ply mesh.obj depth.exr phase.exr depth.png texture.png report.json\n",
+  std::printf("outputs: %s/cloud.ply mesh.obj depth.exr phase.exr depth.png texture.png "
+              "depth-preview.png report.json\n",
               out.c_str());
   return 0;
 }

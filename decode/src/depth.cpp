@@ -1,6 +1,8 @@
 // The seed's uncalibrated depth model and point packing, in one pass over the frame.
 #include "fringe/decode/depth.h"
 
+#include "cloud_packing.h"
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -35,7 +37,6 @@ std::size_t computeSeedDepthReference(ImageView<float> unwrapped, ImageView<cons
     const uint8_t* c = rgb ? rgb + std::size_t(y) * std::size_t(width) * 3 : nullptr;
     float* d = depth.row(y);
     const float row_plane = 0.5f - (float(y) - half_h) * inv_skew;
-    const float py = half_h - float(y);
     for (int x = 0; x < width; ++x) {
       if (s[x] != pixel_state::kUnwrapped) {
         d[x] = nan;
@@ -43,21 +44,9 @@ std::size_t computeSeedDepthReference(ImageView<float> unwrapped, ImageView<cons
         continue;
       }
       const float plane = vertical ? 0.5f - (float(x) - half_w) * inv_skew : row_plane;
-      const float z = (u[x] * per_radian - plane) * zscale;
-      d[x] = z;
-      CloudPoint& p = cloud[count++];
-      p.x = float(x) - half_w;
-      p.y = py;
-      p.z = z;
-      if (c) {
-        p.r = c[3 * x];
-        p.g = c[3 * x + 1];
-        p.b = c[3 * x + 2];
-      } else {
-        p.r = p.g = p.b = t[x];
-      }
-      p.pad = 0;
+      d[x] = (u[x] * per_radian - plane) * zscale;
     }
+    count = detail::packRow(s, d, t, c, width, height, y, cloud, count);
   }
   return count;
 }

@@ -13,6 +13,7 @@
 
 #include "fringe/decode/depth.h"
 #include "fringe/decode/quality.h"
+#include "cloud_packing.h"
 #include "quality_math.h"
 
 HWY_BEFORE_NAMESPACE();
@@ -147,24 +148,8 @@ std::size_t depthAndCloud(ImageView<float> unwrapped, ImageView<const uint8_t> s
       d[x] = (u[x] * per_radian - (a + c * float(x))) * zscale;
     }
     // Pack the row's points while it is still in cache.
-    const uint8_t* t = texture.row(y);
     const uint8_t* colour = rgb ? rgb + std::size_t(y) * std::size_t(width) * 3 : nullptr;
-    const float py = half_h - float(y);
-    for (int i = 0; i < width; ++i) {
-      if (s[i] != pixel_state::kUnwrapped) continue;
-      CloudPoint& p = cloud[count++];
-      p.x = float(i) - half_w;
-      p.y = py;
-      p.z = d[i];
-      if (colour) {
-        p.r = colour[3 * i];
-        p.g = colour[3 * i + 1];
-        p.b = colour[3 * i + 2];
-      } else {
-        p.r = p.g = p.b = t[i];
-      }
-      p.pad = 0;
-    }
+    count = detail::packRow(s, d, texture.row(y), colour, width, height, y, cloud, count);
   }
   return count;
 }

@@ -1,5 +1,5 @@
-// Packing one row's unwrapped pixels into CloudPoints, shared by the reference and SIMD depth
-// passes so the cloud layout is defined once.
+// The seed depth model's per-row coefficients and the packing of one row's unwrapped pixels
+// into CloudPoints, shared by the reference and SIMD depth passes so both are defined once.
 #pragma once
 
 #include <cstddef>
@@ -9,6 +9,24 @@
 #include "fringe/decode/types.h"
 
 namespace fringe::decode::detail {
+
+// depth(x, y) = (phase * per_radian - plane(x, y)) * zscale, with the reference plane written
+// per row as plane = a + c * x (c = 0 for horizontal fringes, whose plane varies along y).
+struct SeedPlane {
+  float zscale, inv_skew, per_radian, half_w, half_h;
+  bool vertical;
+  SeedPlane(const SeedDepthModel& model, int width, int height)
+      : zscale(float(model.zscale)),
+        inv_skew(model.zskew == 0.0 ? 0.0f : float(1.0 / model.zskew)),
+        per_radian(float(1.0 / (2.0 * 3.14159265358979323846))),
+        half_w(0.5f * float(width)),
+        half_h(0.5f * float(height)),
+        vertical(model.orientation == FringeOrientation::kVertical) {}
+  float a(int y) const {
+    return vertical ? 0.5f + half_w * inv_skew : 0.5f - (float(y) - half_h) * inv_skew;
+  }
+  float c() const { return vertical ? -inv_skew : 0.0f; }
+};
 
 // Appends a point for every unwrapped pixel of row `y`; `depth` is that row's depth, `rgb` the
 // row's interleaved colour or null (then the grey `texture` is used). Returns the new count.

@@ -23,12 +23,7 @@ std::size_t computeSeedDepthReference(ImageView<float> unwrapped, ImageView<cons
   const int width = unwrapped.width();
   const int height = unwrapped.height();
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const float zscale = float(model.zscale);
-  const float inv_skew = model.zskew == 0.0 ? 0.0f : float(1.0 / model.zskew);
-  const float per_radian = float(1.0 / (2.0 * std::numbers::pi));
-  const bool vertical = model.orientation == FringeOrientation::kVertical;
-  const float half_w = 0.5f * float(width);
-  const float half_h = 0.5f * float(height);
+  const detail::SeedPlane plane(model, width, height);
   std::size_t count = 0;
   for (int y = 0; y < height; ++y) {
     float* u = unwrapped.row(y);
@@ -36,15 +31,14 @@ std::size_t computeSeedDepthReference(ImageView<float> unwrapped, ImageView<cons
     const uint8_t* t = texture.row(y);
     const uint8_t* c = rgb ? rgb + std::size_t(y) * std::size_t(width) * 3 : nullptr;
     float* d = depth.row(y);
-    const float row_plane = 0.5f - (float(y) - half_h) * inv_skew;
+    const float a = plane.a(y);
     for (int x = 0; x < width; ++x) {
       if (s[x] != pixel_state::kUnwrapped) {
         d[x] = nan;
         u[x] = nan;
         continue;
       }
-      const float plane = vertical ? 0.5f - (float(x) - half_w) * inv_skew : row_plane;
-      d[x] = (u[x] * per_radian - plane) * zscale;
+      d[x] = (u[x] * plane.per_radian - (a + plane.c() * float(x))) * plane.zscale;
     }
     count = detail::packRow(s, d, t, c, width, height, y, cloud, count);
   }

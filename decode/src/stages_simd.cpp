@@ -113,12 +113,9 @@ std::size_t depthAndCloud(ImageView<float> unwrapped, ImageView<const uint8_t> s
   const int width = unwrapped.width();
   const int height = unwrapped.height();
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const float zscale = float(model.zscale);
-  const float inv_skew = model.zskew == 0.0 ? 0.0f : float(1.0 / model.zskew);
-  const float per_radian = float(1.0 / (2.0 * std::numbers::pi));
-  const bool vertical = model.orientation == FringeOrientation::kVertical;
-  const float half_w = 0.5f * float(width);
-  const float half_h = 0.5f * float(height);
+  const detail::SeedPlane plane_model(model, width, height);
+  const float zscale = plane_model.zscale;
+  const float per_radian = plane_model.per_radian;
   const auto vnan = hn::Set(df, nan);
   const auto unwrapped_code = hn::Set(di, pixel_state::kUnwrapped);
   std::size_t count = 0;
@@ -126,10 +123,8 @@ std::size_t depthAndCloud(ImageView<float> unwrapped, ImageView<const uint8_t> s
     float* HWY_RESTRICT u = unwrapped.row(y);
     const uint8_t* HWY_RESTRICT s = state.row(y);
     float* HWY_RESTRICT d = depth.row(y);
-    const float row_plane = 0.5f - (float(y) - half_h) * inv_skew;
-    // plane(x) = a + c * x along x for vertical fringes, a constant for horizontal ones.
-    const float a = vertical ? 0.5f + half_w * inv_skew : row_plane;
-    const float c = vertical ? -inv_skew : 0.0f;
+    const float a = plane_model.a(y);
+    const float c = plane_model.c();
     int x = 0;
     for (; x + lanes <= width; x += lanes) {
       const auto ok = hn::RebindMask(df, hn::Eq(hn::PromoteTo(di, hn::LoadU(du8, s + x)), unwrapped_code));

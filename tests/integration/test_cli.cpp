@@ -186,6 +186,13 @@ TEST_F(Cli, BadOptionValues) {
   EXPECT_FALSE(fs::exists(out.file("o")));
 }
 
+TEST_F(Cli, StrayArgumentsAreRejectedNotIgnored) {
+  expectOneLineError(test::runFringe({"bench", "decode", "stray"}), 2, "unexpected argument 'stray'");
+  expectOneLineError(test::runFringe({"demo", "extra"}), 2, "unexpected argument 'extra'");
+  expectOneLineError(test::runFringe({"patterns", "-o", "x", "more"}), 2, "unexpected argument 'more'");
+  expectOneLineError(test::runFringe({"bench", "decode", "--sizes", "10"}), 2, "WIDTHxHEIGHT");
+}
+
 TEST_F(Cli, UnwritableOutputFolder) {
   const auto r = decode(goodFrames(), in("a-file") + "/out");
   expectOneLineError(r, 1, "cannot create output folder");

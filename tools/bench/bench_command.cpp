@@ -119,12 +119,7 @@ int runBench(int argc, char** argv) {
   p.flag("no-opencv", "skip the OpenCV contrib baseline");
   p.flag("no-seed", "skip the seed-algorithm baseline");
   p.flag("no-pin", "do not pin the process to one CPU core");
-  Status status = p.parse(argc - 1, argv + 1);
-  if (!status.isOk()) return reportFailure("bench", invalidArgument(status.message()));
-  if (p.helpRequested()) {
-    std::fputs(p.help().c_str(), stdout);
-    return 0;
-  }
+  if (const auto code = parseCommandLine(p, "bench decode", argc - 1, argv + 1, false)) return *code;
   auto repeat = p.getInt("repeat", 21, 1, 10000);
   if (!repeat) return reportFailure("bench", repeat.status());
   std::vector<std::pair<int, int>> sizes;

@@ -2,6 +2,7 @@
 // code: 0 success, 2 usage or bad input, 1 runtime failure. Errors are one line on stderr.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,13 @@ int runBench(int argc, char** argv);
 
 // Prints "fringe <command>: <message>" and returns the exit code for the status.
 int reportFailure(const std::string& command, const Status& status);
+
+class ArgParser;
+// Parses a subcommand's arguments. Returns an exit code when the command should stop there:
+// 0 after printing --help, 2 after reporting a usage error (including stray positional
+// arguments when the command takes none). Returns nullopt to carry on.
+std::optional<int> parseCommandLine(ArgParser& parser, const std::string& command, int argc,
+                                    char** argv, bool takes_positionals);
 
 // What `fringe decode` writes, shared with `fringe demo`.
 struct OutputSelection {

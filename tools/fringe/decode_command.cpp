@@ -98,6 +98,22 @@ int reportFailure(const std::string& command, const Status& status) {
   return exitCodeFor(status.code());
 }
 
+std::optional<int> parseCommandLine(ArgParser& parser, const std::string& command, int argc,
+                                    char** argv, bool takes_positionals) {
+  const Status status = parser.parse(argc, argv);
+  if (!status.isOk()) {
+    return reportFailure(command, invalidArgument(status.message() + " (see fringe " + command + " --help)"));
+  }
+  if (parser.helpRequested()) {
+    std::fputs(parser.help().c_str(), stdout);
+    return 0;
+  }
+  if (!takes_positionals && !parser.positionals().empty()) {
+    return reportFailure(command, invalidArgument("unexpected argument '" + parser.positionals()[0] + "'"));
+  }
+  return std::nullopt;
+}
+
 Result<OutputSelection> parseFormats(const std::string& list) {
   OutputSelection s;
   s.ply = s.obj = s.exr = s.png = false;
@@ -294,12 +310,7 @@ Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>
 
 int runDecode(int argc, char** argv) {
   ArgParser parser = makeDecodeParser();
-  Status status = parser.parse(argc, argv);
-  if (!status.isOk()) return reportFailure("decode", invalidArgument(status.message() + " (see fringe decode --help)"));
-  if (parser.helpRequested()) {
-    std::fputs(parser.help().c_str(), stdout);
-    return 0;
-  }
+  if (const auto code = parseCommandLine(parser, "decode", argc, argv, true)) return *code;
   const auto& files = parser.positionals();
   if (files.size() != 3) {
     return reportFailure("decode", invalidArgument("expected exactly 3 images, got " +
@@ -334,7 +345,7 @@ int runDecode(int argc, char** argv) {
     frames[i] = std::move(image.value());
   }
   job.load_ms = load_timer.elapsedMs();
-  status = decodeAndWrite(job, frames);
+  const Status status = decodeAndWrite(job, frames);
   if (!status.isOk()) return reportFailure("decode", status);
   return 0;
 }

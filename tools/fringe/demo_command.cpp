@@ -23,15 +23,8 @@ int runDemo(int argc, char** argv) {
   p.option("size", "WxH", "camera resolution", "640x480");
   p.option("noise", "SIGMA", "sensor noise, grey levels", "1");
   p.option("unwrap", "quality|fast", "spatial unwrapping mode", "quality");
-  Status status = p.parse(argc, argv);
-  if (!status.isOk()) return reportFailure("demo", invalidArgument(status.message() + " (see fringe demo --help)"));
-  if (p.helpRequested()) {
-    std::fputs(p.help().c_str(), stdout);
-    return 0;
-  }
-  if (!p.positionals().empty()) {
-    return reportFailure("demo", invalidArgument("unexpected argument '" + p.positionals()[0] + "'"));
-  }
+  if (const auto code = parseCommandLine(p, "demo", argc, argv, false)) return *code;
+  Status status;
   capture::SyntheticOptions scene;
   auto shape = capture::parseSyntheticShape(p.get("scene").value_or("sphere"));
   if (!shape) return reportFailure("demo", shape.status());

@@ -23,15 +23,8 @@ int runPatterns(int argc, char** argv) {
   p.option("orientation", "vertical|horizontal", "vertical stripes vary along x", "vertical");
   p.option("gamma", "G", "projector gamma to pre-compensate (1 = linear patterns)", "1");
   p.option("bit-depth", "8|16", "bits per pattern sample", "8");
-  Status status = p.parse(argc, argv);
-  if (!status.isOk()) return reportFailure("patterns", invalidArgument(status.message() + " (see fringe patterns --help)"));
-  if (p.helpRequested()) {
-    std::fputs(p.help().c_str(), stdout);
-    return 0;
-  }
-  if (!p.positionals().empty()) {
-    return reportFailure("patterns", invalidArgument("unexpected argument '" + p.positionals()[0] + "'"));
-  }
+  if (const auto code = parseCommandLine(p, "patterns", argc, argv, false)) return *code;
+  Status status;
   const auto output = p.get("output");
   if (!output || output->empty()) return reportFailure("patterns", invalidArgument("missing -o DIR"));
   decode::PatternOptions o;

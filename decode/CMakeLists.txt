@@ -8,6 +8,7 @@ add_library(fringe_decode
   src/quality.cpp
   src/stages_simd.cpp
   src/unwrap.cpp
+  src/unwrap_simd.cpp
   src/depth.cpp
   src/decoder.cpp
 )
@@ -18,5 +19,6 @@ target_include_directories(fringe_decode
 target_link_libraries(fringe_decode PUBLIC fringe::core PRIVATE hwy::hwy)
 # Highway compiles the kernel once per target with its own target attributes; it needs no
 # global -march. Its headers trip -Wold-style-cast and -Wconversion, so those stay off there.
-set_source_files_properties(src/wrapped_phase_simd.cpp src/stages_simd.cpp PROPERTIES
+set_source_files_properties(src/wrapped_phase_simd.cpp src/stages_simd.cpp src/unwrap_simd.cpp
+  PROPERTIES
   COMPILE_OPTIONS "-Wno-old-style-cast;-Wno-conversion;-Wno-shadow;-Wno-cast-align")

@@ -28,14 +28,15 @@ struct SeedPlane {
   float c() const { return vertical ? -inv_skew : 0.0f; }
 };
 
-// Appends a point for every unwrapped pixel of row `y`; `depth` is that row's depth, `rgb` the
-// row's interleaved colour or null (then the grey `texture` is used). Returns the new count.
-inline std::size_t packRow(const uint8_t* state, const float* depth, const uint8_t* texture,
-                           const uint8_t* rgb, int width, int height, int y, CloudPoint* cloud,
-                           std::size_t count) {
+// Appends a point for every unwrapped pixel in [x_begin, x_end) of row `y`; `depth` is that
+// row's depth, `rgb` the row's interleaved colour or null (then the grey `texture` is used).
+// Returns the new count.
+inline std::size_t packRange(const uint8_t* state, const float* depth, const uint8_t* texture,
+                             const uint8_t* rgb, int width, int height, int y, int x_begin,
+                             int x_end, CloudPoint* cloud, std::size_t count) {
   const float half_w = 0.5f * float(width);
   const float py = 0.5f * float(height) - float(y);
-  for (int x = 0; x < width; ++x) {
+  for (int x = x_begin; x < x_end; ++x) {
     if (state[x] != pixel_state::kUnwrapped) continue;
     CloudPoint& p = cloud[count++];
     p.x = float(x) - half_w;

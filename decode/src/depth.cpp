@@ -40,7 +40,7 @@ std::size_t computeSeedDepthReference(ImageView<float> unwrapped, ImageView<cons
       }
       d[x] = (u[x] * plane.per_radian - (a + plane.c() * float(x))) * plane.zscale;
     }
-    count = detail::packRow(s, d, t, c, width, height, y, cloud, count);
+    count = detail::packRange(s, d, t, c, width, height, y, 0, width, cloud, count);
   }
   return count;
 }

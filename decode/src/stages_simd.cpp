@@ -66,6 +66,15 @@ int rankImage(ImageView<const float> phase, ImageView<const float> modulation,
       scalarAt(0);
       x = 1;
       auto vmin = none;
+      // Each vector's badness is stored one iteration late: the next vector reads its left
+      // neighbours' states, and a load overlapping a just-issued store stalls store-to-load
+      // forwarding. Only validity (<= kMaxBadness) is read there, which ranking keeps.
+      auto pending = hn::Zero(du8);
+      int pending_x = -1;
+      auto flush = [&] {
+        if (pending_x >= 0) hn::StoreU(pending, du8, s + pending_x);
+        pending_x = -1;
+      };
       for (; x + lanes <= width - 1; x += lanes) {
         const auto sc = hn::PromoteTo(di, hn::LoadU(du8, s + x));
         const auto vc = hn::Lt(sc, valid_limit);
@@ -84,9 +93,13 @@ int rankImage(ImageView<const float> phase, ImageView<const float> modulation,
         cost = hn::Add(cost, hn::IfThenElse(hn::RebindMask(df, vh), h, missing));
         cost = hn::Add(cost, hn::IfThenElse(hn::RebindMask(df, vv), v, missing));
         const auto q = hn::ConvertTo(di, hn::Min(hn::Mul(cost, steps), max_badness));
-        hn::StoreU(hn::DemoteTo(du8, hn::IfThenElse(vc, q, sc)), du8, s + x);
+        const auto result = hn::DemoteTo(du8, hn::IfThenElse(vc, q, sc));
+        flush();
+        pending = result;
+        pending_x = x;
         vmin = hn::Min(vmin, hn::IfThenElse(vc, q, none));
       }
+      flush();
       row_min = std::min(row_min, int(hn::GetLane(hn::MinOfLanes(di, vmin))));
     }
     for (; x < width; ++x) scalarAt(x);
@@ -118,22 +131,45 @@ std::size_t depthAndCloud(ImageView<float> unwrapped, ImageView<const uint8_t> s
   const float per_radian = plane_model.per_radian;
   const auto vnan = hn::Set(df, nan);
   const auto unwrapped_code = hn::Set(di, pixel_state::kUnwrapped);
+  // Points are packed in registers when a whole vector of pixels is unwrapped and the colour is
+  // grey (the common case): four planes (x, y, z, colour bits) interleaved into CloudPoints.
+  static_assert(sizeof(CloudPoint) == 4 * sizeof(float), "CloudPoint is four 32-bit fields");
+  const hn::Rebind<uint32_t, decltype(df)> du32;
+  const auto grey_to_rgb0 = hn::Set(du32, 0x00010101u);  // r = g = b = grey, pad = 0
+  const auto half_w = hn::Set(df, 0.5f * float(width));
   std::size_t count = 0;
   for (int y = 0; y < height; ++y) {
     float* HWY_RESTRICT u = unwrapped.row(y);
     const uint8_t* HWY_RESTRICT s = state.row(y);
     float* HWY_RESTRICT d = depth.row(y);
+    const uint8_t* HWY_RESTRICT t = texture.row(y);
+    const uint8_t* colour = rgb ? rgb + std::size_t(y) * std::size_t(width) * 3 : nullptr;
     const float a = plane_model.a(y);
     const float c = plane_model.c();
+    const auto py = hn::Set(df, 0.5f * float(height) - float(y));
     int x = 0;
     for (; x + lanes <= width; x += lanes) {
       const auto ok = hn::RebindMask(df, hn::Eq(hn::PromoteTo(di, hn::LoadU(du8, s + x)), unwrapped_code));
-      const auto plane = hn::MulAdd(hn::Iota(df, float(x)), hn::Set(df, c), hn::Set(df, a));
+      const auto xs = hn::Iota(df, float(x));
+      const auto plane = hn::MulAdd(xs, hn::Set(df, c), hn::Set(df, a));
       const auto uv = hn::LoadU(df, u + x);
       const auto z = hn::Mul(hn::Sub(hn::Mul(uv, hn::Set(df, per_radian)), plane), hn::Set(df, zscale));
       hn::StoreU(hn::IfThenElse(ok, z, vnan), df, d + x);
+      if (hn::AllTrue(df, ok)) {
+        if (!colour) {
+          const auto grey = hn::Mul(hn::PromoteTo(du32, hn::LoadU(du8, t + x)), grey_to_rgb0);
+          hn::StoreInterleaved4(hn::Sub(xs, half_w), py, z, hn::BitCast(df, grey), df,
+                                reinterpret_cast<float*>(cloud + count));
+          count += std::size_t(lanes);
+        } else {
+          count = detail::packRange(s, d, t, colour, width, height, y, x, x + lanes, cloud, count);
+        }
+        continue;
+      }
       hn::BlendedStore(vnan, hn::Not(ok), df, u + x);
+      count = detail::packRange(s, d, t, colour, width, height, y, x, x + lanes, cloud, count);
     }
+    const int tail = x;
     for (; x < width; ++x) {
       if (s[x] != pixel_state::kUnwrapped) {
         d[x] = nan;
@@ -142,9 +178,7 @@ std::size_t depthAndCloud(ImageView<float> unwrapped, ImageView<const uint8_t> s
       }
       d[x] = (u[x] * per_radian - (a + c * float(x))) * zscale;
     }
-    // Pack the row's points while it is still in cache.
-    const uint8_t* colour = rgb ? rgb + std::size_t(y) * std::size_t(width) * 3 : nullptr;
-    count = detail::packRow(s, d, texture.row(y), colour, width, height, y, cloud, count);
+    count = detail::packRange(s, d, t, colour, width, height, y, tail, width, cloud, count);
   }
   return count;
 }

@@ -186,19 +186,7 @@ uint64_t PhaseUnwrapper::processLevel(int level) {
     const float w0 = w[x0];
     const int k0 = std::isnan(seed.reference) ? 0
                                               : int(std::nearbyint((seed.reference - w0) * kInvTwoPi));
-    u[x0] = w0 + kTwoPi * float(k0);
-    int order = k0;
-    for (int x = x0 + 1; x <= xr; ++x) {
-      const float d = w[x - 1] - w[x];
-      order += int(d > kPi) - int(d < -kPi);
-      u[x] = w[x] + kTwoPi * float(order);
-    }
-    order = k0;
-    for (int x = x0 - 1; x >= xl; --x) {
-      const float d = w[x + 1] - w[x];
-      order += int(d > kPi) - int(d < -kPi);
-      u[x] = w[x] + kTwoPi * float(order);
-    }
+    unwrapRun(w, u, xl, xr, x0, k0);
     std::memset(s + xl, pixel_state::kUnwrapped, std::size_t(xr - xl + 1));
     runs_.push_back({y, xl, xr});
     pixels += uint64_t(xr - xl + 1);
@@ -294,6 +282,23 @@ int PhaseUnwrapper::findBestInRegion(int start_index, uint64_t* pixels) {
   }
   *pixels = total;
   return best;
+}
+
+void unwrapRunReference(const float* wrapped, float* unwrapped, int begin, int end, int seed,
+                        int seed_order) {
+  unwrapped[seed] = wrapped[seed] + kTwoPi * float(seed_order);
+  int order = seed_order;
+  for (int x = seed + 1; x <= end; ++x) {
+    const float d = wrapped[x - 1] - wrapped[x];
+    order += int(d > kPi) - int(d < -kPi);
+    unwrapped[x] = wrapped[x] + kTwoPi * float(order);
+  }
+  order = seed_order;
+  for (int x = seed - 1; x >= begin; --x) {
+    const float d = wrapped[x + 1] - wrapped[x];
+    order += int(d > kPi) - int(d < -kPi);
+    unwrapped[x] = wrapped[x] + kTwoPi * float(order);
+  }
 }
 
 double unwrapInconsistency(ImageView<const float> unwrapped, ImageView<const uint8_t> state) {

@@ -192,14 +192,27 @@ TEST(Decoder, SimdDepthMatchesTheReference) {
     Image<float> u1(r.width, r.height), u2(r.width, r.height), d1(r.width, r.height), d2(r.width, r.height);
     std::copy(r.unwrapped.data(), r.unwrapped.data() + r.unwrapped.pixelCount(), u1.data());
     std::copy(r.unwrapped.data(), r.unwrapped.data() + r.unwrapped.pixelCount(), u2.data());
+    // Holes at scattered pixels so vectors mix packed and skipped points.
+    Image<uint8_t> state(r.width, r.height);
+    std::copy(r.state.data(), r.state.data() + r.state.pixelCount(), state.data());
+    for (std::size_t i = 0; i < state.pixelCount(); i += 997) state.data()[i] = pixel_state::kRemoved;
     std::vector<CloudPoint> c1(u1.pixelCount()), c2(u1.pixelCount());
-    const auto n1 = computeSeedDepthReference(u1.view(), r.state.cview(), r.texture.cview(), nullptr, model, d1.view(), c1.data());
-    const auto n2 = computeSeedDepth(u2.view(), r.state.cview(), r.texture.cview(), nullptr, model, d2.view(), c2.data());
+    const auto n1 = computeSeedDepthReference(u1.view(), state.cview(), r.texture.cview(), nullptr, model, d1.view(), c1.data());
+    const auto n2 = computeSeedDepth(u2.view(), state.cview(), r.texture.cview(), nullptr, model, d2.view(), c2.data());
     ASSERT_EQ(n1, n2);
+    ASSERT_LT(n1, r.wrapped.pixelCount());
     for (std::size_t i = 0; i < n1; ++i) {
       ASSERT_NEAR(c1[i].z, c2[i].z, 1e-3f);
       ASSERT_EQ(c1[i].x, c2[i].x);
+      ASSERT_EQ(c1[i].y, c2[i].y);
       ASSERT_EQ(c1[i].r, c2[i].r);
+      ASSERT_EQ(c1[i].g, c2[i].g);
+      ASSERT_EQ(c1[i].b, c2[i].b);
+      ASSERT_EQ(c1[i].pad, c2[i].pad);
+    }
+    for (std::size_t i = 0; i < d1.pixelCount(); ++i) {
+      ASSERT_EQ(std::isnan(d1.data()[i]), std::isnan(d2.data()[i])) << i;
+      ASSERT_EQ(std::isnan(u1.data()[i]), std::isnan(u2.data()[i])) << i;
     }
   }
   ASSERT_TRUE(selectSimdTarget("auto").isOk());

@@ -225,6 +225,45 @@ TEST(Quality, SimdRankingMatchesTheReferenceOnEveryTarget) {
   ASSERT_TRUE(selectSimdTarget("auto").isOk());
 }
 
+TEST(Unwrap, SimdRunKernelMatchesTheReferenceOnEveryTarget) {
+  // Random walks of phase with steps up to 0.9 pi, wrapped; runs of every length from 1 to 70
+  // (across the vector widths and their tails) with the seed at the start, the end and between.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> step(-0.9 * kPi, 0.9 * kPi);
+  std::vector<float> wrapped(200);
+  double phase = 0.0;
+  for (float& w : wrapped) {
+    phase += step(rng);
+    w = float(std::remainder(phase, 2.0 * kPi));
+  }
+  wrapped[50] = float(kPi);  // exact +-pi wrapped values
+  wrapped[51] = float(-kPi);
+  for (const std::string& target : availableSimdTargets()) {
+    SCOPED_TRACE(target);
+    ASSERT_TRUE(selectSimdTarget(target).isOk());
+    for (int begin : {0, 3, 17, 45}) {
+      for (int length = 1; length <= 70; ++length) {
+        const int end = begin + length - 1;
+        for (int seed : {begin, end, begin + length / 2, begin + length / 3}) {
+          for (int order : {0, -3, 5}) {
+            std::vector<float> expected(wrapped.size(), -99.0f), actual(wrapped.size(), -99.0f);
+            unwrapRunReference(wrapped.data(), expected.data(), begin, end, seed, order);
+            unwrapRun(wrapped.data(), actual.data(), begin, end, seed, order);
+            for (std::size_t i = 0; i < wrapped.size(); ++i) {
+              ASSERT_NEAR(actual[i], expected[i], 1e-5f)
+                  << "pixel " << i << " run [" << begin << ", " << end << "] seed " << seed;
+            }
+            // The seed keeps its requested order exactly.
+            ASSERT_NEAR(expected[std::size_t(seed)],
+                        wrapped[std::size_t(seed)] + 2.0 * kPi * order, 1e-5);
+          }
+        }
+      }
+    }
+  }
+  ASSERT_TRUE(selectSimdTarget("auto").isOk());
+}
+
 TEST(Quality, InconsistencyMeasureCountsFringeJumps) {
   Image<float> u(10, 10);
   Image<uint8_t> s(10, 10);

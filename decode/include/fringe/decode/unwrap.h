@@ -100,6 +100,16 @@ class PhaseUnwrapper {
   uint32_t stamp_ = 0;
 };
 
+// The inner loop of both modes: unwraps the inclusive run [begin, end] of one row so that pixel
+// `seed` gets fringe order `seed_order` (unwrapped = wrapped + 2*pi*order) and the order changes
+// by one wherever two neighbouring wrapped phases differ by more than pi. unwrapRunReference
+// is the scalar definition; unwrapRun the SIMD path (the same orders, so the same phases up to
+// float contraction of wrapped + 2*pi*order).
+void unwrapRunReference(const float* wrapped, float* unwrapped, int begin, int end, int seed,
+                        int seed_order);
+void unwrapRun(const float* wrapped, float* unwrapped, int begin, int end, int seed,
+               int seed_order);
+
 // Fraction of 4-neighbour pairs of unwrapped pixels whose phases differ by more than pi: zero
 // for a perfect unwrap of a smooth surface; every unwrapping error adds its boundary length.
 double unwrapInconsistency(ImageView<const float> unwrapped, ImageView<const uint8_t> state);

@@ -23,6 +23,7 @@ target_compile_options(fringe_build_settings INTERFACE
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 find_package(hwy REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs structured_light phase_unwrapping)
 find_package(OpenEXR 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

@@ -36,3 +36,5 @@ add_dependencies(test_cli fringe)
 fringe_test(test_realdata realdata realdata/test_realdata.cpp)
 target_link_libraries(test_realdata PRIVATE fringe::io nlohmann_json::nlohmann_json)
 add_dependencies(test_realdata fringe)
+
+fringe_test(test_metric_accuracy integration integration/test_metric_accuracy.cpp)

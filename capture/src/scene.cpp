@@ -1,0 +1,567 @@
+// Scene spec parsing, mesh loading and exact ray intersection.
+#include "fringe/capture/scene.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+namespace fringe::capture {
+namespace {
+
+constexpr double kDegrees = std::numbers::pi / 180.0;
+
+std::string trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r\n");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r\n");
+  return std::string(s.substr(b, e - b + 1));
+}
+
+bool parseNumbers(const std::string& text, std::vector<double>& out) {
+  out.clear();
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    char* end = nullptr;
+    const std::string t = trim(item);
+    if (t.empty()) return false;
+    const double v = std::strtod(t.c_str(), &end);
+    if (end != t.c_str() + t.size() || !std::isfinite(v)) return false;
+    out.push_back(v);
+  }
+  return !out.empty();
+}
+
+Eigen::Matrix3d rotationFromDegrees(const Eigen::Vector3d& d) {
+  return (Eigen::AngleAxisd(d.z() * kDegrees, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(d.y() * kDegrees, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(d.x() * kDegrees, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+// Slab test against an axis-aligned box; returns entry distance and the entry face's axis.
+bool intersectBox(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, const Eigen::Vector3d& lo,
+                  const Eigen::Vector3d& hi, double t_min, double t_max, double* t_hit, int* axis,
+                  bool* inside) {
+  double t0 = t_min, t1 = t_max;
+  int entry_axis = -1, exit_axis = -1;
+  for (int a = 0; a < 3; ++a) {
+    double ta = (lo[a] - o[a]) * inv_d[a];
+    double tb = (hi[a] - o[a]) * inv_d[a];
+    if (ta > tb) std::swap(ta, tb);
+    if (std::isnan(ta) || std::isnan(tb)) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return false;
+      continue;
+    }
+    if (ta > t0) {
+      t0 = ta;
+      entry_axis = a;
+    }
+    if (tb < t1) {
+      t1 = tb;
+      exit_axis = a;
+    }
+    if (t0 > t1) return false;
+  }
+  if (entry_axis >= 0) {
+    *t_hit = t0;
+    *axis = entry_axis;
+    *inside = false;
+    return true;
+  }
+  // The origin is inside the box: the exit face is what the ray sees.
+  if (exit_axis < 0) return false;
+  *t_hit = t1;
+  *axis = exit_axis;
+  *inside = true;
+  return true;
+}
+
+struct Bvh {
+  struct Node {
+    Eigen::Vector3f lo = Eigen::Vector3f::Zero(), hi = Eigen::Vector3f::Zero();
+    int first = 0, count = 0;  // leaf: triangle range; inner: count 0, first = right child
+  };
+  std::vector<Node> nodes;
+  std::vector<int> order;
+  const TriangleMesh* mesh = nullptr;
+
+  void build(const TriangleMesh& m) {
+    mesh = &m;
+    order.resize(m.triangles.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = int(i);
+    std::vector<Eigen::Vector3f> centroids(m.triangles.size());
+    for (std::size_t i = 0; i < m.triangles.size(); ++i) {
+      const auto& t = m.triangles[i];
+      centroids[i] = (m.vertices[std::size_t(t[0])] + m.vertices[std::size_t(t[1])] + m.vertices[std::size_t(t[2])]) / 3.0f;
+    }
+    nodes.clear();
+    nodes.reserve(2 * order.size() + 1);
+    buildNode(0, int(order.size()), centroids);
+  }
+
+  int buildNode(int first, int count, const std::vector<Eigen::Vector3f>& centroids) {
+    const int index = int(nodes.size());
+    nodes.push_back(Node{});
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
+    Eigen::Vector3f hi = -lo;
+    Eigen::Vector3f clo = lo, chi = hi;
+    for (int i = first; i < first + count; ++i) {
+      const auto& t = mesh->triangles[std::size_t(order[std::size_t(i)])];
+      for (int k = 0; k < 3; ++k) {
+        lo = lo.cwiseMin(mesh->vertices[std::size_t(t[k])]);
+        hi = hi.cwiseMax(mesh->vertices[std::size_t(t[k])]);
+      }
+      clo = clo.cwiseMin(centroids[std::size_t(order[std::size_t(i)])]);
+      chi = chi.cwiseMax(centroids[std::size_t(order[std::size_t(i)])]);
+    }
+    nodes[std::size_t(index)].lo = lo;
+    nodes[std::size_t(index)].hi = hi;
+    if (count <= 4) {
+      nodes[std::size_t(index)].first = first;
+      nodes[std::size_t(index)].count = count;
+      return index;
+    }
+    int axis = 0;
+    const Eigen::Vector3f extent = chi - clo;
+    if (extent.y() > extent[axis]) axis = 1;
+    if (extent.z() > extent[axis]) axis = 2;
+    const int mid = first + count / 2;
+    std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
+                     [&](int a, int b) { return centroids[std::size_t(a)][axis] < centroids[std::size_t(b)][axis]; });
+    buildNode(first, mid - first, centroids);
+    const int right = buildNode(mid, first + count - mid, centroids);
+    nodes[std::size_t(index)].first = right;
+    nodes[std::size_t(index)].count = 0;
+    return index;
+  }
+
+  bool intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max,
+                 double* t_hit, Eigen::Vector3d* normal) const {
+    if (nodes.empty()) return false;
+    const Eigen::Vector3d inv_d = d.cwiseInverse();
+    int stack[64];
+    int top = 0;
+    stack[top++] = 0;
+    bool found = false;
+    double best = t_max;
+    while (top > 0) {
+      const Node& n = nodes[std::size_t(stack[--top])];
+      double t_box;
+      int axis;
+      bool inside;
+      if (!intersectBox(o, inv_d, n.lo.cast<double>(), n.hi.cast<double>(), t_min, best, &t_box, &axis, &inside)) continue;
+      if (n.count == 0) {
+        const int left = int(&n - nodes.data()) + 1;
+        if (top + 2 > 64) continue;
+        stack[top++] = n.first;
+        stack[top++] = left;
+        continue;
+      }
+      for (int i = n.first; i < n.first + n.count; ++i) {
+        const auto& tri = mesh->triangles[std::size_t(order[std::size_t(i)])];
+        const Eigen::Vector3d a = mesh->vertices[std::size_t(tri[0])].cast<double>();
+        const Eigen::Vector3d e1 = mesh->vertices[std::size_t(tri[1])].cast<double>() - a;
+        const Eigen::Vector3d e2 = mesh->vertices[std::size_t(tri[2])].cast<double>() - a;
+        const Eigen::Vector3d p = d.cross(e2);
+        const double det = e1.dot(p);
+        if (std::fabs(det) < 1e-14) continue;
+        const double inv = 1.0 / det;
+        const Eigen::Vector3d s = o - a;
+        const double u = s.dot(p) * inv;
+        if (u < 0.0 || u > 1.0) continue;
+        const Eigen::Vector3d q = s.cross(e1);
+        const double v = d.dot(q) * inv;
+        if (v < 0.0 || u + v > 1.0) continue;
+        const double t = e2.dot(q) * inv;
+        if (t > t_min && t < best) {
+          best = t;
+          found = true;
+          *normal = e1.cross(e2).normalized();
+        }
+      }
+    }
+    if (found) *t_hit = best;
+    return found;
+  }
+};
+
+}  // namespace
+
+struct Scene::Posed {
+  SceneObject spec;
+  Eigen::Matrix3d rotation;  // object -> camera
+  Eigen::Vector3d position;
+  TriangleMesh mesh;
+  Bvh bvh;
+  std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes;  // box and steps, object frame
+
+  bool intersectLocal(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max,
+                      double* t_hit, Eigen::Vector3d* n) const {
+    switch (spec.kind) {
+      case ShapeKind::kPlane: {
+        if (std::fabs(d.z()) < 1e-15) return false;
+        const double t = -o.z() / d.z();
+        if (!(t > t_min && t < t_max)) return false;
+        const Eigen::Vector3d p = o + t * d;
+        if (std::fabs(p.x()) > 0.5 * spec.size.x() || std::fabs(p.y()) > 0.5 * spec.size.y()) return false;
+        *t_hit = t;
+        *n = Eigen::Vector3d(0, 0, -1);
+        return true;
+      }
+      case ShapeKind::kSphere: {
+        const double b = o.dot(d);
+        const double c = o.squaredNorm() - spec.radius * spec.radius;
+        const double disc = b * b - c;
+        if (disc < 0.0) return false;
+        const double root = std::sqrt(disc);
+        double t = -b - root;
+        if (!(t > t_min)) t = -b + root;
+        if (!(t > t_min && t < t_max)) return false;
+        *t_hit = t;
+        *n = (o + t * d) / spec.radius;
+        return true;
+      }
+      case ShapeKind::kBox:
+      case ShapeKind::kSteps: {
+        const Eigen::Vector3d inv_d = d.cwiseInverse();
+        bool found = false;
+        double best = t_max;
+        for (const auto& [lo, hi] : boxes) {
+          double t;
+          int axis;
+          bool inside;
+          if (intersectBox(o, inv_d, lo, hi, t_min, best, &t, &axis, &inside) && t > t_min && t < best) {
+            best = t;
+            found = true;
+            *n = Eigen::Vector3d::Zero();
+            (*n)[axis] = 1.0;
+          }
+        }
+        if (found) *t_hit = best;
+        return found;
+      }
+      case ShapeKind::kMesh:
+        return bvh.intersect(o, d, t_min, t_max, t_hit, n);
+    }
+    return false;
+  }
+};
+
+Scene::Scene() = default;
+Scene::~Scene() = default;
+
+Result<std::unique_ptr<Scene>> Scene::build(const SceneSpec& spec, int frame) {
+  std::unique_ptr<Scene> scene(new Scene());
+  for (std::size_t i = 0; i < spec.objects.size(); ++i) {
+    auto posed = std::make_unique<Posed>();
+    posed->spec = spec.objects[i];
+    const SceneObject& o = posed->spec;
+    posed->rotation = rotationFromDegrees(o.rotation_degrees + double(frame) * o.spin_degrees);
+    posed->position = o.position + double(frame) * o.velocity;
+    const Eigen::Vector3d half = 0.5 * o.size;
+    if (o.kind == ShapeKind::kBox) {
+      posed->boxes.push_back({-half, half});
+    } else if (o.kind == ShapeKind::kSteps) {
+      // Terrace k spans its slice of x; all share the back face at +D/2, the first is D deep.
+      for (int k = 0; k < o.step_count; ++k) {
+        const double x0 = -half.x() + o.size.x() * k / o.step_count;
+        const double x1 = -half.x() + o.size.x() * (k + 1) / o.step_count;
+        const double depth = o.size.z() * (1.0 - double(k) / o.step_count);
+        posed->boxes.push_back({Eigen::Vector3d(x0, -half.y(), half.z() - depth),
+                                Eigen::Vector3d(x1, half.y(), half.z())});
+      }
+    } else if (o.kind == ShapeKind::kMesh) {
+      auto mesh = readTriangleMesh(o.mesh_file);
+      if (!mesh.isOk()) return mesh.status();
+      posed->mesh = std::move(mesh).value();
+      for (auto& v : posed->mesh.vertices) v *= float(o.mesh_scale);
+      posed->bvh.build(posed->mesh);
+    }
+    scene->objects_.push_back(std::move(posed));
+  }
+  return scene;
+}
+
+bool Scene::intersect(const Ray& ray, double t_min, double t_max, Hit* hit) const {
+  bool found = false;
+  double best = t_max;
+  for (std::size_t i = 0; i < objects_.size(); ++i) {
+    const Posed& p = *objects_[i];
+    const Eigen::Vector3d o = p.rotation.transpose() * (ray.origin - p.position);
+    const Eigen::Vector3d d = p.rotation.transpose() * ray.direction;
+    double t;
+    Eigen::Vector3d n;
+    if (p.intersectLocal(o, d, t_min, best, &t, &n)) {
+      best = t;
+      found = true;
+      hit->t = t;
+      Eigen::Vector3d world_n = p.rotation * n;
+      if (world_n.dot(ray.direction) > 0.0) world_n = -world_n;
+      hit->normal = world_n;
+      hit->albedo = p.spec.albedo;
+      hit->object = int(i);
+    }
+  }
+  return found;
+}
+
+Result<SceneSpec> parseSceneSpec(std::string_view text) {
+  SceneSpec spec;
+  std::string cleaned;
+  // Comments run to the end of the line; lines and ';' both separate objects.
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '#') {
+      while (i < text.size() && text[i] != '\n') ++i;
+      cleaned += ';';
+      continue;
+    }
+    cleaned += text[i] == '\n' ? ';' : text[i];
+  }
+  std::stringstream objects(cleaned);
+  std::string entry;
+  int index = 0;
+  while (std::getline(objects, entry, ';')) {
+    const std::string item = trim(entry);
+    if (item.empty()) continue;
+    ++index;
+    std::stringstream words(item);
+    std::string kind;
+    words >> kind;
+    SceneObject o;
+    const std::string where = "scene object " + std::to_string(index) + " (" + kind + ")";
+    if (kind == "plane") {
+      o.kind = ShapeKind::kPlane;
+    } else if (kind == "sphere") {
+      o.kind = ShapeKind::kSphere;
+    } else if (kind == "box") {
+      o.kind = ShapeKind::kBox;
+      o.size = {200, 200, 200};
+    } else if (kind == "steps") {
+      o.kind = ShapeKind::kSteps;
+      o.size = {300, 300, 120};
+    } else if (kind == "mesh") {
+      o.kind = ShapeKind::kMesh;
+    } else {
+      return badInput("scene object " + std::to_string(index) + ": unknown shape '" + kind +
+                      "' (plane, sphere, box, steps, mesh)");
+    }
+    bool have_size = false;
+    std::string pair;
+    std::vector<double> v;
+    while (words >> pair) {
+      const auto eq = pair.find('=');
+      if (eq == std::string::npos || eq == 0 || eq + 1 == pair.size()) {
+        return badInput(where + ": '" + pair + "' is not key=value");
+      }
+      const std::string key = pair.substr(0, eq);
+      const std::string value = pair.substr(eq + 1);
+      if (key == "file") {
+        if (o.kind != ShapeKind::kMesh) return badInput(where + ": file= is for meshes only");
+        o.mesh_file = value;
+        continue;
+      }
+      if (!parseNumbers(value, v)) return badInput(where + ": " + key + "=" + value + " is not a number list");
+      auto vec3 = [&](Eigen::Vector3d& out) -> Status {
+        if (v.size() != 3) return badInput(where + ": " + key + " needs 3 numbers, got " + std::to_string(v.size()));
+        out = {v[0], v[1], v[2]};
+        return Status::ok();
+      };
+      Status s = Status::ok();
+      if (key == "at") {
+        s = vec3(o.position);
+      } else if (key == "rot") {
+        s = vec3(o.rotation_degrees);
+      } else if (key == "vel") {
+        s = vec3(o.velocity);
+      } else if (key == "spin") {
+        s = vec3(o.spin_degrees);
+      } else if (key == "albedo") {
+        if (v.size() != 1 || v[0] < 0.0 || v[0] > 1.0) return badInput(where + ": albedo must be one number in 0..1");
+        o.albedo = v[0];
+      } else if (key == "r" && o.kind == ShapeKind::kSphere) {
+        if (v.size() != 1 || v[0] <= 0.0) return badInput(where + ": r must be one positive number (mm)");
+        o.radius = v[0];
+      } else if (key == "size" && o.kind != ShapeKind::kSphere && o.kind != ShapeKind::kMesh) {
+        const std::size_t want = o.kind == ShapeKind::kPlane ? 2 : 3;
+        if (v.size() != want) return badInput(where + ": size needs " + std::to_string(want) + " numbers");
+        for (double x : v) {
+          if (x <= 0.0) return badInput(where + ": size must be positive (mm)");
+        }
+        o.size = {v[0], v[1], want == 3 ? v[2] : 0.0};
+        have_size = true;
+      } else if (key == "count" && o.kind == ShapeKind::kSteps) {
+        if (v.size() != 1 || v[0] < 1 || v[0] > 64 || v[0] != std::floor(v[0])) {
+          return badInput(where + ": count must be a whole number 1..64");
+        }
+        o.step_count = int(v[0]);
+      } else if (key == "scale" && o.kind == ShapeKind::kMesh) {
+        if (v.size() != 1 || v[0] <= 0.0) return badInput(where + ": scale must be positive");
+        o.mesh_scale = v[0];
+      } else {
+        return badInput(where + ": unknown key '" + key + "'");
+      }
+      if (!s.isOk()) return s;
+    }
+    (void)have_size;
+    if (o.kind == ShapeKind::kMesh && o.mesh_file.empty()) return badInput(where + ": mesh needs file=PATH");
+    spec.objects.push_back(o);
+  }
+  if (spec.objects.empty()) return badInput("scene spec has no objects");
+  return spec;
+}
+
+SceneSpec defaultScene() {
+  auto spec = parseSceneSpec(
+      "plane at=0,0,1300 albedo=0.7; sphere r=150 at=-150,-20,950 albedo=0.9; "
+      "steps size=300,360,150 count=3 at=220,20,1100 rot=0,-15,0 albedo=0.8");
+  return std::move(spec).value();
+}
+
+Result<TriangleMesh> readTriangleMesh(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return notFound("cannot open mesh " + path + ": " + std::strerror(errno));
+  TriangleMesh mesh;
+  std::string first;
+  std::getline(in, first);
+  auto addPolygon = [&](const std::vector<int>& poly, const std::string& where) -> Status {
+    if (poly.size() < 3) return badInput("mesh " + path + ": " + where + " has fewer than 3 vertices");
+    for (int v : poly) {
+      if (v < 0 || std::size_t(v) >= mesh.vertices.size()) {
+        return badInput("mesh " + path + ": " + where + " refers to vertex " + std::to_string(v + 1) +
+                        " of " + std::to_string(mesh.vertices.size()));
+      }
+    }
+    for (std::size_t k = 1; k + 1 < poly.size(); ++k) mesh.triangles.push_back({poly[0], poly[k], poly[k + 1]});
+    return Status::ok();
+  };
+  if (trim(first) == "ply") {
+    std::string line, format;
+    long vertex_count = -1, face_count = -1;
+    std::vector<std::string> vertex_props, vertex_types;
+    std::string element;
+    std::string face_count_type, face_index_type;
+    while (std::getline(in, line)) {
+      std::stringstream ls(trim(line));
+      std::string word;
+      ls >> word;
+      if (word == "format") {
+        ls >> format;
+      } else if (word == "element") {
+        long n = -1;
+        ls >> element >> n;
+        if (element == "vertex") vertex_count = n;
+        if (element == "face") face_count = n;
+      } else if (word == "property") {
+        std::string type, name;
+        ls >> type;
+        if (type == "list") {
+          ls >> face_count_type >> face_index_type >> name;
+        } else {
+          ls >> name;
+          if (element == "vertex") {
+            vertex_props.push_back(name);
+            vertex_types.push_back(type);
+          }
+        }
+      } else if (word == "end_header") {
+        break;
+      }
+    }
+    if (vertex_count < 0 || face_count < 0) return badInput("mesh " + path + ": PLY header lacks vertex or face elements");
+    const auto xi = std::find(vertex_props.begin(), vertex_props.end(), "x") - vertex_props.begin();
+    if (std::size_t(xi) + 3 > vertex_props.size() || vertex_props[std::size_t(xi) + 1] != "y" || vertex_props[std::size_t(xi) + 2] != "z") {
+      return badInput("mesh " + path + ": PLY vertices need x y z properties");
+    }
+    if (format == "ascii") {
+      for (long i = 0; i < vertex_count; ++i) {
+        std::vector<double> values(vertex_props.size());
+        for (auto& val : values) {
+          if (!(in >> val)) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is truncated");
+        }
+        mesh.vertices.push_back(Eigen::Vector3f(float(values[std::size_t(xi)]), float(values[std::size_t(xi) + 1]), float(values[std::size_t(xi) + 2])));
+      }
+      for (long i = 0; i < face_count; ++i) {
+        int n = 0;
+        if (!(in >> n) || n < 0 || n > 1000) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
+        std::vector<int> poly(static_cast<std::size_t>(n));
+        for (int& v : poly) {
+          if (!(in >> v)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
+        }
+        if (Status s = addPolygon(poly, "face " + std::to_string(i)); !s.isOk()) return s;
+      }
+    } else if (format == "binary_little_endian") {
+      auto typeSize = [](const std::string& t) -> int {
+        if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+        if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+        if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
+        if (t == "double" || t == "float64") return 8;
+        return 0;
+      };
+      auto readValue = [&](const std::string& t, double* out) -> bool {
+        unsigned char b[8];
+        const int size = typeSize(t);
+        if (size == 0 || !in.read(reinterpret_cast<char*>(b), size)) return false;
+        if (t == "float" || t == "float32") { float f; std::memcpy(&f, b, 4); *out = f; }
+        else if (t == "double" || t == "float64") { double d; std::memcpy(&d, b, 8); *out = d; }
+        else if (size == 1) *out = (t == "char" || t == "int8") ? double(int8_t(b[0])) : double(b[0]);
+        else if (size == 2) { uint16_t u; std::memcpy(&u, b, 2); *out = (t == "short" || t == "int16") ? double(int16_t(u)) : double(u); }
+        else { uint32_t u; std::memcpy(&u, b, 4); *out = (t == "int" || t == "int32") ? double(int32_t(u)) : double(u); }
+        return true;
+      };
+      for (long i = 0; i < vertex_count; ++i) {
+        std::vector<double> values(vertex_props.size());
+        for (std::size_t k = 0; k < values.size(); ++k) {
+          if (!readValue(vertex_types[k], &values[k])) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is truncated");
+        }
+        mesh.vertices.push_back(Eigen::Vector3f(float(values[std::size_t(xi)]), float(values[std::size_t(xi) + 1]), float(values[std::size_t(xi) + 2])));
+      }
+      for (long i = 0; i < face_count; ++i) {
+        double n = 0;
+        if (!readValue(face_count_type, &n) || n < 0 || n > 1000) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
+        std::vector<int> poly(static_cast<std::size_t>(n));
+        for (int& v : poly) {
+          double d;
+          if (!readValue(face_index_type, &d)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
+          v = int(d);
+        }
+        if (Status s = addPolygon(poly, "face " + std::to_string(i)); !s.isOk()) return s;
+      }
+    } else {
+      return badInput("mesh " + path + ": PLY format '" + format + "' is not supported (ascii, binary_little_endian)");
+    }
+  } else {
+    // OBJ: 'v x y z' and 'f a b c ...' with 1-based (or negative, relative) indices.
+    in.seekg(0);
+    std::string line;
+    int line_number = 0;
+    while (std::getline(in, line)) {
+      ++line_number;
+      std::stringstream ls(line);
+      std::string word;
+      ls >> word;
+      if (word == "v") {
+        double x, y, z;
+        if (!(ls >> x >> y >> z)) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": bad vertex");
+        mesh.vertices.push_back(Eigen::Vector3f(float(x), float(y), float(z)));
+      } else if (word == "f") {
+        std::vector<int> poly;
+        std::string ref;
+        while (ls >> ref) {
+          const int idx = std::atoi(ref.substr(0, ref.find('/')).c_str());
+          if (idx == 0) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": bad face index '" + ref + "'");
+          poly.push_back(idx > 0 ? idx - 1 : int(mesh.vertices.size()) + idx);
+        }
+        if (Status s = addPolygon(poly, "line " + std::to_string(line_number)); !s.isOk()) return s;
+      }
+    }
+  }
+  if (mesh.triangles.empty()) return badInput("mesh " + path + " has no triangles");
+  return mesh;
+}
+
+}  // namespace fringe::capture

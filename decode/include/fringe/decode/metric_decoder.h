@@ -1,0 +1,96 @@
+// Calibrated (metric) decoding: frames of a pattern set (pattern_set.h) -> absolute projector
+// coordinate per pixel -> depth in millimetres, camera-frame points and a confidence.
+//
+// Stages: wrapped phase of every three-phase level (the SIMD kernel of wrapped_phase.h) ->
+// fringe order per pixel by the set's method (no flood fill in any of them) -> projector
+// coordinate u = P (n + frac(-phase / 2 pi)) -> reject coordinates outside the pattern ->
+// ray-surface triangulation (triangulation.h) -> reject depths outside [z_min, z_max].
+//
+// Ownership and threading as ThreePhaseDecoder: one thread at a time; the decoder owns every
+// output, result() borrows them until the next decode(). prepare() allocates; decode() on
+// same-size frames does not.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "fringe/core/image.h"
+#include "fringe/core/result.h"
+#include "fringe/decode/calibration.h"
+#include "fringe/decode/depth.h"
+#include "fringe/decode/pattern_set.h"
+#include "fringe/decode/triangulation.h"
+#include "fringe/decode/wrapped_phase.h"
+
+namespace fringe::decode {
+
+struct MetricDecodeOptions {
+  PatternSetSpec patterns;          // the set the frames show; projector size from calibration
+  float noise_threshold = 8.0f;     // minimum fringe amplitude, 8-bit grey levels
+  double z_min = 400.0;             // working depth range, mm: nearer or farther is rejected;
+  double z_max = 2000.0;            // z_min is also the geometric method's reference depth
+  std::vector<std::string> check() const;
+};
+
+struct MetricTimings {
+  double wrap_ms = 0, order_ms = 0, triangulate_ms = 0, cloud_ms = 0, total_ms = 0;
+};
+
+struct MetricResult {
+  int width = 0, height = 0;
+  Image<float> coordinate;  // absolute projector column (vertical fringes) or row; NaN = none
+  Image<float> depth;       // Z, mm, camera frame; NaN = none
+  Image<float> x, y;        // X, Y, mm, camera frame (x right, y down, z forward)
+  Image<float> confidence;  // fringe amplitude / 127.5 grey levels, clamped to 1; 0 = none
+  Image<float> wrapped;     // finest level's wrapped phase, radians
+  Image<float> modulation;  // finest level's fringe amplitude, 8-bit grey levels
+  Image<uint8_t> texture;
+  Image<uint8_t> state;     // pixel_state: kUnwrapped where depth exists
+  std::vector<CloudPoint> cloud_storage;  // camera frame, mm; first cloud_size valid
+  std::size_t cloud_size = 0;
+  uint64_t rejected_range = 0;   // outside the pattern or the depth range
+  MetricTimings timings;
+};
+
+// The smallest fringe period (projector pixels) for which the geometric method resolves every
+// depth in [z_min, z_max] over the whole camera image: the largest disparity change there.
+double geometricPeriodFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min,
+                          double z_max);
+
+class MetricDecoder {
+ public:
+  // Checks the options against the calibration and precomputes per-pixel geometry.
+  Status prepare(const RigCalibration& rig, const MetricDecodeOptions& options);
+  // Depth window the geometric method can resolve at this period: [z_min, this]; infinite for
+  // the other methods. Valid after prepare().
+  double geometricMaxDepth() const { return geometric_max_depth_; }
+
+  // Frames in pattern-set order (spec.frameCount() of them), camera-sized.
+  Status decode(const std::vector<ImageView<const uint8_t>>& frames);
+  Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth);
+
+  const MetricResult& result() const { return result_; }
+  const MetricDecodeOptions& options() const { return options_; }
+  const Triangulator& triangulator() const { return triangulator_; }
+
+ private:
+  template <typename T>
+  Status decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value, float saturation);
+  template <typename T>
+  void grayOrders(const std::vector<ImageView<const T>>& frames);
+
+  MetricDecodeOptions options_;
+  RigCalibration rig_;
+  Triangulator triangulator_;
+  Image<float> u_at_zmin_;       // geometric: projector coordinate at z_min per pixel
+  Image<int8_t> u_direction_;    // +1 if the coordinate grows with depth, -1 if it falls
+  double geometric_max_depth_ = 0.0;
+  std::vector<double> levels_;
+  MetricResult result_;
+  std::vector<Image<float>> level_phase_;  // coarser levels' wrapped phase (multi-frequency)
+  Image<float> scratch_modulation_;
+  Image<uint8_t> scratch_texture_, scratch_state_;
+  Image<int32_t> gray_index_;
+};
+
+}  // namespace fringe::decode

@@ -1,0 +1,60 @@
+// Pattern sets for absolute (metric) decoding, and what each frame of a set is.
+//
+//   kGeometric       3 frames: the three-phase set. The fringe order of every pixel comes from
+//                    the calibrated geometry and the nearest working depth (An, Hyun & Zhang
+//                    2016), so a plain three-frame sequence stays absolute at video rate.
+//   kGrayCode        3 phase frames, then G + 1 Gray-code frames (MSB first), G =
+//                    ceil(log2(periods across the pattern)), each followed by its inverse when
+//                    gray_inverse (else the phase frames' mean is the threshold). The extra
+//                    (finest, half-period) bit is the complementary code: with it a stripe edge
+//                    misread by up to a quarter period still gives the right fringe order.
+//   kMultiFrequency  3 frames per period in `periods`, coarsest first; the coarsest must cover
+//                    the whole pattern (one fringe or less), each finer level is unwrapped
+//                    against the one before (hierarchical temporal unwrapping).
+// The phase frames follow patterns.h: value 0.5 + 0.5 cos(2 pi u / P - (k - 1) 2 pi / 3), whose
+// decoded phase is -2 pi u / P; u is the projector column (vertical fringes) or row.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "fringe/core/image.h"
+#include "fringe/core/result.h"
+#include "fringe/decode/types.h"
+
+namespace fringe::decode {
+
+enum class AbsoluteMethod { kGeometric, kGrayCode, kMultiFrequency };
+const char* toString(AbsoluteMethod method);
+std::optional<AbsoluteMethod> parseAbsoluteMethod(std::string_view text);
+
+struct PatternSetSpec {
+  AbsoluteMethod method = AbsoluteMethod::kGeometric;
+  FringeOrientation orientation = FringeOrientation::kVertical;
+  int projector_width = 1280;
+  int projector_height = 800;
+  double period = 20.0;          // finest fringe period, projector pixels
+  std::vector<double> periods;   // multi-frequency, coarsest first; empty: defaultPeriods()
+  bool gray_inverse = true;
+  double gamma = 1.0;            // pre-compensation of the sinusoids (p -> p^(1/gamma))
+
+  std::vector<std::string> check() const;
+  int extent() const { return orientation == FringeOrientation::kVertical ? projector_width : projector_height; }
+  int grayBits() const;                 // G + 1
+  std::vector<double> levels() const;   // periods in use, coarsest first (one entry unless multi)
+  int frameCount() const;
+  std::string frameName(int index) const;  // e.g. "phase-1", "gray-3", "gray-3-inverse", "p128-2"
+};
+
+// Coarsest 1.1x the extent, finest `period`, three levels spaced geometrically.
+std::vector<double> defaultPeriods(int extent, double period);
+
+// Every frame of the set as values 0..1 at projector resolution.
+Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec);
+
+// Pattern value for one sinusoid frame (step 0..2) of period `period` at coordinate u.
+double sinusoidValue(double u, double period, int step, double gamma);
+
+}  // namespace fringe::decode

@@ -1,0 +1,273 @@
+// MetricDecoder: absolute fringe orders by method, then triangulation; see metric_decoder.h.
+#include "fringe/decode/metric_decoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+
+#include "fringe/core/clock.h"
+#include "fringe/decode/types.h"
+
+namespace fringe::decode {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// Position within the fringe, [0, P): the decoded phase is -2 pi u / P (mod 2 pi).
+inline double fractionalCoordinate(float phase, double period) {
+  double f = -double(phase) / kTwoPi;
+  f -= std::floor(f);
+  return f * period;
+}
+
+}  // namespace
+
+std::vector<std::string> MetricDecodeOptions::check() const {
+  std::vector<std::string> problems = patterns.check();
+  if (!std::isfinite(noise_threshold) || noise_threshold < 0.0f || noise_threshold > 255.0f) {
+    problems.push_back("noise threshold must be 0..255 grey levels");
+  }
+  if (!(std::isfinite(z_min) && z_min > 0.0)) problems.push_back("z-min must be a positive depth in mm");
+  if (!(std::isfinite(z_max) && z_max > z_min)) problems.push_back("z-max must be greater than z-min");
+  return problems;
+}
+
+double geometricPeriodFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min,
+                          double z_max) {
+  Triangulator t;
+  if (!t.prepare(rig, coded_axis).isOk()) return std::numeric_limits<double>::infinity();
+  double widest = 0.0;
+  for (int y = 0; y < rig.camera.height; y += 8) {
+    for (int x = 0; x < rig.camera.width; x += 8) {
+      widest = std::max(widest, std::fabs(t.coordinateAtDepth(x, y, z_max) - t.coordinateAtDepth(x, y, z_min)));
+    }
+  }
+  return widest;
+}
+
+Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptions& options) {
+  options_ = options;
+  options_.patterns.projector_width = rig.projector.width;
+  options_.patterns.projector_height = rig.projector.height;
+  if (auto problems = options_.check(); !problems.empty()) return invalidArgument(problems.front());
+  rig_ = rig;
+  FRINGE_RETURN_IF_ERROR(triangulator_.prepare(rig, options_.patterns.orientation));
+  levels_ = options_.patterns.levels();
+  const int w = rig.camera.width, h = rig.camera.height;
+  geometric_max_depth_ = std::numeric_limits<double>::infinity();
+  if (options_.patterns.method == AbsoluteMethod::kGeometric) {
+    u_at_zmin_.reset(w, h);
+    u_direction_.reset(w, h);
+    const double period = levels_.back();
+    double window = std::numeric_limits<double>::infinity();
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const double u0 = triangulator_.coordinateAtDepth(x, y, options_.z_min);
+        const double u1 = triangulator_.coordinateAtDepth(x, y, options_.z_min * 1.01);
+        const int8_t direction = u1 >= u0 ? 1 : -1;
+        u_at_zmin_.at(x, y) = float(u0);
+        u_direction_.at(x, y) = direction;
+        if ((x % 16 == 0 && y % 16 == 0)) {
+          const float far = triangulator_.depthAt(x, y, float(u0 + direction * period));
+          if (std::isfinite(far)) window = std::min(window, double(far));
+        }
+      }
+    }
+    geometric_max_depth_ = window;
+  }
+  return Status::ok();
+}
+
+Status MetricDecoder::decode(const std::vector<ImageView<const uint8_t>>& frames) {
+  return decodeImpl(frames, 255.0f, 255.0f);
+}
+
+Status MetricDecoder::decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth) {
+  if (bit_depth < 9 || bit_depth > 16) return invalidArgument("16-bit frames must hold 9..16 significant bits");
+  // MSB-aligned frames (PNG, the rig): the full 16-bit scale, saturating at the top code.
+  const float top_code = float(((1u << bit_depth) - 1u) << (16 - bit_depth));
+  return decodeImpl(frames, 65535.0f, top_code);
+}
+
+template <typename T>
+void MetricDecoder::grayOrders(const std::vector<ImageView<const T>>& frames) {
+  const PatternSetSpec& spec = options_.patterns;
+  const int bits = spec.grayBits();
+  const int w = result_.width, h = result_.height;
+  gray_index_.reset(w, h);
+  for (int y = 0; y < h; ++y) {
+    int32_t* out = gray_index_.row(y);
+    const T* p1 = frames[0].row(y);
+    const T* p2 = frames[1].row(y);
+    const T* p3 = frames[2].row(y);
+    for (int x = 0; x < w; ++x) {
+      const float threshold = (float(p1[x]) + float(p2[x]) + float(p3[x])) / 3.0f;
+      int gray = 0;
+      for (int b = 0; b < bits; ++b) {
+        const std::size_t index = std::size_t(3 + (spec.gray_inverse ? 2 * b : b));
+        const float v = float(frames[index].row(y)[x]);
+        const float reference = spec.gray_inverse ? float(frames[index + 1].row(y)[x]) : threshold;
+        gray = (gray << 1) | (v > reference ? 1 : 0);
+      }
+      // Gray -> binary.
+      int binary = gray;
+      for (int shift = 1; shift < 32; shift <<= 1) binary ^= binary >> shift;
+      out[x] = binary;
+    }
+  }
+}
+
+template <typename T>
+Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value,
+                                 float saturation) {
+  if (!triangulator_.prepared()) return invalidArgument("metric decoder used before prepare()");
+  const PatternSetSpec& spec = options_.patterns;
+  if (int(frames.size()) != spec.frameCount()) {
+    return badInput(std::string("the ") + toString(spec.method) + " pattern set has " +
+                    std::to_string(spec.frameCount()) + " frames but " + std::to_string(frames.size()) +
+                    " were given");
+  }
+  const int w = rig_.camera.width, h = rig_.camera.height;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (frames[i].width() != w || frames[i].height() != h) {
+      std::ostringstream m;
+      m << "frame " << i + 1 << " is " << frames[i].width() << "x" << frames[i].height()
+        << " but the calibrated camera is " << w << "x" << h;
+      return badInput(m.str());
+    }
+  }
+  MetricResult& r = result_;
+  r.width = w;
+  r.height = h;
+  for (Image<float>* img : {&r.coordinate, &r.depth, &r.x, &r.y, &r.confidence, &r.wrapped, &r.modulation}) img->reset(w, h);
+  r.texture.reset(w, h);
+  r.state.reset(w, h);
+  if (r.cloud_storage.size() < r.depth.pixelCount()) r.cloud_storage.resize(r.depth.pixelCount());
+
+  Stopwatch total, lap;
+  WrapParams params;
+  params.noise_threshold = options_.noise_threshold;
+  params.saturation_level = saturation;
+  params.to_8bit = 255.0f / max_value;
+  const std::size_t level_count = levels_.size();
+  const std::size_t fine = level_count - 1;
+  const std::size_t fine_first = spec.method == AbsoluteMethod::kMultiFrequency ? 3 * fine : 0;
+  const WrapStats stats = wrapPhase({frames[fine_first], frames[fine_first + 1], frames[fine_first + 2]}, params,
+                                    {r.wrapped.view(), r.modulation.view(), r.texture.view(), r.state.view()});
+  if (stats.dark + stats.saturated >= uint64_t(w) * uint64_t(h)) {
+    return badInput("no pixel has a fringe amplitude above the noise threshold; the frames are too dark or show no fringes");
+  }
+  if (spec.method == AbsoluteMethod::kMultiFrequency) {
+    level_phase_.resize(level_count - 1);
+    scratch_modulation_.reset(w, h);
+    scratch_texture_.reset(w, h);
+    scratch_state_.reset(w, h);
+    for (std::size_t level = 0; level + 1 < level_count; ++level) {
+      level_phase_[level].reset(w, h);
+      wrapPhase({frames[3 * level], frames[3 * level + 1], frames[3 * level + 2]}, params,
+                {level_phase_[level].view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
+      // A pixel needs fringes at every level.
+      for (std::size_t i = 0; i < r.state.pixelCount(); ++i) {
+        if (scratch_state_.data()[i] != 0 && r.state.data()[i] == 0) r.state.data()[i] = scratch_state_.data()[i];
+      }
+    }
+  }
+  r.timings.wrap_ms = lap.lapMs();
+
+  // Fringe order -> absolute coordinate.
+  if (spec.method == AbsoluteMethod::kGrayCode) grayOrders(frames);
+  const double period = levels_.back();
+  const double extent = spec.extent();
+  r.rejected_range = 0;
+  for (int y = 0; y < h; ++y) {
+    const float* phase = r.wrapped.row(y);
+    uint8_t* state = r.state.row(y);
+    float* coordinate = r.coordinate.row(y);
+    for (int x = 0; x < w; ++x) {
+      coordinate[x] = kNaN;
+      if (state[x] != 0) continue;
+      const double frac = fractionalCoordinate(phase[x], period);
+      double u = kNaN;
+      switch (spec.method) {
+        case AbsoluteMethod::kGeometric: {
+          const double u_min = u_at_zmin_.at(x, y);
+          const double n = u_direction_.at(x, y) > 0 ? std::ceil((u_min - frac) / period)
+                                                     : std::floor((u_min - frac) / period);
+          u = frac + n * period;
+          break;
+        }
+        case AbsoluteMethod::kGrayCode: {
+          const int half = gray_index_.at(x, y);
+          const int k1 = half >> 1, k2 = (half + 1) >> 1;
+          const int n = frac < 0.25 * period ? k2 : frac < 0.75 * period ? k1 : k2 - 1;
+          u = frac + n * period;
+          break;
+        }
+        case AbsoluteMethod::kMultiFrequency: {
+          const double coarse_period = levels_[0];
+          u = fractionalCoordinate(level_phase_[0].at(x, y), coarse_period);
+          if (u > 0.5 * (extent + coarse_period)) u -= coarse_period;  // just left of the pattern
+          for (std::size_t level = 1; level < level_count; ++level) {
+            const double p = levels_[level];
+            const double f = level == fine ? frac : fractionalCoordinate(level_phase_[level].at(x, y), p);
+            u = f + std::nearbyint((u - f) / p) * p;
+          }
+          break;
+        }
+      }
+      if (!(u >= -0.5 && u <= extent - 0.5)) {
+        state[x] = pixel_state::kRemoved;
+        ++r.rejected_range;
+        continue;
+      }
+      coordinate[x] = float(u);
+    }
+  }
+  r.timings.order_ms = lap.lapMs();
+
+  triangulator_.triangulate(r.coordinate.cview(), r.depth.view(), r.x.view(), r.y.view());
+  r.timings.triangulate_ms = lap.lapMs();
+
+  std::size_t count = 0;
+  for (int y = 0; y < h; ++y) {
+    uint8_t* state = r.state.row(y);
+    float* depth = r.depth.row(y);
+    for (int x = 0; x < w; ++x) {
+      float& confidence = r.confidence.at(x, y);
+      if (state[x] != 0) {
+        confidence = 0.0f;
+        depth[x] = r.x.at(x, y) = r.y.at(x, y) = r.coordinate.at(x, y) = kNaN;
+        continue;
+      }
+      const float z = depth[x];
+      if (!(z >= options_.z_min && z <= options_.z_max)) {
+        state[x] = pixel_state::kRemoved;
+        ++r.rejected_range;
+        confidence = 0.0f;
+        depth[x] = r.x.at(x, y) = r.y.at(x, y) = r.coordinate.at(x, y) = kNaN;
+        continue;
+      }
+      state[x] = pixel_state::kUnwrapped;
+      confidence = std::min(1.0f, r.modulation.at(x, y) / 127.5f);
+      CloudPoint& p = r.cloud_storage[count++];
+      p.x = r.x.at(x, y);
+      p.y = r.y.at(x, y);
+      p.z = z;
+      p.r = p.g = p.b = r.texture.at(x, y);
+      p.pad = 0;
+    }
+  }
+  r.cloud_size = count;
+  r.timings.cloud_ms = lap.lapMs();
+  r.timings.total_ms = total.elapsedMs();
+  if (count == 0) return badInput("no pixel decoded to a depth inside the working range [z-min, z-max]");
+  return Status::ok();
+}
+
+template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint8_t>>&, float, float);
+template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint16_t>>&, float, float);
+
+}  // namespace fringe::decode

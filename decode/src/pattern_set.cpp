@@ -1,0 +1,137 @@
+// Pattern sets for the absolute methods; see pattern_set.h.
+#include "fringe/decode/pattern_set.h"
+
+#include <cmath>
+#include <numbers>
+
+namespace fringe::decode {
+
+const char* toString(AbsoluteMethod method) {
+  switch (method) {
+    case AbsoluteMethod::kGeometric: return "geometric";
+    case AbsoluteMethod::kGrayCode: return "graycode";
+    case AbsoluteMethod::kMultiFrequency: return "multifrequency";
+  }
+  return "?";
+}
+
+std::optional<AbsoluteMethod> parseAbsoluteMethod(std::string_view text) {
+  if (text == "geometric") return AbsoluteMethod::kGeometric;
+  if (text == "graycode") return AbsoluteMethod::kGrayCode;
+  if (text == "multifrequency") return AbsoluteMethod::kMultiFrequency;
+  return std::nullopt;
+}
+
+std::vector<double> defaultPeriods(int extent, double period) {
+  const double coarse = 1.1 * extent;
+  return {coarse, std::sqrt(coarse * period), period};
+}
+
+std::vector<std::string> PatternSetSpec::check() const {
+  std::vector<std::string> problems;
+  if (projector_width < 8 || projector_width > 16384 || projector_height < 8 || projector_height > 16384) {
+    problems.push_back("projector size must be 8..16384 pixels each way");
+  }
+  if (!std::isfinite(period) || period < 3.0) problems.push_back("period must be at least 3 projector pixels");
+  if (!std::isfinite(gamma) || gamma < 0.1 || gamma > 10.0) problems.push_back("gamma must be between 0.1 and 10");
+  if (method == AbsoluteMethod::kMultiFrequency && !periods.empty()) {
+    if (periods.size() < 2) problems.push_back("multi-frequency needs at least 2 periods");
+    if (periods.front() < extent()) {
+      problems.push_back("the coarsest period must cover the pattern (>= " + std::to_string(extent()) + " px)");
+    }
+    for (std::size_t i = 0; i < periods.size(); ++i) {
+      if (!std::isfinite(periods[i]) || periods[i] < 3.0) {
+        problems.push_back("every period must be at least 3 px");
+        break;
+      }
+      if (i > 0 && !(periods[i] < periods[i - 1] && periods[i - 1] / periods[i] <= 20.0)) {
+        problems.push_back("periods must fall, each at most 20x finer than the one before");
+        break;
+      }
+    }
+  }
+  return problems;
+}
+
+int PatternSetSpec::grayBits() const {
+  const int fringes = int(std::ceil(double(extent()) / period));
+  int bits = 0;
+  while ((1 << bits) < fringes) ++bits;
+  return bits + 1;
+}
+
+std::vector<double> PatternSetSpec::levels() const {
+  if (method != AbsoluteMethod::kMultiFrequency) return {period};
+  return periods.empty() ? defaultPeriods(extent(), period) : periods;
+}
+
+int PatternSetSpec::frameCount() const {
+  switch (method) {
+    case AbsoluteMethod::kGeometric: return 3;
+    case AbsoluteMethod::kGrayCode: return 3 + grayBits() * (gray_inverse ? 2 : 1);
+    case AbsoluteMethod::kMultiFrequency: return 3 * int(levels().size());
+  }
+  return 3;
+}
+
+std::string PatternSetSpec::frameName(int index) const {
+  if (method == AbsoluteMethod::kMultiFrequency) {
+    const auto l = levels();
+    char buffer[64];
+    std::snprintf(buffer, sizeof(buffer), "p%g-%d", l[std::size_t(index / 3)], index % 3 + 1);
+    return buffer;
+  }
+  if (index < 3) return "phase-" + std::to_string(index + 1);
+  const int g = index - 3;
+  const int bit = gray_inverse ? g / 2 : g;
+  return "gray-" + std::to_string(bit + 1) + (gray_inverse && g % 2 ? "-inverse" : "");
+}
+
+double sinusoidValue(double u, double period, int step, double gamma) {
+  const double phase = 2.0 * std::numbers::pi * u / period - double(step - 1) * 2.0 * std::numbers::pi / 3.0;
+  const double linear = 0.5 + 0.5 * std::cos(phase);
+  return gamma == 1.0 ? linear : std::pow(linear, 1.0 / gamma);
+}
+
+Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec) {
+  if (const auto problems = spec.check(); !problems.empty()) {
+    return invalidArgument("pattern set: " + problems.front());
+  }
+  const bool vertical = spec.orientation == FringeOrientation::kVertical;
+  const int extent = spec.extent();
+  std::vector<std::vector<float>> lines;
+  for (double period : spec.levels()) {
+    for (int step = 0; step < 3; ++step) {
+      std::vector<float> line(static_cast<std::size_t>(extent));
+      for (int u = 0; u < extent; ++u) line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.gamma));
+      lines.push_back(std::move(line));
+    }
+  }
+  if (spec.method == AbsoluteMethod::kGrayCode) {
+    const int bits = spec.grayBits();
+    for (int b = 0; b < bits; ++b) {
+      std::vector<float> line(static_cast<std::size_t>(extent)), inverse(line.size());
+      for (int u = 0; u < extent; ++u) {
+        const int half_period = int(std::floor(2.0 * u / spec.period));
+        const int gray = half_period ^ (half_period >> 1);
+        const bool on = (gray >> (bits - 1 - b)) & 1;
+        line[std::size_t(u)] = on ? 1.0f : 0.0f;
+        inverse[std::size_t(u)] = on ? 0.0f : 1.0f;
+      }
+      lines.push_back(std::move(line));
+      if (spec.gray_inverse) lines.push_back(std::move(inverse));
+    }
+  }
+  std::vector<Image<float>> frames;
+  for (const auto& line : lines) {
+    Image<float> image(spec.projector_width, spec.projector_height);
+    for (int y = 0; y < spec.projector_height; ++y) {
+      float* row = image.row(y);
+      for (int x = 0; x < spec.projector_width; ++x) row[x] = vertical ? line[std::size_t(x)] : line[std::size_t(y)];
+    }
+    frames.push_back(std::move(image));
+  }
+  return frames;
+}
+
+}  // namespace fringe::decode

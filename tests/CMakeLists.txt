@@ -26,12 +26,18 @@ fringe_test(test_decoder unit unit/test_decoder.cpp)
 fringe_test(test_no_allocation unit unit/test_no_allocation.cpp)
 fringe_test(test_io unit unit/test_io.cpp)
 target_link_libraries(test_io PRIVATE fringe::io OpenEXR::OpenEXR PkgConfig::PNG)
+fringe_test(test_calibration unit unit/test_calibration.cpp)
+target_link_libraries(test_calibration PRIVATE fringe::io)
 fringe_test(test_args unit unit/test_args.cpp ${PROJECT_SOURCE_DIR}/tools/fringe/args.cpp)
 target_include_directories(test_args PRIVATE ${PROJECT_SOURCE_DIR}/tools/fringe)
 
 fringe_test(test_cli integration integration/test_cli.cpp)
 target_link_libraries(test_cli PRIVATE fringe::io nlohmann_json::nlohmann_json)
 add_dependencies(test_cli fringe)
+
+fringe_test(test_cli_metric integration integration/test_cli_metric.cpp)
+target_link_libraries(test_cli_metric PRIVATE fringe::io nlohmann_json::nlohmann_json)
+add_dependencies(test_cli_metric fringe)
 
 fringe_test(test_realdata realdata realdata/test_realdata.cpp)
 target_link_libraries(test_realdata PRIVATE fringe::io nlohmann_json::nlohmann_json)

@@ -68,6 +68,13 @@ Status writePly(const std::string& path, const decode::CloudPoint* points, std::
 
 Result<MeshStats> writeObjGridMesh(const std::string& path, ImageView<const float> depth,
                                    float max_depth_step, const std::string& texture_name) {
+  return writeObjGridMesh(path, depth, {}, {}, max_depth_step, texture_name);
+}
+
+Result<MeshStats> writeObjGridMesh(const std::string& path, ImageView<const float> depth,
+                                   ImageView<const float> x_mm, ImageView<const float> y_mm,
+                                   float max_depth_step, const std::string& texture_name) {
+  const bool metric = !x_mm.empty() && !y_mm.empty();
   const int width = depth.width();
   const int height = depth.height();
   Image<int32_t> vertex_of(width, height);
@@ -86,9 +93,9 @@ Result<MeshStats> writeObjGridMesh(const std::string& path, ImageView<const floa
       }
       v[x] = int32_t(++stats.vertices);  // OBJ indices start at 1
       data += "v ";
-      appendFloat(data, float(x) - half_w, 1);
+      appendFloat(data, metric ? x_mm.row(y)[x] : float(x) - half_w, metric ? 4 : 1);
       data += ' ';
-      appendFloat(data, half_h - float(y), 1);
+      appendFloat(data, metric ? y_mm.row(y)[x] : half_h - float(y), metric ? 4 : 1);
       data += ' ';
       appendFloat(data, d[x], 4);
       data += '\n';

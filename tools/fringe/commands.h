@@ -8,6 +8,7 @@
 
 #include "fringe/core/result.h"
 #include "fringe/decode/decoder.h"
+#include "fringe/decode/pattern_set.h"
 #include "fringe/io/image_io.h"
 
 namespace fringe::tools {
@@ -16,6 +17,7 @@ int runDecode(int argc, char** argv);
 int runPatterns(int argc, char** argv);
 int runDemo(int argc, char** argv);
 int runBench(int argc, char** argv);
+int runSimulate(int argc, char** argv);
 
 // Prints "fringe <command>: <message>" and returns the exit code for the status.
 int reportFailure(const std::string& command, const Status& status);
@@ -46,5 +48,12 @@ struct DecodeJob {
 // Decodes three loaded frames and writes DIR/cloud.ply, mesh.obj, depth.exr, phase.exr,
 // depth.png, texture.png and report.json. Prints one summary line to stdout.
 Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>& frames);
+
+// Calibrated decoding (`fringe decode --calib`): the pattern-set options, reading every frame.
+void addPatternSetOptions(ArgParser& parser, bool with_period_and_orientation);
+Result<decode::PatternSetSpec> patternSetFrom(const ArgParser& parser);
+Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& dir, int bit_depth);
+Status metricDecodeAndWrite(const ArgParser& parser, const std::vector<std::string>& files,
+                            const std::string& output_dir, const OutputSelection& outputs);
 
 }  // namespace fringe::tools

@@ -41,6 +41,12 @@ ArgParser makeDecodeParser() {
   p.option("formats", "LIST", "outputs: any of ply,obj,exr,png (report.json is always written)", "ply,obj,exr,png");
   p.option("mesh-max-step", "D", "largest depth step a mesh triangle may span, depth units", "zscale/4");
   p.flag("ascii", "write cloud.ply as ASCII instead of binary little-endian");
+  p.option("calib", "FILE", "rig calibration (OpenCV YAML): metric decoding of a whole pattern set; the\n"
+           "images are the set's frames in projection order (see fringe patterns --method)");
+  addPatternSetOptions(p, false);
+  p.option("period", "PIXELS", "with --calib: finest fringe period, projector pixels", "20");
+  p.option("z-min", "MM", "with --calib: nearest depth kept (and the geometric method's reference)", "400");
+  p.option("z-max", "MM", "with --calib: farthest depth kept", "2000");
   return p;
 }
 
@@ -312,6 +318,22 @@ int runDecode(int argc, char** argv) {
   ArgParser parser = makeDecodeParser();
   if (const auto code = parseCommandLine(parser, "decode", argc, argv, true)) return *code;
   const auto& files = parser.positionals();
+  if (parser.has("calib")) {
+    const auto out = parser.get("output");
+    if (!out || out->empty()) return reportFailure("decode", invalidArgument("missing -o DIR (the output folder)"));
+    if (files.empty()) return reportFailure("decode", invalidArgument("no images given (see fringe decode --help)"));
+    auto selection = parseFormats(parser.get("formats").value_or("ply,obj,exr,png"));
+    if (!selection) return reportFailure("decode", selection.status());
+    selection->ascii_ply = parser.has("ascii");
+    if (parser.has("mesh-max-step")) {
+      auto step = parser.getDouble("mesh-max-step", 0.0, 0.0, 1e12);
+      if (!step) return reportFailure("decode", step.status());
+      selection->mesh_max_step = *step;
+    }
+    const Status status = metricDecodeAndWrite(parser, files, *out, *selection);
+    if (!status.isOk()) return reportFailure("decode", status);
+    return 0;
+  }
   if (files.size() != 3) {
     return reportFailure("decode", invalidArgument("expected exactly 3 images, got " +
                                                    std::to_string(files.size()) +

@@ -15,8 +15,10 @@ constexpr const char* kUsage =
     "\n"
     "Commands:\n"
     "  demo       render a synthetic fringe capture, decode it, compare with the truth\n"
-    "  decode     three fringe images -> point cloud, mesh, depth and phase maps, report\n"
-    "  patterns   write the three-phase fringe patterns to project\n"
+    "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
+    "             (uncalibrated seed model, or metric with --calib)\n"
+    "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
+    "  simulate   render pattern captures on the virtual rig, with ground truth\n"
     "  bench      benchmarks (`fringe bench decode`), side by side with the baselines\n"
     "\n"
     "Environment:\n"
@@ -47,6 +49,7 @@ int main(int argc, char** argv) {
   if (command == "decode") return fringe::tools::runDecode(argc - 2, argv + 2);
   if (command == "patterns") return fringe::tools::runPatterns(argc - 2, argv + 2);
   if (command == "demo") return fringe::tools::runDemo(argc - 2, argv + 2);
+  if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);
   std::fprintf(stderr, "fringe: unknown command '%s' (see fringe --help)\n", command.c_str());
   return 2;

@@ -23,6 +23,7 @@ int runPatterns(int argc, char** argv) {
   p.option("orientation", "vertical|horizontal", "vertical stripes vary along x", "vertical");
   p.option("gamma", "G", "projector gamma to pre-compensate (1 = linear patterns)", "1");
   p.option("bit-depth", "8|16", "bits per pattern sample", "8");
+  addPatternSetOptions(p, false);
   if (const auto code = parseCommandLine(p, "patterns", argc, argv, false)) return *code;
   Status status;
   const auto output = p.get("output");
@@ -46,6 +47,17 @@ int runPatterns(int argc, char** argv) {
   o.bit_depth = *depth == "8" ? 8 : 16;
   const auto problems = o.check();
   if (!problems.empty()) return reportFailure("patterns", invalidArgument(problems.front()));
+  if (p.has("method") || p.has("periods")) {
+    // An absolute set for calibrated decoding: NN-name.png in projection order.
+    auto spec = patternSetFrom(p);
+    if (!spec) return reportFailure("patterns", spec.status());
+    spec->projector_width = o.width;
+    spec->projector_height = o.height;
+    spec->gamma = o.gamma;
+    status = writePatternSet(*spec, *output, o.bit_depth);
+    if (!status.isOk()) return reportFailure("patterns", status);
+    return 0;
+  }
 
   status = io::prepareOutputDirectory(*output);
   if (!status.isOk()) return reportFailure("patterns", status);

@@ -28,6 +28,10 @@ struct MeshStats {
 };
 Result<MeshStats> writeObjGridMesh(const std::string& path, ImageView<const float> depth,
                                    float max_depth_step, const std::string& texture_name = "");
+// Metric grid mesh: vertex positions are (x_mm, y_mm, depth) of the calibrated camera frame.
+Result<MeshStats> writeObjGridMesh(const std::string& path, ImageView<const float> depth,
+                                   ImageView<const float> x_mm, ImageView<const float> y_mm,
+                                   float max_depth_step, const std::string& texture_name = "");
 
 // 8-bit PNG, grey (channels 1) or RGB (channels 3, `pixels` width*3 bytes a row).
 Status writePng8(const std::string& path, ImageView<const uint8_t> pixels, int width, int channels);

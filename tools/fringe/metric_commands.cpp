@@ -1,0 +1,409 @@
+// Calibrated commands: `fringe simulate` (the virtual rig), `fringe decode --calib` (metric
+// decoding), and the pattern-set side of `fringe patterns --method`.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "args.h"
+#include "commands.h"
+#include "fringe/capture/virtual_rig.h"
+#include "fringe/core/clock.h"
+#include "fringe/decode/metric_decoder.h"
+#include "fringe/io/atomic_file.h"
+#include "fringe/io/calibration_file.h"
+#include "fringe/io/writers.h"
+
+namespace fringe::tools {
+namespace {
+
+Result<std::vector<double>> parsePeriods(const std::string& text) {
+  std::vector<double> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(v)) {
+      return invalidArgument("--periods: '" + item + "' is not a number");
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+Status quantiseTo8(const Image<float>& unit, Image<uint8_t>& out) {
+  out.reset(unit.width(), unit.height());
+  for (std::size_t i = 0; i < unit.pixelCount(); ++i) {
+    out.data()[i] = uint8_t(std::lround(std::clamp(unit.data()[i], 0.0f, 1.0f) * 255.0f));
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+void addPatternSetOptions(ArgParser& p, bool with_period_and_orientation) {
+  p.option("method", "geometric|graycode|multifrequency",
+           "absolute phase: geometric constraint (3 frames), phase + complementary Gray code, or "
+           "hierarchical multi-frequency", "graycode");
+  if (with_period_and_orientation) {
+    p.option("period", "PIXELS", "finest fringe period, projector pixels", "20");
+    p.option("orientation", "vertical|horizontal", "fringe orientation (vertical stripes code columns)", "vertical");
+  }
+  p.option("periods", "P1,P2,...", "multi-frequency periods, coarsest first (the first >= the pattern extent)",
+           "1.1 x extent, geometric mean, --period");
+  p.flag("no-gray-inverse", "Gray code without inverse frames (thresholded at the phase frames' mean)");
+}
+
+Result<decode::PatternSetSpec> patternSetFrom(const ArgParser& p) {
+  decode::PatternSetSpec spec;
+  auto method = p.getChoice("method", "graycode", {"geometric", "graycode", "multifrequency"});
+  if (!method) return method.status();
+  spec.method = *decode::parseAbsoluteMethod(*method);
+  auto period = p.getDouble("period", 20.0, 3.0, 65536.0);
+  if (!period) return period.status();
+  spec.period = *period;
+  // `fringe decode` also offers "auto", which for a calibrated set means vertical.
+  auto orientation = p.getChoice("orientation", "vertical", {"auto", "vertical", "horizontal"});
+  if (!orientation) return orientation.status();
+  spec.orientation = *orientation == "horizontal" ? decode::FringeOrientation::kHorizontal
+                                                  : decode::FringeOrientation::kVertical;
+  if (p.has("periods")) {
+    auto periods = parsePeriods(*p.get("periods"));
+    if (!periods) return periods.status();
+    spec.periods = *periods;
+    spec.method = decode::AbsoluteMethod::kMultiFrequency;
+    if (!spec.periods.empty()) spec.period = spec.periods.back();
+  }
+  spec.gray_inverse = !p.has("no-gray-inverse");
+  return spec;
+}
+
+Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& dir, int bit_depth) {
+  auto frames = decode::generatePatternSet(spec);
+  if (!frames) return frames.status();
+  FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir));
+  for (int i = 0; i < int(frames->size()); ++i) {
+    char name[96];
+    std::snprintf(name, sizeof(name), "%02d-%s.png", i + 1, spec.frameName(i).c_str());
+    const std::string path = (std::filesystem::path(dir) / name).string();
+    const Image<float>& unit = (*frames)[std::size_t(i)];
+    if (bit_depth == 8) {
+      Image<uint8_t> q;
+      FRINGE_RETURN_IF_ERROR(quantiseTo8(unit, q));
+      FRINGE_RETURN_IF_ERROR(io::writePng8(path, q.cview(), q.width(), 1));
+    } else {
+      Image<uint16_t> q(unit.width(), unit.height());
+      for (std::size_t k = 0; k < unit.pixelCount(); ++k) {
+        q.data()[k] = uint16_t(std::lround(std::clamp(unit.data()[k], 0.0f, 1.0f) * 65535.0f));
+      }
+      FRINGE_RETURN_IF_ERROR(io::writePng16(path, q.cview()));
+    }
+  }
+  std::printf("wrote %d %s patterns (%dx%d, period %g px, %s fringes) to %s\n", int(frames->size()),
+              decode::toString(spec.method), spec.projector_width, spec.projector_height, spec.period,
+              decode::toString(spec.orientation), dir.c_str());
+  return Status::ok();
+}
+
+int runSimulate(int argc, char** argv) {
+  ArgParser p("simulate", "-o DIR [options]",
+              "Renders what the virtual rig's camera sees while its projector shows each pattern of a\n"
+              "set, on a ray-cast scene, and writes the camera frames (DIR/NN-name.png, in projection\n"
+              "order), the ground truth (DIR/truth.exr: Z, X, Y in mm, projector_u, projector_v,\n"
+              "visibility 0 nothing / 1 seen but unlit / 2 lit) and the calibration used\n"
+              "(DIR/calib.yml). With no options: the built-in rig, scene and Gray-code set.\n"
+              "Scene spec: objects separated by ';' (or a file with one per line), e.g.\n"
+              "  \"plane at=0,0,1300; sphere r=150 at=-150,-20,950; steps size=300,360,150 at=220,20,1100\"\n"
+              "Shapes plane [size=W,H], sphere r=R, box size=W,H,D, steps size=W,H,D count=N,\n"
+              "mesh file=PATH [scale=S]; on all: at=X,Y,Z rot=RX,RY,RZ (deg) albedo=A vel=... spin=...");
+  p.option("output", "DIR", "output folder (created if missing)");
+  p.alias('o', "output");
+  p.option("scene", "SPEC|FILE", "scene spec, or a file holding one", "built-in scene");
+  p.option("calib", "FILE", "rig calibration (OpenCV YAML)", "built-in 1280x1024 camera + 1280x800 projector");
+  p.option("patterns", "DIR", "project these PNGs (sorted by name) instead of generating a set");
+  addPatternSetOptions(p, true);
+  p.option("gamma", "G", "projector gamma (its response p^G)", "1");
+  p.option("noise", "SIGMA", "camera read noise, 8-bit grey levels", "1");
+  p.option("exposure", "E", "signal for albedo 1 under projector white at 1 m, fraction of full scale", "0.85");
+  p.option("ambient", "A", "ambient light, relative to the projector's white", "0.05");
+  p.option("blur", "SIGMA", "camera defocus, pixels", "0");
+  p.option("bit-depth", "8|10|12|16", "camera bit depth (above 8: 16-bit PNG, MSB-aligned)", "8");
+  p.option("frames", "N", "frames to capture, cycling through the patterns (motion advances per frame)", "one per pattern");
+  p.option("seed", "N", "noise seed", "1");
+  if (const auto code = parseCommandLine(p, "simulate", argc, argv, false)) return *code;
+  const auto output = p.get("output");
+  if (!output || output->empty()) return reportFailure("simulate", invalidArgument("missing -o DIR"));
+
+  decode::RigCalibration rig = decode::defaultVirtualRig();
+  if (p.has("calib")) {
+    auto read = io::readCalibration(*p.get("calib"));
+    if (!read) return reportFailure("simulate", read.status());
+    rig = *read;
+  }
+  capture::SceneSpec scene = capture::defaultScene();
+  if (p.has("scene")) {
+    std::string text = *p.get("scene");
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(text, ec)) {
+      std::ifstream in(text);
+      std::stringstream ss;
+      ss << in.rdbuf();
+      text = ss.str();
+    }
+    auto parsed = capture::parseSceneSpec(text);
+    if (!parsed) return reportFailure("simulate", parsed.status());
+    scene = *parsed;
+  }
+  capture::PhotometricOptions ph;
+  auto gamma = p.getDouble("gamma", 1.0, 0.1, 10.0);
+  auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
+  auto exposure = p.getDouble("exposure", 0.85, 1e-3, 100.0);
+  auto ambient = p.getDouble("ambient", 0.05, 0.0, 10.0);
+  auto blur = p.getDouble("blur", 0.0, 0.0, 50.0);
+  auto bits = p.getChoice("bit-depth", "8", {"8", "10", "12", "16"});
+  auto seed = p.getInt("seed", 1, 0, 1 << 30);
+  for (const Status* s : {&gamma.status(), &noise.status(), &exposure.status(), &ambient.status(),
+                          &blur.status(), &bits.status(), &seed.status()}) {
+    if (!s->isOk()) return reportFailure("simulate", *s);
+  }
+  ph.projector_response.gamma = *gamma;
+  ph.read_noise = *noise;
+  ph.exposure = *exposure;
+  ph.ambient = *ambient;
+  ph.camera_blur_pixels = *blur;
+  ph.bit_depth = std::stoi(*bits);
+  ph.seed = uint32_t(*seed);
+
+  // The patterns: a folder of PNGs, or a generated set.
+  std::vector<Image<float>> patterns;
+  std::vector<std::string> names;
+  if (p.has("patterns")) {
+    std::vector<std::filesystem::path> files;
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(*p.get("patterns"), ec)) {
+      if (entry.path().extension() == ".png") files.push_back(entry.path());
+    }
+    if (ec) return reportFailure("simulate", notFound("cannot read pattern folder " + *p.get("patterns") + ": " + ec.message()));
+    if (files.empty()) return reportFailure("simulate", badInput("no .png patterns in " + *p.get("patterns")));
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      auto image = io::loadImage(f.string());
+      if (!image) return reportFailure("simulate", image.status());
+      if (image->width != rig.projector.width || image->height != rig.projector.height) {
+        return reportFailure("simulate", badInput("pattern " + f.string() + " is " + std::to_string(image->width) + "x" +
+                                                      std::to_string(image->height) + " but the projector is " +
+                                                      std::to_string(rig.projector.width) + "x" +
+                                                      std::to_string(rig.projector.height)));
+      }
+      Image<float> unit(image->width, image->height);
+      if (image->bit_depth == 8) capture::patternToUnit(image->luma8.cview(), unit.view());
+      else capture::patternToUnit(image->luma16.cview(), unit.view());
+      patterns.push_back(std::move(unit));
+      names.push_back(f.stem().string());
+    }
+  } else {
+    auto spec = patternSetFrom(p);
+    if (!spec) return reportFailure("simulate", spec.status());
+    spec->projector_width = rig.projector.width;
+    spec->projector_height = rig.projector.height;
+    auto set = decode::generatePatternSet(*spec);
+    if (!set) return reportFailure("simulate", set.status());
+    patterns = std::move(set.value());
+    for (int i = 0; i < int(patterns.size()); ++i) {
+      char name[96];
+      std::snprintf(name, sizeof(name), "%02d-%s", i + 1, spec->frameName(i).c_str());
+      names.push_back(name);
+    }
+  }
+  auto frame_count = p.getInt("frames", int(patterns.size()), 1, 100000);
+  if (!frame_count) return reportFailure("simulate", frame_count.status());
+
+  auto made = capture::VirtualRig::create(rig, scene, ph);
+  if (!made) return reportFailure("simulate", made.status());
+  capture::VirtualRig& virtual_rig = **made;
+  Status status = io::prepareOutputDirectory(*output);
+  if (!status.isOk()) return reportFailure("simulate", status);
+  const std::filesystem::path dir(*output);
+  Stopwatch timer;
+  Image<uint8_t> frame8(rig.camera.width, rig.camera.height);
+  Image<uint16_t> frame16(rig.camera.width, rig.camera.height);
+  const bool cycling = p.has("frames");
+  for (int f = 0; f < *frame_count; ++f) {
+    const std::size_t k = std::size_t(f) % patterns.size();
+    char name[128];
+    if (cycling) std::snprintf(name, sizeof(name), "frame-%05d-%s.png", f, names[k].c_str());
+    else std::snprintf(name, sizeof(name), "%s.png", names[k].c_str());
+    const std::string path = (dir / name).string();
+    if (ph.bit_depth == 8) {
+      status = virtual_rig.render(f, patterns[k].cview(), frame8.view());
+      if (status.isOk()) status = io::writePng8(path, frame8.cview(), frame8.width(), 1);
+    } else {
+      status = virtual_rig.render(f, patterns[k].cview(), frame16.view());
+      if (status.isOk()) status = io::writePng16(path, frame16.cview());
+    }
+    if (!status.isOk()) return reportFailure("simulate", status);
+    if (f == 0 || virtual_rig.sceneMoves()) {
+      auto truth = virtual_rig.truth(f);
+      if (!truth) return reportFailure("simulate", truth.status());
+      const capture::GroundTruth& t = **truth;
+      Image<float> visibility(t.visibility.width(), t.visibility.height());
+      for (std::size_t i = 0; i < visibility.pixelCount(); ++i) visibility.data()[i] = float(t.visibility.data()[i]);
+      char truth_name[64];
+      if (virtual_rig.sceneMoves()) std::snprintf(truth_name, sizeof(truth_name), "truth-%05d.exr", f);
+      else std::snprintf(truth_name, sizeof(truth_name), "truth.exr");
+      status = io::writeExr((dir / truth_name).string(),
+                            {{"Z", t.depth.cview()}, {"X", t.x.cview()}, {"Y", t.y.cview()},
+                             {"projector_u", t.projector_u.cview()}, {"projector_v", t.projector_v.cview()},
+                             {"visibility", visibility.cview()}});
+      if (!status.isOk()) return reportFailure("simulate", status);
+    }
+  }
+  status = io::writeCalibration(dir / "calib.yml", rig);
+  if (!status.isOk()) return reportFailure("simulate", status);
+  auto truth = virtual_rig.truth(0);
+  std::printf("simulated %d frame%s of %zu objects on a %dx%d camera (%d-bit), %llu lit pixels, %.0f ms -> %s\n",
+              *frame_count, *frame_count == 1 ? "" : "s", scene.objects.size(), rig.camera.width,
+              rig.camera.height, ph.bit_depth, static_cast<unsigned long long>((*truth)->lit_pixels),
+              timer.elapsedMs(), output->c_str());
+  return 0;
+}
+
+Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& files,
+                            const std::string& output_dir, const OutputSelection& outputs) {
+  auto rig = io::readCalibration(*p.get("calib"));
+  if (!rig) return rig.status();
+  decode::MetricDecodeOptions options;
+  auto spec = patternSetFrom(p);
+  if (!spec) return spec.status();
+  options.patterns = *spec;
+  auto noise = p.getDouble("noise-threshold", 8.0, 0.0, 255.0);
+  auto z_min = p.getDouble("z-min", 400.0, 1e-3, 1e7);
+  auto z_max = p.getDouble("z-max", 2000.0, 1e-3, 1e7);
+  for (const Status* s : {&noise.status(), &z_min.status(), &z_max.status()}) FRINGE_RETURN_IF_ERROR(*s);
+  options.noise_threshold = float(*noise);
+  options.z_min = *z_min;
+  options.z_max = *z_max;
+  options.patterns.projector_width = rig->projector.width;
+  options.patterns.projector_height = rig->projector.height;
+  if (int(files.size()) != options.patterns.frameCount()) {
+    return invalidArgument(std::string("the ") + decode::toString(options.patterns.method) + " set (period " +
+                           std::to_string(int(options.patterns.period)) + " px, " +
+                           std::to_string(rig->projector.width) + "x" + std::to_string(rig->projector.height) +
+                           " projector) has " + std::to_string(options.patterns.frameCount()) + " frames but " +
+                           std::to_string(files.size()) + " images were given");
+  }
+  Stopwatch load_timer;
+  std::vector<io::LoadedImage> images;
+  for (const auto& f : files) {
+    auto image = io::loadImage(f);
+    if (!image) return image.status();
+    if (!images.empty() && image->bit_depth != images[0].bit_depth) {
+      return badInput("image " + f + " is " + std::to_string(image->bit_depth) + "-bit but the first is " +
+                      std::to_string(images[0].bit_depth) + "-bit");
+    }
+    images.push_back(std::move(image.value()));
+  }
+  const double load_ms = load_timer.elapsedMs();
+  FRINGE_RETURN_IF_ERROR(rig->checkImageSize(images[0].width, images[0].height).empty()
+                             ? Status::ok()
+                             : badInput(rig->checkImageSize(images[0].width, images[0].height).back()));
+  decode::MetricDecoder decoder;
+  FRINGE_RETURN_IF_ERROR(decoder.prepare(*rig, options));
+  if (options.patterns.method == decode::AbsoluteMethod::kGeometric && decoder.geometricMaxDepth() < options.z_max) {
+    std::fprintf(stderr,
+                 "fringe decode: warning: at period %g px the geometric method resolves depths %.0f-%.0f mm only; "
+                 "beyond that fringe orders repeat (use a period >= %.0f px for --z-max %.0f)\n",
+                 options.patterns.period, options.z_min, decoder.geometricMaxDepth(),
+                 std::ceil(decode::geometricPeriodFor(*rig, options.patterns.orientation, options.z_min, options.z_max)),
+                 options.z_max);
+  }
+  Status status;
+  if (images[0].bit_depth == 8) {
+    std::vector<ImageView<const uint8_t>> views;
+    for (const auto& im : images) views.push_back(im.luma8.cview());
+    status = decoder.decode(views);
+  } else {
+    std::vector<ImageView<const uint16_t>> views;
+    for (const auto& im : images) views.push_back(im.luma16.cview());
+    status = decoder.decode(views, 16);
+  }
+  FRINGE_RETURN_IF_ERROR(status);
+  const decode::MetricResult& r = decoder.result();
+
+  FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(output_dir));
+  const std::filesystem::path dir(output_dir);
+  auto path = [&](const char* name) { return (dir / name).string(); };
+  nlohmann::json written = nlohmann::json::object();
+  Stopwatch write_timer;
+  if (outputs.ply) {
+    FRINGE_RETURN_IF_ERROR(io::writePly(path("cloud.ply"), r.cloud_storage.data(), r.cloud_size, outputs.ascii_ply));
+    written["cloud.ply"] = {{"points", r.cloud_size}, {"unit", "mm"}, {"frame", "camera: x right, y down, z forward"}};
+  }
+  if (outputs.obj) {
+    const double step = outputs.mesh_max_step >= 0.0 ? outputs.mesh_max_step : 10.0;
+    auto mesh = io::writeObjGridMesh(path("mesh.obj"), r.depth.cview(), r.x.cview(), r.y.cview(), float(step),
+                                     outputs.png ? "texture.png" : "");
+    if (!mesh) return mesh.status();
+    written["mesh.obj"] = {{"vertices", mesh->vertices}, {"triangles", mesh->triangles}, {"max_depth_step_mm", step}};
+  }
+  if (outputs.exr) {
+    Image<float> luminance(r.width, r.height), phase(r.width, r.height);
+    const double period = options.patterns.levels().back();
+    for (std::size_t i = 0; i < luminance.pixelCount(); ++i) {
+      luminance.data()[i] = float(r.texture.data()[i]) / 255.0f;
+      phase.data()[i] = float(-2.0 * 3.14159265358979323846 * double(r.coordinate.data()[i]) / period);
+    }
+    FRINGE_RETURN_IF_ERROR(io::writeExr(path("depth.exr"), {{"Z", r.depth.cview()}, {"confidence", r.confidence.cview()},
+                                                            {"Y", luminance.cview()}}));
+    FRINGE_RETURN_IF_ERROR(io::writeExr(path("phase.exr"), {{"phase", phase.cview()}, {"projector_coordinate", r.coordinate.cview()}}));
+    written["depth.exr"] = {{"channels", {"Z", "confidence", "Y"}}, {"unit", "mm"}, {"no_data", "NaN"}};
+    written["phase.exr"] = {{"channels", {"phase", "projector_coordinate"}}, {"phase", "absolute, radians, -2 pi u / period"}};
+  }
+  if (outputs.png) {
+    auto enc = io::writeDepthPng16(path("depth.png"), r.depth.cview(), "mm");
+    if (!enc) return enc.status();
+    written["depth.png"] = {{"offset", enc->offset}, {"scale", enc->scale}, {"unit", enc->unit},
+                            {"formula", "depth = offset + (code - 1) / scale; code 0 = no data"}};
+    FRINGE_RETURN_IF_ERROR(io::writePng8(path("texture.png"), r.texture.cview(), r.width, 1));
+    written["texture.png"] = {{"channels", 1}};
+  }
+  const uint64_t total = uint64_t(r.width) * uint64_t(r.height);
+  nlohmann::json report = {
+      {"fringe_version", "0.1.0"},
+      {"command", "decode"},
+      {"calibrated", true},
+      {"calibration", *p.get("calib")},
+      {"inputs", files},
+      {"image", {{"width", r.width}, {"height", r.height}, {"bit_depth", images[0].bit_depth}}},
+      {"parameters",
+       {{"method", decode::toString(options.patterns.method)},
+        {"periods", options.patterns.levels()},
+        {"orientation", decode::toString(options.patterns.orientation)},
+        {"gray_inverse", options.patterns.gray_inverse},
+        {"noise_threshold", options.noise_threshold},
+        {"z_min_mm", options.z_min},
+        {"z_max_mm", options.z_max}}},
+      {"pixels", {{"total", total}, {"valid", r.cloud_size}, {"rejected_outside_range", r.rejected_range}}},
+      {"valid_fraction", double(r.cloud_size) / double(total)},
+      {"depth_unit", "mm"},
+      {"timings_ms",
+       {{"load", load_ms}, {"wrap", r.timings.wrap_ms}, {"fringe_order", r.timings.order_ms},
+        {"triangulate", r.timings.triangulate_ms}, {"cloud", r.timings.cloud_ms},
+        {"decode_total", r.timings.total_ms}, {"write", write_timer.elapsedMs()}}},
+      {"outputs", written}};
+  if (options.patterns.method == decode::AbsoluteMethod::kGeometric) {
+    report["geometric_max_depth_mm"] = decoder.geometricMaxDepth();
+  }
+  FRINGE_RETURN_IF_ERROR(io::writeFileAtomically(path("report.json"), report.dump(2) + "\n"));
+  std::printf("decoded %dx%d (%s, calibrated): %zu points (%.1f%%) in %.0f-%.0f mm, decode %.2f ms -> %s\n", r.width,
+              r.height, decode::toString(options.patterns.method), r.cloud_size,
+              100.0 * double(r.cloud_size) / double(total), options.z_min, options.z_max, r.timings.total_ms,
+              output_dir.c_str());
+  return Status::ok();
+}
+
+}  // namespace fringe::tools

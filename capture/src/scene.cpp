@@ -350,7 +350,6 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
       return badInput("scene object " + std::to_string(index) + ": unknown shape '" + kind +
                       "' (plane, sphere, box, steps, mesh)");
     }
-    bool have_size = false;
     std::string pair;
     std::vector<double> v;
     while (words >> pair) {
@@ -393,7 +392,6 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
           if (x <= 0.0) return badInput(where + ": size must be positive (mm)");
         }
         o.size = {v[0], v[1], want == 3 ? v[2] : 0.0};
-        have_size = true;
       } else if (key == "count" && o.kind == ShapeKind::kSteps) {
         if (v.size() != 1 || v[0] < 1 || v[0] > 64 || v[0] != std::floor(v[0])) {
           return badInput(where + ": count must be a whole number 1..64");
@@ -407,7 +405,6 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
       }
       if (!s.isOk()) return s;
     }
-    (void)have_size;
     if (o.kind == ShapeKind::kMesh && o.mesh_file.empty()) return badInput(where + ": mesh needs file=PATH");
     spec.objects.push_back(o);
   }

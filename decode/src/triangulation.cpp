@@ -20,6 +20,8 @@ Status Triangulator::prepare(const RigCalibration& rig, FringeOrientation coded_
   width_ = rig.camera.width;
   height_ = rig.camera.height;
   geometry_.reset(kFields * width_, height_);
+  exact_projector_ = rig.projector.hasDistortion() ||
+                     (coded_axis == FringeOrientation::kVertical && rig.projector.skew != 0.0);
   const bool columns = coded_axis == FringeOrientation::kVertical;
   const Eigen::Vector3d& T = rig.T;
   double worst_beta = 0.0;
@@ -63,7 +65,7 @@ float Triangulator::depthAt(int x, int y, float coordinate) const {
   const double centre = columns ? p.cx : p.cy;
   // Newton on the distorted coordinate along the line (x', alpha + beta x').
   double s = (double(coordinate) - centre) / focal;
-  if (p.hasDistortion() || (columns && p.skew != 0.0)) {
+  if (exact_projector_) {
     for (int i = 0; i < 8; ++i) {
       const Eigen::Vector2d n = columns ? Eigen::Vector2d(s, alpha + beta * s) : Eigen::Vector2d(alpha + beta * s, s);
       const Eigen::Vector2d d = p.distort(n);

@@ -106,6 +106,11 @@ TEST(CliMetric, PatternsWritesTheAbsoluteSets) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(framesIn(dir.file("p")).size(), 9u);
   EXPECT_TRUE(fs::exists(dir.file("p/01-p1408-1.png")));
+  // Without --period the set uses this command's documented default, 32 px: 1024 / 32 = 32
+  // fringes -> 5 + 1 Gray bits, with inverses 12 frames, plus 3 phase frames.
+  const auto g = test::runFringe({"patterns", "--method", "graycode", "-o", dir.file("g")});
+  ASSERT_EQ(g.exit_code, 0) << g.err;
+  EXPECT_EQ(framesIn(dir.file("g")).size(), 15u);
 }
 
 }  // namespace

@@ -91,6 +91,19 @@ Result<decode::DecodeOptions> decodeOptionsFrom(const ArgParser& p) {
   return o;
 }
 
+// --formats, --ascii and --mesh-max-step, shared by the uncalibrated and calibrated paths.
+Result<OutputSelection> outputSelectionFrom(const ArgParser& p) {
+  auto selection = parseFormats(p.get("formats").value_or("ply,obj,exr,png"));
+  if (!selection) return selection.status();
+  selection->ascii_ply = p.has("ascii");
+  if (p.has("mesh-max-step")) {
+    auto step = p.getDouble("mesh-max-step", 0.0, 0.0, 1e12);
+    if (!step) return step.status();
+    selection->mesh_max_step = *step;
+  }
+  return selection;
+}
+
 nlohmann::json timingsJson(const decode::DecodeTimings& t, double load_ms, double write_ms) {
   return {{"load", load_ms},        {"wrap", t.wrap_ms},   {"analyse", t.analyse_ms},
           {"quality", t.quality_ms}, {"unwrap", t.unwrap_ms}, {"depth_and_cloud", t.depth_ms},
@@ -322,14 +335,8 @@ int runDecode(int argc, char** argv) {
     const auto out = parser.get("output");
     if (!out || out->empty()) return reportFailure("decode", invalidArgument("missing -o DIR (the output folder)"));
     if (files.empty()) return reportFailure("decode", invalidArgument("no images given (see fringe decode --help)"));
-    auto selection = parseFormats(parser.get("formats").value_or("ply,obj,exr,png"));
+    auto selection = outputSelectionFrom(parser);
     if (!selection) return reportFailure("decode", selection.status());
-    selection->ascii_ply = parser.has("ascii");
-    if (parser.has("mesh-max-step")) {
-      auto step = parser.getDouble("mesh-max-step", 0.0, 0.0, 1e12);
-      if (!step) return reportFailure("decode", step.status());
-      selection->mesh_max_step = *step;
-    }
     const Status status = metricDecodeAndWrite(parser, files, *out, *selection);
     if (!status.isOk()) return reportFailure("decode", status);
     return 0;
@@ -345,14 +352,8 @@ int runDecode(int argc, char** argv) {
   }
   auto options = decodeOptionsFrom(parser);
   if (!options) return reportFailure("decode", options.status());
-  auto formats = parseFormats(parser.get("formats").value_or("ply,obj,exr,png"));
+  auto formats = outputSelectionFrom(parser);
   if (!formats) return reportFailure("decode", formats.status());
-  formats->ascii_ply = parser.has("ascii");
-  if (parser.has("mesh-max-step")) {
-    auto step = parser.getDouble("mesh-max-step", 0.0, 0.0, 1e12);
-    if (!step) return reportFailure("decode", step.status());
-    formats->mesh_max_step = *step;
-  }
 
   DecodeJob job;
   job.inputs = files;

@@ -35,12 +35,11 @@ Result<std::vector<double>> parsePeriods(const std::string& text) {
   return out;
 }
 
-Status quantiseTo8(const Image<float>& unit, Image<uint8_t>& out) {
+void quantiseTo8(const Image<float>& unit, Image<uint8_t>& out) {
   out.reset(unit.width(), unit.height());
   for (std::size_t i = 0; i < unit.pixelCount(); ++i) {
     out.data()[i] = uint8_t(std::lround(std::clamp(unit.data()[i], 0.0f, 1.0f) * 255.0f));
   }
-  return Status::ok();
 }
 
 }  // namespace
@@ -93,7 +92,7 @@ Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& di
     const Image<float>& unit = (*frames)[std::size_t(i)];
     if (bit_depth == 8) {
       Image<uint8_t> q;
-      FRINGE_RETURN_IF_ERROR(quantiseTo8(unit, q));
+      quantiseTo8(unit, q);
       FRINGE_RETURN_IF_ERROR(io::writePng8(path, q.cview(), q.width(), 1));
     } else {
       Image<uint16_t> q(unit.width(), unit.height());
@@ -308,9 +307,9 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
     images.push_back(std::move(image.value()));
   }
   const double load_ms = load_timer.elapsedMs();
-  FRINGE_RETURN_IF_ERROR(rig->checkImageSize(images[0].width, images[0].height).empty()
-                             ? Status::ok()
-                             : badInput(rig->checkImageSize(images[0].width, images[0].height).back()));
+  if (const auto problems = rig->checkImageSize(images[0].width, images[0].height); !problems.empty()) {
+    return badInput(problems.back());
+  }
   decode::MetricDecoder decoder;
   FRINGE_RETURN_IF_ERROR(decoder.prepare(*rig, options));
   if (options.patterns.method == decode::AbsoluteMethod::kGeometric && decoder.geometricMaxDepth() < options.z_max) {

@@ -54,6 +54,9 @@ int runPatterns(int argc, char** argv) {
     spec->projector_width = o.width;
     spec->projector_height = o.height;
     spec->gamma = o.gamma;
+    // One period and orientation for both kinds of set: this command's own options.
+    if (spec->periods.empty()) spec->period = o.period;
+    spec->orientation = o.orientation;
     status = writePatternSet(*spec, *output, o.bit_depth);
     if (!status.isOk()) return reportFailure("patterns", status);
     return 0;

@@ -45,6 +45,7 @@ class Triangulator {
   RigCalibration rig_;
   FringeOrientation axis_ = FringeOrientation::kVertical;
   int width_ = 0, height_ = 0;
+  bool exact_projector_ = false;  // projector distortion or skew: Newton along the line
   Image<float> geometry_;
 };
 

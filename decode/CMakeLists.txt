@@ -5,6 +5,7 @@ add_library(fringe_decode
   src/calibration.cpp
   src/triangulation.cpp
   src/pattern_set.cpp
+  src/response.cpp
   src/metric_decoder.cpp
   src/patterns.cpp
   src/wrapped_phase_reference.cpp

@@ -2,6 +2,7 @@
 #include "fringe/decode/calibration.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -106,17 +107,61 @@ std::vector<std::string> LensModel::check(const std::string& name) const {
   return problems;
 }
 
+namespace {
+
+// Fritsch-Carlson slope at knot k of a monotone curve: zero at a local extremum or flat
+// stretch, else the weighted harmonic mean of the neighbouring secants (one-sided at the ends),
+// so the cubic between knots never overshoots and the curve stays monotone.
+double monotoneSlope(const std::vector<double>& x, const std::vector<double>& y, std::size_t k) {
+  const std::size_t n = x.size();
+  auto secant = [&](std::size_t i) { return (y[i + 1] - y[i]) / (x[i + 1] - x[i]); };
+  if (n == 2) return secant(0);
+  if (k == 0 || k == n - 1) {
+    const std::size_t a = k == 0 ? 0 : n - 2, b = k == 0 ? 1 : n - 3;
+    const double h0 = x[a + 1] - x[a], h1 = x[b + 1] - x[b];
+    const double d0 = secant(a), d1 = secant(b);
+    double d = ((2.0 * h0 + h1) * d0 - h0 * d1) / (h0 + h1);
+    if (d * d0 <= 0.0) d = 0.0;
+    else if (d0 * d1 <= 0.0 && std::fabs(d) > 3.0 * std::fabs(d0)) d = 3.0 * d0;
+    return d;
+  }
+  const double before = secant(k - 1), after = secant(k);
+  if (before * after <= 0.0) return 0.0;
+  const double h0 = x[k] - x[k - 1], h1 = x[k + 1] - x[k];
+  const double w1 = 2.0 * h1 + h0, w2 = h1 + 2.0 * h0;
+  return (w1 + w2) / (w1 / before + w2 / after);
+}
+
+}  // namespace
+
 double ResponseModel::evaluate(double p) const {
   p = std::clamp(p, 0.0, 1.0);
   if (levels.empty()) return std::pow(p, gamma);
   if (p <= levels.front()) return response.front();
-  for (std::size_t i = 1; i < levels.size(); ++i) {
-    if (p <= levels[i]) {
-      const double t = (p - levels[i - 1]) / (levels[i] - levels[i - 1]);
-      return response[i - 1] + t * (response[i] - response[i - 1]);
-    }
+  if (p >= levels.back()) return response.back();
+  // Monotone cubic (PCHIP) through the measured points: a gamma curve sampled at 17 levels is
+  // followed to about 1e-4, where straight segments would leave 3e-3 (a visible ripple).
+  const std::size_t k = std::size_t(std::upper_bound(levels.begin(), levels.end(), p) - levels.begin()) - 1;
+  const double h = levels[k + 1] - levels[k];
+  const double t = (p - levels[k]) / h;
+  const double t2 = t * t, t3 = t2 * t;
+  return (2.0 * t3 - 3.0 * t2 + 1.0) * response[k] + (t3 - 2.0 * t2 + t) * h * monotoneSlope(levels, response, k) +
+         (-2.0 * t3 + 3.0 * t2) * response[k + 1] + (t3 - t2) * h * monotoneSlope(levels, response, k + 1);
+}
+
+double ResponseModel::inverse(double r) const {
+  r = std::clamp(r, 0.0, 1.0);
+  if (levels.empty()) return gamma == 1.0 ? r : std::pow(r, 1.0 / gamma);
+  if (r <= response.front()) return levels.front();
+  if (r >= response.back()) return levels.back();
+  // The curve rises monotonically: bisection to double precision.
+  double lo = levels.front(), hi = levels.back();
+  for (int i = 0; i < 60 && hi - lo > 1e-15; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    if (evaluate(mid) < r) lo = mid;
+    else hi = mid;
   }
-  return response.back();
+  return lo;
 }
 
 std::vector<std::string> ResponseModel::check() const {

@@ -55,6 +55,12 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   if (auto problems = options_.check(); !problems.empty()) return invalidArgument(problems.front());
   rig_ = rig;
   FRINGE_RETURN_IF_ERROR(triangulator_.prepare(rig, options_.patterns.orientation));
+  {
+    auto table = PhaseCorrection::build(options_.correct_response ? rig.response : ResponseModel{},
+                                        options_.correct_response ? options_.patterns.precompensation : ResponseModel{});
+    if (!table) return table.status();
+    phase_correction_ = std::move(table.value());
+  }
   levels_ = options_.patterns.levels();
   const int w = rig.camera.width, h = rig.camera.height;
   geometric_max_depth_ = std::numeric_limits<double>::infinity();
@@ -160,6 +166,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   if (stats.dark + stats.saturated >= uint64_t(w) * uint64_t(h)) {
     return badInput("no pixel has a fringe amplitude above the noise threshold; the frames are too dark or show no fringes");
   }
+  phase_correction_.correct(r.wrapped.view(), r.state.cview());
   if (spec.method == AbsoluteMethod::kMultiFrequency) {
     level_phase_.resize(level_count - 1);
     scratch_modulation_.reset(w, h);
@@ -169,6 +176,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
       level_phase_[level].reset(w, h);
       wrapPhase({frames[3 * level], frames[3 * level + 1], frames[3 * level + 2]}, params,
                 {level_phase_[level].view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
+      phase_correction_.correct(level_phase_[level].view(), scratch_state_.cview());
       // A pixel needs fringes at every level.
       for (std::size_t i = 0; i < r.state.pixelCount(); ++i) {
         if (scratch_state_.data()[i] != 0 && r.state.data()[i] == 0) r.state.data()[i] = scratch_state_.data()[i];

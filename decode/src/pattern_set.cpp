@@ -33,7 +33,7 @@ std::vector<std::string> PatternSetSpec::check() const {
     problems.push_back("projector size must be 8..16384 pixels each way");
   }
   if (!std::isfinite(period) || period < 3.0) problems.push_back("period must be at least 3 projector pixels");
-  if (!std::isfinite(gamma) || gamma < 0.1 || gamma > 10.0) problems.push_back("gamma must be between 0.1 and 10");
+  for (const auto& p : precompensation.check()) problems.push_back("pre-compensation: " + p);
   if (method == AbsoluteMethod::kMultiFrequency && !periods.empty()) {
     if (periods.size() < 2) problems.push_back("multi-frequency needs at least 2 periods");
     if (periods.front() < extent()) {
@@ -87,10 +87,10 @@ std::string PatternSetSpec::frameName(int index) const {
   return "gray-" + std::to_string(bit + 1) + (gray_inverse && g % 2 ? "-inverse" : "");
 }
 
-double sinusoidValue(double u, double period, int step, double gamma) {
+double sinusoidValue(double u, double period, int step, const ResponseModel& precompensation) {
   const double phase = 2.0 * std::numbers::pi * u / period - double(step - 1) * 2.0 * std::numbers::pi / 3.0;
   const double linear = 0.5 + 0.5 * std::cos(phase);
-  return gamma == 1.0 ? linear : std::pow(linear, 1.0 / gamma);
+  return precompensation.isLinear() ? linear : precompensation.inverse(linear);
 }
 
 Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec) {
@@ -103,7 +103,7 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
   for (double period : spec.levels()) {
     for (int step = 0; step < 3; ++step) {
       std::vector<float> line(static_cast<std::size_t>(extent));
-      for (int u = 0; u < extent; ++u) line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.gamma));
+      for (int u = 0; u < extent; ++u) line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.precompensation));
       lines.push_back(std::move(line));
     }
   }

@@ -4,6 +4,7 @@
 // rig's truth: RMSE (mm), coverage of the lit pixels, outliers (> 5 mm).
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +12,7 @@
 
 #include "fringe/capture/virtual_rig.h"
 #include "fringe/decode/metric_decoder.h"
+#include "fringe/decode/response.h"
 #include "test_support.h"
 
 namespace fringe {
@@ -79,9 +81,41 @@ struct CaseResult {
 // Renders `method`'s pattern set on the scene and decodes it. The working range is the lit
 // depth extent +-30 mm; exposure is set so the nearest surface does not saturate, as an
 // operator would; period 0 picks the finest period the geometric method allows.
+struct ResponseCase {
+  double projector_gamma = 1.0;           // what the rig's projector does
+  decode::ResponseModel calibrated;       // what the decoder's calibration says it does
+  decode::ResponseModel precompensation;  // what the patterns were made for
+  double read_noise = 1.0;                // DN, 8-bit
+  int bit_depth = 8;
+};
+
+// RMS distance of the decoded points from their least-squares plane Z = aX + bY + c, mm.
+double planeResidualRms(const decode::MetricResult& r) {
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {
+    const double z = r.depth.data()[i];
+    if (!std::isfinite(z)) continue;
+    const Eigen::Vector3d row(r.x.data()[i], r.y.data()[i], 1.0);
+    normal += row * row.transpose();
+    rhs += row * z;
+  }
+  const Eigen::Vector3d plane = normal.ldlt().solve(rhs);
+  double sum2 = 0;
+  uint64_t n = 0;
+  for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {
+    const double z = r.depth.data()[i];
+    if (!std::isfinite(z)) continue;
+    const double e = z - plane.dot(Eigen::Vector3d(r.x.data()[i], r.y.data()[i], 1.0));
+    sum2 += e * e;
+    ++n;
+  }
+  // Vertical distance -> distance along the normal.
+  return std::sqrt(sum2 / double(std::max<uint64_t>(n, 1))) / std::sqrt(1.0 + plane.head<2>().squaredNorm());
+}
+
 CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double period,
-                   double gamma = 1.0, double pattern_gamma = 1.0,
-                   decode::MetricResult* result_out = nullptr) {
+                   const ResponseCase& response = {}, double* plane_rms = nullptr) {
   CaseResult out;
   auto scene = capture::parseSceneSpec(scene_text);
   EXPECT_TRUE(scene.isOk()) << scene.status().message();
@@ -89,10 +123,13 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   out.z_far = z_far;
   const double z_min = z_near - 30.0, z_max = z_far + 30.0;
   capture::PhotometricOptions photometric;
-  photometric.projector_response.gamma = gamma;
+  photometric.projector_response.gamma = response.projector_gamma;
+  photometric.read_noise = response.read_noise;
+  photometric.bit_depth = response.bit_depth;
   photometric.exposure = 0.8 * (z_near / 1000.0) * (z_near / 1000.0);
-  const decode::RigCalibration rig = decode::defaultVirtualRig();
+  decode::RigCalibration rig = decode::defaultVirtualRig();
   auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
+  rig.response = response.calibrated;
   EXPECT_TRUE(made.isOk()) << made.status().message();
   auto& virtual_rig = *made.value();
   if (period == 0.0) {
@@ -102,7 +139,7 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   decode::MetricDecodeOptions options;
   options.patterns.method = method;
   options.patterns.period = period;
-  options.patterns.gamma = pattern_gamma;
+  options.patterns.precompensation = response.precompensation;
   options.z_min = z_min;
   options.z_max = z_max;
   decode::MetricDecoder decoder;
@@ -114,24 +151,28 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   auto patterns = decode::generatePatternSet(decoder.options().patterns);
   EXPECT_TRUE(patterns.isOk());
   std::vector<Image<uint8_t>> frames;
+  std::vector<Image<uint16_t>> frames16;
   for (const auto& p : patterns.value()) {
-    Image<uint8_t> frame(rig.camera.width, rig.camera.height);
-    const Status s = virtual_rig.render(0, p.cview(), frame.view());
+    Status s;
+    if (response.bit_depth == 8) {
+      frames.emplace_back(rig.camera.width, rig.camera.height);
+      s = virtual_rig.render(0, p.cview(), frames.back().view());
+    } else {
+      frames16.emplace_back(rig.camera.width, rig.camera.height);
+      s = virtual_rig.render(0, p.cview(), frames16.back().view());
+    }
     EXPECT_TRUE(s.isOk()) << s.message();
-    frames.push_back(std::move(frame));
   }
   std::vector<ImageView<const uint8_t>> views;
   for (const auto& f : frames) views.push_back(f.cview());
-  const Status decoded = decoder.decode(views);
+  std::vector<ImageView<const uint16_t>> views16;
+  for (const auto& f : frames16) views16.push_back(f.cview());
+  const Status decoded = response.bit_depth == 8 ? decoder.decode(views) : decoder.decode(views16, response.bit_depth);
   EXPECT_TRUE(decoded.isOk()) << decoded.message();
   auto truth = virtual_rig.truth(0);
   const Accuracy a = measure(*truth.value(), decoder.result());
   out.accuracy = a;
-  if (result_out) {
-    result_out->depth.reset(decoder.result().width, decoder.result().height);
-    std::copy(decoder.result().depth.data(), decoder.result().depth.data() + decoder.result().depth.pixelCount(),
-              result_out->depth.data());
-  }
+  if (plane_rms) *plane_rms = planeResidualRms(decoder.result());
   std::printf("accuracy %-15s %-40s period %5.1f  rmse %.3f mm  coverage %.4f  outliers %.5f  (lit %llu)\n",
               decode::toString(method), scene_text.substr(0, 40).c_str(), period, a.rmse_mm, a.coverage,
               a.outliers, static_cast<unsigned long long>(a.lit));
@@ -225,6 +266,92 @@ TEST(MetricAccuracy, GeometricConstraintOnEveryScene) {
     EXPECT_LE(a.rmse_mm, rmseBound(r.period, r.z_far));
     EXPECT_GE(a.coverage, c.min_coverage);
     EXPECT_LE(a.outliers, c.max_outliers);
+  }
+}
+
+// Measures the rig projector's response the way `fringe calibrate response` does: uniform
+// levels on the scene, captured, fitted.
+decode::ResponseFit measureResponse(const std::string& scene_text, double projector_gamma) {
+  auto scene = capture::parseSceneSpec(scene_text);
+  capture::PhotometricOptions photometric;
+  photometric.projector_response.gamma = projector_gamma;
+  photometric.exposure = 0.8;
+  const decode::RigCalibration rig = decode::defaultVirtualRig();
+  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
+  const auto levels = decode::responseLevels(17);
+  std::vector<Image<uint8_t>> frames;
+  Image<float> pattern(rig.projector.width, rig.projector.height);
+  for (double level : levels) {
+    pattern.fill(float(level));
+    Image<uint8_t> frame(rig.camera.width, rig.camera.height);
+    EXPECT_TRUE(made.value()->render(0, pattern.cview(), frame.view()).isOk());
+    frames.push_back(std::move(frame));
+  }
+  std::vector<ImageView<const uint8_t>> views;
+  for (const auto& f : frames) views.push_back(f.cview());
+  auto fit = decode::fitResponse(levels, views);
+  EXPECT_TRUE(fit.isOk()) << fit.status().message();
+  return fit.value();
+}
+
+TEST(MetricAccuracy, ProjectorGammaRipplesAPlaneUntilCorrected) {
+  // A projector of gamma 2.2 shown linear sinusoids: three-phase decoding sees a phase error
+  // at three times the fringe frequency, a ripple on a flat wall. Measured response (17
+  // uniform levels on the rig, fitted), then either the decoder's phase table or patterns
+  // pre-compensated for it.
+  const std::string plane = "plane at=0,0,1000 rot=5,-15,0";
+  const decode::ResponseFit fit = measureResponse(plane, 2.2);
+  std::printf("response fit: gamma %.3f  rms %.4f  pixels %llu\n", fit.model.gamma, fit.gamma_rms,
+              static_cast<unsigned long long>(fit.pixels));
+  EXPECT_NEAR(fit.model.gamma, 2.2, 0.05);
+  for (AbsoluteMethod method : {AbsoluteMethod::kGrayCode, AbsoluteMethod::kGeometric}) {
+    SCOPED_TRACE(decode::toString(method));
+    const double period = method == AbsoluteMethod::kGeometric ? 0.0 : 20.0;
+    ResponseCase linear, raw, table, pre;
+    raw.projector_gamma = table.projector_gamma = pre.projector_gamma = 2.2;
+    table.calibrated = pre.calibrated = pre.precompensation = fit.model;
+    struct Flatness {
+      double linear = 0, raw = 0, table = 0, pre = 0;
+      CaseResult corrected;
+    };
+    auto measureAll = [&](double noise, int bits) {
+      Flatness f;
+      for (ResponseCase* c : {&linear, &raw, &table, &pre}) {
+        c->read_noise = noise;
+        c->bit_depth = bits;
+      }
+      runCase(plane, method, period, linear, &f.linear);
+      runCase(plane, method, period, raw, &f.raw);
+      f.corrected = runCase(plane, method, period, table, &f.table);
+      runCase(plane, method, period, pre, &f.pre);
+      std::printf("gamma ripple %-10s %2d-bit noise %.0f DN  plane flatness rms: linear projector %.3f mm, gamma "
+                  "2.2 uncorrected %.3f mm, phase table %.3f mm, pre-compensated patterns %.3f mm\n",
+                  decode::toString(method), bits, noise, f.linear, f.raw, f.table, f.pre);
+      return f;
+    };
+    // Without camera noise, 16-bit: what is left is the systematic error, the ripple, and its
+    // cure. The table assumes the fringe's harmonics reach the camera intact; the projector's
+    // pixel grid (and any defocus) attenuates them at short periods, so at 20 px it removes
+    // 96% of the ripple and at the geometric method's long period all of it (to the linear
+    // projector's floor). Pre-compensated patterns leave no harmonics to attenuate.
+    const Flatness exact = measureAll(0.0, 16);
+    EXPECT_GT(exact.raw, 20.0 * exact.linear);
+    EXPECT_LE(exact.table, 0.05 * exact.raw);
+    if (method == AbsoluteMethod::kGeometric) {
+      EXPECT_LE(exact.table, 1.25 * exact.linear + 0.02);
+    }
+    EXPECT_LE(exact.pre, 1.25 * exact.linear + 0.02);
+    // 8-bit with 1 DN of read noise (the camera): the table removes the ripple but cannot restore the signal the
+    // gamma curve compressed (the dark half of each fringe is nearly flat, so the phase there
+    // rests on fewer grey levels): its noise stays up to 1.8x the linear projector's, which is
+    // why pre-compensated patterns are the recommended cure and the table the one for
+    // captures already taken. Coverage falls where that noise crosses the 5 mm outlier line
+    // at the geometric method's coarse period.
+    const Flatness noisy = measureAll(1.0, 8);
+    EXPECT_GT(noisy.raw, 3.0 * noisy.table);
+    EXPECT_LE(noisy.table, 1.8 * noisy.linear + 0.02);
+    EXPECT_LE(noisy.pre, 1.25 * noisy.linear + 0.02);
+    EXPECT_GE(noisy.corrected.accuracy.coverage, method == AbsoluteMethod::kGeometric ? 0.98 : 0.99);
   }
 }
 

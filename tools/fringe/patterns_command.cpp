@@ -53,7 +53,7 @@ int runPatterns(int argc, char** argv) {
     if (!spec) return reportFailure("patterns", spec.status());
     spec->projector_width = o.width;
     spec->projector_height = o.height;
-    spec->gamma = o.gamma;
+    spec->precompensation.gamma = o.gamma;
     // One period and orientation for both kinds of set: this command's own options.
     if (spec->periods.empty()) spec->period = o.period;
     spec->orientation = o.orientation;

@@ -49,8 +49,12 @@ struct ResponseModel {
   std::vector<double> levels;        // measured curve, if any: pattern values in [0, 1] ...
   std::vector<double> response;      // ... and the normalised response there (0 at 0, 1 at 1)
   bool isLinear() const { return levels.empty() && gamma == 1.0; }
-  // Normalised response at pattern value p (the curve when measured, else p^gamma).
+  // Normalised response at pattern value p: the curve when measured (a monotone cubic through
+  // its points), else p^gamma.
   double evaluate(double p) const;
+  // The pattern value whose response is r (r clamped to [0, 1]); on a flat stretch of the
+  // curve, its lowest pattern value. evaluate(inverse(r)) == r for r in the curve's range.
+  double inverse(double r) const;
   std::vector<std::string> check() const;
 };
 

@@ -2,6 +2,7 @@
 // coordinate per pixel -> depth in millimetres, camera-frame points and a confidence.
 //
 // Stages: wrapped phase of every three-phase level (the SIMD kernel of wrapped_phase.h) ->
+// response correction of that phase (response.h) ->
 // fringe order per pixel by the set's method (no flood fill in any of them) -> projector
 // coordinate u = P (n + frac(-phase / 2 pi)) -> reject coordinates outside the pattern ->
 // ray-surface triangulation (triangulation.h) -> reject depths outside [z_min, z_max].
@@ -19,6 +20,7 @@
 #include "fringe/decode/calibration.h"
 #include "fringe/decode/depth.h"
 #include "fringe/decode/pattern_set.h"
+#include "fringe/decode/response.h"
 #include "fringe/decode/triangulation.h"
 #include "fringe/decode/wrapped_phase.h"
 
@@ -29,6 +31,9 @@ struct MetricDecodeOptions {
   float noise_threshold = 8.0f;     // minimum fringe amplitude, 8-bit grey levels
   double z_min = 400.0;             // working depth range, mm: nearer or farther is rejected;
   double z_max = 2000.0;            // z_min is also the geometric method's reference depth
+  // Undo the phase error of the calibration's response (composed with the patterns'
+  // pre-compensation) through a table (response.h); a linear chain costs nothing.
+  bool correct_response = true;
   std::vector<std::string> check() const;
 };
 
@@ -72,6 +77,8 @@ class MetricDecoder {
   const MetricResult& result() const { return result_; }
   const MetricDecodeOptions& options() const { return options_; }
   const Triangulator& triangulator() const { return triangulator_; }
+  // The response correction in use (identity when the chain is linear or correction is off).
+  const PhaseCorrection& phaseCorrection() const { return phase_correction_; }
 
  private:
   template <typename T>
@@ -82,6 +89,7 @@ class MetricDecoder {
   MetricDecodeOptions options_;
   RigCalibration rig_;
   Triangulator triangulator_;
+  PhaseCorrection phase_correction_;
   Image<float> u_at_zmin_;       // geometric: projector coordinate at z_min per pixel
   Image<int8_t> u_direction_;    // +1 if the coordinate grows with depth, -1 if it falls
   double geometric_max_depth_ = 0.0;

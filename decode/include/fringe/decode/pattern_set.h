@@ -22,6 +22,7 @@
 
 #include "fringe/core/image.h"
 #include "fringe/core/result.h"
+#include "fringe/decode/calibration.h"
 #include "fringe/decode/types.h"
 
 namespace fringe::decode {
@@ -38,7 +39,9 @@ struct PatternSetSpec {
   double period = 20.0;          // finest fringe period, projector pixels
   std::vector<double> periods;   // multi-frequency, coarsest first; empty: defaultPeriods()
   bool gray_inverse = true;
-  double gamma = 1.0;            // pre-compensation of the sinusoids (p -> p^(1/gamma))
+  // Response the sinusoids are pre-compensated for: each value p is sent as
+  // precompensation.inverse(p), so a projector with that response emits the pure sinusoid.
+  ResponseModel precompensation;
 
   std::vector<std::string> check() const;
   int extent() const { return orientation == FringeOrientation::kVertical ? projector_width : projector_height; }
@@ -54,7 +57,8 @@ std::vector<double> defaultPeriods(int extent, double period);
 // Every frame of the set as values 0..1 at projector resolution.
 Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec);
 
-// Pattern value for one sinusoid frame (step 0..2) of period `period` at coordinate u.
-double sinusoidValue(double u, double period, int step, double gamma);
+// Pattern value for one sinusoid frame (step 0..2) of period `period` at coordinate u,
+// pre-compensated for `precompensation`.
+double sinusoidValue(double u, double period, int step, const ResponseModel& precompensation);
 
 }  // namespace fringe::decode

@@ -13,6 +13,7 @@ add_library(fringe_cli STATIC
   fringe/patterns_command.cpp
   fringe/demo_command.cpp
   fringe/metric_commands.cpp
+  fringe/calibrate_command.cpp
   bench/bench_command.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)

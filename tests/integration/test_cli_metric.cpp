@@ -2,11 +2,13 @@
 // calibrated path end to end against the rig's truth.exr, and each bad input's message/exit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
 #include "test_support.h"
 
@@ -111,6 +113,123 @@ TEST(CliMetric, PatternsWritesTheAbsoluteSets) {
   const auto g = test::runFringe({"patterns", "--method", "graycode", "-o", dir.file("g")});
   ASSERT_EQ(g.exit_code, 0) << g.err;
   EXPECT_EQ(framesIn(dir.file("g")).size(), 15u);
+}
+
+// RMS of decoded depth minus the rig's truth over lit pixels within 5 mm, and their fraction.
+std::pair<double, double> depthError(const std::string& truth_exr, const std::string& depth_exr) {
+  auto truth = io::readExr(truth_exr);
+  auto depth = io::readExr(depth_exr);
+  EXPECT_TRUE(truth.isOk() && depth.isOk());
+  if (!truth.isOk() || !depth.isOk()) return {1e9, 0.0};
+  const auto& tz = channel(*truth, "Z");
+  const auto& vis = channel(*truth, "visibility");
+  const auto& z = channel(*depth, "Z");
+  uint64_t lit = 0, good = 0;
+  double sum2 = 0;
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    if (vis[i] != 2.0f) continue;
+    ++lit;
+    if (std::isfinite(z[i]) && std::fabs(z[i] - tz[i]) < 5.0f) {
+      ++good;
+      sum2 += double(z[i] - tz[i]) * double(z[i] - tz[i]);
+    }
+  }
+  return {good ? std::sqrt(sum2 / double(good)) : 1e9, lit ? double(good) / double(lit) : 0.0};
+}
+
+TEST(CliMetric, CalibrateResponseThenDecodeRemovesTheGammaRipple) {
+  // The README's gamma workflow: a wall seen through a gamma-2.2 projector, decoded with the
+  // plain calibration (wavy), with the measured response (table), and from patterns
+  // pre-compensated for it.
+  test::TempDir dir;
+  const std::string wall = "plane at=0,0,1000 rot=5,-15,0";
+  const std::string sim = dir.file("sim"), calib = dir.file("calib-response.yml");
+  ASSERT_EQ(test::runFringe({"simulate", "--gamma", "2.2", "--scene", wall, "-o", sim}).exit_code, 0);
+  const auto measured = test::runFringe({"calibrate", "response", "--gamma", "2.2", "--scene", wall, "-o", calib});
+  ASSERT_EQ(measured.exit_code, 0) << measured.err;
+  EXPECT_NE(measured.out.find("gamma 2.2"), std::string::npos) << measured.out;
+  auto rig = io::readCalibration(calib);
+  ASSERT_TRUE(rig.isOk()) << rig.status().message();
+  EXPECT_NEAR(rig->response.gamma, 2.2, 0.05);
+  EXPECT_EQ(rig->response.levels.size(), 17u);
+
+  auto decode = [&](const std::string& calibration, const std::string& frames_dir, const std::string& out,
+                    std::vector<std::string> extra) {
+    std::vector<std::string> args = {"decode", "--calib", calibration, "-o", out, "--formats", "exr"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto frames = framesIn(frames_dir);
+    args.insert(args.end(), frames.begin(), frames.end());
+    const auto r = test::runFringe(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return r;
+  };
+  decode(sim + "/calib.yml", sim, dir.file("raw"), {});
+  const auto corrected = decode(calib, sim, dir.file("table"), {});
+  EXPECT_NE(corrected.out.find("projector response corrected"), std::string::npos) << corrected.out;
+  const std::string patterns = dir.file("patterns"), sim_pre = dir.file("sim-pre");
+  const auto written = test::runFringe({"patterns", "--method", "graycode", "--period", "20", "--calib", calib,
+                                        "--precompensate", "-o", patterns});
+  ASSERT_EQ(written.exit_code, 0) << written.err;
+  ASSERT_EQ(test::runFringe({"simulate", "--gamma", "2.2", "--scene", wall, "--patterns", patterns, "-o", sim_pre}).exit_code, 0);
+  decode(calib, sim_pre, dir.file("pre"), {"--response", "precompensated"});
+
+  const auto [raw_rms, raw_good] = depthError(sim + "/truth.exr", dir.file("raw") + "/depth.exr");
+  const auto [table_rms, table_good] = depthError(sim + "/truth.exr", dir.file("table") + "/depth.exr");
+  const auto [pre_rms, pre_good] = depthError(sim_pre + "/truth.exr", dir.file("pre") + "/depth.exr");
+  std::printf("cli gamma 2.2 wall: depth rmse uncorrected %.3f mm, table %.3f mm, pre-compensated %.3f mm\n", raw_rms,
+              table_rms, pre_rms);
+  EXPECT_GT(raw_rms, 1.0);  // the ripple: about 2 mm rms at 1 m with a 20 px period
+  EXPECT_LT(table_rms, 0.35);
+  EXPECT_LT(pre_rms, 0.25);
+  EXPECT_GT(table_good, 0.99);
+  EXPECT_GT(pre_good, 0.99);
+}
+
+TEST(CliMetric, CalibrateResponseFromCapturedLevels) {
+  test::TempDir dir;
+  const std::string levels = dir.file("levels"), captures = dir.file("captures"), out = dir.file("c.yml");
+  const auto written = test::runFringe({"calibrate", "response", "--write-patterns", levels, "--levels", "9"});
+  ASSERT_EQ(written.exit_code, 0) << written.err;
+  EXPECT_TRUE(fs::exists(levels + "/level-000.png"));
+  EXPECT_TRUE(fs::exists(levels + "/level-128.png"));
+  EXPECT_TRUE(fs::exists(levels + "/level-255.png"));
+  ASSERT_EQ(test::runFringe({"simulate", "--gamma", "1.8", "--patterns", levels, "-o", captures}).exit_code, 0);
+  const auto fitted = test::runFringe({"calibrate", "response", "--captures", captures, "-o", out});
+  ASSERT_EQ(fitted.exit_code, 0) << fitted.err;
+  auto rig = io::readCalibration(out);
+  ASSERT_TRUE(rig.isOk());
+  EXPECT_NEAR(rig->response.gamma, 1.8, 0.05);
+  EXPECT_EQ(rig->response.levels.size(), 9u);
+
+  auto expectError = [](const test::CommandResult& r, const std::string& text) {
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    EXPECT_NE(r.err.find(text), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one line: " << r.err;
+  };
+  fs::remove(captures + "/level-255.png");
+  expectError(test::runFringe({"calibrate", "response", "--captures", captures, "-o", out}),
+              "must include level-000.png (black) and level-255.png (white)");
+  expectError(test::runFringe({"calibrate", "response", "--captures", dir.file("nowhere"), "-o", out}),
+              "cannot read capture folder");
+  expectError(test::runFringe({"calibrate", "tea"}), "unknown measurement 'tea'");
+  expectError(test::runFringe({"calibrate", "response"}), "missing -o FILE");
+  // The projector is off: every level captures as black.
+  const std::string dark = dir.file("dark");
+  fs::create_directories(dark);
+  for (const char* level : {"level-000.png", "level-128.png", "level-255.png"}) {
+    fs::copy_file(captures + "/level-000.png", dark + "/" + level);
+  }
+  expectError(test::runFringe({"calibrate", "response", "--captures", dark, "-o", out}),
+              "is the scene lit by the projector?");
+  expectError(test::runFringe({"patterns", "--method", "graycode", "--precompensate", "-o", dir.file("p")}),
+              "--precompensate needs --calib FILE");
+  ASSERT_EQ(test::runFringe({"simulate", "-o", dir.file("s"), "--frames", "1"}).exit_code, 0);
+  expectError(test::runFringe({"patterns", "--method", "graycode", "--calib", dir.file("s") + "/calib.yml",
+                               "--precompensate", "-o", dir.file("p")}),
+              "has no projector response");
+  expectError(test::runFringe({"decode", "--calib", dir.file("s") + "/calib.yml", "--response", "magic", "-o",
+                               dir.file("d"), captures + "/level-000.png"}),
+              "--response");
 }
 
 }  // namespace

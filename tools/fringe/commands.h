@@ -6,7 +6,9 @@
 #include <string>
 #include <vector>
 
+#include "fringe/capture/scene.h"
 #include "fringe/core/result.h"
+#include "fringe/decode/calibration.h"
 #include "fringe/decode/decoder.h"
 #include "fringe/decode/pattern_set.h"
 #include "fringe/io/image_io.h"
@@ -18,6 +20,7 @@ int runPatterns(int argc, char** argv);
 int runDemo(int argc, char** argv);
 int runBench(int argc, char** argv);
 int runSimulate(int argc, char** argv);
+int runCalibrate(int argc, char** argv);
 
 // Prints "fringe <command>: <message>" and returns the exit code for the status.
 int reportFailure(const std::string& command, const Status& status);
@@ -52,6 +55,9 @@ Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>
 // Calibrated decoding (`fringe decode --calib`): the pattern-set options, reading every frame.
 void addPatternSetOptions(ArgParser& parser, bool with_period_and_orientation);
 Result<decode::PatternSetSpec> patternSetFrom(const ArgParser& parser);
+// --calib FILE, or the built-in virtual rig; --scene SPEC|FILE, or the built-in scene.
+Result<decode::RigCalibration> calibrationFrom(const ArgParser& parser);
+Result<capture::SceneSpec> sceneFrom(const ArgParser& parser);
 Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& dir, int bit_depth);
 Status metricDecodeAndWrite(const ArgParser& parser, const std::vector<std::string>& files,
                             const std::string& output_dir, const OutputSelection& outputs);

@@ -47,6 +47,10 @@ ArgParser makeDecodeParser() {
   p.option("period", "PIXELS", "with --calib: finest fringe period, projector pixels", "20");
   p.option("z-min", "MM", "with --calib: nearest depth kept (and the geometric method's reference)", "400");
   p.option("z-max", "MM", "with --calib: farthest depth kept", "2000");
+  p.option("response", "table|precompensated|none",
+           "with --calib: undo the calibration's projector response (fringe calibrate response) with a\n"
+           "phase-error table; or the frames show patterns pre-compensated for it (fringe patterns\n"
+           "--precompensate); or ignore it", "table");
   return p;
 }
 

@@ -19,6 +19,7 @@ constexpr const char* kUsage =
     "             (uncalibrated seed model, or metric with --calib)\n"
     "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
     "  simulate   render pattern captures on the virtual rig, with ground truth\n"
+    "  calibrate  measure the rig: `fringe calibrate response` (projector gamma)\n"
     "  bench      benchmarks (`fringe bench decode`), side by side with the baselines\n"
     "\n"
     "Environment:\n"
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
   if (command == "patterns") return fringe::tools::runPatterns(argc - 2, argv + 2);
   if (command == "demo") return fringe::tools::runDemo(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
+  if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);
   std::fprintf(stderr, "fringe: unknown command '%s' (see fringe --help)\n", command.c_str());
   return 2;

@@ -102,10 +102,36 @@ Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& di
       FRINGE_RETURN_IF_ERROR(io::writePng16(path, q.cview()));
     }
   }
-  std::printf("wrote %d %s patterns (%dx%d, period %g px, %s fringes) to %s\n", int(frames->size()),
+  std::string precompensation;
+  if (!spec.precompensation.isLinear()) {
+    char text[96];
+    if (spec.precompensation.levels.empty()) std::snprintf(text, sizeof(text), ", pre-compensated for gamma %g", spec.precompensation.gamma);
+    else std::snprintf(text, sizeof(text), ", pre-compensated for the measured response (gamma %.3f)", spec.precompensation.gamma);
+    precompensation = text;
+  }
+  std::printf("wrote %d %s patterns (%dx%d, period %g px, %s fringes%s) to %s\n", int(frames->size()),
               decode::toString(spec.method), spec.projector_width, spec.projector_height, spec.period,
-              decode::toString(spec.orientation), dir.c_str());
+              decode::toString(spec.orientation), precompensation.c_str(), dir.c_str());
   return Status::ok();
+}
+
+Result<decode::RigCalibration> calibrationFrom(const ArgParser& p) {
+  if (!p.has("calib")) return decode::defaultVirtualRig();
+  return io::readCalibration(*p.get("calib"));
+}
+
+Result<capture::SceneSpec> sceneFrom(const ArgParser& p) {
+  if (!p.has("scene")) return capture::defaultScene();
+  std::string text = *p.get("scene");
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(text, ec)) {
+    std::ifstream in(text);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    if (!in.good() && !in.eof()) return notFound("cannot read scene file " + text);
+    text = ss.str();
+  }
+  return capture::parseSceneSpec(text);
 }
 
 int runSimulate(int argc, char** argv) {
@@ -137,26 +163,12 @@ int runSimulate(int argc, char** argv) {
   const auto output = p.get("output");
   if (!output || output->empty()) return reportFailure("simulate", invalidArgument("missing -o DIR"));
 
-  decode::RigCalibration rig = decode::defaultVirtualRig();
-  if (p.has("calib")) {
-    auto read = io::readCalibration(*p.get("calib"));
-    if (!read) return reportFailure("simulate", read.status());
-    rig = *read;
-  }
-  capture::SceneSpec scene = capture::defaultScene();
-  if (p.has("scene")) {
-    std::string text = *p.get("scene");
-    std::error_code ec;
-    if (std::filesystem::is_regular_file(text, ec)) {
-      std::ifstream in(text);
-      std::stringstream ss;
-      ss << in.rdbuf();
-      text = ss.str();
-    }
-    auto parsed = capture::parseSceneSpec(text);
-    if (!parsed) return reportFailure("simulate", parsed.status());
-    scene = *parsed;
-  }
+  auto calibration = calibrationFrom(p);
+  if (!calibration) return reportFailure("simulate", calibration.status());
+  const decode::RigCalibration rig = *calibration;
+  auto scene_read = sceneFrom(p);
+  if (!scene_read) return reportFailure("simulate", scene_read.status());
+  const capture::SceneSpec scene = *scene_read;
   capture::PhotometricOptions ph;
   auto gamma = p.getDouble("gamma", 1.0, 0.1, 10.0);
   auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
@@ -288,6 +300,10 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
   options.z_max = *z_max;
   options.patterns.projector_width = rig->projector.width;
   options.patterns.projector_height = rig->projector.height;
+  auto response = p.getChoice("response", "table", {"table", "precompensated", "none"});
+  if (!response) return response.status();
+  options.correct_response = *response != "none";
+  if (*response == "precompensated") options.patterns.precompensation = rig->response;
   if (int(files.size()) != options.patterns.frameCount()) {
     return invalidArgument(std::string("the ") + decode::toString(options.patterns.method) + " set (period " +
                            std::to_string(int(options.patterns.period)) + " px, " +
@@ -385,7 +401,11 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
         {"gray_inverse", options.patterns.gray_inverse},
         {"noise_threshold", options.noise_threshold},
         {"z_min_mm", options.z_min},
-        {"z_max_mm", options.z_max}}},
+        {"z_max_mm", options.z_max},
+        {"response", *response},
+        {"response_gamma", rig->response.gamma},
+        {"response_curve_levels", rig->response.levels.size()}}},
+      {"response_correction_max_rad", decoder.phaseCorrection().maxError()},
       {"pixels", {{"total", total}, {"valid", r.cloud_size}, {"rejected_outside_range", r.rejected_range}}},
       {"valid_fraction", double(r.cloud_size) / double(total)},
       {"depth_unit", "mm"},
@@ -398,10 +418,16 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
     report["geometric_max_depth_mm"] = decoder.geometricMaxDepth();
   }
   FRINGE_RETURN_IF_ERROR(io::writeFileAtomically(path("report.json"), report.dump(2) + "\n"));
-  std::printf("decoded %dx%d (%s, calibrated): %zu points (%.1f%%) in %.0f-%.0f mm, decode %.2f ms -> %s\n", r.width,
+  std::string correction;
+  if (!decoder.phaseCorrection().isIdentity()) {
+    char text[96];
+    std::snprintf(text, sizeof(text), ", projector response corrected (up to %.3f rad)", decoder.phaseCorrection().maxError());
+    correction = text;
+  }
+  std::printf("decoded %dx%d (%s, calibrated): %zu points (%.1f%%) in %.0f-%.0f mm%s, decode %.2f ms -> %s\n", r.width,
               r.height, decode::toString(options.patterns.method), r.cloud_size,
-              100.0 * double(r.cloud_size) / double(total), options.z_min, options.z_max, r.timings.total_ms,
-              output_dir.c_str());
+              100.0 * double(r.cloud_size) / double(total), options.z_min, options.z_max, correction.c_str(),
+              r.timings.total_ms, output_dir.c_str());
   return Status::ok();
 }
 

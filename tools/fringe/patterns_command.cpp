@@ -6,6 +6,7 @@
 #include "commands.h"
 #include "fringe/decode/patterns.h"
 #include "fringe/io/atomic_file.h"
+#include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
 
 namespace fringe::tools {
@@ -24,6 +25,9 @@ int runPatterns(int argc, char** argv) {
   p.option("gamma", "G", "projector gamma to pre-compensate (1 = linear patterns)", "1");
   p.option("bit-depth", "8|16", "bits per pattern sample", "8");
   addPatternSetOptions(p, false);
+  p.option("calib", "FILE", "with --method: the projector size comes from this rig calibration");
+  p.flag("precompensate", "with --method and --calib: pre-compensate the sinusoids for the calibration's\n"
+         "measured projector response (fringe calibrate response); decode with --response precompensated");
   if (const auto code = parseCommandLine(p, "patterns", argc, argv, false)) return *code;
   Status status;
   const auto output = p.get("output");
@@ -47,6 +51,9 @@ int runPatterns(int argc, char** argv) {
   o.bit_depth = *depth == "8" ? 8 : 16;
   const auto problems = o.check();
   if (!problems.empty()) return reportFailure("patterns", invalidArgument(problems.front()));
+  if (!(p.has("method") || p.has("periods")) && (p.has("calib") || p.has("precompensate"))) {
+    return reportFailure("patterns", invalidArgument("--calib and --precompensate apply to absolute sets: add --method"));
+  }
   if (p.has("method") || p.has("periods")) {
     // An absolute set for calibrated decoding: NN-name.png in projection order.
     auto spec = patternSetFrom(p);
@@ -54,6 +61,22 @@ int runPatterns(int argc, char** argv) {
     spec->projector_width = o.width;
     spec->projector_height = o.height;
     spec->precompensation.gamma = o.gamma;
+    if (p.has("calib")) {
+      auto rig = io::readCalibration(*p.get("calib"));
+      if (!rig) return reportFailure("patterns", rig.status());
+      spec->projector_width = rig->projector.width;
+      spec->projector_height = rig->projector.height;
+      if (p.has("precompensate")) {
+        if (p.has("gamma")) return reportFailure("patterns", invalidArgument("--precompensate and --gamma both pre-compensate; give one"));
+        if (rig->response.isLinear()) {
+          return reportFailure("patterns", badInput("--precompensate: " + *p.get("calib") +
+                                                        " has no projector response (measure one with fringe calibrate response)"));
+        }
+        spec->precompensation = rig->response;
+      }
+    } else if (p.has("precompensate")) {
+      return reportFailure("patterns", invalidArgument("--precompensate needs --calib FILE with a measured response"));
+    }
     // One period and orientation for both kinds of set: this command's own options.
     if (spec->periods.empty()) spec->period = o.period;
     spec->orientation = o.orientation;

@@ -1,0 +1,200 @@
+// `fringe calibrate`: measurements that go into the rig calibration file. Now: the projector
+// response (`fringe calibrate response`); camera and projector geometry come later.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <regex>
+
+#include "args.h"
+#include "commands.h"
+#include "fringe/capture/virtual_rig.h"
+#include "fringe/decode/response.h"
+#include "fringe/io/atomic_file.h"
+#include "fringe/io/calibration_file.h"
+#include "fringe/io/writers.h"
+
+namespace fringe::tools {
+namespace {
+
+constexpr const char* kCalibrateUsage =
+    "Usage: fringe calibrate <measurement> [options]\n"
+    "\n"
+    "Measurements:\n"
+    "  response   the projector-camera response (gamma): uniform grey levels, fitted, stored in\n"
+    "             the calibration file for fringe decode --calib and fringe patterns --precompensate\n";
+
+void levelName(char* buffer, std::size_t size, int code) { std::snprintf(buffer, size, "level-%03d.png", code); }
+
+// level-NNN.png captures in `dir`, NNN the 8-bit grey level the projector showed.
+Status readCaptures(const std::string& dir, std::vector<double>& levels, std::vector<io::LoadedImage>& images) {
+  std::error_code ec;
+  std::vector<std::pair<int, std::filesystem::path>> found;
+  const std::regex name("level-([0-9]{3})\\.png");
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    std::smatch m;
+    const std::string file = entry.path().filename().string();
+    if (std::regex_match(file, m, name)) found.emplace_back(std::stoi(m[1].str()), entry.path());
+  }
+  if (ec) return notFound("cannot read capture folder " + dir + ": " + ec.message());
+  std::sort(found.begin(), found.end());
+  if (found.empty()) return badInput("no level-NNN.png captures in " + dir + " (write the patterns with --write-patterns)");
+  if (found.front().first != 0 || found.back().first != 255) {
+    return badInput("the captures in " + dir + " must include level-000.png (black) and level-255.png (white)");
+  }
+  for (const auto& [code, path] : found) {
+    if (code > 255) return badInput(path.string() + ": levels are 8-bit grey values, 000-255");
+    auto image = io::loadImage(path.string());
+    if (!image) return image.status();
+    if (!images.empty() && (image->bit_depth != images[0].bit_depth || image->width != images[0].width ||
+                            image->height != images[0].height)) {
+      return badInput(path.string() + " is " + std::to_string(image->width) + "x" + std::to_string(image->height) +
+                      " " + std::to_string(image->bit_depth) + "-bit, unlike the first capture");
+    }
+    levels.push_back(code / 255.0);
+    images.push_back(std::move(image.value()));
+  }
+  return Status::ok();
+}
+
+int runResponse(int argc, char** argv) {
+  ArgParser p("calibrate response", "-o FILE [options]",
+              "Measures the projector-camera response: the projector shows uniform grey levels, the\n"
+              "camera captures each, and the normalised response (I(p) - I(0)) / (I(1) - I(0)) is\n"
+              "averaged over the lit pixels and fitted with p^gamma. The calibration (--calib, or the\n"
+              "built-in rig) is written to FILE with the curve and gamma added. Sources:\n"
+              "  --captures DIR   level-NNN.png captures (NNN = grey level shown, 000 and 255 required);\n"
+              "                   --write-patterns DIR writes the projector images to show for them\n"
+              "  (neither)        the virtual rig, whose projector has gamma --gamma, on --scene");
+  p.option("output", "FILE", "calibration file to write (the input calibration plus the response)");
+  p.alias('o', "output");
+  p.option("calib", "FILE", "rig calibration to add the response to", "built-in virtual rig");
+  p.option("captures", "DIR", "measure from these captures instead of the virtual rig");
+  p.option("write-patterns", "DIR", "write the uniform level patterns (projector-sized) and stop");
+  p.option("levels", "N", "uniform levels from black to white (2-256)", "17");
+  p.option("min-contrast", "N", "white minus black a pixel needs to count, 8-bit grey levels", "20");
+  p.option("scene", "SPEC|FILE", "virtual rig: the scene (see fringe simulate)", "built-in scene");
+  p.option("gamma", "G", "virtual rig: its projector's gamma", "2.2");
+  p.option("noise", "SIGMA", "virtual rig: camera read noise, 8-bit grey levels", "1");
+  p.option("exposure", "E", "virtual rig: signal for albedo 1 under white at 1 m, fraction of full scale", "0.8");
+  p.option("seed", "N", "virtual rig: noise seed", "1");
+  if (const auto code = parseCommandLine(p, "calibrate response", argc, argv, false)) return *code;
+  const char* command = "calibrate response";
+  auto rig = calibrationFrom(p);
+  if (!rig) return reportFailure(command, rig.status());
+  auto level_count = p.getInt("levels", 17, 2, 256);
+  if (!level_count) return reportFailure(command, level_count.status());
+  const std::vector<double> levels = decode::responseLevels(*level_count);
+
+  if (p.has("write-patterns")) {
+    const std::string dir = *p.get("write-patterns");
+    Status status = io::prepareOutputDirectory(dir);
+    if (!status.isOk()) return reportFailure(command, status);
+    Image<uint8_t> pattern(rig->projector.width, rig->projector.height);
+    for (double level : levels) {
+      const int code = int(std::lround(level * 255.0));
+      pattern.fill(uint8_t(code));
+      char name[32];
+      levelName(name, sizeof(name), code);
+      status = io::writePng8((std::filesystem::path(dir) / name).string(), pattern.cview(), pattern.width(), 1);
+      if (!status.isOk()) return reportFailure(command, status);
+    }
+    std::printf("wrote %zu uniform level patterns (%dx%d) to %s: show each, capture it as level-NNN.png, then run\n"
+                "fringe calibrate response --captures DIR --calib FILE -o FILE\n",
+                levels.size(), rig->projector.width, rig->projector.height, dir.c_str());
+    return 0;
+  }
+  const auto output = p.get("output");
+  if (!output || output->empty()) return reportFailure(command, invalidArgument("missing -o FILE"));
+  decode::ResponseFitOptions fit_options;
+  auto contrast = p.getDouble("min-contrast", 20.0, 0.5, 254.0);
+  if (!contrast) return reportFailure(command, contrast.status());
+  fit_options.min_contrast = *contrast;
+
+  Result<decode::ResponseFit> fit = invalidArgument("no measurement");
+  std::string source;
+  if (p.has("captures")) {
+    std::vector<double> captured_levels;
+    std::vector<io::LoadedImage> images;
+    const Status status = readCaptures(*p.get("captures"), captured_levels, images);
+    if (!status.isOk()) return reportFailure(command, status);
+    if (const auto problems = rig->checkImageSize(images[0].width, images[0].height); !problems.empty()) {
+      return reportFailure(command, badInput(problems.back()));
+    }
+    if (images[0].bit_depth == 8) {
+      std::vector<ImageView<const uint8_t>> views;
+      for (const auto& im : images) views.push_back(im.luma8.cview());
+      fit = decode::fitResponse(captured_levels, views, fit_options);
+    } else {
+      std::vector<ImageView<const uint16_t>> views;
+      for (const auto& im : images) views.push_back(im.luma16.cview());
+      fit = decode::fitResponse(captured_levels, views, 16, fit_options);
+    }
+    source = std::to_string(images.size()) + " captures in " + *p.get("captures");
+  } else {
+    auto scene = sceneFrom(p);
+    if (!scene) return reportFailure(command, scene.status());
+    capture::PhotometricOptions ph;
+    auto gamma = p.getDouble("gamma", 2.2, 0.1, 10.0);
+    auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
+    auto exposure = p.getDouble("exposure", 0.8, 1e-3, 100.0);
+    auto seed = p.getInt("seed", 1, 0, 1 << 30);
+    for (const Status* s : {&gamma.status(), &noise.status(), &exposure.status(), &seed.status()}) {
+      if (!s->isOk()) return reportFailure(command, *s);
+    }
+    ph.projector_response.gamma = *gamma;
+    ph.read_noise = *noise;
+    ph.exposure = *exposure;
+    ph.seed = uint32_t(*seed);
+    auto made = capture::VirtualRig::create(*rig, *scene, ph);
+    if (!made) return reportFailure(command, made.status());
+    std::vector<Image<uint8_t>> frames;
+    Image<float> pattern(rig->projector.width, rig->projector.height);
+    for (double level : levels) {
+      pattern.fill(float(level));
+      frames.emplace_back(rig->camera.width, rig->camera.height);
+      const Status s = (*made)->render(0, pattern.cview(), frames.back().view());
+      if (!s.isOk()) return reportFailure(command, s);
+    }
+    std::vector<ImageView<const uint8_t>> views;
+    for (const auto& f : frames) views.push_back(f.cview());
+    fit = decode::fitResponse(levels, views, fit_options);
+    char text[96];
+    std::snprintf(text, sizeof(text), "the virtual rig (projector gamma %g)", *gamma);
+    source = text;
+  }
+  if (!fit) return reportFailure(command, fit.status());
+  decode::RigCalibration out = *rig;
+  out.response = fit->model;
+  const Status written = io::writeCalibration(*output, out);
+  if (!written.isOk()) return reportFailure(command, written);
+  auto table = decode::PhaseCorrection::build(out.response, decode::ResponseModel{});
+  std::printf("measured the projector response from %s: %zu levels on %llu pixels, gamma %.3f (curve within %.1e "
+              "of p^gamma)\n",
+              source.c_str(), fit->model.levels.size(), static_cast<unsigned long long>(fit->pixels), fit->model.gamma,
+              fit->gamma_rms);
+  if (table) {
+    std::printf("uncorrected, it shifts the decoded phase by up to %.3f rad (%.2f px at a 20 px period); "
+                "fringe decode --calib %s corrects it\n",
+                table->maxError(), table->maxError() / (2.0 * 3.14159265358979323846) * 20.0, output->c_str());
+  } else {
+    std::printf("warning: %s\n", table.status().message().c_str());
+  }
+  std::printf("wrote %s\n", output->c_str());
+  return 0;
+}
+
+}  // namespace
+
+int runCalibrate(int argc, char** argv) {
+  if (argc < 1 || std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h") {
+    std::fputs(kCalibrateUsage, argc < 1 ? stderr : stdout);
+    return argc < 1 ? 2 : 0;
+  }
+  const std::string what = argv[0];
+  if (what == "response") return runResponse(argc - 1, argv + 1);
+  std::fprintf(stderr, "fringe calibrate: unknown measurement '%s' (see fringe calibrate --help)\n", what.c_str());
+  return 2;
+}
+
+}  // namespace fringe::tools

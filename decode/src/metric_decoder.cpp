@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "fringe/core/clock.h"
+#include "fringe/decode/quality.h"
 #include "fringe/decode/types.h"
 
 namespace fringe::decode {
@@ -27,6 +28,7 @@ inline double fractionalCoordinate(float phase, double period) {
 
 std::vector<std::string> MetricDecodeOptions::check() const {
   std::vector<std::string> problems = patterns.check();
+  for (auto& p : unwrap.check()) problems.push_back("unwrapping: " + p);
   if (!std::isfinite(noise_threshold) || noise_threshold < 0.0f || noise_threshold > 255.0f) {
     problems.push_back("noise threshold must be 0..255 grey levels");
   }
@@ -126,6 +128,132 @@ void MetricDecoder::grayOrders(const std::vector<ImageView<const T>>& frames) {
   }
 }
 
+void MetricDecoder::markerCoordinates() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  const PatternSetSpec& spec = options_.patterns;
+  const double period = levels_.back();
+  const double extent = spec.extent();
+  const int best = rankPixelQuality(r.wrapped.cview(), r.modulation.cview(), r.state.view());
+  unwrapped_.reset(w, h);
+  unwrapper_.unwrap(r.wrapped.cview(), r.modulation.cview(), r.state.view(), best, options_.unwrap, unwrapped_.view(),
+                    &unwrap_stats_);
+
+  // Regions: 4-connected components of unwrapped pixels (each was unwrapped from its own seed,
+  // so each has its own unknown fringe order).
+  labels_.reset(w, h);
+  labels_.fill(-1);
+  int regions = 0;
+  region_bin_min_.clear();
+  region_bin_max_.clear();
+  for (int start = 0; start < w * h; ++start) {
+    if (r.state.data()[start] != pixel_state::kUnwrapped || labels_.data()[start] >= 0) continue;
+    label_stack_.clear();
+    label_stack_.push_back(start);
+    labels_.data()[start] = regions;
+    int32_t lo = std::numeric_limits<int32_t>::max(), hi = std::numeric_limits<int32_t>::min();
+    while (!label_stack_.empty()) {
+      const int32_t i = label_stack_.back();
+      label_stack_.pop_back();
+      // Fringe (period bin) of the pixel in the region's own numbering: u_rel / P.
+      const int32_t bin = int32_t(std::floor(-double(unwrapped_.data()[i]) / kTwoPi));
+      lo = std::min(lo, bin);
+      hi = std::max(hi, bin);
+      const int x = i % w, y = i / w;
+      const int32_t neighbours[4] = {x > 0 ? i - 1 : -1, x + 1 < w ? i + 1 : -1, y > 0 ? i - w : -1,
+                                     y + 1 < h ? i + w : -1};
+      for (int32_t n : neighbours) {
+        if (n >= 0 && r.state.data()[n] == pixel_state::kUnwrapped && labels_.data()[n] < 0) {
+          labels_.data()[n] = regions;
+          label_stack_.push_back(n);
+        }
+      }
+    }
+    region_bin_min_.push_back(lo);
+    region_bin_max_.push_back(hi);
+    ++regions;
+  }
+  region_first_bin_.resize(std::size_t(regions) + 1);
+  int32_t total_bins = 0;
+  for (int k = 0; k < regions; ++k) {
+    region_first_bin_[std::size_t(k)] = total_bins;
+    total_bins += region_bin_max_[std::size_t(k)] - region_bin_min_[std::size_t(k)] + 1;
+  }
+  region_first_bin_[std::size_t(regions)] = total_bins;
+  bin_ratio_sum_.assign(std::size_t(total_bins), 0.0);
+  bin_count_.assign(std::size_t(total_bins), 0);
+
+  // Contrast profile: mean B/A per fringe of each region.
+  for (int i = 0; i < w * h; ++i) {
+    const int32_t k = labels_.data()[i];
+    if (k < 0) continue;
+    const float b = r.modulation.data()[i];
+    const float a = float(r.texture.data()[i]) - b;
+    if (!(a > 1.0f)) continue;
+    const int32_t bin = int32_t(std::floor(-double(unwrapped_.data()[i]) / kTwoPi)) - region_bin_min_[std::size_t(k)] +
+                        region_first_bin_[std::size_t(k)];
+    bin_ratio_sum_[std::size_t(bin)] += double(b / a);
+    ++bin_count_[std::size_t(bin)];
+  }
+
+  // The marker: the fringe whose contrast is lowest against its two neighbours, if it stands
+  // out clearly (kMarkerContrast expected, no second candidate).
+  constexpr uint32_t kMinBinPixels = 20;
+  constexpr double kAccept = 0.5 * (1.0 + kMarkerContrast);  // halfway between marker and fringe
+  constexpr double kRival = 0.85;
+  region_order_.assign(std::size_t(regions), std::numeric_limits<int64_t>::min());
+  const int marker_fringe = spec.markerFringe();
+  for (int k = 0; k < regions; ++k) {
+    const int32_t first = region_first_bin_[std::size_t(k)], last = region_first_bin_[std::size_t(k) + 1] - 1;
+    double best_score = 1e9, second_score = 1e9;
+    int32_t best_bin = -1;
+    for (int32_t b = first + 1; b < last; ++b) {
+      if (bin_count_[std::size_t(b)] < kMinBinPixels || bin_count_[std::size_t(b) - 1] < kMinBinPixels ||
+          bin_count_[std::size_t(b) + 1] < kMinBinPixels) {
+        continue;
+      }
+      auto mean = [&](int32_t i) { return bin_ratio_sum_[std::size_t(i)] / double(bin_count_[std::size_t(i)]); };
+      const double score = mean(b) / (0.5 * (mean(b - 1) + mean(b + 1)));
+      if (score < best_score) {
+        second_score = best_score;
+        best_score = score;
+        best_bin = b;
+      } else if (score < second_score) {
+        second_score = score;
+      }
+    }
+    if (best_bin >= 0 && best_score <= kAccept && second_score >= kRival) {
+      const int64_t relative_fringe = int64_t(best_bin - first) + region_bin_min_[std::size_t(k)];
+      region_order_[std::size_t(k)] = int64_t(marker_fringe) - relative_fringe;
+      ++r.marker_regions_resolved;
+    }
+  }
+  r.marker_regions = regions;
+
+  for (int i = 0; i < w * h; ++i) {
+    uint8_t& state = r.state.data()[i];
+    r.coordinate.data()[i] = kNaN;
+    if (state != pixel_state::kUnwrapped) {
+      if (state <= pixel_state::kMaxBadness) state = pixel_state::kRemoved;
+      continue;
+    }
+    const int64_t order = region_order_[std::size_t(labels_.data()[i])];
+    if (order == std::numeric_limits<int64_t>::min()) {
+      state = pixel_state::kRemoved;
+      ++r.rejected_no_marker;
+      continue;
+    }
+    const double u = (-double(unwrapped_.data()[i]) / kTwoPi + double(order)) * period;
+    if (!(u >= -0.5 && u <= extent - 0.5)) {
+      state = pixel_state::kRemoved;
+      ++r.rejected_range;
+      continue;
+    }
+    state = 0;
+    r.coordinate.data()[i] = float(u);
+  }
+}
+
 template <typename T>
 Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value,
                                  float saturation) {
@@ -190,7 +318,10 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   const double period = levels_.back();
   const double extent = spec.extent();
   r.rejected_range = 0;
-  for (int y = 0; y < h; ++y) {
+  r.rejected_no_marker = 0;
+  r.marker_regions = r.marker_regions_resolved = 0;
+  if (spec.method == AbsoluteMethod::kMarker) markerCoordinates();
+  for (int y = 0; y < h && spec.method != AbsoluteMethod::kMarker; ++y) {
     const float* phase = r.wrapped.row(y);
     uint8_t* state = r.state.row(y);
     float* coordinate = r.coordinate.row(y);
@@ -214,6 +345,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
           u = frac + n * period;
           break;
         }
+        case AbsoluteMethod::kMarker: break;  // markerCoordinates()
         case AbsoluteMethod::kMultiFrequency: {
           const double coarse_period = levels_[0];
           u = fractionalCoordinate(level_phase_[0].at(x, y), coarse_period);

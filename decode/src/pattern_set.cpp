@@ -1,6 +1,7 @@
 // Pattern sets for the absolute methods; see pattern_set.h.
 #include "fringe/decode/pattern_set.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -11,6 +12,7 @@ const char* toString(AbsoluteMethod method) {
     case AbsoluteMethod::kGeometric: return "geometric";
     case AbsoluteMethod::kGrayCode: return "graycode";
     case AbsoluteMethod::kMultiFrequency: return "multifrequency";
+    case AbsoluteMethod::kMarker: return "marker";
   }
   return "?";
 }
@@ -19,6 +21,7 @@ std::optional<AbsoluteMethod> parseAbsoluteMethod(std::string_view text) {
   if (text == "geometric") return AbsoluteMethod::kGeometric;
   if (text == "graycode") return AbsoluteMethod::kGrayCode;
   if (text == "multifrequency") return AbsoluteMethod::kMultiFrequency;
+  if (text == "marker") return AbsoluteMethod::kMarker;
   return std::nullopt;
 }
 
@@ -34,6 +37,10 @@ std::vector<std::string> PatternSetSpec::check() const {
   }
   if (!std::isfinite(period) || period < 3.0) problems.push_back("period must be at least 3 projector pixels");
   for (const auto& p : precompensation.check()) problems.push_back("pre-compensation: " + p);
+  if (method == AbsoluteMethod::kMarker && std::isfinite(period) && period * 5.0 > extent()) {
+    problems.push_back("the marker method needs at least 5 fringes across the pattern (period <= " +
+                       std::to_string(extent() / 5) + " px)");
+  }
   if (method == AbsoluteMethod::kMultiFrequency && !periods.empty()) {
     if (periods.size() < 2) problems.push_back("multi-frequency needs at least 2 periods");
     if (periods.front() < extent()) {
@@ -60,6 +67,8 @@ int PatternSetSpec::grayBits() const {
   return bits + 1;
 }
 
+int PatternSetSpec::markerFringe() const { return int(std::floor(0.5 * extent() / period)); }
+
 std::vector<double> PatternSetSpec::levels() const {
   if (method != AbsoluteMethod::kMultiFrequency) return {period};
   return periods.empty() ? defaultPeriods(extent(), period) : periods;
@@ -70,6 +79,7 @@ int PatternSetSpec::frameCount() const {
     case AbsoluteMethod::kGeometric: return 3;
     case AbsoluteMethod::kGrayCode: return 3 + grayBits() * (gray_inverse ? 2 : 1);
     case AbsoluteMethod::kMultiFrequency: return 3 * int(levels().size());
+    case AbsoluteMethod::kMarker: return 3;
   }
   return 3;
 }
@@ -103,7 +113,18 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
   for (double period : spec.levels()) {
     for (int step = 0; step < 3; ++step) {
       std::vector<float> line(static_cast<std::size_t>(extent));
-      for (int u = 0; u < extent; ++u) line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.precompensation));
+      for (int u = 0; u < extent; ++u) {
+        line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.precompensation));
+      }
+      if (spec.method == AbsoluteMethod::kMarker) {
+        const int begin = int(std::ceil(spec.markerFringe() * period));
+        const int end = int(std::ceil((spec.markerFringe() + 1) * period));
+        for (int u = std::max(begin, 0); u < std::min(end, extent); ++u) {
+          const double linear = spec.precompensation.evaluate(line[std::size_t(u)]);
+          const double lowered = 0.5 + kMarkerContrast * (linear - 0.5);
+          line[std::size_t(u)] = float(spec.precompensation.isLinear() ? lowered : spec.precompensation.inverse(lowered));
+        }
+      }
       lines.push_back(std::move(line));
     }
   }

@@ -36,6 +36,8 @@ const std::vector<float>& channel(const io::ExrImage& image, const std::string& 
   return none;
 }
 
+std::pair<double, double> depthError(const std::string& truth_exr, const std::string& depth_exr);
+
 TEST(CliMetric, SimulateThenCalibratedDecodeMatchesTheTruth) {
   test::TempDir dir;
   const std::string sim = dir.file("sim"), out = dir.file("out");
@@ -113,6 +115,33 @@ TEST(CliMetric, PatternsWritesTheAbsoluteSets) {
   const auto g = test::runFringe({"patterns", "--method", "graycode", "-o", dir.file("g")});
   ASSERT_EQ(g.exit_code, 0) << g.err;
   EXPECT_EQ(framesIn(dir.file("g")).size(), 15u);
+}
+
+TEST(CliMetric, MarkerMethodFromSimulateToDecode) {
+  // Three frames with the marker stripe; decoded absolute, reported with its region counts.
+  test::TempDir dir;
+  const std::string sim = dir.file("sim"), out = dir.file("out");
+  const auto simulated =
+      test::runFringe({"simulate", "--method", "marker", "--scene", "plane at=0,0,1000 rot=10,-20,0", "-o", sim});
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+  const auto frames = framesIn(sim);
+  ASSERT_EQ(frames.size(), 3u);
+  std::vector<std::string> args = {"decode", "--calib", sim + "/calib.yml", "--method", "marker", "--formats", "exr",
+                                   "-o", out};
+  args.insert(args.end(), frames.begin(), frames.end());
+  const auto decoded = test::runFringe(args);
+  ASSERT_EQ(decoded.exit_code, 0) << decoded.err;
+  const auto [rms, good] = depthError(sim + "/truth.exr", out + "/depth.exr");
+  EXPECT_LT(rms, 0.4);
+  EXPECT_GT(good, 0.99);
+  std::ifstream report_file(out + "/report.json");
+  const auto report = nlohmann::json::parse(report_file);
+  EXPECT_EQ(report["parameters"]["method"], "marker");
+  EXPECT_GE(report["marker"]["regions_resolved"].get<int>(), 1);
+  // A pattern set too coarse to hold a marker between two flanking fringes.
+  const auto coarse = test::runFringe({"patterns", "--method", "marker", "--period", "400", "-o", dir.file("p")});
+  EXPECT_EQ(coarse.exit_code, 2);
+  EXPECT_NE(coarse.err.find("at least 5 fringes"), std::string::npos) << coarse.err;
 }
 
 // RMS of decoded depth minus the rig's truth over lit pixels within 5 mm, and their fraction.

@@ -76,6 +76,8 @@ struct CaseResult {
   Accuracy accuracy;
   double z_far = 0;
   double period = 0;
+  int marker_regions = 0, marker_regions_resolved = 0;
+  uint64_t rejected_no_marker = 0;
 };
 
 // Renders `method`'s pattern set on the scene and decodes it. The working range is the lit
@@ -172,6 +174,9 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   auto truth = virtual_rig.truth(0);
   const Accuracy a = measure(*truth.value(), decoder.result());
   out.accuracy = a;
+  out.marker_regions = decoder.result().marker_regions;
+  out.marker_regions_resolved = decoder.result().marker_regions_resolved;
+  out.rejected_no_marker = decoder.result().rejected_no_marker;
   if (plane_rms) *plane_rms = planeResidualRms(decoder.result());
   std::printf("accuracy %-15s %-40s period %5.1f  rmse %.3f mm  coverage %.4f  outliers %.5f  (lit %llu)\n",
               decode::toString(method), scene_text.substr(0, 40).c_str(), period, a.rmse_mm, a.coverage,
@@ -267,6 +272,44 @@ TEST(MetricAccuracy, GeometricConstraintOnEveryScene) {
     EXPECT_GE(a.coverage, c.min_coverage);
     EXPECT_LE(a.outliers, c.max_outliers);
   }
+}
+
+TEST(MetricAccuracy, EmbeddedMarkerOnConnectedScenes) {
+  // Spatial unwrapping + the marker stripe: absolute depth from three frames at the fine
+  // period, for any scene whose surface is one connected, smooth region containing the marker
+  // (a wall, a face, a body). Depth steps are what spatial unwrapping cannot cross, so the
+  // scenes here have none.
+  test::TempDir dir;
+  const std::string mesh = writeWavyMesh(dir);
+  const std::vector<Case> marker_cases = {
+      {"plane 0.5 m", "plane at=0,0,500 rot=10,-20,0", 0.99},
+      {"plane 1.0 m", "plane at=0,0,1000 rot=10,-20,0", 0.99},
+      {"plane 1.5 m", "plane at=0,0,1500 rot=10,-20,0", 0.99},
+      {"sphere 1.0 m", "sphere r=150 at=0,0,1000 albedo=0.9", 0.97},
+      {"mesh 1.0 m", "mesh file=" + mesh + " at=0,0,1000", 0.99},
+  };
+  for (const Case& c : marker_cases) {
+    SCOPED_TRACE(c.name);
+    const CaseResult r = runCase(c.scene, AbsoluteMethod::kMarker, 20.0);
+    const Accuracy& a = r.accuracy;
+    EXPECT_LE(a.rmse_mm, rmseBound(20.0, r.z_far));
+    EXPECT_GE(a.coverage, c.min_coverage);
+    EXPECT_LE(a.outliers, 0.002);
+  }
+}
+
+TEST(MetricAccuracy, MarkerMethodDropsRegionsThatDoNotSeeTheMarker) {
+  // Two separate objects: the one in the middle carries the marker stripe, the one at the
+  // left edge of the view does not. Its fringe order is unknown, so it must get no depth at
+  // all rather than a depth off by whole fringes.
+  const CaseResult r =
+      runCase("plane size=300,300 at=0,0,1000; plane size=150,300 at=-330,0,1000", AbsoluteMethod::kMarker, 20.0);
+  EXPECT_GE(r.marker_regions, 2);
+  EXPECT_GE(r.marker_regions_resolved, 1);
+  EXPECT_LT(r.marker_regions_resolved, r.marker_regions);
+  EXPECT_GT(r.rejected_no_marker, 20000u) << "the left plane";
+  EXPECT_LE(r.accuracy.outliers, 0.0005);
+  EXPECT_GT(r.accuracy.coverage, 0.5);
 }
 
 // Measures the rig projector's response the way `fringe calibrate response` does: uniform

@@ -45,9 +45,9 @@ void quantiseTo8(const Image<float>& unit, Image<uint8_t>& out) {
 }  // namespace
 
 void addPatternSetOptions(ArgParser& p, bool with_period_and_orientation) {
-  p.option("method", "geometric|graycode|multifrequency",
-           "absolute phase: geometric constraint (3 frames), phase + complementary Gray code, or "
-           "hierarchical multi-frequency", "graycode");
+  p.option("method", "geometric|graycode|multifrequency|marker",
+           "absolute phase: geometric constraint (3 frames), phase + complementary Gray code,\n"
+           "hierarchical multi-frequency, or spatial unwrapping + an embedded marker stripe (3 frames)", "graycode");
   if (with_period_and_orientation) {
     p.option("period", "PIXELS", "finest fringe period, projector pixels", "20");
     p.option("orientation", "vertical|horizontal", "fringe orientation (vertical stripes code columns)", "vertical");
@@ -59,7 +59,7 @@ void addPatternSetOptions(ArgParser& p, bool with_period_and_orientation) {
 
 Result<decode::PatternSetSpec> patternSetFrom(const ArgParser& p) {
   decode::PatternSetSpec spec;
-  auto method = p.getChoice("method", "graycode", {"geometric", "graycode", "multifrequency"});
+  auto method = p.getChoice("method", "graycode", {"geometric", "graycode", "multifrequency", "marker"});
   if (!method) return method.status();
   spec.method = *decode::parseAbsoluteMethod(*method);
   auto period = p.getDouble("period", 20.0, 3.0, 65536.0);
@@ -416,6 +416,18 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
       {"outputs", written}};
   if (options.patterns.method == decode::AbsoluteMethod::kGeometric) {
     report["geometric_max_depth_mm"] = decoder.geometricMaxDepth();
+  }
+  if (options.patterns.method == decode::AbsoluteMethod::kMarker) {
+    report["marker"] = {{"regions", r.marker_regions},
+                        {"regions_resolved", r.marker_regions_resolved},
+                        {"pixels_rejected_no_marker", r.rejected_no_marker}};
+    if (r.rejected_no_marker > 0) {
+      std::fprintf(stderr,
+                   "fringe decode: warning: %d of %d regions did not show the marker stripe; their %llu pixels "
+                   "have no depth\n",
+                   r.marker_regions - r.marker_regions_resolved, r.marker_regions,
+                   static_cast<unsigned long long>(r.rejected_no_marker));
+    }
   }
   FRINGE_RETURN_IF_ERROR(io::writeFileAtomically(path("report.json"), report.dump(2) + "\n"));
   std::string correction;

@@ -22,6 +22,7 @@
 #include "fringe/decode/pattern_set.h"
 #include "fringe/decode/response.h"
 #include "fringe/decode/triangulation.h"
+#include "fringe/decode/unwrap.h"
 #include "fringe/decode/wrapped_phase.h"
 
 namespace fringe::decode {
@@ -34,6 +35,7 @@ struct MetricDecodeOptions {
   // Undo the phase error of the calibration's response (composed with the patterns'
   // pre-compensation) through a table (response.h); a linear chain costs nothing.
   bool correct_response = true;
+  UnwrapOptions unwrap;             // the marker method's spatial unwrapping
   std::vector<std::string> check() const;
 };
 
@@ -54,6 +56,9 @@ struct MetricResult {
   std::vector<CloudPoint> cloud_storage;  // camera frame, mm; first cloud_size valid
   std::size_t cloud_size = 0;
   uint64_t rejected_range = 0;   // outside the pattern or the depth range
+  uint64_t rejected_no_marker = 0;  // marker method: in a region where no marker was found
+  int marker_regions = 0;           // marker method: regions unwrapped ...
+  int marker_regions_resolved = 0;  // ... and those whose marker fixed their fringe order
   MetricTimings timings;
 };
 
@@ -85,6 +90,7 @@ class MetricDecoder {
   Status decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value, float saturation);
   template <typename T>
   void grayOrders(const std::vector<ImageView<const T>>& frames);
+  void markerCoordinates();
 
   MetricDecodeOptions options_;
   RigCalibration rig_;
@@ -99,6 +105,16 @@ class MetricDecoder {
   Image<float> scratch_modulation_;
   Image<uint8_t> scratch_texture_, scratch_state_;
   Image<int32_t> gray_index_;
+  // Marker method: spatial unwrapping, region labels, per-region contrast profiles.
+  PhaseUnwrapper unwrapper_;
+  UnwrapStats unwrap_stats_;
+  Image<float> unwrapped_;
+  Image<int32_t> labels_;
+  std::vector<int32_t> label_stack_;
+  std::vector<int32_t> region_first_bin_, region_bin_min_, region_bin_max_;
+  std::vector<int64_t> region_order_;
+  std::vector<double> bin_ratio_sum_;
+  std::vector<uint32_t> bin_count_;
 };
 
 }  // namespace fringe::decode

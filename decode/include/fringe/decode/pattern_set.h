@@ -11,6 +11,13 @@
 //   kMultiFrequency  3 frames per period in `periods`, coarsest first; the coarsest must cover
 //                    the whole pattern (one fringe or less), each finer level is unwrapped
 //                    against the one before (hierarchical temporal unwrapping).
+//   kMarker          3 frames: the three-phase set with one embedded marker, a stripe one
+//                    period wide (markerFringe()) where the fringe contrast is kMarkerContrast.
+//                    The decoder unwraps spatially (quality-guided flood fill) and finds the
+//                    stripe in each region's contrast profile (B/A, which albedo, shading and
+//                    ambient light leave alone): its place gives the region's fringe order.
+//                    Regions that do not see the marker get no depth. Spatial unwrapping cannot
+//                    cross a depth step that shifts the phase by more than half a fringe.
 // The phase frames follow patterns.h: value 0.5 + 0.5 cos(2 pi u / P - (k - 1) 2 pi / 3), whose
 // decoded phase is -2 pi u / P; u is the projector column (vertical fringes) or row.
 #pragma once
@@ -27,7 +34,10 @@
 
 namespace fringe::decode {
 
-enum class AbsoluteMethod { kGeometric, kGrayCode, kMultiFrequency };
+enum class AbsoluteMethod { kGeometric, kGrayCode, kMultiFrequency, kMarker };
+
+// Fringe contrast inside the marker stripe of a kMarker set, relative to the rest.
+constexpr double kMarkerContrast = 0.5;
 const char* toString(AbsoluteMethod method);
 std::optional<AbsoluteMethod> parseAbsoluteMethod(std::string_view text);
 
@@ -46,6 +56,7 @@ struct PatternSetSpec {
   std::vector<std::string> check() const;
   int extent() const { return orientation == FringeOrientation::kVertical ? projector_width : projector_height; }
   int grayBits() const;                 // G + 1
+  int markerFringe() const;             // kMarker: the stripe covers [n P, (n + 1) P), n this
   std::vector<double> levels() const;   // periods in use, coarsest first (one entry unless multi)
   int frameCount() const;
   std::string frameName(int index) const;  // e.g. "phase-1", "gray-3", "gray-3-inverse", "p128-2"

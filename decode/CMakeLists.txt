@@ -7,6 +7,8 @@ add_library(fringe_decode
   src/pattern_set.cpp
   src/response.cpp
   src/metric_decoder.cpp
+  src/geometric_depth.cpp
+  src/geometric_simd.cpp
   src/patterns.cpp
   src/wrapped_phase_reference.cpp
   src/wrapped_phase_simd.cpp
@@ -24,6 +26,6 @@ target_include_directories(fringe_decode
 target_link_libraries(fringe_decode PUBLIC fringe::core Eigen3::Eigen PRIVATE hwy::hwy)
 # Highway compiles the kernel once per target with its own target attributes; it needs no
 # global -march. Its headers trip -Wold-style-cast and -Wconversion, so those stay off there.
-set_source_files_properties(src/wrapped_phase_simd.cpp src/stages_simd.cpp src/unwrap_simd.cpp
+set_source_files_properties(src/wrapped_phase_simd.cpp src/stages_simd.cpp src/unwrap_simd.cpp src/geometric_simd.cpp
   PROPERTIES
   COMPILE_OPTIONS "-Wno-old-style-cast;-Wno-conversion;-Wno-shadow;-Wno-cast-align")

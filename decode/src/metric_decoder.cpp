@@ -64,27 +64,13 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     phase_correction_ = std::move(table.value());
   }
   levels_ = options_.patterns.levels();
-  const int w = rig.camera.width, h = rig.camera.height;
   geometric_max_depth_ = std::numeric_limits<double>::infinity();
   if (options_.patterns.method == AbsoluteMethod::kGeometric) {
-    u_at_zmin_.reset(w, h);
-    u_direction_.reset(w, h);
-    const double period = levels_.back();
-    double window = std::numeric_limits<double>::infinity();
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const double u0 = triangulator_.coordinateAtDepth(x, y, options_.z_min);
-        const double u1 = triangulator_.coordinateAtDepth(x, y, options_.z_min * 1.01);
-        const int8_t direction = u1 >= u0 ? 1 : -1;
-        u_at_zmin_.at(x, y) = float(u0);
-        u_direction_.at(x, y) = direction;
-        if ((x % 16 == 0 && y % 16 == 0)) {
-          const float far = triangulator_.depthAt(x, y, float(u0 + direction * period));
-          if (std::isfinite(far)) window = std::min(window, double(far));
-        }
-      }
-    }
-    geometric_max_depth_ = window;
+    auto table = buildGeometricDepthTable(triangulator_, levels_.back(), options_.patterns.extent(), options_.z_min,
+                                          options_.z_max);
+    if (!table) return table.status();
+    geometric_table_ = std::move(table.value());
+    geometric_max_depth_ = geometric_table_.max_depth;
   }
   return Status::ok();
 }
@@ -313,6 +299,23 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   }
   r.timings.wrap_ms = lap.lapMs();
 
+  if (spec.method == AbsoluteMethod::kGeometric) {
+    const GeometricDepthStats g = geometricDepth(
+        geometric_table_, r.wrapped.cview(), r.modulation.cview(), r.texture.cview(),
+        {r.coordinate.view(), r.depth.view(), r.x.view(), r.y.view(), r.confidence.view(), r.state.view(),
+         r.cloud_storage.data()});
+    r.cloud_size = g.points;
+    r.rejected_range = g.rejected;
+    r.rejected_no_marker = 0;
+    r.marker_regions = r.marker_regions_resolved = 0;
+    r.timings.order_ms = 0.0;
+    r.timings.triangulate_ms = lap.lapMs();
+    r.timings.cloud_ms = 0.0;
+    r.timings.total_ms = total.elapsedMs();
+    if (g.points == 0) return badInput("no pixel decoded to a depth inside the working range [z-min, z-max]");
+    return Status::ok();
+  }
+
   // Fringe order -> absolute coordinate.
   if (spec.method == AbsoluteMethod::kGrayCode) grayOrders(frames);
   const double period = levels_.back();
@@ -331,13 +334,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
       const double frac = fractionalCoordinate(phase[x], period);
       double u = kNaN;
       switch (spec.method) {
-        case AbsoluteMethod::kGeometric: {
-          const double u_min = u_at_zmin_.at(x, y);
-          const double n = u_direction_.at(x, y) > 0 ? std::ceil((u_min - frac) / period)
-                                                     : std::floor((u_min - frac) / period);
-          u = frac + n * period;
-          break;
-        }
+        case AbsoluteMethod::kGeometric: break;  // geometricDepth()
         case AbsoluteMethod::kGrayCode: {
           const int half = gray_index_.at(x, y);
           const int k1 = half >> 1, k2 = (half + 1) >> 1;

@@ -2,7 +2,8 @@
 // coordinate per pixel -> depth in millimetres, camera-frame points and a confidence.
 //
 // Stages: wrapped phase of every three-phase level (the SIMD kernel of wrapped_phase.h) ->
-// response correction of that phase (response.h) ->
+// response correction of that phase (response.h) -> for the geometric method, one SIMD pass
+// to depth and points (geometric_depth.h); for the others ->
 // fringe order per pixel by the set's method (no flood fill in any of them) -> projector
 // coordinate u = P (n + frac(-phase / 2 pi)) -> reject coordinates outside the pattern ->
 // ray-surface triangulation (triangulation.h) -> reject depths outside [z_min, z_max].
@@ -19,6 +20,7 @@
 #include "fringe/core/result.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/decode/depth.h"
+#include "fringe/decode/geometric_depth.h"
 #include "fringe/decode/pattern_set.h"
 #include "fringe/decode/response.h"
 #include "fringe/decode/triangulation.h"
@@ -74,6 +76,8 @@ class MetricDecoder {
   // Depth window the geometric method can resolve at this period: [z_min, this]; infinite for
   // the other methods. Valid after prepare().
   double geometricMaxDepth() const { return geometric_max_depth_; }
+  // Geometric method: the table its one-pass depth uses (fit error included).
+  const GeometricDepthTable& geometricTable() const { return geometric_table_; }
 
   // Frames in pattern-set order (spec.frameCount() of them), camera-sized.
   Status decode(const std::vector<ImageView<const uint8_t>>& frames);
@@ -96,8 +100,7 @@ class MetricDecoder {
   RigCalibration rig_;
   Triangulator triangulator_;
   PhaseCorrection phase_correction_;
-  Image<float> u_at_zmin_;       // geometric: projector coordinate at z_min per pixel
-  Image<int8_t> u_direction_;    // +1 if the coordinate grows with depth, -1 if it falls
+  GeometricDepthTable geometric_table_;  // geometric: the one-pass depth table
   double geometric_max_depth_ = 0.0;
   std::vector<double> levels_;
   MetricResult result_;

@@ -400,6 +400,11 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   r.cloud_size = count;
   r.timings.cloud_ms = lap.lapMs();
   r.timings.total_ms = total.elapsedMs();
+  if (spec.method == AbsoluteMethod::kMarker && r.marker_regions_resolved == 0) {
+    return badInput("the marker stripe was not found in any of the " + std::to_string(r.marker_regions) +
+                    " unwrapped regions: the marker method needs one smooth surface that the stripe crosses "
+                    "(use graycode for scenes with depth steps)");
+  }
   if (count == 0) return badInput("no pixel decoded to a depth inside the working range [z-min, z-max]");
   return Status::ok();
 }

@@ -3,6 +3,7 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -15,8 +16,10 @@
 #include "../fringe/commands.h"
 #include "baselines.h"
 #include "fringe/capture/synthetic_fringes.h"
+#include "fringe/capture/virtual_rig.h"
 #include "fringe/core/clock.h"
 #include "fringe/decode/decoder.h"
+#include "fringe/decode/metric_decoder.h"
 #include "fringe/decode/simd.h"
 
 namespace fringe::tools {
@@ -96,6 +99,85 @@ Row timeFringe(const std::string& size, const char* name, const capture::Synthet
   return r;
 }
 
+// The virtual rig with its camera resized to w x h (same field of view, principal point
+// centred); the projector and pose stay those of defaultVirtualRig().
+decode::RigCalibration rigForCamera(int w, int h) {
+  decode::RigCalibration rig = decode::defaultVirtualRig();
+  const double f = rig.camera.fx * double(w) / double(rig.camera.width);
+  rig.camera.width = w;
+  rig.camera.height = h;
+  rig.camera.fx = rig.camera.fy = f;
+  rig.camera.cx = 0.5 * (w - 1);
+  rig.camera.cy = 0.5 * (h - 1);
+  return rig;
+}
+
+// Calibrated decoding of each absolute method's set, rendered by the virtual rig on one smooth
+// surface every method can decode (a 0.8 m sphere filling the view, 0.95-1.35 m); the
+// geometric method gets the finest period that covers that window.
+Status benchMetric(const std::string& size, int w, int h, int repeats, bool json) {
+  const decode::RigCalibration rig = rigForCamera(w, h);
+  auto scene = capture::parseSceneSpec("sphere r=400 at=0,0,1350 albedo=0.9");
+  if (!scene) return scene.status();
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.6;
+  auto made = capture::VirtualRig::create(rig, *scene, photometric);
+  if (!made) return made.status();
+  const double z_min = 920.0, z_max = 1380.0;
+  const double geometric_period =
+      std::ceil(1.05 * decode::geometricPeriodFor(rig, decode::FringeOrientation::kVertical, z_min, z_max));
+  for (decode::AbsoluteMethod method : {decode::AbsoluteMethod::kGeometric, decode::AbsoluteMethod::kMarker,
+                                        decode::AbsoluteMethod::kGrayCode, decode::AbsoluteMethod::kMultiFrequency}) {
+    decode::MetricDecodeOptions options;
+    options.patterns.method = method;
+    options.patterns.period = method == decode::AbsoluteMethod::kGeometric ? geometric_period : 20.0;
+    options.z_min = z_min;
+    options.z_max = z_max;
+    decode::MetricDecoder decoder;
+    Stopwatch prepare_timer;
+    FRINGE_RETURN_IF_ERROR(decoder.prepare(rig, options));
+    const double prepare_ms = prepare_timer.elapsedMs();
+    auto patterns = decode::generatePatternSet(decoder.options().patterns);
+    if (!patterns) return patterns.status();
+    std::vector<Image<uint8_t>> frames;
+    for (const auto& pattern : *patterns) {
+      frames.emplace_back(w, h);
+      FRINGE_RETURN_IF_ERROR((*made)->render(0, pattern.cview(), frames.back().view()));
+    }
+    std::vector<ImageView<const uint8_t>> views;
+    for (const auto& f : frames) views.push_back(f.cview());
+    std::map<std::string, std::vector<double>> samples;
+    std::vector<double> totals;
+    for (int i = 0; i < repeats + 1; ++i) {
+      Stopwatch sw;
+      FRINGE_RETURN_IF_ERROR(decoder.decode(views));
+      const double total = sw.elapsedMs();
+      if (i == 0) continue;
+      const auto& t = decoder.result().timings;
+      samples["wrap"].push_back(t.wrap_ms);
+      if (method == decode::AbsoluteMethod::kGeometric) {
+        samples["depth+cloud"].push_back(t.triangulate_ms);
+      } else {
+        samples["order"].push_back(t.order_ms);
+        samples["triangulate"].push_back(t.triangulate_ms);
+        samples["cloud"].push_back(t.cloud_ms);
+      }
+      totals.push_back(total);
+    }
+    Row r{size, std::string("metric-") + decode::toString(method), {}, median(totals), ""};
+    for (auto& [k, v] : samples) r.stages[k] = median(v);
+    std::ostringstream note;
+    note << "frames " << frames.size() << "  period " << options.patterns.period << "  points "
+         << decoder.result().cloud_size;
+    note.setf(std::ios::fixed);
+    note.precision(0);
+    note << "  (prepare " << prepare_ms << " ms)";
+    r.note = note.str();
+    printRow(r, json);
+  }
+  return Status::ok();
+}
+
 }  // namespace
 
 int runBench(int argc, char** argv) {
@@ -119,6 +201,8 @@ int runBench(int argc, char** argv) {
   p.flag("no-opencv", "skip the OpenCV contrib baseline");
   p.flag("no-seed", "skip the seed-algorithm baseline");
   p.flag("no-pin", "do not pin the process to one CPU core");
+  p.flag("calib", "also time calibrated (metric) decoding of each absolute method on the virtual rig");
+  p.flag("calib-only", "time only the calibrated decoding (implies --calib)");
   if (const auto code = parseCommandLine(p, "bench decode", argc - 1, argv + 1, false)) return *code;
   auto repeat = p.getInt("repeat", 21, 1, 10000);
   if (!repeat) return reportFailure("bench", repeat.status());
@@ -154,6 +238,11 @@ int runBench(int argc, char** argv) {
     scene.height = h;
     scene.period_pixels = 24.0;
     scene.shape = capture::SyntheticShape::kSphere;
+    if (p.has("calib") || p.has("calib-only")) {
+      const Status status = benchMetric(size, w, h, *repeat, json);
+      if (!status.isOk()) return reportFailure("bench", status);
+      if (p.has("calib-only")) continue;
+    }
     auto cap = capture::renderSyntheticFringes(scene);
     if (!cap) return reportFailure("bench", cap.status());
 

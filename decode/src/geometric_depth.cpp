@@ -16,13 +16,17 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kNodes = 4;
 
-double chebyshevNode(int j) { return 0.5 - 0.5 * std::cos((2.0 * j + 1.0) * std::numbers::pi / (2.0 * kNodes)); }
+double chebyshevNode(int j) {
+  return 0.5 - 0.5 * std::cos((2.0 * j + 1.0) * std::numbers::pi / (2.0 * kNodes));
+}
 
 }  // namespace
 
-Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangulator, double period, int extent,
-                                                     double z_min, double z_max) {
-  if (!triangulator.prepared()) return invalidArgument("geometric depth table needs a prepared triangulator");
+Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangulator,
+                                                     double period, int extent, double z_min,
+                                                     double z_max) {
+  if (!triangulator.prepared())
+    return invalidArgument("geometric depth table needs a prepared triangulator");
   if (!(period >= 3.0) || !(z_min > 0.0) || !(z_max > z_min)) {
     return invalidArgument("geometric depth table: period >= 3 px and 0 < z-min < z-max needed");
   }
@@ -35,7 +39,8 @@ Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangu
   table.coordinate_max = float(extent) - 0.5f;
   table.z_min = float(z_min);
   table.z_max = float(z_max);
-  for (Image<float>* image : {&table.base, &table.c0, &table.c1, &table.c2, &table.c3, &table.ray_x, &table.ray_y}) {
+  for (Image<float>* image :
+       {&table.base, &table.c0, &table.c1, &table.c2, &table.c3, &table.ray_x, &table.ray_y}) {
     image->reset(w, h);
   }
   // Interpolating cubic through fixed nodes: coefficients = V^-1 * values, V the same for
@@ -63,7 +68,8 @@ Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangu
         ok = std::isfinite(z) && z > 0.0f;
         inverse_depth[j] = 1.0 / double(z);
       }
-      const Eigen::Vector4d c = ok ? Eigen::Vector4d(solve * inverse_depth) : Eigen::Vector4d::Constant(kNaN);
+      const Eigen::Vector4d c =
+          ok ? Eigen::Vector4d(solve * inverse_depth) : Eigen::Vector4d::Constant(kNaN);
       table.c0.at(x, y) = float(c[0]);
       table.c1.at(x, y) = float(c[1]);
       table.c2.at(x, y) = float(c[2]);
@@ -82,14 +88,18 @@ Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangu
       }
     }
   }
-  if (usable == 0) return invalidArgument("no camera ray meets the projector's fringes inside the working depth range");
+  if (usable == 0)
+    return invalidArgument(
+        "no camera ray meets the projector's fringes inside the working depth range");
   table.max_fit_error_mm = worst;
   table.max_depth = window_end;
   return table;
 }
 
-GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table, ImageView<const float> phase,
-                                            ImageView<const float> modulation, ImageView<const uint8_t> texture,
+GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table,
+                                            ImageView<const float> phase,
+                                            ImageView<const float> modulation,
+                                            ImageView<const uint8_t> texture,
                                             const GeometricDepthOutputs& out) {
   GeometricDepthStats stats;
   const float inv_two_pi = float(1.0 / (2.0 * std::numbers::pi));
@@ -101,8 +111,9 @@ GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table, Im
         const float g = table.base.at(x, y);
         const float v = -phase.at(x, y) * inv_two_pi - g;
         const float t = v - std::floor(v);
-        const float inverse = table.c0.at(x, y) +
-                              t * (table.c1.at(x, y) + t * (table.c2.at(x, y) + t * table.c3.at(x, y)));
+        const float inverse =
+            table.c0.at(x, y) +
+            t * (table.c1.at(x, y) + t * (table.c2.at(x, y) + t * table.c3.at(x, y)));
         const float depth = 1.0f / inverse;
         const float coordinate = (g + t) * table.period;
         if (depth >= table.z_min && depth <= table.z_max && coordinate >= table.coordinate_min &&

@@ -19,7 +19,8 @@ namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
 
 GeometricDepthStats geometricPass(const GeometricDepthTable& table, ImageView<const float> phase,
-                                  ImageView<const float> modulation, ImageView<const uint8_t> texture,
+                                  ImageView<const float> modulation,
+                                  ImageView<const uint8_t> texture,
                                   const GeometricDepthOutputs& out) {
   const hn::ScalableTag<float> df;
   const hn::Rebind<int32_t, decltype(df)> di;
@@ -87,15 +88,18 @@ GeometricDepthStats geometricPass(const GeometricDepthTable& table, ImageView<co
       hn::StoreU(hn::IfThenElse(valid, coordinate, vnan), df, ou + x);
       hn::StoreU(px, df, ox + x);
       hn::StoreU(py, df, oy + x);
-      hn::StoreU(hn::IfThenElseZero(valid, hn::Min(hn::Mul(hn::LoadU(df, mod + x), per_grey), one)), df, oc + x);
+      hn::StoreU(hn::IfThenElseZero(valid, hn::Min(hn::Mul(hn::LoadU(df, mod + x), per_grey), one)),
+                 df, oc + x);
       const auto valid_i = hn::RebindMask(di, valid);
       const auto state_out =
-          hn::IfThenElse(valid_i, unwrapped_code, hn::IfThenElse(hn::RebindMask(di, has_fringes), removed_code, state_in));
+          hn::IfThenElse(valid_i, unwrapped_code,
+                         hn::IfThenElse(hn::RebindMask(di, has_fringes), removed_code, state_in));
       hn::StoreU(hn::DemoteTo(du8, state_out), du8, st + x);
       stats.rejected += hn::CountTrue(df, hn::AndNot(valid, has_fringes));
       if (hn::AllTrue(df, valid)) {
         const auto grey = hn::Mul(hn::PromoteTo(du32, hn::LoadU(du8, tex + x)), grey_to_rgb0);
-        hn::StoreInterleaved4(px, py, z, hn::BitCast(df, grey), df, reinterpret_cast<float*>(out.cloud + stats.points));
+        hn::StoreInterleaved4(px, py, z, hn::BitCast(df, grey), df,
+                              reinterpret_cast<float*>(out.cloud + stats.points));
         stats.points += std::size_t(lanes);
         continue;
       }
@@ -156,7 +160,8 @@ namespace fringe::decode {
 HWY_EXPORT(geometricPass);
 
 GeometricDepthStats geometricDepth(const GeometricDepthTable& table, ImageView<const float> phase,
-                                   ImageView<const float> modulation, ImageView<const uint8_t> texture,
+                                   ImageView<const float> modulation,
+                                   ImageView<const uint8_t> texture,
                                    const GeometricDepthOutputs& out) {
   return HWY_DYNAMIC_DISPATCH(geometricPass)(table, phase, modulation, texture, out);
 }

@@ -19,10 +19,11 @@ double wrapToPi(double a) {
 }
 
 Status checkLevels(const std::vector<double>& levels, std::size_t frame_count) {
-  if (levels.size() < 2) return invalidArgument("a response measurement needs at least two levels (black and white)");
+  if (levels.size() < 2)
+    return invalidArgument("a response measurement needs at least two levels (black and white)");
   if (levels.size() != frame_count) {
-    return invalidArgument(std::to_string(levels.size()) + " response levels but " + std::to_string(frame_count) +
-                           " captures");
+    return invalidArgument(std::to_string(levels.size()) + " response levels but " +
+                           std::to_string(frame_count) + " captures");
   }
   if (std::fabs(levels.front()) > 1e-9 || std::fabs(levels.back() - 1.0) > 1e-9) {
     return invalidArgument("response levels must run from 0 (black) to 1 (white)");
@@ -70,17 +71,19 @@ double fitGamma(const ResponseModel& curve) {
 }
 
 template <typename T>
-Result<ResponseFit> fit(const std::vector<double>& levels, const std::vector<ImageView<const T>>& frames,
-                        double to_8bit, double saturation, const ResponseFitOptions& options) {
-  if (const auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+Result<ResponseFit> fit(const std::vector<double>& levels,
+                        const std::vector<ImageView<const T>>& frames, double to_8bit,
+                        double saturation, const ResponseFitOptions& options) {
+  if (const auto problems = options.check(); !problems.empty())
+    return invalidArgument(problems.front());
   FRINGE_RETURN_IF_ERROR(checkLevels(levels, frames.size()));
   const int w = frames.front().width(), h = frames.front().height();
   if (w <= 0 || h <= 0) return badInput("the response captures are empty");
   for (std::size_t i = 0; i < frames.size(); ++i) {
     if (frames[i].width() != w || frames[i].height() != h) {
-      return badInput("response capture " + std::to_string(i + 1) + " is " + std::to_string(frames[i].width()) + "x" +
-                      std::to_string(frames[i].height()) + " but the first is " + std::to_string(w) + "x" +
-                      std::to_string(h));
+      return badInput("response capture " + std::to_string(i + 1) + " is " +
+                      std::to_string(frames[i].width()) + "x" + std::to_string(frames[i].height()) +
+                      " but the first is " + std::to_string(w) + "x" + std::to_string(h));
     }
   }
   const std::size_t n = levels.size();
@@ -97,14 +100,18 @@ Result<ResponseFit> fit(const std::vector<double>& levels, const std::vector<Ima
       }
       const double contrast = i1 - i0;
       if (contrast * to_8bit < options.min_contrast) continue;
-      for (std::size_t k = 1; k + 1 < n; ++k) normalised[k].push_back(float((double(frames[k].at(x, y)) - i0) / contrast));
+      for (std::size_t k = 1; k + 1 < n; ++k)
+        normalised[k].push_back(float((double(frames[k].at(x, y)) - i0) / contrast));
     }
   }
-  const uint64_t pixels = n > 2 ? normalised[1].size() : uint64_t(w / options.stride) * uint64_t(h / options.stride);
+  const uint64_t pixels =
+      n > 2 ? normalised[1].size() : uint64_t(w / options.stride) * uint64_t(h / options.stride);
   if (pixels == 0) {
-    return badInput(saturated > 0 ? "every bright pixel of the white capture is saturated; lower the exposure"
-                                  : "no pixel brightens by " + std::to_string(int(options.min_contrast)) +
-                                        " grey levels from the black to the white capture; is the scene lit by the projector?");
+    return badInput(saturated > 0
+                        ? "every bright pixel of the white capture is saturated; lower the exposure"
+                        : "no pixel brightens by " + std::to_string(int(options.min_contrast)) +
+                              " grey levels from the black to the white capture; is the scene lit "
+                              "by the projector?");
   }
   ResponseFit out;
   out.pixels = pixels;
@@ -136,21 +143,25 @@ Result<ResponseFit> fit(const std::vector<double>& levels, const std::vector<Ima
 
 std::vector<std::string> ResponseFitOptions::check() const {
   std::vector<std::string> problems;
-  if (!(min_contrast > 0.0 && min_contrast < 255.0)) problems.push_back("minimum contrast must be 0..255 grey levels");
+  if (!(min_contrast > 0.0 && min_contrast < 255.0))
+    problems.push_back("minimum contrast must be 0..255 grey levels");
   if (stride < 1 || stride > 64) problems.push_back("pixel stride must be 1..64");
   return problems;
 }
 
-Result<ResponseFit> fitResponse(const std::vector<double>& levels, const std::vector<ImageView<const uint8_t>>& frames,
+Result<ResponseFit> fitResponse(const std::vector<double>& levels,
+                                const std::vector<ImageView<const uint8_t>>& frames,
                                 const ResponseFitOptions& options) {
   if (frames.empty()) return invalidArgument("no response captures");
   return fit(levels, frames, 1.0, 255.0, options);
 }
 
-Result<ResponseFit> fitResponse(const std::vector<double>& levels, const std::vector<ImageView<const uint16_t>>& frames,
-                                int bit_depth, const ResponseFitOptions& options) {
+Result<ResponseFit> fitResponse(const std::vector<double>& levels,
+                                const std::vector<ImageView<const uint16_t>>& frames, int bit_depth,
+                                const ResponseFitOptions& options) {
   if (frames.empty()) return invalidArgument("no response captures");
-  if (bit_depth < 9 || bit_depth > 16) return invalidArgument("16-bit captures must hold 9..16 significant bits");
+  if (bit_depth < 9 || bit_depth > 16)
+    return invalidArgument("16-bit captures must hold 9..16 significant bits");
   const double top_code = double(((1u << bit_depth) - 1u) << (16 - bit_depth));
   return fit(levels, frames, 255.0 / 65535.0, top_code, options);
 }
@@ -162,9 +173,11 @@ std::vector<double> responseLevels(int count) {
   return levels;
 }
 
-Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response, const ResponseModel& precompensation) {
+Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response,
+                                               const ResponseModel& precompensation) {
   for (const ResponseModel* m : {&response, &precompensation}) {
-    if (const auto problems = m->check(); !problems.empty()) return invalidArgument(problems.front());
+    if (const auto problems = m->check(); !problems.empty())
+      return invalidArgument(problems.front());
   }
   PhaseCorrection table;
   table.delta_.assign(kBins + 1, 0.0f);
@@ -176,23 +189,31 @@ Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response, co
   for (int j = 0; j < kSamples; ++j) {
     const double u = double(j) / kSamples;  // period 1
     double intensity[3];
-    for (int k = 0; k < 3; ++k) intensity[k] = response.evaluate(sinusoidValue(u, 1.0, k, precompensation));
+    for (int k = 0; k < 3; ++k)
+      intensity[k] = response.evaluate(sinusoidValue(u, 1.0, k, precompensation));
     const double d1 = std::sqrt(3.0) * (intensity[0] - intensity[2]);
     const double d2 = 2.0 * intensity[1] - intensity[0] - intensity[2];
     if (d1 == 0.0 && d2 == 0.0) {
-      return badInput("the projector response is too non-linear for phase correction (no fringe left); pre-compensate the patterns");
+      return badInput(
+          "the projector response is too non-linear for phase correction (no fringe left); "
+          "pre-compensate the patterns");
     }
     const double phi = std::atan2(d1, d2);
-    measured[std::size_t(j)] = j == 0 ? phi : measured[std::size_t(j) - 1] + wrapToPi(phi - measured[std::size_t(j) - 1]);
+    measured[std::size_t(j)] =
+        j == 0 ? phi : measured[std::size_t(j) - 1] + wrapToPi(phi - measured[std::size_t(j) - 1]);
     truth[std::size_t(j)] = -2.0 * kPi * u;
     if (j > 0 && !(measured[std::size_t(j)] < measured[std::size_t(j) - 1])) {
-      return badInput("the projector response is too non-linear for phase correction (the phase folds back); pre-compensate the patterns");
+      return badInput(
+          "the projector response is too non-linear for phase correction (the phase folds back); "
+          "pre-compensate the patterns");
     }
   }
   measured[kSamples] = measured[0] - 2.0 * kPi;
   truth[kSamples] = -2.0 * kPi;
   if (std::fabs(measured[kSamples - 1] - measured[kSamples]) > 0.5) {
-    return badInput("the projector response is too non-linear for phase correction; pre-compensate the patterns");
+    return badInput(
+        "the projector response is too non-linear for phase correction; pre-compensate the "
+        "patterns");
   }
   for (int b = 0; b <= kBins; ++b) {
     const double phi = -kPi + 2.0 * kPi * b / kBins;
@@ -200,7 +221,8 @@ Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response, co
     double t = phi - 2.0 * kPi * std::ceil((phi - measured[0]) / (2.0 * kPi));
     // measured falls: find j with measured[j] >= t > measured[j + 1].
     const auto it = std::upper_bound(measured.begin(), measured.end(), t, std::greater<double>());
-    const std::size_t j1 = std::size_t(std::clamp<std::ptrdiff_t>(it - measured.begin(), 1, kSamples));
+    const std::size_t j1 =
+        std::size_t(std::clamp<std::ptrdiff_t>(it - measured.begin(), 1, kSamples));
     const std::size_t j0 = j1 - 1;
     const double f = (measured[j0] - t) / (measured[j0] - measured[j1]);
     const double true_phase = truth[j0] + f * (truth[j1] - truth[j0]);
@@ -215,7 +237,8 @@ float PhaseCorrection::correct(float phase) const {
   const float x = (phase + float(kPi)) * (float(kBins) / float(2.0 * kPi));
   const int i = std::clamp(int(x), 0, kBins - 1);
   const float f = x - float(i);
-  float out = phase + delta_[std::size_t(i)] + f * (delta_[std::size_t(i) + 1] - delta_[std::size_t(i)]);
+  float out =
+      phase + delta_[std::size_t(i)] + f * (delta_[std::size_t(i) + 1] - delta_[std::size_t(i)]);
   if (out > float(kPi)) out -= float(2.0 * kPi);
   if (out < -float(kPi)) out += float(2.0 * kPi);
   return out;

@@ -35,18 +35,21 @@ struct Fixture {
 };
 
 TEST(GeometricDepth, CubicFollowsTheExactTriangulation) {
-  for (auto [z_min, z_max] : {std::pair{900.0, 1100.0}, std::pair{450.0, 650.0}, std::pair{600.0, 1600.0}}) {
+  for (auto [z_min, z_max] :
+       {std::pair{900.0, 1100.0}, std::pair{450.0, 650.0}, std::pair{600.0, 1600.0}}) {
     SCOPED_TRACE(z_min);
     Fixture f(z_min, z_max);
-    std::printf("window %.0f-%.0f mm, period %.0f px: max fit error %.2e mm, window ends at %.0f mm\n", z_min, z_max,
-                f.period, f.table.max_fit_error_mm, f.table.max_depth);
+    std::printf(
+        "window %.0f-%.0f mm, period %.0f px: max fit error %.2e mm, window ends at %.0f mm\n",
+        z_min, z_max, f.period, f.table.max_fit_error_mm, f.table.max_depth);
     // Far below the depth noise of any real capture (0.1 mm and up); it grows with the window
     // (5e-3 mm for 600-1600 mm).
     EXPECT_LT(f.table.max_fit_error_mm, 1e-2);
     EXPECT_GE(f.table.max_depth, z_max);
     // Independent spot checks through the whole pass: a pixel lit at depth z decodes to z.
     const int w = f.rig.camera.width, h = f.rig.camera.height;
-    Image<float> phase(w, h), modulation(w, h), coordinate(w, h), depth(w, h), x_mm(w, h), y_mm(w, h), confidence(w, h);
+    Image<float> phase(w, h), modulation(w, h), coordinate(w, h), depth(w, h), x_mm(w, h),
+        y_mm(w, h), confidence(w, h);
     Image<uint8_t> texture(w, h), state(w, h);
     modulation.fill(60.0f);
     texture.fill(100);
@@ -62,13 +65,15 @@ TEST(GeometricDepth, CubicFollowsTheExactTriangulation) {
         const double z = depth_in(rng);
         const double u = f.triangulator.coordinateAtDepth(x, y, z);
         truth[std::size_t(y) * std::size_t(w) + std::size_t(x)] = z;
-        on_pattern[std::size_t(y) * std::size_t(w) + std::size_t(x)] = u >= -0.45 && u <= f.rig.projector.width - 0.55;
+        on_pattern[std::size_t(y) * std::size_t(w) + std::size_t(x)] =
+            u >= -0.45 && u <= f.rig.projector.width - 0.55;
         phase.at(x, y) = phaseOf(u, f.period);
       }
     }
-    const auto stats = geometricDepthReference(f.table, phase.cview(), modulation.cview(), texture.cview(),
-                                               {coordinate.view(), depth.view(), x_mm.view(), y_mm.view(),
-                                                confidence.view(), state.view(), cloud.data()});
+    const auto stats =
+        geometricDepthReference(f.table, phase.cview(), modulation.cview(), texture.cview(),
+                                {coordinate.view(), depth.view(), x_mm.view(), y_mm.view(),
+                                 confidence.view(), state.view(), cloud.data()});
     double worst = 0;
     uint64_t missing = 0;
     for (std::size_t i = 0; i < truth.size(); ++i) {
@@ -101,7 +106,8 @@ TEST(GeometricDepth, SimdMatchesTheReferenceOnEveryTarget) {
       phase.at(x, y) = phaseOf(f.triangulator.coordinateAtDepth(x, y, depth_in(rng)), f.period);
       modulation.at(x, y) = amplitude(rng);
       texture.at(x, y) = uint8_t(grey(rng));
-      state_in.at(x, y) = hole ? (chance(rng) < 5 ? pixel_state::kDark : pixel_state::kSaturated) : 0;
+      state_in.at(x, y) =
+          hole ? (chance(rng) < 5 ? pixel_state::kDark : pixel_state::kSaturated) : 0;
     }
   }
   struct Out {
@@ -116,10 +122,13 @@ TEST(GeometricDepth, SimdMatchesTheReferenceOnEveryTarget) {
     o.state.reset(w, h);
     std::copy(state_in.data(), state_in.data() + state_in.pixelCount(), o.state.data());
     o.cloud.resize(state_in.pixelCount());
-    const GeometricDepthOutputs outputs{o.coordinate.view(), o.depth.view(),  o.x.view(),     o.y.view(),
-                                        o.confidence.view(), o.state.view(), o.cloud.data()};
-    o.stats = simd ? geometricDepth(f.table, phase.cview(), modulation.cview(), texture.cview(), outputs)
-                   : geometricDepthReference(f.table, phase.cview(), modulation.cview(), texture.cview(), outputs);
+    const GeometricDepthOutputs outputs{o.coordinate.view(), o.depth.view(),      o.x.view(),
+                                        o.y.view(),          o.confidence.view(), o.state.view(),
+                                        o.cloud.data()};
+    o.stats =
+        simd ? geometricDepth(f.table, phase.cview(), modulation.cview(), texture.cview(), outputs)
+             : geometricDepthReference(f.table, phase.cview(), modulation.cview(), texture.cview(),
+                                       outputs);
     return o;
   };
   const Out reference = run(false);
@@ -149,7 +158,8 @@ TEST(GeometricDepth, SimdMatchesTheReferenceOnEveryTarget) {
       ASSERT_EQ(simd.confidence.data()[i], reference.confidence.data()[i]) << i;
     }
     EXPECT_LE(state_differences, 4u);
-    EXPECT_EQ(simd.stats.points + simd.stats.rejected, reference.stats.points + reference.stats.rejected);
+    EXPECT_EQ(simd.stats.points + simd.stats.rejected,
+              reference.stats.points + reference.stats.rejected);
     if (state_differences == 0) {
       ASSERT_EQ(simd.stats.points, reference.stats.points);
       for (std::size_t k = 0; k < simd.stats.points; ++k) {

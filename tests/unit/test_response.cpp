@@ -16,13 +16,16 @@ using decode::PhaseCorrection;
 using decode::ResponseModel;
 constexpr double kPi = std::numbers::pi;
 
-double wrap(double a) { return std::remainder(a, 2.0 * kPi); }
+double wrap(double a) {
+  return std::remainder(a, 2.0 * kPi);
+}
 
 // Phase the decoder measures at true phase -2 pi u for a pixel with offset a and gain b.
-double measuredPhase(double u, const ResponseModel& device, const ResponseModel& precompensation, double a,
-                     double b) {
+double measuredPhase(double u, const ResponseModel& device, const ResponseModel& precompensation,
+                     double a, double b) {
   double i[3];
-  for (int k = 0; k < 3; ++k) i[k] = a + b * device.evaluate(decode::sinusoidValue(u, 1.0, k, precompensation));
+  for (int k = 0; k < 3; ++k)
+    i[k] = a + b * device.evaluate(decode::sinusoidValue(u, 1.0, k, precompensation));
   return std::atan2(std::sqrt(3.0) * (i[0] - i[2]), 2.0 * i[1] - i[0] - i[2]);
 }
 
@@ -81,13 +84,14 @@ TEST(PhaseCorrection, RefusesAResponseThatFoldsThePhase) {
   binary.response = {0.0, 0.0, 1.0, 1.0};
   auto table = PhaseCorrection::build(binary, ResponseModel{});
   ASSERT_FALSE(table.isOk());
-  EXPECT_NE(table.status().message().find("pre-compensate"), std::string::npos) << table.status().message();
+  EXPECT_NE(table.status().message().find("pre-compensate"), std::string::npos)
+      << table.status().message();
 }
 
 // Captures of uniform levels: offset and gain vary per pixel (ambient, albedo), read noise.
 template <typename T>
-std::vector<Image<T>> levelCaptures(const std::vector<double>& levels, double gamma, double full_scale, int w,
-                                    int h, double noise_dn) {
+std::vector<Image<T>> levelCaptures(const std::vector<double>& levels, double gamma,
+                                    double full_scale, int w, int h, double noise_dn) {
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, noise_dn * full_scale / 255.0);
   Image<float> a(w, h), b(w, h);

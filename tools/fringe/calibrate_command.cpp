@@ -22,12 +22,16 @@ constexpr const char* kCalibrateUsage =
     "\n"
     "Measurements:\n"
     "  response   the projector-camera response (gamma): uniform grey levels, fitted, stored in\n"
-    "             the calibration file for fringe decode --calib and fringe patterns --precompensate\n";
+    "             the calibration file for fringe decode --calib and fringe patterns "
+    "--precompensate\n";
 
-void levelName(char* buffer, std::size_t size, int code) { std::snprintf(buffer, size, "level-%03d.png", code); }
+void levelName(char* buffer, std::size_t size, int code) {
+  std::snprintf(buffer, size, "level-%03d.png", code);
+}
 
 // level-NNN.png captures in `dir`, NNN the 8-bit grey level the projector showed.
-Status readCaptures(const std::string& dir, std::vector<double>& levels, std::vector<io::LoadedImage>& images) {
+Status readCaptures(const std::string& dir, std::vector<double>& levels,
+                    std::vector<io::LoadedImage>& images) {
   std::error_code ec;
   std::vector<std::pair<int, std::filesystem::path>> found;
   const std::regex name("level-([0-9]{3})\\.png");
@@ -38,18 +42,22 @@ Status readCaptures(const std::string& dir, std::vector<double>& levels, std::ve
   }
   if (ec) return notFound("cannot read capture folder " + dir + ": " + ec.message());
   std::sort(found.begin(), found.end());
-  if (found.empty()) return badInput("no level-NNN.png captures in " + dir + " (write the patterns with --write-patterns)");
+  if (found.empty())
+    return badInput("no level-NNN.png captures in " + dir +
+                    " (write the patterns with --write-patterns)");
   if (found.front().first != 0 || found.back().first != 255) {
-    return badInput("the captures in " + dir + " must include level-000.png (black) and level-255.png (white)");
+    return badInput("the captures in " + dir +
+                    " must include level-000.png (black) and level-255.png (white)");
   }
   for (const auto& [code, path] : found) {
     if (code > 255) return badInput(path.string() + ": levels are 8-bit grey values, 000-255");
     auto image = io::loadImage(path.string());
     if (!image) return image.status();
-    if (!images.empty() && (image->bit_depth != images[0].bit_depth || image->width != images[0].width ||
-                            image->height != images[0].height)) {
-      return badInput(path.string() + " is " + std::to_string(image->width) + "x" + std::to_string(image->height) +
-                      " " + std::to_string(image->bit_depth) + "-bit, unlike the first capture");
+    if (!images.empty() && (image->bit_depth != images[0].bit_depth ||
+                            image->width != images[0].width || image->height != images[0].height)) {
+      return badInput(path.string() + " is " + std::to_string(image->width) + "x" +
+                      std::to_string(image->height) + " " + std::to_string(image->bit_depth) +
+                      "-bit, unlike the first capture");
     }
     levels.push_back(code / 255.0);
     images.push_back(std::move(image.value()));
@@ -58,25 +66,28 @@ Status readCaptures(const std::string& dir, std::vector<double>& levels, std::ve
 }
 
 int runResponse(int argc, char** argv) {
-  ArgParser p("calibrate response", "-o FILE [options]",
-              "Measures the projector-camera response: the projector shows uniform grey levels, the\n"
-              "camera captures each, and the normalised response (I(p) - I(0)) / (I(1) - I(0)) is\n"
-              "averaged over the lit pixels and fitted with p^gamma. The calibration (--calib, or the\n"
-              "built-in rig) is written to FILE with the curve and gamma added. Sources:\n"
-              "  --captures DIR   level-NNN.png captures (NNN = grey level shown, 000 and 255 required);\n"
-              "                   --write-patterns DIR writes the projector images to show for them\n"
-              "  (neither)        the virtual rig, whose projector has gamma --gamma, on --scene");
+  ArgParser p(
+      "calibrate response", "-o FILE [options]",
+      "Measures the projector-camera response: the projector shows uniform grey levels, the\n"
+      "camera captures each, and the normalised response (I(p) - I(0)) / (I(1) - I(0)) is\n"
+      "averaged over the lit pixels and fitted with p^gamma. The calibration (--calib, or the\n"
+      "built-in rig) is written to FILE with the curve and gamma added. Sources:\n"
+      "  --captures DIR   level-NNN.png captures (NNN = grey level shown, 000 and 255 required);\n"
+      "                   --write-patterns DIR writes the projector images to show for them\n"
+      "  (neither)        the virtual rig, whose projector has gamma --gamma, on --scene");
   p.option("output", "FILE", "calibration file to write (the input calibration plus the response)");
   p.alias('o', "output");
   p.option("calib", "FILE", "rig calibration to add the response to", "built-in virtual rig");
   p.option("captures", "DIR", "measure from these captures instead of the virtual rig");
   p.option("write-patterns", "DIR", "write the uniform level patterns (projector-sized) and stop");
   p.option("levels", "N", "uniform levels from black to white (2-256)", "17");
-  p.option("min-contrast", "N", "white minus black a pixel needs to count, 8-bit grey levels", "20");
+  p.option("min-contrast", "N", "white minus black a pixel needs to count, 8-bit grey levels",
+           "20");
   p.option("scene", "SPEC|FILE", "virtual rig: the scene (see fringe simulate)", "built-in scene");
   p.option("gamma", "G", "virtual rig: its projector's gamma", "2.2");
   p.option("noise", "SIGMA", "virtual rig: camera read noise, 8-bit grey levels", "1");
-  p.option("exposure", "E", "virtual rig: signal for albedo 1 under white at 1 m, fraction of full scale", "0.8");
+  p.option("exposure", "E",
+           "virtual rig: signal for albedo 1 under white at 1 m, fraction of full scale", "0.8");
   p.option("seed", "N", "virtual rig: noise seed", "1");
   if (const auto code = parseCommandLine(p, "calibrate response", argc, argv, false)) return *code;
   const char* command = "calibrate response";
@@ -96,12 +107,15 @@ int runResponse(int argc, char** argv) {
       pattern.fill(uint8_t(code));
       char name[32];
       levelName(name, sizeof(name), code);
-      status = io::writePng8((std::filesystem::path(dir) / name).string(), pattern.cview(), pattern.width(), 1);
+      status = io::writePng8((std::filesystem::path(dir) / name).string(), pattern.cview(),
+                             pattern.width(), 1);
       if (!status.isOk()) return reportFailure(command, status);
     }
-    std::printf("wrote %zu uniform level patterns (%dx%d) to %s: show each, capture it as level-NNN.png, then run\n"
-                "fringe calibrate response --captures DIR --calib FILE -o FILE\n",
-                levels.size(), rig->projector.width, rig->projector.height, dir.c_str());
+    std::printf(
+        "wrote %zu uniform level patterns (%dx%d) to %s: show each, capture it as level-NNN.png, "
+        "then run\n"
+        "fringe calibrate response --captures DIR --calib FILE -o FILE\n",
+        levels.size(), rig->projector.width, rig->projector.height, dir.c_str());
     return 0;
   }
   const auto output = p.get("output");
@@ -118,7 +132,8 @@ int runResponse(int argc, char** argv) {
     std::vector<io::LoadedImage> images;
     const Status status = readCaptures(*p.get("captures"), captured_levels, images);
     if (!status.isOk()) return reportFailure(command, status);
-    if (const auto problems = rig->checkImageSize(images[0].width, images[0].height); !problems.empty()) {
+    if (const auto problems = rig->checkImageSize(images[0].width, images[0].height);
+        !problems.empty()) {
       return reportFailure(command, badInput(problems.back()));
     }
     if (images[0].bit_depth == 8) {
@@ -169,14 +184,18 @@ int runResponse(int argc, char** argv) {
   const Status written = io::writeCalibration(*output, out);
   if (!written.isOk()) return reportFailure(command, written);
   auto table = decode::PhaseCorrection::build(out.response, decode::ResponseModel{});
-  std::printf("measured the projector response from %s: %zu levels on %llu pixels, gamma %.3f (curve within %.1e "
-              "of p^gamma)\n",
-              source.c_str(), fit->model.levels.size(), static_cast<unsigned long long>(fit->pixels), fit->model.gamma,
-              fit->gamma_rms);
+  std::printf(
+      "measured the projector response from %s: %zu levels on %llu pixels, gamma %.3f (curve "
+      "within %.1e "
+      "of p^gamma)\n",
+      source.c_str(), fit->model.levels.size(), static_cast<unsigned long long>(fit->pixels),
+      fit->model.gamma, fit->gamma_rms);
   if (table) {
-    std::printf("uncorrected, it shifts the decoded phase by up to %.3f rad (%.2f px at a 20 px period); "
-                "fringe decode --calib %s corrects it\n",
-                table->maxError(), table->maxError() / (2.0 * 3.14159265358979323846) * 20.0, output->c_str());
+    std::printf(
+        "uncorrected, it shifts the decoded phase by up to %.3f rad (%.2f px at a 20 px period); "
+        "fringe decode --calib %s corrects it\n",
+        table->maxError(), table->maxError() / (2.0 * 3.14159265358979323846) * 20.0,
+        output->c_str());
   } else {
     std::printf("warning: %s\n", table.status().message().c_str());
   }
@@ -193,7 +212,8 @@ int runCalibrate(int argc, char** argv) {
   }
   const std::string what = argv[0];
   if (what == "response") return runResponse(argc - 1, argv + 1);
-  std::fprintf(stderr, "fringe calibrate: unknown measurement '%s' (see fringe calibrate --help)\n", what.c_str());
+  std::fprintf(stderr, "fringe calibrate: unknown measurement '%s' (see fringe calibrate --help)\n",
+               what.c_str());
   return 2;
 }
 

@@ -32,16 +32,17 @@ struct GeometricDepthTable {
   float period = 0.0f;
   float coordinate_min = -0.5f, coordinate_max = 0.0f;  // the pattern's extent, pixel edges
   float z_min = 0.0f, z_max = 0.0f;
-  Image<float> base;                // u_base / P
-  Image<float> c0, c1, c2, c3;      // 1/Z = c0 + t (c1 + t (c2 + t c3)), 1/mm; NaN: no depth
-  Image<float> ray_x, ray_y;        // undistorted normalised camera ray: X = Z ray_x
-  double max_fit_error_mm = 0.0;    // worst |Z_fit - Z_exact| inside [z_min, z_max] at checks
-  double max_depth = 0.0;           // smallest depth at t = 1 over the image: the window's end
+  Image<float> base;              // u_base / P
+  Image<float> c0, c1, c2, c3;    // 1/Z = c0 + t (c1 + t (c2 + t c3)), 1/mm; NaN: no depth
+  Image<float> ray_x, ray_y;      // undistorted normalised camera ray: X = Z ray_x
+  double max_fit_error_mm = 0.0;  // worst |Z_fit - Z_exact| inside [z_min, z_max] at checks
+  double max_depth = 0.0;         // smallest depth at t = 1 over the image: the window's end
 };
 
 // Builds the table for a prepared triangulator. Fails when the window leaves no pixel a depth.
-Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangulator, double period,
-                                                     int extent, double z_min, double z_max);
+Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangulator,
+                                                     double period, int extent, double z_min,
+                                                     double z_max);
 
 struct GeometricDepthOutputs {
   ImageView<float> coordinate, depth, x, y, confidence;
@@ -54,11 +55,14 @@ struct GeometricDepthStats {
   uint64_t rejected = 0;  // had fringes, but fell outside the pattern or the depth range
 };
 
-GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table, ImageView<const float> phase,
-                                            ImageView<const float> modulation, ImageView<const uint8_t> texture,
+GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table,
+                                            ImageView<const float> phase,
+                                            ImageView<const float> modulation,
+                                            ImageView<const uint8_t> texture,
                                             const GeometricDepthOutputs& out);
 GeometricDepthStats geometricDepth(const GeometricDepthTable& table, ImageView<const float> phase,
-                                   ImageView<const float> modulation, ImageView<const uint8_t> texture,
+                                   ImageView<const float> modulation,
+                                   ImageView<const uint8_t> texture,
                                    const GeometricDepthOutputs& out);
 
 }  // namespace fringe::decode

@@ -30,9 +30,9 @@ struct ResponseFitOptions {
 };
 
 struct ResponseFit {
-  ResponseModel model;        // the measured curve (levels, response) and the fitted gamma
-  double gamma_rms = 0.0;     // rms of curve - p^gamma over the levels
-  uint64_t pixels = 0;        // pixels the curve was measured on
+  ResponseModel model;     // the measured curve (levels, response) and the fitted gamma
+  double gamma_rms = 0.0;  // rms of curve - p^gamma over the levels
+  uint64_t pixels = 0;     // pixels the curve was measured on
 };
 
 // `levels`: pattern values, strictly increasing from 0 to 1; `frames[i]` the capture of
@@ -54,7 +54,8 @@ class PhaseCorrection {
   // The projector shows sinusoids pre-compensated for `precompensation` through a device of
   // response `response`. Fails when the chain is so non-linear that the measured phase is not
   // monotonic in the true one (no table can undo that; pre-compensate the patterns instead).
-  static Result<PhaseCorrection> build(const ResponseModel& response, const ResponseModel& precompensation);
+  static Result<PhaseCorrection> build(const ResponseModel& response,
+                                       const ResponseModel& precompensation);
 
   bool isIdentity() const { return max_error_ < 1e-6; }
   double maxError() const { return max_error_; }  // largest phase error corrected, radians

@@ -1,6 +1,7 @@
 add_library(fringe_core
   src/error.cpp
   src/log.cpp
+  src/counters.cpp
 )
 add_library(fringe::core ALIAS fringe_core)
 target_include_directories(fringe_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

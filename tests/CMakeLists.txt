@@ -19,6 +19,7 @@ function(fringe_test name label)
 endfunction()
 
 fringe_test(test_core unit unit/test_core.cpp)
+fringe_test(test_pipeline_core unit unit/test_pipeline_core.cpp)
 fringe_test(test_wrapped_phase unit unit/test_wrapped_phase.cpp)
 fringe_test(test_patterns unit unit/test_patterns.cpp)
 fringe_test(test_unwrap unit unit/test_unwrap.cpp)

@@ -246,6 +246,7 @@ struct Scene::Posed {
         return found;
       }
       case ShapeKind::kMesh:
+      case ShapeKind::kHead:
         return bvh.intersect(o, d, t_min, t_max, t_hit, n);
     }
     return false;
@@ -261,7 +262,8 @@ Result<std::unique_ptr<Scene>> Scene::build(const SceneSpec& spec, int frame) {
     auto posed = std::make_unique<Posed>();
     posed->spec = spec.objects[i];
     const SceneObject& o = posed->spec;
-    posed->rotation = rotationFromDegrees(o.rotation_degrees + double(frame) * o.spin_degrees);
+    const double swing = std::sin(2.0 * 3.14159265358979323846 * double(frame) / double(o.sway_period));
+    posed->rotation = rotationFromDegrees(o.rotation_degrees + double(frame) * o.spin_degrees + swing * o.sway_degrees);
     posed->position = o.position + double(frame) * o.velocity;
     const Eigen::Vector3d half = 0.5 * o.size;
     if (o.kind == ShapeKind::kBox) {
@@ -279,6 +281,10 @@ Result<std::unique_ptr<Scene>> Scene::build(const SceneSpec& spec, int frame) {
       auto mesh = readTriangleMesh(o.mesh_file);
       if (!mesh.isOk()) return mesh.status();
       posed->mesh = std::move(mesh).value();
+      for (auto& v : posed->mesh.vertices) v *= float(o.mesh_scale);
+      posed->bvh.build(posed->mesh);
+    } else if (o.kind == ShapeKind::kHead) {
+      posed->mesh = headMesh();
       for (auto& v : posed->mesh.vertices) v *= float(o.mesh_scale);
       posed->bvh.build(posed->mesh);
     }
@@ -346,9 +352,11 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
       o.size = {300, 300, 120};
     } else if (kind == "mesh") {
       o.kind = ShapeKind::kMesh;
+    } else if (kind == "head") {
+      o.kind = ShapeKind::kHead;
     } else {
       return badInput("scene object " + std::to_string(index) + ": unknown shape '" + kind +
-                      "' (plane, sphere, box, steps, mesh)");
+                      "' (plane, sphere, box, steps, mesh, head)");
     }
     std::string pair;
     std::vector<double> v;
@@ -379,6 +387,13 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
         s = vec3(o.velocity);
       } else if (key == "spin") {
         s = vec3(o.spin_degrees);
+      } else if (key == "sway") {
+        s = vec3(o.sway_degrees);
+      } else if (key == "period") {
+        if (v.size() != 1 || v[0] < 2 || v[0] > 1e6 || v[0] != std::floor(v[0])) {
+          return badInput(where + ": period must be a whole number of frames, 2 or more");
+        }
+        o.sway_period = int(v[0]);
       } else if (key == "albedo") {
         if (v.size() != 1 || v[0] < 0.0 || v[0] > 1.0) return badInput(where + ": albedo must be one number in 0..1");
         o.albedo = v[0];
@@ -397,7 +412,7 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
           return badInput(where + ": count must be a whole number 1..64");
         }
         o.step_count = int(v[0]);
-      } else if (key == "scale" && o.kind == ShapeKind::kMesh) {
+      } else if (key == "scale" && (o.kind == ShapeKind::kMesh || o.kind == ShapeKind::kHead)) {
         if (v.size() != 1 || v[0] <= 0.0) return badInput(where + ": scale must be positive");
         o.mesh_scale = v[0];
       } else {
@@ -410,6 +425,39 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
   }
   if (spec.objects.empty()) return badInput("scene spec has no objects");
   return spec;
+}
+
+TriangleMesh headMesh() {
+  // An ellipsoid skull (radii 75, 105, 90 mm) with a nose and two eye sockets as smooth radial
+  // bumps, tessellated on a latitude-longitude grid fine enough (2-3 mm) for a 1 m working
+  // distance.
+  TriangleMesh mesh;
+  constexpr int kLat = 96, kLon = 128;
+  const double pi = 3.14159265358979323846;
+  const Eigen::Vector3d radii(75.0, 105.0, 90.0);
+  auto bump = [](const Eigen::Vector3d& dir, const Eigen::Vector3d& centre, double width, double height) {
+    const double angle = std::acos(std::clamp(dir.dot(centre.normalized()), -1.0, 1.0));
+    return height * std::exp(-(angle / width) * (angle / width));
+  };
+  const Eigen::Vector3d nose(0.0, 0.12, -1.0), left_eye(-0.38, -0.22, -1.0), right_eye(0.38, -0.22, -1.0);
+  for (int i = 0; i <= kLat; ++i) {
+    const double polar = pi * i / kLat;  // 0 at the crown (-y, up in the image)
+    for (int j = 0; j < kLon; ++j) {
+      const double around = 2.0 * pi * j / kLon;
+      const Eigen::Vector3d dir(std::sin(polar) * std::sin(around), -std::cos(polar), -std::sin(polar) * std::cos(around));
+      const double scale = 1.0 + (bump(dir, nose, 0.22, 22.0) - bump(dir, left_eye, 0.16, 9.0) -
+                                  bump(dir, right_eye, 0.16, 9.0)) / 90.0;
+      mesh.vertices.emplace_back((dir.cwiseProduct(radii) * scale).cast<float>());
+    }
+  }
+  for (int i = 0; i < kLat; ++i) {
+    for (int j = 0; j < kLon; ++j) {
+      const int a = i * kLon + j, b = i * kLon + (j + 1) % kLon, c = a + kLon, d = b + kLon;
+      mesh.triangles.emplace_back(a, b, d);
+      mesh.triangles.emplace_back(a, d, c);
+    }
+  }
+  return mesh;
 }
 
 SceneSpec defaultScene() {

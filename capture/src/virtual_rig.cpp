@@ -61,7 +61,10 @@ Result<std::unique_ptr<VirtualRig>> VirtualRig::create(const decode::RigCalibrat
   rig->photometric_ = photometric;
   rig->rng_.seed(photometric.seed);
   for (const auto& o : scene.objects) {
-    if (o.velocity != Eigen::Vector3d::Zero() || o.spin_degrees != Eigen::Vector3d::Zero()) rig->moves_ = true;
+    if (o.velocity != Eigen::Vector3d::Zero() || o.spin_degrees != Eigen::Vector3d::Zero() ||
+        o.sway_degrees != Eigen::Vector3d::Zero()) {
+      rig->moves_ = true;
+    }
   }
   // Camera rays once: undistortion is the costly part of a primary ray.
   const auto& cam = calibration.camera;

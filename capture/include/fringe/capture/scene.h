@@ -9,9 +9,12 @@
 //   steps  size=W,H,D [count=N]       N terraces along x, the first D deep, each next one
 //                                     D/N shallower, so the relief steps towards the camera
 //   mesh   file=PATH [scale=S]        an OBJ or PLY (ASCII or binary) triangle mesh
+//   head   [scale=S]                  a built-in head-sized mesh (150 x 210 x 180 mm, nose and
+//                                     eye sockets), facing the camera
 // and on every object: at=X,Y,Z (centre, mm, default 0,0,1000), rot=RX,RY,RZ (degrees, applied
 // X then Y then Z), albedo=A (0..1, default 0.8), vel=VX,VY,VZ (mm per frame), spin=WX,WY,WZ
-// (degrees per frame about the centre). Example:
+// (degrees per frame about the centre), sway=AX,AY,AZ with period=N (a rotation swinging by
+// A sin(2 pi frame / N) degrees: turning, nodding; the motion repeats every N frames). Example:
 //   plane at=0,0,1300; sphere r=150 at=-120,0,950; steps size=300,300,120 at=220,60,1050
 #pragma once
 
@@ -46,7 +49,7 @@ struct TriangleMesh {
 // face vertex_indices). Errors name the file and the line or element.
 Result<TriangleMesh> readTriangleMesh(const std::string& path);
 
-enum class ShapeKind { kPlane, kSphere, kBox, kSteps, kMesh };
+enum class ShapeKind { kPlane, kSphere, kBox, kSteps, kMesh, kHead };
 
 struct SceneObject {
   ShapeKind kind = ShapeKind::kPlane;
@@ -60,7 +63,12 @@ struct SceneObject {
   double albedo = 0.8;
   Eigen::Vector3d velocity{0.0, 0.0, 0.0};       // mm per frame
   Eigen::Vector3d spin_degrees{0.0, 0.0, 0.0};   // degrees per frame
+  Eigen::Vector3d sway_degrees{0.0, 0.0, 0.0};   // amplitude of the swinging rotation
+  int sway_period = 60;                          // frames per swing
 };
+
+// The built-in head (ShapeKind::kHead) as a triangle mesh, centred at the origin, nose -z.
+TriangleMesh headMesh();
 
 struct SceneSpec {
   std::vector<SceneObject> objects;

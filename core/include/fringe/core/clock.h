@@ -28,3 +28,14 @@ class Stopwatch {
 };
 
 }  // namespace fringe
+
+namespace fringe {
+
+// A point on the monotonic clock (CLOCK_MONOTONIC, what V4L2 and libcamera stamp frames with),
+// in nanoseconds. Durations between them are std::chrono::nanoseconds; convert with toMs().
+using MonotonicTime = std::chrono::time_point<SteadyClock, std::chrono::nanoseconds>;
+
+inline MonotonicTime monotonicNow() { return std::chrono::time_point_cast<std::chrono::nanoseconds>(SteadyClock::now()); }
+inline double toMs(std::chrono::nanoseconds d) { return double(d.count()) * 1e-6; }
+
+}  // namespace fringe

@@ -4,7 +4,9 @@ add_library(fringe_capture
   src/synthetic_fringes.cpp
   src/scene.cpp
   src/virtual_rig.cpp
+  src/virtual_camera.cpp
+  src/image_sequence.cpp
 )
 add_library(fringe::capture ALIAS fringe_capture)
 target_include_directories(fringe_capture PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(fringe_capture PUBLIC fringe::core fringe::decode Eigen3::Eigen PRIVATE opencv_core opencv_imgproc)
+target_link_libraries(fringe_capture PUBLIC fringe::core fringe::decode Eigen3::Eigen PRIVATE opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)

@@ -7,6 +7,7 @@ add_library(fringe_decode
   src/pattern_set.cpp
   src/response.cpp
   src/metric_decoder.cpp
+  src/sliding_window.cpp
   src/geometric_depth.cpp
   src/geometric_simd.cpp
   src/patterns.cpp

@@ -6,6 +6,7 @@ add_library(fringe_io
   src/exr_io.cpp
   src/cloud_writers.cpp
   src/calibration_file.cpp
+  src/depth_sequence_writer.cpp
 )
 add_library(fringe::io ALIAS fringe_io)
 target_include_directories(fringe_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -7,6 +7,11 @@ target_link_libraries(fringe_bench
   PUBLIC fringe::core
   PRIVATE fringe::build_settings opencv_core opencv_structured_light opencv_phase_unwrapping)
 
+# The real-time pipeline: the stages of capture/, decode/ and io/ wired into threads.
+add_library(fringe_pipeline STATIC pipeline/pipeline.cpp)
+target_include_directories(fringe_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pipeline)
+target_link_libraries(fringe_pipeline PUBLIC fringe::core fringe::decode fringe::io fringe::capture PRIVATE fringe::build_settings)
+
 add_library(fringe_cli STATIC
   fringe/args.cpp
   fringe/decode_command.cpp
@@ -14,11 +19,12 @@ add_library(fringe_cli STATIC
   fringe/demo_command.cpp
   fringe/metric_commands.cpp
   fringe/calibrate_command.cpp
+  fringe/live_commands.cpp
   bench/bench_command.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
 target_link_libraries(fringe_cli
-  PUBLIC fringe::core fringe::decode fringe::io fringe::capture
+  PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe_pipeline
   PRIVATE fringe_bench opencv_core nlohmann_json::nlohmann_json)
 
 add_executable(fringe fringe/main.cpp)

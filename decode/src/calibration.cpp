@@ -243,4 +243,15 @@ RigCalibration defaultVirtualRig() {
   return rig;
 }
 
+RigCalibration defaultVirtualRig(int camera_width, int camera_height) {
+  RigCalibration rig = defaultVirtualRig();
+  const double f = rig.camera.fx * double(camera_width) / double(rig.camera.width);
+  rig.camera.width = camera_width;
+  rig.camera.height = camera_height;
+  rig.camera.fx = rig.camera.fy = f;
+  rig.camera.cx = 0.5 * (camera_width - 1);
+  rig.camera.cy = 0.5 * (camera_height - 1);
+  return rig;
+}
+
 }  // namespace fringe::decode

@@ -79,6 +79,26 @@ Status MetricDecoder::decode(const std::vector<ImageView<const uint8_t>>& frames
   return decodeImpl(frames, 255.0f, 255.0f);
 }
 
+Status MetricDecoder::decode(const std::vector<ImageView<const uint8_t>>& frames, ImageView<const uint8_t> newest,
+                             ImageView<const uint8_t> cycle_before) {
+  return decodeImpl(frames, 255.0f, 255.0f, newest, cycle_before);
+}
+
+Status MetricDecoder::decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth,
+                             ImageView<const uint16_t> newest, ImageView<const uint16_t> cycle_before) {
+  if (bit_depth < 9 || bit_depth > 16) return invalidArgument("16-bit frames must hold 9..16 significant bits");
+  const float top_code = float(((1u << bit_depth) - 1u) << (16 - bit_depth));
+  return decodeImpl(frames, 65535.0f, top_code, newest, cycle_before);
+}
+
+void MetricDecoder::swapOutputs(Image<float>& depth, Image<float>& confidence, Image<uint8_t>& texture,
+                                std::vector<CloudPoint>& cloud) {
+  std::swap(result_.depth, depth);
+  std::swap(result_.confidence, confidence);
+  std::swap(result_.texture, texture);
+  std::swap(result_.cloud_storage, cloud);
+}
+
 Status MetricDecoder::decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth) {
   if (bit_depth < 9 || bit_depth > 16) return invalidArgument("16-bit frames must hold 9..16 significant bits");
   // MSB-aligned frames (PNG, the rig): the full 16-bit scale, saturating at the top code.
@@ -242,7 +262,7 @@ void MetricDecoder::markerCoordinates() {
 
 template <typename T>
 Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value,
-                                 float saturation) {
+                                 float saturation, ImageView<const T> newest, ImageView<const T> cycle_before) {
   if (!triangulator_.prepared()) return invalidArgument("metric decoder used before prepare()");
   const PatternSetSpec& spec = options_.patterns;
   if (int(frames.size()) != spec.frameCount()) {
@@ -281,6 +301,35 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     return badInput("no pixel has a fringe amplitude above the noise threshold; the frames are too dark or show no fringes");
   }
   phase_correction_.correct(r.wrapped.view(), r.state.cview());
+  r.rejected_motion = 0;
+  const bool motion_check = !newest.empty() && !cycle_before.empty();
+  if (motion_check) {
+    if (newest.width() != w || newest.height() != h || cycle_before.width() != w || cycle_before.height() != h) {
+      return badInput("motion reference frames must be camera-sized");
+    }
+    motion_factor_.reset(w, h);
+    const float to_8bit = 255.0f / max_value;
+    const float reject = float(options_.motion_reject);
+    for (int y = 0; y < h; ++y) {
+      const T* a = newest.row(y);
+      const T* b = cycle_before.row(y);
+      const float* modulation = r.modulation.row(y);
+      uint8_t* state = r.state.row(y);
+      float* factor = motion_factor_.row(y);
+      for (int x = 0; x < w; ++x) {
+        factor[x] = 0.0f;
+        if (state[x] != 0) continue;
+        const float difference = std::fabs(float(a[x]) - float(b[x])) * to_8bit;
+        const float threshold = reject * modulation[x] + 4.0f;
+        if (difference > threshold) {
+          state[x] = pixel_state::kRemoved;
+          ++r.rejected_motion;
+        } else {
+          factor[x] = 1.0f - difference / threshold;
+        }
+      }
+    }
+  }
   if (spec.method == AbsoluteMethod::kMultiFrequency) {
     level_phase_.resize(level_count - 1);
     scratch_modulation_.reset(w, h);
@@ -309,6 +358,9 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     r.rejected_no_marker = 0;
     r.marker_regions = r.marker_regions_resolved = 0;
     r.timings.order_ms = 0.0;
+    if (motion_check) {
+      for (std::size_t i = 0; i < r.confidence.pixelCount(); ++i) r.confidence.data()[i] *= motion_factor_.data()[i];
+    }
     r.timings.triangulate_ms = lap.lapMs();
     r.timings.cloud_ms = 0.0;
     r.timings.total_ms = total.elapsedMs();
@@ -388,7 +440,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
         continue;
       }
       state[x] = pixel_state::kUnwrapped;
-      confidence = std::min(1.0f, r.modulation.at(x, y) / 127.5f);
+      confidence = std::min(1.0f, r.modulation.at(x, y) / 127.5f) * (motion_check ? motion_factor_.at(x, y) : 1.0f);
       CloudPoint& p = r.cloud_storage[count++];
       p.x = r.x.at(x, y);
       p.y = r.y.at(x, y);
@@ -409,7 +461,9 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   return Status::ok();
 }
 
-template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint8_t>>&, float, float);
-template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint16_t>>&, float, float);
+template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint8_t>>&, float, float,
+                                          ImageView<const uint8_t>, ImageView<const uint8_t>);
+template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint16_t>>&, float, float,
+                                          ImageView<const uint16_t>, ImageView<const uint16_t>);
 
 }  // namespace fringe::decode

@@ -2,6 +2,7 @@
 #include <ImfChannelList.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfStringAttribute.h>
 #include <ImfInputFile.h>
 #include <ImfOutputFile.h>
 #include <ImathBox.h>
@@ -14,13 +15,18 @@
 namespace fringe::io {
 
 Status writeExr(const std::string& path, const std::vector<ExrChannel>& channels) {
+  return writeExr(path, channels, ExrOptions{});
+}
+
+Status writeExr(const std::string& path, const std::vector<ExrChannel>& channels, const ExrOptions& options) {
   if (channels.empty()) return invalidArgument("EXR needs at least one channel");
   const int width = channels[0].plane.width();
   const int height = channels[0].plane.height();
   AtomicOutput out(path);
   try {
     Imf::Header header(width, height);
-    header.compression() = Imf::ZIP_COMPRESSION;
+    header.compression() = options.fast_compression ? Imf::NO_COMPRESSION : Imf::ZIP_COMPRESSION;
+    for (const auto& [name, value] : options.attributes) header.insert(name, Imf::StringAttribute(value));
     Imf::FrameBuffer frame_buffer;
     for (const ExrChannel& c : channels) {
       header.channels().insert(c.name, Imf::Channel(Imf::FLOAT));
@@ -59,6 +65,11 @@ Result<ExrImage> readExr(const std::string& path) {
     }
     file.setFrameBuffer(frame_buffer);
     file.readPixels(window.min.y, window.max.y);
+    for (auto it = file.header().begin(); it != file.header().end(); ++it) {
+      if (const auto* text = dynamic_cast<const Imf::StringAttribute*>(&it.attribute())) {
+        image.attributes.emplace_back(it.name(), text->value());
+      }
+    }
     return image;
   } catch (const std::exception& e) {
     return badInput(path + ": not a readable EXR file (" + e.what() + ")");

@@ -188,6 +188,7 @@ TEST_F(Cli, BadOptionValues) {
 
 TEST_F(Cli, StrayArgumentsAreRejectedNotIgnored) {
   expectOneLineError(test::runFringe({"bench", "decode", "stray"}), 2, "unexpected argument 'stray'");
+  expectOneLineError(test::runFringe({"demo", "--still", "extra"}), 2, "unexpected argument 'extra'");
   expectOneLineError(test::runFringe({"demo", "extra"}), 2, "unexpected argument 'extra'");
   expectOneLineError(test::runFringe({"patterns", "-o", "x", "more"}), 2, "unexpected argument 'more'");
   expectOneLineError(test::runFringe({"bench", "decode", "--sizes", "10"}), 2, "WIDTHxHEIGHT");
@@ -234,7 +235,7 @@ TEST_F(Cli, PatternsWritesThreeImages) {
 
 TEST_F(Cli, DemoDecodesItsOwnSceneExactly) {
   test::TempDir out;
-  const auto r = test::runFringe({"demo", "-o", out.path(), "--size", "320x240"});
+  const auto r = test::runFringe({"demo", "--still", "-o", out.path(), "--size", "320x240"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("0 pixels off by a fringe"), std::string::npos) << r.out;
   EXPECT_TRUE(fs::exists(out.file("capture/phase1.png")));

@@ -99,24 +99,11 @@ Row timeFringe(const std::string& size, const char* name, const capture::Synthet
   return r;
 }
 
-// The virtual rig with its camera resized to w x h (same field of view, principal point
-// centred); the projector and pose stay those of defaultVirtualRig().
-decode::RigCalibration rigForCamera(int w, int h) {
-  decode::RigCalibration rig = decode::defaultVirtualRig();
-  const double f = rig.camera.fx * double(w) / double(rig.camera.width);
-  rig.camera.width = w;
-  rig.camera.height = h;
-  rig.camera.fx = rig.camera.fy = f;
-  rig.camera.cx = 0.5 * (w - 1);
-  rig.camera.cy = 0.5 * (h - 1);
-  return rig;
-}
-
 // Calibrated decoding of each absolute method's set, rendered by the virtual rig on one smooth
 // surface every method can decode (a 0.8 m sphere filling the view, 0.95-1.35 m); the
 // geometric method gets the finest period that covers that window.
 Status benchMetric(const std::string& size, int w, int h, int repeats, bool json) {
-  const decode::RigCalibration rig = rigForCamera(w, h);
+  const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
   auto scene = capture::parseSceneSpec("sphere r=400 at=0,0,1350 albedo=0.9");
   if (!scene) return scene.status();
   capture::PhotometricOptions photometric;

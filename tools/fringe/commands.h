@@ -18,6 +18,8 @@ namespace fringe::tools {
 int runDecode(int argc, char** argv);
 int runPatterns(int argc, char** argv);
 int runDemo(int argc, char** argv);
+int runStillDemo(int argc, char** argv);
+int runRun(int argc, char** argv);
 int runBench(int argc, char** argv);
 int runSimulate(int argc, char** argv);
 int runCalibrate(int argc, char** argv);

@@ -1,5 +1,6 @@
-// `fringe demo`: renders a synthetic fringe capture of a known scene, decodes it and reports
-// how close the result is to the truth. The main job on the built-in virtual scene.
+// `fringe demo --still`: renders one synthetic fringe capture of a known scene, decodes it with
+// the uncalibrated decoder and reports how close the result is to the truth. (`fringe demo`
+// without --still runs the live pipeline: live_commands.cpp.)
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -12,18 +13,18 @@
 
 namespace fringe::tools {
 
-int runDemo(int argc, char** argv) {
-  ArgParser p("demo", "[-o DIR] [options]",
+int runStillDemo(int argc, char** argv) {
+  ArgParser p("demo --still", "[-o DIR] [options]",
               "Renders three fringe images of a synthetic scene (a sphere on a plane, sensor noise\n"
               "included), writes them to DIR/capture/, decodes them into DIR/ exactly as `fringe\n"
               "decode` would, and compares the unwrapped phase with the scene's true phase.");
-  p.option("output", "DIR", "output folder", "fringe-demo");
+  p.option("output", "DIR", "output folder", "fringe-demo-still");
   p.alias('o', "output");
   p.option("scene", "NAME", "plane, sphere, steps or two-objects", "sphere");
   p.option("size", "WxH", "camera resolution", "640x480");
   p.option("noise", "SIGMA", "sensor noise, grey levels", "1");
   p.option("unwrap", "quality|fast", "spatial unwrapping mode", "quality");
-  if (const auto code = parseCommandLine(p, "demo", argc, argv, false)) return *code;
+  if (const auto code = parseCommandLine(p, "demo --still", argc, argv, false)) return *code;
   Status status;
   capture::SyntheticOptions scene;
   auto shape = capture::parseSyntheticShape(p.get("scene").value_or("sphere"));
@@ -43,7 +44,7 @@ int runDemo(int argc, char** argv) {
 
   auto capture = capture::renderSyntheticFringes(scene);
   if (!capture) return reportFailure("demo", capture.status());
-  const std::string out = p.get("output").value_or("fringe-demo");
+  const std::string out = p.get("output").value_or("fringe-demo-still");
   const std::string capture_dir = (std::filesystem::path(out) / "capture").string();
   status = io::prepareOutputDirectory(capture_dir);
   if (!status.isOk()) return reportFailure("demo", status);

@@ -14,7 +14,8 @@ constexpr const char* kUsage =
     "Usage: fringe <command> [options]     (fringe <command> --help for its options)\n"
     "\n"
     "Commands:\n"
-    "  demo       render a synthetic fringe capture, decode it, compare with the truth\n"
+    "  demo       the virtual rig as a live 60 fps camera -> real-time depth video -> disk\n"
+    "  run        a recorded fringe sequence (images or video) through the same pipeline\n"
     "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
     "             (uncalibrated seed model, or metric with --calib)\n"
     "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
@@ -50,6 +51,7 @@ int main(int argc, char** argv) {
   if (command == "decode") return fringe::tools::runDecode(argc - 2, argv + 2);
   if (command == "patterns") return fringe::tools::runPatterns(argc - 2, argv + 2);
   if (command == "demo") return fringe::tools::runDemo(argc - 2, argv + 2);
+  if (command == "run") return fringe::tools::runRun(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
   if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);

@@ -78,5 +78,7 @@ struct RigCalibration {
 // The rig the virtual camera uses when none is given: a 1280x1024 camera and a 1280x800
 // projector 200 mm to its right, toed in to meet at about 1 m, both mildly distorted.
 RigCalibration defaultVirtualRig();
+// The same rig with its camera resized (same horizontal field of view, centred principal point).
+RigCalibration defaultVirtualRig(int camera_width, int camera_height);
 
 }  // namespace fringe::decode

@@ -38,6 +38,12 @@ struct MetricDecodeOptions {
   // pre-compensation) through a table (response.h); a linear chain costs nothing.
   bool correct_response = true;
   UnwrapOptions unwrap;             // the marker method's spatial unwrapping
+  // Motion rule for sliding windows (decode with a motion reference): a pixel whose newest
+  // frame differs from the frame one pattern cycle earlier (same pattern) by more than
+  // motion_reject * B + 4 grey levels (B its fringe amplitude; 4 covers sensor noise) moved
+  // within the window and gets no depth; below that its confidence is scaled by
+  // 1 - difference / threshold.
+  double motion_reject = 0.25;
   std::vector<std::string> check() const;
 };
 
@@ -59,6 +65,7 @@ struct MetricResult {
   std::size_t cloud_size = 0;
   uint64_t rejected_range = 0;   // outside the pattern or the depth range
   uint64_t rejected_no_marker = 0;  // marker method: in a region where no marker was found
+  uint64_t rejected_motion = 0;     // the motion rule (decode with a motion reference)
   int marker_regions = 0;           // marker method: regions unwrapped ...
   int marker_regions_resolved = 0;  // ... and those whose marker fixed their fringe order
   MetricTimings timings;
@@ -82,6 +89,18 @@ class MetricDecoder {
   // Frames in pattern-set order (spec.frameCount() of them), camera-sized.
   Status decode(const std::vector<ImageView<const uint8_t>>& frames);
   Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth);
+  // Three-frame sets in a sliding window: also applies the motion rule (options) comparing
+  // `newest` with `cycle_before`, the same pattern one cycle earlier.
+  Status decode(const std::vector<ImageView<const uint8_t>>& frames, ImageView<const uint8_t> newest,
+                ImageView<const uint8_t> cycle_before);
+  Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth, ImageView<const uint16_t> newest,
+                ImageView<const uint16_t> cycle_before);
+
+  // Exchanges the depth, confidence and texture images and the point storage with the
+  // caller's (same-size buffers: no allocation), so results can go to pooled depth frames
+  // without a copy. result() keeps the other fields.
+  void swapOutputs(Image<float>& depth, Image<float>& confidence, Image<uint8_t>& texture,
+                   std::vector<CloudPoint>& cloud);
 
   const MetricResult& result() const { return result_; }
   const MetricDecodeOptions& options() const { return options_; }
@@ -91,7 +110,8 @@ class MetricDecoder {
 
  private:
   template <typename T>
-  Status decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value, float saturation);
+  Status decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value, float saturation,
+                    ImageView<const T> newest = {}, ImageView<const T> cycle_before = {});
   template <typename T>
   void grayOrders(const std::vector<ImageView<const T>>& frames);
   void markerCoordinates();
@@ -106,6 +126,7 @@ class MetricDecoder {
   MetricResult result_;
   std::vector<Image<float>> level_phase_;  // coarser levels' wrapped phase (multi-frequency)
   Image<float> scratch_modulation_;
+  Image<float> motion_factor_;
   Image<uint8_t> scratch_texture_, scratch_state_;
   Image<int32_t> gray_index_;
   // Marker method: spatial unwrapping, region labels, per-region contrast profiles.

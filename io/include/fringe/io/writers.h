@@ -56,12 +56,20 @@ struct ExrChannel {
   ImageView<const float> plane;
 };
 Status writeExr(const std::string& path, const std::vector<ExrChannel>& channels);
+// With string attributes in the header (e.g. sequence number, timestamp) and a choice of
+// compression: ZIP (16 scanlines per block, best ratio) or ZIPS (one scanline: faster).
+struct ExrOptions {
+  std::vector<std::pair<std::string, std::string>> attributes;
+  bool fast_compression = false;
+};
+Status writeExr(const std::string& path, const std::vector<ExrChannel>& channels, const ExrOptions& options);
 
 // Reads every float channel of an EXR file (for tools and tests).
 struct ExrImage {
   int width = 0;
   int height = 0;
   std::vector<std::pair<std::string, std::vector<float>>> channels;
+  std::vector<std::pair<std::string, std::string>> attributes;  // string attributes only
 };
 Result<ExrImage> readExr(const std::string& path);
 

@@ -1,0 +1,41 @@
+// Where camera frames come from. A source fills pooled frames (core/frame.h) one at a time,
+// stamping each with its sequence number, the pattern it shows and its timestamp.
+//
+// Threading: one thread (the pipeline's capture thread) calls read(); stop() may be called
+// from any thread and makes a blocked read() return soon (kStopped).
+#pragma once
+
+#include <atomic>
+#include <string>
+
+#include "fringe/core/frame.h"
+#include "fringe/core/result.h"
+
+namespace fringe::capture {
+
+struct SourceFormat {
+  int width = 0, height = 0;
+  int bit_depth = 8;
+  double frames_per_second = 0.0;  // nominal; 0 = as fast as it can be read (files)
+};
+
+enum class ReadOutcome { kFrame, kEndOfStream, kStopped };
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual SourceFormat format() const = 0;
+  // True for sources that run on their own clock (cameras): frames they deliver while the
+  // pipeline is busy are lost, and counted. False for files: the pipeline waits instead.
+  virtual bool live() const = 0;
+  // Fills `frame` (pixels and info) with the next frame, waiting for it when live. A live
+  // source that had no buffer to fill still advances: call skip() for that frame time.
+  virtual Result<ReadOutcome> read(Frame& frame) = 0;
+  // Live sources: the next frame time passes without a buffer (its sequence number is used up,
+  // so the gap is visible downstream). Returns kStopped once stopped.
+  virtual Result<ReadOutcome> skip() = 0;
+  virtual void stop() = 0;
+  virtual std::string describe() const = 0;
+};
+
+}  // namespace fringe::capture

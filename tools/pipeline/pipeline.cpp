@@ -1,0 +1,322 @@
+// The real-time pipeline; see pipeline.h.
+#include "pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <thread>
+
+namespace fringe::pipeline {
+namespace {
+
+bool threeFrame(decode::AbsoluteMethod m) {
+  return m == decode::AbsoluteMethod::kGeometric || m == decode::AbsoluteMethod::kMarker;
+}
+
+}  // namespace
+
+std::vector<std::string> PipelineOptions::check() const {
+  std::vector<std::string> problems = decode.check();
+  if (!threeFrame(decode.patterns.method)) {
+    problems.push_back("the live pipeline decodes three-frame sets: method geometric or marker");
+  }
+  if (workers < 1 || workers > 16) problems.push_back("decode workers must be 1..16");
+  if (ring_frames < 2 || ring_frames > 1024) problems.push_back("the camera ring needs 2..1024 frames");
+  if (writer_queue_frames < 1 || writer_queue_frames > 1024) problems.push_back("the writer queue needs 1..1024 frames");
+  return problems;
+}
+
+void LatencyHistogram::record(double ms) {
+  const int bucket = std::clamp(int(ms / kBucketMs), 0, kBuckets - 1);
+  buckets_[std::size_t(bucket)].fetch_add(1, std::memory_order_relaxed);
+  count_.fetch_add(1, std::memory_order_relaxed);
+}
+
+double LatencyHistogram::percentile(double p) const {
+  const uint64_t n = count();
+  if (n == 0) return 0.0;
+  const uint64_t rank = uint64_t(std::ceil(p / 100.0 * double(n)));
+  uint64_t seen = 0;
+  for (int b = 0; b < kBuckets; ++b) {
+    seen += buckets_[std::size_t(b)].load(std::memory_order_relaxed);
+    if (seen >= std::max<uint64_t>(rank, 1)) return (b + 1) * kBucketMs;  // the bucket's upper edge
+  }
+  return kBuckets * kBucketMs;
+}
+
+bool PipelineTotals::accountsForEveryFrame() const {
+  const uint64_t framed = window.windows + window.fillingTotal() + window.unknown_pattern;
+  const uint64_t window_outcomes = depth_frames + decode_failed + depth_pool_exhausted;
+  return source_frames == ring_full + pool_exhausted + window.frames && window.frames == framed &&
+         window.windows == window_outcomes;
+}
+
+Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineOptions& options, int width, int height,
+                   int bit_depth)
+    : source_(std::move(source)),
+      options_(options),
+      frames_(options.ring_frames + std::size_t(options.workers) * 3 + 12,
+              [&](std::size_t) {
+                Frame f;
+                f.info.bit_depth = bit_depth;
+                if (bit_depth == 8) f.pixels8.reset(width, height);
+                else f.pixels16.reset(width, height);
+                return f;
+              }),
+      depth_frames_(std::size_t(options.workers) * 3 + options.writer_queue_frames + 6,
+                    [&](std::size_t) { return decode::makeDepthFrame(width, height); }),
+      ring_(options.ring_frames),
+      work_(std::size_t(options.workers) * 2, QueuePolicy::kBlock),
+      done_(std::size_t(options.workers) * 2 + 2, QueuePolicy::kBlock),
+      preview_(1, QueuePolicy::kLatestOnly) {}
+
+Pipeline::~Pipeline() { stop(); }
+
+Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::FrameSource> source,
+                                                   const decode::RigCalibration& rig, const PipelineOptions& options) {
+  if (const auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (!source) return invalidArgument("the pipeline needs a frame source");
+  const capture::SourceFormat format = source->format();
+  if (const auto problems = rig.checkImageSize(format.width, format.height); !problems.empty()) {
+    return badInput(problems.back());
+  }
+  std::unique_ptr<Pipeline> p(new Pipeline(std::move(source), options, format.width, format.height, format.bit_depth));
+  for (int i = 0; i < options.workers; ++i) {
+    auto decoder = std::make_unique<decode::MetricDecoder>();
+    FRINGE_RETURN_IF_ERROR(decoder->prepare(rig, options.decode));
+    p->decoders_.push_back(std::move(decoder));
+  }
+  if (!options.output_dir.empty()) {
+    io::DepthSequenceOptions w;
+    w.directory = options.output_dir;
+    w.texture = options.write_texture;
+    w.ply = options.write_ply;
+    w.queue_frames = options.writer_queue_frames;
+    w.policy = p->source_->live() ? QueuePolicy::kDropOldest : QueuePolicy::kBlock;
+    auto writer = io::DepthSequenceWriter::start(w);
+    if (!writer) return writer.status();
+    p->writer_ = std::move(writer.value());
+  }
+  return p;
+}
+
+void Pipeline::start() {
+  if (started_.exchange(true)) return;
+  start_time_ = monotonicNow();
+  fanout_thread_ = std::thread([this] { fanoutLoop(); });
+  workers_running_.store(options_.workers);
+  for (int i = 0; i < options_.workers; ++i) worker_threads_.emplace_back([this, i] { workerLoop(i); });
+  framer_thread_ = std::thread([this] { framerLoop(); });
+  capture_thread_ = std::thread([this] { captureLoop(); });
+}
+
+void Pipeline::requestStop(const std::string& reason) {
+  {
+    std::lock_guard<std::mutex> lock(totals_mutex_);
+    if (stop_reason_.empty()) stop_reason_ = reason;
+  }
+  source_->stop();
+}
+
+void Pipeline::captureLoop() {
+  const bool live = source_->live();
+  for (;;) {
+    auto handle = frames_.acquire();
+    if (!handle) {
+      if (!live) {  // offline: wait for a buffer, lose nothing
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+        continue;
+      }
+      auto skipped = source_->skip();
+      if (!skipped || *skipped != capture::ReadOutcome::kFrame) break;
+      source_frames_.fetch_add(1, std::memory_order_relaxed);
+      pool_exhausted_.fetch_add(1, std::memory_order_relaxed);
+      continue;
+    }
+    auto got = source_->read(**handle);
+    if (!got) {
+      std::lock_guard<std::mutex> lock(totals_mutex_);
+      source_error_ = got.status().message();
+      if (stop_reason_.empty()) stop_reason_ = "source error";
+      break;
+    }
+    if (*got != capture::ReadOutcome::kFrame) {
+      std::lock_guard<std::mutex> lock(totals_mutex_);
+      if (stop_reason_.empty()) stop_reason_ = *got == capture::ReadOutcome::kEndOfStream ? "end of stream" : "stopped";
+      break;
+    }
+    source_frames_.fetch_add(1, std::memory_order_relaxed);
+    if (ring_.tryPush(*handle)) continue;
+    if (live) {
+      ring_full_.fetch_add(1, std::memory_order_relaxed);
+      continue;  // the handle drops here: its buffer goes back to the pool
+    }
+    while (!ring_.tryPush(*handle)) std::this_thread::sleep_for(std::chrono::microseconds(200));
+  }
+  ring_.close();
+}
+
+void Pipeline::framerLoop() {
+  uint64_t index = 0;
+  while (auto frame = ring_.pop()) {
+    auto window = window_.push(std::move(*frame).share());
+    const decode::SlidingWindowStats& s = window_.stats();
+    windows_.store(s.windows, std::memory_order_relaxed);
+    filling_.store(s.fillingTotal(), std::memory_order_relaxed);
+    unknown_.store(s.unknown_pattern, std::memory_order_relaxed);
+    restarts_gap_.store(s.restarts_gap, std::memory_order_relaxed);
+    restarts_pattern_.store(s.restarts_pattern, std::memory_order_relaxed);
+    if (!window) continue;
+    Work work;
+    work.index = index++;
+    work.window = std::move(*window);
+    work_.push(std::move(work));
+  }
+  {
+    std::lock_guard<std::mutex> lock(totals_mutex_);
+    window_stats_ = window_.stats();
+  }
+  window_.reset();
+  work_.close();
+}
+
+void Pipeline::workerLoop(int worker) {
+  decode::MetricDecoder& decoder = *decoders_[std::size_t(worker)];
+  std::vector<ImageView<const uint8_t>> views8(3);
+  std::vector<ImageView<const uint16_t>> views16(3);
+  while (auto work = work_.pop()) {
+    Done done;
+    done.index = work->index;
+    const decode::DecodeWindow& w = work->window;
+    auto slot = depth_frames_.acquire();
+    if (!slot) {
+      done.pool_exhausted = true;
+      depth_pool_exhausted_.fetch_add(1, std::memory_order_relaxed);
+      done_.push(std::move(done));
+      continue;
+    }
+    Stopwatch timer;
+    Status status;
+    const bool motion = options_.motion_rule && bool(w.cycle_before);
+    if (w.newest->info.bit_depth == 8) {
+      for (int k = 0; k < 3; ++k) views8[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels8.cview();
+      status = motion ? decoder.decode(views8, w.newest->pixels8.cview(), w.cycle_before->pixels8.cview())
+                      : decoder.decode(views8);
+    } else {
+      for (int k = 0; k < 3; ++k) views16[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels16.cview();
+      const int bits = w.newest->info.bit_depth;
+      status = motion ? decoder.decode(views16, bits, w.newest->pixels16.cview(), w.cycle_before->pixels16.cview())
+                      : decoder.decode(views16, bits);
+    }
+    if (!status.isOk()) {
+      decode_failed_.fetch_add(1, std::memory_order_relaxed);
+      done_.push(std::move(done));
+      continue;
+    }
+    decode::DepthFrame& out = **slot;
+    decoder.swapOutputs(out.depth, out.confidence, out.texture, out.cloud);
+    out.points = decoder.result().cloud_size;
+    out.rejected_motion = decoder.result().rejected_motion;
+    out.sequence = w.sequence;
+    out.captured = w.timestamp;
+    out.decode_ms = timer.elapsedMs();
+    out.decoded = monotonicNow();
+    motion_rejected_.fetch_add(out.rejected_motion, std::memory_order_relaxed);
+    decode_time_.record(out.decode_ms);
+    done.frame = std::move(*slot).share();
+    done_.push(std::move(done));
+  }
+  if (workers_running_.fetch_sub(1) == 1) done_.close();
+}
+
+void Pipeline::fanoutLoop() {
+  // Results arrive in any order from several workers; window numbers are dense, so a small
+  // ring of pending results indexed by number restores the order without allocating.
+  constexpr std::size_t kPending = 256;
+  std::array<std::optional<Done>, kPending> pending{};
+  uint64_t next = 0;
+  auto release = [&](Done& d) {
+    if (!d.frame) return;
+    depth_out_.fetch_add(1, std::memory_order_relaxed);
+    latency_.record(toMs(d.frame->decoded - d.frame->captured));
+    if (options_.on_depth) options_.on_depth(d.frame);
+    if (writer_) writer_->submit(d.frame);
+    preview_.push(std::move(d.frame));
+  };
+  while (auto done = done_.pop()) {
+    pending[done->index % kPending] = std::move(*done);
+    while (pending[next % kPending] && pending[next % kPending]->index == next) {
+      Done d = std::move(*pending[next % kPending]);
+      pending[next % kPending].reset();
+      release(d);
+      ++next;
+    }
+  }
+  fanout_done_.store(true);
+}
+
+decode::SharedDepthFrame Pipeline::latest() {
+  auto got = preview_.popFor(std::chrono::milliseconds(0));
+  if (!got) return {};
+  decode::SharedDepthFrame frame = *got;
+  preview_.push(frame);  // leave it for the next reader
+  return frame;
+}
+
+PipelineTotals Pipeline::snapshot() const {
+  PipelineTotals t;
+  t.source_frames = source_frames_.load();
+  t.ring_full = ring_full_.load();
+  t.pool_exhausted = pool_exhausted_.load();
+  t.window.windows = windows_.load();
+  t.window.unknown_pattern = unknown_.load();
+  t.window.restarts_gap = restarts_gap_.load();
+  t.window.restarts_pattern = restarts_pattern_.load();
+  t.window.filling_after_start = filling_.load();  // the split by reason is in stop()'s totals
+  t.window.frames = t.window.windows + t.window.filling_after_start + t.window.unknown_pattern;
+  t.depth_frames = depth_out_.load();
+  t.decode_failed = decode_failed_.load();
+  t.depth_pool_exhausted = depth_pool_exhausted_.load();
+  t.motion_rejected_pixels = motion_rejected_.load();
+  t.latency_p50_ms = latency_.percentile(50);
+  t.latency_p99_ms = latency_.percentile(99);
+  t.decode_p50_ms = decode_time_.percentile(50);
+  t.decode_p99_ms = decode_time_.percentile(99);
+  t.seconds = started_.load() ? toMs(monotonicNow() - start_time_) / 1000.0 : 0.0;
+  t.has_writer = bool(writer_);
+  if (writer_) {
+    t.writer.written = writer_->written();
+    t.writer.dropped_queue_full = writer_->dropped();
+  }
+  return t;
+}
+
+PipelineTotals Pipeline::stop() {
+  if (stopped_.exchange(true)) {
+    PipelineTotals t = snapshot();
+    return t;
+  }
+  if (!started_.load()) start();
+  if (!fanout_done_.load()) requestStop("stopped");
+  // Front to back: each stage ends when the one before it has closed its queue.
+  if (capture_thread_.joinable()) capture_thread_.join();
+  if (framer_thread_.joinable()) framer_thread_.join();
+  for (auto& t : worker_threads_) {
+    if (t.joinable()) t.join();
+  }
+  if (fanout_thread_.joinable()) fanout_thread_.join();
+  PipelineTotals t = snapshot();
+  {
+    std::lock_guard<std::mutex> lock(totals_mutex_);
+    t.window = window_stats_;
+    t.stop_reason = stop_reason_;
+    t.source_error = source_error_;
+  }
+  preview_.close();
+  while (preview_.popFor(std::chrono::milliseconds(0))) {
+  }
+  if (writer_) t.writer = writer_->finish();
+  return t;
+}
+
+}  // namespace fringe::pipeline

@@ -1,0 +1,155 @@
+// The real-time pipeline: camera source -> ring -> sliding window -> decode workers ->
+// in-order fan-out to the sinks (disk writer, live preview slot, statistics).
+//
+//   capture thread   FrameSource::read into a pooled frame; SpscRing (reject when full:
+//                    counted ring_full; pool empty: the frame time is skipped, counted
+//                    pool_exhausted). Offline sources wait for room instead: nothing is lost.
+//   framer thread    SlidingWindow: each frame + the two before it -> one window (restarts
+//                    counted); windows numbered densely; work queue (block: backpressure goes
+//                    to the ring, where it is counted).
+//   decode workers   one MetricDecoder each (three-frame method + motion rule), decoding
+//                    into a pooled DepthFrame by buffer exchange; results queue (block).
+//   fan-out thread   puts results back in window order, times them, and hands each depth
+//                    frame to the writer (its own thread and drop-oldest queue) and the
+//                    latest-only preview slot.
+// Buffers: camera frames and depth frames are allocated once, in create(); each is owned by
+// the stage holding its handle and returns to its pool when the last holder drops it (see
+// docs/architecture.md). Stop: front to back — the source stops, every queue drains in
+// order, the writer finishes its files; stop() returns within a few frame times.
+#pragma once
+
+#include <array>
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "fringe/capture/frame_source.h"
+#include "fringe/core/bounded_queue.h"
+#include "fringe/core/counters.h"
+#include "fringe/core/frame.h"
+#include "fringe/core/spsc_ring.h"
+#include "fringe/decode/depth_frame.h"
+#include "fringe/decode/metric_decoder.h"
+#include "fringe/decode/sliding_window.h"
+#include "fringe/io/depth_sequence_writer.h"
+
+namespace fringe::pipeline {
+
+struct PipelineOptions {
+  decode::MetricDecodeOptions decode;  // a three-frame method: geometric (video rate) or marker
+  bool motion_rule = true;
+  int workers = 1;
+  std::size_t ring_frames = 8;
+  std::string output_dir;              // empty: no disk writer
+  bool write_texture = true;
+  bool write_ply = false;
+  std::size_t writer_queue_frames = 8;
+  // Called on the fan-out thread with every depth frame, in order (tests, tools). Must be
+  // quick: the fan-out waits for it.
+  std::function<void(const decode::SharedDepthFrame&)> on_depth;
+  std::vector<std::string> check() const;
+};
+
+// Fixed-bucket histogram of milliseconds (0.05 ms buckets to 1 s, then one overflow bucket):
+// lock-free to record, no allocation.
+class LatencyHistogram {
+ public:
+  void record(double ms);
+  double percentile(double p) const;  // ms; 0 when empty
+  uint64_t count() const { return count_.load(std::memory_order_relaxed); }
+
+ private:
+  static constexpr int kBuckets = 20001;
+  static constexpr double kBucketMs = 0.05;
+  std::array<std::atomic<uint32_t>, kBuckets> buckets_{};
+  std::atomic<uint64_t> count_{0};
+};
+
+struct PipelineTotals {
+  uint64_t source_frames = 0;       // frame times the source delivered (or that passed without a buffer)
+  uint64_t ring_full = 0, pool_exhausted = 0;
+  decode::SlidingWindowStats window;
+  uint64_t depth_frames = 0;        // decoded and handed to the sinks, in order
+  uint64_t decode_failed = 0, depth_pool_exhausted = 0;
+  uint64_t motion_rejected_pixels = 0;
+  io::DepthSequenceStats writer;
+  bool has_writer = false;
+  double latency_p50_ms = 0, latency_p99_ms = 0, decode_p50_ms = 0, decode_p99_ms = 0;
+  double seconds = 0;
+  std::string stop_reason;
+  std::string source_error;
+  // frames in = depth out + dropped by reason + window restarts (frames that filled windows)
+  bool accountsForEveryFrame() const;
+};
+
+class Pipeline {
+ public:
+  static Result<std::unique_ptr<Pipeline>> create(std::unique_ptr<capture::FrameSource> source,
+                                                  const decode::RigCalibration& rig, const PipelineOptions& options);
+  ~Pipeline();
+
+  void start();
+  // Asks the source to stop; the stages drain behind it. Safe from any thread.
+  void requestStop(const std::string& reason);
+  // True once every stage has finished (source ended or stopped, queues drained).
+  bool finished() const { return fanout_done_.load(); }
+  // Stops (if not already), joins every thread front to back, finishes the writer.
+  PipelineTotals stop();
+
+  // Counters so far (cheap; for the once-a-second statistics line).
+  PipelineTotals snapshot() const;
+  std::size_t ringDepth() const { return ring_.size(); }
+  std::size_t workDepth() const { return work_.size(); }
+  std::size_t writerDepth() const { return writer_ ? writer_->queued() : 0; }
+  // The newest depth frame (latest-only slot), for a preview; empty until the first.
+  decode::SharedDepthFrame latest();
+  const capture::FrameSource& source() const { return *source_; }
+
+ private:
+  struct Work {
+    uint64_t index = 0;  // dense window number, for reordering
+    decode::DecodeWindow window;
+  };
+  struct Done {
+    uint64_t index = 0;
+    decode::SharedDepthFrame frame;  // empty: the window produced no depth frame
+    bool pool_exhausted = false;
+  };
+  Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineOptions& options, int width, int height,
+           int bit_depth);
+  void captureLoop();
+  void framerLoop();
+  void workerLoop(int worker);
+  void fanoutLoop();
+
+  std::unique_ptr<capture::FrameSource> source_;
+  PipelineOptions options_;
+  FramePool frames_;
+  decode::DepthFramePool depth_frames_;
+  SpscRing<FrameHandle> ring_;
+  BoundedQueue<Work> work_;
+  BoundedQueue<Done> done_;
+  BoundedQueue<decode::SharedDepthFrame> preview_;
+  std::vector<std::unique_ptr<decode::MetricDecoder>> decoders_;
+  std::unique_ptr<io::DepthSequenceWriter> writer_;
+  decode::SlidingWindow window_;  // framer thread only
+
+  std::thread capture_thread_, framer_thread_, fanout_thread_;
+  std::vector<std::thread> worker_threads_;
+  std::atomic<int> workers_running_{0};
+  std::atomic<bool> started_{false}, stopped_{false}, fanout_done_{false};
+  MonotonicTime start_time_{};
+
+  std::atomic<uint64_t> source_frames_{0}, ring_full_{0}, pool_exhausted_{0};
+  std::atomic<uint64_t> windows_{0}, filling_{0}, unknown_{0}, restarts_gap_{0}, restarts_pattern_{0};
+  std::atomic<uint64_t> depth_out_{0}, decode_failed_{0}, depth_pool_exhausted_{0}, motion_rejected_{0};
+  LatencyHistogram latency_, decode_time_;
+  mutable std::mutex totals_mutex_;
+  decode::SlidingWindowStats window_stats_;  // copied by the framer at the end
+  std::string stop_reason_, source_error_;
+};
+
+}  // namespace fringe::pipeline

@@ -47,3 +47,6 @@ target_link_libraries(test_realdata PRIVATE fringe::io nlohmann_json::nlohmann_j
 add_dependencies(test_realdata fringe)
 
 fringe_test(test_metric_accuracy integration integration/test_metric_accuracy.cpp)
+
+fringe_test(test_pipeline integration integration/test_pipeline.cpp)
+target_link_libraries(test_pipeline PRIVATE fringe_pipeline)

@@ -10,7 +10,7 @@ namespace fringe::capture {
 
 std::vector<std::string> VirtualCameraOptions::check() const {
   std::vector<std::string> problems;
-  if (!(fps > 0.0 && fps <= 1000.0)) problems.push_back("camera rate must be 0-1000 frames per second");
+  if (!(fps > 0.0 && fps <= 100000.0)) problems.push_back("camera rate must be above 0 and at most 100000 frames per second");
   if (loop_frames < 1 || loop_frames > 10000) problems.push_back("loop frames must be 1..10000");
   return problems;
 }

@@ -302,30 +302,53 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   }
   phase_correction_.correct(r.wrapped.view(), r.state.cview());
   r.rejected_motion = 0;
-  const bool motion_check = !newest.empty() && !cycle_before.empty();
+  const bool motion_check = !newest.empty() && !cycle_before.empty() && frames.size() == 3;
   if (motion_check) {
     if (newest.width() != w || newest.height() != h || cycle_before.width() != w || cycle_before.height() != h) {
       return badInput("motion reference frames must be camera-sized");
     }
+    // The previous window: the same three patterns one frame earlier, i.e. the newest frame's
+    // slot taken by the frame one cycle before it.
+    int slot = -1;
+    for (int k = 0; k < 3; ++k) {
+      if (frames[std::size_t(k)].data() == newest.data()) slot = k;
+    }
+    if (slot < 0) return invalidArgument("the motion reference's newest frame is not one of the window's frames");
+    FrameTriplet<T> previous = {frames[0], frames[1], frames[2]};
+    previous[std::size_t(slot)] = cycle_before;
+    previous_phase_.reset(w, h);
+    scratch_modulation_.reset(w, h);
+    scratch_texture_.reset(w, h);
+    scratch_state_.reset(w, h);
+    wrapPhase(previous, params,
+              {previous_phase_.view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
+    phase_correction_.correct(previous_phase_.view(), scratch_state_.cview());
     motion_factor_.reset(w, h);
-    const float to_8bit = 255.0f / max_value;
-    const float reject = float(options_.motion_reject);
+    const float reject = float(options_.motion_reject_radians);
     for (int y = 0; y < h; ++y) {
-      const T* a = newest.row(y);
-      const T* b = cycle_before.row(y);
+      const float* phase = r.wrapped.row(y);
+      const float* before = previous_phase_.row(y);
+      const uint8_t* state_before = scratch_state_.row(y);
       const float* modulation = r.modulation.row(y);
       uint8_t* state = r.state.row(y);
       float* factor = motion_factor_.row(y);
       for (int x = 0; x < w; ++x) {
         factor[x] = 0.0f;
         if (state[x] != 0) continue;
-        const float difference = std::fabs(float(a[x]) - float(b[x])) * to_8bit;
-        const float threshold = reject * modulation[x] + 4.0f;
-        if (difference > threshold) {
+        if (state_before[x] != 0) {  // no fringe one frame ago: nothing to compare
+          factor[x] = 1.0f;
+          continue;
+        }
+        float change = std::fabs(phase[x] - before[x]);
+        if (change > float(std::numbers::pi)) change = float(2.0 * std::numbers::pi) - change;
+        // 3.5 / B: three standard deviations of the difference of two phases, each with
+        // sqrt(2/3) / B of noise for one grey level of sensor noise.
+        const float threshold = reject + 3.5f / std::max(modulation[x], 1.0f);
+        if (change > threshold) {
           state[x] = pixel_state::kRemoved;
           ++r.rejected_motion;
         } else {
-          factor[x] = 1.0f - difference / threshold;
+          factor[x] = 1.0f - change / threshold;
         }
       }
     }

@@ -38,12 +38,14 @@ struct MetricDecodeOptions {
   // pre-compensation) through a table (response.h); a linear chain costs nothing.
   bool correct_response = true;
   UnwrapOptions unwrap;             // the marker method's spatial unwrapping
-  // Motion rule for sliding windows (decode with a motion reference): a pixel whose newest
-  // frame differs from the frame one pattern cycle earlier (same pattern) by more than
-  // motion_reject * B + 4 grey levels (B its fringe amplitude; 4 covers sensor noise) moved
-  // within the window and gets no depth; below that its confidence is scaled by
-  // 1 - difference / threshold.
-  double motion_reject = 0.25;
+  // Motion rule for sliding windows (decode with a motion reference): the window's phase is
+  // compared with the previous window's (the same patterns one frame earlier, which share two
+  // frames with it). A static pixel's phase changes by noise only; a pixel whose phase moved by
+  // more than motion_reject_radians + 3.5 / B (B its fringe amplitude: three standard
+  // deviations of the noise of the difference) moved within the window and gets no depth;
+  // below that its confidence is scaled by 1 - change / threshold. Unlike comparing
+  // intensities, this sees motion at every phase of the fringe.
+  double motion_reject_radians = 0.06;
   std::vector<std::string> check() const;
 };
 
@@ -89,8 +91,9 @@ class MetricDecoder {
   // Frames in pattern-set order (spec.frameCount() of them), camera-sized.
   Status decode(const std::vector<ImageView<const uint8_t>>& frames);
   Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth);
-  // Three-frame sets in a sliding window: also applies the motion rule (options) comparing
-  // `newest` with `cycle_before`, the same pattern one cycle earlier.
+  // Three-frame sets in a sliding window: also applies the motion rule (options). `newest` is
+  // the window's newest frame (one of `frames`), `cycle_before` the frame with the same
+  // pattern one cycle earlier.
   Status decode(const std::vector<ImageView<const uint8_t>>& frames, ImageView<const uint8_t> newest,
                 ImageView<const uint8_t> cycle_before);
   Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth, ImageView<const uint16_t> newest,
@@ -127,6 +130,7 @@ class MetricDecoder {
   std::vector<Image<float>> level_phase_;  // coarser levels' wrapped phase (multi-frequency)
   Image<float> scratch_modulation_;
   Image<float> motion_factor_;
+  Image<float> previous_phase_;
   Image<uint8_t> scratch_texture_, scratch_state_;
   Image<int32_t> gray_index_;
   // Marker method: spatial unwrapping, region labels, per-region contrast profiles.

@@ -1,0 +1,304 @@
+// The real-time pipeline end to end on the virtual rig: every depth frame against the rig's
+// ground truth for its camera frame, frame accounting, restarts on dropped / reordered /
+// unknown frames (never a wrong depth frame), fringe orders stable over 100 frames, and drops
+// counted when the camera outruns the decoder.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <mutex>
+
+#include "fringe/capture/virtual_camera.h"
+#include "fringe/decode/metric_decoder.h"
+#include "pipeline.h"
+
+namespace fringe {
+namespace {
+
+constexpr int kWidth = 640, kHeight = 480;
+const char* kScene = "head at=0,0,800";
+constexpr double kZMin = 680.0, kZMax = 920.0;
+
+struct Rig {
+  decode::RigCalibration calibration = decode::defaultVirtualRig(kWidth, kHeight);
+  decode::PatternSetSpec spec;
+  Rig() {
+    spec.method = decode::AbsoluteMethod::kGeometric;
+    spec.projector_width = calibration.projector.width;
+    spec.projector_height = calibration.projector.height;
+    spec.period = std::ceil(1.05 * decode::geometricPeriodFor(calibration, spec.orientation, kZMin, kZMax));
+  }
+  std::unique_ptr<capture::VirtualCamera> camera(const std::string& scene, uint64_t frames, bool paced, double fps,
+                                                 int loop = 6) const {
+    capture::PhotometricOptions ph;
+    ph.exposure = 0.6;
+    capture::VirtualCameraOptions o;
+    o.fps = fps;
+    o.paced = paced;
+    o.frame_limit = frames;
+    o.loop_frames = loop;
+    auto patterns = decode::generatePatternSet(spec);
+    auto made = capture::VirtualCamera::create(calibration, capture::parseSceneSpec(scene).value(), ph,
+                                               std::move(patterns.value()), o);
+    EXPECT_TRUE(made.isOk()) << made.status().message();
+    return std::move(made.value());
+  }
+  pipeline::PipelineOptions options() const {
+    pipeline::PipelineOptions o;
+    o.decode.patterns = spec;
+    o.decode.z_min = kZMin;
+    o.decode.z_max = kZMax;
+    return o;
+  }
+};
+
+// A source in front of another that loses, repeats, reorders or mislabels chosen frames, the
+// faults a camera and a sync link produce.
+class FaultySource : public capture::FrameSource {
+ public:
+  enum class Fault { kNone, kDrop, kSwapWithNext, kUnknownPattern, kWrongPattern };
+  FaultySource(std::unique_ptr<capture::FrameSource> inner, std::map<uint64_t, Fault> faults)
+      : inner_(std::move(inner)), faults_(std::move(faults)) {}
+  capture::SourceFormat format() const override { return inner_->format(); }
+  bool live() const override { return inner_->live(); }
+  Result<capture::ReadOutcome> read(Frame& frame) override {
+    if (held_) {  // the frame swapped behind its successor
+      frame.info = held_->info;
+      std::copy(held_->pixels8.data(), held_->pixels8.data() + held_->pixels8.pixelCount(), frame.pixels8.data());
+      held_.reset();
+      return capture::ReadOutcome::kFrame;
+    }
+    for (;;) {
+      auto got = inner_->read(frame);
+      if (!got || *got != capture::ReadOutcome::kFrame) return got;
+      const auto it = faults_.find(frame.info.sequence);
+      const Fault fault = it == faults_.end() ? Fault::kNone : it->second;
+      if (fault == Fault::kDrop) continue;
+      if (fault == Fault::kUnknownPattern) frame.info.pattern_index = -1;
+      if (fault == Fault::kWrongPattern) frame.info.pattern_index = (frame.info.pattern_index + 1) % 3;
+      if (fault == Fault::kSwapWithNext) {
+        held_ = std::make_unique<Frame>();
+        held_->info = frame.info;
+        held_->pixels8.reset(frame.pixels8.width(), frame.pixels8.height());
+        std::copy(frame.pixels8.data(), frame.pixels8.data() + frame.pixels8.pixelCount(), held_->pixels8.data());
+        auto next = inner_->read(frame);
+        if (!next || *next != capture::ReadOutcome::kFrame) return next;
+      }
+      return capture::ReadOutcome::kFrame;
+    }
+  }
+  Result<capture::ReadOutcome> skip() override { return inner_->skip(); }
+  void stop() override { inner_->stop(); }
+  std::string describe() const override { return "faulty " + inner_->describe(); }
+
+ private:
+  std::unique_ptr<capture::FrameSource> inner_;
+  std::map<uint64_t, Fault> faults_;
+  std::unique_ptr<Frame> held_;
+};
+
+struct FrameCheck {
+  uint64_t sequence;
+  double rmse_mm, coverage, outliers;
+  double confident_outliers;  // among pixels of confidence >= 0.25
+};
+
+// Each depth frame against the truth of its newest camera frame.
+FrameCheck checkAgainstTruth(const decode::DepthFrame& f, const capture::GroundTruth& t) {
+  uint64_t lit = 0, good = 0, decoded = 0, bad = 0, confident = 0, confident_bad = 0;
+  double sum2 = 0;
+  for (std::size_t i = 0; i < t.depth.pixelCount(); ++i) {
+    const bool is_lit = t.visibility.data()[i] == capture::GroundTruth::kLit;
+    lit += is_lit;
+    const float z = f.depth.data()[i];
+    if (!std::isfinite(z)) continue;
+    ++decoded;
+    const double e = std::isfinite(t.depth.data()[i]) ? double(z - t.depth.data()[i]) : 1e9;
+    const bool sure = f.confidence.data()[i] >= 0.25f;
+    confident += sure;
+    if (std::fabs(e) > 5.0) {
+      ++bad;
+      confident_bad += sure;
+    }
+    else if (is_lit) {
+      ++good;
+      sum2 += e * e;
+    }
+  }
+  return {f.sequence, good ? std::sqrt(sum2 / double(good)) : 1e9, lit ? double(good) / double(lit) : 0.0,
+          decoded ? double(bad) / double(decoded) : 0.0, confident ? double(confident_bad) / double(confident) : 0.0};
+}
+
+struct PipelineRun {
+  pipeline::PipelineTotals totals;
+  std::vector<FrameCheck> checks;
+  std::vector<uint64_t> sequences;
+};
+
+// `truth_offset`: compare with the truth this many frames before the newest (1: the window's
+// middle frame, the time a moving surface's depth is decoded for).
+PipelineRun runPipeline(const Rig& rig, std::unique_ptr<capture::FrameSource> source, capture::VirtualCamera* truth_source,
+                pipeline::PipelineOptions options, uint64_t truth_offset = 0) {
+  PipelineRun run;
+  std::mutex m;
+  options.on_depth = [&](const decode::SharedDepthFrame& f) {
+    auto truth = truth_source->truth(f->sequence - truth_offset);
+    std::lock_guard<std::mutex> lock(m);
+    run.sequences.push_back(f->sequence);
+    if (truth) run.checks.push_back(checkAgainstTruth(*f, **truth));
+  };
+  auto pipe = pipeline::Pipeline::create(std::move(source), rig.calibration, options);
+  EXPECT_TRUE(pipe.isOk()) << pipe.status().message();
+  (*pipe)->start();
+  while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  run.totals = (*pipe)->stop();
+  return run;
+}
+
+TEST(Pipeline, EveryDepthFrameMatchesItsGroundTruth) {
+  Rig rig;
+  auto camera = rig.camera(kScene, 30, false, 60.0);
+  capture::VirtualCamera* truth = camera.get();
+  const PipelineRun run = runPipeline(rig, std::move(camera), truth, rig.options());
+  const auto& t = run.totals;
+  EXPECT_TRUE(t.accountsForEveryFrame());
+  EXPECT_EQ(t.source_frames, 30u);
+  EXPECT_EQ(t.depth_frames, 28u) << "every frame after the first two completes a window";
+  EXPECT_EQ(t.window.filling_after_start, 2u);
+  ASSERT_EQ(run.checks.size(), 28u);
+  for (std::size_t i = 0; i < run.checks.size(); ++i) {
+    const FrameCheck& c = run.checks[i];
+    EXPECT_EQ(c.sequence, i + 2) << "in order";
+    // The calibrated decode's bound for this period and depth (see test_metric_accuracy),
+    // doubled for the half-resolution camera (half the disparity per millimetre).
+    EXPECT_LE(c.rmse_mm, 2.0 * (3.0 * 0.1 * (rig.spec.period / 20.0) * 0.92 * 0.92 + 0.1)) << c.sequence;
+    EXPECT_GE(c.coverage, 0.9) << c.sequence;
+    EXPECT_LE(c.outliers, 0.01) << c.sequence;
+  }
+}
+
+TEST(Pipeline, DroppedReorderedAndMislabelledFramesRestartTheWindowNeverGiveWrongDepth) {
+  Rig rig;
+  using F = FaultySource::Fault;
+  // Frame 10 lost, 20/21 swapped, 30 of unknown pattern, 40 labelled with the wrong pattern.
+  const std::map<uint64_t, F> faults = {
+      {10, F::kDrop}, {20, F::kSwapWithNext}, {30, F::kUnknownPattern}, {40, F::kWrongPattern}};
+  auto camera = rig.camera(kScene, 60, false, 60.0);
+  capture::VirtualCamera* truth = camera.get();
+  auto faulty = std::make_unique<FaultySource>(std::move(camera), faults);
+  const PipelineRun run = runPipeline(rig, std::move(faulty), truth, rig.options());
+  const auto& t = run.totals;
+  EXPECT_TRUE(t.accountsForEveryFrame());
+  EXPECT_EQ(t.source_frames, 59u) << "one frame never arrived";
+  EXPECT_EQ(t.window.unknown_pattern, 1u);
+  // 11 follows 9: gap; 21 arrives before 20: gap (21 after 19), then 20 after 21: gap, then 22
+  // after 20: gap; 40 mislabelled: mismatch, then 41 after it: mismatch.
+  EXPECT_EQ(t.window.restarts_gap, 4u);
+  EXPECT_EQ(t.window.restarts_pattern, 2u);
+  for (const FrameCheck& c : run.checks) {
+    EXPECT_LE(c.outliers, 0.01) << "depth frame " << c.sequence << " is wrong";
+    EXPECT_GE(c.coverage, 0.9) << c.sequence;
+  }
+  // No window spans a fault.
+  for (uint64_t s : run.sequences) {
+    for (uint64_t bad : {10u, 11u, 12u, 20u, 21u, 22u, 23u, 30u, 31u, 32u, 40u, 41u, 42u}) {
+      EXPECT_NE(s, bad) << "window across a fault";
+    }
+  }
+  EXPECT_EQ(t.depth_frames + t.window.fillingTotal() + t.window.unknown_pattern, t.source_frames);
+}
+
+TEST(Pipeline, StaticSceneKeepsEveryPixelsFringeOrderOver100Frames) {
+  // The geometric method fixes each pixel's fringe order from the calibration, so a static
+  // scene's depth cannot jump by a fringe period between frames (tens of mm here); what moves
+  // is noise. Every pixel with depth in a frame is compared with its first depth.
+  Rig rig;
+  auto camera = rig.camera(kScene, 102, false, 60.0, 12);
+  capture::VirtualCamera* truth_source = camera.get();
+  Image<float> first(kWidth, kHeight);
+  first.fill(std::numeric_limits<float>::quiet_NaN());
+  uint64_t compared = 0, jumps = 0, frames = 0;
+  pipeline::PipelineOptions options = rig.options();
+  options.on_depth = [&](const decode::SharedDepthFrame& f) {
+    ++frames;
+    for (std::size_t i = 0; i < first.pixelCount(); ++i) {
+      const float z = f->depth.data()[i];
+      if (!std::isfinite(z)) continue;
+      float& z0 = first.data()[i];
+      if (!std::isfinite(z0)) {
+        z0 = z;
+        continue;
+      }
+      ++compared;
+      // A fringe order change moves depth by a whole period of disparity: > 100 mm here.
+      if (std::fabs(z - z0) > 25.0) ++jumps;
+    }
+  };
+  auto pipe = pipeline::Pipeline::create(std::move(camera), rig.calibration, options);
+  ASSERT_TRUE(pipe.isOk());
+  (*pipe)->start();
+  while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const auto t = (*pipe)->stop();
+  (void)truth_source;
+  EXPECT_EQ(frames, 100u);
+  EXPECT_GT(compared, 100u * 20000u);
+  EXPECT_EQ(jumps, 0u);
+  EXPECT_TRUE(t.accountsForEveryFrame());
+}
+
+TEST(Pipeline, ACameraFasterThanTheDecoderLosesFramesOnlyWithCounts) {
+  // 5000 fps outruns one worker on this machine; the ring rejects frames and says so, windows
+  // restart at the gaps, and every depth frame that comes out is right.
+  Rig rig;
+  auto camera = rig.camera(kScene, 1200, true, 5000.0);
+  capture::VirtualCamera* truth = camera.get();
+  pipeline::PipelineOptions options = rig.options();
+  options.ring_frames = 2;
+  const PipelineRun run = runPipeline(rig, std::move(camera), truth, options);
+  const auto& t = run.totals;
+  EXPECT_TRUE(t.accountsForEveryFrame());
+  EXPECT_EQ(t.source_frames, 1200u);
+  EXPECT_GT(t.ring_full + t.pool_exhausted, 0u) << "expected the camera to outrun the decoder";
+  EXPECT_GT(t.window.restarts_gap, 0u);
+  for (const FrameCheck& c : run.checks) EXPECT_LE(c.outliers, 0.01) << c.sequence;
+}
+
+TEST(Pipeline, MovingSceneFlagsMotionAndStaysCloseToTheTruth) {
+  // A head turning and nodding (the demo's motion: up to 1.3 degrees per frame), compared with
+  // the truth of the window's middle frame. The motion rule removes the pixels whose newest
+  // frame changed most since the same pattern one cycle earlier and scales down the
+  // confidence of the rest by how much they changed: the depth a consumer keeps at confidence
+  // >= 0.25 must have half the outliers it has without the rule. What is left is motion the
+  // rule cannot tell from noise: the side of the nose changes depth by ~5 mm per frame here,
+  // 0.12 rad of phase at this period, while three sigma of phase noise is 0.06-0.11 rad at
+  // these fringe amplitudes (measured: 3.1% left of 6.1%). (The first window after a start
+  // has no previous window, so the rule cannot run there; it is left out.)
+  Rig rig;
+  auto camera = rig.camera("head at=0,0,800 sway=4,12,0 period=60", 64, false, 60.0, 60);
+  capture::VirtualCamera* truth = camera.get();
+  pipeline::PipelineOptions without = rig.options();
+  without.motion_rule = false;
+  auto camera2 = rig.camera("head at=0,0,800 sway=4,12,0 period=60", 64, false, 60.0, 60);
+  capture::VirtualCamera* truth2 = camera2.get();
+  const PipelineRun ruled = runPipeline(rig, std::move(camera), truth, rig.options(), 1);
+  const PipelineRun unruled = runPipeline(rig, std::move(camera2), truth2, without, 1);
+  EXPECT_GT(ruled.totals.motion_rejected_pixels, 0u);
+  ASSERT_EQ(ruled.checks.size(), unruled.checks.size());
+  double worst = 0, worst_without = 0, worst_all = 0, coverage = 1;
+  for (std::size_t i = 1; i < ruled.checks.size(); ++i) {
+    worst = std::max(worst, ruled.checks[i].confident_outliers);
+    worst_without = std::max(worst_without, unruled.checks[i].confident_outliers);
+    worst_all = std::max(worst_all, ruled.checks[i].outliers);
+    coverage = std::min(coverage, ruled.checks[i].coverage);
+  }
+  std::printf("moving head: worst frame's outliers (> 5 mm) at confidence >= 0.25: %.4f with the motion rule, %.4f "
+              "without; at any confidence %.4f; lowest coverage %.3f\n",
+              worst, worst_without, worst_all, coverage);
+  EXPECT_LE(worst, 0.04);
+  EXPECT_GT(worst_without, 1.6 * worst) << "the rule must be what removes the motion errors";
+  EXPECT_LE(worst_all, 0.07);
+  EXPECT_GE(coverage, 0.8);
+}
+
+}  // namespace
+}  // namespace fringe

@@ -27,5 +27,5 @@ target_link_libraries(fringe_cli
   PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe_pipeline
   PRIVATE fringe_bench opencv_core nlohmann_json::nlohmann_json)
 
-add_executable(fringe fringe/main.cpp)
+add_executable(fringe fringe/main.cpp bench/allocation_counter.cpp)
 target_link_libraries(fringe PRIVATE fringe_cli)

@@ -177,6 +177,20 @@ TEST(Pipeline, EveryDepthFrameMatchesItsGroundTruth) {
   }
 }
 
+TEST(Pipeline, SeveralWorkersDeliverEveryFrameInOrder) {
+  // Three decode workers finish windows out of order; the fan-out must restore it.
+  Rig rig;
+  auto camera = rig.camera(kScene, 40, false, 60.0);
+  capture::VirtualCamera* truth = camera.get();
+  pipeline::PipelineOptions options = rig.options();
+  options.workers = 3;
+  const PipelineRun run = runPipeline(rig, std::move(camera), truth, options);
+  EXPECT_TRUE(run.totals.accountsForEveryFrame());
+  ASSERT_EQ(run.sequences.size(), 38u);
+  for (std::size_t i = 0; i < run.sequences.size(); ++i) EXPECT_EQ(run.sequences[i], i + 2);
+  for (const FrameCheck& c : run.checks) EXPECT_LE(c.outliers, 0.01) << c.sequence;
+}
+
 TEST(Pipeline, DroppedReorderedAndMislabelledFramesRestartTheWindowNeverGiveWrongDepth) {
   Rig rig;
   using F = FaultySource::Fault;

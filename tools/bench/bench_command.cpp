@@ -3,6 +3,9 @@
 #include <sched.h>
 
 #include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <thread>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -16,7 +19,10 @@
 #include "../fringe/commands.h"
 #include "baselines.h"
 #include "fringe/capture/synthetic_fringes.h"
+#include "fringe/capture/virtual_camera.h"
 #include "fringe/capture/virtual_rig.h"
+#include "allocation_counter.h"
+#include "pipeline.h"
 #include "fringe/core/clock.h"
 #include "fringe/decode/decoder.h"
 #include "fringe/decode/metric_decoder.h"
@@ -167,13 +173,110 @@ Status benchMetric(const std::string& size, int w, int h, int repeats, bool json
 
 }  // namespace
 
+// `fringe bench pipeline`: the live pipeline on the virtual rig at camera rate.
+int benchPipeline(int argc, char** argv) {
+  ArgParser p("bench pipeline", "[options]",
+              "Runs the virtual rig as a 60 fps camera (a head turning and nodding) through the real-time\n"
+              "pipeline for a fixed number of frames at each size, and prints the sustained depth rate,\n"
+              "drops by reason, decode time and camera-to-depth latency (p50/p99), and the heap\n"
+              "allocations per frame after warm-up (every thread, counted by the fringe binary's\n"
+              "operator new). The disk writer is off unless --write DIR (it measures the disk).");
+  p.option("sizes", "LIST", "comma-separated WxH sizes", "1280x1024,1920x1080");
+  p.option("frames", "N", "camera frames per size", "600");
+  p.option("fps", "RATE", "camera frame rate", "60");
+  p.option("workers", "N", "decode worker threads", "1");
+  p.option("write", "DIR", "also write the depth sequence to DIR/WxH/");
+  if (const auto code = parseCommandLine(p, "bench pipeline", argc, argv, false)) return *code;
+  auto frames = p.getInt("frames", 600, 30, 1000000);
+  auto fps = p.getDouble("fps", 60.0, 1.0, 100000.0);
+  auto workers = p.getInt("workers", 1, 1, 16);
+  for (const Status* s : {&frames.status(), &fps.status(), &workers.status()}) {
+    if (!s->isOk()) return reportFailure("bench", *s);
+  }
+  std::vector<std::pair<int, int>> sizes;
+  {
+    std::stringstream in(p.get("sizes").value_or("1280x1024,1920x1080"));
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      auto sz = parseSize(item);
+      if (!sz) return reportFailure("bench", sz.status());
+      sizes.push_back(*sz);
+    }
+  }
+  std::printf("fringe bench pipeline: virtual rig camera at %.0f fps, %d frames per size, %d decode worker%s, %u cores, "
+              "SIMD %s%s\n",
+              *fps, *frames, *workers, *workers == 1 ? "" : "s", std::thread::hardware_concurrency(),
+              decode::activeSimdTarget().c_str(), p.has("write") ? ", writing to disk" : ", no disk writer");
+  for (const auto& [w, h] : sizes) {
+    const std::string size = std::to_string(w) + "x" + std::to_string(h);
+    const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
+    auto scene = capture::parseSceneSpec("head at=0,0,800 sway=4,12,0 period=30");
+    capture::PhotometricOptions photometric;
+    photometric.exposure = 0.6;
+    decode::PatternSetSpec spec;
+    spec.method = decode::AbsoluteMethod::kGeometric;
+    spec.projector_width = rig.projector.width;
+    spec.projector_height = rig.projector.height;
+    const double z_min = 680.0, z_max = 920.0;
+    spec.period = std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, z_min, z_max));
+    auto patterns = decode::generatePatternSet(spec);
+    if (!patterns) return reportFailure("bench", patterns.status());
+    capture::VirtualCameraOptions camera_options;
+    camera_options.fps = *fps;
+    camera_options.loop_frames = 30;
+    camera_options.frame_limit = uint64_t(*frames);
+    auto camera = capture::VirtualCamera::create(rig, *scene, photometric, std::move(patterns.value()), camera_options);
+    if (!camera) return reportFailure("bench", camera.status());
+    pipeline::PipelineOptions options;
+    options.decode.patterns = spec;
+    options.decode.z_min = z_min;
+    options.decode.z_max = z_max;
+    options.workers = *workers;
+    if (p.has("write")) options.output_dir = (std::filesystem::path(*p.get("write")) / size).string();
+    // Heap allocations in steady state: counted from the 60th depth frame to the last.
+    std::atomic<uint64_t> depth_seen{0}, allocations_at_warm{0}, allocations_at_end{0}, frames_counted{0};
+    options.on_depth = [&](const decode::SharedDepthFrame&) {
+      const uint64_t n = depth_seen.fetch_add(1) + 1;
+      if (n == 60) allocations_at_warm.store(bench::heapAllocations());
+      if (n > 60) {
+        allocations_at_end.store(bench::heapAllocations());
+        frames_counted.store(n - 60);
+      }
+    };
+    auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
+    if (!pipe) return reportFailure("bench", pipe.status());
+    (*pipe)->start();
+    while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    const auto t = (*pipe)->stop();
+    const double per_frame = frames_counted.load()
+                                 ? double(allocations_at_end.load() - allocations_at_warm.load()) / double(frames_counted.load())
+                                 : 0.0;
+    const uint64_t drops = t.ring_full + t.pool_exhausted + t.decode_failed + t.depth_pool_exhausted;
+    std::printf("%-10s pipeline  depth %6.1f fps  frames %llu -> %llu  drops %llu (ring %llu, pool %llu, decode %llu)  "
+                "restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f ms  allocations/frame %.2f%s\n",
+                size.c_str(), t.seconds > 0 ? double(t.depth_frames) / t.seconds : 0.0,
+                static_cast<unsigned long long>(t.source_frames), static_cast<unsigned long long>(t.depth_frames),
+                static_cast<unsigned long long>(drops), static_cast<unsigned long long>(t.ring_full),
+                static_cast<unsigned long long>(t.pool_exhausted), static_cast<unsigned long long>(t.decode_failed),
+                static_cast<unsigned long long>(t.window.restarts_gap + t.window.restarts_pattern), t.decode_p50_ms,
+                t.decode_p99_ms, t.latency_p50_ms, t.latency_p99_ms, per_frame,
+                t.has_writer ? ("  written " + std::to_string(t.writer.written) + " dropped " +
+                                std::to_string(t.writer.dropped_queue_full))
+                                   .c_str()
+                             : "");
+    std::fflush(stdout);
+  }
+  return 0;
+}
+
 int runBench(int argc, char** argv) {
+  if (argc >= 1 && std::string(argv[0]) == "pipeline") return benchPipeline(argc - 1, argv + 1);
   if (argc < 1 || std::string(argv[0]) != "decode") {
     if (argc >= 1 && (std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h")) {
-      std::puts("Usage: fringe bench decode [options]   (fringe bench decode --help)");
+      std::puts("Usage: fringe bench decode|pipeline [options]   (fringe bench decode --help)");
       return 0;
     }
-    return reportFailure("bench", invalidArgument("expected a benchmark name: decode"));
+    return reportFailure("bench", invalidArgument("expected a benchmark name: decode or pipeline"));
   }
   ArgParser p("bench decode", "[options]",
               "Times the full decode (wrapped phase, quality ranking, unwrapping, depth and point\n"

@@ -20,6 +20,7 @@ endfunction()
 
 fringe_test(test_core unit unit/test_core.cpp)
 fringe_test(test_pipeline_core unit unit/test_pipeline_core.cpp)
+fringe_test(test_sliding_window unit unit/test_sliding_window.cpp)
 fringe_test(test_wrapped_phase unit unit/test_wrapped_phase.cpp)
 fringe_test(test_patterns unit unit/test_patterns.cpp)
 fringe_test(test_unwrap unit unit/test_unwrap.cpp)

@@ -13,19 +13,24 @@ namespace {
 
 bool isImageFile(const std::filesystem::path& p) {
   std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" || ext == ".bmp" ||
-         ext == ".pgm";
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return char(std::tolower(c)); });
+  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
+         ext == ".bmp" || ext == ".pgm";
 }
 
 // To one channel of 8 or 16 bits.
 Status toGrey(const cv::Mat& in, cv::Mat& out, const std::string& what) {
   if (in.empty()) return badInput(what + ": not a readable image");
   cv::Mat grey;
-  if (in.channels() == 3) cv::cvtColor(in, grey, cv::COLOR_BGR2GRAY);
-  else if (in.channels() == 4) cv::cvtColor(in, grey, cv::COLOR_BGRA2GRAY);
-  else grey = in;
-  if (grey.depth() != CV_8U && grey.depth() != CV_16U) return badInput(what + ": only 8- and 16-bit frames are supported");
+  if (in.channels() == 3)
+    cv::cvtColor(in, grey, cv::COLOR_BGR2GRAY);
+  else if (in.channels() == 4)
+    cv::cvtColor(in, grey, cv::COLOR_BGRA2GRAY);
+  else
+    grey = in;
+  if (grey.depth() != CV_8U && grey.depth() != CV_16U)
+    return badInput(what + ": only 8- and 16-bit frames are supported");
   out = grey;
   return Status::ok();
 }
@@ -34,16 +39,18 @@ Status toGrey(const cv::Mat& in, cv::Mat& out, const std::string& what) {
 
 std::vector<std::string> ImageSequenceOptions::check() const {
   std::vector<std::string> problems;
-  if (frames_per_pattern < 1 || frames_per_pattern > 1000) problems.push_back("camera frames per pattern must be 1..1000");
+  if (frames_per_pattern < 1 || frames_per_pattern > 1000)
+    problems.push_back("camera frames per pattern must be 1..1000");
   if (first_phase_frame < 0) problems.push_back("the first phase frame index must be 0 or more");
   return problems;
 }
 
 ImageSequenceSource::~ImageSequenceSource() = default;
 
-Result<std::unique_ptr<ImageSequenceSource>> ImageSequenceSource::open(const std::string& path,
-                                                                       const ImageSequenceOptions& options) {
-  if (const auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+Result<std::unique_ptr<ImageSequenceSource>> ImageSequenceSource::open(
+    const std::string& path, const ImageSequenceOptions& options) {
+  if (const auto problems = options.check(); !problems.empty())
+    return invalidArgument(problems.front());
   std::unique_ptr<ImageSequenceSource> source(new ImageSequenceSource());
   source->path_ = path;
   source->options_ = options;
@@ -51,20 +58,24 @@ Result<std::unique_ptr<ImageSequenceSource>> ImageSequenceSource::open(const std
   cv::Mat first;
   if (std::filesystem::is_directory(path, ec)) {
     for (const auto& entry : std::filesystem::directory_iterator(path, ec)) {
-      if (entry.is_regular_file() && isImageFile(entry.path())) source->files_.push_back(entry.path().string());
+      if (entry.is_regular_file() && isImageFile(entry.path()))
+        source->files_.push_back(entry.path().string());
     }
     if (ec) return notFound("cannot read folder " + path + ": " + ec.message());
     std::sort(source->files_.begin(), source->files_.end());
     if (source->files_.empty()) return badInput("no image frames in " + path);
-    FRINGE_RETURN_IF_ERROR(toGrey(cv::imread(source->files_.front(), cv::IMREAD_UNCHANGED), first, source->files_.front()));
+    FRINGE_RETURN_IF_ERROR(toGrey(cv::imread(source->files_.front(), cv::IMREAD_UNCHANGED), first,
+                                  source->files_.front()));
   } else if (std::filesystem::exists(path, ec)) {
     source->video_ = std::make_unique<cv::VideoCapture>(path);
-    if (!source->video_->isOpened()) return badInput(path + ": not a readable video file or image folder");
+    if (!source->video_->isOpened())
+      return badInput(path + ": not a readable video file or image folder");
     cv::Mat frame;
     if (!source->video_->read(frame)) return badInput(path + ": the video has no frames");
     FRINGE_RETURN_IF_ERROR(toGrey(frame, first, path));
     source->video_->set(cv::CAP_PROP_POS_FRAMES, 0);
-    if (int(source->video_->get(cv::CAP_PROP_POS_FRAMES)) != 0) source->video_ = std::make_unique<cv::VideoCapture>(path);
+    if (int(source->video_->get(cv::CAP_PROP_POS_FRAMES)) != 0)
+      source->video_ = std::make_unique<cv::VideoCapture>(path);
   } else {
     return notFound(path + ": no such folder or video file");
   }
@@ -90,14 +101,18 @@ Result<bool> ImageSequenceSource::readFileFrame(int index, Frame* frame) {
   }
   if (!frame) return true;
   FRINGE_RETURN_IF_ERROR(toGrey(raw, grey, what));
-  if (grey.cols != format_.width || grey.rows != format_.height || (grey.depth() == CV_8U) != (format_.bit_depth == 8)) {
+  if (grey.cols != format_.width || grey.rows != format_.height ||
+      (grey.depth() == CV_8U) != (format_.bit_depth == 8)) {
     return badInput(what + " is " + std::to_string(grey.cols) + "x" + std::to_string(grey.rows) +
-                    ", unlike the first frame (" + std::to_string(format_.width) + "x" + std::to_string(format_.height) +
-                    ", " + std::to_string(format_.bit_depth) + "-bit)");
+                    ", unlike the first frame (" + std::to_string(format_.width) + "x" +
+                    std::to_string(format_.height) + ", " + std::to_string(format_.bit_depth) +
+                    "-bit)");
   }
   for (int y = 0; y < grey.rows; ++y) {
-    if (format_.bit_depth == 8) std::memcpy(frame->pixels8.row(y), grey.ptr<uint8_t>(y), std::size_t(grey.cols));
-    else std::memcpy(frame->pixels16.row(y), grey.ptr<uint16_t>(y), std::size_t(grey.cols) * 2);
+    if (format_.bit_depth == 8)
+      std::memcpy(frame->pixels8.row(y), grey.ptr<uint8_t>(y), std::size_t(grey.cols));
+    else
+      std::memcpy(frame->pixels16.row(y), grey.ptr<uint16_t>(y), std::size_t(grey.cols) * 2);
   }
   return true;
 }

@@ -10,16 +10,19 @@ namespace fringe::capture {
 
 std::vector<std::string> VirtualCameraOptions::check() const {
   std::vector<std::string> problems;
-  if (!(fps > 0.0 && fps <= 100000.0)) problems.push_back("camera rate must be above 0 and at most 100000 frames per second");
+  if (!(fps > 0.0 && fps <= 100000.0))
+    problems.push_back("camera rate must be above 0 and at most 100000 frames per second");
   if (loop_frames < 1 || loop_frames > 10000) problems.push_back("loop frames must be 1..10000");
   return problems;
 }
 
-Result<std::unique_ptr<VirtualCamera>> VirtualCamera::create(const decode::RigCalibration& rig, const SceneSpec& scene,
+Result<std::unique_ptr<VirtualCamera>> VirtualCamera::create(const decode::RigCalibration& rig,
+                                                             const SceneSpec& scene,
                                                              const PhotometricOptions& photometric,
                                                              std::vector<Image<float>> patterns,
                                                              const VirtualCameraOptions& options) {
-  if (const auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (const auto problems = options.check(); !problems.empty())
+    return invalidArgument(problems.front());
   if (patterns.empty()) return invalidArgument("the virtual camera needs at least one pattern");
   auto made = VirtualRig::create(rig, scene, photometric);
   if (!made) return made.status();
@@ -30,7 +33,8 @@ Result<std::unique_ptr<VirtualCamera>> VirtualCamera::create(const decode::RigCa
   camera->bit_depth_ = photometric.bit_depth;
   const int w = rig.camera.width, h = rig.camera.height;
   for (int f = 0; f < options.loop_frames; ++f) {
-    const ImageView<const float> pattern = camera->patterns_[std::size_t(f) % camera->patterns_.size()].cview();
+    const ImageView<const float> pattern =
+        camera->patterns_[std::size_t(f) % camera->patterns_.size()].cview();
     if (camera->bit_depth_ == 8) {
       camera->loop8_.emplace_back(w, h);
       FRINGE_RETURN_IF_ERROR(camera->rig_->render(f, pattern, camera->loop8_.back().view()));
@@ -50,14 +54,15 @@ SourceFormat VirtualCamera::format() const {
 std::string VirtualCamera::describe() const {
   std::ostringstream s;
   const auto f = format();
-  s << "virtual rig " << f.width << "x" << f.height << " " << f.bit_depth << "-bit at " << options_.fps << " fps ("
-    << options_.loop_frames << " frames rendered ahead)";
+  s << "virtual rig " << f.width << "x" << f.height << " " << f.bit_depth << "-bit at "
+    << options_.fps << " fps (" << options_.loop_frames << " frames rendered ahead)";
   return s.str();
 }
 
 Result<ReadOutcome> VirtualCamera::waitForFrameTime() {
   if (stopped_.load()) return ReadOutcome::kStopped;
-  if (options_.frame_limit > 0 && next_sequence_ >= options_.frame_limit) return ReadOutcome::kEndOfStream;
+  if (options_.frame_limit > 0 && next_sequence_ >= options_.frame_limit)
+    return ReadOutcome::kEndOfStream;
   const auto period = std::chrono::nanoseconds(int64_t(1e9 / options_.fps));
   if (next_sequence_ == 0) start_ = monotonicNow();
   due_ = start_ + period * int64_t(next_sequence_);
@@ -67,7 +72,8 @@ Result<ReadOutcome> VirtualCamera::waitForFrameTime() {
       if (stopped_.load()) return ReadOutcome::kStopped;
       const auto now = monotonicNow();
       if (now >= due_) break;
-      std::this_thread::sleep_for(std::min<std::chrono::nanoseconds>(due_ - now, std::chrono::milliseconds(5)));
+      std::this_thread::sleep_for(
+          std::min<std::chrono::nanoseconds>(due_ - now, std::chrono::milliseconds(5)));
     }
   }
   return ReadOutcome::kFrame;

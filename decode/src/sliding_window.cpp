@@ -20,7 +20,8 @@ void SlidingWindow::restart(RestartReason reason) {
 std::optional<DecodeWindow> SlidingWindow::push(SharedFrame frame) {
   ++stats_.frames;
   const FrameInfo& info = frame->info;
-  if (info.pattern_index < 0 || info.pattern_count != 3 || info.pattern_index >= info.pattern_count) {
+  if (info.pattern_index < 0 || info.pattern_count != 3 ||
+      info.pattern_index >= info.pattern_count) {
     ++stats_.unknown_pattern;
     if (run_ > 0) restart(RestartReason::kUnknownPattern);
     return std::nullopt;
@@ -38,9 +39,15 @@ std::optional<DecodeWindow> SlidingWindow::push(SharedFrame frame) {
   if (run_ < 3) {
     switch (run_reason_) {
       case RestartReason::kStart:
-      case RestartReason::kUnknownPattern: ++stats_.filling_after_start; break;
-      case RestartReason::kSequenceGap: ++stats_.filling_after_gap; break;
-      case RestartReason::kPatternMismatch: ++stats_.filling_after_pattern; break;
+      case RestartReason::kUnknownPattern:
+        ++stats_.filling_after_start;
+        break;
+      case RestartReason::kSequenceGap:
+        ++stats_.filling_after_gap;
+        break;
+      case RestartReason::kPatternMismatch:
+        ++stats_.filling_after_pattern;
+        break;
     }
     return std::nullopt;
   }

@@ -1,9 +1,9 @@
 // `fringe demo` and `fringe run` through the built binary: headless, bounded in time, every
 // frame accounted for in summary.json; SIGINT stops it cleanly with the files complete.
+#include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -28,14 +28,16 @@ nlohmann::json readJson(const std::string& path) {
 TEST(CliLive, DemoRunsHeadlessAndAccountsForEveryFrame) {
   test::TempDir dir;
   const std::string out = dir.file("demo");
-  const auto r = test::runFringe({"demo", "-o", out, "--seconds", "1", "--size", "320x240", "--loop", "12"});
+  const auto r =
+      test::runFringe({"demo", "-o", out, "--seconds", "1", "--size", "320x240", "--loop", "12"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const auto summary = readJson(out + "/summary.json");
   EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
   EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 60u);
   const uint64_t depth = summary["depth_frames_out"].get<uint64_t>();
   EXPECT_GE(depth, 50u) << "a 320x240 geometric decode keeps up with 60 fps with room to spare";
-  EXPECT_EQ(summary["writer"]["written"].get<uint64_t>() + summary["writer"]["dropped_queue_full"].get<uint64_t>(),
+  EXPECT_EQ(summary["writer"]["written"].get<uint64_t>() +
+                summary["writer"]["dropped_queue_full"].get<uint64_t>(),
             depth);
   EXPECT_LT(summary["last_frame_accuracy"]["rmse_mm"].get<double>(), 5.0);
   // The written frames: header attributes and channels.
@@ -59,18 +61,20 @@ TEST(CliLive, DemoRunsHeadlessAndAccountsForEveryFrame) {
 TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
   test::TempDir dir;
   const std::string sim = dir.file("sim"), out = dir.file("run");
-  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames", "15", "--scene",
-                             "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
+  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames",
+                             "15", "--scene", "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
                 .exit_code,
             0);
-  const auto r = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml", "--period", "120",
-                                  "--z-min", "900", "--z-max", "1100", "-o", out, "--quiet"});
+  const auto r = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
+                                  "--period", "120", "--z-min", "900", "--z-max", "1100", "-o", out,
+                                  "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const auto summary = readJson(out + "/summary.json");
   EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
   EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 15u);
   EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 13u);
-  EXPECT_EQ(summary["writer"]["written"].get<uint64_t>(), 13u) << "offline: the writer is waited for";
+  EXPECT_EQ(summary["writer"]["written"].get<uint64_t>(), 13u)
+      << "offline: the writer is waited for";
   EXPECT_TRUE(fs::exists(out + "/depth-00000014.exr"));
   // Camera rate and offset: each pattern held for 2 frames, cycle starting at frame 1.
   const std::string doubled = dir.file("doubled");
@@ -89,19 +93,21 @@ TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
       fs::copy_file(f, doubled + name);
     }
   }
-  const auto r2 = test::runFringe({"run", "--source", "images:" + doubled, "--calib", sim + "/calib.yml", "--period",
-                                   "120", "--z-min", "900", "--z-max", "1100", "--frames-per-pattern", "2",
-                                   "--first-phase", "1", "-o", dir.file("run2"), "--quiet", "--no-write"});
+  const auto r2 = test::runFringe({"run", "--source", "images:" + doubled, "--calib",
+                                   sim + "/calib.yml", "--period", "120", "--z-min", "900",
+                                   "--z-max", "1100", "--frames-per-pattern", "2", "--first-phase",
+                                   "1", "-o", dir.file("run2"), "--quiet", "--no-write"});
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
   const auto s2 = readJson(dir.file("run2") + "/summary.json");
   EXPECT_EQ(s2["frames_in"].get<uint64_t>(), 15u);
   EXPECT_EQ(s2["depth_frames_out"].get<uint64_t>(), 13u);
   // Bad sources: one line each, exit 2.
-  const auto missing = test::runFringe({"run", "--source", "images:" + dir.file("nowhere"), "--calib",
-                                        sim + "/calib.yml", "-o", out});
+  const auto missing = test::runFringe({"run", "--source", "images:" + dir.file("nowhere"),
+                                        "--calib", sim + "/calib.yml", "-o", out});
   EXPECT_EQ(missing.exit_code, 2);
   EXPECT_NE(missing.err.find("no such folder"), std::string::npos) << missing.err;
-  const auto kind = test::runFringe({"run", "--source", "camera0", "--calib", sim + "/calib.yml", "-o", out});
+  const auto kind =
+      test::runFringe({"run", "--source", "camera0", "--calib", sim + "/calib.yml", "-o", out});
   EXPECT_EQ(kind.exit_code, 2);
   EXPECT_NE(kind.err.find("images:DIR or video:FILE"), std::string::npos) << kind.err;
 }
@@ -114,8 +120,8 @@ TEST(CliLive, SigintStopsTheDemoCleanlyWithinTwoSeconds) {
   if (child == 0) {
     const int devnull = ::open("/dev/null", O_WRONLY);
     dup2(devnull, 1);
-    execl(FRINGE_BINARY, "fringe", "demo", "-o", out.c_str(), "--seconds", "60", "--size", "320x240", "--loop", "12",
-          static_cast<char*>(nullptr));
+    execl(FRINGE_BINARY, "fringe", "demo", "-o", out.c_str(), "--seconds", "60", "--size",
+          "320x240", "--loop", "12", static_cast<char*>(nullptr));
     _exit(127);
   }
   // Wait until depth frames are being written, then interrupt.
@@ -134,7 +140,8 @@ TEST(CliLive, SigintStopsTheDemoCleanlyWithinTwoSeconds) {
   kill(child, SIGINT);
   int status = 0;
   waitpid(child, &status, 0);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - interrupted).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - interrupted).count();
   EXPECT_LT(seconds, 2.0);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);

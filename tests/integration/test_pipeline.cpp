@@ -26,10 +26,11 @@ struct Rig {
     spec.method = decode::AbsoluteMethod::kGeometric;
     spec.projector_width = calibration.projector.width;
     spec.projector_height = calibration.projector.height;
-    spec.period = std::ceil(1.05 * decode::geometricPeriodFor(calibration, spec.orientation, kZMin, kZMax));
+    spec.period =
+        std::ceil(1.05 * decode::geometricPeriodFor(calibration, spec.orientation, kZMin, kZMax));
   }
-  std::unique_ptr<capture::VirtualCamera> camera(const std::string& scene, uint64_t frames, bool paced, double fps,
-                                                 int loop = 6) const {
+  std::unique_ptr<capture::VirtualCamera> camera(const std::string& scene, uint64_t frames,
+                                                 bool paced, double fps, int loop = 6) const {
     capture::PhotometricOptions ph;
     ph.exposure = 0.6;
     capture::VirtualCameraOptions o;
@@ -38,8 +39,8 @@ struct Rig {
     o.frame_limit = frames;
     o.loop_frames = loop;
     auto patterns = decode::generatePatternSet(spec);
-    auto made = capture::VirtualCamera::create(calibration, capture::parseSceneSpec(scene).value(), ph,
-                                               std::move(patterns.value()), o);
+    auto made = capture::VirtualCamera::create(calibration, capture::parseSceneSpec(scene).value(),
+                                               ph, std::move(patterns.value()), o);
     EXPECT_TRUE(made.isOk()) << made.status().message();
     return std::move(made.value());
   }
@@ -64,7 +65,8 @@ class FaultySource : public capture::FrameSource {
   Result<capture::ReadOutcome> read(Frame& frame) override {
     if (held_) {  // the frame swapped behind its successor
       frame.info = held_->info;
-      std::copy(held_->pixels8.data(), held_->pixels8.data() + held_->pixels8.pixelCount(), frame.pixels8.data());
+      std::copy(held_->pixels8.data(), held_->pixels8.data() + held_->pixels8.pixelCount(),
+                frame.pixels8.data());
       held_.reset();
       return capture::ReadOutcome::kFrame;
     }
@@ -75,12 +77,14 @@ class FaultySource : public capture::FrameSource {
       const Fault fault = it == faults_.end() ? Fault::kNone : it->second;
       if (fault == Fault::kDrop) continue;
       if (fault == Fault::kUnknownPattern) frame.info.pattern_index = -1;
-      if (fault == Fault::kWrongPattern) frame.info.pattern_index = (frame.info.pattern_index + 1) % 3;
+      if (fault == Fault::kWrongPattern)
+        frame.info.pattern_index = (frame.info.pattern_index + 1) % 3;
       if (fault == Fault::kSwapWithNext) {
         held_ = std::make_unique<Frame>();
         held_->info = frame.info;
         held_->pixels8.reset(frame.pixels8.width(), frame.pixels8.height());
-        std::copy(frame.pixels8.data(), frame.pixels8.data() + frame.pixels8.pixelCount(), held_->pixels8.data());
+        std::copy(frame.pixels8.data(), frame.pixels8.data() + frame.pixels8.pixelCount(),
+                  held_->pixels8.data());
         auto next = inner_->read(frame);
         if (!next || *next != capture::ReadOutcome::kFrame) return next;
       }
@@ -119,14 +123,14 @@ FrameCheck checkAgainstTruth(const decode::DepthFrame& f, const capture::GroundT
     if (std::fabs(e) > 5.0) {
       ++bad;
       confident_bad += sure;
-    }
-    else if (is_lit) {
+    } else if (is_lit) {
       ++good;
       sum2 += e * e;
     }
   }
-  return {f.sequence, good ? std::sqrt(sum2 / double(good)) : 1e9, lit ? double(good) / double(lit) : 0.0,
-          decoded ? double(bad) / double(decoded) : 0.0, confident ? double(confident_bad) / double(confident) : 0.0};
+  return {f.sequence, good ? std::sqrt(sum2 / double(good)) : 1e9,
+          lit ? double(good) / double(lit) : 0.0, decoded ? double(bad) / double(decoded) : 0.0,
+          confident ? double(confident_bad) / double(confident) : 0.0};
 }
 
 struct PipelineRun {
@@ -137,8 +141,9 @@ struct PipelineRun {
 
 // `truth_offset`: compare with the truth this many frames before the newest (1: the window's
 // middle frame, the time a moving surface's depth is decoded for).
-PipelineRun runPipeline(const Rig& rig, std::unique_ptr<capture::FrameSource> source, capture::VirtualCamera* truth_source,
-                pipeline::PipelineOptions options, uint64_t truth_offset = 0) {
+PipelineRun runPipeline(const Rig& rig, std::unique_ptr<capture::FrameSource> source,
+                        capture::VirtualCamera* truth_source, pipeline::PipelineOptions options,
+                        uint64_t truth_offset = 0) {
   PipelineRun run;
   std::mutex m;
   options.on_depth = [&](const decode::SharedDepthFrame& f) {
@@ -171,7 +176,8 @@ TEST(Pipeline, EveryDepthFrameMatchesItsGroundTruth) {
     EXPECT_EQ(c.sequence, i + 2) << "in order";
     // The calibrated decode's bound for this period and depth (see test_metric_accuracy),
     // doubled for the half-resolution camera (half the disparity per millimetre).
-    EXPECT_LE(c.rmse_mm, 2.0 * (3.0 * 0.1 * (rig.spec.period / 20.0) * 0.92 * 0.92 + 0.1)) << c.sequence;
+    EXPECT_LE(c.rmse_mm, 2.0 * (3.0 * 0.1 * (rig.spec.period / 20.0) * 0.92 * 0.92 + 0.1))
+        << c.sequence;
     EXPECT_GE(c.coverage, 0.9) << c.sequence;
     EXPECT_LE(c.outliers, 0.01) << c.sequence;
   }
@@ -189,6 +195,31 @@ TEST(Pipeline, SeveralWorkersDeliverEveryFrameInOrder) {
   ASSERT_EQ(run.sequences.size(), 38u);
   for (std::size_t i = 0; i < run.sequences.size(); ++i) EXPECT_EQ(run.sequences[i], i + 2);
   for (const FrameCheck& c : run.checks) EXPECT_LE(c.outliers, 0.01) << c.sequence;
+}
+
+TEST(Pipeline, TemporalFilterLowersStaticNoiseAndIsOffByDefault) {
+  Rig rig;
+  auto plain_camera = rig.camera(kScene, 40, false, 60.0, 48);
+  auto filtered_camera = rig.camera(kScene, 40, false, 60.0, 48);
+  capture::VirtualCamera* t1 = plain_camera.get();
+  capture::VirtualCamera* t2 = filtered_camera.get();
+  EXPECT_EQ(rig.options().temporal_alpha, 0.0);
+  pipeline::PipelineOptions filtered = rig.options();
+  filtered.temporal_alpha = 0.2;
+  const PipelineRun plain = runPipeline(rig, std::move(plain_camera), t1, rig.options());
+  const PipelineRun smooth = runPipeline(rig, std::move(filtered_camera), t2, filtered);
+  ASSERT_EQ(plain.checks.size(), smooth.checks.size());
+  // An alpha of 0.2 averages about (2 - alpha) / alpha = 9 depth frames; consecutive sliding
+  // windows share two of their three camera frames, so that is about 3 independent noise
+  // samples: sqrt(3) = 1.7x less noise in theory; measured 1.45x (the gate passes the noisiest
+  // pixels through unfiltered). Bound: 1.3x.
+  const FrameCheck& a = plain.checks.back();
+  const FrameCheck& b = smooth.checks.back();
+  std::printf("temporal filter: depth rmse %.3f mm unfiltered, %.3f mm filtered (alpha 0.2)\n",
+              a.rmse_mm, b.rmse_mm);
+  EXPECT_LT(b.rmse_mm, a.rmse_mm / 1.3);
+  EXPECT_GE(b.coverage, a.coverage - 0.01);
+  EXPECT_LE(b.outliers, a.outliers + 0.001);
 }
 
 TEST(Pipeline, DroppedReorderedAndMislabelledFramesRestartTheWindowNeverGiveWrongDepth) {
@@ -305,9 +336,11 @@ TEST(Pipeline, MovingSceneFlagsMotionAndStaysCloseToTheTruth) {
     worst_all = std::max(worst_all, ruled.checks[i].outliers);
     coverage = std::min(coverage, ruled.checks[i].coverage);
   }
-  std::printf("moving head: worst frame's outliers (> 5 mm) at confidence >= 0.25: %.4f with the motion rule, %.4f "
-              "without; at any confidence %.4f; lowest coverage %.3f\n",
-              worst, worst_without, worst_all, coverage);
+  std::printf(
+      "moving head: worst frame's outliers (> 5 mm) at confidence >= 0.25: %.4f with the motion "
+      "rule, %.4f "
+      "without; at any confidence %.4f; lowest coverage %.3f\n",
+      worst, worst_without, worst_all, coverage);
   EXPECT_LE(worst, 0.04);
   EXPECT_GT(worst_without, 1.6 * worst) << "the rule must be what removes the motion errors";
   EXPECT_LE(worst_all, 0.07);

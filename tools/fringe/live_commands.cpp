@@ -20,7 +20,9 @@ namespace fringe::tools {
 namespace {
 
 std::atomic<int> g_signal{0};
-extern "C" void onStopSignal(int signal) { g_signal.store(signal); }
+extern "C" void onStopSignal(int signal) {
+  g_signal.store(signal);
+}
 
 constexpr const char* kDefaultLiveScene = "head at=0,0,800 sway=4,12,0 period=60";
 
@@ -30,10 +32,15 @@ void addPipelineOptions(ArgParser& p) {
   p.flag("no-write", "decode only: do not write the depth sequence");
   p.flag("ply", "also write a point cloud per frame (large: about 1.5 GB/s at 1080p 60 fps)");
   p.flag("no-motion-rule", "keep pixels that moved within the window");
+  p.option("temporal-filter", "ALPHA",
+           "smooth depth over time, 0 < ALPHA <= 1 (changes beyond --temporal-gate pass through)",
+           "off");
+  p.option("temporal-gate", "MM", "largest depth change the temporal filter smooths", "4");
   p.flag("quiet", "no statistics line each second");
 }
 
-Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o, const std::string& output) {
+Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
+                           const std::string& output) {
   auto workers = p.getInt("workers", 1, 1, 16);
   auto ring = p.getInt("ring", 8, 2, 1024);
   FRINGE_RETURN_IF_ERROR(workers.status());
@@ -43,23 +50,34 @@ Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o, con
   o.output_dir = p.has("no-write") ? "" : output;
   o.write_ply = p.has("ply");
   o.motion_rule = !p.has("no-motion-rule");
+  if (p.has("temporal-filter")) {
+    auto alpha = p.getDouble("temporal-filter", 0.0, 0.01, 1.0);
+    FRINGE_RETURN_IF_ERROR(alpha.status());
+    o.temporal_alpha = *alpha;
+  }
+  auto gate = p.getDouble("temporal-gate", 4.0, 0.01, 1000.0);
+  FRINGE_RETURN_IF_ERROR(gate.status());
+  o.temporal_gate_mm = *gate;
   return Status::ok();
 }
 
 std::string statsLine(const pipeline::Pipeline& pipe, const pipeline::PipelineTotals& now,
                       const pipeline::PipelineTotals& before, double dt) {
   char line[512];
-  const uint64_t drops = now.ring_full + now.pool_exhausted + now.decode_failed + now.depth_pool_exhausted;
-  std::snprintf(line, sizeof(line),
-                "%6.1f s  camera %5.1f fps  depth %5.1f fps  ring %zu  writer %zu  dropped %llu (ring %llu, pool %llu, "
-                "writer %llu)  restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f ms",
-                now.seconds, double(now.source_frames - before.source_frames) / dt,
-                double(now.depth_frames - before.depth_frames) / dt, pipe.ringDepth(), pipe.writerDepth(),
-                static_cast<unsigned long long>(drops), static_cast<unsigned long long>(now.ring_full),
-                static_cast<unsigned long long>(now.pool_exhausted),
-                static_cast<unsigned long long>(now.writer.dropped_queue_full),
-                static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern),
-                now.decode_p50_ms, now.decode_p99_ms, now.latency_p50_ms, now.latency_p99_ms);
+  const uint64_t drops =
+      now.ring_full + now.pool_exhausted + now.decode_failed + now.depth_pool_exhausted;
+  std::snprintf(
+      line, sizeof(line),
+      "%6.1f s  camera %5.1f fps  depth %5.1f fps  ring %zu  writer %zu  dropped %llu (ring %llu, "
+      "pool %llu, "
+      "writer %llu)  restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f ms",
+      now.seconds, double(now.source_frames - before.source_frames) / dt,
+      double(now.depth_frames - before.depth_frames) / dt, pipe.ringDepth(), pipe.writerDepth(),
+      static_cast<unsigned long long>(drops), static_cast<unsigned long long>(now.ring_full),
+      static_cast<unsigned long long>(now.pool_exhausted),
+      static_cast<unsigned long long>(now.writer.dropped_queue_full),
+      static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern),
+      now.decode_p50_ms, now.decode_p99_ms, now.latency_p50_ms, now.latency_p99_ms);
   return line;
 }
 
@@ -128,8 +146,10 @@ nlohmann::json totalsJson(const pipeline::PipelineTotals& t) {
       {"decode_ms", {{"p50", t.decode_p50_ms}, {"p99", t.decode_p99_ms}}},
       {"camera_to_depth_latency_ms", {{"p50", t.latency_p50_ms}, {"p99", t.latency_p99_ms}}},
       {"accounts_for_every_frame", t.accountsForEveryFrame()},
-      {"accounting", "frames_in = ring_full + pool_exhausted + window.frames; window.frames = windows + filling + "
-                     "unknown_pattern; windows = depth_frames_out + decode_failed + depth_pool_exhausted"}};
+      {"accounting",
+       "frames_in = ring_full + pool_exhausted + window.frames; window.frames = windows + filling "
+       "+ "
+       "unknown_pattern; windows = depth_frames_out + decode_failed + depth_pool_exhausted"}};
   if (t.has_writer) {
     j["writer"] = {{"written", t.writer.written},
                    {"dropped_queue_full", t.writer.dropped_queue_full},
@@ -138,34 +158,57 @@ nlohmann::json totalsJson(const pipeline::PipelineTotals& t) {
                    {"error", t.writer.error}};
   }
   if (!t.source_error.empty()) j["source_error"] = t.source_error;
+  nlohmann::json edges = nlohmann::json::array();
+  for (const auto& e : t.edges()) {
+    nlohmann::json dropped = nlohmann::json::object();
+    for (const auto& [reason, n] : e.dropped) dropped[reason] = n;
+    edges.push_back({{"edge", e.name},
+                     {"produced", e.produced},
+                     {"consumed", e.consumed},
+                     {"dropped", dropped}});
+  }
+  j["edges"] = edges;
   return j;
 }
 
-void printSummary(const char* command, const pipeline::PipelineTotals& t, const std::string& output) {
+void printSummary(const char* command, const pipeline::PipelineTotals& t,
+                  const std::string& output) {
   const auto& w = t.window;
-  std::printf("%s: %llu camera frames in %.1f s -> %llu depth frames (%.1f fps); dropped: %llu ring full, %llu no "
-              "buffer, %llu unknown pattern, %llu decode failed; %llu frames filled restarted windows (%llu gaps, %llu "
-              "pattern mismatches); latency p50 %.2f ms p99 %.2f ms; stopped: %s\n",
-              command, static_cast<unsigned long long>(t.source_frames), t.seconds,
-              static_cast<unsigned long long>(t.depth_frames), t.seconds > 0 ? double(t.depth_frames) / t.seconds : 0.0,
-              static_cast<unsigned long long>(t.ring_full), static_cast<unsigned long long>(t.pool_exhausted),
-              static_cast<unsigned long long>(w.unknown_pattern), static_cast<unsigned long long>(t.decode_failed),
-              static_cast<unsigned long long>(w.fillingTotal()), static_cast<unsigned long long>(w.restarts_gap),
-              static_cast<unsigned long long>(w.restarts_pattern), t.latency_p50_ms, t.latency_p99_ms,
-              t.stop_reason.c_str());
+  std::printf(
+      "%s: %llu camera frames in %.1f s -> %llu depth frames (%.1f fps); dropped: %llu ring full, "
+      "%llu no "
+      "buffer, %llu unknown pattern, %llu decode failed; %llu frames filled restarted windows "
+      "(%llu gaps, %llu "
+      "pattern mismatches); latency p50 %.2f ms p99 %.2f ms; stopped: %s\n",
+      command, static_cast<unsigned long long>(t.source_frames), t.seconds,
+      static_cast<unsigned long long>(t.depth_frames),
+      t.seconds > 0 ? double(t.depth_frames) / t.seconds : 0.0,
+      static_cast<unsigned long long>(t.ring_full),
+      static_cast<unsigned long long>(t.pool_exhausted),
+      static_cast<unsigned long long>(w.unknown_pattern),
+      static_cast<unsigned long long>(t.decode_failed),
+      static_cast<unsigned long long>(w.fillingTotal()),
+      static_cast<unsigned long long>(w.restarts_gap),
+      static_cast<unsigned long long>(w.restarts_pattern), t.latency_p50_ms, t.latency_p99_ms,
+      t.stop_reason.c_str());
   if (t.has_writer) {
-    std::printf("%s: wrote %llu depth frames (%.1f MB) to %s", command, static_cast<unsigned long long>(t.writer.written),
-                double(t.writer.bytes) / 1e6, output.c_str());
+    std::printf("%s: wrote %llu depth frames (%.1f MB) to %s", command,
+                static_cast<unsigned long long>(t.writer.written), double(t.writer.bytes) / 1e6,
+                output.c_str());
     if (t.writer.dropped_queue_full) {
-      std::printf("; %llu not written, the disk fell behind", static_cast<unsigned long long>(t.writer.dropped_queue_full));
+      std::printf("; %llu not written, the disk fell behind",
+                  static_cast<unsigned long long>(t.writer.dropped_queue_full));
     }
     std::printf("\n");
     if (!t.writer.error.empty()) {
-      std::fprintf(stderr, "fringe %s: writing stopped: %s (%llu frames kept, every one complete)\n", command,
-                   t.writer.error.c_str(), static_cast<unsigned long long>(t.writer.written));
+      std::fprintf(
+          stderr, "fringe %s: writing stopped: %s (%llu frames kept, every one complete)\n",
+          command, t.writer.error.c_str(), static_cast<unsigned long long>(t.writer.written));
     }
   }
-  if (!t.accountsForEveryFrame()) std::fprintf(stderr, "fringe %s: internal error: the frame accounting does not add up\n", command);
+  if (!t.accountsForEveryFrame())
+    std::fprintf(stderr, "fringe %s: internal error: the frame accounting does not add up\n",
+                 command);
 }
 
 int exitCodeFor(const pipeline::PipelineTotals& t) {
@@ -188,22 +231,24 @@ int runDemo(int argc, char** argv) {
       return runStillDemo(int(rest.size()), rest.data());
     }
   }
-  ArgParser p("demo", "[-o DIR] [options]",
-              "The virtual projector-camera rig as a live camera: a head turning and nodding before a\n"
-              "wall, the projector cycling the three geometric-method patterns one per frame, the\n"
-              "camera at --fps paced by a virtual vsync. Every camera frame plus the two before it\n"
-              "becomes a metric depth frame (sliding window), written to DIR/ as depth-N.exr (Z mm,\n"
-              "confidence; sequence and timestamp in the header) and texture-N.png. Prints the\n"
-              "statistics each second and a summary (also DIR/summary.json), with the last depth\n"
-              "frame's error against the rig's ground truth. Ctrl-C stops it cleanly.\n"
-              "`fringe demo --still` is the single-capture uncalibrated demo.");
+  ArgParser p(
+      "demo", "[-o DIR] [options]",
+      "The virtual projector-camera rig as a live camera: a head turning and nodding before a\n"
+      "wall, the projector cycling the three geometric-method patterns one per frame, the\n"
+      "camera at --fps paced by a virtual vsync. Every camera frame plus the two before it\n"
+      "becomes a metric depth frame (sliding window), written to DIR/ as depth-N.exr (Z mm,\n"
+      "confidence; sequence and timestamp in the header) and texture-N.png. Prints the\n"
+      "statistics each second and a summary (also DIR/summary.json), with the last depth\n"
+      "frame's error against the rig's ground truth. Ctrl-C stops it cleanly.\n"
+      "`fringe demo --still` is the single-capture uncalibrated demo.");
   p.option("output", "DIR", "output folder", "fringe-demo");
   p.alias('o', "output");
   p.option("seconds", "S", "how long the camera runs", "3");
   p.option("fps", "RATE", "camera frame rate", "60");
   p.option("size", "WxH", "camera resolution (the built-in rig scaled to it)", "640x480");
   p.option("scene", "SPEC|FILE", "scene (see fringe simulate --help)", kDefaultLiveScene);
-  p.option("loop", "FRAMES", "frames rendered ahead and replayed (the scene's motion period)", "60");
+  p.option("loop", "FRAMES", "frames rendered ahead and replayed (the scene's motion period)",
+           "60");
   p.option("calib", "FILE", "rig calibration instead of the built-in rig");
   p.option("method", "geometric|marker", "three-frame absolute method", "geometric");
   p.option("noise", "SIGMA", "camera read noise, 8-bit grey levels", "1");
@@ -215,7 +260,8 @@ int runDemo(int argc, char** argv) {
   auto loop = p.getInt("loop", 60, 3, 10000);
   auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
   auto method = p.getChoice("method", "geometric", {"geometric", "marker"});
-  for (const Status* s : {&seconds.status(), &fps.status(), &loop.status(), &noise.status(), &method.status()}) {
+  for (const Status* s :
+       {&seconds.status(), &fps.status(), &loop.status(), &noise.status(), &method.status()}) {
     if (!s->isOk()) return reportFailure("demo", *s);
   }
   decode::RigCalibration rig;
@@ -242,7 +288,8 @@ int runDemo(int argc, char** argv) {
   camera_options.loop_frames = *loop;
   camera_options.frame_limit = uint64_t(std::llround(*seconds * *fps));
   decode::PatternSetSpec spec;
-  spec.method = *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
+  spec.method =
+      *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
   spec.projector_width = rig.projector.width;
   spec.projector_height = rig.projector.height;
   // A first camera with placeholder patterns gives the truth, hence the window and period.
@@ -261,19 +308,26 @@ int runDemo(int argc, char** argv) {
         hi = std::max(hi, double(t.depth.data()[i]));
       }
     }
-    if (hi <= 0) return reportFailure("demo", badInput("the projector lights nothing the camera sees in this scene"));
+    if (hi <= 0)
+      return reportFailure("demo",
+                           badInput("the projector lights nothing the camera sees in this scene"));
     z_min = lo - 30.0;
     z_max = hi + 30.0;
   }
-  spec.period = spec.method == decode::AbsoluteMethod::kGeometric
-                    ? std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, z_min, z_max))
-                    : 20.0;
+  spec.period =
+      spec.method == decode::AbsoluteMethod::kGeometric
+          ? std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, z_min, z_max))
+          : 20.0;
   auto patterns = decode::generatePatternSet(spec);
   if (!patterns) return reportFailure("demo", patterns.status());
-  std::printf("demo: rendering %d frames of the virtual rig (%dx%d, %s patterns, period %g px, %.0f-%.0f mm)...\n",
-              *loop, rig.camera.width, rig.camera.height, decode::toString(spec.method), spec.period, z_min, z_max);
+  std::printf(
+      "demo: rendering %d frames of the virtual rig (%dx%d, %s patterns, period %g px, %.0f-%.0f "
+      "mm)...\n",
+      *loop, rig.camera.width, rig.camera.height, decode::toString(spec.method), spec.period, z_min,
+      z_max);
   std::fflush(stdout);
-  auto camera = capture::VirtualCamera::create(rig, *scene, photometric, std::move(patterns.value()), camera_options);
+  auto camera = capture::VirtualCamera::create(rig, *scene, photometric,
+                                               std::move(patterns.value()), camera_options);
   if (!camera) return reportFailure("demo", camera.status());
   capture::VirtualCamera* camera_ptr = camera->get();
 
@@ -284,9 +338,10 @@ int runDemo(int argc, char** argv) {
   if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
   auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
   if (!pipe) return reportFailure("demo", pipe.status());
-  std::printf("demo: %s -> %d decode worker%s -> %s (ready in %.1f s)\n", (*pipe)->source().describe().c_str(),
-              options.workers, options.workers == 1 ? "" : "s", options.output_dir.empty() ? "no disk output" : out.c_str(),
-              prepare.elapsedMs() / 1000.0);
+  std::printf(
+      "demo: %s -> %d decode worker%s -> %s (ready in %.1f s)\n",
+      (*pipe)->source().describe().c_str(), options.workers, options.workers == 1 ? "" : "s",
+      options.output_dir.empty() ? "no disk output" : out.c_str(), prepare.elapsedMs() / 1000.0);
   std::fflush(stdout);
   decode::SharedDepthFrame last;
   const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, &last);
@@ -304,7 +359,8 @@ int runDemo(int argc, char** argv) {
         const bool is_lit = t.visibility.data()[i] == capture::GroundTruth::kLit;
         lit += is_lit;
         if (!std::isfinite(z)) continue;
-        const double e = std::isfinite(t.depth.data()[i]) ? double(z) - double(t.depth.data()[i]) : 1e9;
+        const double e =
+            std::isfinite(t.depth.data()[i]) ? double(z) - double(t.depth.data()[i]) : 1e9;
         if (std::fabs(e) > 5.0) {
           ++outliers;
         } else if (is_lit) {
@@ -316,10 +372,13 @@ int runDemo(int argc, char** argv) {
                   {"rmse_mm", good ? std::sqrt(sum2 / double(good)) : 0.0},
                   {"coverage_of_lit", lit ? double(good) / double(lit) : 0.0},
                   {"outliers_over_5mm", outliers}};
-      std::printf("demo: last depth frame (camera frame %llu) against the truth: RMSE %.3f mm, %.1f%% of lit pixels, "
-                  "%llu outliers\n",
-                  static_cast<unsigned long long>(last->sequence), accuracy["rmse_mm"].get<double>(),
-                  100.0 * accuracy["coverage_of_lit"].get<double>(), static_cast<unsigned long long>(outliers));
+      std::printf(
+          "demo: last depth frame (camera frame %llu) against the truth: RMSE %.3f mm, %.1f%% of "
+          "lit pixels, "
+          "%llu outliers\n",
+          static_cast<unsigned long long>(last->sequence), accuracy["rmse_mm"].get<double>(),
+          100.0 * accuracy["coverage_of_lit"].get<double>(),
+          static_cast<unsigned long long>(outliers));
     }
   }
   last.reset();
@@ -331,23 +390,28 @@ int runDemo(int argc, char** argv) {
                        {"height", rig.camera.height},
                        {"fps", *fps},
                        {"loop_frames", *loop}};
-  summary["decode"] = {{"method", decode::toString(spec.method)}, {"period", spec.period},
-                       {"z_min_mm", z_min}, {"z_max_mm", z_max}, {"workers", options.workers}};
+  summary["decode"] = {{"method", decode::toString(spec.method)},
+                       {"period", spec.period},
+                       {"z_min_mm", z_min},
+                       {"z_max_mm", z_max},
+                       {"workers", options.workers}};
   if (!accuracy.is_null()) summary["last_frame_accuracy"] = accuracy;
   std::error_code ec;
   std::filesystem::create_directories(out, ec);
-  const Status written = io::writeFileAtomically((std::filesystem::path(out) / "summary.json").string(), summary.dump(2) + "\n");
+  const Status written = io::writeFileAtomically(
+      (std::filesystem::path(out) / "summary.json").string(), summary.dump(2) + "\n");
   if (!written.isOk()) return reportFailure("demo", written);
   return exitCodeFor(totals);
 }
 
 int runRun(int argc, char** argv) {
-  ArgParser p("run", "--source images:DIR|video:FILE --calib FILE -o DIR [options]",
-              "Decodes a recorded fringe sequence through the real-time pipeline, offline: every\n"
-              "frame plus the two before it becomes a metric depth frame; nothing is dropped (the\n"
-              "pipeline waits for the disk). The frames show the three-frame set of --method,\n"
-              "cycling; --frames-per-pattern and --first-phase are the seed decode app's camera rate\n"
-              "and offset. Writes DIR/depth-N.exr, texture-N.png and summary.json.");
+  ArgParser p(
+      "run", "--source images:DIR|video:FILE --calib FILE -o DIR [options]",
+      "Decodes a recorded fringe sequence through the real-time pipeline, offline: every\n"
+      "frame plus the two before it becomes a metric depth frame; nothing is dropped (the\n"
+      "pipeline waits for the disk). The frames show the three-frame set of --method,\n"
+      "cycling; --frames-per-pattern and --first-phase are the seed decode app's camera rate\n"
+      "and offset. Writes DIR/depth-N.exr, texture-N.png and summary.json.");
   p.option("source", "images:DIR|video:FILE", "the recording");
   p.option("output", "DIR", "output folder");
   p.alias('o', "output");
@@ -362,13 +426,19 @@ int runRun(int argc, char** argv) {
   if (const auto code = parseCommandLine(p, "run", argc, argv, false)) return *code;
   const auto source_spec = p.get("source");
   const auto output = p.get("output");
-  if (!source_spec) return reportFailure("run", invalidArgument("missing --source images:DIR or video:FILE"));
+  if (!source_spec)
+    return reportFailure("run", invalidArgument("missing --source images:DIR or video:FILE"));
   if (!output || output->empty()) return reportFailure("run", invalidArgument("missing -o DIR"));
-  if (!p.has("calib")) return reportFailure("run", invalidArgument("missing --calib FILE (metric decoding needs the rig calibration)"));
+  if (!p.has("calib"))
+    return reportFailure(
+        "run", invalidArgument("missing --calib FILE (metric decoding needs the rig calibration)"));
   std::string path;
-  if (source_spec->rfind("images:", 0) == 0) path = source_spec->substr(7);
-  else if (source_spec->rfind("video:", 0) == 0) path = source_spec->substr(6);
-  else return reportFailure("run", invalidArgument("--source must be images:DIR or video:FILE"));
+  if (source_spec->rfind("images:", 0) == 0)
+    path = source_spec->substr(7);
+  else if (source_spec->rfind("video:", 0) == 0)
+    path = source_spec->substr(6);
+  else
+    return reportFailure("run", invalidArgument("--source must be images:DIR or video:FILE"));
   auto rig = io::readCalibration(*p.get("calib"));
   if (!rig) return reportFailure("run", rig.status());
   capture::ImageSequenceOptions seq;
@@ -378,8 +448,8 @@ int runRun(int argc, char** argv) {
   auto period = p.getDouble("period", 20.0, 3.0, 65536.0);
   auto z_min = p.getDouble("z-min", 400.0, 1e-3, 1e7);
   auto z_max = p.getDouble("z-max", 2000.0, 1e-3, 1e7);
-  for (const Status* s : {&rate.status(), &first.status(), &method.status(), &period.status(), &z_min.status(),
-                          &z_max.status()}) {
+  for (const Status* s : {&rate.status(), &first.status(), &method.status(), &period.status(),
+                          &z_min.status(), &z_max.status()}) {
     if (!s->isOk()) return reportFailure("run", *s);
   }
   seq.frames_per_pattern = *rate;
@@ -387,26 +457,31 @@ int runRun(int argc, char** argv) {
   auto source = capture::ImageSequenceSource::open(path, seq);
   if (!source) return reportFailure("run", source.status());
   pipeline::PipelineOptions options;
-  options.decode.patterns.method = *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
+  options.decode.patterns.method =
+      *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
   options.decode.patterns.period = *period;
   options.decode.patterns.projector_width = rig->projector.width;
   options.decode.patterns.projector_height = rig->projector.height;
   options.decode.z_min = *z_min;
   options.decode.z_max = *z_max;
-  if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk()) return reportFailure("run", s);
+  if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk())
+    return reportFailure("run", s);
   const std::string described = (*source)->describe();
   auto pipe = pipeline::Pipeline::create(std::move(source.value()), *rig, options);
   if (!pipe) return reportFailure("run", pipe.status());
-  std::printf("run: %s -> %s\n", described.c_str(), options.output_dir.empty() ? "no disk output" : output->c_str());
+  std::printf("run: %s -> %s\n", described.c_str(),
+              options.output_dir.empty() ? "no disk output" : output->c_str());
   const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, nullptr);
   printSummary("run", totals, *output);
-  if (!totals.source_error.empty()) std::fprintf(stderr, "fringe run: %s\n", totals.source_error.c_str());
+  if (!totals.source_error.empty())
+    std::fprintf(stderr, "fringe run: %s\n", totals.source_error.c_str());
   nlohmann::json summary = totalsJson(totals);
   summary["command"] = "run";
   summary["source"] = *source_spec;
   std::error_code ec;
   std::filesystem::create_directories(*output, ec);
-  const Status written = io::writeFileAtomically((std::filesystem::path(*output) / "summary.json").string(), summary.dump(2) + "\n");
+  const Status written = io::writeFileAtomically(
+      (std::filesystem::path(*output) / "summary.json").string(), summary.dump(2) + "\n");
   if (!written.isOk()) return reportFailure("run", written);
   return exitCodeFor(totals);
 }

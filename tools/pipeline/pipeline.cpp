@@ -21,8 +21,14 @@ std::vector<std::string> PipelineOptions::check() const {
     problems.push_back("the live pipeline decodes three-frame sets: method geometric or marker");
   }
   if (workers < 1 || workers > 16) problems.push_back("decode workers must be 1..16");
-  if (ring_frames < 2 || ring_frames > 1024) problems.push_back("the camera ring needs 2..1024 frames");
-  if (writer_queue_frames < 1 || writer_queue_frames > 1024) problems.push_back("the writer queue needs 1..1024 frames");
+  if (ring_frames < 2 || ring_frames > 1024)
+    problems.push_back("the camera ring needs 2..1024 frames");
+  if (writer_queue_frames < 1 || writer_queue_frames > 1024)
+    problems.push_back("the writer queue needs 1..1024 frames");
+  if (!(temporal_alpha >= 0.0 && temporal_alpha <= 1.0))
+    problems.push_back("the temporal filter's alpha must be 0..1");
+  if (!(temporal_gate_mm > 0.0))
+    problems.push_back("the temporal filter's gate must be positive (mm)");
   return problems;
 }
 
@@ -44,6 +50,33 @@ double LatencyHistogram::percentile(double p) const {
   return kBuckets * kBucketMs;
 }
 
+std::vector<PipelineTotals::Edge> PipelineTotals::edges() const {
+  std::vector<Edge> e;
+  e.push_back({"camera -> ring",
+               source_frames,
+               window.frames,
+               {{"ring_full", ring_full}, {"pool_exhausted", pool_exhausted}}});
+  e.push_back({"ring -> sliding window",
+               window.frames,
+               window.windows,
+               {{"unknown_pattern", window.unknown_pattern},
+                {"filling_after_start", window.filling_after_start},
+                {"filling_after_sequence_gap", window.filling_after_gap},
+                {"filling_after_pattern_mismatch", window.filling_after_pattern}}});
+  e.push_back({"window -> decode",
+               window.windows,
+               depth_frames,
+               {{"decode_failed", decode_failed}, {"depth_pool_exhausted", depth_pool_exhausted}}});
+  if (has_writer) {
+    e.push_back({"decode -> writer",
+                 depth_frames,
+                 writer.written,
+                 {{"queue_full", writer.dropped_queue_full},
+                  {"not_written_after_error", writer.not_written_after_error}}});
+  }
+  return e;
+}
+
 bool PipelineTotals::accountsForEveryFrame() const {
   const uint64_t framed = window.windows + window.fillingTotal() + window.unknown_pattern;
   const uint64_t window_outcomes = depth_frames + decode_failed + depth_pool_exhausted;
@@ -51,16 +84,18 @@ bool PipelineTotals::accountsForEveryFrame() const {
          window.windows == window_outcomes;
 }
 
-Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineOptions& options, int width, int height,
-                   int bit_depth)
+Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineOptions& options,
+                   int width, int height, int bit_depth)
     : source_(std::move(source)),
       options_(options),
       frames_(options.ring_frames + std::size_t(options.workers) * 3 + 12,
               [&](std::size_t) {
                 Frame f;
                 f.info.bit_depth = bit_depth;
-                if (bit_depth == 8) f.pixels8.reset(width, height);
-                else f.pixels16.reset(width, height);
+                if (bit_depth == 8)
+                  f.pixels8.reset(width, height);
+                else
+                  f.pixels16.reset(width, height);
                 return f;
               }),
       depth_frames_(std::size_t(options.workers) * 3 + options.writer_queue_frames + 6,
@@ -70,17 +105,22 @@ Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineO
       done_(std::size_t(options.workers) * 2 + 2, QueuePolicy::kBlock),
       preview_(1, QueuePolicy::kLatestOnly) {}
 
-Pipeline::~Pipeline() { stop(); }
+Pipeline::~Pipeline() {
+  stop();
+}
 
 Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::FrameSource> source,
-                                                   const decode::RigCalibration& rig, const PipelineOptions& options) {
-  if (const auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+                                                   const decode::RigCalibration& rig,
+                                                   const PipelineOptions& options) {
+  if (const auto problems = options.check(); !problems.empty())
+    return invalidArgument(problems.front());
   if (!source) return invalidArgument("the pipeline needs a frame source");
   const capture::SourceFormat format = source->format();
   if (const auto problems = rig.checkImageSize(format.width, format.height); !problems.empty()) {
     return badInput(problems.back());
   }
-  std::unique_ptr<Pipeline> p(new Pipeline(std::move(source), options, format.width, format.height, format.bit_depth));
+  std::unique_ptr<Pipeline> p(
+      new Pipeline(std::move(source), options, format.width, format.height, format.bit_depth));
   for (int i = 0; i < options.workers; ++i) {
     auto decoder = std::make_unique<decode::MetricDecoder>();
     FRINGE_RETURN_IF_ERROR(decoder->prepare(rig, options.decode));
@@ -105,7 +145,8 @@ void Pipeline::start() {
   start_time_ = monotonicNow();
   fanout_thread_ = std::thread([this] { fanoutLoop(); });
   workers_running_.store(options_.workers);
-  for (int i = 0; i < options_.workers; ++i) worker_threads_.emplace_back([this, i] { workerLoop(i); });
+  for (int i = 0; i < options_.workers; ++i)
+    worker_threads_.emplace_back([this, i] { workerLoop(i); });
   framer_thread_ = std::thread([this] { framerLoop(); });
   capture_thread_ = std::thread([this] { captureLoop(); });
 }
@@ -142,7 +183,8 @@ void Pipeline::captureLoop() {
     }
     if (*got != capture::ReadOutcome::kFrame) {
       std::lock_guard<std::mutex> lock(totals_mutex_);
-      if (stop_reason_.empty()) stop_reason_ = *got == capture::ReadOutcome::kEndOfStream ? "end of stream" : "stopped";
+      if (stop_reason_.empty())
+        stop_reason_ = *got == capture::ReadOutcome::kEndOfStream ? "end of stream" : "stopped";
       break;
     }
     source_frames_.fetch_add(1, std::memory_order_relaxed);
@@ -199,13 +241,17 @@ void Pipeline::workerLoop(int worker) {
     Status status;
     const bool motion = options_.motion_rule && bool(w.cycle_before);
     if (w.newest->info.bit_depth == 8) {
-      for (int k = 0; k < 3; ++k) views8[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels8.cview();
-      status = motion ? decoder.decode(views8, w.newest->pixels8.cview(), w.cycle_before->pixels8.cview())
+      for (int k = 0; k < 3; ++k)
+        views8[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels8.cview();
+      status = motion ? decoder.decode(views8, w.newest->pixels8.cview(),
+                                       w.cycle_before->pixels8.cview())
                       : decoder.decode(views8);
     } else {
-      for (int k = 0; k < 3; ++k) views16[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels16.cview();
+      for (int k = 0; k < 3; ++k)
+        views16[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels16.cview();
       const int bits = w.newest->info.bit_depth;
-      status = motion ? decoder.decode(views16, bits, w.newest->pixels16.cview(), w.cycle_before->pixels16.cview())
+      status = motion ? decoder.decode(views16, bits, w.newest->pixels16.cview(),
+                                       w.cycle_before->pixels16.cview())
                       : decoder.decode(views16, bits);
     }
     if (!status.isOk()) {
@@ -213,7 +259,7 @@ void Pipeline::workerLoop(int worker) {
       done_.push(std::move(done));
       continue;
     }
-    decode::DepthFrame& out = **slot;
+    decode::DepthFrame& out = **slot;  // this worker's until pushed below
     decoder.swapOutputs(out.depth, out.confidence, out.texture, out.cloud);
     out.points = decoder.result().cloud_size;
     out.rejected_motion = decoder.result().rejected_motion;
@@ -223,7 +269,7 @@ void Pipeline::workerLoop(int worker) {
     out.decoded = monotonicNow();
     motion_rejected_.fetch_add(out.rejected_motion, std::memory_order_relaxed);
     decode_time_.record(out.decode_ms);
-    done.frame = std::move(*slot).share();
+    done.frame = std::move(*slot);
     done_.push(std::move(done));
   }
   if (workers_running_.fetch_sub(1) == 1) done_.close();
@@ -237,11 +283,13 @@ void Pipeline::fanoutLoop() {
   uint64_t next = 0;
   auto release = [&](Done& d) {
     if (!d.frame) return;
+    if (options_.temporal_alpha > 0.0) temporalFilter(*d.frame);
+    decode::SharedDepthFrame frame = std::move(d.frame).share();  // read-only from here on
     depth_out_.fetch_add(1, std::memory_order_relaxed);
-    latency_.record(toMs(d.frame->decoded - d.frame->captured));
-    if (options_.on_depth) options_.on_depth(d.frame);
-    if (writer_) writer_->submit(d.frame);
-    preview_.push(std::move(d.frame));
+    latency_.record(toMs(frame->decoded - frame->captured));
+    if (options_.on_depth) options_.on_depth(frame);
+    if (writer_) writer_->submit(frame);
+    preview_.push(std::move(frame));
   };
   while (auto done = done_.pop()) {
     pending[done->index % kPending] = std::move(*done);
@@ -253,6 +301,36 @@ void Pipeline::fanoutLoop() {
     }
   }
   fanout_done_.store(true);
+}
+
+void Pipeline::temporalFilter(decode::DepthFrame& frame) {
+  const int w = frame.depth.width(), h = frame.depth.height();
+  // A new run of windows (after a restart or the first frame) starts the filter afresh.
+  const bool continues = filtered_valid_ && frame.sequence == filtered_sequence_ + 1;
+  filtered_.reset(w, h);
+  filtered_sequence_ = frame.sequence;
+  filtered_valid_ = true;
+  const float alpha = float(options_.temporal_alpha);
+  const float gate = float(options_.temporal_gate_mm);
+  std::size_t point = 0;
+  for (std::size_t i = 0; i < frame.depth.pixelCount(); ++i) {
+    const float z = frame.depth.data()[i];
+    float& f = filtered_.data()[i];
+    if (!std::isfinite(z)) {
+      f = z;
+      continue;
+    }
+    const float out =
+        continues && std::isfinite(f) && std::fabs(z - f) < gate ? f + alpha * (z - f) : z;
+    f = out;
+    frame.depth.data()[i] = out;
+    // The cloud holds the valid pixels in row order: scale the point along its ray.
+    decode::CloudPoint& p = frame.cloud[point++];
+    const float scale = out / p.z;
+    p.x *= scale;
+    p.y *= scale;
+    p.z = out;
+  }
 }
 
 decode::SharedDepthFrame Pipeline::latest() {

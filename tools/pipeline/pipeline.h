@@ -43,10 +43,16 @@ struct PipelineOptions {
   bool motion_rule = true;
   int workers = 1;
   std::size_t ring_frames = 8;
-  std::string output_dir;              // empty: no disk writer
+  std::string output_dir;  // empty: no disk writer
   bool write_texture = true;
   bool write_ply = false;
   std::size_t writer_queue_frames = 8;
+  // Temporal depth filter (off when 0): per pixel, depth <- depth_prev + alpha (depth -
+  // depth_prev) while the change stays under temporal_gate_mm (noise); a larger change (motion,
+  // an edge) or a window restart takes the new depth as is. Runs on the fan-out thread, in
+  // frame order; the point cloud follows it.
+  double temporal_alpha = 0.0;
+  double temporal_gate_mm = 4.0;
   // Called on the fan-out thread with every depth frame, in order (tests, tools). Must be
   // quick: the fan-out waits for it.
   std::function<void(const decode::SharedDepthFrame&)> on_depth;
@@ -69,12 +75,20 @@ class LatencyHistogram {
 };
 
 struct PipelineTotals {
-  uint64_t source_frames = 0;       // frame times the source delivered (or that passed without a buffer)
+  uint64_t source_frames = 0;  // frame times the source delivered (or that passed without a buffer)
   uint64_t ring_full = 0, pool_exhausted = 0;
   decode::SlidingWindowStats window;
-  uint64_t depth_frames = 0;        // decoded and handed to the sinks, in order
+  uint64_t depth_frames = 0;  // decoded and handed to the sinks, in order
   uint64_t decode_failed = 0, depth_pool_exhausted = 0;
   uint64_t motion_rejected_pixels = 0;
+  // Per edge: what the stage before it produced, what the stage after it took, what was lost
+  // on it and why (see DropReason).
+  struct Edge {
+    std::string name;
+    uint64_t produced = 0, consumed = 0;
+    std::vector<std::pair<std::string, uint64_t>> dropped;
+  };
+  std::vector<Edge> edges() const;
   io::DepthSequenceStats writer;
   bool has_writer = false;
   double latency_p50_ms = 0, latency_p99_ms = 0, decode_p50_ms = 0, decode_p99_ms = 0;
@@ -88,7 +102,8 @@ struct PipelineTotals {
 class Pipeline {
  public:
   static Result<std::unique_ptr<Pipeline>> create(std::unique_ptr<capture::FrameSource> source,
-                                                  const decode::RigCalibration& rig, const PipelineOptions& options);
+                                                  const decode::RigCalibration& rig,
+                                                  const PipelineOptions& options);
   ~Pipeline();
 
   void start();
@@ -115,15 +130,16 @@ class Pipeline {
   };
   struct Done {
     uint64_t index = 0;
-    decode::SharedDepthFrame frame;  // empty: the window produced no depth frame
+    decode::DepthFrameHandle frame;  // empty: the window produced no depth frame
     bool pool_exhausted = false;
   };
-  Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineOptions& options, int width, int height,
-           int bit_depth);
+  Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineOptions& options, int width,
+           int height, int bit_depth);
   void captureLoop();
   void framerLoop();
   void workerLoop(int worker);
   void fanoutLoop();
+  void temporalFilter(decode::DepthFrame& frame);
 
   std::unique_ptr<capture::FrameSource> source_;
   PipelineOptions options_;
@@ -136,6 +152,9 @@ class Pipeline {
   std::vector<std::unique_ptr<decode::MetricDecoder>> decoders_;
   std::unique_ptr<io::DepthSequenceWriter> writer_;
   decode::SlidingWindow window_;  // framer thread only
+  Image<float> filtered_;         // fan-out thread only: the temporal filter's state
+  uint64_t filtered_sequence_ = 0;
+  bool filtered_valid_ = false;
 
   std::thread capture_thread_, framer_thread_, fanout_thread_;
   std::vector<std::thread> worker_threads_;
@@ -144,8 +163,10 @@ class Pipeline {
   MonotonicTime start_time_{};
 
   std::atomic<uint64_t> source_frames_{0}, ring_full_{0}, pool_exhausted_{0};
-  std::atomic<uint64_t> windows_{0}, filling_{0}, unknown_{0}, restarts_gap_{0}, restarts_pattern_{0};
-  std::atomic<uint64_t> depth_out_{0}, decode_failed_{0}, depth_pool_exhausted_{0}, motion_rejected_{0};
+  std::atomic<uint64_t> windows_{0}, filling_{0}, unknown_{0}, restarts_gap_{0},
+      restarts_pattern_{0};
+  std::atomic<uint64_t> depth_out_{0}, decode_failed_{0}, depth_pool_exhausted_{0},
+      motion_rejected_{0};
   LatencyHistogram latency_, decode_time_;
   mutable std::mutex totals_mutex_;
   decode::SlidingWindowStats window_stats_;  // copied by the framer at the end

@@ -30,7 +30,8 @@ class ImageSequenceSource : public FrameSource {
  public:
   // `path`: a folder of .png/.jpg/.tif/.bmp frames, or a video file. Reads the first frame to
   // learn the format; fails with a one-line reason when nothing readable is there.
-  static Result<std::unique_ptr<ImageSequenceSource>> open(const std::string& path, const ImageSequenceOptions& options);
+  static Result<std::unique_ptr<ImageSequenceSource>> open(const std::string& path,
+                                                           const ImageSequenceOptions& options);
   ~ImageSequenceSource() override;
 
   SourceFormat format() const override { return format_; }
@@ -42,12 +43,13 @@ class ImageSequenceSource : public FrameSource {
 
  private:
   ImageSequenceSource() = default;
-  Result<bool> readFileFrame(int index, Frame* frame);  // false at the end; frame null: read and discard
+  Result<bool> readFileFrame(int index,
+                             Frame* frame);  // false at the end; frame null: read and discard
 
   std::string path_;
   ImageSequenceOptions options_;
-  std::vector<std::string> files_;                // folder mode
-  std::unique_ptr<cv::VideoCapture> video_;       // video mode
+  std::vector<std::string> files_;           // folder mode
+  std::unique_ptr<cv::VideoCapture> video_;  // video mode
   SourceFormat format_;
   int next_file_frame_ = 0;
   uint64_t next_sequence_ = 0;

@@ -19,16 +19,17 @@ namespace fringe::capture {
 
 struct VirtualCameraOptions {
   double fps = 60.0;
-  int loop_frames = 12;       // frames rendered ahead (noise differs between them)
-  uint64_t frame_limit = 0;   // frames to deliver; 0 = until stopped
-  bool paced = true;          // false: deliver as fast as read (tests, benchmarks of decode)
+  int loop_frames = 12;      // frames rendered ahead (noise differs between them)
+  uint64_t frame_limit = 0;  // frames to deliver; 0 = until stopped
+  bool paced = true;         // false: deliver as fast as read (tests, benchmarks of decode)
   std::vector<std::string> check() const;
 };
 
 class VirtualCamera : public FrameSource {
  public:
   // `patterns`: the projector's cycle (projector-sized, values 0..1). Renders the loop now.
-  static Result<std::unique_ptr<VirtualCamera>> create(const decode::RigCalibration& rig, const SceneSpec& scene,
+  static Result<std::unique_ptr<VirtualCamera>> create(const decode::RigCalibration& rig,
+                                                       const SceneSpec& scene,
                                                        const PhotometricOptions& photometric,
                                                        std::vector<Image<float>> patterns,
                                                        const VirtualCameraOptions& options);

@@ -27,7 +27,8 @@ template <typename T>
 class BoundedQueue {
  public:
   BoundedQueue(std::size_t capacity, QueuePolicy policy)
-      : slots_(policy == QueuePolicy::kLatestOnly ? 1 : (capacity == 0 ? 1 : capacity)), policy_(policy) {}
+      : slots_(policy == QueuePolicy::kLatestOnly ? 1 : (capacity == 0 ? 1 : capacity)),
+        policy_(policy) {}
   BoundedQueue(const BoundedQueue&) = delete;
   BoundedQueue& operator=(const BoundedQueue&) = delete;
 
@@ -78,7 +79,8 @@ class BoundedQueue {
     std::optional<T> out;
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      if (!not_empty_.wait_for(lock, timeout, [&] { return closed_ || count_ > 0; })) return std::nullopt;
+      if (!not_empty_.wait_for(lock, timeout, [&] { return closed_ || count_ > 0; }))
+        return std::nullopt;
       if (count_ == 0) return std::nullopt;
       out.emplace(std::move(slots_[head_]));
       slots_[head_] = T{};

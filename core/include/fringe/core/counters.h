@@ -11,14 +11,14 @@
 namespace fringe {
 
 enum class DropReason : int {
-  kRingFull,        // the decode stage fell behind the camera
-  kPoolExhausted,   // no free buffer (consumers hold every one)
-  kSequenceGap,     // a frame missing before this one: the sliding window restarted
-  kPatternMismatch, // the frame's pattern index does not follow the previous frame's
-  kUnknownPattern,  // the frame's pattern is not known (never guessed)
-  kDecodeFailed,    // the decoder refused the window (too dark, nothing in range)
-  kQueueFull,       // a sink fell behind and its queue discarded the oldest item
-  kShutdown,        // still in flight when the pipeline stopped
+  kRingFull,         // the decode stage fell behind the camera
+  kPoolExhausted,    // no free buffer (consumers hold every one)
+  kSequenceGap,      // a frame missing before this one: the sliding window restarted
+  kPatternMismatch,  // the frame's pattern index does not follow the previous frame's
+  kUnknownPattern,   // the frame's pattern is not known (never guessed)
+  kDecodeFailed,     // the decoder refused the window (too dark, nothing in range)
+  kQueueFull,        // a sink fell behind and its queue discarded the oldest item
+  kShutdown,         // still in flight when the pipeline stopped
   kCount
 };
 const char* toString(DropReason reason);
@@ -33,7 +33,9 @@ struct EdgeCounters {
   void drop(DropReason reason, uint64_t n = 1) {
     dropped[std::size_t(reason)].fetch_add(n, std::memory_order_relaxed);
   }
-  uint64_t droppedFor(DropReason reason) const { return dropped[std::size_t(reason)].load(std::memory_order_relaxed); }
+  uint64_t droppedFor(DropReason reason) const {
+    return dropped[std::size_t(reason)].load(std::memory_order_relaxed);
+  }
   uint64_t droppedTotal() const {
     uint64_t total = 0;
     for (const auto& d : dropped) total += d.load(std::memory_order_relaxed);

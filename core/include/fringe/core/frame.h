@@ -12,11 +12,11 @@
 namespace fringe {
 
 struct FrameInfo {
-  uint64_t sequence = 0;        // the source's frame counter (a camera driver's sequence number)
-  int pattern_index = -1;       // which pattern of the projected cycle it shows; -1 unknown
-  int pattern_count = 3;        // patterns in the cycle
-  MonotonicTime timestamp{};    // start of exposure (or the source's best equivalent)
-  int bit_depth = 8;            // 8: pixels8 holds the frame; 9-16: pixels16, MSB-aligned
+  uint64_t sequence = 0;      // the source's frame counter (a camera driver's sequence number)
+  int pattern_index = -1;     // which pattern of the projected cycle it shows; -1 unknown
+  int pattern_count = 3;      // patterns in the cycle
+  MonotonicTime timestamp{};  // start of exposure (or the source's best equivalent)
+  int bit_depth = 8;          // 8: pixels8 holds the frame; 9-16: pixels16, MSB-aligned
 };
 
 struct Frame {
@@ -36,8 +36,10 @@ inline FramePool makeFramePool(std::size_t count, int width, int height, int bit
   return FramePool(count, [&](std::size_t) {
     Frame f;
     f.info.bit_depth = bit_depth;
-    if (bit_depth == 8) f.pixels8.reset(width, height);
-    else f.pixels16.reset(width, height);
+    if (bit_depth == 8)
+      f.pixels8.reset(width, height);
+    else
+      f.pixels16.reset(width, height);
     return f;
   });
 }

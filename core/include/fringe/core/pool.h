@@ -36,7 +36,8 @@ class PoolHandle {
   PoolHandle() = default;
   PoolHandle(const PoolHandle&) = delete;
   PoolHandle& operator=(const PoolHandle&) = delete;
-  PoolHandle(PoolHandle&& other) noexcept : pool_(std::exchange(other.pool_, nullptr)), index_(other.index_) {}
+  PoolHandle(PoolHandle&& other) noexcept
+      : pool_(std::exchange(other.pool_, nullptr)), index_(other.index_) {}
   PoolHandle& operator=(PoolHandle&& other) noexcept {
     if (this != &other) {
       reset();
@@ -78,7 +79,8 @@ class SharedRef {
     }
     return *this;
   }
-  SharedRef(SharedRef&& other) noexcept : pool_(std::exchange(other.pool_, nullptr)), index_(other.index_) {}
+  SharedRef(SharedRef&& other) noexcept
+      : pool_(std::exchange(other.pool_, nullptr)), index_(other.index_) {}
   SharedRef& operator=(SharedRef&& other) noexcept {
     if (this != &other) {
       reset();
@@ -108,7 +110,8 @@ template <typename T>
 class ObjectPool {
  public:
   // Makes `count` objects with `make(i)` now; nothing is allocated afterwards.
-  ObjectPool(std::size_t count, const std::function<T(std::size_t)>& make) : slots_(count), free_(count) {
+  ObjectPool(std::size_t count, const std::function<T(std::size_t)>& make)
+      : slots_(count), free_(count) {
     for (std::size_t i = 0; i < count; ++i) {
       slots_[i].object = make(i);
       free_[i] = uint32_t(count - 1 - i);

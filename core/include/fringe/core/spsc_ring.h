@@ -65,7 +65,8 @@ class SpscRing {
       if (tail == head_cache_) return std::nullopt;
     }
     std::optional<T> out(std::move(slots_[tail & mask_]));
-    slots_[tail & mask_] = T{};  // drop our copy now (a frame handle returns its buffer later otherwise)
+    slots_[tail & mask_] =
+        T{};  // drop our copy now (a frame handle returns its buffer later otherwise)
     tail_.store(tail + 1, std::memory_order_release);
     return out;
   }
@@ -84,7 +85,8 @@ class SpscRing {
   }
   // Approximate, for statistics.
   std::size_t size() const {
-    return std::size_t(head_.load(std::memory_order_acquire) - tail_.load(std::memory_order_acquire));
+    return std::size_t(head_.load(std::memory_order_acquire) -
+                       tail_.load(std::memory_order_acquire));
   }
 
  private:
@@ -92,9 +94,9 @@ class SpscRing {
   std::vector<T> slots_;
   std::size_t mask_ = 0;
   alignas(kLine) std::atomic<uint64_t> head_{0};  // written by the producer
-  uint64_t tail_cache_ = 0;                        // producer's last view of tail_
+  uint64_t tail_cache_ = 0;                       // producer's last view of tail_
   alignas(kLine) std::atomic<uint64_t> tail_{0};  // written by the consumer
-  uint64_t head_cache_ = 0;                        // consumer's last view of head_
+  uint64_t head_cache_ = 0;                       // consumer's last view of head_
   alignas(kLine) std::atomic<bool> closed_{false};
   std::atomic<uint32_t> signal_{0};  // bumped by every push and by close(): what pop() waits on
 };

@@ -16,16 +16,16 @@
 namespace fringe::decode {
 
 struct DepthFrame {
-  uint64_t sequence = 0;          // the newest camera frame of the window
-  MonotonicTime captured{};       // its timestamp
-  MonotonicTime decoded{};        // when the depth frame was complete
+  uint64_t sequence = 0;     // the newest camera frame of the window
+  MonotonicTime captured{};  // its timestamp
+  MonotonicTime decoded{};   // when the depth frame was complete
   double decode_ms = 0.0;
-  Image<float> depth;             // Z, mm, camera frame; NaN = none
-  Image<float> confidence;        // 0..1 (fringe amplitude, scaled down by the motion rule)
+  Image<float> depth;       // Z, mm, camera frame; NaN = none
+  Image<float> confidence;  // 0..1 (fringe amplitude, scaled down by the motion rule)
   Image<uint8_t> texture;
   std::vector<CloudPoint> cloud;  // camera frame, mm; the first `points` are valid
   std::size_t points = 0;
-  uint64_t rejected_motion = 0;   // pixels the motion rule removed
+  uint64_t rejected_motion = 0;  // pixels the motion rule removed
 };
 
 using DepthFramePool = ObjectPool<DepthFrame>;

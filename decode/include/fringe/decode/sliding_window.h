@@ -26,9 +26,10 @@ namespace fringe::decode {
 struct DecodeWindow {
   std::array<SharedFrame, 3> by_pattern;  // the window's frames in pattern order 0, 1, 2
   SharedFrame newest;                     // the frame that completed it
-  SharedFrame cycle_before;               // the frame one cycle before the newest (same pattern): motion check; may be empty
-  uint64_t sequence = 0;                  // newest frame's
-  MonotonicTime timestamp{};              // newest frame's
+  SharedFrame cycle_before;   // the frame one cycle before the newest (same pattern): motion check;
+                              // may be empty
+  uint64_t sequence = 0;      // newest frame's
+  MonotonicTime timestamp{};  // newest frame's
 };
 
 enum class RestartReason { kStart, kSequenceGap, kPatternMismatch, kUnknownPattern };
@@ -37,7 +38,9 @@ struct SlidingWindowStats {
   uint64_t frames = 0, windows = 0, unknown_pattern = 0;
   uint64_t filling_after_start = 0, filling_after_gap = 0, filling_after_pattern = 0;
   uint64_t restarts_gap = 0, restarts_pattern = 0;  // restarts other than the first start
-  uint64_t fillingTotal() const { return filling_after_start + filling_after_gap + filling_after_pattern; }
+  uint64_t fillingTotal() const {
+    return filling_after_start + filling_after_gap + filling_after_pattern;
+  }
 };
 
 class SlidingWindow {

@@ -6,10 +6,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
 #include <thread>
 
 #include "fringe/io/writers.h"
@@ -110,6 +113,41 @@ TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
       test::runFringe({"run", "--source", "camera0", "--calib", sim + "/calib.yml", "-o", out});
   EXPECT_EQ(kind.exit_code, 2);
   EXPECT_NE(kind.err.find("images:DIR or video:FILE"), std::string::npos) << kind.err;
+}
+
+TEST(CliLive, RunDecodesAVideoFile) {
+  // Recorded fringe video: the simulated frames in a lossless FFV1 video (OpenCV's FFmpeg
+  // writer), decoded through the pipeline like the image folder.
+  test::TempDir dir;
+  const std::string sim = dir.file("sim"), video = dir.file("take.mkv");
+  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames",
+                             "12", "--scene", "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
+                .exit_code,
+            0);
+  std::vector<std::string> frames;
+  for (const auto& e : fs::directory_iterator(sim)) {
+    if (e.path().extension() == ".png") frames.push_back(e.path().string());
+  }
+  std::sort(frames.begin(), frames.end());
+  {
+    cv::VideoWriter writer(video, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 60.0,
+                           cv::Size(1280, 1024), false);
+    ASSERT_TRUE(writer.isOpened())
+        << "OpenCV's FFmpeg writer with FFV1 (libopencv-videoio, FFmpeg)";
+    for (const auto& f : frames) writer.write(cv::imread(f, cv::IMREAD_GRAYSCALE));
+  }
+  const auto r = test::runFringe(
+      {"run", "--source", "video:" + video, "--calib", sim + "/calib.yml", "--period", "120",
+       "--z-min", "900", "--z-max", "1100", "-o", dir.file("out"), "--quiet", "--no-write"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto summary = readJson(dir.file("out") + "/summary.json");
+  EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 12u);
+  EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 10u);
+  EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
+  const auto bad = test::runFringe({"run", "--source", "video:" + sim + "/calib.yml", "--calib",
+                                    sim + "/calib.yml", "-o", dir.file("bad")});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("not a readable video"), std::string::npos) << bad.err;
 }
 
 TEST(CliLive, SigintStopsTheDemoCleanlyWithinTwoSeconds) {

@@ -28,6 +28,8 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio structu
 find_package(OpenEXR 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+find_package(ZLIB REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(decode)

@@ -20,6 +20,7 @@ add_library(fringe_cli STATIC
   fringe/metric_commands.cpp
   fringe/calibrate_command.cpp
   fringe/live_commands.cpp
+  fringe/recording_commands.cpp
   bench/bench_command.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)

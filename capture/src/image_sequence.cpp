@@ -67,7 +67,9 @@ Result<std::unique_ptr<ImageSequenceSource>> ImageSequenceSource::open(
     FRINGE_RETURN_IF_ERROR(toGrey(cv::imread(source->files_.front(), cv::IMREAD_UNCHANGED), first,
                                   source->files_.front()));
   } else if (std::filesystem::exists(path, ec)) {
-    source->video_ = std::make_unique<cv::VideoCapture>(path);
+    // FFmpeg only: OpenCV's other back ends (GStreamer, image-sequence patterns) would each
+    // try the file too, and some leak when it is not theirs.
+    source->video_ = std::make_unique<cv::VideoCapture>(path, cv::CAP_FFMPEG);
     if (!source->video_->isOpened())
       return badInput(path + ": not a readable video file or image folder");
     cv::Mat frame;

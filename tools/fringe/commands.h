@@ -20,6 +20,8 @@ int runPatterns(int argc, char** argv);
 int runDemo(int argc, char** argv);
 int runStillDemo(int argc, char** argv);
 int runRun(int argc, char** argv);
+int runInfo(int argc, char** argv);
+int runRecover(int argc, char** argv);
 int runBench(int argc, char** argv);
 int runSimulate(int argc, char** argv);
 int runCalibrate(int argc, char** argv);

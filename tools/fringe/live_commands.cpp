@@ -6,7 +6,10 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <fstream>
+#include <sstream>
 #include <thread>
+#include <unistd.h>
 
 #include "args.h"
 #include "commands.h"
@@ -30,6 +33,7 @@ void addPipelineOptions(ArgParser& p) {
   p.option("workers", "N", "decode worker threads", "1");
   p.option("ring", "FRAMES", "camera ring buffer size", "8");
   p.flag("no-write", "decode only: do not write the depth sequence");
+  p.option("record", "FILE", "also record the depth video into an MCAP file (see fringe info, fringe recover)");
   p.flag("ply", "also write a point cloud per frame (large: about 1.5 GB/s at 1080p 60 fps)");
   p.flag("no-motion-rule", "keep pixels that moved within the window");
   p.option("temporal-filter", "ALPHA",
@@ -48,6 +52,7 @@ Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
   o.workers = *workers;
   o.ring_frames = std::size_t(*ring);
   o.output_dir = p.has("no-write") ? "" : output;
+  if (p.has("record")) o.record_path = *p.get("record");
   o.write_ply = p.has("ply");
   o.motion_rule = !p.has("no-motion-rule");
   if (p.has("temporal-filter")) {
@@ -150,6 +155,15 @@ nlohmann::json totalsJson(const pipeline::PipelineTotals& t) {
        "frames_in = ring_full + pool_exhausted + window.frames; window.frames = windows + filling "
        "+ "
        "unknown_pattern; windows = depth_frames_out + decode_failed + depth_pool_exhausted"}};
+  if (t.has_recorder) {
+    j["recorder"] = {{"recorded", t.recorder.recorded},
+                     {"durable", t.recorder.durable},
+                     {"dropped_queue_full", t.recorder.dropped_queue_full},
+                     {"not_recorded_after_error", t.recorder.not_recorded_after_error},
+                     {"bytes", t.recorder.bytes},
+                     {"closed_cleanly", t.recorder.closed_cleanly},
+                     {"error", t.recorder.error}};
+  }
   if (t.has_writer) {
     j["writer"] = {{"written", t.writer.written},
                    {"dropped_queue_full", t.writer.dropped_queue_full},
@@ -214,9 +228,22 @@ void printSummary(const char* command, const pipeline::PipelineTotals& t,
 int exitCodeFor(const pipeline::PipelineTotals& t) {
   if (!t.source_error.empty()) return 1;
   if (!t.writer.error.empty()) return 1;
+  if (!t.recorder.error.empty()) return 1;
   if (t.stop_reason.rfind("interrupted", 0) == 0) return 130;
   if (t.stop_reason.rfind("terminated", 0) == 0) return 143;
   return t.accountsForEveryFrame() ? 0 : 1;
+}
+
+// The calibration as the YAML text of its file (for the recording's attachment).
+Result<std::string> calibrationYaml(const decode::RigCalibration& rig) {
+  const std::string path = (std::filesystem::temp_directory_path() / ("fringe-calib-" + std::to_string(::getpid()) + ".yml")).string();
+  FRINGE_RETURN_IF_ERROR(io::writeCalibration(path, rig));
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  std::error_code ec;
+  std::filesystem::remove(path, ec);
+  return text.str();
 }
 
 }  // namespace
@@ -336,6 +363,15 @@ int runDemo(int argc, char** argv) {
   options.decode.z_min = z_min;
   options.decode.z_max = z_max;
   if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
+  if (!options.record_path.empty()) {
+    auto yaml = calibrationYaml(rig);
+    if (!yaml) return reportFailure("demo", yaml.status());
+    options.record_calibration_yaml = *yaml;
+    options.record_configuration_json = nlohmann::json{{"command", "demo"}, {"method", decode::toString(spec.method)},
+                                                       {"period", spec.period}, {"z_min_mm", z_min}, {"z_max_mm", z_max},
+                                                       {"fps", *fps}, {"scene", p.get("scene").value_or(kDefaultLiveScene)}}
+                                            .dump();
+  }
   auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
   if (!pipe) return reportFailure("demo", pipe.status());
   std::printf(

@@ -16,6 +16,8 @@ constexpr const char* kUsage =
     "Commands:\n"
     "  demo       the virtual rig as a live 60 fps camera -> real-time depth video -> disk\n"
     "  run        a recorded fringe sequence (images or video) through the same pipeline\n"
+    "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
+    "  recover    rebuild a recording that was not closed (crash, kill, full disk)\n"
     "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
     "             (uncalibrated seed model, or metric with --calib)\n"
     "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
@@ -52,6 +54,8 @@ int main(int argc, char** argv) {
   if (command == "patterns") return fringe::tools::runPatterns(argc - 2, argv + 2);
   if (command == "demo") return fringe::tools::runDemo(argc - 2, argv + 2);
   if (command == "run") return fringe::tools::runRun(argc - 2, argv + 2);
+  if (command == "info") return fringe::tools::runInfo(argc - 2, argv + 2);
+  if (command == "recover") return fringe::tools::runRecover(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
   if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);

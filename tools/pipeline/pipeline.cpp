@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <thread>
 
 namespace fringe::pipeline {
@@ -136,6 +137,20 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
     auto writer = io::DepthSequenceWriter::start(w);
     if (!writer) return writer.status();
     p->writer_ = std::move(writer.value());
+  }
+  if (!options.record_path.empty()) {
+    io::RecorderOptions r;
+    r.path = options.record_path;
+    r.policy = p->source_->live() ? QueuePolicy::kDropOldest : QueuePolicy::kBlock;
+    r.calibration_yaml = options.record_calibration_yaml;
+    r.configuration_json = options.record_configuration_json;
+    r.metadata = {{"camera_width", std::to_string(format.width)},
+                  {"camera_height", std::to_string(format.height)},
+                  {"depth_unit", "m (REP 118) on /fringe/depth"},
+                  {"source", p->source_->describe()}};
+    auto recorder = io::DepthRecorder::start(r);
+    if (!recorder) return recorder.status();
+    p->recorder_ = std::move(recorder.value());
   }
   return p;
 }
@@ -289,6 +304,7 @@ void Pipeline::fanoutLoop() {
     latency_.record(toMs(frame->decoded - frame->captured));
     if (options_.on_depth) options_.on_depth(frame);
     if (writer_) writer_->submit(frame);
+    if (recorder_) recorder_->submit(frame);
     preview_.push(std::move(frame));
   };
   while (auto done = done_.pop()) {
@@ -362,6 +378,12 @@ PipelineTotals Pipeline::snapshot() const {
   t.decode_p99_ms = decode_time_.percentile(99);
   t.seconds = started_.load() ? toMs(monotonicNow() - start_time_) / 1000.0 : 0.0;
   t.has_writer = bool(writer_);
+  t.has_recorder = bool(recorder_);
+  if (recorder_) {
+    t.recorder.recorded = recorder_->recorded();
+    t.recorder.durable = recorder_->durableFrames();
+    t.recorder.dropped_queue_full = recorder_->dropped();
+  }
   if (writer_) {
     t.writer.written = writer_->written();
     t.writer.dropped_queue_full = writer_->dropped();
@@ -394,6 +416,21 @@ PipelineTotals Pipeline::stop() {
   while (preview_.popFor(std::chrono::milliseconds(0))) {
   }
   if (writer_) t.writer = writer_->finish();
+  if (recorder_) {
+    char totals[512];
+    std::snprintf(totals, sizeof(totals),
+                  "{\"frames_in\":%llu,\"depth_frames\":%llu,\"ring_full\":%llu,\"pool_exhausted\":%llu,"
+                  "\"unknown_pattern\":%llu,\"decode_failed\":%llu,\"restarts_sequence_gap\":%llu,"
+                  "\"restarts_pattern_mismatch\":%llu}",
+                  static_cast<unsigned long long>(t.source_frames), static_cast<unsigned long long>(t.depth_frames),
+                  static_cast<unsigned long long>(t.ring_full), static_cast<unsigned long long>(t.pool_exhausted),
+                  static_cast<unsigned long long>(t.window.unknown_pattern),
+                  static_cast<unsigned long long>(t.decode_failed),
+                  static_cast<unsigned long long>(t.window.restarts_gap),
+                  static_cast<unsigned long long>(t.window.restarts_pattern));
+    t.recorder = recorder_->finish(t.stop_reason, totals);
+    t.has_recorder = true;
+  }
   return t;
 }
 

@@ -34,6 +34,7 @@
 #include "fringe/decode/depth_frame.h"
 #include "fringe/decode/metric_decoder.h"
 #include "fringe/decode/sliding_window.h"
+#include "fringe/io/depth_recorder.h"
 #include "fringe/io/depth_sequence_writer.h"
 
 namespace fringe::pipeline {
@@ -51,6 +52,9 @@ struct PipelineOptions {
   // depth_prev) while the change stays under temporal_gate_mm (noise); a larger change (motion,
   // an edge) or a window restart takes the new depth as is. Runs on the fan-out thread, in
   // frame order; the point cloud follows it.
+  // MCAP recording (empty: none): the file, and what goes into it besides the depth video.
+  std::string record_path;
+  std::string record_calibration_yaml, record_configuration_json;
   double temporal_alpha = 0.0;
   double temporal_gate_mm = 4.0;
   // Called on the fan-out thread with every depth frame, in order (tests, tools). Must be
@@ -91,6 +95,8 @@ struct PipelineTotals {
   std::vector<Edge> edges() const;
   io::DepthSequenceStats writer;
   bool has_writer = false;
+  io::RecorderStats recorder;
+  bool has_recorder = false;
   double latency_p50_ms = 0, latency_p99_ms = 0, decode_p50_ms = 0, decode_p99_ms = 0;
   double seconds = 0;
   std::string stop_reason;
@@ -119,6 +125,7 @@ class Pipeline {
   std::size_t ringDepth() const { return ring_.size(); }
   std::size_t workDepth() const { return work_.size(); }
   std::size_t writerDepth() const { return writer_ ? writer_->queued() : 0; }
+  std::size_t recorderDepth() const { return recorder_ ? recorder_->queued() : 0; }
   // The newest depth frame (latest-only slot), for a preview; empty until the first.
   decode::SharedDepthFrame latest();
   const capture::FrameSource& source() const { return *source_; }
@@ -151,6 +158,7 @@ class Pipeline {
   BoundedQueue<decode::SharedDepthFrame> preview_;
   std::vector<std::unique_ptr<decode::MetricDecoder>> decoders_;
   std::unique_ptr<io::DepthSequenceWriter> writer_;
+  std::unique_ptr<io::DepthRecorder> recorder_;
   decode::SlidingWindow window_;  // framer thread only
   Image<float> filtered_;         // fan-out thread only: the temporal filter's state
   uint64_t filtered_sequence_ = 0;

@@ -585,7 +585,12 @@ struct Parser {
         case kHeader: out.profile = body.str(); out.library = body.str(); ok = body.ok; break;
         case kSchema: ok = parseSchema(body); break;
         case kChannel: ok = parseChannel(body); break;
-        case kMessage: ok = parseMessage(body); break;
+        case kMessage:
+          // Fringe writes every message inside a CRC-checked chunk. A message record outside
+          // one cannot be checked (a single flipped bit turns a message index into one), so
+          // it is counted and skipped, never returned.
+          ++r.unchecked_messages_skipped;
+          break;
         case kChunk:
           if (parseChunk(body, scratch)) ++r.chunks_ok;
           else ++r.chunks_bad_crc;
@@ -694,6 +699,16 @@ Result<Contents> readBuffer(const std::vector<uint8_t>& bytes, ReadMode mode) {
   c.report.bytes_total = bytes.size();
   Parser parser{bytes, c};
   if (mode == ReadMode::kIndexed && parser.indexed()) return c;
+  if (mode == ReadMode::kLinear) {
+    // Still say whether the file was closed: a footer and magic at its end.
+    const std::size_t n = bytes.size();
+    if (n >= 8 + 29 + 8 && std::memcmp(bytes.data() + n - 8, kMagic, 8) == 0 && bytes[n - 8 - 29] == kFooter) {
+      c.report.has_footer = true;
+      uint64_t summary_start = 0;
+      for (int i = 0; i < 8; ++i) summary_start |= uint64_t(bytes[n - 8 - 20 + std::size_t(i)]) << (8 * i);
+      c.report.has_summary = summary_start != 0;
+    }
+  }
   // A summary that did not lead to every chunk may have left partial results.
   const bool footer = c.report.has_footer, summary = c.report.has_summary;
   c = Contents{};

@@ -68,21 +68,24 @@ Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
 
 std::string statsLine(const pipeline::Pipeline& pipe, const pipeline::PipelineTotals& now,
                       const pipeline::PipelineTotals& before, double dt) {
-  char line[512];
-  const uint64_t drops =
-      now.ring_full + now.pool_exhausted + now.decode_failed + now.depth_pool_exhausted;
-  std::snprintf(
-      line, sizeof(line),
-      "%6.1f s  camera %5.1f fps  depth %5.1f fps  ring %zu  writer %zu  dropped %llu (ring %llu, "
-      "pool %llu, "
-      "writer %llu)  restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f ms",
-      now.seconds, double(now.source_frames - before.source_frames) / dt,
-      double(now.depth_frames - before.depth_frames) / dt, pipe.ringDepth(), pipe.writerDepth(),
-      static_cast<unsigned long long>(drops), static_cast<unsigned long long>(now.ring_full),
-      static_cast<unsigned long long>(now.pool_exhausted),
-      static_cast<unsigned long long>(now.writer.dropped_queue_full),
-      static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern),
-      now.decode_p50_ms, now.decode_p99_ms, now.latency_p50_ms, now.latency_p99_ms);
+  char line[640];
+  const uint64_t drops = now.ring_full + now.pool_exhausted + now.decode_failed + now.depth_pool_exhausted;
+  int n = std::snprintf(line, sizeof(line),
+                        "%6.1f s  camera %5.1f fps  depth %5.1f fps  ring %zu  writer %zu  dropped %llu (ring %llu, pool "
+                        "%llu, writer %llu)  restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f ms",
+                        now.seconds, double(now.source_frames - before.source_frames) / dt,
+                        double(now.depth_frames - before.depth_frames) / dt, pipe.ringDepth(), pipe.writerDepth(),
+                        static_cast<unsigned long long>(drops), static_cast<unsigned long long>(now.ring_full),
+                        static_cast<unsigned long long>(now.pool_exhausted),
+                        static_cast<unsigned long long>(now.writer.dropped_queue_full),
+                        static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern),
+                        now.decode_p50_ms, now.decode_p99_ms, now.latency_p50_ms, now.latency_p99_ms);
+  if (now.has_recorder && n > 0 && std::size_t(n) < sizeof(line)) {
+    std::snprintf(line + n, sizeof(line) - std::size_t(n), "  recorded %llu (durable %llu, dropped %llu)",
+                  static_cast<unsigned long long>(now.recorder.recorded),
+                  static_cast<unsigned long long>(now.recorder.durable),
+                  static_cast<unsigned long long>(now.recorder.dropped_queue_full));
+  }
   return line;
 }
 

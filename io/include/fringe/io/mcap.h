@@ -142,6 +142,7 @@ struct ReadReport {
   uint64_t bytes_total = 0;
   uint64_t bytes_readable = 0;    // up to the end of the last whole record
   std::string stopped_because;    // why a linear scan ended early, if it did
+  uint64_t unchecked_messages_skipped = 0;  // message records outside chunks (no CRC): skipped
 };
 
 struct Contents {
@@ -157,7 +158,9 @@ struct Contents {
 enum class ReadMode { kIndexed, kLinear };
 // kIndexed uses the summary when the file has one (falls back to kLinear otherwise); kLinear
 // scans records from the start, skipping chunks that fail their CRC and stopping cleanly at
-// the first record that is cut short or malformed. Never returns data that failed a CRC.
+// the first record that is cut short or malformed. Only messages inside chunks are returned
+// (Fringe writes no others; a message record outside a chunk has no CRC to check), so nothing
+// that failed or escaped a CRC is ever returned as data.
 Result<Contents> read(const std::string& path, ReadMode mode = ReadMode::kIndexed);
 Result<Contents> readBuffer(const std::vector<uint8_t>& bytes, ReadMode mode = ReadMode::kIndexed);
 

@@ -57,3 +57,8 @@ target_link_libraries(test_pipeline PRIVATE fringe_pipeline)
 fringe_test(test_cli_live integration integration/test_cli_live.cpp)
 target_link_libraries(test_cli_live PRIVATE fringe::io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_videoio)
 add_dependencies(test_cli_live fringe)
+
+fringe_test(test_recording integration integration/test_recording.cpp)
+target_link_libraries(test_recording PRIVATE fringe::io nlohmann_json::nlohmann_json)
+target_compile_definitions(test_recording PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_dependencies(test_recording fringe)

@@ -34,7 +34,8 @@ std::string jsonEscape(const std::string& s) {
 
 const std::string& imageSchemaText() {
   static const std::string text =
-      "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 is_bigendian\nuint32 step\n"
+      "std_msgs/Header header\nuint32 height\nuint32 width\nstring encoding\nuint8 "
+      "is_bigendian\nuint32 step\n"
       "uint8[] data\n"
       "================================================================================\n"
       "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
@@ -43,11 +44,13 @@ const std::string& imageSchemaText() {
   return text;
 }
 
-void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id, uint32_t width,
-                    uint32_t height, const std::string& encoding, uint32_t step, const uint8_t* data, std::size_t size) {
+void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
+                    uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
+                    const uint8_t* data, std::size_t size) {
   b.clear();
-  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)}) b.push_back(v);  // CDR, little-endian
-  const std::size_t origin = 4;                // CDR alignment counts from after the header
+  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)})
+    b.push_back(v);              // CDR, little-endian
+  const std::size_t origin = 4;  // CDR alignment counts from after the header
   put32(b, origin, uint32_t(stamp_ns / 1000000000ull));
   put32(b, origin, uint32_t(stamp_ns % 1000000000ull));
   putString(b, origin, frame_id);
@@ -63,7 +66,9 @@ void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::strin
 DepthRecorder::DepthRecorder(const RecorderOptions& options)
     : options_(options), queue_(options.queue_frames, options.policy) {}
 
-DepthRecorder::~DepthRecorder() { finish("destroyed", "{}"); }
+DepthRecorder::~DepthRecorder() {
+  finish("destroyed", "{}");
+}
 
 Result<std::unique_ptr<DepthRecorder>> DepthRecorder::start(const RecorderOptions& options) {
   if (options.path.empty()) return invalidArgument("the recorder needs a file name");
@@ -73,22 +78,27 @@ Result<std::unique_ptr<DepthRecorder>> DepthRecorder::start(const RecorderOption
   auto writer = mcap::Writer::create(options.path, w);
   if (!writer) return writer.status();
   r->writer_ = std::move(writer.value());
-  const uint16_t image = r->writer_->addSchema("sensor_msgs/msg/Image", "ros2msg", imageSchemaText());
+  const uint16_t image =
+      r->writer_->addSchema("sensor_msgs/msg/Image", "ros2msg", imageSchemaText());
   const uint16_t event = r->writer_->addSchema(
       "fringe.Event", "jsonschema",
       R"({"type":"object","properties":{"kind":{"type":"string"},"first_sequence":{"type":"integer"},)"
       R"("last_sequence":{"type":"integer"},"count":{"type":"integer"},"reason":{"type":"string"}}})");
-  r->depth_channel_ = r->writer_->addChannel("/fringe/depth", "cdr", image, {{"unit", "m"}, {"encoding", "32FC1"}});
-  r->confidence_channel_ = r->writer_->addChannel("/fringe/confidence", "cdr", image, {{"range", "0..1"}});
+  r->depth_channel_ =
+      r->writer_->addChannel("/fringe/depth", "cdr", image, {{"unit", "m"}, {"encoding", "32FC1"}});
+  r->confidence_channel_ =
+      r->writer_->addChannel("/fringe/confidence", "cdr", image, {{"range", "0..1"}});
   r->texture_channel_ = r->writer_->addChannel("/fringe/texture", "cdr", image, {});
   r->events_channel_ = r->writer_->addChannel("/fringe/events", "json", event, {});
-  if (!options.metadata.empty()) FRINGE_RETURN_IF_ERROR(r->writer_->addMetadata("fringe", options.metadata));
+  if (!options.metadata.empty())
+    FRINGE_RETURN_IF_ERROR(r->writer_->addMetadata("fringe", options.metadata));
   if (!options.calibration_yaml.empty()) {
-    FRINGE_RETURN_IF_ERROR(r->writer_->addAttachment("calibration.yml", "application/x-yaml", 0, options.calibration_yaml));
+    FRINGE_RETURN_IF_ERROR(r->writer_->addAttachment("calibration.yml", "application/x-yaml", 0,
+                                                     options.calibration_yaml));
   }
   if (!options.configuration_json.empty()) {
-    FRINGE_RETURN_IF_ERROR(
-        r->writer_->addAttachment("configuration.json", "application/json", 0, options.configuration_json));
+    FRINGE_RETURN_IF_ERROR(r->writer_->addAttachment("configuration.json", "application/json", 0,
+                                                     options.configuration_json));
   }
   FRINGE_RETURN_IF_ERROR(r->writer_->sync());
   r->thread_ = std::thread([p = r.get()] { p->run(); });
@@ -101,17 +111,19 @@ void DepthRecorder::submit(decode::SharedDepthFrame frame) {
 }
 
 void DepthRecorder::event(uint64_t time_ns, const std::string& json) {
-  writer_->addMessage(events_channel_, event_sequence_++, time_ns, time_ns, reinterpret_cast<const uint8_t*>(json.data()),
-                      json.size());
+  writer_->addMessage(events_channel_, event_sequence_++, time_ns, time_ns,
+                      reinterpret_cast<const uint8_t*>(json.data()), json.size());
 }
 
 Status DepthRecorder::record(const decode::DepthFrame& f) {
-  const uint64_t t = uint64_t(std::chrono::duration_cast<std::chrono::nanoseconds>(f.captured.time_since_epoch()).count());
+  const uint64_t t = uint64_t(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(f.captured.time_since_epoch()).count());
   if (any_ && f.sequence != last_sequence_ + 1) {
     event(t, "{\"kind\":\"gap\",\"first_sequence\":" + std::to_string(last_sequence_ + 1) +
                  ",\"last_sequence\":" + std::to_string(f.sequence - 1) +
                  ",\"count\":" + std::to_string(f.sequence - last_sequence_ - 1) +
-                 ",\"reason\":\"no depth frame for these camera frames (dropped, or a restarted window)\"}");
+                 ",\"reason\":\"no depth frame for these camera frames (dropped, or a restarted "
+                 "window)\"}");
   }
   const uint32_t w = uint32_t(f.depth.width()), h = uint32_t(f.depth.height());
   // Depth in metres (REP 118) for ROS tools; the millimetre image is scaled on the way out.
@@ -119,13 +131,15 @@ Status DepthRecorder::record(const decode::DepthFrame& f) {
   metres.resize(f.depth.pixelCount());
   for (std::size_t i = 0; i < metres.size(); ++i) metres[i] = f.depth.data()[i] * 0.001f;
   const uint32_t seq = uint32_t(f.sequence);
-  serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4, reinterpret_cast<const uint8_t*>(metres.data()),
-                 metres.size() * 4);
+  serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4,
+                 reinterpret_cast<const uint8_t*>(metres.data()), metres.size() * 4);
   writer_->addMessage(depth_channel_, seq, t, t, message_.data(), message_.size());
   serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4,
-                 reinterpret_cast<const uint8_t*>(f.confidence.data()), f.confidence.pixelCount() * 4);
+                 reinterpret_cast<const uint8_t*>(f.confidence.data()),
+                 f.confidence.pixelCount() * 4);
   writer_->addMessage(confidence_channel_, seq, t, t, message_.data(), message_.size());
-  serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.data(), f.texture.pixelCount());
+  serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.data(),
+                 f.texture.pixelCount());
   writer_->addMessage(texture_channel_, seq, t, t, message_.data(), message_.size());
   FRINGE_RETURN_IF_ERROR(writer_->flushChunk());
   any_ = true;
@@ -155,7 +169,8 @@ void DepthRecorder::run() {
   }
 }
 
-RecorderStats DepthRecorder::finish(const std::string& stop_reason, const std::string& totals_json) {
+RecorderStats DepthRecorder::finish(const std::string& stop_reason,
+                                    const std::string& totals_json) {
   RecorderStats s;
   if (!finished_) {
     finished_ = true;
@@ -164,8 +179,9 @@ RecorderStats DepthRecorder::finish(const std::string& stop_reason, const std::s
     if (!failed_) {
       const uint64_t dropped = queue_.dropped();
       if (dropped > 0) {
-        event(last_time_ns_, "{\"kind\":\"recorder_drop\",\"count\":" + std::to_string(dropped) +
-                                 ",\"reason\":\"the disk fell behind: depth frames not recorded\"}");
+        event(last_time_ns_,
+              "{\"kind\":\"recorder_drop\",\"count\":" + std::to_string(dropped) +
+                  ",\"reason\":\"the disk fell behind: depth frames not recorded\"}");
       }
       event(last_time_ns_, "{\"kind\":\"stop\",\"reason\":\"" + jsonEscape(stop_reason) +
                                "\",\"totals\":" + (totals_json.empty() ? "{}" : totals_json) + "}");

@@ -16,9 +16,21 @@ namespace {
 
 constexpr uint8_t kMagic[8] = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 enum Op : uint8_t {
-  kHeader = 0x01, kFooter = 0x02, kSchema = 0x03, kChannel = 0x04, kMessage = 0x05, kChunk = 0x06,
-  kMessageIndex = 0x07, kChunkIndex = 0x08, kAttachment = 0x09, kAttachmentIndex = 0x0A, kStatistics = 0x0B,
-  kMetadata = 0x0C, kMetadataIndex = 0x0D, kSummaryOffset = 0x0E, kDataEnd = 0x0F,
+  kHeader = 0x01,
+  kFooter = 0x02,
+  kSchema = 0x03,
+  kChannel = 0x04,
+  kMessage = 0x05,
+  kChunk = 0x06,
+  kMessageIndex = 0x07,
+  kChunkIndex = 0x08,
+  kAttachment = 0x09,
+  kAttachmentIndex = 0x0A,
+  kStatistics = 0x0B,
+  kMetadata = 0x0C,
+  kMetadataIndex = 0x0D,
+  kSummaryOffset = 0x0E,
+  kDataEnd = 0x0F,
 };
 
 uint32_t crc(uint32_t running, const uint8_t* data, std::size_t size) {
@@ -98,9 +110,12 @@ struct In {
 
 }  // namespace
 
-const char* toString(Compression c) { return c == Compression::kZstd ? "zstd" : ""; }
+const char* toString(Compression c) {
+  return c == Compression::kZstd ? "zstd" : "";
+}
 
-Result<std::unique_ptr<Writer>> Writer::create(const std::string& path, const WriterOptions& options) {
+Result<std::unique_ptr<Writer>> Writer::create(const std::string& path,
+                                               const WriterOptions& options) {
   std::unique_ptr<Writer> w(new Writer());
   w->options_ = options;
   w->fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -153,14 +168,16 @@ Status Writer::writeRecord(uint8_t opcode, const std::vector<uint8_t>& body) {
   return writeRaw(body.data(), body.size());
 }
 
-uint16_t Writer::addSchema(const std::string& name, const std::string& encoding, const std::string& data) {
+uint16_t Writer::addSchema(const std::string& name, const std::string& encoding,
+                           const std::string& data) {
   const uint16_t id = uint16_t(schemas_.size() + 1);
   schemas_.push_back({id, name, encoding, data});
   schema_written_.push_back(false);
   return id;
 }
 
-uint16_t Writer::addChannel(const std::string& topic, const std::string& message_encoding, uint16_t schema_id,
+uint16_t Writer::addChannel(const std::string& topic, const std::string& message_encoding,
+                            uint16_t schema_id,
                             const std::map<std::string, std::string>& metadata) {
   const uint16_t id = uint16_t(channels_.size() + 1);
   channels_.push_back({id, schema_id, topic, message_encoding, metadata});
@@ -168,8 +185,8 @@ uint16_t Writer::addChannel(const std::string& topic, const std::string& message
   return id;
 }
 
-void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time, uint64_t publish_time,
-                        const uint8_t* data, std::size_t size) {
+void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time,
+                        uint64_t publish_time, const uint8_t* data, std::size_t size) {
   // Schemas and channels go into the chunk that first uses them, so every chunk a linear
   // scan recovers can be decoded on its own terms.
   const ChannelInfo& c = channels_[channel - 1];
@@ -225,8 +242,9 @@ Status Writer::flushChunk() {
   const std::vector<uint8_t>* payload = &chunk_records_;
   if (options_.compression == Compression::kZstd) {
     compressed_.resize(ZSTD_compressBound(chunk_records_.size()));
-    const std::size_t n = ZSTD_compress(compressed_.data(), compressed_.size(), chunk_records_.data(),
-                                        chunk_records_.size(), options_.zstd_level);
+    const std::size_t n =
+        ZSTD_compress(compressed_.data(), compressed_.size(), chunk_records_.data(),
+                      chunk_records_.size(), options_.zstd_level);
     if (ZSTD_isError(n)) return ioError(std::string("zstd: ") + ZSTD_getErrorName(n));
     compressed_.resize(n);
     payload = &compressed_;
@@ -270,8 +288,8 @@ Status Writer::flushChunk() {
   return Status::ok();
 }
 
-Status Writer::addAttachment(const std::string& name, const std::string& media_type, uint64_t log_time,
-                             const std::string& data) {
+Status Writer::addAttachment(const std::string& name, const std::string& media_type,
+                             uint64_t log_time, const std::string& data) {
   FRINGE_RETURN_IF_ERROR(flushChunk());
   std::vector<uint8_t> body;
   Out o{body};
@@ -284,11 +302,13 @@ Status Writer::addAttachment(const std::string& name, const std::string& media_t
   o.u32(crc(0, body.data(), body.size()));
   const uint64_t at = offset_;
   FRINGE_RETURN_IF_ERROR(writeRecord(kAttachment, body));
-  attachment_indexes_.push_back({at, offset_ - at, log_time, log_time, data.size(), name, media_type});
+  attachment_indexes_.push_back(
+      {at, offset_ - at, log_time, log_time, data.size(), name, media_type});
   return Status::ok();
 }
 
-Status Writer::addMetadata(const std::string& name, const std::map<std::string, std::string>& values) {
+Status Writer::addMetadata(const std::string& name,
+                           const std::map<std::string, std::string>& values) {
   FRINGE_RETURN_IF_ERROR(flushChunk());
   std::vector<uint8_t> body;
   Out o{body};
@@ -444,7 +464,8 @@ Status Writer::close() {
   Out(body).u32(summary_crc);
   FRINGE_RETURN_IF_ERROR(writeRecord(kFooter, body));
   FRINGE_RETURN_IF_ERROR(writeRaw(kMagic, sizeof(kMagic)));
-  if (::ftruncate(fd_, off_t(offset_)) != 0) return ioError(std::string("truncate: ") + std::strerror(errno));
+  if (::ftruncate(fd_, off_t(offset_)) != 0)
+    return ioError(std::string("truncate: ") + std::strerror(errno));
   if (::fsync(fd_) != 0) return ioError(std::string("fsync: ") + std::strerror(errno));
   ::close(fd_);
   fd_ = -1;
@@ -498,9 +519,12 @@ struct Parser {
       if (!in.ok || !in.need(len)) return false;
       In body{p + in.i, std::size_t(len)};
       bool ok = true;
-      if (op == kSchema) ok = parseSchema(body);
-      else if (op == kChannel) ok = parseChannel(body);
-      else if (op == kMessage) ok = parseMessage(body);
+      if (op == kSchema)
+        ok = parseSchema(body);
+      else if (op == kChannel)
+        ok = parseChannel(body);
+      else if (op == kMessage)
+        ok = parseMessage(body);
       if (!ok) return false;
       in.i += std::size_t(len);
     }
@@ -519,13 +543,15 @@ struct Parser {
     const uint8_t* records = data;
     if (compression == "zstd") {
       scratch.resize(std::size_t(uncompressed_size));
-      const std::size_t got = ZSTD_decompress(scratch.data(), scratch.size(), data, std::size_t(size));
+      const std::size_t got =
+          ZSTD_decompress(scratch.data(), scratch.size(), data, std::size_t(size));
       if (ZSTD_isError(got) || got != uncompressed_size) return false;
       records = scratch.data();
     } else if (!compression.empty() || size != uncompressed_size) {
       return false;
     }
-    if (expected_crc != 0 && crc(0, records, std::size_t(uncompressed_size)) != expected_crc) return false;
+    if (expected_crc != 0 && crc(0, records, std::size_t(uncompressed_size)) != expected_crc)
+      return false;
     // Parse into a copy so a malformed inner record leaves no half chunk behind.
     const std::size_t before = out.messages.size();
     if (!parseInner(records, std::size_t(uncompressed_size))) {
@@ -582,9 +608,17 @@ struct Parser {
       In body{bytes.data() + in.i, std::size_t(len)};
       bool ok = true;
       switch (op) {
-        case kHeader: out.profile = body.str(); out.library = body.str(); ok = body.ok; break;
-        case kSchema: ok = parseSchema(body); break;
-        case kChannel: ok = parseChannel(body); break;
+        case kHeader:
+          out.profile = body.str();
+          out.library = body.str();
+          ok = body.ok;
+          break;
+        case kSchema:
+          ok = parseSchema(body);
+          break;
+        case kChannel:
+          ok = parseChannel(body);
+          break;
         case kMessage:
           // Fringe writes every message inside a CRC-checked chunk. A message record outside
           // one cannot be checked (a single flipped bit turns a message index into one), so
@@ -592,12 +626,19 @@ struct Parser {
           ++r.unchecked_messages_skipped;
           break;
         case kChunk:
-          if (parseChunk(body, scratch)) ++r.chunks_ok;
-          else ++r.chunks_bad_crc;
+          if (parseChunk(body, scratch))
+            ++r.chunks_ok;
+          else
+            ++r.chunks_bad_crc;
           break;
-        case kAttachment: ok = parseAttachment(body); break;
-        case kMetadata: ok = parseMetadata(body); break;
-        default: break;  // indexes and unknown records: skipped, as the spec asks
+        case kAttachment:
+          ok = parseAttachment(body);
+          break;
+        case kMetadata:
+          ok = parseMetadata(body);
+          break;
+        default:
+          break;  // indexes and unknown records: skipped, as the spec asks
       }
       if (!ok) {
         r.stopped_because = "a malformed record at byte " + std::to_string(at);
@@ -672,8 +713,10 @@ struct Parser {
     for (const Index& c : chunks) {
       In body{nullptr, 0};
       if (!recordAt(c, kChunk, &body)) return false;
-      if (parseChunk(body, scratch)) ++out.report.chunks_ok;
-      else ++out.report.chunks_bad_crc;
+      if (parseChunk(body, scratch))
+        ++out.report.chunks_ok;
+      else
+        ++out.report.chunks_bad_crc;
     }
     for (const Index& a : attachments) {
       In body{nullptr, 0};
@@ -702,10 +745,12 @@ Result<Contents> readBuffer(const std::vector<uint8_t>& bytes, ReadMode mode) {
   if (mode == ReadMode::kLinear) {
     // Still say whether the file was closed: a footer and magic at its end.
     const std::size_t n = bytes.size();
-    if (n >= 8 + 29 + 8 && std::memcmp(bytes.data() + n - 8, kMagic, 8) == 0 && bytes[n - 8 - 29] == kFooter) {
+    if (n >= 8 + 29 + 8 && std::memcmp(bytes.data() + n - 8, kMagic, 8) == 0 &&
+        bytes[n - 8 - 29] == kFooter) {
       c.report.has_footer = true;
       uint64_t summary_start = 0;
-      for (int i = 0; i < 8; ++i) summary_start |= uint64_t(bytes[n - 8 - 20 + std::size_t(i)]) << (8 * i);
+      for (int i = 0; i < 8; ++i)
+        summary_start |= uint64_t(bytes[n - 8 - 20 + std::size_t(i)]) << (8 * i);
       c.report.has_summary = summary_start != 0;
     }
   }
@@ -723,7 +768,8 @@ Result<Contents> readBuffer(const std::vector<uint8_t>& bytes, ReadMode mode) {
 Result<Contents> read(const std::string& path, ReadMode mode) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return notFound(path + ": cannot open");
-  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::vector<uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                             std::istreambuf_iterator<char>());
   auto got = readBuffer(bytes, mode);
   if (!got) return got.status().withContext(path);
   return got;

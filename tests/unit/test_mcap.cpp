@@ -14,7 +14,8 @@ namespace {
 
 std::vector<uint8_t> readAll(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return std::vector<uint8_t>((std::istreambuf_iterator<char>(in)),
+                              std::istreambuf_iterator<char>());
 }
 
 // Frame f's payload: its number repeated, so any mix-up or corruption shows.
@@ -24,7 +25,8 @@ std::vector<uint8_t> payload(int frame, int channel) {
   return p;
 }
 
-std::string writeSample(const test::TempDir& dir, Compression compression, int frames, bool close = true) {
+std::string writeSample(const test::TempDir& dir, Compression compression, int frames,
+                        bool close = true) {
   const std::string path = dir.file(compression == Compression::kZstd ? "z.mcap" : "n.mcap");
   WriterOptions o;
   o.compression = compression;
@@ -34,7 +36,8 @@ std::string writeSample(const test::TempDir& dir, Compression compression, int f
   const uint16_t schema = (*w)->addSchema("sensor_msgs/msg/Image", "ros2msg", "uint8[] data");
   const uint16_t a = (*w)->addChannel("/a", "cdr", schema, {{"k", "v"}});
   const uint16_t b = (*w)->addChannel("/b", "cdr", schema);
-  EXPECT_TRUE((*w)->addAttachment("calibration.yml", "application/x-yaml", 0, "camera_width: 4\n").isOk());
+  EXPECT_TRUE(
+      (*w)->addAttachment("calibration.yml", "application/x-yaml", 0, "camera_width: 4\n").isOk());
   EXPECT_TRUE((*w)->addMetadata("fringe", {{"unit", "m"}}).isOk());
   for (int f = 0; f < frames; ++f) {
     for (uint16_t c : {a, b}) {
@@ -138,8 +141,10 @@ TEST(Mcap, ZeroAndGarbageTailsAndBitFlipsAreReportedNeverReturned) {
       EXPECT_EQ(m.data, payload(int(m.sequence), m.channel)) << "flip at byte " << at;
     }
   }
-  std::printf("bit flips: %llu tried, %llu chunks rejected by CRC or decompression, 0 wrong messages returned\n",
-              static_cast<unsigned long long>(flips), static_cast<unsigned long long>(bad_chunks));
+  std::printf(
+      "bit flips: %llu tried, %llu chunks rejected by CRC or decompression, 0 wrong messages "
+      "returned\n",
+      static_cast<unsigned long long>(flips), static_cast<unsigned long long>(bad_chunks));
   EXPECT_GT(bad_chunks, 0u);
 }
 

@@ -223,6 +223,18 @@ void printSummary(const char* command, const pipeline::PipelineTotals& t,
           command, t.writer.error.c_str(), static_cast<unsigned long long>(t.writer.written));
     }
   }
+  if (t.has_recorder) {
+    std::printf("%s: recorded %llu depth frames (%.1f MB)%s\n", command, static_cast<unsigned long long>(t.recorder.recorded),
+                double(t.recorder.bytes) / 1e6, t.recorder.closed_cleanly ? ", file closed cleanly" : "");
+    if (t.recorder.dropped_queue_full) {
+      std::printf("%s: %llu depth frames not recorded, the disk fell behind (recorded as an event)\n", command,
+                  static_cast<unsigned long long>(t.recorder.dropped_queue_full));
+    }
+    if (!t.recorder.error.empty()) {
+      std::fprintf(stderr, "fringe %s: recording stopped: %s (%llu frames kept; fringe recover rebuilds the file)\n",
+                   command, t.recorder.error.c_str(), static_cast<unsigned long long>(t.recorder.recorded));
+    }
+  }
   if (!t.accountsForEveryFrame())
     std::fprintf(stderr, "fringe %s: internal error: the frame accounting does not add up\n",
                  command);

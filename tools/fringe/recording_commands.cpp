@@ -25,7 +25,8 @@ Summary summarise(const io::mcap::Contents& c) {
   bool first = true;
   for (const auto& m : c.messages) {
     const auto it = c.channels.find(m.channel);
-    const std::string topic = it == c.channels.end() ? "channel " + std::to_string(m.channel) : it->second.topic;
+    const std::string topic =
+        it == c.channels.end() ? "channel " + std::to_string(m.channel) : it->second.topic;
     ++s.per_topic[topic];
     if (topic != "/fringe/events") {
       if (first || m.log_time < s.first_ns) s.first_ns = m.log_time;
@@ -33,7 +34,8 @@ Summary summarise(const io::mcap::Contents& c) {
       first = false;
       continue;
     }
-    const auto event = nlohmann::json::parse(std::string(m.data.begin(), m.data.end()), nullptr, false);
+    const auto event =
+        nlohmann::json::parse(std::string(m.data.begin(), m.data.end()), nullptr, false);
     if (event.is_discarded()) continue;
     const std::string kind = event.value("kind", "");
     if (kind == "gap") {
@@ -52,64 +54,78 @@ Summary summarise(const io::mcap::Contents& c) {
 }  // namespace
 
 int runInfo(int argc, char** argv) {
-  ArgParser p("info", "FILE [--json]",
-              "What a Fringe recording (MCAP) holds: whether it was closed cleanly, duration, frames per\n"
-              "channel, gaps and drops by reason, the stop reason, attachments and metadata. Reads the\n"
-              "index when the file has one, else scans it (and says so).");
+  ArgParser p(
+      "info", "FILE [--json]",
+      "What a Fringe recording (MCAP) holds: whether it was closed cleanly, duration, frames per\n"
+      "channel, gaps and drops by reason, the stop reason, attachments and metadata. Reads the\n"
+      "index when the file has one, else scans it (and says so).");
   p.flag("json", "print one JSON object");
   if (const auto code = parseCommandLine(p, "info", argc, argv, true)) return *code;
-  if (p.positionals().size() != 1) return reportFailure("info", invalidArgument("give one recording file"));
+  if (p.positionals().size() != 1)
+    return reportFailure("info", invalidArgument("give one recording file"));
   const std::string path = p.positionals()[0];
   auto contents = io::mcap::read(path);
   if (!contents) return reportFailure("info", contents.status());
   const auto& c = *contents;
   const Summary s = summarise(c);
   const double seconds = s.last_ns > s.first_ns ? double(s.last_ns - s.first_ns) * 1e-9 : 0.0;
-  nlohmann::json j = {{"file", path},
-                      {"closed_cleanly", c.report.has_footer && c.report.has_summary},
-                      {"read_through_index", c.report.used_index},
-                      {"profile", c.profile},
-                      {"library", c.library},
-                      {"duration_s", seconds},
-                      {"messages_per_topic", s.per_topic},
-                      {"chunks_ok", c.report.chunks_ok},
-                      {"chunks_failing_crc", c.report.chunks_bad_crc},
-                      {"gaps", {{"events", s.gap_events}, {"camera_frames_without_depth", s.gap_frames}}},
-                      {"recorder_dropped", s.recorder_drops},
-                      {"stop_reason", s.stop_reason},
-                      {"bytes", c.report.bytes_total}};
+  nlohmann::json j = {
+      {"file", path},
+      {"closed_cleanly", c.report.has_footer && c.report.has_summary},
+      {"read_through_index", c.report.used_index},
+      {"profile", c.profile},
+      {"library", c.library},
+      {"duration_s", seconds},
+      {"messages_per_topic", s.per_topic},
+      {"chunks_ok", c.report.chunks_ok},
+      {"chunks_failing_crc", c.report.chunks_bad_crc},
+      {"gaps", {{"events", s.gap_events}, {"camera_frames_without_depth", s.gap_frames}}},
+      {"recorder_dropped", s.recorder_drops},
+      {"stop_reason", s.stop_reason},
+      {"bytes", c.report.bytes_total}};
   if (!s.totals.is_null()) j["pipeline_totals"] = s.totals;
   nlohmann::json attachments = nlohmann::json::array();
-  for (const auto& [name, data] : c.attachments) attachments.push_back({{"name", name}, {"bytes", data.size()}});
+  for (const auto& [name, data] : c.attachments)
+    attachments.push_back({{"name", name}, {"bytes", data.size()}});
   j["attachments"] = attachments;
   for (const auto& [name, values] : c.metadata) j["metadata"][name] = values;
-  if (!c.report.stopped_because.empty() && !c.report.used_index) j["scan_stopped"] = c.report.stopped_because;
+  if (!c.report.stopped_because.empty() && !c.report.used_index)
+    j["scan_stopped"] = c.report.stopped_because;
   if (p.has("json")) {
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }
   std::printf("%s: %s, %.2f s, %.1f MB (%s)\n", path.c_str(),
-              j["closed_cleanly"].get<bool>() ? "closed cleanly" : "NOT closed cleanly (run fringe recover)", seconds,
-              double(c.report.bytes_total) / 1e6, c.library.c_str());
-  for (const auto& [topic, n] : s.per_topic) std::printf("  %-22s %llu messages\n", topic.c_str(), static_cast<unsigned long long>(n));
-  std::printf("  gaps: %llu camera frames without depth in %llu gaps; recorder dropped %llu; chunks failing CRC %llu\n",
-              static_cast<unsigned long long>(s.gap_frames), static_cast<unsigned long long>(s.gap_events),
-              static_cast<unsigned long long>(s.recorder_drops), static_cast<unsigned long long>(c.report.chunks_bad_crc));
+              j["closed_cleanly"].get<bool>() ? "closed cleanly"
+                                              : "NOT closed cleanly (run fringe recover)",
+              seconds, double(c.report.bytes_total) / 1e6, c.library.c_str());
+  for (const auto& [topic, n] : s.per_topic)
+    std::printf("  %-22s %llu messages\n", topic.c_str(), static_cast<unsigned long long>(n));
+  std::printf(
+      "  gaps: %llu camera frames without depth in %llu gaps; recorder dropped %llu; chunks "
+      "failing CRC %llu\n",
+      static_cast<unsigned long long>(s.gap_frames), static_cast<unsigned long long>(s.gap_events),
+      static_cast<unsigned long long>(s.recorder_drops),
+      static_cast<unsigned long long>(c.report.chunks_bad_crc));
   if (!s.stop_reason.empty()) std::printf("  stopped: %s\n", s.stop_reason.c_str());
-  for (const auto& [name, data] : c.attachments) std::printf("  attachment %s (%zu bytes)\n", name.c_str(), data.size());
-  if (j.contains("scan_stopped")) std::printf("  scan stopped: %s\n", j["scan_stopped"].get<std::string>().c_str());
+  for (const auto& [name, data] : c.attachments)
+    std::printf("  attachment %s (%zu bytes)\n", name.c_str(), data.size());
+  if (j.contains("scan_stopped"))
+    std::printf("  scan stopped: %s\n", j["scan_stopped"].get<std::string>().c_str());
   return 0;
 }
 
 int runRecover(int argc, char** argv) {
-  ArgParser p("recover", "FILE [-o OUT]",
-              "Rebuilds a recording that was not closed (crash, kill -9, power loss, full disk): scans it\n"
-              "from the start, keeps every chunk whose CRC checks, and writes OUT with a fresh index and\n"
-              "summary. Reports what was kept and what was lost. The input is never modified.");
+  ArgParser p(
+      "recover", "FILE [-o OUT]",
+      "Rebuilds a recording that was not closed (crash, kill -9, power loss, full disk): scans it\n"
+      "from the start, keeps every chunk whose CRC checks, and writes OUT with a fresh index and\n"
+      "summary. Reports what was kept and what was lost. The input is never modified.");
   p.option("output", "OUT", "the rebuilt file", "FILE with .recovered.mcap");
   p.alias('o', "output");
   if (const auto code = parseCommandLine(p, "recover", argc, argv, true)) return *code;
-  if (p.positionals().size() != 1) return reportFailure("recover", invalidArgument("give one recording file"));
+  if (p.positionals().size() != 1)
+    return reportFailure("recover", invalidArgument("give one recording file"));
   const std::string path = p.positionals()[0];
   std::string out = p.get("output").value_or("");
   if (out.empty()) out = std::filesystem::path(path).replace_extension(".recovered.mcap").string();
@@ -117,19 +133,22 @@ int runRecover(int argc, char** argv) {
   if (!contents) return reportFailure("recover", contents.status());
   const auto& c = *contents;
   io::mcap::WriterOptions options;
-  options.library = c.library.empty() ? "fringe 0.1.0 (recovered)" : c.library + " (recovered by fringe)";
+  options.library =
+      c.library.empty() ? "fringe 0.1.0 (recovered)" : c.library + " (recovered by fringe)";
   options.preallocate = false;
   auto writer = io::mcap::Writer::create(out, options);
   if (!writer) return reportFailure("recover", writer.status());
   std::map<uint16_t, uint16_t> schema_ids, channel_ids;
-  for (const auto& [id, s] : c.schemas) schema_ids[id] = (*writer)->addSchema(s.name, s.encoding, s.data);
+  for (const auto& [id, s] : c.schemas)
+    schema_ids[id] = (*writer)->addSchema(s.name, s.encoding, s.data);
   for (const auto& [id, ch] : c.channels) {
     const auto it = schema_ids.find(ch.schema_id);
-    channel_ids[id] = (*writer)->addChannel(ch.topic, ch.message_encoding, it == schema_ids.end() ? 0 : it->second,
-                                            ch.metadata);
+    channel_ids[id] = (*writer)->addChannel(ch.topic, ch.message_encoding,
+                                            it == schema_ids.end() ? 0 : it->second, ch.metadata);
   }
   for (const auto& [name, values] : c.metadata) {
-    if (Status s = (*writer)->addMetadata(name, values); !s.isOk()) return reportFailure("recover", s);
+    if (Status s = (*writer)->addMetadata(name, values); !s.isOk())
+      return reportFailure("recover", s);
   }
   for (const auto& [name, data] : c.attachments) {
     if (Status s = (*writer)->addAttachment(name, "application/octet-stream", 0, data); !s.isOk()) {
@@ -145,17 +164,20 @@ int runRecover(int argc, char** argv) {
     if (any && m.log_time != last_time) {
       if (Status s = (*writer)->flushChunk(); !s.isOk()) return reportFailure("recover", s);
     }
-    (*writer)->addMessage(it->second, m.sequence, m.log_time, m.publish_time, m.data.data(), m.data.size());
+    (*writer)->addMessage(it->second, m.sequence, m.log_time, m.publish_time, m.data.data(),
+                          m.data.size());
     last_time = m.log_time;
     any = true;
   }
   if (Status s = (*writer)->close(); !s.isOk()) return reportFailure("recover", s);
   const Summary s = summarise(c);
   const uint64_t depth = s.per_topic.count("/fringe/depth") ? s.per_topic.at("/fringe/depth") : 0;
-  std::printf("recovered %llu depth frames (%llu chunks) from %s -> %s\n", static_cast<unsigned long long>(depth),
+  std::printf("recovered %llu depth frames (%llu chunks) from %s -> %s\n",
+              static_cast<unsigned long long>(depth),
               static_cast<unsigned long long>(c.report.chunks_ok), path.c_str(), out.c_str());
   if (c.report.chunks_bad_crc) {
-    std::printf("lost: %llu chunks that failed their CRC\n", static_cast<unsigned long long>(c.report.chunks_bad_crc));
+    std::printf("lost: %llu chunks that failed their CRC\n",
+                static_cast<unsigned long long>(c.report.chunks_bad_crc));
   }
   if (c.report.bytes_readable < c.report.bytes_total) {
     std::printf("lost: the last %llu bytes (%s)\n",

@@ -45,7 +45,8 @@ struct RecorderOptions {
 };
 
 struct RecorderStats {
-  uint64_t submitted = 0, recorded = 0, durable = 0, dropped_queue_full = 0, not_recorded_after_error = 0;
+  uint64_t submitted = 0, recorded = 0, durable = 0, dropped_queue_full = 0,
+           not_recorded_after_error = 0;
   uint64_t bytes = 0;
   bool closed_cleanly = false;
   std::string error;
@@ -86,8 +87,9 @@ class DepthRecorder {
 };
 
 // CDR (little-endian) sensor_msgs/msg/Image: stamp, frame_id, size, encoding, step, data.
-void serializeImage(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id, uint32_t width,
-                    uint32_t height, const std::string& encoding, uint32_t step, const uint8_t* data, std::size_t size);
+void serializeImage(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
+                    uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
+                    const uint8_t* data, std::size_t size);
 // The ros2msg definition of sensor_msgs/msg/Image with its dependencies.
 const std::string& imageSchemaText();
 

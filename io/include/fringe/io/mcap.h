@@ -35,23 +35,24 @@ struct WriterOptions {
   std::string profile = "ros2";
   std::string library = "fringe 0.1.0";
   Compression compression = Compression::kZstd;
-  int zstd_level = 1;             // fast: a 60 fps writer must keep up on one core
-  bool preallocate = true;        // fallocate ahead of the data (where the filesystem can)
+  int zstd_level = 1;       // fast: a 60 fps writer must keep up on one core
+  bool preallocate = true;  // fallocate ahead of the data (where the filesystem can)
   uint64_t preallocate_bytes = 256ull << 20;
 };
 
 class Writer {
  public:
   // Creates (truncates) `path` and writes the magic and header.
-  static Result<std::unique_ptr<Writer>> create(const std::string& path, const WriterOptions& options);
+  static Result<std::unique_ptr<Writer>> create(const std::string& path,
+                                                const WriterOptions& options);
   ~Writer();
 
   uint16_t addSchema(const std::string& name, const std::string& encoding, const std::string& data);
-  uint16_t addChannel(const std::string& topic, const std::string& message_encoding, uint16_t schema_id,
-                      const std::map<std::string, std::string>& metadata = {});
+  uint16_t addChannel(const std::string& topic, const std::string& message_encoding,
+                      uint16_t schema_id, const std::map<std::string, std::string>& metadata = {});
   // Appends a message to the open chunk.
-  void addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time_ns, uint64_t publish_time_ns,
-                  const uint8_t* data, std::size_t size);
+  void addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time_ns,
+                  uint64_t publish_time_ns, const uint8_t* data, std::size_t size);
   // Writes the open chunk (compressed) and its message indexes. A no-op when it is empty.
   Status flushChunk();
   Status addAttachment(const std::string& name, const std::string& media_type, uint64_t log_time_ns,
@@ -134,14 +135,14 @@ struct SchemaRecord {
 };
 
 struct ReadReport {
-  bool has_footer = false;        // the file ends in a footer and magic: closed cleanly
+  bool has_footer = false;  // the file ends in a footer and magic: closed cleanly
   bool has_summary = false;
-  bool used_index = false;        // messages came through the summary's chunk indexes
+  bool used_index = false;  // messages came through the summary's chunk indexes
   uint64_t chunks_ok = 0;
-  uint64_t chunks_bad_crc = 0;    // chunks whose records did not match their CRC: skipped
+  uint64_t chunks_bad_crc = 0;  // chunks whose records did not match their CRC: skipped
   uint64_t bytes_total = 0;
-  uint64_t bytes_readable = 0;    // up to the end of the last whole record
-  std::string stopped_because;    // why a linear scan ended early, if it did
+  uint64_t bytes_readable = 0;              // up to the end of the last whole record
+  std::string stopped_because;              // why a linear scan ended early, if it did
   uint64_t unchecked_messages_skipped = 0;  // message records outside chunks (no CRC): skipped
 };
 
@@ -149,7 +150,7 @@ struct Contents {
   std::string profile, library;
   std::map<uint16_t, SchemaRecord> schemas;
   std::map<uint16_t, ChannelRecord> channels;
-  std::vector<Message> messages;  // in file order
+  std::vector<Message> messages;                                 // in file order
   std::vector<std::pair<std::string, std::string>> attachments;  // name, data
   std::vector<std::pair<std::string, std::map<std::string, std::string>>> metadata;
   ReadReport report;

@@ -1,0 +1,288 @@
+// Recordings through the built binary: `fringe demo --record` read back by the official MCAP
+// reader (PyPI mcap, installed by scripts/test-tools) with the same counts; kill -9 at seeded
+// random moments (every frame made durable before the kill is recovered intact); SIGINT closes
+// the file cleanly within 2 s; a full disk (a size-limited tmpfs) stops the recording cleanly
+// while the pipeline keeps running. Figures are printed for the closing notes.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/mount.h>
+#include <sys/select.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <regex>
+#include <thread>
+
+#include "fringe/io/mcap.h"
+#include "test_support.h"
+
+namespace fringe {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string testPython() {
+  if (const char* p = std::getenv("FRINGE_TEST_PYTHON")) return p;
+  return std::string(FRINGE_SOURCE_DIR) + "/build/test-venv/bin/python";
+}
+
+std::string runCapture(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return out;
+  char buffer[4096];
+  while (std::size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
+  pclose(pipe);
+  return out;
+}
+
+nlohmann::json info(const std::string& file) {
+  const auto r = test::runFringe({"info", file, "--json"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return nlohmann::json::parse(r.out, nullptr, false);
+}
+
+TEST(Recording, DemoRecordingOpensInTheOfficialMcapReaderWithTheSameCounts) {
+  ASSERT_TRUE(fs::exists(testPython()))
+      << "run scripts/test-tools (the official MCAP reader for the tests)";
+  test::TempDir dir;
+  const std::string file = dir.file("take.mcap");
+  const auto r =
+      test::runFringe({"demo", "-o", dir.file("d"), "--seconds", "1", "--size", "320x240", "--loop",
+                       "12", "--no-write", "--record", file, "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto ours = info(file);
+  EXPECT_TRUE(ours["closed_cleanly"].get<bool>());
+  const uint64_t depth = ours["messages_per_topic"]["/fringe/depth"].get<uint64_t>();
+  EXPECT_EQ(depth, 58u);
+  const std::string script = dir.file("check.py");
+  std::ofstream(script) << R"(import sys, json, math, struct
+from collections import Counter
+from mcap.reader import make_reader
+from mcap.stream_reader import StreamReader
+from mcap_ros2.decoder import DecoderFactory
+path = sys.argv[1]
+out = {}
+with open(path, 'rb') as f:
+    r = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+    s = r.get_summary()
+    out['statistics_messages'] = s.statistics.message_count
+    out['chunks'] = s.statistics.chunk_count
+    counts = Counter()
+    depth_ok = 0
+    for schema, channel, message in r.iter_messages():
+        counts[channel.topic] += 1
+with open(path, 'rb') as f:
+    r = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+    for schema, channel, message, ros in r.iter_decoded_messages(topics=['/fringe/depth']):
+        if True:
+            values = struct.unpack_from('<%df' % (ros.width * ros.height), bytes(ros.data))
+            finite = [v for v in values if not math.isnan(v)]
+            if ros.encoding == '32FC1' and finite and 0.5 < min(finite) and max(finite) < 1.2:
+                depth_ok += 1
+    out['per_topic'] = counts
+    out['depth_frames_in_metres'] = depth_ok
+    out['attachments'] = sorted(a.name for a in r.iter_attachments())
+with open(path, 'rb') as f:
+    out['records_streamed'] = sum(1 for _ in StreamReader(f, validate_crcs=True).records)
+print(json.dumps(out))
+)";
+  const std::string printed = runCapture(testPython() + " " + script + " " + file + " 2>&1");
+  const auto theirs = nlohmann::json::parse(printed, nullptr, false);
+  ASSERT_FALSE(theirs.is_discarded()) << printed;
+  std::printf("official mcap reader: %s\n", theirs.dump().c_str());
+  for (const char* topic :
+       {"/fringe/depth", "/fringe/confidence", "/fringe/texture", "/fringe/events"}) {
+    EXPECT_EQ(theirs["per_topic"][topic], ours["messages_per_topic"][topic]) << topic;
+  }
+  EXPECT_EQ(theirs["depth_frames_in_metres"].get<uint64_t>(), depth);
+  EXPECT_EQ(theirs["chunks"].get<uint64_t>(), depth + 1)
+      << "one chunk per depth frame, one for the stop event";
+  EXPECT_EQ(theirs["attachments"], nlohmann::json({"calibration.yml", "configuration.json"}));
+  EXPECT_GT(theirs["records_streamed"].get<uint64_t>(), 3 * depth);
+}
+
+struct Child {
+  pid_t pid = -1;
+  int out_fd = -1;
+};
+
+Child startDemo(const std::vector<std::string>& args) {
+  int fds[2];
+  EXPECT_EQ(pipe(fds), 0);
+  Child c;
+  c.pid = fork();
+  if (c.pid == 0) {
+    dup2(fds[1], 1);
+    close(fds[0]);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>("fringe"));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(FRINGE_BINARY, argv.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  c.out_fd = fds[0];
+  return c;
+}
+
+// Reads the child's stdout until `until` passes; returns everything read.
+std::string readFor(int fd, std::chrono::steady_clock::time_point until,
+                    const std::string& stop_at = "") {
+  std::string text;
+  while (std::chrono::steady_clock::now() < until) {
+    fd_set set;
+    FD_ZERO(&set);
+    FD_SET(fd, &set);
+    timeval tv{0, 20000};
+    if (select(fd + 1, &set, nullptr, nullptr, &tv) > 0) {
+      char buffer[4096];
+      const ssize_t n = read(fd, buffer, sizeof(buffer));
+      if (n <= 0) break;
+      text.append(buffer, std::size_t(n));
+      if (!stop_at.empty() && text.find(stop_at) != std::string::npos) break;
+    }
+  }
+  return text;
+}
+
+uint64_t lastDurable(const std::string& text) {
+  static const std::regex durable("durable ([0-9]+)");
+  uint64_t last = 0;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), durable);
+       it != std::sregex_iterator(); ++it) {
+    last = std::stoull((*it)[1].str());
+  }
+  return last;
+}
+
+TEST(Recording, KillNineAtRandomMomentsLosesNothingThatWasDurable) {
+  // CI: 20 kills; FRINGE_LONG=1: 100.
+  const int runs = std::getenv("FRINGE_LONG") ? 100 : 20;
+  std::mt19937 rng(20261213);
+  std::uniform_int_distribution<int> delay_ms(200, 2200);
+  test::TempDir dir;
+  uint64_t total_durable = 0, total_recovered = 0;
+  for (int run = 0; run < runs; ++run) {
+    SCOPED_TRACE(run);
+    const std::string file = dir.file("kill-" + std::to_string(run) + ".mcap");
+    Child c = startDemo({"demo", "-o", dir.file("d"), "--seconds", "60", "--size", "320x240",
+                         "--loop", "12", "--no-write", "--record", file});
+    const std::string started =
+        readFor(c.out_fd, std::chrono::steady_clock::now() + std::chrono::seconds(30), "ready in");
+    ASSERT_NE(started.find("ready in"), std::string::npos) << started;
+    const std::string more = readFor(
+        c.out_fd, std::chrono::steady_clock::now() + std::chrono::milliseconds(delay_ms(rng)));
+    kill(c.pid, SIGKILL);
+    int status = 0;
+    waitpid(c.pid, &status, 0);
+    close(c.out_fd);
+    const uint64_t durable = lastDurable(started + more);
+    const auto recovered = test::runFringe({"recover", file, "-o", file + ".fixed"});
+    ASSERT_EQ(recovered.exit_code, 0) << recovered.err;
+    auto contents = io::mcap::read(file + ".fixed");
+    ASSERT_TRUE(contents.isOk()) << contents.status().message();
+    uint64_t depth = 0;
+    uint32_t previous = 0;
+    for (const auto& m : contents->messages) {
+      if (contents->channels.at(m.channel).topic != "/fringe/depth") continue;
+      if (depth > 0) {
+        EXPECT_GT(m.sequence, previous);
+      }
+      previous = m.sequence;
+      ++depth;
+    }
+    EXPECT_GE(depth, durable) << "frames reported durable before the kill must all come back";
+    EXPECT_EQ(contents->report.chunks_bad_crc, 0u);
+    total_durable += durable;
+    total_recovered += depth;
+  }
+  std::printf(
+      "kill -9: %d runs, %llu frames reported durable before the kills, %llu recovered, 0 lost\n",
+      runs, static_cast<unsigned long long>(total_durable),
+      static_cast<unsigned long long>(total_recovered));
+}
+
+TEST(Recording, SigintClosesTheRecordingCleanlyWithinTwoSeconds) {
+  test::TempDir dir;
+  for (int run = 0; run < 5; ++run) {
+    SCOPED_TRACE(run);
+    const std::string file = dir.file("int-" + std::to_string(run) + ".mcap");
+    Child c = startDemo({"demo", "-o", dir.file("d"), "--seconds", "60", "--size", "320x240",
+                         "--loop", "12", "--no-write", "--record", file});
+    const std::string started =
+        readFor(c.out_fd, std::chrono::steady_clock::now() + std::chrono::seconds(30), "ready in");
+    ASSERT_NE(started.find("ready in"), std::string::npos);
+    readFor(c.out_fd,
+            std::chrono::steady_clock::now() + std::chrono::milliseconds(400 + 150 * run));
+    const auto t0 = std::chrono::steady_clock::now();
+    kill(c.pid, SIGINT);
+    std::thread drain([fd = c.out_fd] {
+      readFor(fd, std::chrono::steady_clock::now() + std::chrono::seconds(10));
+    });
+    int status = 0;
+    waitpid(c.pid, &status, 0);
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    drain.join();
+    close(c.out_fd);
+    EXPECT_LT(seconds, 2.0);
+    EXPECT_EQ(WEXITSTATUS(status), 130);
+    const auto i = info(file);
+    EXPECT_TRUE(i["closed_cleanly"].get<bool>());
+    EXPECT_EQ(i["stop_reason"], "interrupted (SIGINT)");
+    EXPECT_GT(i["messages_per_topic"]["/fringe/depth"].get<uint64_t>(), 0u);
+  }
+}
+
+TEST(Recording, AFullDiskStopsTheRecordingCleanlyAndThePipelineCarriesOn) {
+  ASSERT_EQ(geteuid(), 0u)
+      << "the disk-full test mounts a size-limited tmpfs (root is available in CI)";
+  test::TempDir dir;
+  const std::string mnt = dir.file("small");
+  fs::create_directories(mnt);
+  ASSERT_EQ(mount("tmpfs", mnt.c_str(), "tmpfs", 0, "size=2m"), 0) << std::strerror(errno);
+  const std::string file = mnt + "/take.mcap";
+  const auto r =
+      test::runFringe({"demo", "-o", dir.file("d"), "--seconds", "1.5", "--size", "320x240",
+                       "--loop", "12", "--no-write", "--record", file, "--quiet"});
+  const auto summary =
+      nlohmann::json::parse(std::ifstream(dir.file("d") + "/summary.json"), nullptr, false);
+  EXPECT_EQ(r.exit_code, 1) << "a recording that stopped early is a failure the caller must see";
+  EXPECT_NE(r.err.find("recording stopped: disk full"), std::string::npos) << r.err << r.out;
+  ASSERT_FALSE(summary.is_discarded());
+  EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
+  EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 88u) << "the pipeline carried on";
+  const uint64_t recorded = summary["recorder"]["recorded"].get<uint64_t>();
+  const uint64_t lost = summary["recorder"]["not_recorded_after_error"].get<uint64_t>();
+  EXPECT_GT(recorded, 0u);
+  EXPECT_EQ(recorded + lost + summary["recorder"]["dropped_queue_full"].get<uint64_t>(), 88u);
+  // Readable as it is, and recoverable to a clean file elsewhere.
+  auto contents = io::mcap::read(file);
+  ASSERT_TRUE(contents.isOk());
+  uint64_t depth = 0;
+  for (const auto& m : contents->messages)
+    depth += contents->channels.at(m.channel).topic == "/fringe/depth";
+  EXPECT_GE(depth + 1, recorded) << "at most the frame being written when the disk filled is lost";
+  const auto recovered = test::runFringe({"recover", file, "-o", dir.file("fixed.mcap")});
+  EXPECT_EQ(recovered.exit_code, 0) << recovered.err;
+  std::printf(
+      "disk full (2 MB tmpfs): %llu depth frames recorded, %llu readable, %llu not recorded after "
+      "the error, "
+      "pipeline delivered all 88\n",
+      static_cast<unsigned long long>(recorded), static_cast<unsigned long long>(depth),
+      static_cast<unsigned long long>(lost));
+  umount2(mnt.c_str(), MNT_DETACH);
+}
+
+}  // namespace
+}  // namespace fringe

@@ -22,6 +22,7 @@
 #include <thread>
 
 #include "fringe/io/mcap.h"
+#include "fringe/io/writers.h"
 #include "test_support.h"
 
 namespace fringe {
@@ -108,6 +109,50 @@ print(json.dumps(out))
       << "one chunk per depth frame, one for the stop event";
   EXPECT_EQ(theirs["attachments"], nlohmann::json({"calibration.yml", "configuration.json"}));
   EXPECT_GT(theirs["records_streamed"].get<uint64_t>(), 3 * depth);
+
+  // Export: a recording made offline by `fringe run` (which also writes every depth frame as
+  // EXR, nothing dropped) exports to the same depth in mm; cloud and mesh come out of the
+  // recording's own calibration.
+  const std::string sim = dir.file("sim"), run = dir.file("run"), offline = dir.file("offline.mcap");
+  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames", "9", "--scene",
+                             "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
+                .exit_code,
+            0);
+  ASSERT_EQ(test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml", "--period", "120",
+                             "--z-min", "900", "--z-max", "1100", "-o", run, "--record", offline, "--quiet"})
+                .exit_code,
+            0);
+  ASSERT_EQ(test::runFringe({"export", offline, "--to", "exr", "--range", "3:7", "-o", dir.file("exr")}).exit_code, 0);
+  uint64_t exported = 0;
+  for (const auto& e : fs::directory_iterator(dir.file("exr"))) {
+    ++exported;
+    const std::string name = e.path().filename().string();
+    auto a = io::readExr(e.path().string());
+    auto b = io::readExr(run + "/" + name);
+    ASSERT_TRUE(a.isOk() && b.isOk()) << name;
+    const auto& za = a->channels[0].second;
+    std::vector<float> zb;
+    for (const auto& [n, v] : b->channels) {
+      if (n == "Z") zb = v;
+    }
+    ASSERT_EQ(za.size(), zb.size());
+    for (std::size_t i = 0; i < za.size(); ++i) {
+      if (std::isnan(zb[i])) {
+        ASSERT_TRUE(std::isnan(za[i])) << name << " " << i;
+      } else {
+        ASSERT_NEAR(za[i], zb[i], 1e-3f) << name << " " << i;
+      }
+    }
+  }
+  EXPECT_EQ(exported, 5u);
+  for (const char* format : {"png16", "ply", "obj"}) {
+    const auto e = test::runFringe({"export", offline, "--to", format, "--range", "5:6", "-o", dir.file(format)});
+    EXPECT_EQ(e.exit_code, 0) << e.err;
+    EXPECT_NE(e.out.find("exported 2 depth frames"), std::string::npos) << e.out;
+  }
+  const auto none = test::runFringe({"export", file, "--range", "900:901", "-o", dir.file("none")});
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("no depth frames"), std::string::npos) << none.err;
 }
 
 struct Child {

@@ -515,8 +515,16 @@ int runRun(int argc, char** argv) {
   options.decode.patterns.projector_height = rig->projector.height;
   options.decode.z_min = *z_min;
   options.decode.z_max = *z_max;
-  if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk())
-    return reportFailure("run", s);
+  if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk()) return reportFailure("run", s);
+  if (!options.record_path.empty()) {
+    auto yaml = calibrationYaml(*rig);
+    if (!yaml) return reportFailure("run", yaml.status());
+    options.record_calibration_yaml = *yaml;
+    options.record_configuration_json = nlohmann::json{{"command", "run"},   {"source", *source_spec},
+                                                       {"method", *method},  {"period", *period},
+                                                       {"z_min_mm", *z_min}, {"z_max_mm", *z_max}}
+                                            .dump();
+  }
   const std::string described = (*source)->describe();
   auto pipe = pipeline::Pipeline::create(std::move(source.value()), *rig, options);
   if (!pipe) return reportFailure("run", pipe.status());

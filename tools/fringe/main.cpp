@@ -18,6 +18,7 @@ constexpr const char* kUsage =
     "  run        a recorded fringe sequence (images or video) through the same pipeline\n"
     "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
     "  recover    rebuild a recording that was not closed (crash, kill, full disk)\n"
+    "  export     a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files\n"
     "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
     "             (uncalibrated seed model, or metric with --calib)\n"
     "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
@@ -56,6 +57,7 @@ int main(int argc, char** argv) {
   if (command == "run") return fringe::tools::runRun(argc - 2, argv + 2);
   if (command == "info") return fringe::tools::runInfo(argc - 2, argv + 2);
   if (command == "recover") return fringe::tools::runRecover(argc - 2, argv + 2);
+  if (command == "export") return fringe::tools::runExport(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
   if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);

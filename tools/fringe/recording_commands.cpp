@@ -1,13 +1,21 @@
 // `fringe info` and `fringe recover`: what a recording holds, and rebuilding one that was cut
 // short (crash, kill, full disk) from its chunks.
+#include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <unistd.h>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
 
 #include "args.h"
 #include "commands.h"
+#include "fringe/io/calibration_file.h"
 #include "fringe/io/mcap.h"
+#include "fringe/io/atomic_file.h"
+#include "fringe/io/writers.h"
 
 namespace fringe::tools {
 namespace {
@@ -51,7 +59,155 @@ Summary summarise(const io::mcap::Contents& c) {
   return s;
 }
 
+// A CDR sensor_msgs/msg/Image, as serializeImage writes it (and ROS 2 does).
+struct ImageMessage {
+  uint32_t width = 0, height = 0, step = 0;
+  std::string encoding;
+  const uint8_t* data = nullptr;
+  std::size_t size = 0;
+};
+
+bool parseImage(const std::vector<uint8_t>& m, ImageMessage& out) {
+  std::size_t i = 4;
+  auto align = [&](std::size_t n) { i = 4 + ((i - 4 + n - 1) / n) * n; };
+  auto u32 = [&](uint32_t& v) {
+    align(4);
+    if (i + 4 > m.size()) return false;
+    v = uint32_t(m[i]) | uint32_t(m[i + 1]) << 8 | uint32_t(m[i + 2]) << 16 | uint32_t(m[i + 3]) << 24;
+    i += 4;
+    return true;
+  };
+  auto str = [&](std::string& s) {
+    uint32_t n = 0;
+    if (!u32(n) || i + n > m.size()) return false;
+    s.assign(reinterpret_cast<const char*>(m.data() + i), n ? n - 1 : 0);
+    i += n;
+    return true;
+  };
+  if (m.size() < 4 || m[1] != 0x01) return false;  // little-endian CDR only
+  uint32_t sec = 0, nsec = 0, length = 0;
+  std::string frame_id;
+  if (!u32(sec) || !u32(nsec) || !str(frame_id) || !u32(out.height) || !u32(out.width) || !str(out.encoding)) return false;
+  if (i + 1 > m.size()) return false;
+  ++i;  // is_bigendian
+  if (!u32(out.step) || !u32(length) || i + length > m.size()) return false;
+  out.data = m.data() + i;
+  out.size = length;
+  return true;
+}
+
 }  // namespace
+
+int runExport(int argc, char** argv) {
+  ArgParser p("export", "FILE --to exr|png16|ply|obj -o DIR [--range FIRST:LAST]",
+              "Writes the depth frames of a recording as files other tools read: exr (Z in mm and\n"
+              "confidence: Blender, Houdini, TouchDesigner, Nuke), png16 (depth in mm as 16-bit PNG with its\n"
+              "scale in a text chunk), ply (point cloud in mm: MeshLab, CloudCompare, Open3D) or obj (grid\n"
+              "mesh in mm). ply and obj use the calibration stored in the recording. Files are named by\n"
+              "camera frame number; --range keeps camera frames FIRST..LAST.");
+  p.option("to", "exr|png16|ply|obj", "output format", "exr");
+  p.option("output", "DIR", "output folder");
+  p.alias('o', "output");
+  p.option("range", "FIRST:LAST", "camera frame numbers to export (inclusive)", "all");
+  if (const auto code = parseCommandLine(p, "export", argc, argv, true)) return *code;
+  if (p.positionals().size() != 1) return reportFailure("export", invalidArgument("give one recording file"));
+  const auto output = p.get("output");
+  if (!output || output->empty()) return reportFailure("export", invalidArgument("missing -o DIR"));
+  auto format = p.getChoice("to", "exr", {"exr", "png16", "ply", "obj"});
+  if (!format) return reportFailure("export", format.status());
+  uint64_t first = 0, last = UINT64_MAX;
+  if (p.has("range")) {
+    const std::string r = *p.get("range");
+    const auto colon = r.find(':');
+    char* end = nullptr;
+    if (colon == std::string::npos) return reportFailure("export", invalidArgument("--range must be FIRST:LAST"));
+    first = std::strtoull(r.substr(0, colon).c_str(), &end, 10);
+    last = std::strtoull(r.substr(colon + 1).c_str(), &end, 10);
+    if (last < first) return reportFailure("export", invalidArgument("--range: LAST is before FIRST"));
+  }
+  auto contents = io::mcap::read(p.positionals()[0]);
+  if (!contents) return reportFailure("export", contents.status());
+  std::map<uint16_t, std::string> topic;
+  for (const auto& [id, ch] : contents->channels) topic[id] = ch.topic;
+  // Geometry for ply/obj: the recording's own calibration.
+  Image<float> ray_x, ray_y;
+  if (*format == "ply" || *format == "obj") {
+    std::string yaml;
+    for (const auto& [name, data] : contents->attachments) {
+      if (name == "calibration.yml") yaml = data;
+    }
+    if (yaml.empty()) return reportFailure("export", badInput("the recording has no calibration attachment; export it as exr or png16"));
+    const std::string tmp = (std::filesystem::temp_directory_path() / ("fringe-export-" + std::to_string(::getpid()) + ".yml")).string();
+    std::ofstream(tmp) << yaml;
+    auto rig = io::readCalibration(tmp);
+    std::error_code ec;
+    std::filesystem::remove(tmp, ec);
+    if (!rig) return reportFailure("export", rig.status());
+    ray_x.reset(rig->camera.width, rig->camera.height);
+    ray_y.reset(rig->camera.width, rig->camera.height);
+    for (int y = 0; y < rig->camera.height; ++y) {
+      for (int x = 0; x < rig->camera.width; ++x) {
+        const Eigen::Vector2d n = rig->camera.pixelToNormalised({double(x), double(y)});
+        ray_x.at(x, y) = float(n.x());
+        ray_y.at(x, y) = float(n.y());
+      }
+    }
+  }
+  if (Status s = io::prepareOutputDirectory(*output); !s.isOk()) return reportFailure("export", s);
+  uint64_t written = 0;
+  Image<float> depth, confidence, x_mm, y_mm;
+  std::vector<decode::CloudPoint> cloud;
+  for (const auto& m : contents->messages) {
+    if (topic[m.channel] != "/fringe/depth" || m.sequence < first || m.sequence > last) continue;
+    ImageMessage image;
+    if (!parseImage(m.data, image) || image.encoding != "32FC1" || image.size != std::size_t(image.width) * image.height * 4) {
+      return reportFailure("export", badInput("depth message of frame " + std::to_string(m.sequence) + " is not a 32FC1 image"));
+    }
+    const int w = int(image.width), h = int(image.height);
+    depth.reset(w, h);
+    std::memcpy(depth.data(), image.data, image.size);
+    for (std::size_t i = 0; i < depth.pixelCount(); ++i) depth.data()[i] *= 1000.0f;  // metres -> mm
+    char name[64];
+    const std::filesystem::path dir(*output);
+    Status status;
+    if (*format == "exr") {
+      std::snprintf(name, sizeof(name), "depth-%08u.exr", m.sequence);
+      status = io::writeExr((dir / name).string(), {{"Z", depth.cview()}});
+    } else if (*format == "png16") {
+      std::snprintf(name, sizeof(name), "depth-%08u.png", m.sequence);
+      auto enc = io::writeDepthPng16((dir / name).string(), depth.cview(), "mm");
+      status = enc ? Status::ok() : enc.status();
+    } else {
+      if (ray_x.width() != w || ray_x.height() != h) {
+        return reportFailure("export", badInput("the recording's calibration does not match its " + std::to_string(w) + "x" +
+                                                    std::to_string(h) + " depth frames"));
+      }
+      x_mm.reset(w, h);
+      y_mm.reset(w, h);
+      cloud.clear();
+      for (std::size_t i = 0; i < depth.pixelCount(); ++i) {
+        const float z = depth.data()[i];
+        x_mm.data()[i] = z * ray_x.data()[i];
+        y_mm.data()[i] = z * ray_y.data()[i];
+        if (std::isfinite(z)) cloud.push_back({x_mm.data()[i], y_mm.data()[i], z, 200, 200, 200, 0});
+      }
+      if (*format == "ply") {
+        std::snprintf(name, sizeof(name), "cloud-%08u.ply", m.sequence);
+        status = io::writePly((dir / name).string(), cloud.data(), cloud.size(), false);
+      } else {
+        std::snprintf(name, sizeof(name), "mesh-%08u.obj", m.sequence);
+        auto mesh = io::writeObjGridMesh((dir / name).string(), depth.cview(), x_mm.cview(), y_mm.cview(), 10.0f);
+        status = mesh ? Status::ok() : mesh.status();
+      }
+    }
+    if (!status.isOk()) return reportFailure("export", status);
+    ++written;
+  }
+  if (written == 0) return reportFailure("export", badInput("no depth frames in the recording (or in --range)"));
+  std::printf("exported %llu depth frames as %s to %s\n", static_cast<unsigned long long>(written), format->c_str(),
+              output->c_str());
+  return 0;
+}
 
 int runInfo(int argc, char** argv) {
   ArgParser p(

@@ -75,6 +75,13 @@ std::vector<PipelineTotals::Edge> PipelineTotals::edges() const {
                  {{"queue_full", writer.dropped_queue_full},
                   {"not_written_after_error", writer.not_written_after_error}}});
   }
+  if (has_recorder) {
+    e.push_back({"decode -> recorder",
+                 depth_frames,
+                 recorder.recorded,
+                 {{"queue_full", recorder.dropped_queue_full},
+                  {"not_recorded_after_error", recorder.not_recorded_after_error}}});
+  }
   return e;
 }
 

@@ -116,6 +116,7 @@ void DepthRecorder::event(uint64_t time_ns, const std::string& json) {
 }
 
 Status DepthRecorder::record(const decode::DepthFrame& f) {
+  if (options_.throttle_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(options_.throttle_ms));
   const uint64_t t = uint64_t(
       std::chrono::duration_cast<std::chrono::nanoseconds>(f.captured.time_since_epoch()).count());
   if (any_ && f.sequence != last_sequence_ + 1) {

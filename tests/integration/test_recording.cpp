@@ -113,16 +113,21 @@ print(json.dumps(out))
   // Export: a recording made offline by `fringe run` (which also writes every depth frame as
   // EXR, nothing dropped) exports to the same depth in mm; cloud and mesh come out of the
   // recording's own calibration.
-  const std::string sim = dir.file("sim"), run = dir.file("run"), offline = dir.file("offline.mcap");
-  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames", "9", "--scene",
-                             "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
+  const std::string sim = dir.file("sim"), run = dir.file("run"),
+                    offline = dir.file("offline.mcap");
+  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames",
+                             "9", "--scene", "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
                 .exit_code,
             0);
-  ASSERT_EQ(test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml", "--period", "120",
-                             "--z-min", "900", "--z-max", "1100", "-o", run, "--record", offline, "--quiet"})
+  ASSERT_EQ(test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
+                             "--period", "120", "--z-min", "900", "--z-max", "1100", "-o", run,
+                             "--record", offline, "--quiet"})
                 .exit_code,
             0);
-  ASSERT_EQ(test::runFringe({"export", offline, "--to", "exr", "--range", "3:7", "-o", dir.file("exr")}).exit_code, 0);
+  ASSERT_EQ(
+      test::runFringe({"export", offline, "--to", "exr", "--range", "3:7", "-o", dir.file("exr")})
+          .exit_code,
+      0);
   uint64_t exported = 0;
   for (const auto& e : fs::directory_iterator(dir.file("exr"))) {
     ++exported;
@@ -146,7 +151,8 @@ print(json.dumps(out))
   }
   EXPECT_EQ(exported, 5u);
   for (const char* format : {"png16", "ply", "obj"}) {
-    const auto e = test::runFringe({"export", offline, "--to", format, "--range", "5:6", "-o", dir.file(format)});
+    const auto e = test::runFringe(
+        {"export", offline, "--to", format, "--range", "5:6", "-o", dir.file(format)});
     EXPECT_EQ(e.exit_code, 0) << e.err;
     EXPECT_NE(e.out.find("exported 2 depth frames"), std::string::npos) << e.out;
   }
@@ -287,6 +293,36 @@ TEST(Recording, SigintClosesTheRecordingCleanlyWithinTwoSeconds) {
     EXPECT_EQ(i["stop_reason"], "interrupted (SIGINT)");
     EXPECT_GT(i["messages_per_topic"]["/fringe/depth"].get<uint64_t>(), 0u);
   }
+}
+
+TEST(Recording, ASlowDiskDropsFramesWithCountsAndEventsExactly) {
+  // The recorder's disk made 4x too slow (60 ms a frame at 60 fps): it must drop, count the
+  // drops, record them as events, and account for every depth frame exactly.
+  test::TempDir dir;
+  const std::string file = dir.file("slow.mcap");
+  const auto r = test::runFringe({"demo", "-o", dir.file("d"), "--seconds", "1.5", "--size",
+                                  "320x240", "--loop", "12", "--no-write", "--record", file,
+                                  "--record-throttle-ms", "60", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto summary =
+      nlohmann::json::parse(std::ifstream(dir.file("d") + "/summary.json"), nullptr, false);
+  const uint64_t delivered = summary["depth_frames_out"].get<uint64_t>();
+  const uint64_t recorded = summary["recorder"]["recorded"].get<uint64_t>();
+  const uint64_t dropped = summary["recorder"]["dropped_queue_full"].get<uint64_t>();
+  EXPECT_GT(dropped, 0u);
+  EXPECT_EQ(recorded + dropped, delivered)
+      << "frames seen = frames written + frames recorded as dropped";
+  const auto i = info(file);
+  EXPECT_TRUE(i["closed_cleanly"].get<bool>());
+  EXPECT_EQ(i["messages_per_topic"]["/fringe/depth"].get<uint64_t>(), recorded);
+  EXPECT_EQ(i["recorder_dropped"].get<uint64_t>(), dropped)
+      << "the drops are in the events channel";
+  EXPECT_GT(i["gaps"]["events"].get<uint64_t>(), 0u) << "with the camera frame numbers missing";
+  std::printf(
+      "slow disk (60 ms/frame): %llu depth frames, %llu recorded, %llu dropped and recorded as "
+      "events\n",
+      static_cast<unsigned long long>(delivered), static_cast<unsigned long long>(recorded),
+      static_cast<unsigned long long>(dropped));
 }
 
 TEST(Recording, AFullDiskStopsTheRecordingCleanlyAndThePipelineCarriesOn) {

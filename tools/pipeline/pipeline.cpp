@@ -106,7 +106,7 @@ Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineO
                   f.pixels16.reset(width, height);
                 return f;
               }),
-      depth_frames_(std::size_t(options.workers) * 3 + options.writer_queue_frames + 6,
+      depth_frames_(std::size_t(options.workers) * 3 + 2 * options.writer_queue_frames + 8,
                     [&](std::size_t) { return decode::makeDepthFrame(width, height); }),
       ring_(options.ring_frames),
       work_(std::size_t(options.workers) * 2, QueuePolicy::kBlock),
@@ -151,6 +151,8 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
     r.policy = p->source_->live() ? QueuePolicy::kDropOldest : QueuePolicy::kBlock;
     r.calibration_yaml = options.record_calibration_yaml;
     r.configuration_json = options.record_configuration_json;
+    r.throttle_ms = options.record_throttle_ms;
+    r.queue_frames = options.writer_queue_frames;  // the depth-frame pool has room for both sinks' queues
     r.metadata = {{"camera_width", std::to_string(format.width)},
                   {"camera_height", std::to_string(format.height)},
                   {"depth_unit", "m (REP 118) on /fringe/depth"},

@@ -42,6 +42,7 @@ struct RecorderOptions {
   std::string calibration_yaml;  // attached as calibration.yml when not empty
   std::string configuration_json;
   std::map<std::string, std::string> metadata;
+  int throttle_ms = 0;  // testing aid: a slow disk (sleep before each frame's write)
 };
 
 struct RecorderStats {

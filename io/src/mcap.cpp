@@ -542,6 +542,8 @@ struct Parser {
     const uint8_t* data = in.p + in.i;
     const uint8_t* records = data;
     if (compression == "zstd") {
+      // The frame states its own size: a damaged size field must not make us allocate it.
+      if (ZSTD_getFrameContentSize(data, std::size_t(size)) != uncompressed_size) return false;
       scratch.resize(std::size_t(uncompressed_size));
       const std::size_t got =
           ZSTD_decompress(scratch.data(), scratch.size(), data, std::size_t(size));

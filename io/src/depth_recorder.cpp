@@ -20,6 +20,13 @@ void putString(std::vector<uint8_t>& b, std::size_t origin, const std::string& s
   b.push_back(0);
 }
 
+void putDouble(std::vector<uint8_t>& b, std::size_t origin, double v) {
+  align(b, origin, 8);
+  uint64_t bits;
+  std::memcpy(&bits, &v, 8);
+  for (int i = 0; i < 8; ++i) b.push_back(uint8_t(bits >> (8 * i)));
+}
+
 std::string jsonEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -42,6 +49,48 @@ const std::string& imageSchemaText() {
       "================================================================================\n"
       "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n";
   return text;
+}
+
+const std::string& cameraInfoSchemaText() {
+  static const std::string text =
+      "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\nfloat64[] "
+      "d\nfloat64[9] k\n"
+      "float64[9] r\nfloat64[12] p\nuint32 binning_x\nuint32 "
+      "binning_y\nsensor_msgs/RegionOfInterest roi\n"
+      "================================================================================\n"
+      "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+      "================================================================================\n"
+      "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+      "================================================================================\n"
+      "MSG: sensor_msgs/RegionOfInterest\nuint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 "
+      "width\n"
+      "bool do_rectify\n";
+  return text;
+}
+
+void serializeCameraInfo(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
+                         const decode::LensModel& lens) {
+  b.clear();
+  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)}) b.push_back(v);
+  const std::size_t origin = 4;
+  put32(b, origin, uint32_t(stamp_ns / 1000000000ull));
+  put32(b, origin, uint32_t(stamp_ns % 1000000000ull));
+  putString(b, origin, frame_id);
+  put32(b, origin, uint32_t(lens.height));
+  put32(b, origin, uint32_t(lens.width));
+  putString(b, origin, "plumb_bob");
+  put32(b, origin, 5);
+  for (double k : lens.distortion) putDouble(b, origin, k);
+  for (double k : {lens.fx, lens.skew, lens.cx, 0.0, lens.fy, lens.cy, 0.0, 0.0, 1.0})
+    putDouble(b, origin, k);
+  for (double r : {1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0}) putDouble(b, origin, r);
+  for (double p :
+       {lens.fx, lens.skew, lens.cx, 0.0, 0.0, lens.fy, lens.cy, 0.0, 0.0, 0.0, 1.0, 0.0})
+    putDouble(b, origin, p);
+  put32(b, origin, 0);  // binning
+  put32(b, origin, 0);
+  for (int i = 0; i < 4; ++i) put32(b, origin, 0);  // roi: the full image
+  b.push_back(0);                                   // do_rectify
 }
 
 void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
@@ -90,6 +139,11 @@ Result<std::unique_ptr<DepthRecorder>> DepthRecorder::start(const RecorderOption
       r->writer_->addChannel("/fringe/confidence", "cdr", image, {{"range", "0..1"}});
   r->texture_channel_ = r->writer_->addChannel("/fringe/texture", "cdr", image, {});
   r->events_channel_ = r->writer_->addChannel("/fringe/events", "json", event, {});
+  if (options.has_camera) {
+    const uint16_t info =
+        r->writer_->addSchema("sensor_msgs/msg/CameraInfo", "ros2msg", cameraInfoSchemaText());
+    r->info_channel_ = r->writer_->addChannel("/fringe/camera_info", "cdr", info, {});
+  }
   if (!options.metadata.empty())
     FRINGE_RETURN_IF_ERROR(r->writer_->addMetadata("fringe", options.metadata));
   if (!options.calibration_yaml.empty()) {
@@ -116,7 +170,8 @@ void DepthRecorder::event(uint64_t time_ns, const std::string& json) {
 }
 
 Status DepthRecorder::record(const decode::DepthFrame& f) {
-  if (options_.throttle_ms > 0) std::this_thread::sleep_for(std::chrono::milliseconds(options_.throttle_ms));
+  if (options_.throttle_ms > 0)
+    std::this_thread::sleep_for(std::chrono::milliseconds(options_.throttle_ms));
   const uint64_t t = uint64_t(
       std::chrono::duration_cast<std::chrono::nanoseconds>(f.captured.time_since_epoch()).count());
   if (any_ && f.sequence != last_sequence_ + 1) {
@@ -142,6 +197,10 @@ Status DepthRecorder::record(const decode::DepthFrame& f) {
   serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.data(),
                  f.texture.pixelCount());
   writer_->addMessage(texture_channel_, seq, t, t, message_.data(), message_.size());
+  if (info_channel_ != 0) {
+    serializeCameraInfo(message_, t, "fringe_camera", options_.camera);
+    writer_->addMessage(info_channel_, seq, t, t, message_.data(), message_.size());
+  }
   FRINGE_RETURN_IF_ERROR(writer_->flushChunk());
   any_ = true;
   last_sequence_ = f.sequence;

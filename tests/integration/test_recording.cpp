@@ -89,6 +89,11 @@ with open(path, 'rb') as f:
             finite = [v for v in values if not math.isnan(v)]
             if ros.encoding == '32FC1' and finite and 0.5 < min(finite) and max(finite) < 1.2:
                 depth_ok += 1
+    info_ok = 0
+    for schema, channel, message, ros in r.iter_decoded_messages(topics=['/fringe/camera_info']):
+        if ros.distortion_model == 'plumb_bob' and len(ros.d) == 5 and ros.width == 320 and abs(ros.k[0] - 400.0) < 1e-9:
+            info_ok += 1
+    out['camera_info_ok'] = info_ok
     out['per_topic'] = counts
     out['depth_frames_in_metres'] = depth_ok
     out['attachments'] = sorted(a.name for a in r.iter_attachments())
@@ -105,6 +110,8 @@ print(json.dumps(out))
     EXPECT_EQ(theirs["per_topic"][topic], ours["messages_per_topic"][topic]) << topic;
   }
   EXPECT_EQ(theirs["depth_frames_in_metres"].get<uint64_t>(), depth);
+  EXPECT_EQ(theirs["camera_info_ok"].get<uint64_t>(), depth)
+      << "CameraInfo with each frame, decoded by ROS 2's rules";
   EXPECT_EQ(theirs["chunks"].get<uint64_t>(), depth + 1)
       << "one chunk per depth frame, one for the stop event";
   EXPECT_EQ(theirs["attachments"], nlohmann::json({"calibration.yml", "configuration.json"}));

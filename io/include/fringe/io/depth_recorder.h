@@ -5,6 +5,8 @@
 //   /fringe/depth       32FC1, metres (REP 118), NaN = no depth
 //   /fringe/confidence  32FC1, 0..1
 //   /fringe/texture     mono8
+//   /fringe/camera_info sensor_msgs/msg/CameraInfo (plumb_bob) with each frame, when the camera
+//                       model is given: Foxglove and RViz unproject the depth image with it
 //   /fringe/events      JSON: gaps in the depth stream (with the camera frame numbers that
 //                       have no depth frame), frames the recorder had to drop, the stop reason
 //                       and the pipeline's totals by reason
@@ -28,6 +30,7 @@
 
 #include "fringe/core/bounded_queue.h"
 #include "fringe/core/result.h"
+#include "fringe/decode/calibration.h"
 #include "fringe/decode/depth_frame.h"
 #include "fringe/io/mcap.h"
 
@@ -42,7 +45,9 @@ struct RecorderOptions {
   std::string calibration_yaml;  // attached as calibration.yml when not empty
   std::string configuration_json;
   std::map<std::string, std::string> metadata;
-  int throttle_ms = 0;  // testing aid: a slow disk (sleep before each frame's write)
+  int throttle_ms = 0;      // testing aid: a slow disk (sleep before each frame's write)
+  bool has_camera = false;  // camera model for /fringe/camera_info
+  decode::LensModel camera;
 };
 
 struct RecorderStats {
@@ -74,7 +79,8 @@ class DepthRecorder {
 
   RecorderOptions options_;
   std::unique_ptr<mcap::Writer> writer_;
-  uint16_t depth_channel_ = 0, confidence_channel_ = 0, texture_channel_ = 0, events_channel_ = 0;
+  uint16_t depth_channel_ = 0, confidence_channel_ = 0, texture_channel_ = 0, events_channel_ = 0,
+           info_channel_ = 0;
   BoundedQueue<decode::SharedDepthFrame> queue_;
   std::thread thread_;
   std::vector<uint8_t> message_;  // reused serialisation buffer
@@ -93,5 +99,9 @@ void serializeImage(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::str
                     const uint8_t* data, std::size_t size);
 // The ros2msg definition of sensor_msgs/msg/Image with its dependencies.
 const std::string& imageSchemaText();
+// CDR sensor_msgs/msg/CameraInfo of a lens (plumb_bob: k1 k2 p1 p2 k3), and its definition.
+void serializeCameraInfo(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
+                         const decode::LensModel& lens);
+const std::string& cameraInfoSchemaText();
 
 }  // namespace fringe::io

@@ -24,7 +24,7 @@ constexpr const char* kUsage =
     "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
     "  simulate   render pattern captures on the virtual rig, with ground truth\n"
     "  calibrate  measure the rig: `fringe calibrate response` (projector gamma)\n"
-    "  bench      benchmarks (`fringe bench decode`), side by side with the baselines\n"
+    "  bench      benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`\n"
     "\n"
     "Environment:\n"
     "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"

@@ -93,6 +93,58 @@ void serializeCameraInfo(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::
   b.push_back(0);                                   // do_rectify
 }
 
+const std::string& pointCloudSchemaText() {
+  static const std::string text =
+      "std_msgs/Header header\nuint32 height\nuint32 width\nsensor_msgs/PointField[] fields\nbool "
+      "is_bigendian\n"
+      "uint32 point_step\nuint32 row_step\nuint8[] data\nbool is_dense\n"
+      "================================================================================\n"
+      "MSG: std_msgs/Header\nbuiltin_interfaces/Time stamp\nstring frame_id\n"
+      "================================================================================\n"
+      "MSG: builtin_interfaces/Time\nint32 sec\nuint32 nanosec\n"
+      "================================================================================\n"
+      "MSG: sensor_msgs/PointField\nuint8 INT8=1\nuint8 UINT8=2\nuint8 INT16=3\nuint8 "
+      "UINT16=4\nuint8 INT32=5\n"
+      "uint8 UINT32=6\nuint8 FLOAT32=7\nuint8 FLOAT64=8\nstring name\nuint32 offset\nuint8 "
+      "datatype\nuint32 count\n";
+  return text;
+}
+
+void serializePointCloud(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
+                         const decode::CloudPoint* points, std::size_t count) {
+  b.clear();
+  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)}) b.push_back(v);
+  const std::size_t origin = 4;
+  put32(b, origin, uint32_t(stamp_ns / 1000000000ull));
+  put32(b, origin, uint32_t(stamp_ns % 1000000000ull));
+  putString(b, origin, frame_id);
+  put32(b, origin, 1);                // height: unordered
+  put32(b, origin, uint32_t(count));  // width
+  put32(b, origin, 4);                // fields
+  const char* names[4] = {"x", "y", "z", "rgb"};
+  for (uint32_t f = 0; f < 4; ++f) {
+    putString(b, origin, names[f]);
+    put32(b, origin, 4 * f);
+    b.push_back(7);  // FLOAT32 (rgb: packed bytes, as ROS does)
+    put32(b, origin, 1);
+  }
+  b.push_back(0);  // is_bigendian
+  put32(b, origin, 16);
+  put32(b, origin, uint32_t(16 * count));
+  put32(b, origin, uint32_t(16 * count));
+  const std::size_t at = b.size();
+  b.resize(at + 16 * count);
+  uint8_t* out = b.data() + at;
+  for (std::size_t i = 0; i < count; ++i) {
+    const float xyz[3] = {points[i].x * 0.001f, points[i].y * 0.001f, points[i].z * 0.001f};
+    std::memcpy(out + 16 * i, xyz, 12);
+    // ROS packs rgb as 0x00RRGGBB in a float's bytes: little-endian b, g, r, 0.
+    const uint8_t rgb[4] = {points[i].b, points[i].g, points[i].r, 0};
+    std::memcpy(out + 16 * i + 12, rgb, 4);
+  }
+  b.push_back(1);  // is_dense: every point is valid
+}
+
 void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
                     uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
                     const uint8_t* data, std::size_t size) {
@@ -139,6 +191,11 @@ Result<std::unique_ptr<DepthRecorder>> DepthRecorder::start(const RecorderOption
       r->writer_->addChannel("/fringe/confidence", "cdr", image, {{"range", "0..1"}});
   r->texture_channel_ = r->writer_->addChannel("/fringe/texture", "cdr", image, {});
   r->events_channel_ = r->writer_->addChannel("/fringe/events", "json", event, {});
+  if (options.point_cloud) {
+    const uint16_t cloud =
+        r->writer_->addSchema("sensor_msgs/msg/PointCloud2", "ros2msg", pointCloudSchemaText());
+    r->points_channel_ = r->writer_->addChannel("/fringe/points", "cdr", cloud, {{"unit", "m"}});
+  }
   if (options.has_camera) {
     const uint16_t info =
         r->writer_->addSchema("sensor_msgs/msg/CameraInfo", "ros2msg", cameraInfoSchemaText());
@@ -197,6 +254,10 @@ Status DepthRecorder::record(const decode::DepthFrame& f) {
   serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.data(),
                  f.texture.pixelCount());
   writer_->addMessage(texture_channel_, seq, t, t, message_.data(), message_.size());
+  if (points_channel_ != 0) {
+    serializePointCloud(message_, t, "fringe_camera", f.cloud.data(), f.points);
+    writer_->addMessage(points_channel_, seq, t, t, message_.data(), message_.size());
+  }
   if (info_channel_ != 0) {
     serializeCameraInfo(message_, t, "fringe_camera", options_.camera);
     writer_->addMessage(info_channel_, seq, t, t, message_.data(), message_.size());

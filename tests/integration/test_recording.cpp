@@ -117,6 +117,36 @@ print(json.dumps(out))
   EXPECT_EQ(theirs["attachments"], nlohmann::json({"calibration.yml", "configuration.json"}));
   EXPECT_GT(theirs["records_streamed"].get<uint64_t>(), 3 * depth);
 
+  // Point clouds on request: one PointCloud2 per depth frame, one point per depth pixel.
+  const std::string with_points = dir.file("points.mcap");
+  ASSERT_EQ(test::runFringe({"demo", "-o", dir.file("dp"), "--seconds", "0.3", "--size", "320x240",
+                             "--loop", "12", "--no-write", "--record", with_points,
+                             "--record-points", "--quiet"})
+                .exit_code,
+            0);
+  const std::string points_script = dir.file("points.py");
+  std::ofstream(points_script) << R"(import sys, json, math, struct
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+depth, points = {}, {}
+with open(sys.argv[1], 'rb') as f:
+    r = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+    for schema, channel, message, ros in r.iter_decoded_messages(topics=['/fringe/depth', '/fringe/points']):
+        if channel.topic == '/fringe/depth':
+            values = struct.unpack_from('<%df' % (ros.width * ros.height), bytes(ros.data))
+            depth[message.sequence] = sum(1 for v in values if not math.isnan(v))
+        else:
+            fields = [(p.name, p.offset, p.datatype) for p in ros.fields]
+            ok = fields == [('x', 0, 7), ('y', 4, 7), ('z', 8, 7), ('rgb', 12, 7)] and ros.point_step == 16
+            points[message.sequence] = ros.width if ok else -1
+print(json.dumps({'frames': len(depth), 'matching': sum(1 for k in depth if points.get(k) == depth[k])}))
+)";
+  const auto point_check = nlohmann::json::parse(
+      runCapture(testPython() + " " + points_script + " " + with_points), nullptr, false);
+  ASSERT_FALSE(point_check.is_discarded());
+  EXPECT_GT(point_check["frames"].get<int>(), 10);
+  EXPECT_EQ(point_check["matching"], point_check["frames"]) << point_check.dump();
+
   // Export: a recording made offline by `fringe run` (which also writes every depth frame as
   // EXR, nothing dropped) exports to the same depth in mm; cloud and mesh come out of the
   // recording's own calibration.

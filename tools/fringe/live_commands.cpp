@@ -35,6 +35,7 @@ void addPipelineOptions(ArgParser& p) {
   p.flag("no-write", "decode only: do not write the depth sequence");
   p.option("record", "FILE", "also record the depth video into an MCAP file (see fringe info, fringe recover)");
   p.option("record-throttle-ms", "MS", "testing aid: make the recorder's disk this slow per frame", "0");
+  p.flag("record-points", "with --record: also record the point cloud (sensor_msgs/PointCloud2, ~10x larger)");
   p.flag("ply", "also write a point cloud per frame (large: about 1.5 GB/s at 1080p 60 fps)");
   p.flag("no-motion-rule", "keep pixels that moved within the window");
   p.option("temporal-filter", "ALPHA",
@@ -57,6 +58,7 @@ Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
   auto throttle = p.getInt("record-throttle-ms", 0, 0, 10000);
   FRINGE_RETURN_IF_ERROR(throttle.status());
   o.record_throttle_ms = *throttle;
+  o.record_points = p.has("record-points");
   o.write_ply = p.has("ply");
   o.motion_rule = !p.has("no-motion-rule");
   if (p.has("temporal-filter")) {

@@ -153,6 +153,7 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
     r.configuration_json = options.record_configuration_json;
     r.throttle_ms = options.record_throttle_ms;
     r.has_camera = true;
+    r.point_cloud = options.record_points;
     r.camera = rig.camera;
     r.queue_frames = options.writer_queue_frames;  // the depth-frame pool has room for both sinks' queues
     r.metadata = {{"camera_width", std::to_string(format.width)},

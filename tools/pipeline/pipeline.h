@@ -56,6 +56,7 @@ struct PipelineOptions {
   std::string record_path;
   std::string record_calibration_yaml, record_configuration_json;
   int record_throttle_ms = 0;  // testing aid: simulate a slow disk
+  bool record_points = false;  // also record the point cloud (PointCloud2)
   double temporal_alpha = 0.0;
   double temporal_gate_mm = 4.0;
   // Called on the fan-out thread with every depth frame, in order (tests, tools). Must be

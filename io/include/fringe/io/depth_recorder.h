@@ -5,6 +5,7 @@
 //   /fringe/depth       32FC1, metres (REP 118), NaN = no depth
 //   /fringe/confidence  32FC1, 0..1
 //   /fringe/texture     mono8
+//   /fringe/points      sensor_msgs/msg/PointCloud2 (x y z float32 metres, rgb), on request
 //   /fringe/camera_info sensor_msgs/msg/CameraInfo (plumb_bob) with each frame, when the camera
 //                       model is given: Foxglove and RViz unproject the depth image with it
 //   /fringe/events      JSON: gaps in the depth stream (with the camera frame numbers that
@@ -45,8 +46,9 @@ struct RecorderOptions {
   std::string calibration_yaml;  // attached as calibration.yml when not empty
   std::string configuration_json;
   std::map<std::string, std::string> metadata;
-  int throttle_ms = 0;      // testing aid: a slow disk (sleep before each frame's write)
-  bool has_camera = false;  // camera model for /fringe/camera_info
+  int throttle_ms = 0;       // testing aid: a slow disk (sleep before each frame's write)
+  bool point_cloud = false;  // also record /fringe/points (about 10x the depth channel's size)
+  bool has_camera = false;   // camera model for /fringe/camera_info
   decode::LensModel camera;
 };
 
@@ -80,7 +82,7 @@ class DepthRecorder {
   RecorderOptions options_;
   std::unique_ptr<mcap::Writer> writer_;
   uint16_t depth_channel_ = 0, confidence_channel_ = 0, texture_channel_ = 0, events_channel_ = 0,
-           info_channel_ = 0;
+           info_channel_ = 0, points_channel_ = 0;
   BoundedQueue<decode::SharedDepthFrame> queue_;
   std::thread thread_;
   std::vector<uint8_t> message_;  // reused serialisation buffer
@@ -103,5 +105,9 @@ const std::string& imageSchemaText();
 void serializeCameraInfo(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
                          const decode::LensModel& lens);
 const std::string& cameraInfoSchemaText();
+// CDR sensor_msgs/msg/PointCloud2 of camera-frame points in mm (written in metres).
+void serializePointCloud(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
+                         const decode::CloudPoint* points, std::size_t count);
+const std::string& pointCloudSchemaText();
 
 }  // namespace fringe::io

@@ -137,6 +137,7 @@ struct PipelineRun {
   pipeline::PipelineTotals totals;
   std::vector<FrameCheck> checks;
   std::vector<uint64_t> sequences;
+  uint64_t latest_sequence = 0;  // the preview slot's frame once the pipeline has drained
 };
 
 // `truth_offset`: compare with the truth this many frames before the newest (1: the window's
@@ -156,6 +157,7 @@ PipelineRun runPipeline(const Rig& rig, std::unique_ptr<capture::FrameSource> so
   EXPECT_TRUE(pipe.isOk()) << pipe.status().message();
   (*pipe)->start();
   while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  if (auto latest = (*pipe)->latest()) run.latest_sequence = latest->sequence;
   run.totals = (*pipe)->stop();
   return run;
 }
@@ -170,6 +172,7 @@ TEST(Pipeline, EveryDepthFrameMatchesItsGroundTruth) {
   EXPECT_EQ(t.source_frames, 30u);
   EXPECT_EQ(t.depth_frames, 28u) << "every frame after the first two completes a window";
   EXPECT_EQ(t.window.filling_after_start, 2u);
+  EXPECT_EQ(run.latest_sequence, 29u) << "the preview slot holds the newest depth frame";
   ASSERT_EQ(run.checks.size(), 28u);
   for (std::size_t i = 0; i < run.checks.size(); ++i) {
     const FrameCheck& c = run.checks[i];

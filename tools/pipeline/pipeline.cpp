@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <thread>
+#include <utility>
 
 namespace fringe::pipeline {
 namespace {
@@ -111,7 +112,7 @@ Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineO
       ring_(options.ring_frames),
       work_(std::size_t(options.workers) * 2, QueuePolicy::kBlock),
       done_(std::size_t(options.workers) * 2 + 2, QueuePolicy::kBlock),
-      preview_(1, QueuePolicy::kLatestOnly) {}
+      preview_() {}
 
 Pipeline::~Pipeline() {
   stop();
@@ -155,7 +156,8 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
     r.has_camera = true;
     r.point_cloud = options.record_points;
     r.camera = rig.camera;
-    r.queue_frames = options.writer_queue_frames;  // the depth-frame pool has room for both sinks' queues
+    r.queue_frames =
+        options.writer_queue_frames;  // the depth-frame pool has room for both sinks' queues
     r.metadata = {{"camera_width", std::to_string(format.width)},
                   {"camera_height", std::to_string(format.height)},
                   {"depth_unit", "m (REP 118) on /fringe/depth"},
@@ -317,7 +319,11 @@ void Pipeline::fanoutLoop() {
     if (options_.on_depth) options_.on_depth(frame);
     if (writer_) writer_->submit(frame);
     if (recorder_) recorder_->submit(frame);
-    preview_.push(std::move(frame));
+    decode::SharedDepthFrame replaced;
+    {
+      std::lock_guard<std::mutex> lock(preview_mutex_);
+      replaced = std::exchange(preview_, std::move(frame));
+    }  // the frame it replaced returns to its pool here, outside the lock
   };
   while (auto done = done_.pop()) {
     pending[done->index % kPending] = std::move(*done);
@@ -362,11 +368,8 @@ void Pipeline::temporalFilter(decode::DepthFrame& frame) {
 }
 
 decode::SharedDepthFrame Pipeline::latest() {
-  auto got = preview_.popFor(std::chrono::milliseconds(0));
-  if (!got) return {};
-  decode::SharedDepthFrame frame = *got;
-  preview_.push(frame);  // leave it for the next reader
-  return frame;
+  std::lock_guard<std::mutex> lock(preview_mutex_);
+  return preview_;
 }
 
 PipelineTotals Pipeline::snapshot() const {
@@ -424,22 +427,26 @@ PipelineTotals Pipeline::stop() {
     t.stop_reason = stop_reason_;
     t.source_error = source_error_;
   }
-  preview_.close();
-  while (preview_.popFor(std::chrono::milliseconds(0))) {
+  {
+    std::lock_guard<std::mutex> lock(preview_mutex_);
+    preview_.reset();
   }
   if (writer_) t.writer = writer_->finish();
   if (recorder_) {
     char totals[512];
-    std::snprintf(totals, sizeof(totals),
-                  "{\"frames_in\":%llu,\"depth_frames\":%llu,\"ring_full\":%llu,\"pool_exhausted\":%llu,"
-                  "\"unknown_pattern\":%llu,\"decode_failed\":%llu,\"restarts_sequence_gap\":%llu,"
-                  "\"restarts_pattern_mismatch\":%llu}",
-                  static_cast<unsigned long long>(t.source_frames), static_cast<unsigned long long>(t.depth_frames),
-                  static_cast<unsigned long long>(t.ring_full), static_cast<unsigned long long>(t.pool_exhausted),
-                  static_cast<unsigned long long>(t.window.unknown_pattern),
-                  static_cast<unsigned long long>(t.decode_failed),
-                  static_cast<unsigned long long>(t.window.restarts_gap),
-                  static_cast<unsigned long long>(t.window.restarts_pattern));
+    std::snprintf(
+        totals, sizeof(totals),
+        "{\"frames_in\":%llu,\"depth_frames\":%llu,\"ring_full\":%llu,\"pool_exhausted\":%llu,"
+        "\"unknown_pattern\":%llu,\"decode_failed\":%llu,\"restarts_sequence_gap\":%llu,"
+        "\"restarts_pattern_mismatch\":%llu}",
+        static_cast<unsigned long long>(t.source_frames),
+        static_cast<unsigned long long>(t.depth_frames),
+        static_cast<unsigned long long>(t.ring_full),
+        static_cast<unsigned long long>(t.pool_exhausted),
+        static_cast<unsigned long long>(t.window.unknown_pattern),
+        static_cast<unsigned long long>(t.decode_failed),
+        static_cast<unsigned long long>(t.window.restarts_gap),
+        static_cast<unsigned long long>(t.window.restarts_pattern));
     t.recorder = recorder_->finish(t.stop_reason, totals);
     t.has_recorder = true;
   }

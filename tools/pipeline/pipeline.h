@@ -22,6 +22,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <thread>
 #include <vector>
@@ -157,7 +158,10 @@ class Pipeline {
   SpscRing<FrameHandle> ring_;
   BoundedQueue<Work> work_;
   BoundedQueue<Done> done_;
-  BoundedQueue<decode::SharedDepthFrame> preview_;
+  // The latest-only preview slot: the fan-out replaces it, readers copy it (a shared
+  // reference: the frame stays valid while they hold it).
+  std::mutex preview_mutex_;
+  decode::SharedDepthFrame preview_;
   std::vector<std::unique_ptr<decode::MetricDecoder>> decoders_;
   std::unique_ptr<io::DepthSequenceWriter> writer_;
   std::unique_ptr<io::DepthRecorder> recorder_;

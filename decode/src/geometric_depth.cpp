@@ -9,6 +9,7 @@
 #include <numbers>
 
 #include "fringe/decode/types.h"
+#include "geometric_pixel.h"
 
 namespace fringe::decode {
 namespace {
@@ -96,51 +97,12 @@ Result<GeometricDepthTable> buildGeometricDepthTable(const Triangulator& triangu
   return table;
 }
 
-GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table,
-                                            ImageView<const float> phase,
-                                            ImageView<const float> modulation,
-                                            ImageView<const uint8_t> texture,
+GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table, ImageView<const float> phase,
+                                            ImageView<const float> modulation, ImageView<const uint8_t> texture,
                                             const GeometricDepthOutputs& out) {
   GeometricDepthStats stats;
-  const float inv_two_pi = float(1.0 / (2.0 * std::numbers::pi));
   for (int y = 0; y < table.height; ++y) {
-    for (int x = 0; x < table.width; ++x) {
-      uint8_t& state = out.state.at(x, y);
-      float z = kNaN, u = kNaN, confidence = 0.0f;
-      if (state == 0) {
-        const float g = table.base.at(x, y);
-        const float v = -phase.at(x, y) * inv_two_pi - g;
-        const float t = v - std::floor(v);
-        const float inverse =
-            table.c0.at(x, y) +
-            t * (table.c1.at(x, y) + t * (table.c2.at(x, y) + t * table.c3.at(x, y)));
-        const float depth = 1.0f / inverse;
-        const float coordinate = (g + t) * table.period;
-        if (depth >= table.z_min && depth <= table.z_max && coordinate >= table.coordinate_min &&
-            coordinate <= table.coordinate_max) {
-          z = depth;
-          u = coordinate;
-          confidence = std::min(1.0f, modulation.at(x, y) * (1.0f / 127.5f));
-          state = pixel_state::kUnwrapped;
-        } else {
-          state = pixel_state::kRemoved;
-          ++stats.rejected;
-        }
-      }
-      out.depth.at(x, y) = z;
-      out.coordinate.at(x, y) = u;
-      out.x.at(x, y) = z * table.ray_x.at(x, y);
-      out.y.at(x, y) = z * table.ray_y.at(x, y);
-      out.confidence.at(x, y) = confidence;
-      if (state == pixel_state::kUnwrapped) {
-        CloudPoint& p = out.cloud[stats.points++];
-        p.x = out.x.at(x, y);
-        p.y = out.y.at(x, y);
-        p.z = z;
-        p.r = p.g = p.b = texture.at(x, y);
-        p.pad = 0;
-      }
-    }
+    for (int x = 0; x < table.width; ++x) detail::geometricPixel(table, x, y, phase, modulation, texture, out, stats);
   }
   return stats;
 }

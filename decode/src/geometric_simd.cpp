@@ -12,6 +12,7 @@
 
 #include "fringe/decode/geometric_depth.h"
 #include "fringe/decode/types.h"
+#include "geometric_pixel.h"
 
 HWY_BEFORE_NAMESPACE();
 namespace fringe::decode {
@@ -114,38 +115,7 @@ GeometricDepthStats geometricPass(const GeometricDepthTable& table, ImageView<co
       }
     }
     // The row's tail: the scalar definition, one pixel at a time.
-    for (; x < width; ++x) {
-      float z = std::numeric_limits<float>::quiet_NaN(), u = z, confidence = 0.0f;
-      if (st[x] == 0) {
-        const float v = -ph[x] * float(1.0 / (2.0 * std::numbers::pi)) - g[x];
-        const float t = v - std::floor(v);
-        const float depth = 1.0f / (k0[x] + t * (k1[x] + t * (k2[x] + t * k3[x])));
-        const float coordinate = (g[x] + t) * table.period;
-        if (depth >= table.z_min && depth <= table.z_max && coordinate >= table.coordinate_min &&
-            coordinate <= table.coordinate_max) {
-          z = depth;
-          u = coordinate;
-          confidence = std::fmin(1.0f, mod[x] * (1.0f / 127.5f));
-          st[x] = pixel_state::kUnwrapped;
-        } else {
-          st[x] = pixel_state::kRemoved;
-          ++stats.rejected;
-        }
-      }
-      oz[x] = z;
-      ou[x] = u;
-      ox[x] = z * rx[x];
-      oy[x] = z * ry[x];
-      oc[x] = confidence;
-      if (st[x] == pixel_state::kUnwrapped) {
-        CloudPoint& p = out.cloud[stats.points++];
-        p.x = ox[x];
-        p.y = oy[x];
-        p.z = z;
-        p.r = p.g = p.b = tex[x];
-        p.pad = 0;
-      }
-    }
+    for (; x < width; ++x) detail::geometricPixel(table, x, y, phase, modulation, texture, out, stats);
   }
   return stats;
 }

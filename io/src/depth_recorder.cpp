@@ -27,6 +27,17 @@ void putDouble(std::vector<uint8_t>& b, std::size_t origin, double v) {
   for (int i = 0; i < 8; ++i) b.push_back(uint8_t(bits >> (8 * i)));
 }
 
+// CDR encapsulation (little-endian) and a std_msgs/Header: the start of every ROS 2 message
+// here. Alignment counts from after the 4-byte encapsulation header.
+constexpr std::size_t kOrigin = 4;
+void beginMessage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id) {
+  b.clear();
+  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)}) b.push_back(v);
+  put32(b, kOrigin, uint32_t(stamp_ns / 1000000000ull));
+  put32(b, kOrigin, uint32_t(stamp_ns % 1000000000ull));
+  putString(b, kOrigin, frame_id);
+}
+
 std::string jsonEscape(const std::string& s) {
   std::string out;
   for (char c : s) {
@@ -70,12 +81,8 @@ const std::string& cameraInfoSchemaText() {
 
 void serializeCameraInfo(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
                          const decode::LensModel& lens) {
-  b.clear();
-  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)}) b.push_back(v);
-  const std::size_t origin = 4;
-  put32(b, origin, uint32_t(stamp_ns / 1000000000ull));
-  put32(b, origin, uint32_t(stamp_ns % 1000000000ull));
-  putString(b, origin, frame_id);
+  beginMessage(b, stamp_ns, frame_id);
+  const std::size_t origin = kOrigin;
   put32(b, origin, uint32_t(lens.height));
   put32(b, origin, uint32_t(lens.width));
   putString(b, origin, "plumb_bob");
@@ -112,12 +119,8 @@ const std::string& pointCloudSchemaText() {
 
 void serializePointCloud(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
                          const decode::CloudPoint* points, std::size_t count) {
-  b.clear();
-  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)}) b.push_back(v);
-  const std::size_t origin = 4;
-  put32(b, origin, uint32_t(stamp_ns / 1000000000ull));
-  put32(b, origin, uint32_t(stamp_ns % 1000000000ull));
-  putString(b, origin, frame_id);
+  beginMessage(b, stamp_ns, frame_id);
+  const std::size_t origin = kOrigin;
   put32(b, origin, 1);                // height: unordered
   put32(b, origin, uint32_t(count));  // width
   put32(b, origin, 4);                // fields
@@ -148,13 +151,8 @@ void serializePointCloud(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::
 void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
                     uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
                     const uint8_t* data, std::size_t size) {
-  b.clear();
-  for (uint8_t v : {uint8_t(0x00), uint8_t(0x01), uint8_t(0x00), uint8_t(0x00)})
-    b.push_back(v);              // CDR, little-endian
-  const std::size_t origin = 4;  // CDR alignment counts from after the header
-  put32(b, origin, uint32_t(stamp_ns / 1000000000ull));
-  put32(b, origin, uint32_t(stamp_ns % 1000000000ull));
-  putString(b, origin, frame_id);
+  beginMessage(b, stamp_ns, frame_id);
+  const std::size_t origin = kOrigin;
   put32(b, origin, height);
   put32(b, origin, width);
   putString(b, origin, encoding);

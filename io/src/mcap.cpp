@@ -168,6 +168,38 @@ Status Writer::writeRecord(uint8_t opcode, const std::vector<uint8_t>& body) {
   return writeRaw(body.data(), body.size());
 }
 
+// One serialisation of each record body, for the chunk that first uses it and the summary.
+const std::vector<uint8_t>& Writer::schemaBody(const SchemaInfo& schema,
+                                               std::vector<uint8_t>& body) {
+  body.clear();
+  Out o{body};
+  o.u16(schema.id);
+  o.str(schema.name);
+  o.str(schema.encoding);
+  o.bytes32(schema.data);
+  return body;
+}
+
+const std::vector<uint8_t>& Writer::channelBody(const ChannelInfo& channel,
+                                                std::vector<uint8_t>& body) {
+  body.clear();
+  Out o{body};
+  o.u16(channel.id);
+  o.u16(channel.schema_id);
+  o.str(channel.topic);
+  o.str(channel.encoding);
+  o.stringMap(channel.metadata);
+  return body;
+}
+
+void Writer::appendRecord(std::vector<uint8_t>& out, uint8_t opcode,
+                          const std::vector<uint8_t>& body) {
+  Out r{out};
+  r.u8(opcode);
+  r.u64(body.size());
+  out.insert(out.end(), body.begin(), body.end());
+}
+
 uint16_t Writer::addSchema(const std::string& name, const std::string& encoding,
                            const std::string& data) {
   const uint16_t id = uint16_t(schemas_.size() + 1);
@@ -191,31 +223,11 @@ void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time,
   // scan recovers can be decoded on its own terms.
   const ChannelInfo& c = channels_[channel - 1];
   if (c.schema_id > 0 && !schema_written_[c.schema_id - 1]) {
-    const SchemaInfo& s = schemas_[c.schema_id - 1];
-    std::vector<uint8_t> body;
-    Out o{body};
-    o.u16(s.id);
-    o.str(s.name);
-    o.str(s.encoding);
-    o.bytes32(s.data);
-    Out r{chunk_records_};
-    r.u8(kSchema);
-    r.u64(body.size());
-    chunk_records_.insert(chunk_records_.end(), body.begin(), body.end());
+    appendRecord(chunk_records_, kSchema, schemaBody(schemas_[c.schema_id - 1], scratch_));
     schema_written_[c.schema_id - 1] = true;
   }
   if (!channel_written_[channel - 1]) {
-    std::vector<uint8_t> body;
-    Out o{body};
-    o.u16(c.id);
-    o.u16(c.schema_id);
-    o.str(c.topic);
-    o.str(c.encoding);
-    o.stringMap(c.metadata);
-    Out r{chunk_records_};
-    r.u8(kChannel);
-    r.u64(body.size());
-    chunk_records_.insert(chunk_records_.end(), body.begin(), body.end());
+    appendRecord(chunk_records_, kChannel, channelBody(c, scratch_));
     channel_written_[channel - 1] = true;
   }
   chunk_message_index_[channel].emplace_back(log_time, chunk_records_.size());
@@ -354,27 +366,11 @@ Status Writer::close() {
     if (offset_ > start) groups.push_back({op, start, offset_ - start});
   };
   uint64_t start = offset_;
-  for (const SchemaInfo& s : schemas_) {
-    body.clear();
-    Out b{body};
-    b.u16(s.id);
-    b.str(s.name);
-    b.str(s.encoding);
-    b.bytes32(s.data);
-    FRINGE_RETURN_IF_ERROR(record(kSchema, body));
-  }
+  for (const SchemaInfo& s : schemas_) FRINGE_RETURN_IF_ERROR(record(kSchema, schemaBody(s, body)));
   group(kSchema, start);
   start = offset_;
-  for (const ChannelInfo& c : channels_) {
-    body.clear();
-    Out b{body};
-    b.u16(c.id);
-    b.u16(c.schema_id);
-    b.str(c.topic);
-    b.str(c.encoding);
-    b.stringMap(c.metadata);
-    FRINGE_RETURN_IF_ERROR(record(kChannel, body));
-  }
+  for (const ChannelInfo& c : channels_)
+    FRINGE_RETURN_IF_ERROR(record(kChannel, channelBody(c, body)));
   group(kChannel, start);
   start = offset_;
   for (const ChunkIndex& ci : chunk_indexes_) {

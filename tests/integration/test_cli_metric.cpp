@@ -54,24 +54,9 @@ TEST(CliMetric, SimulateThenCalibratedDecodeMatchesTheTruth) {
   for (const char* f : {"cloud.ply", "mesh.obj", "depth.exr", "phase.exr", "depth.png", "texture.png", "report.json"}) {
     EXPECT_TRUE(fs::exists(out + "/" + f)) << f;
   }
-  auto truth = io::readExr(sim + "/truth.exr");
-  auto depth = io::readExr(out + "/depth.exr");
-  ASSERT_TRUE(truth.isOk() && depth.isOk());
-  const auto& tz = channel(*truth, "Z");
-  const auto& vis = channel(*truth, "visibility");
-  const auto& z = channel(*depth, "Z");
-  uint64_t lit = 0, good = 0;
-  double sum2 = 0;
-  for (std::size_t i = 0; i < z.size(); ++i) {
-    if (vis[i] != 2.0f) continue;
-    ++lit;
-    if (std::isfinite(z[i]) && std::fabs(z[i] - tz[i]) < 5.0f) {
-      ++good;
-      sum2 += double(z[i] - tz[i]) * double(z[i] - tz[i]);
-    }
-  }
-  EXPECT_GT(double(good) / double(lit), 0.98);
-  EXPECT_LT(std::sqrt(sum2 / double(good)), 0.6) << "mm";
+  const auto [rms, good] = depthError(sim + "/truth.exr", out + "/depth.exr");
+  EXPECT_GT(good, 0.98);
+  EXPECT_LT(rms, 0.6) << "mm";
   std::ifstream report_file(out + "/report.json");
   const auto report = nlohmann::json::parse(report_file);
   EXPECT_EQ(report["depth_unit"], "mm");

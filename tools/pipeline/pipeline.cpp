@@ -98,15 +98,7 @@ Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineO
     : source_(std::move(source)),
       options_(options),
       frames_(options.ring_frames + std::size_t(options.workers) * 3 + 12,
-              [&](std::size_t) {
-                Frame f;
-                f.info.bit_depth = bit_depth;
-                if (bit_depth == 8)
-                  f.pixels8.reset(width, height);
-                else
-                  f.pixels16.reset(width, height);
-                return f;
-              }),
+              [&](std::size_t) { return makeFrame(width, height, bit_depth); }),
       depth_frames_(std::size_t(options.workers) * 3 + 2 * options.writer_queue_frames + 8,
                     [&](std::size_t) { return decode::makeDepthFrame(width, height); }),
       ring_(options.ring_frames),

@@ -60,35 +60,17 @@ class BoundedQueue {
 
   // The oldest item; nothing once closed and empty.
   std::optional<T> pop() {
-    std::optional<T> out;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      not_empty_.wait(lock, [&] { return closed_ || count_ > 0; });
-      if (count_ == 0) return std::nullopt;
-      out.emplace(std::move(slots_[head_]));
-      slots_[head_] = T{};
-      head_ = (head_ + 1) % slots_.size();
-      --count_;
-    }
-    not_full_.notify_one();
-    return out;
+    std::unique_lock<std::mutex> lock(mutex_);
+    not_empty_.wait(lock, [&] { return closed_ || count_ > 0; });
+    return take(lock);
   }
   // As pop(), but gives up after `timeout` (returns nothing then, too).
   template <typename Rep, typename Period>
   std::optional<T> popFor(std::chrono::duration<Rep, Period> timeout) {
-    std::optional<T> out;
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      if (!not_empty_.wait_for(lock, timeout, [&] { return closed_ || count_ > 0; }))
-        return std::nullopt;
-      if (count_ == 0) return std::nullopt;
-      out.emplace(std::move(slots_[head_]));
-      slots_[head_] = T{};
-      head_ = (head_ + 1) % slots_.size();
-      --count_;
-    }
-    not_full_.notify_one();
-    return out;
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (!not_empty_.wait_for(lock, timeout, [&] { return closed_ || count_ > 0; }))
+      return std::nullopt;
+    return take(lock);
   }
 
   // No more pushes; consumers drain what is queued. Blocked producers return false.
@@ -115,6 +97,18 @@ class BoundedQueue {
   }
 
  private:
+  // Removes the oldest item under `lock` (held), then releases the lock and wakes a producer.
+  std::optional<T> take(std::unique_lock<std::mutex>& lock) {
+    if (count_ == 0) return std::nullopt;
+    std::optional<T> out(std::move(slots_[head_]));
+    slots_[head_] = T{};
+    head_ = (head_ + 1) % slots_.size();
+    --count_;
+    lock.unlock();
+    not_full_.notify_one();
+    return out;
+  }
+
   std::vector<T> slots_;
   const QueuePolicy policy_;
   std::size_t head_ = 0, count_ = 0;

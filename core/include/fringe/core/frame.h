@@ -31,17 +31,21 @@ using FramePool = ObjectPool<Frame>;
 using FrameHandle = PoolHandle<Frame>;
 using SharedFrame = SharedRef<Frame>;
 
-// A pool of `count` frames of width x height at bit_depth (8, or 9-16 in 16-bit words).
+// A frame of width x height at bit_depth (8, or 9-16 in 16-bit words), pixels allocated.
+inline Frame makeFrame(int width, int height, int bit_depth) {
+  Frame f;
+  f.info.bit_depth = bit_depth;
+  if (bit_depth == 8) {
+    f.pixels8.reset(width, height);
+  } else {
+    f.pixels16.reset(width, height);
+  }
+  return f;
+}
+
+// A pool of `count` such frames.
 inline FramePool makeFramePool(std::size_t count, int width, int height, int bit_depth) {
-  return FramePool(count, [&](std::size_t) {
-    Frame f;
-    f.info.bit_depth = bit_depth;
-    if (bit_depth == 8)
-      f.pixels8.reset(width, height);
-    else
-      f.pixels16.reset(width, height);
-    return f;
-  });
+  return FramePool(count, [&](std::size_t) { return makeFrame(width, height, bit_depth); });
 }
 
 }  // namespace fringe

@@ -95,6 +95,10 @@ class Writer {
     std::string name;
   };
 
+  static const std::vector<uint8_t>& schemaBody(const SchemaInfo& schema, std::vector<uint8_t>& body);
+  static const std::vector<uint8_t>& channelBody(const ChannelInfo& channel, std::vector<uint8_t>& body);
+  static void appendRecord(std::vector<uint8_t>& out, uint8_t opcode, const std::vector<uint8_t>& body);
+
   WriterOptions options_;
   int fd_ = -1;
   uint64_t offset_ = 0;

@@ -29,6 +29,7 @@ find_package(OpenEXR 3 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 pkg_check_modules(PNG REQUIRED IMPORTED_TARGET libpng)
 pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 find_package(ZLIB REQUIRED)
 
 add_subdirectory(core)

@@ -1,5 +1,5 @@
 # fringe::io — image loading, PLY/OBJ/PNG/EXR writers (all written atomically), the calibration
-# file, the per-frame export sequence and the MCAP recording format (zstd, zlib's CRC-32).
+# file, the per-frame export sequence and the MCAP recording format (zstd, lz4, zlib's CRC-32).
 add_library(fringe_io
   src/atomic_file.cpp
   src/image_io.cpp
@@ -15,4 +15,4 @@ add_library(fringe::io ALIAS fringe_io)
 target_include_directories(fringe_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(fringe_io
   PUBLIC fringe::core fringe::decode
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR PkgConfig::PNG PkgConfig::ZSTD ZLIB::ZLIB)
+  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR PkgConfig::PNG PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB)

@@ -2,6 +2,7 @@
 #include "fringe/io/mcap.h"
 
 #include <fcntl.h>
+#include <lz4frame.h>
 #include <unistd.h>
 #include <zlib.h>
 #include <zstd.h>
@@ -111,13 +112,44 @@ struct In {
 }  // namespace
 
 const char* toString(Compression c) {
-  return c == Compression::kZstd ? "zstd" : "";
+  switch (c) {
+    case Compression::kZstd:
+      return "zstd";
+    case Compression::kLz4:
+      return "lz4";
+    case Compression::kNone:
+      break;
+  }
+  return "";
+}
+
+bool parseCompression(const std::string& name, Compression& out) {
+  if (name == "none")
+    out = Compression::kNone;
+  else if (name == "zstd")
+    out = Compression::kZstd;
+  else if (name == "lz4")
+    out = Compression::kLz4;
+  else
+    return false;
+  return true;
+}
+
+long FileOps::pwrite(int fd, const void* data, std::size_t size, uint64_t offset) {
+  return long(::pwrite(fd, data, size, off_t(offset)));
+}
+int FileOps::fdatasync(int fd) {
+  return ::fdatasync(fd);
+}
+int FileOps::fallocate(int fd, uint64_t offset, uint64_t length) {
+  return ::posix_fallocate(fd, off_t(offset), off_t(length));
 }
 
 Result<std::unique_ptr<Writer>> Writer::create(const std::string& path,
                                                const WriterOptions& options) {
   std::unique_ptr<Writer> w(new Writer());
   w->options_ = options;
+  w->ops_ = options.file_ops ? options.file_ops : std::make_shared<FileOps>();
   w->fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (w->fd_ < 0) return ioError("cannot create " + path + ": " + std::strerror(errno));
   FRINGE_RETURN_IF_ERROR(w->writeRaw(kMagic, sizeof(kMagic)));
@@ -131,6 +163,7 @@ Result<std::unique_ptr<Writer>> Writer::create(const std::string& path,
 
 Writer::~Writer() {
   if (fd_ >= 0) ::close(fd_);
+  if (lz4_context_) LZ4F_freeCompressionContext(static_cast<LZ4F_cctx*>(lz4_context_));
 }
 
 Status Writer::writeRaw(const uint8_t* data, std::size_t size) {
@@ -138,7 +171,7 @@ Status Writer::writeRaw(const uint8_t* data, std::size_t size) {
     // Reserve space ahead so a full disk shows up here, between whole records, rather than
     // as a torn write; filesystems without fallocate simply skip it.
     const uint64_t target = offset_ + size + options_.preallocate_bytes;
-    if (::posix_fallocate(fd_, off_t(offset_), off_t(target - offset_)) == 0) {
+    if (ops_->fallocate(fd_, offset_, target - offset_) == 0) {
       preallocated_to_ = target;
     } else {
       preallocated_to_ = offset_ + size;  // unsupported or full: the write below tells which
@@ -146,7 +179,9 @@ Status Writer::writeRaw(const uint8_t* data, std::size_t size) {
   }
   std::size_t done = 0;
   while (done < size) {
-    const ssize_t n = ::pwrite(fd_, data + done, size - done, off_t(offset_ + done));
+    // A short write is legal (a signal, a nearly full disk): write the rest; the next call
+    // then reports the real error.
+    const long n = ops_->pwrite(fd_, data + done, size - done, offset_ + done);
     if (n < 0) {
       if (errno == EINTR) continue;
       return ioError(std::string(errno == ENOSPC ? "disk full" : std::strerror(errno)) + " after " +
@@ -248,16 +283,46 @@ void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time,
 }
 
 Status Writer::flushChunk() {
+  return flushChunk(options_.compression);
+}
+
+Status Writer::flushChunk(Compression compression) {
   if (closed_) return invalidArgument("the recording is closed");
   if (chunk_records_.empty()) return Status::ok();
   const uint32_t records_crc = crc(0, chunk_records_.data(), chunk_records_.size());
   const std::vector<uint8_t>* payload = &chunk_records_;
-  if (options_.compression == Compression::kZstd) {
+  if (compression == Compression::kZstd) {
     compressed_.resize(ZSTD_compressBound(chunk_records_.size()));
     const std::size_t n =
         ZSTD_compress(compressed_.data(), compressed_.size(), chunk_records_.data(),
                       chunk_records_.size(), options_.zstd_level);
     if (ZSTD_isError(n)) return ioError(std::string("zstd: ") + ZSTD_getErrorName(n));
+    compressed_.resize(n);
+    payload = &compressed_;
+  } else if (compression == Compression::kLz4) {
+    // The LZ4 frame format, as the spec requires, with the content size in the frame header
+    // so a reader can check it before allocating.
+    if (!lz4_context_) {
+      LZ4F_cctx* context = nullptr;
+      if (LZ4F_isError(LZ4F_createCompressionContext(&context, LZ4F_VERSION)))
+        return ioError("lz4: cannot create a compression context");
+      lz4_context_ = context;
+    }
+    LZ4F_preferences_t preferences{};
+    preferences.frameInfo.contentSize = chunk_records_.size();
+    preferences.frameInfo.blockSizeID = LZ4F_max4MB;
+    compressed_.resize(LZ4F_compressFrameBound(chunk_records_.size(), &preferences));
+    LZ4F_cctx* context = static_cast<LZ4F_cctx*>(lz4_context_);
+    std::size_t n =
+        LZ4F_compressBegin(context, compressed_.data(), compressed_.size(), &preferences);
+    if (LZ4F_isError(n)) return ioError(std::string("lz4: ") + LZ4F_getErrorName(n));
+    std::size_t r = LZ4F_compressUpdate(context, compressed_.data() + n, compressed_.size() - n,
+                                        chunk_records_.data(), chunk_records_.size(), nullptr);
+    if (LZ4F_isError(r)) return ioError(std::string("lz4: ") + LZ4F_getErrorName(r));
+    n += r;
+    r = LZ4F_compressEnd(context, compressed_.data() + n, compressed_.size() - n, nullptr);
+    if (LZ4F_isError(r)) return ioError(std::string("lz4: ") + LZ4F_getErrorName(r));
+    n += r;
     compressed_.resize(n);
     payload = &compressed_;
   }
@@ -267,13 +332,14 @@ Status Writer::flushChunk() {
   index.offset = offset_;
   index.uncompressed_size = chunk_records_.size();
   index.compressed_size = payload->size();
+  index.compression = payload == &chunk_records_ ? Compression::kNone : compression;
   scratch_.clear();
   Out o{scratch_};
   o.u64(chunk_start_);
   o.u64(chunk_end_);
   o.u64(chunk_records_.size());
   o.u32(records_crc);
-  o.str(toString(options_.compression));
+  o.str(toString(index.compression));
   o.u64(payload->size());
   scratch_.insert(scratch_.end(), payload->begin(), payload->end());
   FRINGE_RETURN_IF_ERROR(writeRecord(kChunk, scratch_));
@@ -333,7 +399,7 @@ Status Writer::addMetadata(const std::string& name,
 }
 
 Status Writer::sync() {
-  if (::fdatasync(fd_) != 0) return ioError(std::string("fdatasync: ") + std::strerror(errno));
+  if (ops_->fdatasync(fd_) != 0) return ioError(std::string("fdatasync: ") + std::strerror(errno));
   return Status::ok();
 }
 
@@ -386,7 +452,7 @@ Status Writer::close() {
       b.u64(at);
     }
     b.u64(ci.message_index_length);
-    b.str(toString(options_.compression));
+    b.str(toString(ci.compression));
     b.u64(ci.compressed_size);
     b.u64(ci.uncompressed_size);
     FRINGE_RETURN_IF_ERROR(record(kChunkIndex, body));
@@ -462,13 +528,45 @@ Status Writer::close() {
   FRINGE_RETURN_IF_ERROR(writeRaw(kMagic, sizeof(kMagic)));
   if (::ftruncate(fd_, off_t(offset_)) != 0)
     return ioError(std::string("truncate: ") + std::strerror(errno));
-  if (::fsync(fd_) != 0) return ioError(std::string("fsync: ") + std::strerror(errno));
+  if (ops_->fdatasync(fd_) != 0) return ioError(std::string("fdatasync: ") + std::strerror(errno));
   ::close(fd_);
   fd_ = -1;
   return Status::ok();
 }
 
 namespace {
+
+// Larger than any frame Fringe writes (a 1080p frame with its raw fringe images and point
+// cloud is ~60 MB); a damaged size field must not make the reader allocate gigabytes.
+constexpr uint64_t kMaxChunkBytes = 1ull << 30;
+
+// An LZ4 frame that must decode to exactly `expected` bytes. When the frame header carries
+// its content size it must agree before anything is allocated.
+bool decompressLz4(const uint8_t* data, std::size_t size, uint64_t expected,
+                   std::vector<uint8_t>& out) {
+  LZ4F_dctx* context = nullptr;
+  if (LZ4F_isError(LZ4F_createDecompressionContext(&context, LZ4F_VERSION))) return false;
+  std::unique_ptr<LZ4F_dctx, decltype(&LZ4F_freeDecompressionContext)> owner(
+      context, &LZ4F_freeDecompressionContext);
+  LZ4F_frameInfo_t info{};
+  std::size_t consumed = size;
+  const std::size_t hint = LZ4F_getFrameInfo(context, &info, data, &consumed);
+  if (LZ4F_isError(hint)) return false;
+  if (info.contentSize != 0 && info.contentSize != expected) return false;
+  out.resize(std::size_t(expected));
+  std::size_t in_at = consumed, out_at = 0;
+  while (in_at < size) {
+    std::size_t in_n = size - in_at, out_n = out.size() - out_at;
+    const std::size_t r =
+        LZ4F_decompress(context, out.data() + out_at, &out_n, data + in_at, &in_n, nullptr);
+    if (LZ4F_isError(r)) return false;
+    in_at += in_n;
+    out_at += out_n;
+    if (r == 0) break;                          // the frame is complete
+    if (in_n == 0 && out_n == 0) return false;  // no progress: truncated or more than expected
+  }
+  return out_at == expected && in_at == size;
+}
 
 struct Parser {
   const std::vector<uint8_t>& bytes;
@@ -534,7 +632,7 @@ struct Parser {
     const uint32_t expected_crc = in.u32();
     const std::string compression = in.str();
     const uint64_t size = in.u64();
-    if (!in.ok || !in.need(size) || uncompressed_size > (4ull << 30)) return false;
+    if (!in.ok || !in.need(size) || uncompressed_size > kMaxChunkBytes) return false;
     const uint8_t* data = in.p + in.i;
     const uint8_t* records = data;
     if (compression == "zstd") {
@@ -544,6 +642,9 @@ struct Parser {
       const std::size_t got =
           ZSTD_decompress(scratch.data(), scratch.size(), data, std::size_t(size));
       if (ZSTD_isError(got) || got != uncompressed_size) return false;
+      records = scratch.data();
+    } else if (compression == "lz4") {
+      if (!decompressLz4(data, std::size_t(size), uncompressed_size, scratch)) return false;
       records = scratch.data();
     } else if (!compression.empty() || size != uncompressed_size) {
       return false;

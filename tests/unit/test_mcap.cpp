@@ -26,11 +26,13 @@ std::vector<uint8_t> payload(int frame, int channel) {
 }
 
 std::string writeSample(const test::TempDir& dir, Compression compression, int frames,
-                        bool close = true) {
-  const std::string path = dir.file(compression == Compression::kZstd ? "z.mcap" : "n.mcap");
+                        bool close = true, std::shared_ptr<FileOps> ops = nullptr) {
+  const std::string path = dir.file(std::string("sample-") + toString(compression) + ".mcap");
   WriterOptions o;
   o.compression = compression;
-  o.preallocate = false;
+  o.preallocate = ops != nullptr;  // the fault tests see fallocate calls too
+  o.preallocate_bytes = 4096;
+  o.file_ops = std::move(ops);
   auto w = Writer::create(path, o);
   EXPECT_TRUE(w.isOk()) << w.status().message();
   const uint16_t schema = (*w)->addSchema("sensor_msgs/msg/Image", "ros2msg", "uint8[] data");
@@ -66,7 +68,7 @@ void expectIntactPrefix(const Contents& c, int frames) {
 
 TEST(Mcap, RoundTripThroughTheIndexAndALinearScan) {
   test::TempDir dir;
-  for (Compression compression : {Compression::kNone, Compression::kZstd}) {
+  for (Compression compression : {Compression::kNone, Compression::kZstd, Compression::kLz4}) {
     const std::string path = writeSample(dir, compression, 12);
     for (ReadMode mode : {ReadMode::kIndexed, ReadMode::kLinear}) {
       auto c = read(path, mode);
@@ -86,9 +88,16 @@ TEST(Mcap, RoundTripThroughTheIndexAndALinearScan) {
   }
 }
 
-TEST(Mcap, AFileCutAtAnyByteKeepsExactlyTheWholeChunksBeforeTheCut) {
+class McapDamage : public ::testing::TestWithParam<Compression> {};
+INSTANTIATE_TEST_SUITE_P(Compressions, McapDamage,
+                         ::testing::Values(Compression::kZstd, Compression::kLz4),
+                         [](const auto& param_info) {
+                           return std::string(toString(param_info.param));
+                         });
+
+TEST_P(McapDamage, AFileCutAtAnyByteKeepsExactlyTheWholeChunksBeforeTheCut) {
   test::TempDir dir;
-  const std::string path = writeSample(dir, Compression::kZstd, 6);
+  const std::string path = writeSample(dir, GetParam(), 6);
   const std::vector<uint8_t> whole = readAll(path);
   uint64_t readable = 0, refused = 0;
   std::size_t previous = 0;
@@ -105,14 +114,15 @@ TEST(Mcap, AFileCutAtAnyByteKeepsExactlyTheWholeChunksBeforeTheCut) {
     EXPECT_GE(c->messages.size(), previous) << "a longer prefix never yields fewer frames";
     previous = c->messages.size();
   }
-  std::printf("truncation: %zu cut points, %llu read, %llu refused (no magic)\n", whole.size() + 1,
-              static_cast<unsigned long long>(readable), static_cast<unsigned long long>(refused));
+  std::printf("truncation (%s): %zu cut points, %llu read, %llu refused (no magic)\n",
+              toString(GetParam()), whole.size() + 1, static_cast<unsigned long long>(readable),
+              static_cast<unsigned long long>(refused));
   EXPECT_EQ(previous, 12u);
 }
 
-TEST(Mcap, ZeroAndGarbageTailsAndBitFlipsAreReportedNeverReturned) {
+TEST_P(McapDamage, ZeroAndGarbageTailsAndBitFlipsAreReportedNeverReturned) {
   test::TempDir dir;
-  const std::string path = writeSample(dir, Compression::kZstd, 6, false);  // not closed: a crash
+  const std::string path = writeSample(dir, GetParam(), 6, false);  // not closed: a crash
   const std::vector<uint8_t> base = readAll(path);
   std::mt19937 rng(42);
   for (int tail = 0; tail < 2; ++tail) {
@@ -142,10 +152,135 @@ TEST(Mcap, ZeroAndGarbageTailsAndBitFlipsAreReportedNeverReturned) {
     }
   }
   std::printf(
-      "bit flips: %llu tried, %llu chunks rejected by CRC or decompression, 0 wrong messages "
-      "returned\n",
-      static_cast<unsigned long long>(flips), static_cast<unsigned long long>(bad_chunks));
+      "bit flips (%s): %llu tried, %llu chunks rejected by CRC or decompression, 0 wrong "
+      "messages returned\n",
+      toString(GetParam()), static_cast<unsigned long long>(flips),
+      static_cast<unsigned long long>(bad_chunks));
   EXPECT_GT(bad_chunks, 0u);
+}
+
+// The disk's failures, injected at the system-call boundary: what a full disk, a failing
+// disk and a signal-interrupted write do to the writer.
+class FaultyDisk : public FileOps {
+ public:
+  enum class Fault { kNone, kEioAtByte, kEnospcAtByte, kShortWrites, kSyncFails };
+  FaultyDisk(Fault fault, uint64_t at) : fault_(fault), at_(at) {}
+  long pwrite(int fd, const void* data, std::size_t size, uint64_t offset) override {
+    ++writes;
+    if ((fault_ == Fault::kEioAtByte || fault_ == Fault::kEnospcAtByte) && offset + size > at_) {
+      if (offset < at_)
+        size = std::size_t(at_ - offset);  // the part before the fault lands
+      else {
+        errno = fault_ == Fault::kEioAtByte ? EIO : ENOSPC;
+        return -1;
+      }
+    }
+    if (fault_ == Fault::kShortWrites && size > 1) size = 1 + size / 3;
+    return FileOps::pwrite(fd, data, size, offset);
+  }
+  int fdatasync(int fd) override {
+    if (fault_ == Fault::kSyncFails && ++syncs > 2) {
+      errno = EIO;
+      return -1;
+    }
+    return FileOps::fdatasync(fd);
+  }
+  int fallocate(int fd, uint64_t offset, uint64_t length) override {
+    if (fault_ == Fault::kEnospcAtByte && offset + length > at_) return ENOSPC;
+    return FileOps::fallocate(fd, offset, length);
+  }
+  uint64_t writes = 0;
+  int syncs = 0;
+
+ private:
+  Fault fault_;
+  uint64_t at_;
+};
+
+TEST(Mcap, ShortWritesAreCompletedAndTheFileIsWhole) {
+  test::TempDir dir;
+  auto disk = std::make_shared<FaultyDisk>(FaultyDisk::Fault::kShortWrites, 0);
+  const std::string path = writeSample(dir, Compression::kLz4, 8, true, disk);
+  auto c = read(path);
+  ASSERT_TRUE(c.isOk()) << c.status().message();
+  EXPECT_TRUE(c->report.has_footer && c->report.used_index);
+  expectIntactPrefix(*c, 8);
+  EXPECT_EQ(c->messages.size(), 16u);
+  std::printf("short writes: %llu write calls for one file, read back whole\n",
+              static_cast<unsigned long long>(disk->writes));
+}
+
+TEST(Mcap, EioAndEnospcStopTheWriterAndLeaveEveryWholeChunkReadable) {
+  test::TempDir dir;
+  const std::string path = dir.file("fault.mcap");
+  // Six frames and a close through `ops`; returns the first error and the frames written.
+  auto record = [&](std::shared_ptr<FileOps> ops, int& written) {
+    WriterOptions o;
+    o.preallocate_bytes = 512;
+    o.file_ops = std::move(ops);
+    auto w = Writer::create(path, o);
+    if (!w) return w.status();
+    const uint16_t schema = (*w)->addSchema("sensor_msgs/msg/Image", "ros2msg", "uint8[] data");
+    const uint16_t a = (*w)->addChannel("/a", "cdr", schema, {{"k", "v"}});
+    const uint16_t b = (*w)->addChannel("/b", "cdr", schema);
+    Status failed = (*w)->addAttachment("calibration.yml", "application/x-yaml", 0, "x: 1\n");
+    written = 0;
+    for (int f = 0; f < 6 && failed.isOk(); ++f) {
+      for (uint16_t ch : {a, b}) {
+        const auto p = payload(f, ch);
+        (*w)->addMessage(ch, uint32_t(f), uint64_t(1000 + f), uint64_t(1000 + f), p.data(),
+                         p.size());
+      }
+      failed = (*w)->flushChunk();
+      if (failed.isOk()) ++written;
+    }
+    return failed.isOk() ? (*w)->close() : failed;
+  };
+  int written = 0;
+  ASSERT_TRUE(record(std::make_shared<FileOps>(), written).isOk());
+  const uint64_t size = readAll(path).size();
+  // Fail at many byte positions: wherever the disk gives up, the writer reports it, and the
+  // file keeps every chunk that was completely written before the failure.
+  uint64_t tried = 0, frames_kept = 0;
+  for (FaultyDisk::Fault fault :
+       {FaultyDisk::Fault::kEioAtByte, FaultyDisk::Fault::kEnospcAtByte}) {
+    for (uint64_t at = 9; at < size; at += 37) {
+      const Status failed = record(std::make_shared<FaultyDisk>(fault, at), written);
+      ASSERT_FALSE(failed.isOk()) << "a fault at byte " << at << " of " << size
+                                  << " went unreported";
+      const std::string expected =
+          fault == FaultyDisk::Fault::kEioAtByte ? "Input/output error" : "disk full";
+      EXPECT_NE(failed.message().find(expected), std::string::npos) << failed.message();
+      auto c = read(path, ReadMode::kLinear);
+      if (at < 8 + 9) continue;  // the header itself was not written: nothing to read
+      ASSERT_TRUE(c.isOk()) << "fault at byte " << at << ": " << c.status().message();
+      expectIntactPrefix(*c, 6);
+      // Every chunk the writer finished is there; so may be the chunk whose message index
+      // the fault interrupted (the chunk itself was whole).
+      EXPECT_GE(c->messages.size(), std::size_t(2 * written)) << "fault at byte " << at;
+      EXPECT_LE(c->messages.size(), std::size_t(2 * written + 2)) << "fault at byte " << at;
+      ++tried;
+      frames_kept += c->messages.size() / 2;
+    }
+  }
+  std::printf(
+      "injected EIO/ENOSPC: %llu fault positions in a %llu-byte file, every one reported, "
+      "%llu frames kept in all, 0 lost before the fault\n",
+      static_cast<unsigned long long>(tried), static_cast<unsigned long long>(size),
+      static_cast<unsigned long long>(frames_kept));
+}
+
+TEST(Mcap, AFailedFdatasyncIsReported) {
+  test::TempDir dir;
+  WriterOptions o;
+  o.file_ops = std::make_shared<FaultyDisk>(FaultyDisk::Fault::kSyncFails, 0);
+  auto w = Writer::create(dir.file("s.mcap"), o);
+  ASSERT_TRUE(w.isOk());
+  EXPECT_TRUE((*w)->sync().isOk());
+  EXPECT_TRUE((*w)->sync().isOk());
+  const Status s = (*w)->sync();
+  ASSERT_FALSE(s.isOk());
+  EXPECT_NE(s.message().find("fdatasync"), std::string::npos);
 }
 
 TEST(Mcap, RefusesWhatIsNotMcap) {

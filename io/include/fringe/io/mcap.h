@@ -3,8 +3,9 @@
 // Layout this writer produces (a valid MCAP file whenever it is closed):
 //   <magic><Header>
 //   [Schema, Channel records, each before its first use]
-//   { <Chunk: one depth frame's messages, zstd or uncompressed, CRC of the uncompressed
-//     records> <Message Index per channel in that chunk> } ...
+//   { <Chunk: one depth frame's messages (or one group of its channels), zstd, lz4 or
+//     uncompressed, CRC of the uncompressed records> <Message Index per channel in that chunk> }
+//     ...
 //   [Attachment, Metadata records]
 //   <Data End><Summary: schemas, channels, chunk indexes, attachment/metadata indexes,
 //     statistics><Summary Offsets><Footer><magic>
@@ -28,8 +29,21 @@
 
 namespace fringe::io::mcap {
 
-enum class Compression { kNone, kZstd };
-const char* toString(Compression c);  // "" or "zstd", as the spec names them
+enum class Compression { kNone, kZstd, kLz4 };
+const char* toString(Compression c);  // "", "zstd" or "lz4", as the spec names them
+// "none" | "zstd" | "lz4"; false when the name is none of them.
+bool parseCompression(const std::string& name, Compression& out);
+
+// The system calls the writer makes, so that tests can make them fail the ways a real disk
+// does (EIO at a given byte, ENOSPC, writes cut short) without a broken disk. Each returns
+// what the system call returns and sets errno alike. The default forwards to the kernel.
+class FileOps {
+ public:
+  virtual ~FileOps() = default;
+  virtual long pwrite(int fd, const void* data, std::size_t size, uint64_t offset);
+  virtual int fdatasync(int fd);
+  virtual int fallocate(int fd, uint64_t offset, uint64_t length);  // posix_fallocate's result
+};
 
 struct WriterOptions {
   std::string profile = "ros2";
@@ -38,6 +52,7 @@ struct WriterOptions {
   int zstd_level = 1;       // fast: a 60 fps writer must keep up on one core
   bool preallocate = true;  // fallocate ahead of the data (where the filesystem can)
   uint64_t preallocate_bytes = 256ull << 20;
+  std::shared_ptr<FileOps> file_ops;  // null: the kernel's
 };
 
 class Writer {
@@ -53,8 +68,10 @@ class Writer {
   // Appends a message to the open chunk.
   void addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time_ns,
                   uint64_t publish_time_ns, const uint8_t* data, std::size_t size);
-  // Writes the open chunk (compressed) and its message indexes. A no-op when it is empty.
+  // Writes the open chunk (compressed with the writer's compression, or `compression`) and
+  // its message indexes. A no-op when it is empty.
   Status flushChunk();
+  Status flushChunk(Compression compression);
   Status addAttachment(const std::string& name, const std::string& media_type, uint64_t log_time_ns,
                        const std::string& data);
   Status addMetadata(const std::string& name, const std::map<std::string, std::string>& values);
@@ -85,6 +102,7 @@ class Writer {
     uint64_t start_time, end_time, offset, length;
     std::map<uint16_t, uint64_t> message_index_offsets;
     uint64_t message_index_length, compressed_size, uncompressed_size;
+    Compression compression;
   };
   struct AttachmentIndex {
     uint64_t offset, length, log_time, create_time, size;
@@ -95,11 +113,15 @@ class Writer {
     std::string name;
   };
 
-  static const std::vector<uint8_t>& schemaBody(const SchemaInfo& schema, std::vector<uint8_t>& body);
-  static const std::vector<uint8_t>& channelBody(const ChannelInfo& channel, std::vector<uint8_t>& body);
-  static void appendRecord(std::vector<uint8_t>& out, uint8_t opcode, const std::vector<uint8_t>& body);
+  static const std::vector<uint8_t>& schemaBody(const SchemaInfo& schema,
+                                                std::vector<uint8_t>& body);
+  static const std::vector<uint8_t>& channelBody(const ChannelInfo& channel,
+                                                 std::vector<uint8_t>& body);
+  static void appendRecord(std::vector<uint8_t>& out, uint8_t opcode,
+                           const std::vector<uint8_t>& body);
 
   WriterOptions options_;
+  std::shared_ptr<FileOps> ops_;
   int fd_ = -1;
   uint64_t offset_ = 0;
   uint64_t preallocated_to_ = 0;
@@ -110,6 +132,7 @@ class Writer {
   std::vector<bool> channel_written_, schema_written_;
   // The open chunk.
   std::vector<uint8_t> chunk_records_, compressed_, scratch_;
+  void* lz4_context_ = nullptr;  // LZ4F_cctx, created on first use and reused
   std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_message_index_;
   uint64_t chunk_start_ = UINT64_MAX, chunk_end_ = 0;
   // Summary.

@@ -1,7 +1,11 @@
 // The MCAP recording sink; see depth_recorder.h.
 #include "fringe/io/depth_recorder.h"
 
+#include <time.h>
+
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 namespace fringe::io {
@@ -162,61 +166,212 @@ void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::strin
   b.insert(b.end(), data, data + size);
 }
 
-DepthRecorder::DepthRecorder(const RecorderOptions& options)
-    : options_(options), queue_(options.queue_frames, options.policy) {}
+std::vector<std::string> RecorderOptions::check() const {
+  std::vector<std::string> problems;
+  if (path.empty()) problems.push_back("the recorder needs a file name");
+  if (width <= 0 || height <= 0) problems.push_back("the recorder needs the frame size");
+  if (depth_encoding == DepthEncoding::kUint16 && !(depth_scale_mm > 0.0))
+    problems.push_back("the 16-bit depth scale must be > 0 mm");
+  if (raw_bit_depth != 8 && (raw_bit_depth < 9 || raw_bit_depth > 16))
+    problems.push_back("raw frames are 8 or 9-16 bits");
+  if (segment_seconds < 0) problems.push_back("the segment duration must be >= 0");
+  if (segment_bytes != 0 && segment_bytes < (1u << 20))
+    problems.push_back("segments must be at least 1 MB");
+  return problems;
+}
+
+namespace {
+
+// Bytes one queued depth frame holds (depth, confidence, texture, cloud): for the memory cap.
+std::size_t depthFrameBytes(const RecorderOptions& o) {
+  const std::size_t pixels = std::size_t(o.width) * std::size_t(o.height);
+  return pixels * (4 + 4 + 1 + sizeof(decode::CloudPoint)) + (o.raw_frames ? pixels * 2 : 0);
+}
+
+std::size_t queueFrames(const RecorderOptions& o) {
+  if (o.memory_cap_bytes == 0) return std::max<std::size_t>(1, o.queue_frames);
+  return std::max<std::size_t>(2,
+                               o.memory_cap_bytes / std::max<std::size_t>(1, depthFrameBytes(o)));
+}
+
+uint64_t toNs(MonotonicTime t) {
+  return uint64_t(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count());
+}
+
+double threadCpuSeconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return double(ts.tv_sec) + double(ts.tv_nsec) * 1e-9;
+}
+
+std::string rangeJson(const char* kind, uint64_t first, uint64_t last, const char* reason) {
+  return std::string("{\"kind\":\"") + kind + "\",\"first_sequence\":" + std::to_string(first) +
+         ",\"last_sequence\":" + std::to_string(last) +
+         ",\"count\":" + std::to_string(last - first + 1) + ",\"reason\":\"" + reason + "\"}";
+}
+
+}  // namespace
+
+std::string DepthRecorder::segmentPath(const std::string& path, uint64_t index, bool segmented) {
+  if (!segmented) return path;
+  std::string stem = path;
+  if (stem.size() > 5 && stem.compare(stem.size() - 5, 5, ".mcap") == 0)
+    stem.resize(stem.size() - 5);
+  return stem + "_" + std::to_string(index) + ".mcap";
+}
+
+DepthRecorder::DepthRecorder(const RecorderOptions& options, std::size_t queue_frames)
+    : options_(options),
+      segmented_(options.segment_bytes > 0 || options.segment_seconds > 0),
+      queue_(queue_frames, options.policy),
+      // Raw copies: the queue's worth, one being written, one being filled.
+      raw_pool_(options.raw_frames ? queue_frames + 2 : 0,
+                [&](std::size_t) {
+                  return makeFrame(options.width, options.height, options.raw_bit_depth);
+                }),
+      raw_queue_(queue_frames + 1, options.policy) {
+  depth_drops_.reserve(64);
+  raw_drops_.reserve(64);
+}
 
 DepthRecorder::~DepthRecorder() {
   finish("destroyed", "{}");
 }
 
 Result<std::unique_ptr<DepthRecorder>> DepthRecorder::start(const RecorderOptions& options) {
-  if (options.path.empty()) return invalidArgument("the recorder needs a file name");
-  std::unique_ptr<DepthRecorder> r(new DepthRecorder(options));
-  mcap::WriterOptions w;
-  w.compression = options.compression;
-  auto writer = mcap::Writer::create(options.path, w);
-  if (!writer) return writer.status();
-  r->writer_ = std::move(writer.value());
-  const uint16_t image =
-      r->writer_->addSchema("sensor_msgs/msg/Image", "ros2msg", imageSchemaText());
-  const uint16_t event = r->writer_->addSchema(
-      "fringe.Event", "jsonschema",
-      R"({"type":"object","properties":{"kind":{"type":"string"},"first_sequence":{"type":"integer"},)"
-      R"("last_sequence":{"type":"integer"},"count":{"type":"integer"},"reason":{"type":"string"}}})");
-  r->depth_channel_ =
-      r->writer_->addChannel("/fringe/depth", "cdr", image, {{"unit", "m"}, {"encoding", "32FC1"}});
-  r->confidence_channel_ =
-      r->writer_->addChannel("/fringe/confidence", "cdr", image, {{"range", "0..1"}});
-  r->texture_channel_ = r->writer_->addChannel("/fringe/texture", "cdr", image, {});
-  r->events_channel_ = r->writer_->addChannel("/fringe/events", "json", event, {});
-  if (options.point_cloud) {
-    const uint16_t cloud =
-        r->writer_->addSchema("sensor_msgs/msg/PointCloud2", "ros2msg", pointCloudSchemaText());
-    r->points_channel_ = r->writer_->addChannel("/fringe/points", "cdr", cloud, {{"unit", "m"}});
-  }
-  if (options.has_camera) {
-    const uint16_t info =
-        r->writer_->addSchema("sensor_msgs/msg/CameraInfo", "ros2msg", cameraInfoSchemaText());
-    r->info_channel_ = r->writer_->addChannel("/fringe/camera_info", "cdr", info, {});
-  }
-  if (!options.metadata.empty())
-    FRINGE_RETURN_IF_ERROR(r->writer_->addMetadata("fringe", options.metadata));
-  if (!options.calibration_yaml.empty()) {
-    FRINGE_RETURN_IF_ERROR(r->writer_->addAttachment("calibration.yml", "application/x-yaml", 0,
-                                                     options.calibration_yaml));
-  }
-  if (!options.configuration_json.empty()) {
-    FRINGE_RETURN_IF_ERROR(r->writer_->addAttachment("configuration.json", "application/json", 0,
-                                                     options.configuration_json));
-  }
-  FRINGE_RETURN_IF_ERROR(r->writer_->sync());
+  const auto problems = options.check();
+  if (!problems.empty()) return invalidArgument("recording: " + problems.front());
+  std::unique_ptr<DepthRecorder> r(new DepthRecorder(options, queueFrames(options)));
+  FRINGE_RETURN_IF_ERROR(r->openSegment());
   r->thread_ = std::thread([p = r.get()] { p->run(); });
   return r;
 }
 
+Status DepthRecorder::openSegment() {
+  const std::string path = segmentPath(options_.path, segment_index_, segmented_);
+  mcap::WriterOptions w;
+  w.compression = options_.depth_compression;
+  w.file_ops = options_.file_ops;
+  auto writer = mcap::Writer::create(path, w);
+  if (!writer) return writer.status();
+  files_.push_back(path);
+  writer_ = std::move(writer.value());
+  const uint16_t image = writer_->addSchema("sensor_msgs/msg/Image", "ros2msg", imageSchemaText());
+  const uint16_t event = writer_->addSchema(
+      "fringe.Event", "jsonschema",
+      R"({"type":"object","properties":{"kind":{"type":"string"},"first_sequence":{"type":"integer"},)"
+      R"("last_sequence":{"type":"integer"},"count":{"type":"integer"},"reason":{"type":"string"}}})");
+  if (options_.depth_encoding == DepthEncoding::kFloatMetres) {
+    depth_channel_ =
+        writer_->addChannel("/fringe/depth", "cdr", image, {{"unit", "m"}, {"encoding", "32FC1"}});
+  } else {
+    char scale[32];
+    std::snprintf(scale, sizeof(scale), "%.9g", options_.depth_scale_mm);
+    depth_channel_ = writer_->addChannel(
+        "/fringe/depth", "cdr", image,
+        {{"unit", "mm"}, {"encoding", "16UC1"}, {"scale_mm", scale}, {"no_depth", "0"}});
+  }
+  confidence_channel_ =
+      writer_->addChannel("/fringe/confidence", "cdr", image, {{"range", "0..1"}});
+  texture_channel_ = writer_->addChannel("/fringe/texture", "cdr", image, {});
+  events_channel_ = writer_->addChannel("/fringe/events", "json", event, {});
+  if (options_.raw_frames) {
+    raw_channel_ = writer_->addChannel("/fringe/raw", "cdr", image,
+                                       {{"bit_depth", std::to_string(options_.raw_bit_depth)}});
+    const uint16_t raw_info = writer_->addSchema(
+        "fringe.RawFrameInfo", "jsonschema",
+        R"({"type":"object","properties":{"sequence":{"type":"integer"},"pattern_index":{"type":"integer"},)"
+        R"("pattern_count":{"type":"integer"},"bit_depth":{"type":"integer"},"timestamp_ns":{"type":"integer"}}})");
+    raw_info_channel_ = writer_->addChannel("/fringe/raw_info", "json", raw_info, {});
+  }
+  if (options_.point_cloud) {
+    const uint16_t cloud =
+        writer_->addSchema("sensor_msgs/msg/PointCloud2", "ros2msg", pointCloudSchemaText());
+    points_channel_ = writer_->addChannel("/fringe/points", "cdr", cloud, {{"unit", "m"}});
+  }
+  if (options_.has_camera) {
+    const uint16_t info =
+        writer_->addSchema("sensor_msgs/msg/CameraInfo", "ros2msg", cameraInfoSchemaText());
+    info_channel_ = writer_->addChannel("/fringe/camera_info", "cdr", info, {});
+  }
+  std::map<std::string, std::string> metadata = options_.metadata;
+  if (segmented_) {
+    metadata["segment"] = std::to_string(segment_index_);
+    if (segment_index_ > 0)
+      metadata["previous_segment"] = segmentPath(options_.path, segment_index_ - 1, true);
+  }
+  if (!metadata.empty()) FRINGE_RETURN_IF_ERROR(writer_->addMetadata("fringe", metadata));
+  if (!options_.calibration_yaml.empty()) {
+    FRINGE_RETURN_IF_ERROR(writer_->addAttachment("calibration.yml", "application/x-yaml", 0,
+                                                  options_.calibration_yaml));
+  }
+  if (!options_.configuration_json.empty()) {
+    FRINGE_RETURN_IF_ERROR(writer_->addAttachment("configuration.json", "application/json", 0,
+                                                  options_.configuration_json));
+  }
+  FRINGE_RETURN_IF_ERROR(writer_->sync());
+  segment_start_ns_ = 0;
+  return Status::ok();
+}
+
+Status DepthRecorder::closeSegment(const std::string& next) {
+  event(last_time_ns_, "{\"kind\":\"segment_end\",\"next\":\"" + jsonEscape(next) + "\"}");
+  FRINGE_RETURN_IF_ERROR(writer_->flushChunk());
+  FRINGE_RETURN_IF_ERROR(writer_->close());
+  closed_bytes_ += writer_->bytesWritten();
+  durable_.store(recorded_.load());
+  return Status::ok();
+}
+
+void DepthRecorder::noteDrop(std::vector<Range>& ranges, uint64_t sequence) {
+  if (!ranges.empty() && ranges.back().last + 1 == sequence) {
+    ranges.back().last = sequence;
+  } else if (ranges.size() < ranges.capacity()) {
+    ranges.push_back({sequence, sequence});
+  } else {
+    ranges.back().last = std::max(ranges.back().last, sequence);  // bounded: merge into the last
+  }
+}
+
 void DepthRecorder::submit(decode::SharedDepthFrame frame) {
   submitted_.fetch_add(1, std::memory_order_relaxed);
-  if (!queue_.push(std::move(frame))) not_recorded_.fetch_add(1, std::memory_order_relaxed);
+  std::optional<decode::SharedDepthFrame> discarded;
+  if (!queue_.push(std::move(frame), &discarded)) {
+    not_recorded_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (discarded && *discarded) {
+    std::lock_guard<std::mutex> lock(drops_mutex_);
+    noteDrop(depth_drops_, (*discarded)->sequence);
+  }
+}  // a discarded frame returns to its pool here, outside every lock
+
+void DepthRecorder::submitRaw(const Frame& frame) {
+  if (!options_.raw_frames) return;
+  raw_submitted_.fetch_add(1, std::memory_order_relaxed);
+  auto acquired = raw_pool_.acquire();
+  Frame* copy = acquired ? &**acquired : nullptr;
+  if (!copy || copy->width() != frame.width() || copy->height() != frame.height() ||
+      copy->info.bit_depth != frame.info.bit_depth) {
+    raw_dropped_.fetch_add(1, std::memory_order_relaxed);
+    std::lock_guard<std::mutex> lock(drops_mutex_);
+    noteDrop(raw_drops_, frame.info.sequence);
+    return;
+  }
+  copy->info = frame.info;
+  if (frame.info.bit_depth == 8) {
+    std::memcpy(copy->pixels8.data(), frame.pixels8.data(), frame.pixels8.pixelCount());
+  } else {
+    std::memcpy(copy->pixels16.data(), frame.pixels16.data(), frame.pixels16.pixelCount() * 2);
+  }
+  std::optional<FrameHandle> discarded;
+  if (!raw_queue_.push(std::move(*acquired), &discarded)) return;
+  if (discarded && *discarded) {
+    raw_dropped_.fetch_add(1, std::memory_order_relaxed);
+    std::lock_guard<std::mutex> lock(drops_mutex_);
+    noteDrop(raw_drops_, (*discarded)->info.sequence);
+  }
 }
 
 void DepthRecorder::event(uint64_t time_ns, const std::string& json) {
@@ -224,34 +379,108 @@ void DepthRecorder::event(uint64_t time_ns, const std::string& json) {
                       reinterpret_cast<const uint8_t*>(json.data()), json.size());
 }
 
+void DepthRecorder::writeDropEvents(uint64_t time_ns) {
+  std::vector<Range> depth, raw;
+  {
+    std::lock_guard<std::mutex> lock(drops_mutex_);
+    if (depth_drops_.empty() && raw_drops_.empty()) return;
+    depth.assign(depth_drops_.begin(), depth_drops_.end());
+    raw.assign(raw_drops_.begin(), raw_drops_.end());
+    depth_drops_.clear();
+    raw_drops_.clear();
+  }
+  for (const Range& r : depth)
+    event(time_ns, rangeJson("recorder_drop", r.first, r.last,
+                             "the disk fell behind: depth frames not recorded"));
+  for (const Range& r : raw)
+    event(time_ns, rangeJson("raw_drop", r.first, r.last,
+                             "the disk fell behind: raw camera frames not recorded"));
+}
+
+// Raw frames up to `sequence` (all of them when `all`) go into the open chunk.
+Status DepthRecorder::writeRawUpTo(uint64_t sequence, bool all) {
+  if (!options_.raw_frames) return Status::ok();
+  for (;;) {
+    if (!raw_pending_) {
+      auto next = raw_queue_.popFor(std::chrono::milliseconds(0));
+      if (!next) return Status::ok();
+      raw_pending_ = std::move(next);
+    }
+    const Frame& f = **raw_pending_;
+    if (!all && f.info.sequence > sequence) return Status::ok();
+    const uint64_t t = toNs(f.info.timestamp);
+    const uint32_t w = uint32_t(f.width()), h = uint32_t(f.height());
+    if (f.info.bit_depth == 8) {
+      serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.pixels8.data(),
+                     f.pixels8.pixelCount());
+    } else {
+      serializeImage(message_, t, "fringe_camera", w, h, "mono16", w * 2,
+                     reinterpret_cast<const uint8_t*>(f.pixels16.data()),
+                     f.pixels16.pixelCount() * 2);
+    }
+    writer_->addMessage(raw_channel_, uint32_t(f.info.sequence), t, t, message_.data(),
+                        message_.size());
+    // What the image alone does not say: which pattern it shows (the decoder needs it).
+    char info[160];
+    const int n = std::snprintf(info, sizeof(info),
+                                "{\"sequence\":%llu,\"pattern_index\":%d,\"pattern_count\":%d,"
+                                "\"bit_depth\":%d,\"timestamp_ns\":%llu}",
+                                static_cast<unsigned long long>(f.info.sequence),
+                                f.info.pattern_index, f.info.pattern_count, f.info.bit_depth,
+                                static_cast<unsigned long long>(t));
+    writer_->addMessage(raw_info_channel_, uint32_t(f.info.sequence), t, t,
+                        reinterpret_cast<const uint8_t*>(info), std::size_t(n));
+    raw_recorded_.fetch_add(1, std::memory_order_relaxed);
+    raw_pending_.reset();  // the copy returns to the recorder's pool
+  }
+}
+
 Status DepthRecorder::record(const decode::DepthFrame& f) {
   if (options_.throttle_ms > 0)
     std::this_thread::sleep_for(std::chrono::milliseconds(options_.throttle_ms));
-  const uint64_t t = uint64_t(
-      std::chrono::duration_cast<std::chrono::nanoseconds>(f.captured.time_since_epoch()).count());
-  if (any_ && f.sequence != last_sequence_ + 1) {
-    event(t, "{\"kind\":\"gap\",\"first_sequence\":" + std::to_string(last_sequence_ + 1) +
-                 ",\"last_sequence\":" + std::to_string(f.sequence - 1) +
-                 ",\"count\":" + std::to_string(f.sequence - last_sequence_ - 1) +
-                 ",\"reason\":\"no depth frame for these camera frames (dropped, or a restarted "
-                 "window)\"}");
+  const uint64_t t = toNs(f.captured);
+  if (segmented_ && any_) {
+    const bool too_big =
+        options_.segment_bytes > 0 && writer_->bytesWritten() >= options_.segment_bytes;
+    const bool too_long = options_.segment_seconds > 0 && segment_start_ns_ > 0 &&
+                          double(t - segment_start_ns_) * 1e-9 >= options_.segment_seconds;
+    if (too_big || too_long) {
+      ++segment_index_;
+      FRINGE_RETURN_IF_ERROR(closeSegment(segmentPath(options_.path, segment_index_, true)));
+      FRINGE_RETURN_IF_ERROR(openSegment());
+    }
+  }
+  if (segment_start_ns_ == 0) segment_start_ns_ = t;
+  writeDropEvents(t);
+  if (any_ && f.sequence > last_sequence_ + 1) {
+    event(t, rangeJson("gap", last_sequence_ + 1, f.sequence - 1,
+                       "no depth frame for these camera frames (dropped before the recorder, "
+                       "or a restarted window; see recorder_drop for the recorder's own)"));
   }
   const uint32_t w = uint32_t(f.depth.width()), h = uint32_t(f.depth.height());
-  // Depth in metres (REP 118) for ROS tools; the millimetre image is scaled on the way out.
-  std::vector<float>& metres = metres_;
-  metres.resize(f.depth.pixelCount());
-  for (std::size_t i = 0; i < metres.size(); ++i) metres[i] = f.depth.data()[i] * 0.001f;
   const uint32_t seq = uint32_t(f.sequence);
-  serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4,
-                 reinterpret_cast<const uint8_t*>(metres.data()), metres.size() * 4);
+  const std::size_t n = f.depth.pixelCount();
+  if (options_.depth_encoding == DepthEncoding::kFloatMetres) {
+    // Depth in metres (REP 118) for ROS tools; the millimetre image is scaled on the way out.
+    metres_.resize(n);
+    for (std::size_t i = 0; i < n; ++i) metres_[i] = f.depth.data()[i] * 0.001f;
+    serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4,
+                   reinterpret_cast<const uint8_t*>(metres_.data()), n * 4);
+  } else {
+    counts_.resize(n);
+    const float per_count = float(1.0 / options_.depth_scale_mm);
+    for (std::size_t i = 0; i < n; ++i) {
+      const float c = f.depth.data()[i] * per_count + 0.5f;
+      counts_[i] = std::isfinite(c) && c >= 1.0f ? (c < 65535.0f ? uint16_t(c) : 65535) : 0;
+    }
+    serializeImage(message_, t, "fringe_camera", w, h, "16UC1", w * 2,
+                   reinterpret_cast<const uint8_t*>(counts_.data()), n * 2);
+  }
   writer_->addMessage(depth_channel_, seq, t, t, message_.data(), message_.size());
   serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4,
                  reinterpret_cast<const uint8_t*>(f.confidence.data()),
                  f.confidence.pixelCount() * 4);
   writer_->addMessage(confidence_channel_, seq, t, t, message_.data(), message_.size());
-  serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.data(),
-                 f.texture.pixelCount());
-  writer_->addMessage(texture_channel_, seq, t, t, message_.data(), message_.size());
   if (points_channel_ != 0) {
     serializePointCloud(message_, t, "fringe_camera", f.cloud.data(), f.points);
     writer_->addMessage(points_channel_, seq, t, t, message_.data(), message_.size());
@@ -260,14 +489,20 @@ Status DepthRecorder::record(const decode::DepthFrame& f) {
     serializeCameraInfo(message_, t, "fringe_camera", options_.camera);
     writer_->addMessage(info_channel_, seq, t, t, message_.data(), message_.size());
   }
-  FRINGE_RETURN_IF_ERROR(writer_->flushChunk());
+  FRINGE_RETURN_IF_ERROR(writer_->flushChunk(options_.depth_compression));
+  // The images: another chunk, compressed for speed (they compress little either way).
+  serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.data(),
+                 f.texture.pixelCount());
+  writer_->addMessage(texture_channel_, seq, t, t, message_.data(), message_.size());
+  FRINGE_RETURN_IF_ERROR(writeRawUpTo(f.sequence, false));
+  FRINGE_RETURN_IF_ERROR(writer_->flushChunk(options_.image_compression));
   any_ = true;
   last_sequence_ = f.sequence;
   last_time_ns_ = t;
-  const uint64_t n = recorded_.fetch_add(1) + 1;
-  if (options_.sync_every_frames > 0 && n % uint64_t(options_.sync_every_frames) == 0) {
+  const uint64_t count = recorded_.fetch_add(1) + 1;
+  if (options_.sync_every_frames > 0 && count % uint64_t(options_.sync_every_frames) == 0) {
     FRINGE_RETURN_IF_ERROR(writer_->sync());
-    durable_.store(n);
+    durable_.store(count);
   }
   return Status::ok();
 }
@@ -286,6 +521,7 @@ void DepthRecorder::run() {
       error_ = s.message();
     }
   }
+  writer_cpu_seconds_ = threadCpuSeconds();
 }
 
 RecorderStats DepthRecorder::finish(const std::string& stop_reason,
@@ -295,32 +531,48 @@ RecorderStats DepthRecorder::finish(const std::string& stop_reason,
     finished_ = true;
     queue_.close();
     if (thread_.joinable()) thread_.join();
-    if (!failed_) {
-      const uint64_t dropped = queue_.dropped();
-      if (dropped > 0) {
-        event(last_time_ns_,
-              "{\"kind\":\"recorder_drop\",\"count\":" + std::to_string(dropped) +
-                  ",\"reason\":\"the disk fell behind: depth frames not recorded\"}");
-      }
-      event(last_time_ns_, "{\"kind\":\"stop\",\"reason\":\"" + jsonEscape(stop_reason) +
-                               "\",\"totals\":" + (totals_json.empty() ? "{}" : totals_json) + "}");
-      Status closed = writer_->close();
-      if (closed.isOk()) {
-        durable_.store(recorded_.load());
-        s.closed_cleanly = true;
-      } else {
-        std::lock_guard<std::mutex> lock(error_mutex_);
-        error_ = closed.message();
-      }
+    raw_queue_.close();
+    std::string error;
+    {
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      error = error_;
     }
+    // The stop goes into the file even after a write error: a full disk has kept room for it
+    // (see mcap::WriterOptions::preallocate); a failing disk refuses it and the file is left
+    // for `fringe recover`.
+    if (!failed_) {
+      (void)writeRawUpTo(0, true);
+    } else {
+      event(last_time_ns_, "{\"kind\":\"write_error\",\"reason\":\"" + jsonEscape(error) +
+                               "\",\"after_sequence\":" + std::to_string(last_sequence_) + "}");
+    }
+    writeDropEvents(last_time_ns_);
+    event(last_time_ns_, "{\"kind\":\"stop\",\"reason\":\"" + jsonEscape(stop_reason) +
+                             "\",\"totals\":" + (totals_json.empty() ? "{}" : totals_json) + "}");
+    Status closed = writer_->close();
+    if (closed.isOk()) {
+      if (!failed_) durable_.store(recorded_.load());
+      s.closed_cleanly = true;
+    } else if (error.empty()) {
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      error_ = closed.message();
+    }
+    closed_ = s.closed_cleanly;
   }
+  raw_pending_.reset();
+  s.closed_cleanly = closed_;
   s.submitted = submitted_.load();
   s.recorded = recorded_.load();
   s.durable = durable_.load();
   s.dropped_queue_full = queue_.dropped();
   s.not_recorded_after_error = not_recorded_.load();
-  s.bytes = writer_ ? writer_->bytesWritten() : 0;
-  s.closed_cleanly = s.closed_cleanly || (finished_ && !failed_ && error_.empty());
+  s.raw_submitted = raw_submitted_.load();
+  s.raw_recorded = raw_recorded_.load();
+  s.raw_dropped = raw_dropped_.load();
+  s.bytes = closed_bytes_ + (writer_ ? writer_->bytesWritten() : 0);
+  s.segments = files_.size();
+  s.files = files_;
+  s.writer_cpu_seconds = writer_cpu_seconds_;
   std::lock_guard<std::mutex> lock(error_mutex_);
   s.error = error_;
   return s;

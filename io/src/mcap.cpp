@@ -166,15 +166,41 @@ Writer::~Writer() {
   if (lz4_context_) LZ4F_freeCompressionContext(static_cast<LZ4F_cctx*>(lz4_context_));
 }
 
+// Space for everything close() writes (data end, summary, footer) and the last events: kept
+// preallocated so that a disk that fills up still gets a closed, indexed file.
+uint64_t Writer::closingReserve() const {
+  uint64_t bytes = 64 * 1024 + 192 * (chunk_indexes_.size() + 1) +
+                   128 * (attachment_indexes_.size() + metadata_indexes_.size());
+  for (const SchemaInfo& schema : schemas_) bytes += 64 + schema.name.size() + schema.data.size();
+  for (const ChannelInfo& channel : channels_) {
+    bytes += 64 + channel.topic.size();
+    for (const auto& [k, v] : channel.metadata) bytes += 8 + k.size() + v.size();
+  }
+  return bytes;
+}
+
 Status Writer::writeRaw(const uint8_t* data, std::size_t size) {
-  if (options_.preallocate && offset_ + size > preallocated_to_) {
-    // Reserve space ahead so a full disk shows up here, between whole records, rather than
-    // as a torn write; filesystems without fallocate simply skip it.
-    const uint64_t target = offset_ + size + options_.preallocate_bytes;
-    if (ops_->fallocate(fd_, offset_, target - offset_) == 0) {
-      preallocated_to_ = target;
-    } else {
-      preallocated_to_ = offset_ + size;  // unsupported or full: the write below tells which
+  if (options_.preallocate && preallocation_works_ && !reserve_released_) {
+    // Space is claimed ahead of the data, with the closing reserve on top, so a full disk
+    // shows up here — before anything is written, between whole records — and not as a torn
+    // record with no room left for the index.
+    const uint64_t needed = offset_ + size + closingReserve();
+    if (needed > preallocated_to_) {
+      const int ahead =
+          ops_->fallocate(fd_, offset_, needed + options_.preallocate_bytes - offset_);
+      if (ahead == 0) {
+        preallocated_to_ = needed + options_.preallocate_bytes;
+      } else if (ahead == ENOSPC) {
+        if (ops_->fallocate(fd_, offset_, needed - offset_) == 0) {
+          preallocated_to_ = needed;  // the last of the disk
+        } else {
+          reserve_released_ = true;  // close() may now use the reserve
+          return ioError("disk full after " + std::to_string(offset_) +
+                         " bytes (space kept to close the file)");
+        }
+      } else {
+        preallocation_works_ = false;  // not supported here: plain writes tell of a full disk
+      }
     }
   }
   std::size_t done = 0;
@@ -199,8 +225,18 @@ Status Writer::writeRecord(uint8_t opcode, const std::vector<uint8_t>& body) {
   uint8_t head[9];
   head[0] = opcode;
   for (int i = 0; i < 8; ++i) head[1 + i] = uint8_t(uint64_t(body.size()) >> (8 * i));
-  FRINGE_RETURN_IF_ERROR(writeRaw(head, sizeof(head)));
-  return writeRaw(body.data(), body.size());
+  // A record that fails half way is taken back: the next record (close()'s summary, when the
+  // disk allows it) starts where the failed one did, so the file stays a sequence of whole
+  // records.
+  const uint64_t start = offset_;
+  const uint32_t crc_before = data_crc_;
+  Status s = writeRaw(head, sizeof(head));
+  if (s.isOk()) s = writeRaw(body.data(), body.size());
+  if (!s.isOk()) {
+    offset_ = start;
+    data_crc_ = crc_before;
+  }
+  return s;
 }
 
 // One serialisation of each record body, for the chunk that first uses it and the summary.
@@ -260,10 +296,12 @@ void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time,
   if (c.schema_id > 0 && !schema_written_[c.schema_id - 1]) {
     appendRecord(chunk_records_, kSchema, schemaBody(schemas_[c.schema_id - 1], scratch_));
     schema_written_[c.schema_id - 1] = true;
+    chunk_first_schemas_.push_back(c.schema_id);
   }
   if (!channel_written_[channel - 1]) {
     appendRecord(chunk_records_, kChannel, channelBody(c, scratch_));
     channel_written_[channel - 1] = true;
+    chunk_first_channels_.push_back(channel);
   }
   chunk_message_index_[channel].emplace_back(log_time, chunk_records_.size());
   Out r{chunk_records_};
@@ -276,10 +314,23 @@ void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time,
   chunk_records_.insert(chunk_records_.end(), data, data + size);
   chunk_start_ = std::min(chunk_start_, log_time);
   chunk_end_ = std::max(chunk_end_, log_time);
-  message_start_ = std::min(message_start_, log_time);
-  message_end_ = std::max(message_end_, log_time);
-  ++message_count_;
-  ++channel_message_counts_[channel];
+}
+
+// The open chunk could not be written: its messages are not in the file, so they leave the
+// statistics, and the schemas and channels it introduced go into the next chunk instead.
+void Writer::discardChunk() {
+  for (uint16_t id : chunk_first_schemas_) schema_written_[id - 1] = false;
+  for (uint16_t id : chunk_first_channels_) channel_written_[id - 1] = false;
+  clearChunk();
+}
+
+void Writer::clearChunk() {
+  chunk_records_.clear();
+  chunk_message_index_.clear();
+  chunk_first_schemas_.clear();
+  chunk_first_channels_.clear();
+  chunk_start_ = UINT64_MAX;
+  chunk_end_ = 0;
 }
 
 Status Writer::flushChunk() {
@@ -289,6 +340,12 @@ Status Writer::flushChunk() {
 Status Writer::flushChunk(Compression compression) {
   if (closed_) return invalidArgument("the recording is closed");
   if (chunk_records_.empty()) return Status::ok();
+  const Status s = writeChunk(compression);
+  if (!s.isOk()) discardChunk();
+  return s;
+}
+
+Status Writer::writeChunk(Compression compression) {
   const uint32_t records_crc = crc(0, chunk_records_.data(), chunk_records_.size());
   const std::vector<uint8_t>* payload = &chunk_records_;
   if (compression == Compression::kZstd) {
@@ -344,6 +401,14 @@ Status Writer::flushChunk(Compression compression) {
   scratch_.insert(scratch_.end(), payload->begin(), payload->end());
   FRINGE_RETURN_IF_ERROR(writeRecord(kChunk, scratch_));
   index.length = offset_ - index.offset;
+  // The chunk is in the file (a linear scan recovers it); its messages count from here on,
+  // even if an index record below fails.
+  for (const auto& [channel, entries] : chunk_message_index_) {
+    channel_message_counts_[channel] += entries.size();
+    message_count_ += entries.size();
+  }
+  message_start_ = std::min(message_start_, chunk_start_);
+  message_end_ = std::max(message_end_, chunk_end_);
   const uint64_t indexes_start = offset_;
   for (const auto& [channel, entries] : chunk_message_index_) {
     index.message_index_offsets[channel] = offset_;
@@ -355,14 +420,20 @@ Status Writer::flushChunk(Compression compression) {
       m.u64(time);
       m.u64(at);
     }
-    FRINGE_RETURN_IF_ERROR(writeRecord(kMessageIndex, scratch_));
+    const Status s = writeRecord(kMessageIndex, scratch_);
+    if (!s.isOk()) {
+      // The chunk stays indexed in the summary, without message indexes (readers then scan
+      // it); the chunk's records are not written twice.
+      index.message_index_offsets.clear();
+      index.message_index_length = 0;
+      chunk_indexes_.push_back(index);
+      clearChunk();
+      return s;
+    }
   }
   index.message_index_length = offset_ - indexes_start;
   chunk_indexes_.push_back(index);
-  chunk_records_.clear();
-  chunk_message_index_.clear();
-  chunk_start_ = UINT64_MAX;
-  chunk_end_ = 0;
+  clearChunk();
   return Status::ok();
 }
 
@@ -406,6 +477,7 @@ Status Writer::sync() {
 Status Writer::close() {
   if (closed_) return invalidArgument("the recording is already closed");
   FRINGE_RETURN_IF_ERROR(flushChunk());
+  reserve_released_ = true;  // what follows is what the reserve was kept for
   std::vector<uint8_t> body;
   Out o{body};
   o.u32(data_crc_);

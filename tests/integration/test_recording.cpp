@@ -112,8 +112,8 @@ print(json.dumps(out))
   EXPECT_EQ(theirs["depth_frames_in_metres"].get<uint64_t>(), depth);
   EXPECT_EQ(theirs["camera_info_ok"].get<uint64_t>(), depth)
       << "CameraInfo with each frame, decoded by ROS 2's rules";
-  EXPECT_EQ(theirs["chunks"].get<uint64_t>(), depth + 1)
-      << "one chunk per depth frame, one for the stop event";
+  EXPECT_EQ(theirs["chunks"].get<uint64_t>(), 2 * depth + 1)
+      << "two chunks per depth frame (depth zstd, images lz4), one for the stop event";
   EXPECT_EQ(theirs["attachments"], nlohmann::json({"calibration.yml", "configuration.json"}));
   EXPECT_GT(theirs["records_streamed"].get<uint64_t>(), 3 * depth);
 

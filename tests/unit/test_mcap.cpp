@@ -214,8 +214,9 @@ TEST(Mcap, EioAndEnospcStopTheWriterAndLeaveEveryWholeChunkReadable) {
   test::TempDir dir;
   const std::string path = dir.file("fault.mcap");
   // Six frames and a close through `ops`; returns the first error and the frames written.
-  auto record = [&](std::shared_ptr<FileOps> ops, int& written) {
+  auto record = [&](std::shared_ptr<FileOps> ops, int& written, bool preallocate = false) {
     WriterOptions o;
+    o.preallocate = preallocate;  // off: a filesystem without fallocate, the write fails
     o.preallocate_bytes = 512;
     o.file_ops = std::move(ops);
     auto w = Writer::create(path, o);
@@ -262,6 +263,36 @@ TEST(Mcap, EioAndEnospcStopTheWriterAndLeaveEveryWholeChunkReadable) {
       ++tried;
       frames_kept += c->messages.size() / 2;
     }
+  }
+  // With preallocation, a disk that fills up is seen before the data runs out, and the
+  // space kept back lets close() write the index: a full disk still leaves a closed file.
+  for (uint64_t free_bytes : {uint64_t(70000), uint64_t(90000), uint64_t(200000)}) {
+    auto disk = std::make_shared<FaultyDisk>(FaultyDisk::Fault::kEnospcAtByte, free_bytes);
+    WriterOptions o;
+    o.preallocate_bytes = 8192;
+    o.file_ops = disk;
+    auto w = Writer::create(path, o);
+    ASSERT_TRUE(w.isOk()) << w.status().message();
+    const uint16_t schema = (*w)->addSchema("sensor_msgs/msg/Image", "ros2msg", "uint8[] data");
+    const uint16_t a = (*w)->addChannel("/a", "cdr", schema);
+    const std::vector<uint8_t> big(3000, 7);
+    Status failed;
+    int frames = 0;
+    for (; frames < 1000; ++frames) {
+      (*w)->addMessage(a, uint32_t(frames), uint64_t(frames), uint64_t(frames), big.data(),
+                       big.size());
+      failed = (*w)->flushChunk(Compression::kNone);
+      if (!failed.isOk()) break;
+    }
+    ASSERT_FALSE(failed.isOk());
+    EXPECT_NE(failed.message().find("disk full"), std::string::npos) << failed.message();
+    ASSERT_TRUE((*w)->close().isOk()) << "the reserve holds the summary";
+    auto c = read(path);
+    ASSERT_TRUE(c.isOk());
+    EXPECT_TRUE(c->report.has_footer && c->report.used_index);
+    EXPECT_EQ(c->messages.size(), std::size_t(frames)) << "every chunk before the full disk";
+    std::printf("full disk with %llu bytes free: %d frames, then closed with its index\n",
+                static_cast<unsigned long long>(free_bytes), frames);
   }
   std::printf(
       "injected EIO/ENOSPC: %llu fault positions in a %llu-byte file, every one reported, "

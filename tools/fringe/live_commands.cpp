@@ -34,8 +34,15 @@ void addPipelineOptions(ArgParser& p) {
   p.option("ring", "FRAMES", "camera ring buffer size", "8");
   p.flag("no-write", "decode only: do not write the depth sequence");
   p.option("record", "FILE", "also record the depth video into an MCAP file (see fringe info, fringe recover)");
-  p.option("record-throttle-ms", "MS", "testing aid: make the recorder's disk this slow per frame", "0");
+  p.flag("record-raw", "with --record: also record the raw camera fringe frames (re-decode later: run --source recording:FILE)");
   p.flag("record-points", "with --record: also record the point cloud (sensor_msgs/PointCloud2, ~10x larger)");
+  p.option("record-depth", "f32|u16", "depth as float32 metres (32FC1) or 16-bit counts (16UC1) of --record-depth-scale", "f32");
+  p.option("record-depth-scale", "MM", "with --record-depth u16: millimetres per count (1 = what ROS assumes)", "1");
+  p.option("record-compression", "DEPTH,IMAGES", "chunk compression (zstd|lz4|none) for depth+confidence and for texture+raw", "zstd,lz4");
+  p.option("record-segment-mb", "MB", "start a new file (NAME_0.mcap, NAME_1.mcap, ...) at this size", "off");
+  p.option("record-segment-s", "SECONDS", "start a new file after this much recorded time", "off");
+  p.option("record-memory-mb", "MB", "cap on the memory the recorder's queue may hold", "off");
+  p.option("record-throttle-ms", "MS", "testing aid: make the recorder's disk this slow per frame", "0");
   p.flag("ply", "also write a point cloud per frame (large: about 1.5 GB/s at 1080p 60 fps)");
   p.flag("no-motion-rule", "keep pixels that moved within the window");
   p.option("temporal-filter", "ALPHA",
@@ -43,6 +50,46 @@ void addPipelineOptions(ArgParser& p) {
            "off");
   p.option("temporal-gate", "MM", "largest depth change the temporal filter smooths", "4");
   p.flag("quiet", "no statistics line each second");
+}
+
+Status recorderOptionsFrom(const ArgParser& p, io::RecorderOptions& r) {
+  if (p.has("record")) r.path = *p.get("record");
+  auto throttle = p.getInt("record-throttle-ms", 0, 0, 10000);
+  FRINGE_RETURN_IF_ERROR(throttle.status());
+  r.throttle_ms = *throttle;
+  r.point_cloud = p.has("record-points");
+  r.raw_frames = p.has("record-raw");
+  auto depth = p.getChoice("record-depth", "f32", {"f32", "u16"});
+  FRINGE_RETURN_IF_ERROR(depth.status());
+  r.depth_encoding = *depth == "u16" ? io::DepthEncoding::kUint16 : io::DepthEncoding::kFloatMetres;
+  auto scale = p.getDouble("record-depth-scale", 1.0, 1e-4, 1000.0);
+  FRINGE_RETURN_IF_ERROR(scale.status());
+  r.depth_scale_mm = *scale;
+  const std::string compression = p.get("record-compression").value_or("zstd,lz4");
+  const std::size_t comma = compression.find(',');
+  const std::string depth_name = compression.substr(0, comma);
+  const std::string image_name = comma == std::string::npos ? depth_name : compression.substr(comma + 1);
+  if (!io::mcap::parseCompression(depth_name, r.depth_compression) ||
+      !io::mcap::parseCompression(image_name, r.image_compression)) {
+    return invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none (got \"" + compression +
+                           "\")");
+  }
+  if (p.has("record-segment-mb")) {
+    auto mb = p.getDouble("record-segment-mb", 0.0, 1.0, 1e7);
+    FRINGE_RETURN_IF_ERROR(mb.status());
+    r.segment_bytes = uint64_t(*mb * 1e6);
+  }
+  if (p.has("record-segment-s")) {
+    auto seconds = p.getDouble("record-segment-s", 0.0, 0.1, 1e7);
+    FRINGE_RETURN_IF_ERROR(seconds.status());
+    r.segment_seconds = *seconds;
+  }
+  if (p.has("record-memory-mb")) {
+    auto mb = p.getDouble("record-memory-mb", 0.0, 1.0, 1e6);
+    FRINGE_RETURN_IF_ERROR(mb.status());
+    r.memory_cap_bytes = std::size_t(*mb * 1e6);
+  }
+  return Status::ok();
 }
 
 Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
@@ -54,11 +101,7 @@ Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
   o.workers = *workers;
   o.ring_frames = std::size_t(*ring);
   o.output_dir = p.has("no-write") ? "" : output;
-  if (p.has("record")) o.record_path = *p.get("record");
-  auto throttle = p.getInt("record-throttle-ms", 0, 0, 10000);
-  FRINGE_RETURN_IF_ERROR(throttle.status());
-  o.record_throttle_ms = *throttle;
-  o.record_points = p.has("record-points");
+  FRINGE_RETURN_IF_ERROR(recorderOptionsFrom(p, o.recording));
   o.write_ply = p.has("ply");
   o.motion_rule = !p.has("no-motion-rule");
   if (p.has("temporal-filter")) {
@@ -171,6 +214,10 @@ nlohmann::json totalsJson(const pipeline::PipelineTotals& t) {
                      {"not_recorded_after_error", t.recorder.not_recorded_after_error},
                      {"bytes", t.recorder.bytes},
                      {"closed_cleanly", t.recorder.closed_cleanly},
+                     {"raw_recorded", t.recorder.raw_recorded},
+                     {"raw_dropped", t.recorder.raw_dropped},
+                     {"files", t.recorder.files},
+                     {"writer_cpu_seconds", t.recorder.writer_cpu_seconds},
                      {"error", t.recorder.error}};
   }
   if (t.has_writer) {
@@ -230,15 +277,24 @@ void printSummary(const char* command, const pipeline::PipelineTotals& t,
     }
   }
   if (t.has_recorder) {
-    std::printf("%s: recorded %llu depth frames (%.1f MB)%s\n", command, static_cast<unsigned long long>(t.recorder.recorded),
-                double(t.recorder.bytes) / 1e6, t.recorder.closed_cleanly ? ", file closed cleanly" : "");
+    std::printf("%s: recorded %llu depth frames (%.1f MB in %llu file%s, writer CPU %.2f s)%s\n", command,
+                static_cast<unsigned long long>(t.recorder.recorded), double(t.recorder.bytes) / 1e6,
+                static_cast<unsigned long long>(t.recorder.segments), t.recorder.segments == 1 ? "" : "s",
+                t.recorder.writer_cpu_seconds, t.recorder.closed_cleanly ? ", closed cleanly" : "");
+    if (t.recorder.raw_submitted > 0) {
+      std::printf("%s: recorded %llu raw camera frames (%llu not recorded: the disk fell behind)\n", command,
+                  static_cast<unsigned long long>(t.recorder.raw_recorded),
+                  static_cast<unsigned long long>(t.recorder.raw_dropped));
+    }
     if (t.recorder.dropped_queue_full) {
       std::printf("%s: %llu depth frames not recorded, the disk fell behind (recorded as an event)\n", command,
                   static_cast<unsigned long long>(t.recorder.dropped_queue_full));
     }
     if (!t.recorder.error.empty()) {
-      std::fprintf(stderr, "fringe %s: recording stopped: %s (%llu frames kept; fringe recover rebuilds the file)\n",
-                   command, t.recorder.error.c_str(), static_cast<unsigned long long>(t.recorder.recorded));
+      std::fprintf(stderr, "fringe %s: recording stopped: %s (%llu frames kept; %s)\n", command,
+                   t.recorder.error.c_str(), static_cast<unsigned long long>(t.recorder.recorded),
+                   t.recorder.closed_cleanly ? "the file is closed and complete up to there"
+                                             : "fringe recover rebuilds the file's index");
     }
   }
   if (!t.accountsForEveryFrame())
@@ -384,11 +440,11 @@ int runDemo(int argc, char** argv) {
   options.decode.z_min = z_min;
   options.decode.z_max = z_max;
   if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
-  if (!options.record_path.empty()) {
+  if (!options.recording.path.empty()) {
     auto yaml = calibrationYaml(rig);
     if (!yaml) return reportFailure("demo", yaml.status());
-    options.record_calibration_yaml = *yaml;
-    options.record_configuration_json = nlohmann::json{{"command", "demo"}, {"method", decode::toString(spec.method)},
+    options.recording.calibration_yaml = *yaml;
+    options.recording.configuration_json = nlohmann::json{{"command", "demo"}, {"method", decode::toString(spec.method)},
                                                        {"period", spec.period}, {"z_min_mm", z_min}, {"z_max_mm", z_max},
                                                        {"fps", *fps}, {"scene", p.get("scene").value_or(kDefaultLiveScene)}}
                                             .dump();
@@ -522,11 +578,11 @@ int runRun(int argc, char** argv) {
   options.decode.z_min = *z_min;
   options.decode.z_max = *z_max;
   if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk()) return reportFailure("run", s);
-  if (!options.record_path.empty()) {
+  if (!options.recording.path.empty()) {
     auto yaml = calibrationYaml(*rig);
     if (!yaml) return reportFailure("run", yaml.status());
-    options.record_calibration_yaml = *yaml;
-    options.record_configuration_json = nlohmann::json{{"command", "run"},   {"source", *source_spec},
+    options.recording.calibration_yaml = *yaml;
+    options.recording.configuration_json = nlohmann::json{{"command", "run"},   {"source", *source_spec},
                                                        {"method", *method},  {"period", *period},
                                                        {"z_min_mm", *z_min}, {"z_max_mm", *z_max}}
                                             .dump();

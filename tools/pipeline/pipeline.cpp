@@ -138,22 +138,21 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
     if (!writer) return writer.status();
     p->writer_ = std::move(writer.value());
   }
-  if (!options.record_path.empty()) {
-    io::RecorderOptions r;
-    r.path = options.record_path;
+  if (!options.recording.path.empty()) {
+    io::RecorderOptions r = options.recording;
+    r.width = format.width;
+    r.height = format.height;
+    r.raw_bit_depth = format.bit_depth;
     r.policy = p->source_->live() ? QueuePolicy::kDropOldest : QueuePolicy::kBlock;
-    r.calibration_yaml = options.record_calibration_yaml;
-    r.configuration_json = options.record_configuration_json;
-    r.throttle_ms = options.record_throttle_ms;
     r.has_camera = true;
-    r.point_cloud = options.record_points;
     r.camera = rig.camera;
-    r.queue_frames =
-        options.writer_queue_frames;  // the depth-frame pool has room for both sinks' queues
-    r.metadata = {{"camera_width", std::to_string(format.width)},
-                  {"camera_height", std::to_string(format.height)},
-                  {"depth_unit", "m (REP 118) on /fringe/depth"},
-                  {"source", p->source_->describe()}};
+    r.queue_frames = options.writer_queue_frames;  // the depth-frame pool has room for it
+    r.metadata["camera_width"] = std::to_string(format.width);
+    r.metadata["camera_height"] = std::to_string(format.height);
+    r.metadata["depth_unit"] = r.depth_encoding == io::DepthEncoding::kFloatMetres
+                                   ? "m (REP 118) on /fringe/depth"
+                                   : "16UC1 counts of scale_mm (channel metadata) on /fringe/depth";
+    r.metadata["source"] = p->source_->describe();
     auto recorder = io::DepthRecorder::start(r);
     if (!recorder) return recorder.status();
     p->recorder_ = std::move(recorder.value());
@@ -222,6 +221,7 @@ void Pipeline::captureLoop() {
 void Pipeline::framerLoop() {
   uint64_t index = 0;
   while (auto frame = ring_.pop()) {
+    if (recorder_) recorder_->submitRaw(**frame);  // every camera frame, before any decoding
     auto window = window_.push(std::move(*frame).share());
     const decode::SlidingWindowStats& s = window_.stats();
     windows_.store(s.windows, std::memory_order_relaxed);

@@ -53,11 +53,9 @@ struct PipelineOptions {
   // depth_prev) while the change stays under temporal_gate_mm (noise); a larger change (motion,
   // an edge) or a window restart takes the new depth as is. Runs on the fan-out thread, in
   // frame order; the point cloud follows it.
-  // MCAP recording (empty: none): the file, and what goes into it besides the depth video.
-  std::string record_path;
-  std::string record_calibration_yaml, record_configuration_json;
-  int record_throttle_ms = 0;  // testing aid: simulate a slow disk
-  bool record_points = false;  // also record the point cloud (PointCloud2)
+  // MCAP recording (recording.path empty: none). The pipeline fills in the frame size, the
+  // camera model, the queue policy (drop-oldest live, block offline) and the source metadata.
+  io::RecorderOptions recording;
   double temporal_alpha = 0.0;
   double temporal_gate_mm = 4.0;
   // Called on the fan-out thread with every depth frame, in order (tests, tools). Must be

@@ -36,8 +36,11 @@ class BoundedQueue {
   std::size_t capacity() const { return slots_.size(); }
 
   // Returns false only when the queue is closed (the item is then dropped by the caller).
-  bool push(T item) {
-    std::optional<T> discarded;
+  // With `discarded_out`, an item dropped to make room is handed to the caller (to see what
+  // was lost) instead of being destroyed here.
+  bool push(T item, std::optional<T>* discarded_out = nullptr) {
+    std::optional<T> discarded_here;
+    std::optional<T>& discarded = discarded_out ? *discarded_out : discarded_here;
     {
       std::unique_lock<std::mutex> lock(mutex_);
       if (policy_ == QueuePolicy::kBlock) {

@@ -1,35 +1,56 @@
-// The pipeline's recording sink: depth video into an MCAP file (mcap.h) that ROS 2 tools and
+// The pipeline's recording sink: depth video into MCAP files (mcap.h) that ROS 2 tools and
 // Foxglove open directly, written on its own thread so decoding never waits for the disk.
 //
 // Channels (ROS 2 schemas, CDR encoding; sensor_msgs/msg/Image):
-//   /fringe/depth       32FC1, metres (REP 118), NaN = no depth
+//   /fringe/depth       32FC1 metres (REP 118, NaN = no depth), or 16UC1 in units of
+//                       depth_scale_mm (0 = no depth; 1 mm by default, as ROS reads 16UC1)
 //   /fringe/confidence  32FC1, 0..1
 //   /fringe/texture     mono8
+//   /fringe/raw         the camera's fringe frames (mono8 / mono16), every one the pipeline
+//                       saw, on request: `fringe run --source recording:FILE` decodes them
+//                       again with other settings; /fringe/raw_info (JSON) says which pattern
+//                       each shows
 //   /fringe/points      sensor_msgs/msg/PointCloud2 (x y z float32 metres, rgb), on request
 //   /fringe/camera_info sensor_msgs/msg/CameraInfo (plumb_bob) with each frame, when the camera
 //                       model is given: Foxglove and RViz unproject the depth image with it
-//   /fringe/events      JSON: gaps in the depth stream (with the camera frame numbers that
-//                       have no depth frame), frames the recorder had to drop, the stop reason
-//                       and the pipeline's totals by reason
-// One depth frame per chunk (zstd level 1, CRC-checked). The calibration (YAML) and the run
-// configuration (JSON) are attachments; the rig size and units are metadata.
+//   /fringe/events      JSON, one object per event: "gap" (camera frames without a depth
+//                       frame, with their sequence numbers), "recorder_drop" / "raw_drop"
+//                       (frames the disk could not keep up with, with their sequence numbers),
+//                       "write_error", "segment_end", "stop" (the reason and the pipeline's
+//                       totals by reason)
+// Each depth frame is written as its own chunks: depth, confidence, camera info and points in
+// one (depth_compression), texture and raw frames in the other (image_compression), each
+// CRC-checked. The calibration (YAML) and the run configuration (JSON) are attachments of
+// every segment; the rig size and units are metadata.
+//
+// Segments: with segment_bytes or segment_seconds set, the recording is a numbered series of
+// complete MCAP files, <stem>_0.mcap, <stem>_1.mcap, ... (rosbag2's naming); each starts
+// with its own schemas, channels and attachments and opens on its own.
 //
 // Durability: fdatasync every `sync_every_frames` frames; durableFrames() is the watermark — a
-// crash or kill keeps at least that many frames, recoverable with `fringe recover`. A write
-// error (disk full, EIO) stops the recorder: the error is kept, later frames are counted as not
-// recorded, and what was written stays readable (the summary is written when the disk allows,
-// otherwise `fringe recover` rebuilds it). Queue policy as the sequence writer: drop-oldest and
-// count when live, block when offline.
+// crash or kill keeps at least that many frames, recoverable with `fringe recover`. Space is
+// preallocated with room kept to close the file, so a full disk stops the recording with a
+// closed, indexed file. Any write error (disk full, EIO) stops the recorder: the error is kept,
+// later frames are counted as not recorded, the stop is recorded when the disk still allows it,
+// and what was written stays readable (`fringe recover` rebuilds an index the disk would not
+// take). The rest of the pipeline carries on.
+//
+// Queues: drop-oldest and count when live (the memory cap bounds them), block when offline.
+// Raw frames are copied into the recorder's own buffers (allocated in start()) so the
+// camera's buffers go straight back to the camera.
 #pragma once
 
 #include <atomic>
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "fringe/core/bounded_queue.h"
+#include "fringe/core/frame.h"
 #include "fringe/core/result.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/decode/depth_frame.h"
@@ -37,12 +58,25 @@
 
 namespace fringe::io {
 
+enum class DepthEncoding { kFloatMetres, kUint16 };
+
 struct RecorderOptions {
   std::string path;
+  int width = 0, height = 0;  // the depth (and camera) frame size
+  // The queue's bound: queue_frames, fewer when memory_cap_bytes is set and that many frames
+  // would not fit in it (never fewer than 2).
   std::size_t queue_frames = 16;
+  std::size_t memory_cap_bytes = 0;
   QueuePolicy policy = QueuePolicy::kDropOldest;
   int sync_every_frames = 15;
-  mcap::Compression compression = mcap::Compression::kZstd;
+  mcap::Compression depth_compression = mcap::Compression::kZstd;
+  mcap::Compression image_compression = mcap::Compression::kLz4;
+  DepthEncoding depth_encoding = DepthEncoding::kFloatMetres;
+  double depth_scale_mm = 1.0;  // kUint16: one count is this many mm
+  bool raw_frames = false;      // also record /fringe/raw
+  int raw_bit_depth = 8;
+  uint64_t segment_bytes = 0;    // 0: no size limit
+  double segment_seconds = 0;    // 0: no duration limit
   std::string calibration_yaml;  // attached as calibration.yml when not empty
   std::string configuration_json;
   std::map<std::string, std::string> metadata;
@@ -50,14 +84,20 @@ struct RecorderOptions {
   bool point_cloud = false;  // also record /fringe/points (about 10x the depth channel's size)
   bool has_camera = false;   // camera model for /fringe/camera_info
   decode::LensModel camera;
+  std::shared_ptr<mcap::FileOps> file_ops;  // null: the kernel's (tests inject faults here)
+  std::vector<std::string> check() const;
 };
 
 struct RecorderStats {
   uint64_t submitted = 0, recorded = 0, durable = 0, dropped_queue_full = 0,
            not_recorded_after_error = 0;
+  uint64_t raw_submitted = 0, raw_recorded = 0, raw_dropped = 0;
   uint64_t bytes = 0;
-  bool closed_cleanly = false;
-  std::string error;
+  uint64_t segments = 0;
+  std::vector<std::string> files;  // every segment written, in order
+  double writer_cpu_seconds = 0;   // CPU time of the writer thread
+  bool closed_cleanly = false;     // the last file has its summary and footer
+  std::string error;               // the write error that stopped the recording, if any
 };
 
 class DepthRecorder {
@@ -65,32 +105,58 @@ class DepthRecorder {
   static Result<std::unique_ptr<DepthRecorder>> start(const RecorderOptions& options);
   ~DepthRecorder();
 
+  // Both from the pipeline's threads; neither blocks when the policy is drop-oldest.
   void submit(decode::SharedDepthFrame frame);
+  // Copies the camera frame (the caller keeps it) into the recorder's own buffers.
+  void submitRaw(const Frame& frame);
   // Records the stop: the reason and the pipeline's totals (JSON object), then closes the file.
   RecorderStats finish(const std::string& stop_reason, const std::string& totals_json);
   uint64_t durableFrames() const { return durable_.load(); }
   uint64_t recorded() const { return recorded_.load(); }
   uint64_t dropped() const { return queue_.dropped(); }
   std::size_t queued() const { return queue_.size(); }
+  std::size_t capacity() const { return queue_.capacity(); }
+  // The segment's name for index i (the path itself when there are no segments).
+  static std::string segmentPath(const std::string& path, uint64_t index, bool segmented);
 
  private:
-  explicit DepthRecorder(const RecorderOptions& options);
+  DepthRecorder(const RecorderOptions& options, std::size_t queue_frames);
   void run();
+  Status openSegment();
+  Status closeSegment(const std::string& next);
   Status record(const decode::DepthFrame& frame);
+  Status writeRawUpTo(uint64_t sequence, bool all);
+  void writeDropEvents(uint64_t time_ns);
   void event(uint64_t time_ns, const std::string& json);
+  struct Range {
+    uint64_t first = 0, last = 0;
+  };
+  static void noteDrop(std::vector<Range>& ranges, uint64_t sequence);
 
   RecorderOptions options_;
+  bool segmented_ = false;
   std::unique_ptr<mcap::Writer> writer_;
+  uint64_t segment_index_ = 0, segment_start_ns_ = 0, closed_bytes_ = 0;
+  std::vector<std::string> files_;
   uint16_t depth_channel_ = 0, confidence_channel_ = 0, texture_channel_ = 0, events_channel_ = 0,
-           info_channel_ = 0, points_channel_ = 0;
+           info_channel_ = 0, points_channel_ = 0, raw_channel_ = 0, raw_info_channel_ = 0;
   BoundedQueue<decode::SharedDepthFrame> queue_;
+  FramePool raw_pool_;
+  BoundedQueue<FrameHandle> raw_queue_;
+  std::optional<FrameHandle> raw_pending_;  // popped, newer than the depth frame being written
   std::thread thread_;
   std::vector<uint8_t> message_;  // reused serialisation buffer
   std::vector<float> metres_;     // reused: depth converted to metres
+  std::vector<uint16_t> counts_;  // reused: depth as 16-bit counts
   std::atomic<uint64_t> submitted_{0}, recorded_{0}, durable_{0}, not_recorded_{0};
+  std::atomic<uint64_t> raw_submitted_{0}, raw_recorded_{0}, raw_dropped_{0};
   uint64_t last_sequence_ = 0, last_time_ns_ = 0;
-  bool any_ = false, failed_ = false, finished_ = false;
+  bool any_ = false, failed_ = false, finished_ = false, closed_ = false;
   uint32_t event_sequence_ = 0;
+  double writer_cpu_seconds_ = 0;
+  // Sequence numbers dropped by the queues, written as events by the writer thread.
+  std::mutex drops_mutex_;
+  std::vector<Range> depth_drops_, raw_drops_;
   std::mutex error_mutex_;
   std::string error_;
 };

@@ -49,8 +49,10 @@ struct WriterOptions {
   std::string profile = "ros2";
   std::string library = "fringe 0.1.0";
   Compression compression = Compression::kZstd;
-  int zstd_level = 1;       // fast: a 60 fps writer must keep up on one core
-  bool preallocate = true;  // fallocate ahead of the data (where the filesystem can)
+  int zstd_level = 1;  // fast: a 60 fps writer must keep up on one core
+  // fallocate ahead of the data (where the filesystem can), keeping room to close the file:
+  // on a full disk the data stops with "disk full" and close() still writes the summary.
+  bool preallocate = true;
   uint64_t preallocate_bytes = 256ull << 20;
   std::shared_ptr<FileOps> file_ops;  // null: the kernel's
 };
@@ -69,7 +71,8 @@ class Writer {
   void addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time_ns,
                   uint64_t publish_time_ns, const uint8_t* data, std::size_t size);
   // Writes the open chunk (compressed with the writer's compression, or `compression`) and
-  // its message indexes. A no-op when it is empty.
+  // its message indexes. A no-op when it is empty. When the chunk cannot be written its
+  // messages are discarded (they are not in the file and not in the statistics).
   Status flushChunk();
   Status flushChunk(Compression compression);
   Status addAttachment(const std::string& name, const std::string& media_type, uint64_t log_time_ns,
@@ -86,6 +89,10 @@ class Writer {
  private:
   Writer() = default;
   Status writeRaw(const uint8_t* data, std::size_t size);
+  uint64_t closingReserve() const;
+  Status writeChunk(Compression compression);
+  void discardChunk();
+  void clearChunk();
   Status writeRecord(uint8_t opcode, const std::vector<uint8_t>& body);
 
   struct ChannelInfo {
@@ -125,6 +132,8 @@ class Writer {
   int fd_ = -1;
   uint64_t offset_ = 0;
   uint64_t preallocated_to_ = 0;
+  bool preallocation_works_ = true;
+  bool reserve_released_ = false;
   bool closed_ = false;
   uint32_t data_crc_ = 0;  // CRC of everything from the start to Data End
   std::vector<SchemaInfo> schemas_;
@@ -135,6 +144,7 @@ class Writer {
   void* lz4_context_ = nullptr;  // LZ4F_cctx, created on first use and reused
   std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_message_index_;
   uint64_t chunk_start_ = UINT64_MAX, chunk_end_ = 0;
+  std::vector<uint16_t> chunk_first_schemas_, chunk_first_channels_;  // introduced by this chunk
   // Summary.
   std::vector<ChunkIndex> chunk_indexes_;
   std::vector<AttachmentIndex> attachment_indexes_;

@@ -10,9 +10,10 @@ add_library(fringe_io
   src/depth_sequence_writer.cpp
   src/mcap.cpp
   src/depth_recorder.cpp
+  src/recording.cpp
 )
 add_library(fringe::io ALIAS fringe_io)
 target_include_directories(fringe_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(fringe_io
   PUBLIC fringe::core fringe::decode
-  PRIVATE opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR PkgConfig::PNG PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB)
+  PRIVATE nlohmann_json::nlohmann_json opencv_core opencv_imgproc opencv_imgcodecs OpenEXR::OpenEXR PkgConfig::PNG PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB)

@@ -8,7 +8,7 @@ target_link_libraries(fringe_bench
   PRIVATE fringe::build_settings opencv_core opencv_structured_light opencv_phase_unwrapping)
 
 # The real-time pipeline: the stages of capture/, decode/ and io/ wired into threads.
-add_library(fringe_pipeline STATIC pipeline/pipeline.cpp)
+add_library(fringe_pipeline STATIC pipeline/pipeline.cpp pipeline/recording_source.cpp)
 target_include_directories(fringe_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pipeline)
 target_link_libraries(fringe_pipeline PUBLIC fringe::core fringe::decode fringe::io fringe::capture PRIVATE fringe::build_settings)
 
@@ -21,6 +21,7 @@ add_library(fringe_cli STATIC
   fringe/calibrate_command.cpp
   fringe/live_commands.cpp
   fringe/recording_commands.cpp
+  fringe/play_command.cpp
   bench/bench_command.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)

@@ -37,9 +37,11 @@ class Reader {
       return {};
     }
     m.convertTo(m, CV_64F);
-    if (!(m.rows == rows && m.cols == cols) && !(m.rows == cols && m.cols == rows && (rows == 1 || cols == 1))) {
-      problems.push_back(std::string(key) + " is " + std::to_string(m.rows) + "x" + std::to_string(m.cols) +
-                         ", expected " + std::to_string(rows) + "x" + std::to_string(cols));
+    if (!(m.rows == rows && m.cols == cols) &&
+        !(m.rows == cols && m.cols == rows && (rows == 1 || cols == 1))) {
+      problems.push_back(std::string(key) + " is " + std::to_string(m.rows) + "x" +
+                         std::to_string(m.cols) + ", expected " + std::to_string(rows) + "x" +
+                         std::to_string(cols));
       return {};
     }
     return m.reshape(1, rows);
@@ -69,7 +71,8 @@ class Reader {
       lens.cx = k.at<double>(0, 2);
       lens.fy = k.at<double>(1, 1);
       lens.cy = k.at<double>(1, 2);
-      const double rest[4] = {k.at<double>(1, 0), k.at<double>(2, 0), k.at<double>(2, 1), k.at<double>(2, 2)};
+      const double rest[4] = {k.at<double>(1, 0), k.at<double>(2, 0), k.at<double>(2, 1),
+                              k.at<double>(2, 2)};
       if (rest[0] != 0.0 || rest[1] != 0.0 || rest[2] != 0.0 || rest[3] != 1.0) {
         problems.push_back(name + "_matrix must have the form [fx s cx; 0 fy cy; 0 0 1]");
       }
@@ -93,10 +96,15 @@ std::string joined(const std::vector<std::string>& problems) {
 
 Result<RigCalibration> readCalibration(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) return notFound("cannot open calibration file " + path.string() + ": " + std::strerror(errno));
+  if (!in)
+    return notFound("cannot open calibration file " + path.string() + ": " + std::strerror(errno));
   std::ostringstream bytes;
   bytes << in.rdbuf();
-  const std::string text = bytes.str();
+  return parseCalibration(bytes.str(), path.string());
+}
+
+Result<RigCalibration> parseCalibration(const std::string& text, const std::string& name) {
+  const std::filesystem::path path(name);
   if (text.empty()) return badInput("calibration file " + path.string() + " is empty");
   cv::FileStorage fs;
   try {
@@ -104,7 +112,8 @@ Result<RigCalibration> readCalibration(const std::filesystem::path& path) {
   } catch (const cv::Exception& e) {
     // OpenCV's message carries the parser's reason after the function name.
     std::string reason = e.err.empty() ? "unreadable" : e.err;
-    return badInput("calibration file " + path.string() + " is not valid YAML (truncated?): " + reason);
+    return badInput("calibration file " + path.string() +
+                    " is not valid YAML (truncated?): " + reason);
   }
   if (!fs.isOpened()) return badInput("calibration file " + path.string() + " is not valid YAML");
 
@@ -152,7 +161,8 @@ Status writeCalibration(const std::filesystem::path& path, const RigCalibration&
   if (const auto problems = rig.check(); !problems.empty()) {
     return invalidArgument("refusing to write an invalid calibration: " + joined(problems));
   }
-  cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+  cv::FileStorage fs(
+      ".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
   auto lens = [&](const std::string& name, const LensModel& l) {
     const cv::Matx33d k(l.fx, l.skew, l.cx, 0.0, l.fy, l.cy, 0.0, 0.0, 1.0);
     fs << name + "_matrix" << cv::Mat(k);
@@ -162,7 +172,8 @@ Status writeCalibration(const std::filesystem::path& path, const RigCalibration&
     fs << name + "_width" << l.width;
     fs << name + "_height" << l.height;
   };
-  fs.writeComment("Fringe rig calibration: X_proj = R * X_cam + T, millimetres; distortion k1 k2 p1 p2 k3");
+  fs.writeComment(
+      "Fringe rig calibration: X_proj = R * X_cam + T, millimetres; distortion k1 k2 p1 p2 k3");
   lens("camera", rig.camera);
   lens("projector", rig.projector);
   cv::Mat r(3, 3, CV_64F), t(3, 1, CV_64F);

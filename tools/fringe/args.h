@@ -32,6 +32,9 @@ class ArgParser {
   bool has(const std::string& name) const { return values_.count(name) > 0; }
   std::optional<std::string> get(const std::string& name) const;
   const std::vector<std::string>& positionals() const { return positionals_; }
+  // Gives an option a value as if it had been typed (defaults that come from a file, such as
+  // a recording's settings); checked like typed values when read.
+  void set(const std::string& name, const std::string& value) { values_[name] = value; }
 
   // Typed access with range checks; the error names the option and the accepted range.
   Result<double> getDouble(const std::string& name, double fallback, double lo, double hi) const;

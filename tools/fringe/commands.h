@@ -23,6 +23,8 @@ int runRun(int argc, char** argv);
 int runInfo(int argc, char** argv);
 int runRecover(int argc, char** argv);
 int runExport(int argc, char** argv);
+int runPlay(int argc, char** argv);
+int runRecord(int argc, char** argv);
 int runBench(int argc, char** argv);
 int runSimulate(int argc, char** argv);
 int runCalibrate(int argc, char** argv);

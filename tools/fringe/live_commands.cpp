@@ -17,7 +17,9 @@
 #include "fringe/capture/virtual_camera.h"
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
+#include "fringe/io/recording.h"
 #include "pipeline.h"
+#include "recording_source.h"
 
 namespace fringe::tools {
 namespace {
@@ -519,13 +521,15 @@ int runDemo(int argc, char** argv) {
 
 int runRun(int argc, char** argv) {
   ArgParser p(
-      "run", "--source images:DIR|video:FILE --calib FILE -o DIR [options]",
+      "run", "--source images:DIR|video:FILE|recording:FILE [--calib FILE] -o DIR [options]",
       "Decodes a recorded fringe sequence through the real-time pipeline, offline: every\n"
       "frame plus the two before it becomes a metric depth frame; nothing is dropped (the\n"
       "pipeline waits for the disk). The frames show the three-frame set of --method,\n"
       "cycling; --frames-per-pattern and --first-phase are the seed decode app's camera rate\n"
       "and offset. Writes DIR/depth-N.exr, texture-N.png and summary.json.");
-  p.option("source", "images:DIR|video:FILE", "the recording");
+  p.option("source", "images:DIR|video:FILE|recording:FILE",
+           "the frames: a folder of images, a video, or a Fringe recording made with --record-raw\n"
+           "(its calibration and settings are the defaults)");
   p.option("output", "DIR", "output folder");
   p.alias('o', "output");
   p.option("calib", "FILE", "rig calibration (OpenCV YAML)");
@@ -542,18 +546,45 @@ int runRun(int argc, char** argv) {
   if (!source_spec)
     return reportFailure("run", invalidArgument("missing --source images:DIR or video:FILE"));
   if (!output || output->empty()) return reportFailure("run", invalidArgument("missing -o DIR"));
-  if (!p.has("calib"))
-    return reportFailure(
-        "run", invalidArgument("missing --calib FILE (metric decoding needs the rig calibration)"));
   std::string path;
+  const bool from_recording = source_spec->rfind("recording:", 0) == 0;
   if (source_spec->rfind("images:", 0) == 0)
     path = source_spec->substr(7);
   else if (source_spec->rfind("video:", 0) == 0)
     path = source_spec->substr(6);
+  else if (from_recording)
+    path = source_spec->substr(10);
   else
-    return reportFailure("run", invalidArgument("--source must be images:DIR or video:FILE"));
-  auto rig = io::readCalibration(*p.get("calib"));
+    return reportFailure("run", invalidArgument("--source must be images:DIR, video:FILE or recording:FILE"));
+  // A recording brings its own calibration and the settings it was decoded with live; the
+  // command line overrides them.
+  std::unique_ptr<pipeline::RecordingSource> recording;
+  nlohmann::json recorded_settings = nlohmann::json::object();
+  if (from_recording) {
+    auto opened = pipeline::RecordingSource::open(path);
+    if (!opened) return reportFailure("run", opened.status());
+    recording = std::move(opened.value());
+    for (const auto& [name, data] : recording->contents().attachments) {
+      if (name != "configuration.json") continue;
+      recorded_settings = nlohmann::json::parse(data, nullptr, false);
+      if (!recorded_settings.is_object()) recorded_settings = nlohmann::json::object();
+    }
+  }
+  if (!p.has("calib") && !recording)
+    return reportFailure(
+        "run", invalidArgument("missing --calib FILE (metric decoding needs the rig calibration)"));
+  auto rig = p.has("calib") ? io::readCalibration(*p.get("calib")) : io::recordingCalibration(recording->contents());
   if (!rig) return reportFailure("run", rig.status());
+  auto setting = [&](const char* option, const char* key) {
+    if (!p.has(option) && recorded_settings.contains(key)) {
+      const auto& v = recorded_settings[key];
+      p.set(option, v.is_string() ? v.get<std::string>() : v.dump());
+    }
+  };
+  setting("method", "method");
+  setting("period", "period");
+  setting("z-min", "z_min_mm");
+  setting("z-max", "z_max_mm");
   capture::ImageSequenceOptions seq;
   auto rate = p.getInt("frames-per-pattern", 1, 1, 1000);
   auto first = p.getInt("first-phase", 0, 0, 1 << 30);
@@ -567,8 +598,14 @@ int runRun(int argc, char** argv) {
   }
   seq.frames_per_pattern = *rate;
   seq.first_phase_frame = *first;
-  auto source = capture::ImageSequenceSource::open(path, seq);
-  if (!source) return reportFailure("run", source.status());
+  std::unique_ptr<capture::FrameSource> source;
+  if (recording) {
+    source = std::move(recording);
+  } else {
+    auto opened = capture::ImageSequenceSource::open(path, seq);
+    if (!opened) return reportFailure("run", opened.status());
+    source = std::move(opened.value());
+  }
   pipeline::PipelineOptions options;
   options.decode.patterns.method =
       *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
@@ -587,8 +624,8 @@ int runRun(int argc, char** argv) {
                                                        {"z_min_mm", *z_min}, {"z_max_mm", *z_max}}
                                             .dump();
   }
-  const std::string described = (*source)->describe();
-  auto pipe = pipeline::Pipeline::create(std::move(source.value()), *rig, options);
+  const std::string described = source->describe();
+  auto pipe = pipeline::Pipeline::create(std::move(source), *rig, options);
   if (!pipe) return reportFailure("run", pipe.status());
   std::printf("run: %s -> %s\n", described.c_str(),
               options.output_dir.empty() ? "no disk output" : output->c_str());

@@ -15,7 +15,9 @@ constexpr const char* kUsage =
     "\n"
     "Commands:\n"
     "  demo       the virtual rig as a live 60 fps camera -> real-time depth video -> disk\n"
-    "  run        a recorded fringe sequence (images or video) through the same pipeline\n"
+    "  run        recorded fringe frames (images, video, a recording) through the same pipeline\n"
+    "  record     depth video into an MCAP recording (the virtual rig, or --source)\n"
+    "  play       a recording's depth video through the sinks again, at its own pace\n"
     "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
     "  recover    rebuild a recording that was not closed (crash, kill, full disk)\n"
     "  export     a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files\n"
@@ -24,7 +26,8 @@ constexpr const char* kUsage =
     "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
     "  simulate   render pattern captures on the virtual rig, with ground truth\n"
     "  calibrate  measure the rig: `fringe calibrate response` (projector gamma)\n"
-    "  bench      benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`\n"
+    "  bench      benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`,\n"
+    "             `fringe bench record`\n"
     "\n"
     "Environment:\n"
     "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
@@ -58,6 +61,8 @@ int main(int argc, char** argv) {
   if (command == "info") return fringe::tools::runInfo(argc - 2, argv + 2);
   if (command == "recover") return fringe::tools::runRecover(argc - 2, argv + 2);
   if (command == "export") return fringe::tools::runExport(argc - 2, argv + 2);
+  if (command == "play") return fringe::tools::runPlay(argc - 2, argv + 2);
+  if (command == "record") return fringe::tools::runRecord(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
   if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);

@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/mcap.h"
+#include "fringe/io/recording.h"
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/writers.h"
 
@@ -59,43 +60,6 @@ Summary summarise(const io::mcap::Contents& c) {
   return s;
 }
 
-// A CDR sensor_msgs/msg/Image, as serializeImage writes it (and ROS 2 does).
-struct ImageMessage {
-  uint32_t width = 0, height = 0, step = 0;
-  std::string encoding;
-  const uint8_t* data = nullptr;
-  std::size_t size = 0;
-};
-
-bool parseImage(const std::vector<uint8_t>& m, ImageMessage& out) {
-  std::size_t i = 4;
-  auto align = [&](std::size_t n) { i = 4 + ((i - 4 + n - 1) / n) * n; };
-  auto u32 = [&](uint32_t& v) {
-    align(4);
-    if (i + 4 > m.size()) return false;
-    v = uint32_t(m[i]) | uint32_t(m[i + 1]) << 8 | uint32_t(m[i + 2]) << 16 | uint32_t(m[i + 3]) << 24;
-    i += 4;
-    return true;
-  };
-  auto str = [&](std::string& s) {
-    uint32_t n = 0;
-    if (!u32(n) || i + n > m.size()) return false;
-    s.assign(reinterpret_cast<const char*>(m.data() + i), n ? n - 1 : 0);
-    i += n;
-    return true;
-  };
-  if (m.size() < 4 || m[1] != 0x01) return false;  // little-endian CDR only
-  uint32_t sec = 0, nsec = 0, length = 0;
-  std::string frame_id;
-  if (!u32(sec) || !u32(nsec) || !str(frame_id) || !u32(out.height) || !u32(out.width) || !str(out.encoding)) return false;
-  if (i + 1 > m.size()) return false;
-  ++i;  // is_bigendian
-  if (!u32(out.step) || !u32(length) || i + length > m.size()) return false;
-  out.data = m.data() + i;
-  out.size = length;
-  return true;
-}
-
 }  // namespace
 
 int runExport(int argc, char** argv) {
@@ -132,17 +96,8 @@ int runExport(int argc, char** argv) {
   // Geometry for ply/obj: the recording's own calibration.
   Image<float> ray_x, ray_y;
   if (*format == "ply" || *format == "obj") {
-    std::string yaml;
-    for (const auto& [name, data] : contents->attachments) {
-      if (name == "calibration.yml") yaml = data;
-    }
-    if (yaml.empty()) return reportFailure("export", badInput("the recording has no calibration attachment; export it as exr or png16"));
-    const std::string tmp = (std::filesystem::temp_directory_path() / ("fringe-export-" + std::to_string(::getpid()) + ".yml")).string();
-    std::ofstream(tmp) << yaml;
-    auto rig = io::readCalibration(tmp);
-    std::error_code ec;
-    std::filesystem::remove(tmp, ec);
-    if (!rig) return reportFailure("export", rig.status());
+    auto rig = io::recordingCalibration(*contents);
+    if (!rig) return reportFailure("export", badInput(rig.status().message() + "; export it as exr or png16"));
     ray_x.reset(rig->camera.width, rig->camera.height);
     ray_y.reset(rig->camera.width, rig->camera.height);
     for (int y = 0; y < rig->camera.height; ++y) {
@@ -159,14 +114,12 @@ int runExport(int argc, char** argv) {
   std::vector<decode::CloudPoint> cloud;
   for (const auto& m : contents->messages) {
     if (topic[m.channel] != "/fringe/depth" || m.sequence < first || m.sequence > last) continue;
-    ImageMessage image;
-    if (!parseImage(m.data, image) || image.encoding != "32FC1" || image.size != std::size_t(image.width) * image.height * 4) {
-      return reportFailure("export", badInput("depth message of frame " + std::to_string(m.sequence) + " is not a 32FC1 image"));
-    }
-    const int w = int(image.width), h = int(image.height);
-    depth.reset(w, h);
-    std::memcpy(depth.data(), image.data, image.size);
-    for (std::size_t i = 0; i < depth.pixelCount(); ++i) depth.data()[i] *= 1000.0f;  // metres -> mm
+    io::ImageMessage image;
+    if (!io::parseImage(m.data, image))
+      return reportFailure("export", badInput("depth message of frame " + std::to_string(m.sequence) + " is not an Image"));
+    if (Status s = io::depthMillimetres(image, contents->channels.at(m.channel), depth); !s.isOk())
+      return reportFailure("export", badInput("frame " + std::to_string(m.sequence) + ": " + s.message()));
+    const int w = depth.width(), h = depth.height();
     char name[64];
     const std::filesystem::path dir(*output);
     Status status;

@@ -17,6 +17,9 @@
 namespace fringe::io {
 
 Result<decode::RigCalibration> readCalibration(const std::filesystem::path& path);
+// The same from the file's text (a recording's attachment, a fuzzer's input); `name` is what
+// the error messages call it.
+Result<decode::RigCalibration> parseCalibration(const std::string& text, const std::string& name);
 // Written atomically (temporary name, fsync, rename).
 Status writeCalibration(const std::filesystem::path& path, const decode::RigCalibration& rig);
 

@@ -1,0 +1,273 @@
+// `fringe play` (a recording's depth video through the sinks again, at its own pace) and
+// `fringe record` (the live pipeline with the recorder as its sink).
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "args.h"
+#include "commands.h"
+#include "fringe/core/clock.h"
+#include "fringe/decode/depth_frame.h"
+#include "fringe/io/depth_recorder.h"
+#include "fringe/io/depth_sequence_writer.h"
+#include "fringe/io/mcap.h"
+#include "fringe/io/recording.h"
+
+namespace fringe::tools {
+namespace {
+
+std::atomic<int> g_play_signal{0};
+extern "C" void onPlaySignal(int signal) {
+  g_play_signal.store(signal);
+}
+
+struct FrameMessages {
+  const io::mcap::Message* depth = nullptr;
+  const io::mcap::Message* confidence = nullptr;
+  const io::mcap::Message* texture = nullptr;
+};
+
+}  // namespace
+
+int runPlay(int argc, char** argv) {
+  ArgParser p("play", "FILE [--speed X | --fast] [-o DIR] [--record OUT] [--quiet]",
+              "Plays a recording's depth video through the pipeline's sinks at its recorded pace:\n"
+              "the statistics line (depth fps, gaps and drops as they were recorded), the depth\n"
+              "sequence writer (-o DIR: EXR + texture PNG per frame) and the recorder (--record OUT:\n"
+              "a new recording, e.g. with other compression or 16-bit depth). The live preview\n"
+              "window joins these sinks with the OpenGL preview. Ctrl-C stops cleanly.");
+  p.option("speed", "X", "playback speed, 1 = as recorded", "1");
+  p.flag("fast", "as fast as the sinks take the frames (no pacing)");
+  p.option("output", "DIR", "also write the depth sequence (EXR, texture PNG) here");
+  p.alias('o', "output");
+  p.option("record", "OUT", "also record the played frames into a new MCAP file");
+  p.option("record-depth", "f32|u16", "with --record: depth as 32FC1 metres or 16UC1 counts", "f32");
+  p.option("record-depth-scale", "MM", "with --record-depth u16: millimetres per count", "1");
+  p.option("record-compression", "DEPTH,IMAGES", "with --record: zstd|lz4|none for each", "zstd,lz4");
+  p.flag("quiet", "no statistics line each second");
+  if (const auto code = parseCommandLine(p, "play", argc, argv, true)) return *code;
+  if (p.positionals().size() != 1) return reportFailure("play", invalidArgument("give one recording file"));
+  auto speed = p.getDouble("speed", 1.0, 0.01, 1000.0);
+  if (!speed) return reportFailure("play", speed.status());
+  const std::string path = p.positionals()[0];
+  auto contents = io::mcap::read(path);
+  if (!contents) return reportFailure("play", contents.status());
+  const auto& c = *contents;
+
+  // The frames in recorded order, with their confidence and texture.
+  std::vector<uint64_t> order;
+  std::map<uint64_t, FrameMessages> frames;
+  std::map<std::string, uint64_t> events_by_kind;
+  const io::mcap::ChannelRecord* depth_channel = nullptr;
+  for (const auto& m : c.messages) {
+    const std::string topic = io::topicOf(c, m.channel);
+    if (topic == "/fringe/depth") {
+      if (!frames.count(m.sequence)) order.push_back(m.sequence);
+      frames[m.sequence].depth = &m;
+      depth_channel = &c.channels.at(m.channel);
+    } else if (topic == "/fringe/confidence") {
+      frames[m.sequence].confidence = &m;
+    } else if (topic == "/fringe/texture") {
+      frames[m.sequence].texture = &m;
+    } else if (topic == "/fringe/events") {
+      const auto e = nlohmann::json::parse(m.data.begin(), m.data.end(), nullptr, false);
+      if (e.is_object()) ++events_by_kind[e.value("kind", "unknown")];
+    }
+  }
+  if (order.empty() || !depth_channel) return reportFailure("play", badInput(path + " has no depth frames"));
+  io::ImageMessage first;
+  if (!io::parseImage(frames[order.front()].depth->data, first))
+    return reportFailure("play", badInput("the first depth message is not an Image"));
+  const int width = int(first.width), height = int(first.height);
+  if (width <= 0 || height <= 0 || width > 65536 || height > 65536)
+    return reportFailure("play", badInput("depth frames of " + std::to_string(width) + "x" + std::to_string(height)));
+
+  // The sinks, offline: they block rather than drop, so nothing played is lost.
+  std::unique_ptr<io::DepthSequenceWriter> writer;
+  if (p.has("output")) {
+    io::DepthSequenceOptions w;
+    w.directory = *p.get("output");
+    w.policy = QueuePolicy::kBlock;
+    auto started = io::DepthSequenceWriter::start(w);
+    if (!started) return reportFailure("play", started.status());
+    writer = std::move(started.value());
+  }
+  std::unique_ptr<io::DepthRecorder> recorder;
+  if (p.has("record")) {
+    io::RecorderOptions r;
+    r.path = *p.get("record");
+    r.width = width;
+    r.height = height;
+    r.policy = QueuePolicy::kBlock;
+    auto depth = p.getChoice("record-depth", "f32", {"f32", "u16"});
+    auto scale = p.getDouble("record-depth-scale", 1.0, 1e-4, 1000.0);
+    if (!depth) return reportFailure("play", depth.status());
+    if (!scale) return reportFailure("play", scale.status());
+    r.depth_encoding = *depth == "u16" ? io::DepthEncoding::kUint16 : io::DepthEncoding::kFloatMetres;
+    r.depth_scale_mm = *scale;
+    const std::string compression = p.get("record-compression").value_or("zstd,lz4");
+    const std::size_t comma = compression.find(',');
+    const std::string image_name = comma == std::string::npos ? compression : compression.substr(comma + 1);
+    if (!io::mcap::parseCompression(compression.substr(0, comma), r.depth_compression) ||
+        !io::mcap::parseCompression(image_name, r.image_compression))
+      return reportFailure("play", invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none"));
+    for (const auto& [name, data] : c.attachments) {
+      if (name == "calibration.yml") r.calibration_yaml = data;
+      if (name == "configuration.json") r.configuration_json = data;
+    }
+    if (auto rig = io::recordingCalibration(c); rig && rig->camera.width == width && rig->camera.height == height) {
+      r.has_camera = true;
+      r.camera = rig->camera;
+    }
+    r.metadata = {{"played_from", path}};
+    auto started = io::DepthRecorder::start(r);
+    if (!started) return reportFailure("play", started.status());
+    recorder = std::move(started.value());
+  }
+
+  decode::DepthFramePool pool(8, [&](std::size_t) { return decode::makeDepthFrame(width, height); });
+  g_play_signal.store(0);
+  auto old_int = std::signal(SIGINT, onPlaySignal);
+  auto old_term = std::signal(SIGTERM, onPlaySignal);
+  const auto wall_start = std::chrono::steady_clock::now();
+  const uint64_t t0 = frames[order.front()].depth->log_time;
+  uint64_t played = 0, gaps = 0, gap_frames = 0, last_sequence = 0, second_played = 0;
+  double last_print = 0;
+  std::string stop = "end of recording";
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    if (g_play_signal.load() != 0) {
+      stop = g_play_signal.load() == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)";
+      break;
+    }
+    const FrameMessages& fm = frames[order[k]];
+    if (!fm.depth) continue;
+    if (!p.has("fast")) {
+      const double due_s = double(fm.depth->log_time - t0) * 1e-9 / *speed;
+      const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(due_s));
+      while (std::chrono::steady_clock::now() < due && g_play_signal.load() == 0)
+        std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
+            due - std::chrono::steady_clock::now(), std::chrono::milliseconds(20)));
+    }
+    auto handle = pool.acquire();
+    while (!handle) {  // every frame is still held by a sink: wait for one back
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+      handle = pool.acquire();
+    }
+    decode::DepthFrame& f = **handle;
+    io::ImageMessage image;
+    if (!io::parseImage(fm.depth->data, image))
+      return reportFailure("play", badInput("depth of frame " + std::to_string(order[k]) + " is not an Image"));
+    if (Status s = io::depthMillimetres(image, *depth_channel, f.depth); !s.isOk())
+      return reportFailure("play", badInput("frame " + std::to_string(order[k]) + ": " + s.message()));
+    if (f.depth.width() != width || f.depth.height() != height)
+      return reportFailure("play", badInput("frame " + std::to_string(order[k]) + " changes the frame size"));
+    f.confidence.reset(width, height);
+    f.texture.reset(width, height);
+    if (fm.confidence && io::parseImage(fm.confidence->data, image) && image.size == f.confidence.pixelCount() * 4) {
+      std::memcpy(f.confidence.data(), image.data, image.size);
+    } else {
+      std::fill(f.confidence.data(), f.confidence.data() + f.confidence.pixelCount(), 0.0f);
+    }
+    if (fm.texture && io::parseImage(fm.texture->data, image) && image.size == f.texture.pixelCount()) {
+      std::memcpy(f.texture.data(), image.data, image.size);
+    } else {
+      std::fill(f.texture.data(), f.texture.data() + f.texture.pixelCount(), uint8_t(0));
+    }
+    f.sequence = order[k];
+    f.captured = MonotonicTime(std::chrono::nanoseconds(fm.depth->log_time));
+    f.decoded = f.captured;
+    f.points = 0;
+    if (played > 0 && f.sequence > last_sequence + 1) {
+      ++gaps;
+      gap_frames += f.sequence - last_sequence - 1;
+    }
+    last_sequence = f.sequence;
+    decode::SharedDepthFrame shared = std::move(*handle).share();
+    if (writer) writer->submit(shared);
+    if (recorder) recorder->submit(shared);
+    ++played;
+    ++second_played;
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    if (!p.has("quiet") && t - last_print >= 1.0) {
+      std::printf("%6.1f s  frame %llu  depth %5.1f fps  played %llu of %zu  gaps %llu (%llu camera frames)\n", t,
+                  static_cast<unsigned long long>(f.sequence), double(second_played) / (t - last_print),
+                  static_cast<unsigned long long>(played), order.size(), static_cast<unsigned long long>(gaps),
+                  static_cast<unsigned long long>(gap_frames));
+      std::fflush(stdout);
+      second_played = 0;
+      last_print = t;
+    }
+  }
+  std::signal(SIGINT, old_int);
+  std::signal(SIGTERM, old_term);
+  int code = 0;
+  if (writer) {
+    const auto ws = writer->finish();
+    if (!ws.error.empty()) {
+      std::fprintf(stderr, "fringe play: writing stopped: %s\n", ws.error.c_str());
+      code = 1;
+    }
+  }
+  if (recorder) {
+    const auto rs = recorder->finish(stop, "{}");
+    std::printf("play: recorded %llu depth frames into %s%s\n", static_cast<unsigned long long>(rs.recorded),
+                p.get("record")->c_str(), rs.closed_cleanly ? " (closed cleanly)" : "");
+    if (!rs.error.empty()) {
+      std::fprintf(stderr, "fringe play: recording stopped: %s\n", rs.error.c_str());
+      code = 1;
+    }
+  }
+  const double span = double(frames[order.back()].depth->log_time - t0) * 1e-9;
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  std::printf("play: %llu of %zu depth frames (%.2f s recorded, played in %.2f s); %llu gaps (%llu camera frames "
+              "without depth)",
+              static_cast<unsigned long long>(played), order.size(), span, took, static_cast<unsigned long long>(gaps),
+              static_cast<unsigned long long>(gap_frames));
+  for (const auto& [kind, n] : events_by_kind)
+    std::printf("; %llu %s event%s", static_cast<unsigned long long>(n), kind.c_str(), n == 1 ? "" : "s");
+  std::printf("; stopped: %s\n", stop.c_str());
+  if (stop != "end of recording" && code == 0) code = 130;
+  return code;
+}
+
+int runRecord(int argc, char** argv) {
+  if (argc < 1 || argv[0][0] == '-' ) {
+    const bool help = argc >= 1 && (std::strcmp(argv[0], "--help") == 0 || std::strcmp(argv[0], "-h") == 0);
+    std::fprintf(help ? stdout : stderr,
+                 "Usage: fringe record FILE [--source images:DIR|video:FILE|recording:FILE --calib F] [options]\n"
+                 "\n"
+                 "Records depth video into FILE (MCAP): the live pipeline with the recorder as its sink.\n"
+                 "Without --source it records the virtual rig (fringe demo); with one, fringe run. Every\n"
+                 "option of those commands applies, including --record-raw, --record-points, --record-depth,\n"
+                 "--record-compression, --record-segment-mb/-s and --record-memory-mb; summary.json goes\n"
+                 "next to FILE (or into -o DIR). See fringe demo --help and fringe run --help.\n");
+    return help ? 0 : 2;
+  }
+  const std::string file = argv[0];
+  bool has_source = false, has_output = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    has_source = has_source || a == "--source" || a.rfind("--source=", 0) == 0;
+    has_output = has_output || a == "-o" || a == "--output" || a.rfind("--output=", 0) == 0;
+  }
+  std::vector<std::string> args(argv + 1, argv + argc);
+  args.insert(args.end(), {"--record", file, "--no-write"});
+  if (!has_output) {
+    const std::filesystem::path parent = std::filesystem::path(file).parent_path();
+    args.insert(args.end(), {"-o", parent.empty() ? std::string(".") : parent.string()});
+  }
+  std::vector<char*> forwarded;
+  for (std::string& a : args) forwarded.push_back(a.data());
+  return has_source ? runRun(int(forwarded.size()), forwarded.data())
+                    : runDemo(int(forwarded.size()), forwarded.data());
+}
+
+}  // namespace fringe::tools

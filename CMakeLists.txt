@@ -8,6 +8,7 @@ endif()
 
 option(FRINGE_BUILD_TESTS "Build the test suite" ON)
 option(FRINGE_WERROR "Treat warnings as errors" OFF)
+option(FRINGE_FUZZ "Build the libFuzzer harnesses (clang, the fuzz preset)" OFF)
 
 # Warning and language settings travel as an interface target that every Fringe target links.
 add_library(fringe_build_settings INTERFACE)
@@ -41,4 +42,7 @@ add_subdirectory(tools)
 if(FRINGE_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(FRINGE_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()

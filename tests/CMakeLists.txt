@@ -62,3 +62,11 @@ fringe_test(test_recording integration integration/test_recording.cpp)
 target_link_libraries(test_recording PRIVATE fringe::io nlohmann_json::nlohmann_json)
 target_compile_definitions(test_recording PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_dependencies(test_recording fringe)
+
+# The fuzz corpus replayed through each libFuzzer harness (see tests/fuzz/, scripts/fuzz).
+foreach(harness mcap calibration mesh)
+  fringe_test(test_fuzz_corpus_${harness} unit unit/test_fuzz_corpus.cpp fuzz/fuzz_${harness}.cpp)
+  target_link_libraries(test_fuzz_corpus_${harness} PRIVATE fringe::io)
+  target_compile_definitions(test_fuzz_corpus_${harness} PRIVATE
+    FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${harness}")
+endforeach()

@@ -467,9 +467,24 @@ SceneSpec defaultScene() {
   return std::move(spec).value();
 }
 
+namespace {
+// x y z from a PLY vertex's values; false unless all three are finite and fit a float.
+bool toVertex(const std::vector<double>& values, std::size_t xi, Eigen::Vector3f* out) {
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (!(std::fabs(values[xi + k]) < 1e30)) return false;
+  }
+  *out = Eigen::Vector3f(float(values[xi]), float(values[xi + 1]), float(values[xi + 2]));
+  return true;
+}
+}  // namespace
+
 Result<TriangleMesh> readTriangleMesh(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return notFound("cannot open mesh " + path + ": " + std::strerror(errno));
+  return parseTriangleMesh(in, path);
+}
+
+Result<TriangleMesh> parseTriangleMesh(std::istream& in, const std::string& path) {
   TriangleMesh mesh;
   std::string first;
   std::getline(in, first);
@@ -528,7 +543,9 @@ Result<TriangleMesh> readTriangleMesh(const std::string& path) {
         for (auto& val : values) {
           if (!(in >> val)) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is truncated");
         }
-        mesh.vertices.push_back(Eigen::Vector3f(float(values[std::size_t(xi)]), float(values[std::size_t(xi) + 1]), float(values[std::size_t(xi) + 2])));
+        Eigen::Vector3f vertex;
+        if (!toVertex(values, std::size_t(xi), &vertex)) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is not a finite position");
+        mesh.vertices.push_back(vertex);
       }
       for (long i = 0; i < face_count; ++i) {
         int n = 0;
@@ -563,15 +580,18 @@ Result<TriangleMesh> readTriangleMesh(const std::string& path) {
         for (std::size_t k = 0; k < values.size(); ++k) {
           if (!readValue(vertex_types[k], &values[k])) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is truncated");
         }
-        mesh.vertices.push_back(Eigen::Vector3f(float(values[std::size_t(xi)]), float(values[std::size_t(xi) + 1]), float(values[std::size_t(xi) + 2])));
+        Eigen::Vector3f vertex;
+        if (!toVertex(values, std::size_t(xi), &vertex)) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is not a finite position");
+        mesh.vertices.push_back(vertex);
       }
       for (long i = 0; i < face_count; ++i) {
         double n = 0;
-        if (!readValue(face_count_type, &n) || n < 0 || n > 1000) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
+        if (!readValue(face_count_type, &n) || !(n >= 0 && n <= 1000)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
         std::vector<int> poly(static_cast<std::size_t>(n));
         for (int& v : poly) {
           double d;
           if (!readValue(face_index_type, &d)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
+          if (!(d >= 0 && d < 2147483647.0)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " has an invalid vertex index");
           v = int(d);
         }
         if (Status s = addPolygon(poly, "face " + std::to_string(i)); !s.isOk()) return s;
@@ -592,12 +612,15 @@ Result<TriangleMesh> readTriangleMesh(const std::string& path) {
       if (word == "v") {
         double x, y, z;
         if (!(ls >> x >> y >> z)) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": bad vertex");
-        mesh.vertices.push_back(Eigen::Vector3f(float(x), float(y), float(z)));
+        Eigen::Vector3f vertex;
+        if (!toVertex({x, y, z}, 0, &vertex)) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": vertex is not a finite position");
+        mesh.vertices.push_back(vertex);
       } else if (word == "f") {
         std::vector<int> poly;
         std::string ref;
         while (ls >> ref) {
-          const int idx = std::atoi(ref.substr(0, ref.find('/')).c_str());
+          const long parsed = std::strtol(ref.substr(0, ref.find('/')).c_str(), nullptr, 10);
+          const int idx = parsed > -(1L << 30) && parsed < (1L << 30) ? int(parsed) : 0;
           if (idx == 0) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": bad face index '" + ref + "'");
           poly.push_back(idx > 0 ? idx - 1 : int(mesh.vertices.size()) + idx);
         }

@@ -26,6 +26,16 @@ class Reader {
       if (required) problems.push_back(std::string("missing key ") + key);
       return {};
     }
+    // The stated size is checked before OpenCV allocates it (a damaged file can claim
+    // billions of rows; found by the fuzzer).
+    if (node.isMap()) {
+      const cv::FileNode r = node["rows"], c = node["cols"];
+      if (!r.isInt() || !c.isInt() || int(r) != rows || int(c) != cols) {
+        problems.push_back(std::string(key) + " must be a " + std::to_string(rows) + "x" +
+                           std::to_string(cols) + " matrix");
+        return {};
+      }
+    }
     cv::Mat m;
     try {
       node >> m;
@@ -103,9 +113,62 @@ Result<RigCalibration> readCalibration(const std::filesystem::path& path) {
   return parseCalibration(bytes.str(), path.string());
 }
 
+namespace {
+Result<RigCalibration> parseCalibrationOrThrow(const std::string& text, const std::string& name);
+}  // namespace
+
+// OpenCV's YAML layer throws on some malformed input (a document that is not a map, sizes
+// beyond reason) wherever it is touched, not only in open(); found by the calibration fuzzer.
 Result<RigCalibration> parseCalibration(const std::string& text, const std::string& name) {
+  try {
+    return parseCalibrationOrThrow(text, name);
+  } catch (const cv::Exception& e) {
+    return badInput("calibration file " + name + " is not a valid calibration: " +
+                    (e.err.empty() ? std::string("unreadable") : e.err));
+  } catch (const std::exception& e) {
+    return badInput("calibration file " + name + " is not a valid calibration (" + e.what() + ")");
+  }
+}
+
+namespace {
+// The line of the first bracket that closes nothing or is never closed; 0 when they balance.
+// OpenCV 4.6's YAML parser can loop forever on a stray "]" (found by the calibration fuzzer),
+// so such a file is refused before it reaches the parser.
+int unbalancedBracketLine(const std::string& text) {
+  int line = 1, open_line = 0, depth = 0;
+  char quote = 0;
+  bool comment = false;
+  for (char ch : text) {
+    if (ch == '\n') {
+      ++line;
+      comment = false;
+      continue;
+    }
+    if (comment) continue;
+    if (quote) {
+      if (ch == quote) quote = 0;
+      continue;
+    }
+    if (ch == '"' || ch == '\'')
+      quote = ch;
+    else if (ch == '#')
+      comment = true;
+    else if (ch == '[' || ch == '{') {
+      if (depth++ == 0) open_line = line;
+    } else if (ch == ']' || ch == '}') {
+      if (--depth < 0) return line;
+    }
+  }
+  return depth != 0 ? open_line : 0;
+}
+
+Result<RigCalibration> parseCalibrationOrThrow(const std::string& text, const std::string& name) {
   const std::filesystem::path path(name);
   if (text.empty()) return badInput("calibration file " + path.string() + " is empty");
+  if (const int line = unbalancedBracketLine(text)) {
+    return badInput("calibration file " + path.string() +
+                    " is not valid YAML: unbalanced [ ] or { } at line " + std::to_string(line));
+  }
   cv::FileStorage fs;
   try {
     fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
@@ -156,6 +219,7 @@ Result<RigCalibration> parseCalibration(const std::string& text, const std::stri
   }
   return rig;
 }
+}  // namespace
 
 Status writeCalibration(const std::filesystem::path& path, const RigCalibration& rig) {
   if (const auto problems = rig.check(); !problems.empty()) {

@@ -595,7 +595,7 @@ Status Writer::close() {
   for (int i = 0; i < 8; ++i) head[1 + i] = uint8_t(uint64_t(20) >> (8 * i));
   summary_crc = crc(summary_crc, head, 9);
   summary_crc = crc(summary_crc, body.data(), body.size());
-  Out(body).u32(summary_crc);
+  Out{body}.u32(summary_crc);
   FRINGE_RETURN_IF_ERROR(writeRecord(kFooter, body));
   FRINGE_RETURN_IF_ERROR(writeRaw(kMagic, sizeof(kMagic)));
   if (::ftruncate(fd_, off_t(offset_)) != 0)

@@ -21,6 +21,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <memory>
+#include <istream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -48,6 +49,8 @@ struct TriangleMesh {
 // Reads OBJ (v/f lines, polygons fanned) or PLY (ascii, binary_little_endian; vertex x y z and
 // face vertex_indices). Errors name the file and the line or element.
 Result<TriangleMesh> readTriangleMesh(const std::string& path);
+// The same from a stream; `name` is what the errors call it.
+Result<TriangleMesh> parseTriangleMesh(std::istream& in, const std::string& name);
 
 enum class ShapeKind { kPlane, kSphere, kBox, kSteps, kMesh, kHead };
 

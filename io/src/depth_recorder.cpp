@@ -175,7 +175,7 @@ std::vector<std::string> RecorderOptions::check() const {
   if (raw_bit_depth != 8 && (raw_bit_depth < 9 || raw_bit_depth > 16))
     problems.push_back("raw frames are 8 or 9-16 bits");
   if (segment_seconds < 0) problems.push_back("the segment duration must be >= 0");
-  if (segment_bytes != 0 && segment_bytes < (1u << 20))
+  if (segment_bytes != 0 && segment_bytes < 1000000)
     problems.push_back("segments must be at least 1 MB");
   return problems;
 }

@@ -19,9 +19,11 @@
 #include <nlohmann/json.hpp>
 #include <random>
 #include <regex>
+#include <set>
 #include <thread>
 
 #include "fringe/io/mcap.h"
+#include "fringe/io/recording.h"
 #include "fringe/io/writers.h"
 #include "test_support.h"
 
@@ -355,6 +357,24 @@ TEST(Recording, ASlowDiskDropsFramesWithCountsAndEventsExactly) {
   EXPECT_EQ(i["recorder_dropped"].get<uint64_t>(), dropped)
       << "the drops are in the events channel";
   EXPECT_GT(i["gaps"]["events"].get<uint64_t>(), 0u) << "with the camera frame numbers missing";
+  // Exactly, by sequence number: every depth frame the pipeline delivered (camera frames
+  // 2..N, the first two filled the window) is either in the file or inside a recorder_drop
+  // event's range, never both, never neither.
+  auto contents = io::mcap::read(file);
+  ASSERT_TRUE(contents.isOk());
+  std::set<uint64_t> in_file, in_drop_events;
+  for (const auto& m : contents->messages) {
+    const std::string topic = io::topicOf(*contents, m.channel);
+    if (topic == "/fringe/depth") in_file.insert(m.sequence);
+    if (topic != "/fringe/events") continue;
+    const auto e = nlohmann::json::parse(m.data.begin(), m.data.end());
+    if (e["kind"] != "recorder_drop") continue;
+    for (uint64_t q = e["first_sequence"]; q <= e["last_sequence"].get<uint64_t>(); ++q)
+      EXPECT_TRUE(in_drop_events.insert(q).second) << "sequence " << q << " dropped twice";
+  }
+  EXPECT_EQ(in_drop_events.size(), dropped);
+  for (uint64_t q = 2; q < 2 + delivered; ++q)
+    EXPECT_NE(in_file.count(q), in_drop_events.count(q)) << "camera frame " << q;
   std::printf(
       "slow disk (60 ms/frame): %llu depth frames, %llu recorded, %llu dropped and recorded as "
       "events\n",
@@ -400,6 +420,165 @@ TEST(Recording, AFullDiskStopsTheRecordingCleanlyAndThePipelineCarriesOn) {
       static_cast<unsigned long long>(recorded), static_cast<unsigned long long>(depth),
       static_cast<unsigned long long>(lost));
   umount2(mnt.c_str(), MNT_DETACH);
+}
+
+TEST(Recording, RawFramesSixteenBitDepthAndSegmentsOpenInTheOfficialReaderAndDecodeAgain) {
+  ASSERT_TRUE(fs::exists(testPython()))
+      << "run scripts/test-tools (the official MCAP reader for the tests)";
+  test::TempDir dir;
+  // A take with its raw fringe frames, through `fringe record`.
+  const std::string take = dir.file("take.mcap");
+  auto r = test::runFringe({"record", take, "--seconds", "1", "--size", "320x240", "--loop", "12",
+                            "--record-raw", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  auto original = io::mcap::read(take);
+  ASSERT_TRUE(original.isOk());
+  std::map<uint64_t, std::vector<uint8_t>> depth_a;
+  uint64_t raw = 0;
+  for (const auto& m : original->messages) {
+    const std::string topic = io::topicOf(*original, m.channel);
+    if (topic == "/fringe/depth") depth_a[m.sequence] = m.data;
+    raw += topic == "/fringe/raw";
+  }
+  EXPECT_EQ(raw, 60u) << "every camera frame, the two that only filled the window too";
+  EXPECT_EQ(depth_a.size(), 58u);
+
+  // Decoded again from the raw frames with the recording's own calibration and settings:
+  // the same depth, bit for bit.
+  const std::string again = dir.file("again.mcap");
+  r = test::runFringe({"run", "--source", "recording:" + take, "-o", dir.file("run"), "--no-write",
+                       "--record", again, "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  auto redecoded = io::mcap::read(again);
+  ASSERT_TRUE(redecoded.isOk());
+  uint64_t identical = 0;
+  for (const auto& m : redecoded->messages) {
+    if (io::topicOf(*redecoded, m.channel) != "/fringe/depth") continue;
+    identical += depth_a.count(m.sequence) && depth_a[m.sequence] == m.data;
+  }
+  EXPECT_EQ(identical, depth_a.size()) << "re-decoding the raw frames reproduces the take";
+
+  // Played through the recorder again as 16-bit depth (0.1 mm) in 1 MB segments.
+  const std::string u16 = dir.file("u16.mcap");
+  r = test::runFringe({"play", take, "--fast", "--record", u16, "--record-depth", "u16",
+                       "--record-depth-scale", "0.1", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  auto sixteen = io::mcap::read(u16);
+  ASSERT_TRUE(sixteen.isOk());
+  double worst = 0;
+  uint64_t compared = 0, nan_mismatch = 0;
+  for (const auto& m : sixteen->messages) {
+    if (io::topicOf(*sixteen, m.channel) != "/fringe/depth") continue;
+    io::ImageMessage a, b;
+    ASSERT_TRUE(io::parseImage(m.data, b));
+    ASSERT_TRUE(io::parseImage(depth_a[m.sequence], a));
+    EXPECT_EQ(b.encoding, "16UC1");
+    Image<float> za, zb;
+    for (const auto& [id, ch] : original->channels) {
+      if (ch.topic == "/fringe/depth") {
+        ASSERT_TRUE(io::depthMillimetres(a, ch, za).isOk());
+      }
+    }
+    ASSERT_TRUE(io::depthMillimetres(b, sixteen->channels.at(m.channel), zb).isOk());
+    for (std::size_t i = 0; i < za.pixelCount(); ++i) {
+      if (std::isnan(za.data()[i]) != std::isnan(zb.data()[i])) {
+        ++nan_mismatch;
+        continue;
+      }
+      if (!std::isnan(za.data()[i]))
+        worst = std::max(worst, double(std::fabs(za.data()[i] - zb.data()[i])));
+    }
+    ++compared;
+  }
+  EXPECT_EQ(compared, 58u);
+  EXPECT_EQ(nan_mismatch, 0u);
+  EXPECT_LE(worst, 0.05 + 1e-3) << "rounded to the nearest 0.1 mm";
+
+  // Segments: 1 MB files, each complete on its own, together every frame exactly once; the
+  // official reader agrees and decodes 16UC1 depth by ROS 2's rules.
+  const std::string segmented = dir.file("seg.mcap");
+  r = test::runFringe({"record", segmented, "--seconds", "1", "--size", "320x240", "--loop", "12",
+                       "--record-raw", "--record-depth", "u16", "--record-segment-mb", "1",
+                       "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  std::vector<std::string> segments;
+  for (int k = 0; fs::exists(dir.file("seg_" + std::to_string(k) + ".mcap")); ++k)
+    segments.push_back(dir.file("seg_" + std::to_string(k) + ".mcap"));
+  ASSERT_GE(segments.size(), 3u);
+  const std::string script = dir.file("segments.py");
+  std::ofstream(script) << R"(import sys, json
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+out = {'depth': [], 'raw': 0, 'attachments': [], 'u16': 0}
+for path in sys.argv[1:]:
+    with open(path, 'rb') as f:
+        r = make_reader(f, decoder_factories=[DecoderFactory()], validate_crcs=True)
+        out['attachments'].append(sorted(a.name for a in r.iter_attachments()))
+        for schema, channel, message, ros in r.iter_decoded_messages(topics=['/fringe/depth', '/fringe/raw']):
+            if channel.topic == '/fringe/raw':
+                out['raw'] += 1
+            else:
+                out['depth'].append(message.sequence)
+                out['u16'] += ros.encoding == '16UC1' and len(ros.data) == 2 * ros.width * ros.height
+print(json.dumps(out))
+)";
+  std::string command = testPython() + " " + script;
+  for (const auto& f : segments) command += " " + f;
+  const std::string printed = runCapture(command + " 2>&1");
+  const auto theirs = nlohmann::json::parse(printed, nullptr, false);
+  ASSERT_FALSE(theirs.is_discarded()) << printed;
+  std::vector<uint64_t> sequences = theirs["depth"].get<std::vector<uint64_t>>();
+  EXPECT_EQ(sequences.size(), 58u);
+  for (std::size_t k = 0; k < sequences.size(); ++k) EXPECT_EQ(sequences[k], k + 2);
+  EXPECT_EQ(theirs["raw"].get<uint64_t>(), 60u);
+  EXPECT_EQ(theirs["u16"].get<uint64_t>(), 58u);
+  for (const auto& a : theirs["attachments"])
+    EXPECT_EQ(a, nlohmann::json({"calibration.yml", "configuration.json"})) << "every segment";
+  std::printf(
+      "raw frames: 60 recorded, 58 depth frames re-decoded bit-identical; 16-bit depth within "
+      "%.3f mm; %zu segments of 1 MB read by the official reader, every frame once\n",
+      worst, segments.size());
+}
+
+TEST(Recording, BadInputGetsOneClearLine) {
+  test::TempDir dir;
+  std::ofstream(dir.file("not.mcap")) << "this is not a recording";
+  struct Case {
+    std::vector<std::string> args;
+    int code;
+    const char* says;
+  };
+  const std::string take = dir.file("take.mcap");
+  ASSERT_EQ(test::runFringe(
+                {"record", take, "--seconds", "0.2", "--size", "160x120", "--loop", "6", "--quiet"})
+                .exit_code,
+            0);
+  const std::vector<Case> cases = {
+      {{"info", dir.file("not.mcap")}, 2, "not an MCAP file"},
+      {{"info", dir.file("missing.mcap")}, 2, "missing.mcap"},
+      {{"recover", dir.file("missing.mcap")}, 2, "missing.mcap"},
+      {{"play", dir.file("not.mcap")}, 2, "not an MCAP file"},
+      {{"export", take, "--to", "tiff", "-o", dir.file("x")}, 2, "--to"},
+      {{"export", take, "--to", "exr", "-o", dir.file("x"), "--range", "9:3"}, 2, "LAST"},
+      {{"run", "--source", "recording:" + take, "-o", dir.file("r")}, 2, "--record-raw"},
+      {{"demo", "-o", dir.file("d"), "--record", dir.file("a.mcap"), "--record-compression",
+        "brotli"},
+       2,
+       "--record-compression"},
+      {{"record", take, "--record-segment-mb", "0.1"}, 2, "--record-segment-mb"},
+      {{"record"}, 2, "Usage"},
+  };
+  for (const Case& c : cases) {
+    const auto r = test::runFringe(c.args);
+    std::string joined;
+    for (const auto& a : c.args) joined += a + " ";
+    EXPECT_EQ(r.exit_code, c.code) << joined << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << joined << "\n" << r.err;
+    const std::string first_line = r.err.substr(0, r.err.find('\n'));
+    EXPECT_LE(std::count(r.err.begin(), r.err.end(), '\n'), c.args.size() == 1 ? 20 : 1)
+        << "one line: " << r.err;
+    (void)first_line;
+  }
 }
 
 }  // namespace

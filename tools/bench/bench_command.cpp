@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
 #include <sstream>
@@ -24,6 +25,7 @@
 #include "allocation_counter.h"
 #include "pipeline.h"
 #include "fringe/core/clock.h"
+#include "fringe/io/depth_recorder.h"
 #include "fringe/decode/decoder.h"
 #include "fringe/decode/metric_decoder.h"
 #include "fringe/decode/simd.h"
@@ -269,14 +271,182 @@ int benchPipeline(int argc, char** argv) {
   return 0;
 }
 
+namespace {
+
+// Depth frames of the virtual rig's moving head at w x h, decoded by the real pipeline: what
+// the recorder is fed in `bench record` (real depth compresses like real depth, noise and all).
+Result<std::vector<decode::DepthFrame>> renderedDepthFrames(int w, int h, int count) {
+  const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
+  auto scene = capture::parseSceneSpec("head at=0,0,800 sway=4,12,0 period=30");
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.6;
+  decode::PatternSetSpec spec;
+  spec.method = decode::AbsoluteMethod::kGeometric;
+  spec.projector_width = rig.projector.width;
+  spec.projector_height = rig.projector.height;
+  const double z_min = 680.0, z_max = 920.0;
+  spec.period = std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, z_min, z_max));
+  auto patterns = decode::generatePatternSet(spec);
+  if (!patterns) return patterns.status();
+  capture::VirtualCameraOptions camera_options;
+  camera_options.fps = 10000;  // as fast as it renders: this is set-up, not the measurement
+  camera_options.loop_frames = count + 2;
+  camera_options.frame_limit = uint64_t(count + 2);
+  auto camera = capture::VirtualCamera::create(rig, *scene, photometric, std::move(patterns.value()), camera_options);
+  if (!camera) return camera.status();
+  pipeline::PipelineOptions options;
+  options.decode.patterns = spec;
+  options.decode.z_min = z_min;
+  options.decode.z_max = z_max;
+  std::vector<decode::DepthFrame> frames;
+  std::mutex mutex;
+  options.on_depth = [&](const decode::SharedDepthFrame& f) {
+    std::lock_guard<std::mutex> lock(mutex);
+    decode::DepthFrame copy = decode::makeDepthFrame(w, h);
+    std::copy(f->depth.data(), f->depth.data() + f->depth.pixelCount(), copy.depth.data());
+    std::copy(f->confidence.data(), f->confidence.data() + f->confidence.pixelCount(), copy.confidence.data());
+    std::copy(f->texture.data(), f->texture.data() + f->texture.pixelCount(), copy.texture.data());
+    frames.push_back(std::move(copy));
+  };
+  auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
+  if (!pipe) return pipe.status();
+  (*pipe)->start();
+  while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  (*pipe)->stop();
+  if (frames.empty()) return Status(ErrorCode::kInternal, "the virtual rig produced no depth frames");
+  return frames;
+}
+
+}  // namespace
+
+// `fringe bench record`: the recorder's sustained write rate at camera rate, to this disk.
+int benchRecord(int argc, char** argv) {
+  ArgParser p("bench record", "[options]",
+              "Feeds the MCAP recorder depth + confidence + texture frames (the virtual rig's moving head,\n"
+              "decoded by the pipeline beforehand) at 60 fps, as the live pipeline does (drop-oldest queue),\n"
+              "and prints per size and compression: the write rate (MB/s), the file size per frame, the\n"
+              "writer thread's CPU per frame and as a share of one core, and frames dropped because the\n"
+              "disk fell behind. Files go to --dir (removed afterwards unless --keep). Compression pairs\n"
+              "are DEPTH,IMAGES (zstd|lz4|none); the first is the default the recorder uses.");
+  p.option("sizes", "LIST", "comma-separated WxH sizes", "1280x1024,1920x1080");
+  p.option("frames", "N", "frames recorded per configuration", "600");
+  p.option("fps", "RATE", "frame rate fed to the recorder", "60");
+  p.option("compressions", "LIST", "DEPTH,IMAGES pairs separated by '/'", "zstd,lz4/lz4,lz4/zstd,zstd/none,none");
+  p.flag("u16", "also time 16-bit depth (16UC1, 0.1 mm) with the default compression");
+  p.option("dir", "DIR", "where the recordings are written", "./fringe-bench-record");
+  p.flag("keep", "keep the recordings");
+  if (const auto code = parseCommandLine(p, "bench record", argc, argv, false)) return *code;
+  auto frames = p.getInt("frames", 600, 30, 1000000);
+  auto fps = p.getDouble("fps", 60.0, 1.0, 10000.0);
+  for (const Status* s : {&frames.status(), &fps.status()}) {
+    if (!s->isOk()) return reportFailure("bench", *s);
+  }
+  std::vector<std::pair<int, int>> sizes;
+  {
+    std::stringstream in(p.get("sizes").value_or("1280x1024,1920x1080"));
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      auto sz = parseSize(item);
+      if (!sz) return reportFailure("bench", sz.status());
+      sizes.push_back(*sz);
+    }
+  }
+  struct Config {
+    std::string name;
+    io::mcap::Compression depth, images;
+    bool u16 = false;
+  };
+  std::vector<Config> configs;
+  {
+    std::stringstream in(p.get("compressions").value_or("zstd,lz4/lz4,lz4/zstd,zstd/none,none"));
+    std::string item;
+    while (std::getline(in, item, '/')) {
+      Config c;
+      c.name = item;
+      const std::size_t comma = item.find(',');
+      if (comma == std::string::npos || !io::mcap::parseCompression(item.substr(0, comma), c.depth) ||
+          !io::mcap::parseCompression(item.substr(comma + 1), c.images))
+        return reportFailure("bench", invalidArgument("--compressions: '" + item + "' is not DEPTH,IMAGES"));
+      configs.push_back(c);
+    }
+    if (p.has("u16") && !configs.empty()) configs.push_back({configs.front().name + " u16", configs.front().depth, configs.front().images, true});
+  }
+  const std::filesystem::path dir(p.get("dir").value_or("./fringe-bench-record"));
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return reportFailure("bench", ioError("cannot create " + dir.string() + ": " + ec.message()));
+  std::printf("fringe bench record: %d frames per configuration at %.0f fps, depth (32FC1 m) + confidence (32FC1) + "
+              "texture (mono8) + camera info, one frame per chunk pair, fdatasync every 15 frames, to %s, %u cores\n",
+              *frames, *fps, dir.string().c_str(), std::thread::hardware_concurrency());
+  for (const auto& [w, h] : sizes) {
+    const std::string size = std::to_string(w) + "x" + std::to_string(h);
+    auto source = renderedDepthFrames(w, h, 30);
+    if (!source) return reportFailure("bench", source.status());
+    const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
+    for (const Config& config : configs) {
+      io::RecorderOptions r;
+      r.path = (dir / ("bench-" + size + ".mcap")).string();
+      r.width = w;
+      r.height = h;
+      r.policy = QueuePolicy::kDropOldest;
+      r.queue_frames = 8;
+      r.depth_compression = config.depth;
+      r.image_compression = config.images;
+      if (config.u16) {
+        r.depth_encoding = io::DepthEncoding::kUint16;
+        r.depth_scale_mm = 0.1;
+      }
+      r.has_camera = true;
+      r.camera = rig.camera;
+      auto recorder = io::DepthRecorder::start(r);
+      if (!recorder) return reportFailure("bench", recorder.status());
+      decode::DepthFramePool pool(r.queue_frames + 4, [&](std::size_t) { return decode::makeDepthFrame(w, h); });
+      const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / *fps));
+      const auto start = std::chrono::steady_clock::now();
+      uint64_t no_buffer = 0;
+      for (int i = 0; i < *frames; ++i) {
+        std::this_thread::sleep_until(start + i * period);
+        auto handle = pool.acquire();
+        if (!handle) {  // every buffer is queued or being written: the frame is lost here
+          ++no_buffer;
+          continue;
+        }
+        const decode::DepthFrame& from = (*source)[std::size_t(i) % source->size()];
+        decode::DepthFrame& f = **handle;
+        std::copy(from.depth.data(), from.depth.data() + from.depth.pixelCount(), f.depth.data());
+        std::copy(from.confidence.data(), from.confidence.data() + from.confidence.pixelCount(), f.confidence.data());
+        std::copy(from.texture.data(), from.texture.data() + from.texture.pixelCount(), f.texture.data());
+        f.sequence = uint64_t(i);
+        f.captured = monotonicNow();
+        (*recorder)->submit(std::move(*handle).share());
+      }
+      const io::RecorderStats st = (*recorder)->finish("bench done", "{}");
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      const double recorded = double(std::max<uint64_t>(st.recorded, 1));
+      std::printf("%-10s record %-12s %7.1f MB/s  %6.2f MB/frame  writer CPU %6.2f ms/frame (%5.1f%% of a core)  "
+                  "recorded %llu of %d  dropped %llu (disk behind) + %llu (no buffer)%s%s\n",
+                  size.c_str(), config.name.c_str(), double(st.bytes) / 1e6 / seconds, double(st.bytes) / 1e6 / recorded,
+                  1000.0 * st.writer_cpu_seconds / recorded, 100.0 * st.writer_cpu_seconds / seconds,
+                  static_cast<unsigned long long>(st.recorded), *frames,
+                  static_cast<unsigned long long>(st.dropped_queue_full), static_cast<unsigned long long>(no_buffer),
+                  st.closed_cleanly ? "" : "  NOT CLOSED", st.error.empty() ? "" : ("  error: " + st.error).c_str());
+      std::fflush(stdout);
+      if (!p.has("keep")) std::filesystem::remove(r.path, ec);
+    }
+  }
+  if (!p.has("keep")) std::filesystem::remove(dir, ec);  // only when empty
+  return 0;
+}
+
 int runBench(int argc, char** argv) {
   if (argc >= 1 && std::string(argv[0]) == "pipeline") return benchPipeline(argc - 1, argv + 1);
+  if (argc >= 1 && std::string(argv[0]) == "record") return benchRecord(argc - 1, argv + 1);
   if (argc < 1 || std::string(argv[0]) != "decode") {
     if (argc >= 1 && (std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h")) {
-      std::puts("Usage: fringe bench decode|pipeline [options]   (fringe bench decode --help)");
+      std::puts("Usage: fringe bench decode|pipeline|record [options]   (fringe bench decode --help)");
       return 0;
     }
-    return reportFailure("bench", invalidArgument("expected a benchmark name: decode or pipeline"));
+    return reportFailure("bench", invalidArgument("expected a benchmark name: decode, pipeline or record"));
   }
   ArgParser p("bench decode", "[options]",
               "Times the full decode (wrapped phase, quality ranking, unwrapping, depth and point\n"

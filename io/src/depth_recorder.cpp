@@ -551,7 +551,7 @@ RecorderStats DepthRecorder::finish(const std::string& stop_reason,
                              "\",\"totals\":" + (totals_json.empty() ? "{}" : totals_json) + "}");
     Status closed = writer_->close();
     if (closed.isOk()) {
-      if (!failed_) durable_.store(recorded_.load());
+      durable_.store(recorded_.load());  // close() synced everything it wrote
       s.closed_cleanly = true;
     } else if (error.empty()) {
       std::lock_guard<std::mutex> lock(error_mutex_);

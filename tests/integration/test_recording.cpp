@@ -410,13 +410,16 @@ TEST(Recording, AFullDiskStopsTheRecordingCleanlyAndThePipelineCarriesOn) {
   uint64_t depth = 0;
   for (const auto& m : contents->messages)
     depth += contents->channels.at(m.channel).topic == "/fringe/depth";
-  EXPECT_GE(depth + 1, recorded) << "at most the frame being written when the disk filled is lost";
+  EXPECT_EQ(depth, recorded) << "every frame recorded before the disk filled is in the file";
+  EXPECT_TRUE(contents->report.has_footer && contents->report.used_index)
+      << "closed with its index: the space kept back took the summary";
+  EXPECT_NE(r.err.find("the file is closed and complete up to there"), std::string::npos) << r.err;
+  EXPECT_TRUE(summary["recorder"]["closed_cleanly"].get<bool>());
   const auto recovered = test::runFringe({"recover", file, "-o", dir.file("fixed.mcap")});
   EXPECT_EQ(recovered.exit_code, 0) << recovered.err;
   std::printf(
-      "disk full (2 MB tmpfs): %llu depth frames recorded, %llu readable, %llu not recorded after "
-      "the error, "
-      "pipeline delivered all 88\n",
+      "disk full (2 MB tmpfs): %llu depth frames recorded, %llu in the closed file, %llu not "
+      "recorded after the error, pipeline delivered all 88\n",
       static_cast<unsigned long long>(recorded), static_cast<unsigned long long>(depth),
       static_cast<unsigned long long>(lost));
   umount2(mnt.c_str(), MNT_DETACH);

@@ -6,7 +6,9 @@
 #include <fstream>
 #include <random>
 
+#include "fringe/io/depth_recorder.h"
 #include "fringe/io/mcap.h"
+#include "fringe/io/recording.h"
 #include "test_support.h"
 
 namespace fringe::io::mcap {
@@ -312,6 +314,99 @@ TEST(Mcap, AFailedFdatasyncIsReported) {
   const Status s = (*w)->sync();
   ASSERT_FALSE(s.isOk());
   EXPECT_NE(s.message().find("fdatasync"), std::string::npos);
+}
+
+// The recorder over a disk that fails: `frames` small depth frames through a blocking queue.
+RecorderStats recordThrough(const std::string& path, std::shared_ptr<FileOps> ops, int frames) {
+  RecorderOptions r;
+  r.path = path;
+  r.width = 32;
+  r.height = 24;
+  r.policy = QueuePolicy::kBlock;
+  r.sync_every_frames = 5;
+  r.file_ops = std::move(ops);
+  auto recorder = DepthRecorder::start(r);
+  EXPECT_TRUE(recorder.isOk()) << recorder.status().message();
+  if (!recorder) return {};
+  decode::DepthFramePool pool(4, [](std::size_t) { return decode::makeDepthFrame(32, 24); });
+  std::mt19937 rng(7);
+  for (int i = 0; i < frames; ++i) {
+    auto handle = pool.acquire();
+    while (!handle) handle = pool.acquire();
+    decode::DepthFrame& f = **handle;
+    for (std::size_t k = 0; k < f.depth.pixelCount(); ++k) {
+      f.depth.data()[k] = 500.0f + float(rng() % 1000) * 0.1f;  // noisy: compresses little
+      f.confidence.data()[k] = 0.5f;
+      f.texture.data()[k] = uint8_t(rng());
+    }
+    f.sequence = uint64_t(i);
+    f.captured = MonotonicTime(std::chrono::milliseconds(16 * (i + 1)));
+    (*recorder)->submit(std::move(*handle).share());
+  }
+  return (*recorder)->finish("test done", "{}");
+}
+
+uint64_t depthMessages(const Contents& c) {
+  uint64_t n = 0;
+  for (const Message& m : c.messages) n += topicOf(c, m.channel) == "/fringe/depth";
+  return n;
+}
+
+TEST(Recorder, AnInjectedEioStopsTheRecordingAndEverythingBeforeItIsRecoverable) {
+  test::TempDir dir;
+  const std::string path = dir.file("eio.mcap");
+  const RecorderStats whole = recordThrough(path, nullptr, 60);
+  ASSERT_TRUE(whole.closed_cleanly);
+  for (uint64_t at : {whole.bytes / 3, whole.bytes / 2, whole.bytes - 100}) {
+    const RecorderStats s =
+        recordThrough(path, std::make_shared<FaultyDisk>(FaultyDisk::Fault::kEioAtByte, at), 60);
+    EXPECT_NE(s.error.find("Input/output error"), std::string::npos) << s.error;
+    EXPECT_FALSE(s.closed_cleanly) << "a failing disk takes no summary";
+    EXPECT_EQ(s.recorded + s.not_recorded_after_error, 60u) << "every frame accounted for";
+    EXPECT_LE(s.durable, s.recorded);
+    auto c = read(path, ReadMode::kLinear);
+    ASSERT_TRUE(c.isOk());
+    EXPECT_GE(depthMessages(*c), s.durable) << "every durable frame is in the file";
+    EXPECT_GE(depthMessages(*c) + 1, s.recorded);
+    std::printf(
+        "injected EIO at byte %llu of %llu: %llu frames recorded, %llu durable, %llu in "
+        "the file, %llu not recorded\n",
+        static_cast<unsigned long long>(at), static_cast<unsigned long long>(whole.bytes),
+        static_cast<unsigned long long>(s.recorded), static_cast<unsigned long long>(s.durable),
+        static_cast<unsigned long long>(depthMessages(*c)),
+        static_cast<unsigned long long>(s.not_recorded_after_error));
+  }
+}
+
+TEST(Recorder, AFullDiskClosesTheRecordingWithTheReasonInside) {
+  test::TempDir dir;
+  const std::string path = dir.file("full.mcap");
+  const RecorderStats whole = recordThrough(path, nullptr, 60);
+  ASSERT_TRUE(whole.closed_cleanly);
+  // The disk has room for about half the take plus the space kept to close the file.
+  const uint64_t free_bytes = whole.bytes / 2 + 70000;
+  const RecorderStats s = recordThrough(
+      path, std::make_shared<FaultyDisk>(FaultyDisk::Fault::kEnospcAtByte, free_bytes), 60);
+  EXPECT_NE(s.error.find("disk full"), std::string::npos) << s.error;
+  EXPECT_TRUE(s.closed_cleanly) << "the space kept back took the summary";
+  EXPECT_EQ(s.durable, s.recorded);
+  EXPECT_EQ(s.recorded + s.not_recorded_after_error, 60u);
+  auto c = read(path);
+  ASSERT_TRUE(c.isOk());
+  EXPECT_TRUE(c->report.has_footer && c->report.used_index);
+  EXPECT_EQ(depthMessages(*c), s.recorded) << "nothing recorded was lost";
+  bool write_error = false, stop = false;
+  for (const Message& m : c->messages) {
+    if (topicOf(*c, m.channel) != "/fringe/events") continue;
+    const std::string e(m.data.begin(), m.data.end());
+    write_error = write_error || e.find("\"write_error\"") != std::string::npos;
+    stop = stop || e.find("\"stop\"") != std::string::npos;
+  }
+  EXPECT_TRUE(write_error && stop) << "the reason is in the file";
+  std::printf(
+      "full disk (%llu bytes free): %llu of 60 frames recorded, file closed with its "
+      "index and the reason\n",
+      static_cast<unsigned long long>(free_bytes), static_cast<unsigned long long>(s.recorded));
 }
 
 TEST(Mcap, RefusesWhatIsNotMcap) {

@@ -112,7 +112,7 @@ TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
   const auto kind =
       test::runFringe({"run", "--source", "camera0", "--calib", sim + "/calib.yml", "-o", out});
   EXPECT_EQ(kind.exit_code, 2);
-  EXPECT_NE(kind.err.find("images:DIR or video:FILE"), std::string::npos) << kind.err;
+  EXPECT_NE(kind.err.find("images:DIR, video:FILE or recording:FILE"), std::string::npos) << kind.err;
 }
 
 TEST(CliLive, RunDecodesAVideoFile) {

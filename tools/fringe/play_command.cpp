@@ -2,8 +2,8 @@
 // `fringe record` (the live pipeline with the recorder as its sink).
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -37,23 +37,27 @@ struct FrameMessages {
 }  // namespace
 
 int runPlay(int argc, char** argv) {
-  ArgParser p("play", "FILE [--speed X | --fast] [-o DIR] [--record OUT] [--quiet]",
-              "Plays a recording's depth video through the pipeline's sinks at its recorded pace:\n"
-              "the statistics line (depth fps, gaps and drops as they were recorded), the depth\n"
-              "sequence writer (-o DIR: EXR + texture PNG per frame) and the recorder (--record OUT:\n"
-              "a new recording, e.g. with other compression or 16-bit depth). The live preview\n"
-              "window joins these sinks with the OpenGL preview. Ctrl-C stops cleanly.");
+  ArgParser p(
+      "play", "FILE [--speed X | --fast] [-o DIR] [--record OUT] [--quiet]",
+      "Plays a recording's depth video through the pipeline's sinks at its recorded pace:\n"
+      "the statistics line (depth fps, gaps and drops as they were recorded), the depth\n"
+      "sequence writer (-o DIR: EXR + texture PNG per frame) and the recorder (--record OUT:\n"
+      "a new recording, e.g. with other compression or 16-bit depth). The live preview\n"
+      "window joins these sinks with the OpenGL preview. Ctrl-C stops cleanly.");
   p.option("speed", "X", "playback speed, 1 = as recorded", "1");
   p.flag("fast", "as fast as the sinks take the frames (no pacing)");
   p.option("output", "DIR", "also write the depth sequence (EXR, texture PNG) here");
   p.alias('o', "output");
   p.option("record", "OUT", "also record the played frames into a new MCAP file");
-  p.option("record-depth", "f32|u16", "with --record: depth as 32FC1 metres or 16UC1 counts", "f32");
+  p.option("record-depth", "f32|u16", "with --record: depth as 32FC1 metres or 16UC1 counts",
+           "f32");
   p.option("record-depth-scale", "MM", "with --record-depth u16: millimetres per count", "1");
-  p.option("record-compression", "DEPTH,IMAGES", "with --record: zstd|lz4|none for each", "zstd,lz4");
+  p.option("record-compression", "DEPTH,IMAGES", "with --record: zstd|lz4|none for each",
+           "zstd,lz4");
   p.flag("quiet", "no statistics line each second");
   if (const auto code = parseCommandLine(p, "play", argc, argv, true)) return *code;
-  if (p.positionals().size() != 1) return reportFailure("play", invalidArgument("give one recording file"));
+  if (p.positionals().size() != 1)
+    return reportFailure("play", invalidArgument("give one recording file"));
   auto speed = p.getDouble("speed", 1.0, 0.01, 1000.0);
   if (!speed) return reportFailure("play", speed.status());
   const std::string path = p.positionals()[0];
@@ -81,13 +85,15 @@ int runPlay(int argc, char** argv) {
       if (e.is_object()) ++events_by_kind[e.value("kind", "unknown")];
     }
   }
-  if (order.empty() || !depth_channel) return reportFailure("play", badInput(path + " has no depth frames"));
+  if (order.empty() || !depth_channel)
+    return reportFailure("play", badInput(path + " has no depth frames"));
   io::ImageMessage first;
   if (!io::parseImage(frames[order.front()].depth->data, first))
     return reportFailure("play", badInput("the first depth message is not an Image"));
   const int width = int(first.width), height = int(first.height);
   if (width <= 0 || height <= 0 || width > 65536 || height > 65536)
-    return reportFailure("play", badInput("depth frames of " + std::to_string(width) + "x" + std::to_string(height)));
+    return reportFailure("play", badInput("depth frames of " + std::to_string(width) + "x" +
+                                          std::to_string(height)));
 
   // The sinks, offline: they block rather than drop, so nothing played is lost.
   std::unique_ptr<io::DepthSequenceWriter> writer;
@@ -110,19 +116,23 @@ int runPlay(int argc, char** argv) {
     auto scale = p.getDouble("record-depth-scale", 1.0, 1e-4, 1000.0);
     if (!depth) return reportFailure("play", depth.status());
     if (!scale) return reportFailure("play", scale.status());
-    r.depth_encoding = *depth == "u16" ? io::DepthEncoding::kUint16 : io::DepthEncoding::kFloatMetres;
+    r.depth_encoding =
+        *depth == "u16" ? io::DepthEncoding::kUint16 : io::DepthEncoding::kFloatMetres;
     r.depth_scale_mm = *scale;
     const std::string compression = p.get("record-compression").value_or("zstd,lz4");
     const std::size_t comma = compression.find(',');
-    const std::string image_name = comma == std::string::npos ? compression : compression.substr(comma + 1);
+    const std::string image_name =
+        comma == std::string::npos ? compression : compression.substr(comma + 1);
     if (!io::mcap::parseCompression(compression.substr(0, comma), r.depth_compression) ||
         !io::mcap::parseCompression(image_name, r.image_compression))
-      return reportFailure("play", invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none"));
+      return reportFailure(
+          "play", invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none"));
     for (const auto& [name, data] : c.attachments) {
       if (name == "calibration.yml") r.calibration_yaml = data;
       if (name == "configuration.json") r.configuration_json = data;
     }
-    if (auto rig = io::recordingCalibration(c); rig && rig->camera.width == width && rig->camera.height == height) {
+    if (auto rig = io::recordingCalibration(c);
+        rig && rig->camera.width == width && rig->camera.height == height) {
       r.has_camera = true;
       r.camera = rig->camera;
     }
@@ -132,7 +142,8 @@ int runPlay(int argc, char** argv) {
     recorder = std::move(started.value());
   }
 
-  decode::DepthFramePool pool(8, [&](std::size_t) { return decode::makeDepthFrame(width, height); });
+  decode::DepthFramePool pool(8,
+                              [&](std::size_t) { return decode::makeDepthFrame(width, height); });
   g_play_signal.store(0);
   auto old_int = std::signal(SIGINT, onPlaySignal);
   auto old_term = std::signal(SIGTERM, onPlaySignal);
@@ -164,19 +175,24 @@ int runPlay(int argc, char** argv) {
     decode::DepthFrame& f = **handle;
     io::ImageMessage image;
     if (!io::parseImage(fm.depth->data, image))
-      return reportFailure("play", badInput("depth of frame " + std::to_string(order[k]) + " is not an Image"));
+      return reportFailure(
+          "play", badInput("depth of frame " + std::to_string(order[k]) + " is not an Image"));
     if (Status s = io::depthMillimetres(image, *depth_channel, f.depth); !s.isOk())
-      return reportFailure("play", badInput("frame " + std::to_string(order[k]) + ": " + s.message()));
+      return reportFailure("play",
+                           badInput("frame " + std::to_string(order[k]) + ": " + s.message()));
     if (f.depth.width() != width || f.depth.height() != height)
-      return reportFailure("play", badInput("frame " + std::to_string(order[k]) + " changes the frame size"));
+      return reportFailure(
+          "play", badInput("frame " + std::to_string(order[k]) + " changes the frame size"));
     f.confidence.reset(width, height);
     f.texture.reset(width, height);
-    if (fm.confidence && io::parseImage(fm.confidence->data, image) && image.size == f.confidence.pixelCount() * 4) {
+    if (fm.confidence && io::parseImage(fm.confidence->data, image) &&
+        image.size == f.confidence.pixelCount() * 4) {
       std::memcpy(f.confidence.data(), image.data, image.size);
     } else {
       std::fill(f.confidence.data(), f.confidence.data() + f.confidence.pixelCount(), 0.0f);
     }
-    if (fm.texture && io::parseImage(fm.texture->data, image) && image.size == f.texture.pixelCount()) {
+    if (fm.texture && io::parseImage(fm.texture->data, image) &&
+        image.size == f.texture.pixelCount()) {
       std::memcpy(f.texture.data(), image.data, image.size);
     } else {
       std::fill(f.texture.data(), f.texture.data() + f.texture.pixelCount(), uint8_t(0));
@@ -195,12 +211,15 @@ int runPlay(int argc, char** argv) {
     if (recorder) recorder->submit(shared);
     ++played;
     ++second_played;
-    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+    const double t =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
     if (!p.has("quiet") && t - last_print >= 1.0) {
-      std::printf("%6.1f s  frame %llu  depth %5.1f fps  played %llu of %zu  gaps %llu (%llu camera frames)\n", t,
-                  static_cast<unsigned long long>(f.sequence), double(second_played) / (t - last_print),
-                  static_cast<unsigned long long>(played), order.size(), static_cast<unsigned long long>(gaps),
-                  static_cast<unsigned long long>(gap_frames));
+      std::printf(
+          "%6.1f s  frame %llu  depth %5.1f fps  played %llu of %zu  gaps %llu (%llu camera "
+          "frames)\n",
+          t, static_cast<unsigned long long>(f.sequence), double(second_played) / (t - last_print),
+          static_cast<unsigned long long>(played), order.size(),
+          static_cast<unsigned long long>(gaps), static_cast<unsigned long long>(gap_frames));
       std::fflush(stdout);
       second_played = 0;
       last_print = t;
@@ -218,37 +237,46 @@ int runPlay(int argc, char** argv) {
   }
   if (recorder) {
     const auto rs = recorder->finish(stop, "{}");
-    std::printf("play: recorded %llu depth frames into %s%s\n", static_cast<unsigned long long>(rs.recorded),
-                p.get("record")->c_str(), rs.closed_cleanly ? " (closed cleanly)" : "");
+    std::printf("play: recorded %llu depth frames into %s%s\n",
+                static_cast<unsigned long long>(rs.recorded), p.get("record")->c_str(),
+                rs.closed_cleanly ? " (closed cleanly)" : "");
     if (!rs.error.empty()) {
       std::fprintf(stderr, "fringe play: recording stopped: %s\n", rs.error.c_str());
       code = 1;
     }
   }
   const double span = double(frames[order.back()].depth->log_time - t0) * 1e-9;
-  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-  std::printf("play: %llu of %zu depth frames (%.2f s recorded, played in %.2f s); %llu gaps (%llu camera frames "
-              "without depth)",
-              static_cast<unsigned long long>(played), order.size(), span, took, static_cast<unsigned long long>(gaps),
-              static_cast<unsigned long long>(gap_frames));
+  const double took =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+  std::printf(
+      "play: %llu of %zu depth frames (%.2f s recorded, played in %.2f s); %llu gaps (%llu camera "
+      "frames "
+      "without depth)",
+      static_cast<unsigned long long>(played), order.size(), span, took,
+      static_cast<unsigned long long>(gaps), static_cast<unsigned long long>(gap_frames));
   for (const auto& [kind, n] : events_by_kind)
-    std::printf("; %llu %s event%s", static_cast<unsigned long long>(n), kind.c_str(), n == 1 ? "" : "s");
+    std::printf("; %llu %s event%s", static_cast<unsigned long long>(n), kind.c_str(),
+                n == 1 ? "" : "s");
   std::printf("; stopped: %s\n", stop.c_str());
   if (stop != "end of recording" && code == 0) code = 130;
   return code;
 }
 
 int runRecord(int argc, char** argv) {
-  if (argc < 1 || argv[0][0] == '-' ) {
-    const bool help = argc >= 1 && (std::strcmp(argv[0], "--help") == 0 || std::strcmp(argv[0], "-h") == 0);
-    std::fprintf(help ? stdout : stderr,
-                 "Usage: fringe record FILE [--source images:DIR|video:FILE|recording:FILE --calib F] [options]\n"
-                 "\n"
-                 "Records depth video into FILE (MCAP): the live pipeline with the recorder as its sink.\n"
-                 "Without --source it records the virtual rig (fringe demo); with one, fringe run. Every\n"
-                 "option of those commands applies, including --record-raw, --record-points, --record-depth,\n"
-                 "--record-compression, --record-segment-mb/-s and --record-memory-mb; summary.json goes\n"
-                 "next to FILE (or into -o DIR). See fringe demo --help and fringe run --help.\n");
+  if (argc < 1 || argv[0][0] == '-') {
+    const bool help =
+        argc >= 1 && (std::strcmp(argv[0], "--help") == 0 || std::strcmp(argv[0], "-h") == 0);
+    std::fprintf(
+        help ? stdout : stderr,
+        "Usage: fringe record FILE [--source images:DIR|video:FILE|recording:FILE --calib F] "
+        "[options]\n"
+        "\n"
+        "Records depth video into FILE (MCAP): the live pipeline with the recorder as its sink.\n"
+        "Without --source it records the virtual rig (fringe demo); with one, fringe run. Every\n"
+        "option of those commands applies, including --record-raw, --record-points, "
+        "--record-depth,\n"
+        "--record-compression, --record-segment-mb/-s and --record-memory-mb; summary.json goes\n"
+        "next to FILE (or into -o DIR). See fringe demo --help and fringe run --help.\n");
     return help ? 0 : 2;
   }
   const std::string file = argv[0];

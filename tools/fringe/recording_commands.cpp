@@ -24,8 +24,8 @@ namespace {
 struct Summary {
   std::map<std::string, uint64_t> per_topic;
   uint64_t first_ns = 0, last_ns = 0;
-  uint64_t gap_frames = 0, gap_events = 0, recorder_drops = 0;
-  std::string stop_reason;
+  uint64_t gap_frames = 0, gap_events = 0, recorder_drops = 0, raw_drops = 0;
+  std::string stop_reason, write_error, next_segment;
   nlohmann::json totals;
 };
 
@@ -52,6 +52,12 @@ Summary summarise(const io::mcap::Contents& c) {
       s.gap_frames += event.value("count", uint64_t(0));
     } else if (kind == "recorder_drop") {
       s.recorder_drops += event.value("count", uint64_t(0));
+    } else if (kind == "raw_drop") {
+      s.raw_drops += event.value("count", uint64_t(0));
+    } else if (kind == "write_error") {
+      s.write_error = event.value("reason", "");
+    } else if (kind == "segment_end") {
+      s.next_segment = event.value("next", "");
     } else if (kind == "stop") {
       s.stop_reason = event.value("reason", "");
       if (event.contains("totals")) s.totals = event["totals"];
@@ -190,9 +196,17 @@ int runInfo(int argc, char** argv) {
       {"chunks_failing_crc", c.report.chunks_bad_crc},
       {"gaps", {{"events", s.gap_events}, {"camera_frames_without_depth", s.gap_frames}}},
       {"recorder_dropped", s.recorder_drops},
+      {"raw_dropped", s.raw_drops},
+      {"write_error", s.write_error},
+      {"next_segment", s.next_segment},
       {"stop_reason", s.stop_reason},
       {"bytes", c.report.bytes_total}};
   if (!s.totals.is_null()) j["pipeline_totals"] = s.totals;
+  if (auto rig = io::recordingCalibration(c)) {
+    j["calibration"] = {{"camera", {{"width", rig->camera.width}, {"height", rig->camera.height}, {"fx", rig->camera.fx}, {"fy", rig->camera.fy}}},
+                        {"projector", {{"width", rig->projector.width}, {"height", rig->projector.height}, {"fx", rig->projector.fx}, {"fy", rig->projector.fy}}},
+                        {"baseline_mm", rig->T.norm()}};
+  }
   nlohmann::json attachments = nlohmann::json::array();
   for (const auto& [name, data] : c.attachments)
     attachments.push_back({{"name", name}, {"bytes", data.size()}});
@@ -216,7 +230,25 @@ int runInfo(int argc, char** argv) {
       static_cast<unsigned long long>(s.gap_frames), static_cast<unsigned long long>(s.gap_events),
       static_cast<unsigned long long>(s.recorder_drops),
       static_cast<unsigned long long>(c.report.chunks_bad_crc));
+  if (s.raw_drops) {
+    std::printf("  raw camera frames not recorded (disk behind): %llu\n",
+                static_cast<unsigned long long>(s.raw_drops));
+  }
+  if (!s.write_error.empty()) std::printf("  write error: %s\n", s.write_error.c_str());
   if (!s.stop_reason.empty()) std::printf("  stopped: %s\n", s.stop_reason.c_str());
+  if (!s.next_segment.empty()) std::printf("  continues in %s\n", s.next_segment.c_str());
+  for (const auto& [name, values] : c.metadata) {
+    if (name != "fringe") continue;
+    for (const char* key : {"camera_width", "camera_height", "depth_unit", "source", "segment"}) {
+      if (const auto it = values.find(key); it != values.end())
+        std::printf("  %s: %s\n", key, it->second.c_str());
+    }
+  }
+  if (auto rig = io::recordingCalibration(c)) {
+    std::printf("  calibration: camera %dx%d f %.1f px, projector %dx%d f %.1f px, baseline %.1f mm\n",
+                rig->camera.width, rig->camera.height, rig->camera.fx, rig->projector.width,
+                rig->projector.height, rig->projector.fx, rig->T.norm());
+  }
   for (const auto& [name, data] : c.attachments)
     std::printf("  attachment %s (%zu bytes)\n", name.c_str(), data.size());
   if (j.contains("scan_stopped"))

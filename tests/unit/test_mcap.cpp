@@ -317,9 +317,11 @@ TEST(Mcap, AFailedFdatasyncIsReported) {
 }
 
 // The recorder over a disk that fails: `frames` small depth frames through a blocking queue.
-RecorderStats recordThrough(const std::string& path, std::shared_ptr<FileOps> ops, int frames) {
+RecorderStats recordThrough(const std::string& path, std::shared_ptr<FileOps> ops, int frames,
+                            double segment_seconds = 0) {
   RecorderOptions r;
   r.path = path;
+  r.segment_seconds = segment_seconds;
   r.width = 32;
   r.height = 24;
   r.policy = QueuePolicy::kBlock;
@@ -407,6 +409,55 @@ TEST(Recorder, AFullDiskClosesTheRecordingWithTheReasonInside) {
       "full disk (%llu bytes free): %llu of 60 frames recorded, file closed with its "
       "index and the reason\n",
       static_cast<unsigned long long>(free_bytes), static_cast<unsigned long long>(s.recorded));
+}
+
+TEST(Recorder, SegmentsRollOverByDurationAndEachOpensOnItsOwn) {
+  test::TempDir dir;
+  // 60 frames 16 ms apart (0.96 s) in 0.25 s segments.
+  const RecorderStats s = recordThrough(dir.file("take.mcap"), nullptr, 60, 0.25);
+  ASSERT_TRUE(s.closed_cleanly) << s.error;
+  ASSERT_EQ(s.files.size(), 4u);
+  uint64_t depth = 0, previous_last = 0;
+  for (std::size_t k = 0; k < s.files.size(); ++k) {
+    EXPECT_EQ(s.files[k], dir.file("take_" + std::to_string(k) + ".mcap"));
+    auto c = read(s.files[k]);
+    ASSERT_TRUE(c.isOk()) << s.files[k];
+    EXPECT_TRUE(c->report.has_footer) << "every segment is a closed file";
+    ASSERT_EQ(c->metadata.size(), 1u);
+    EXPECT_EQ(c->metadata[0].second.at("segment"), std::to_string(k));
+    uint64_t first = UINT64_MAX, last = 0;
+    for (const Message& m : c->messages) {
+      if (topicOf(*c, m.channel) != "/fringe/depth") continue;
+      first = std::min<uint64_t>(first, m.sequence);
+      last = std::max<uint64_t>(last, m.sequence);
+      ++depth;
+    }
+    if (k > 0) {
+      EXPECT_EQ(first, previous_last + 1) << "segments continue without a gap";
+    }
+    previous_last = last;
+  }
+  EXPECT_EQ(depth, 60u);
+}
+
+TEST(Recorder, TheMemoryCapBoundsTheQueue) {
+  test::TempDir dir;
+  RecorderOptions r;
+  r.path = dir.file("cap.mcap");
+  r.width = 1920;
+  r.height = 1080;
+  r.queue_frames = 16;
+  r.memory_cap_bytes = 160u << 20;  // a 1080p depth frame holds ~52 MB with its cloud
+  auto recorder = DepthRecorder::start(r);
+  ASSERT_TRUE(recorder.isOk());
+  EXPECT_EQ((*recorder)->capacity(), 3u);
+  r.memory_cap_bytes = 1;
+  r.path = dir.file("cap2.mcap");
+  auto tiny = DepthRecorder::start(r);
+  ASSERT_TRUE(tiny.isOk());
+  EXPECT_EQ((*tiny)->capacity(), 2u) << "never fewer than 2";
+  r.width = 0;
+  EXPECT_FALSE(DepthRecorder::start(r).isOk()) << "the options are checked";
 }
 
 TEST(Mcap, RefusesWhatIsNotMcap) {

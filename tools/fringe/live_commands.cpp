@@ -94,6 +94,31 @@ Status recorderOptionsFrom(const ArgParser& p, io::RecorderOptions& r) {
   return Status::ok();
 }
 
+// The run configuration a recording keeps (configuration.json): the command's own settings
+// plus every pipeline and recorder option, so a take says exactly how it was made.
+nlohmann::json withPipelineSettings(nlohmann::json j, const pipeline::PipelineOptions& o) {
+  const io::RecorderOptions& r = o.recording;
+  j["pipeline"] = {{"workers", o.workers},
+                   {"ring_frames", o.ring_frames},
+                   {"motion_rule", o.motion_rule},
+                   {"motion_reject_radians", o.decode.motion_reject_radians},
+                   {"temporal_filter_alpha", o.temporal_alpha},
+                   {"temporal_gate_mm", o.temporal_gate_mm},
+                   {"depth_sequence_dir", o.output_dir},
+                   {"ply", o.write_ply}};
+  j["recorder"] = {{"raw_frames", r.raw_frames},
+                   {"point_cloud", r.point_cloud},
+                   {"depth_encoding", r.depth_encoding == io::DepthEncoding::kUint16 ? "16UC1" : "32FC1 m"},
+                   {"depth_scale_mm", r.depth_scale_mm},
+                   {"depth_compression", io::mcap::toString(r.depth_compression)},
+                   {"image_compression", io::mcap::toString(r.image_compression)},
+                   {"segment_bytes", r.segment_bytes},
+                   {"segment_seconds", r.segment_seconds},
+                   {"memory_cap_bytes", r.memory_cap_bytes},
+                   {"sync_every_frames", r.sync_every_frames}};
+  return j;
+}
+
 Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
                            const std::string& output) {
   auto workers = p.getInt("workers", 1, 1, 16);
@@ -446,10 +471,9 @@ int runDemo(int argc, char** argv) {
     auto yaml = calibrationYaml(rig);
     if (!yaml) return reportFailure("demo", yaml.status());
     options.recording.calibration_yaml = *yaml;
-    options.recording.configuration_json = nlohmann::json{{"command", "demo"}, {"method", decode::toString(spec.method)},
+    options.recording.configuration_json = withPipelineSettings(nlohmann::json{{"command", "demo"}, {"method", decode::toString(spec.method)},
                                                        {"period", spec.period}, {"z_min_mm", z_min}, {"z_max_mm", z_max},
-                                                       {"fps", *fps}, {"scene", p.get("scene").value_or(kDefaultLiveScene)}}
-                                            .dump();
+                                                       {"fps", *fps}, {"scene", p.get("scene").value_or(kDefaultLiveScene)}}, options).dump();
   }
   auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
   if (!pipe) return reportFailure("demo", pipe.status());
@@ -619,10 +643,9 @@ int runRun(int argc, char** argv) {
     auto yaml = calibrationYaml(*rig);
     if (!yaml) return reportFailure("run", yaml.status());
     options.recording.calibration_yaml = *yaml;
-    options.recording.configuration_json = nlohmann::json{{"command", "run"},   {"source", *source_spec},
+    options.recording.configuration_json = withPipelineSettings(nlohmann::json{{"command", "run"},   {"source", *source_spec},
                                                        {"method", *method},  {"period", *period},
-                                                       {"z_min_mm", *z_min}, {"z_max_mm", *z_max}}
-                                            .dump();
+                                                       {"z_min_mm", *z_min}, {"z_max_mm", *z_max}}, options).dump();
   }
   const std::string described = source->describe();
   auto pipe = pipeline::Pipeline::create(std::move(source), *rig, options);

@@ -7,6 +7,7 @@ add_library(fringe_io
   src/exr_io.cpp
   src/cloud_writers.cpp
   src/calibration_file.cpp
+  src/yaml_subset.cpp
   src/depth_sequence_writer.cpp
   src/mcap.cpp
   src/depth_recorder.cpp

@@ -34,6 +34,8 @@ fringe_test(test_response unit unit/test_response.cpp)
 fringe_test(test_geometric_depth unit unit/test_geometric_depth.cpp)
 fringe_test(test_calibration unit unit/test_calibration.cpp)
 target_link_libraries(test_calibration PRIVATE fringe::io)
+fringe_test(test_yaml_subset unit unit/test_yaml_subset.cpp)
+target_link_libraries(test_yaml_subset PRIVATE fringe::io opencv_core)
 fringe_test(test_args unit unit/test_args.cpp ${PROJECT_SOURCE_DIR}/tools/fringe/args.cpp)
 target_include_directories(test_args PRIVATE ${PROJECT_SOURCE_DIR}/tools/fringe)
 

@@ -1,4 +1,5 @@
-// Calibration file I/O through cv::FileStorage (YAML), validated on the way in.
+// Calibration files: written with cv::FileStorage (YAML), read with Fringe's own strict reader
+// of that YAML (yaml_subset.h), validated on the way in.
 #include "fringe/io/calibration_file.h"
 
 #include <fstream>
@@ -7,6 +8,7 @@
 #include <sstream>
 
 #include "fringe/io/atomic_file.h"
+#include "yaml_subset.h"
 
 namespace fringe::io {
 namespace {
@@ -17,83 +19,101 @@ using decode::RigCalibration;
 // Collects every problem in the file so the user fixes them all at once.
 class Reader {
  public:
-  explicit Reader(const cv::FileStorage& fs) : fs_(fs) {}
+  explicit Reader(const yaml::Node& root) : root_(root) {}
   std::vector<std::string> problems;
 
-  cv::Mat matrix(const char* key, int rows, int cols, bool required = true) {
-    const cv::FileNode node = fs_[key];
-    if (node.empty() || node.isNone()) {
+  // A rows x cols matrix, row-major: an !!opencv-matrix (rows, cols, dt, data) or a plain
+  // list of rows*cols numbers. Empty when missing or malformed (the problem is noted).
+  std::vector<double> matrix(const char* key, int rows, int cols, bool required = true) {
+    const yaml::Node* node = root_.get(key);
+    if (!node || node->kind == yaml::Node::Kind::kNull) {
       if (required) problems.push_back(std::string("missing key ") + key);
       return {};
     }
-    // The stated size is checked before OpenCV allocates it (a damaged file can claim
-    // billions of rows; found by the fuzzer).
-    if (node.isMap()) {
-      const cv::FileNode r = node["rows"], c = node["cols"];
-      if (!r.isInt() || !c.isInt() || int(r) != rows || int(c) != cols) {
-        problems.push_back(std::string(key) + " must be a " + std::to_string(rows) + "x" +
-                           std::to_string(cols) + " matrix");
+    const yaml::Node* data = node;
+    if (node->kind == yaml::Node::Kind::kMap) {
+      const yaml::Node* r = node->get("rows");
+      const yaml::Node* c = node->get("cols");
+      long nr = 0, nc = 0;
+      if (!r || !c || !r->integer(&nr) || !c->integer(&nc)) {
+        problems.push_back(std::string(key) + " is not a matrix (rows and cols are missing)");
+        return {};
+      }
+      const bool transposed_vector = (rows == 1 || cols == 1) && nr == cols && nc == rows;
+      if (!(nr == rows && nc == cols) && !transposed_vector) {
+        problems.push_back(std::string(key) + " is " + std::to_string(nr) + "x" +
+                           std::to_string(nc) + ", expected " + std::to_string(rows) + "x" +
+                           std::to_string(cols));
+        return {};
+      }
+      data = node->get("data");
+      if (!data) {
+        problems.push_back(std::string(key) + " is not a matrix (no data)");
         return {};
       }
     }
-    cv::Mat m;
-    try {
-      node >> m;
-    } catch (const cv::Exception&) {
-      m.release();
-    }
-    if (m.empty()) {
-      problems.push_back(std::string(key) + " is not a matrix");
+    if (data->kind != yaml::Node::Kind::kSequence ||
+        data->items.size() != std::size_t(rows) * std::size_t(cols)) {
+      problems.push_back(std::string(key) + " is not a matrix of " + std::to_string(rows * cols) +
+                         " numbers");
       return {};
     }
-    m.convertTo(m, CV_64F);
-    if (!(m.rows == rows && m.cols == cols) &&
-        !(m.rows == cols && m.cols == rows && (rows == 1 || cols == 1))) {
-      problems.push_back(std::string(key) + " is " + std::to_string(m.rows) + "x" +
-                         std::to_string(m.cols) + ", expected " + std::to_string(rows) + "x" +
-                         std::to_string(cols));
-      return {};
+    std::vector<double> values(data->items.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (!data->items[i].number(&values[i])) {
+        problems.push_back(std::string(key) + " holds something that is not a number");
+        return {};
+      }
     }
-    return m.reshape(1, rows);
+    return values;
   }
 
   int integer(const char* key) {
-    const cv::FileNode node = fs_[key];
-    if (node.empty() || node.isNone()) {
+    const yaml::Node* node = root_.get(key);
+    if (!node || node->kind == yaml::Node::Kind::kNull) {
       problems.push_back(std::string("missing key ") + key);
       return 0;
     }
-    if (!node.isInt()) {
+    long v = 0;
+    if (!node->integer(&v) || v < INT32_MIN || v > INT32_MAX) {
       problems.push_back(std::string(key) + " must be a whole number");
       return 0;
     }
-    return int(node);
+    return int(v);
+  }
+
+  // A list of numbers (response levels and values).
+  bool numbers(const yaml::Node& node, std::vector<double>& out) {
+    if (node.kind != yaml::Node::Kind::kSequence) return false;
+    out.resize(node.items.size());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (!node.items[i].number(&out[i])) return false;
+    }
+    return true;
   }
 
   void lens(const std::string& name, LensModel& lens) {
-    const cv::Mat k = matrix((name + "_matrix").c_str(), 3, 3);
-    const cv::Mat d = matrix((name + "_distortion").c_str(), 1, 5);
+    const std::vector<double> k = matrix((name + "_matrix").c_str(), 3, 3);
+    const std::vector<double> d = matrix((name + "_distortion").c_str(), 1, 5);
     lens.width = integer((name + "_width").c_str());
     lens.height = integer((name + "_height").c_str());
     if (!k.empty()) {
-      lens.fx = k.at<double>(0, 0);
-      lens.skew = k.at<double>(0, 1);
-      lens.cx = k.at<double>(0, 2);
-      lens.fy = k.at<double>(1, 1);
-      lens.cy = k.at<double>(1, 2);
-      const double rest[4] = {k.at<double>(1, 0), k.at<double>(2, 0), k.at<double>(2, 1),
-                              k.at<double>(2, 2)};
-      if (rest[0] != 0.0 || rest[1] != 0.0 || rest[2] != 0.0 || rest[3] != 1.0) {
+      lens.fx = k[0];
+      lens.skew = k[1];
+      lens.cx = k[2];
+      lens.fy = k[4];
+      lens.cy = k[5];
+      if (k[3] != 0.0 || k[6] != 0.0 || k[7] != 0.0 || k[8] != 1.0) {
         problems.push_back(name + "_matrix must have the form [fx s cx; 0 fy cy; 0 0 1]");
       }
     }
     if (!d.empty()) {
-      for (int i = 0; i < 5; ++i) lens.distortion[std::size_t(i)] = d.at<double>(0, i);
+      for (int i = 0; i < 5; ++i) lens.distortion[std::size_t(i)] = d[std::size_t(i)];
     }
   }
 
  private:
-  const cv::FileStorage& fs_;
+  const yaml::Node& root_;
 };
 
 std::string joined(const std::vector<std::string>& problems) {
@@ -117,99 +137,53 @@ namespace {
 Result<RigCalibration> parseCalibrationOrThrow(const std::string& text, const std::string& name);
 }  // namespace
 
-// OpenCV's YAML layer throws on some malformed input (a document that is not a map, sizes
-// beyond reason) wherever it is touched, not only in open(); found by the calibration fuzzer.
+// Nothing below should throw (the YAML reader is Fringe's own, see yaml_subset.h); a
+// std::exception that still escapes (memory) becomes a clear error, never a crash.
 Result<RigCalibration> parseCalibration(const std::string& text, const std::string& name) {
   try {
     return parseCalibrationOrThrow(text, name);
-  } catch (const cv::Exception& e) {
-    return badInput("calibration file " + name + " is not a valid calibration: " +
-                    (e.err.empty() ? std::string("unreadable") : e.err));
   } catch (const std::exception& e) {
     return badInput("calibration file " + name + " is not a valid calibration (" + e.what() + ")");
   }
 }
 
 namespace {
-// The line of the first bracket that closes nothing or is never closed; 0 when they balance.
-// OpenCV 4.6's YAML parser can loop forever on a stray "]" (found by the calibration fuzzer),
-// so such a file is refused before it reaches the parser.
-int unbalancedBracketLine(const std::string& text) {
-  int line = 1, open_line = 0, depth = 0;
-  char quote = 0;
-  bool comment = false;
-  for (char ch : text) {
-    if (ch == '\n') {
-      ++line;
-      comment = false;
-      continue;
-    }
-    if (comment) continue;
-    if (quote) {
-      if (ch == quote) quote = 0;
-      continue;
-    }
-    if (ch == '"' || ch == '\'')
-      quote = ch;
-    else if (ch == '#')
-      comment = true;
-    else if (ch == '[' || ch == '{') {
-      if (depth++ == 0) open_line = line;
-    } else if (ch == ']' || ch == '}') {
-      if (--depth < 0) return line;
-    }
-  }
-  return depth != 0 ? open_line : 0;
-}
-
 Result<RigCalibration> parseCalibrationOrThrow(const std::string& text, const std::string& name) {
   const std::filesystem::path path(name);
   if (text.empty()) return badInput("calibration file " + path.string() + " is empty");
-  if (const int line = unbalancedBracketLine(text)) {
+  auto root = yaml::parse(text);
+  if (!root) {
     return badInput("calibration file " + path.string() +
-                    " is not valid YAML: unbalanced [ ] or { } at line " + std::to_string(line));
+                    " is not valid YAML (truncated?): " + root.status().message());
   }
-  cv::FileStorage fs;
-  try {
-    fs.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-  } catch (const cv::Exception& e) {
-    // OpenCV's message carries the parser's reason after the function name.
-    std::string reason = e.err.empty() ? "unreadable" : e.err;
-    return badInput("calibration file " + path.string() +
-                    " is not valid YAML (truncated?): " + reason);
-  }
-  if (!fs.isOpened()) return badInput("calibration file " + path.string() + " is not valid YAML");
+  if (root->kind != yaml::Node::Kind::kMap)
+    return badInput("calibration file " + path.string() + " is not a YAML map of keys");
 
   RigCalibration rig;
-  Reader reader(fs);
+  Reader reader(*root);
   reader.lens("camera", rig.camera);
   reader.lens("projector", rig.projector);
-  const cv::Mat r = reader.matrix("R", 3, 3);
-  const cv::Mat t = reader.matrix("T", 3, 1);
+  const std::vector<double> r = reader.matrix("R", 3, 3);
+  const std::vector<double> t = reader.matrix("T", 3, 1);
   if (!r.empty()) {
     for (int i = 0; i < 3; ++i)
-      for (int j = 0; j < 3; ++j) rig.R(i, j) = r.at<double>(i, j);
+      for (int j = 0; j < 3; ++j) rig.R(i, j) = r[std::size_t(3 * i + j)];
   }
   if (!t.empty()) {
-    for (int i = 0; i < 3; ++i) rig.T(i) = t.at<double>(i, 0);
+    for (int i = 0; i < 3; ++i) rig.T(i) = t[std::size_t(i)];
   }
-  const cv::FileNode gamma = fs["response_gamma"];
-  if (!gamma.empty() && !gamma.isNone()) {
-    if (!gamma.isReal() && !gamma.isInt()) {
+  if (const yaml::Node* gamma = root->get("response_gamma");
+      gamma && gamma->kind != yaml::Node::Kind::kNull) {
+    if (!gamma->number(&rig.response.gamma))
       reader.problems.push_back("response_gamma must be a number");
-    } else {
-      rig.response.gamma = double(gamma);
-    }
   }
-  const cv::FileNode levels = fs["response_levels"];
-  const cv::FileNode values = fs["response_values"];
-  if (levels.empty() != values.empty()) {
+  const yaml::Node* levels = root->get("response_levels");
+  const yaml::Node* values = root->get("response_values");
+  if (bool(levels) != bool(values)) {
     reader.problems.push_back("response_levels and response_values must be given together");
-  } else if (!levels.empty()) {
-    try {
-      levels >> rig.response.levels;
-      values >> rig.response.response;
-    } catch (const cv::Exception&) {
+  } else if (levels) {
+    if (!reader.numbers(*levels, rig.response.levels) ||
+        !reader.numbers(*values, rig.response.response)) {
       reader.problems.push_back("response_levels and response_values must be lists of numbers");
     }
   }

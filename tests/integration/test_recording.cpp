@@ -304,7 +304,10 @@ TEST(Recording, KillNineAtRandomMomentsLosesNothingThatWasDurable) {
 
 TEST(Recording, SigintClosesTheRecordingCleanlyWithinTwoSeconds) {
   test::TempDir dir;
-  for (int run = 0; run < 5; ++run) {
+  double slowest = 0;
+  uint64_t frames = 0;
+  const int runs = std::getenv("FRINGE_LONG") ? 20 : 5;
+  for (int run = 0; run < runs; ++run) {
     SCOPED_TRACE(run);
     const std::string file = dir.file("int-" + std::to_string(run) + ".mcap");
     Child c = startDemo({"demo", "-o", dir.file("d"), "--seconds", "60", "--size", "320x240",
@@ -331,7 +334,13 @@ TEST(Recording, SigintClosesTheRecordingCleanlyWithinTwoSeconds) {
     EXPECT_TRUE(i["closed_cleanly"].get<bool>());
     EXPECT_EQ(i["stop_reason"], "interrupted (SIGINT)");
     EXPECT_GT(i["messages_per_topic"]["/fringe/depth"].get<uint64_t>(), 0u);
+    slowest = std::max(slowest, seconds);
+    frames += i["messages_per_topic"]["/fringe/depth"].get<uint64_t>();
   }
+  std::printf(
+      "SIGINT: %d runs, every file closed cleanly, slowest close %.2f s, %llu depth "
+      "frames recorded in all\n",
+      runs, slowest, static_cast<unsigned long long>(frames));
 }
 
 TEST(Recording, ASlowDiskDropsFramesWithCountsAndEventsExactly) {

@@ -72,3 +72,9 @@ foreach(harness mcap calibration mesh)
   target_compile_definitions(test_fuzz_corpus_${harness} PRIVATE
     FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${harness}")
 endforeach()
+
+# The OpenGL preview and projector windows, rendered under Xvfb + Mesa (started by the test
+# when there is no display).
+fringe_test(test_preview integration integration/test_preview.cpp)
+target_link_libraries(test_preview PRIVATE fringe::render fringe::io)
+target_compile_definitions(test_preview PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

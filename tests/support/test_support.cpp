@@ -1,6 +1,8 @@
 // Shared test helpers.
 #include "test_support.h"
 
+#include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -37,8 +39,10 @@ namespace {
 std::string quote(const std::string& s) {
   std::string q = "'";
   for (char c : s) {
-    if (c == '\'') q += "'\\''";
-    else q += c;
+    if (c == '\'')
+      q += "'\\''";
+    else
+      q += c;
   }
   return q + "'";
 }
@@ -64,7 +68,8 @@ CommandResult runFringe(const std::vector<std::string>& args) {
 }
 
 std::string realDataDir(const std::string& set) {
-  const std::filesystem::path dir = std::filesystem::path(FRINGE_SHARED_DIR) / "data" / "real" / set;
+  const std::filesystem::path dir =
+      std::filesystem::path(FRINGE_SHARED_DIR) / "data" / "real" / set;
   std::error_code ec;
   return std::filesystem::is_directory(dir, ec) ? dir.string() : "";
 }
@@ -121,6 +126,58 @@ PhaseComparison comparePhase(ImageView<const float> unwrapped, ImageView<const f
   }
   c.rms = good ? std::sqrt(sq / double(good)) : 0.0;
   return c;
+}
+
+namespace {
+pid_t g_xvfb = 0;
+void stopXvfb() {
+  if (g_xvfb > 0) {
+    kill(g_xvfb, SIGTERM);
+    waitpid(g_xvfb, nullptr, 0);
+    g_xvfb = 0;
+  }
+}
+}  // namespace
+
+Result<std::string> ensureDisplay() {
+  if (const char* d = std::getenv("DISPLAY"); d && *d) return std::string(d);
+  for (int n = 90; n < 140; ++n) {
+    const std::string lock = "/tmp/.X" + std::to_string(n) + "-lock";
+    if (std::filesystem::exists(lock)) continue;
+    const std::string name = ":" + std::to_string(n);
+    const pid_t pid = fork();
+    if (pid < 0) return ioError("fork failed");
+    if (pid == 0) {
+      const int null_fd = ::open("/dev/null", O_WRONLY);
+      if (null_fd >= 0) {
+        dup2(null_fd, 1);
+        dup2(null_fd, 2);
+      }
+      execlp("Xvfb", "Xvfb", name.c_str(), "-screen", "0", "1920x1080x24", "-nolisten", "tcp",
+             static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    // Ready when its socket appears (or it died: try the next number).
+    const std::string socket = "/tmp/.X11-unix/X" + std::to_string(n);
+    for (int i = 0; i < 100; ++i) {
+      if (std::filesystem::exists(socket)) {
+        g_xvfb = pid;
+        std::atexit(stopXvfb);
+        setenv("DISPLAY", name.c_str(), 1);
+        return name;
+      }
+      int status = 0;
+      if (waitpid(pid, &status, WNOHANG) == pid) {
+        if (WIFEXITED(status) && WEXITSTATUS(status) == 127)
+          return notFound("no display and no Xvfb to start (scripts/setup installs xvfb)");
+        break;
+      }
+      usleep(50000);
+    }
+    kill(pid, SIGKILL);
+    waitpid(pid, nullptr, 0);
+  }
+  return ioError("could not start Xvfb on any display :90-:139");
 }
 
 }  // namespace fringe::test

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "fringe/core/image.h"
+#include "fringe/core/result.h"
 
 namespace fringe::test {
 
@@ -50,5 +51,10 @@ PhaseComparison comparePhase(ImageView<const float> unwrapped, ImageView<const f
 
 // Wraps an unwrapped phase into [-pi, pi].
 float wrapPhase(float phase);
+
+// A display for the OpenGL tests: the one in $DISPLAY, or else an Xvfb (with Mesa's software
+// OpenGL) started here on a free display number and stopped when the process exits. Returns
+// the display name, or an error naming what is missing. Tests that need it do not skip.
+Result<std::string> ensureDisplay();
 
 }  // namespace fringe::test

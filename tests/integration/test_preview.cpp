@@ -1,0 +1,187 @@
+// The live preview rendered for real (GLFW + OpenGL 3.3 core on Mesa's llvmpipe, under Xvfb
+// when there is no display) and read back from the framebuffer: points land on the pixels the
+// camera saw them at, colours are the texture or the documented colour map, the background is
+// untouched elsewhere; the preview keeps up with a 60 fps producer by skipping frames, never
+// holding the producer up. Screenshots go to build/test-artifacts/.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <mutex>
+#include <thread>
+
+#include "fringe/io/writers.h"
+#include "fringe/render/preview_window.h"
+#include "test_support.h"
+
+namespace fringe {
+namespace {
+
+decode::LensModel smallLens() {
+  decode::LensModel lens;
+  lens.width = 160;
+  lens.height = 120;
+  lens.fx = lens.fy = 200.0;
+  lens.cx = 79.5;
+  lens.cy = 59.5;
+  return lens;
+}
+
+// NaN everywhere but a block of pixels [x0, x1) x [y0, y1) at depth z, texture `grey`.
+decode::SharedDepthFrame blockFrame(uint64_t sequence, int x0, int x1, int y0, int y1, float z,
+                                    uint8_t grey) {
+  static decode::DepthFramePool pool(8,
+                                     [](std::size_t) { return decode::makeDepthFrame(160, 120); });
+  auto handle = pool.acquire();
+  EXPECT_TRUE(handle.has_value());
+  decode::DepthFrame& f = **handle;
+  f.sequence = sequence;
+  for (int y = 0; y < 120; ++y) {
+    for (int x = 0; x < 160; ++x) {
+      const bool in = x >= x0 && x < x1 && y >= y0 && y < y1;
+      f.depth.at(x, y) = in ? z : NAN;
+      f.confidence.at(x, y) = in ? 1.0f : 0.0f;
+      f.texture.at(x, y) = grey;
+    }
+  }
+  return std::move(*handle).share();
+}
+
+std::string artifact(const std::string& name) {
+  const std::string dir = std::string(FRINGE_SOURCE_DIR) + "/build/test-artifacts";
+  std::filesystem::create_directories(dir);
+  return dir + "/" + name;
+}
+
+struct Rgb {
+  int r, g, b;
+};
+Rgb pixel(const Image<uint8_t>& rgb, int x, int y) {
+  return {rgb.at(3 * x, y), rgb.at(3 * x + 1, y), rgb.at(3 * x + 2, y)};
+}
+
+class Preview : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    auto display = test::ensureDisplay();
+    ASSERT_TRUE(display.isOk()) << display.status().message();
+  }
+};
+
+TEST_F(Preview, PointsLandWhereTheCameraSawThemInTheirColours) {
+  render::PreviewOptions options;
+  options.visible = false;
+  options.decimation = 1;
+  options.point_size = 1;
+  options.z_min_mm = 500;
+  options.z_max_mm = 1100;
+  auto window = render::PreviewWindow::open(smallLens(), options);
+  ASSERT_TRUE(window.isOk()) << window.status().message();
+  (*window)->show(blockFrame(1, 90, 130, 60, 100, 800.0f, 200), {});
+  int w = 0, h = 0;
+  Image<uint8_t> rgb = (*window)->readPixels(&w, &h);
+  ASSERT_EQ(w, 160);
+  ASSERT_EQ(h, 120);
+  // Texture colour exactly on the block's pixels; background on every pixel around it.
+  uint64_t lit = 0, wrong_inside = 0, wrong_outside = 0;
+  const Rgb background = pixel(rgb, 150, 115);
+  for (int y = 40; y < 120; ++y) {  // below the HUD's panel
+    for (int x = 0; x < 160; ++x) {
+      const Rgb p = pixel(rgb, x, y);
+      const bool in = x >= 90 && x < 130 && y >= 60 && y < 100;
+      if (in) {
+        lit += p.r == 200 && p.g == 200 && p.b == 200;
+        wrong_inside += !(p.r == 200 && p.g == 200 && p.b == 200);
+      } else {
+        wrong_outside += !(p.r == background.r && p.g == background.g && p.b == background.b);
+      }
+    }
+  }
+  EXPECT_EQ(lit, 40u * 40u);
+  EXPECT_EQ(wrong_inside, 0u);
+  EXPECT_EQ(wrong_outside, 0u);
+  EXPECT_LT(background.r, 40) << "the background is dark";
+  ASSERT_TRUE(io::writePng8(artifact("preview-texture.png"), rgb.cview(), w, 3).isOk());
+
+  // The depth colour map: 800 mm in 500..1100 is t = 0.5, green.
+  (*window)->setColourMode(render::ColourMode::kDepth);
+  rgb = (*window)->readPixels(&w, &h);
+  const Rgb c = pixel(rgb, 110, 80);
+  EXPECT_EQ(c.r, 0);
+  EXPECT_EQ(c.g, 255);
+  EXPECT_EQ(c.b, 0);
+  // Confidence 1 is the map's far end, red.
+  (*window)->setColourMode(render::ColourMode::kConfidence);
+  rgb = (*window)->readPixels(&w, &h);
+  const Rgb k = pixel(rgb, 110, 80);
+  EXPECT_EQ(k.r, 255);
+  EXPECT_EQ(k.g, 0);
+  EXPECT_EQ(k.b, 0);
+  // Orbiting moves the block off its camera pixels (the view changed), reset brings it back.
+  (*window)->camera().rotate(200, 0);
+  rgb = (*window)->readPixels(&w, &h);
+  EXPECT_NE(pixel(rgb, 110, 80).r, 255);
+  (*window)->camera().reset(800);
+  rgb = (*window)->readPixels(&w, &h);
+  EXPECT_EQ(pixel(rgb, 110, 80).r, 255);
+  ASSERT_TRUE(io::writePng8(artifact("preview-confidence.png"), rgb.cview(), w, 3).isOk());
+}
+
+TEST_F(Preview, KeepsUpWithA60FpsProducerBySkippingFramesNeverBlockingIt) {
+  render::PreviewOptions options;
+  options.visible = false;
+  auto window = render::PreviewWindow::open(smallLens(), options);
+  ASSERT_TRUE(window.isOk()) << window.status().message();
+  std::mutex slot_mutex;
+  decode::SharedDepthFrame slot;
+  std::atomic<bool> done{false};
+  std::atomic<uint64_t> produced{0};
+  double worst_publish_ms = 0;
+  std::thread producer([&] {
+    const auto start = std::chrono::steady_clock::now();
+    for (uint64_t i = 0; i < 120; ++i) {
+      std::this_thread::sleep_until(start + std::chrono::microseconds(16667 * i));
+      decode::SharedDepthFrame f =
+          blockFrame(i, int(i % 100), int(i % 100) + 40, 30, 90, 800.0f, 180);
+      const auto t0 = std::chrono::steady_clock::now();
+      decode::SharedDepthFrame old;
+      {
+        std::lock_guard<std::mutex> lock(slot_mutex);
+        old = std::exchange(slot, std::move(f));
+      }
+      worst_publish_ms = std::max(
+          worst_publish_ms,
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      produced.store(i + 1);
+    }
+    done.store(true);
+  });
+  uint64_t shows = 0;
+  while (!done.load()) {
+    decode::SharedDepthFrame latest;
+    {
+      std::lock_guard<std::mutex> lock(slot_mutex);
+      latest = slot;
+    }
+    (*window)->show(latest, {"frame " + std::to_string(latest ? latest->sequence : 0)});
+    ++shows;
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));  // a preview slower than 60 fps
+  }
+  producer.join();
+  (*window)->show(slot, {});
+  const render::PreviewStats& s = (*window)->stats();
+  EXPECT_EQ(s.last_sequence, 119u);
+  EXPECT_EQ(s.drawn + s.skipped, s.last_sequence - s.first_sequence + 1)
+      << "every frame from the first drawn either drawn or counted as skipped";
+  EXPECT_GT(s.skipped, 0u) << "a preview at ~35 fps skips";
+  EXPECT_LT(worst_publish_ms, 5.0) << "the producer never waited for the preview";
+  std::printf(
+      "preview vs 60 fps producer: 120 produced, %llu drawn, %llu skipped, worst publish "
+      "%.3f ms, last draw %.2f ms\n",
+      static_cast<unsigned long long>(s.drawn), static_cast<unsigned long long>(s.skipped),
+      worst_publish_ms, s.last_frame_ms);
+}
+
+}  // namespace
+}  // namespace fringe

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <thread>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include "args.h"
@@ -18,6 +19,8 @@
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/recording.h"
+#include "fringe/io/writers.h"
+#include "fringe/render/preview_window.h"
 #include "pipeline.h"
 #include "recording_source.h"
 
@@ -52,6 +55,19 @@ void addPipelineOptions(ArgParser& p) {
            "off");
   p.option("temporal-gate", "MM", "largest depth change the temporal filter smooths", "4");
   p.flag("quiet", "no statistics line each second");
+  p.flag("preview", "open the live preview window (default: when a display is available)");
+  p.flag("no-preview", "no preview window");
+  p.option("preview-colour", "texture|depth|confidence", "what colours the preview's points", "texture");
+  p.option("screenshot", "PNG", "save the preview as it was at the end (off-screen unless --preview)");
+  p.option("preview-orbit", "YAW,PITCH", "start the preview's view turned by these degrees", "0,0");
+}
+
+// Saves the preview's last image when --screenshot asked for it.
+Status saveScreenshot(const ArgParser& p, render::PreviewWindow* preview) {
+  if (!preview || !p.has("screenshot")) return Status::ok();
+  int w = 0, h = 0;
+  const Image<uint8_t> rgb = preview->readPixels(&w, &h);
+  return io::writePng8(*p.get("screenshot"), rgb.cview(), w, 3);
 }
 
 Status recorderOptionsFrom(const ArgParser& p, io::RecorderOptions& r) {
@@ -167,8 +183,81 @@ std::string statsLine(const pipeline::Pipeline& pipe, const pipeline::PipelineTo
 
 // Runs the pipeline until its source ends, the time is up or a signal arrives; prints the
 // statistics once a second.
+// The preview's heads-up lines: rates, drops by reason, latency, the recorder and its disk.
+std::vector<std::string> hudLines(const pipeline::Pipeline& pipe, const pipeline::PipelineTotals& now,
+                                  const pipeline::PipelineTotals& before, double dt,
+                                  const render::PreviewWindow& preview, const std::string& record_path) {
+  char line[256];
+  std::vector<std::string> out;
+  std::snprintf(line, sizeof(line), "camera %5.1f fps   depth %5.1f fps   preview drew %llu, skipped %llu",
+                dt > 0 ? double(now.source_frames - before.source_frames) / dt : 0.0,
+                dt > 0 ? double(now.depth_frames - before.depth_frames) / dt : 0.0,
+                static_cast<unsigned long long>(preview.stats().drawn),
+                static_cast<unsigned long long>(preview.stats().skipped));
+  out.push_back(line);
+  std::snprintf(line, sizeof(line), "dropped: ring %llu  no buffer %llu  decode %llu  writer %llu  restarts %llu",
+                static_cast<unsigned long long>(now.ring_full), static_cast<unsigned long long>(now.pool_exhausted),
+                static_cast<unsigned long long>(now.decode_failed + now.depth_pool_exhausted),
+                static_cast<unsigned long long>(now.writer.dropped_queue_full + now.recorder.dropped_queue_full),
+                static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern));
+  out.push_back(line);
+  std::snprintf(line, sizeof(line), "latency p50 %.1f p99 %.1f ms   decode p50 %.1f ms", now.latency_p50_ms,
+                now.latency_p99_ms, now.decode_p50_ms);
+  out.push_back(line);
+  if (now.has_recorder) {
+    struct statvfs fs {};
+    const std::string dir = std::filesystem::path(record_path).parent_path().string();
+    const double free_gb = statvfs(dir.empty() ? "." : dir.c_str(), &fs) == 0
+                               ? double(fs.f_bavail) * double(fs.f_frsize) / 1e9
+                               : -1.0;
+    std::snprintf(line, sizeof(line), "REC %llu frames (durable %llu)   disk free %.1f GB",
+                  static_cast<unsigned long long>(now.recorder.recorded),
+                  static_cast<unsigned long long>(now.recorder.durable), free_gb);
+    out.push_back(line);
+  } else {
+    out.push_back("not recording");
+  }
+  (void)pipe;
+  return out;
+}
+
+// Where the preview is: --preview forces it (an error without a display), --no-preview turns
+// it off, and by default it opens when a display is available.
+Result<std::unique_ptr<render::PreviewWindow>> openPreview(const ArgParser& p, const decode::LensModel& camera,
+                                                           float z_min, float z_max) {
+  if (p.has("no-preview")) return std::unique_ptr<render::PreviewWindow>();
+  if (!p.has("preview") && !p.has("screenshot") && !render::displayAvailable())
+    return std::unique_ptr<render::PreviewWindow>();
+  render::PreviewOptions options;
+  options.z_min_mm = z_min;
+  options.z_max_mm = z_max;
+  options.visible = !p.has("screenshot") || p.has("preview");
+  if (p.has("preview-colour")) {
+    const std::string c = *p.get("preview-colour");
+    if (c == "texture") options.colour = render::ColourMode::kTexture;
+    else if (c == "depth") options.colour = render::ColourMode::kDepth;
+    else if (c == "confidence") options.colour = render::ColourMode::kConfidence;
+    else return invalidArgument("--preview-colour must be texture, depth or confidence");
+  }
+  auto window = render::PreviewWindow::open(camera, options);
+  if (!window) return window.status();
+  if (p.has("preview-orbit")) {
+    // Degrees, as a drag would turn it (0.3 degrees per pixel).
+    const std::string v = *p.get("preview-orbit");
+    double yaw = 0, pitch = 0;
+    char extra = 0;
+    if (std::sscanf(v.c_str(), "%lf,%lf%c", &yaw, &pitch, &extra) != 2 || !std::isfinite(yaw) ||
+        !std::isfinite(pitch))
+      return invalidArgument("--preview-orbit takes YAW,PITCH in degrees (got \"" + v + "\")");
+    (*window)->camera().rotate(float(yaw / 0.3), float(-pitch / 0.3));
+  }
+  return std::move(window.value());
+}
+
 pipeline::PipelineTotals runToEnd(pipeline::Pipeline& pipe, bool quiet, double seconds_limit,
-                                  decode::SharedDepthFrame* last_frame) {
+                                  decode::SharedDepthFrame* last_frame,
+                                  render::PreviewWindow* preview = nullptr,
+                                  const std::string& record_path = "") {
   g_signal.store(0);
   auto old_int = std::signal(SIGINT, onStopSignal);
   auto old_term = std::signal(SIGTERM, onStopSignal);
@@ -177,8 +266,28 @@ pipeline::PipelineTotals runToEnd(pipeline::Pipeline& pipe, bool quiet, double s
   pipeline::PipelineTotals before = pipe.snapshot();
   double last_print = 0.0;
   bool asked = false;
+  pipeline::PipelineTotals hud_before = before;
+  std::vector<std::string> hud;
+  double last_hud = 0.0;
   while (!pipe.finished()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (preview) {
+      // The preview takes the newest depth frame when it has time; the pipeline never waits.
+      const double t = clock.elapsedMs() / 1000.0;
+      if (hud.empty() || t - last_hud >= 0.5) {
+        const auto now = pipe.snapshot();
+        hud = hudLines(pipe, now, hud_before, t - last_hud, *preview, record_path);
+        hud_before = now;
+        last_hud = t;
+      }
+      preview->show(pipe.latest(), hud);
+      if (!asked && preview->closeRequested()) {
+        pipe.requestStop("preview window closed");
+        asked = true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(8));
+    } else {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
     if (!asked && g_signal.load() != 0) {
       pipe.requestStop(g_signal.load() == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)");
       asked = true;
@@ -482,8 +591,17 @@ int runDemo(int argc, char** argv) {
       (*pipe)->source().describe().c_str(), options.workers, options.workers == 1 ? "" : "s",
       options.output_dir.empty() ? "no disk output" : out.c_str(), prepare.elapsedMs() / 1000.0);
   std::fflush(stdout);
+  auto preview = openPreview(p, rig.camera, float(z_min), float(z_max));
+  if (!preview) return reportFailure("demo", preview.status());
   decode::SharedDepthFrame last;
-  const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, &last);
+  const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, &last, preview->get(), options.recording.path);
+  if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("demo", s);
+  if (*preview) {
+    std::printf("demo: preview drew %llu depth frames, skipped %llu (the pipeline never waited for it)\n",
+                static_cast<unsigned long long>((*preview)->stats().drawn),
+                static_cast<unsigned long long>((*preview)->stats().skipped));
+  }
+  preview->reset();
 
   // The last depth frame against the rig's truth for its camera frame.
   nlohmann::json accuracy;
@@ -652,7 +770,11 @@ int runRun(int argc, char** argv) {
   if (!pipe) return reportFailure("run", pipe.status());
   std::printf("run: %s -> %s\n", described.c_str(),
               options.output_dir.empty() ? "no disk output" : output->c_str());
-  const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, nullptr);
+  auto preview = openPreview(p, rig->camera, float(*z_min), float(*z_max));
+  if (!preview) return reportFailure("run", preview.status());
+  const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, nullptr, preview->get(), options.recording.path);
+  if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("run", s);
+  preview->reset();
   printSummary("run", totals, *output);
   if (!totals.source_error.empty())
     std::fprintf(stderr, "fringe run: %s\n", totals.source_error.c_str());

@@ -76,5 +76,5 @@ endforeach()
 # The OpenGL preview and projector windows, rendered under Xvfb + Mesa (started by the test
 # when there is no display).
 fringe_test(test_preview integration integration/test_preview.cpp)
-target_link_libraries(test_preview PRIVATE fringe::render fringe::io)
+target_link_libraries(test_preview PRIVATE fringe::render fringe::io nlohmann_json::nlohmann_json)
 target_compile_definitions(test_preview PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -3,12 +3,18 @@
 // camera saw them at, colours are the texture or the documented colour map, the background is
 // untouched elsewhere; the preview keeps up with a 60 fps producer by skipping frames, never
 // holding the producer up. Screenshots go to build/test-artifacts/.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "fringe/io/writers.h"
@@ -181,6 +187,86 @@ TEST_F(Preview, KeepsUpWithA60FpsProducerBySkippingFramesNeverBlockingIt) {
       "%.3f ms, last draw %.2f ms\n",
       static_cast<unsigned long long>(s.drawn), static_cast<unsigned long long>(s.skipped),
       worst_publish_ms, s.last_frame_ms);
+}
+
+// Runs `fringe demo --preview` in the background; returns its pid.
+pid_t startPreviewDemo(const std::string& out) {
+  const pid_t child = fork();
+  if (child == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    execl(FRINGE_BINARY, "fringe", "demo", "-o", out.c_str(), "--seconds", "60", "--size",
+          "320x240", "--loop", "12", "--no-write", "--preview", "--quiet",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return child;
+}
+
+std::string shell(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return out;
+  char buffer[256];
+  while (std::size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
+  pclose(pipe);
+  return out;
+}
+
+nlohmann::json summaryOf(const std::string& dir) {
+  return nlohmann::json::parse(std::ifstream(dir + "/summary.json"), nullptr, false);
+}
+
+TEST_F(Preview, TheDemoStopsCleanlyWhenItsWindowIsClosedOrInterrupted) {
+  test::TempDir dir;
+  // Q in the window (a real key press through the X server's XTEST extension).
+  const std::string out = dir.file("closed");
+  pid_t child = startPreviewDemo(out);
+  ASSERT_GT(child, 0);
+  std::string window = shell("timeout 30 xdotool search --sync --name 'Fringe preview' | head -1");
+  while (!window.empty() && (window.back() == '\n' || window.back() == ' ')) window.pop_back();
+  ASSERT_FALSE(window.empty()) << "the preview window never appeared (is xdotool installed?)";
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  shell("xdotool windowfocus --sync " + window + " key q");
+  auto t0 = std::chrono::steady_clock::now();
+  int status = 0;
+  // Wait at most 5 s (then stop it: the assertions below report the failure).
+  while (waitpid(child, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(5)) {
+      kill(child, SIGKILL);
+      waitpid(child, &status, 0);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(seconds, 2.0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  auto summary = summaryOf(out);
+  ASSERT_FALSE(summary.is_discarded());
+  EXPECT_EQ(summary["stop_reason"], "preview window closed");
+  EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
+  std::printf("preview closed with Q: exited in %.2f s, %llu depth frames, every frame accounted\n",
+              seconds,
+              static_cast<unsigned long long>(summary["depth_frames_out"].get<uint64_t>()));
+
+  // SIGINT with the window open.
+  const std::string out2 = dir.file("interrupted");
+  child = startPreviewDemo(out2);
+  ASSERT_FALSE(shell("timeout 30 xdotool search --sync --name 'Fringe preview' | head -1").empty());
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  t0 = std::chrono::steady_clock::now();
+  kill(child, SIGINT);
+  waitpid(child, &status, 0);
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_LT(seconds, 2.0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  summary = summaryOf(out2);
+  ASSERT_FALSE(summary.is_discarded());
+  EXPECT_EQ(summary["stop_reason"], "interrupted (SIGINT)");
+  std::printf("preview + SIGINT: exited in %.2f s with 130\n", seconds);
 }
 
 }  // namespace

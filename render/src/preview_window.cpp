@@ -3,6 +3,8 @@
 #include "fringe/render/preview_window.h"
 
 #include <epoxy/gl.h>
+
+#include "glfw_session.h"
 // GLFW after epoxy: epoxy provides the GL declarations.
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
@@ -14,66 +16,15 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
-#include <mutex>
 
 namespace fringe::render {
 namespace {
 
-// GLFW is initialised once per process while any window is open; its errors are kept for the
-// one-line message of whatever failed.
-std::mutex g_glfw_mutex;
-int g_glfw_users = 0;
-std::string g_glfw_error;
-
-void onGlfwError(int, const char* description) {
-  g_glfw_error = description ? description : "unknown GLFW error";
-}
-
-Status acquireGlfw() {
-  std::lock_guard<std::mutex> lock(g_glfw_mutex);
-  if (g_glfw_users == 0) {
-    glfwSetErrorCallback(onGlfwError);
-    if (!glfwInit()) {
-      return ioError("no display for the preview (" + g_glfw_error +
-                     "); run with --no-preview, or under xvfb-run");
-    }
-  }
-  ++g_glfw_users;
-  return Status::ok();
-}
-
-void releaseGlfw() {
-  std::lock_guard<std::mutex> lock(g_glfw_mutex);
-  if (--g_glfw_users == 0) glfwTerminate();
-}
-
-GLuint compile(GLenum kind, const char* source, std::string& error) {
-  const GLuint shader = glCreateShader(kind);
-  glShaderSource(shader, 1, &source, nullptr);
-  glCompileShader(shader);
-  GLint ok = 0;
-  glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
-  if (!ok) {
-    char log[512] = {};
-    glGetShaderInfoLog(shader, sizeof(log), nullptr, log);
-    error = log;
-  }
-  return shader;
-}
+using internal::acquireGlfw;
+using internal::releaseGlfw;
 
 GLuint program(const char* vs, const char* fs, std::string& error) {
-  const GLuint v = compile(GL_VERTEX_SHADER, vs, error);
-  const GLuint f = compile(GL_FRAGMENT_SHADER, fs, error);
-  const GLuint p = glCreateProgram();
-  glAttachShader(p, v);
-  glAttachShader(p, f);
-  glLinkProgram(p);
-  glDeleteShader(v);
-  glDeleteShader(f);
-  GLint ok = 0;
-  glGetProgramiv(p, GL_LINK_STATUS, &ok);
-  if (!ok && error.empty()) error = "shader link failed";
-  return p;
+  return internal::linkProgram(vs, fs, error);
 }
 
 constexpr const char* kPointVs = R"(#version 330 core
@@ -279,7 +230,8 @@ Result<std::unique_ptr<PreviewWindow>> PreviewWindow::open(const decode::LensMod
   p->window_ = glfwCreateWindow(w, h, options.title.c_str(), nullptr, nullptr);
   if (!p->window_) {
     releaseGlfw();
-    return ioError("cannot open an OpenGL 3.3 window for the preview (" + g_glfw_error + ")");
+    return ioError("cannot open an OpenGL 3.3 window for the preview (" +
+                   internal::lastGlfwError() + ")");
   }
   glfwMakeContextCurrent(p->window_);
   glfwSwapInterval(1);

@@ -11,6 +11,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <mutex>
@@ -19,6 +20,7 @@
 
 #include "fringe/io/writers.h"
 #include "fringe/render/preview_window.h"
+#include "fringe/render/projector_window.h"
 #include "test_support.h"
 
 namespace fringe {
@@ -187,6 +189,82 @@ TEST_F(Preview, KeepsUpWithA60FpsProducerBySkippingFramesNeverBlockingIt) {
       "%.3f ms, last draw %.2f ms\n",
       static_cast<unsigned long long>(s.drawn), static_cast<unsigned long long>(s.skipped),
       worst_publish_ms, s.last_frame_ms);
+}
+
+// Three phase-shifted fringe patterns plus a ramp, at w x h: every pixel value matters.
+std::vector<Image<uint8_t>> fringePatterns(int w, int h) {
+  std::vector<Image<uint8_t>> out;
+  for (int k = 0; k < 3; ++k) {
+    Image<uint8_t> img(w, h);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        img.at(x, y) = uint8_t(
+            std::lround(127.5 + 127.5 * std::cos(2 * M_PI * x / 20.0 + 2 * M_PI * k / 3.0)));
+    out.push_back(std::move(img));
+  }
+  out.push_back(render::testScreen(render::TestScreen::kGreyRamp, w, h));
+  return out;
+}
+
+uint64_t differingPixels(const Image<uint8_t>& a, const Image<uint8_t>& b) {
+  if (a.width() != b.width() || a.height() != b.height()) return UINT64_MAX;
+  uint64_t n = 0;
+  for (int y = 0; y < a.height(); ++y)
+    for (int x = 0; x < a.width(); ++x) n += a.at(x, y) != b.at(x, y);
+  return n;
+}
+
+TEST_F(Preview, TheProjectorShowsEachPatternsExactPixelsInSequence) {
+  auto monitors = render::listMonitors();
+  ASSERT_TRUE(monitors.isOk()) << monitors.status().message();
+  ASSERT_GE(monitors->size(), 1u);
+  const render::MonitorInfo& m = monitors->front();
+  // Fullscreen on monitor 0 at its native size, as on a real projector.
+  const auto patterns = fringePatterns(m.width, m.height);
+  render::ProjectorOptions options;
+  options.monitor = 0;
+  auto projector = render::ProjectorWindow::open(patterns, options);
+  ASSERT_TRUE(projector.isOk()) << projector.status().message();
+  ASSERT_EQ((*projector)->width(), m.width);
+  ASSERT_EQ((*projector)->height(), m.height);
+  std::vector<int> order;
+  uint64_t wrong = 0;
+  ASSERT_TRUE((*projector)
+                  ->run(8,
+                        [&](const render::Flip& f) {
+                          order.push_back(f.pattern);
+                          wrong += differingPixels((*projector)->readBack(),
+                                                   patterns[std::size_t(f.pattern)]);
+                        })
+                  .isOk());
+  EXPECT_EQ(order, (std::vector<int>{0, 1, 2, 3, 0, 1, 2, 3})) << "one pattern per flip, in order";
+  EXPECT_EQ(wrong, 0u) << "every pixel of every pattern, exactly";
+  const render::ProjectorStats& s = (*projector)->stats();
+  EXPECT_EQ(s.flips, 8u);
+  std::printf(
+      "projector on %s (%dx%d @ %d Hz): 8 flips, every pattern pixel-exact, %llu missed "
+      "vsyncs, %llu flips faster than the refresh (a display that does not throttle "
+      "swaps)\n",
+      m.name.c_str(), m.width, m.height, m.refresh_hz,
+      static_cast<unsigned long long>(s.missed_vsyncs),
+      static_cast<unsigned long long>(s.early_flips));
+  // A monitor that does not exist is a clear error.
+  options.monitor = 7;
+  auto missing = render::ProjectorWindow::open(patterns, options);
+  ASSERT_FALSE(missing.isOk());
+  EXPECT_NE(missing.status().message().find("there is no monitor 7"), std::string::npos);
+}
+
+TEST(TestScreens, AreWhatTheirNamesSay) {
+  const auto ramp = render::testScreen(render::TestScreen::kGreyRamp, 160, 10);
+  EXPECT_EQ(ramp.at(0, 5), 0);
+  EXPECT_EQ(ramp.at(159, 5), 255);
+  EXPECT_EQ(ramp.at(10 * 7 + 3, 5), 119);  // band 7: round(255 * 7 / 15)
+  const auto chart = render::testScreen(render::TestScreen::kFocusChart, 64, 64);
+  EXPECT_EQ(chart.at(0, 30), 255);
+  EXPECT_NE(chart.at(30, 30), chart.at(31, 30));
+  EXPECT_EQ(render::testScreen(render::TestScreen::kWhite, 4, 4).at(2, 2), 255);
+  EXPECT_EQ(render::testScreen(render::TestScreen::kBlack, 4, 4).at(2, 2), 0);
 }
 
 // Runs `fringe demo --preview` in the background; returns its pid.

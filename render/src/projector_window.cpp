@@ -1,0 +1,243 @@
+// The projector output window; see projector_window.h.
+#include "fringe/render/projector_window.h"
+
+#include <epoxy/gl.h>
+#define GLFW_INCLUDE_NONE
+#include <GLFW/glfw3.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+#include "glfw_session.h"
+
+namespace fringe::render {
+namespace {
+
+// A full-window quad sampling the pattern texture texel for pixel (nearest).
+constexpr const char* kVs = R"(#version 330 core
+const vec2 corners[4] = vec2[](vec2(-1.0, -1.0), vec2(1.0, -1.0), vec2(-1.0, 1.0), vec2(1.0, 1.0));
+out vec2 v_uv;
+void main() {
+  vec2 c = corners[gl_VertexID];
+  gl_Position = vec4(c, 0.0, 1.0);
+  v_uv = vec2(0.5 * (c.x + 1.0), 0.5 * (1.0 - c.y));  // texture row 0 = the pattern's top row
+})";
+constexpr const char* kFs = R"(#version 330 core
+in vec2 v_uv;
+uniform sampler2D pattern;
+out vec4 colour;
+void main() { float g = texture(pattern, v_uv).r; colour = vec4(g, g, g, 1.0); })";
+
+}  // namespace
+
+struct ProjectorWindow::Gl {
+  GLuint program = 0, vao = 0;
+  std::vector<GLuint> textures;
+};
+
+Result<std::vector<MonitorInfo>> listMonitors() {
+  FRINGE_RETURN_IF_ERROR(internal::acquireGlfw());
+  int count = 0;
+  GLFWmonitor** monitors = glfwGetMonitors(&count);
+  GLFWmonitor* primary = glfwGetPrimaryMonitor();
+  std::vector<MonitorInfo> out;
+  for (int i = 0; i < count; ++i) {
+    MonitorInfo m;
+    m.index = i;
+    const char* name = glfwGetMonitorName(monitors[i]);
+    m.name = name ? name : "monitor";
+    glfwGetMonitorPos(monitors[i], &m.x, &m.y);
+    if (const GLFWvidmode* mode = glfwGetVideoMode(monitors[i])) {
+      m.width = mode->width;
+      m.height = mode->height;
+      m.refresh_hz = mode->refreshRate;
+    }
+    m.primary = monitors[i] == primary;
+    out.push_back(m);
+  }
+  internal::releaseGlfw();
+  return out;
+}
+
+Image<uint8_t> testScreen(TestScreen screen, int width, int height) {
+  Image<uint8_t> img(width, height);
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      uint8_t v = 0;
+      switch (screen) {
+        case TestScreen::kWhite:
+          v = 255;
+          break;
+        case TestScreen::kBlack:
+          v = 0;
+          break;
+        case TestScreen::kGreyRamp: {
+          const int band = std::min(15, x * 16 / width);
+          v = uint8_t(std::lround(255.0 * band / 15.0));
+          break;
+        }
+        case TestScreen::kFocusChart: {
+          const bool frame = x < 4 || y < 4 || x >= width - 4 || y >= height - 4;
+          v = frame || ((x + y) % 2 == 0) ? 255 : 0;
+          break;
+        }
+      }
+      img.at(x, y) = v;
+    }
+  }
+  return img;
+}
+
+Result<std::unique_ptr<ProjectorWindow>> ProjectorWindow::open(
+    const std::vector<Image<uint8_t>>& patterns, const ProjectorOptions& options) {
+  if (patterns.empty()) return invalidArgument("the projector needs at least one pattern");
+  for (const auto& p : patterns) {
+    if (p.width() != patterns[0].width() || p.height() != patterns[0].height())
+      return badInput("the patterns are not all the same size");
+  }
+  FRINGE_RETURN_IF_ERROR(internal::acquireGlfw());
+  std::unique_ptr<ProjectorWindow> w(new ProjectorWindow());
+  w->pattern_width_ = patterns[0].width();
+  w->pattern_height_ = patterns[0].height();
+  int count = 0;
+  GLFWmonitor** monitors = glfwGetMonitors(&count);
+  GLFWmonitor* monitor = nullptr;
+  if (options.fullscreen) {
+    if (options.monitor < 0 || options.monitor >= count) {
+      internal::releaseGlfw();
+      return invalidArgument("there is no monitor " + std::to_string(options.monitor) + " (" +
+                             std::to_string(count) + " connected; see fringe monitors)");
+    }
+    monitor = monitors[options.monitor];
+  }
+  glfwDefaultWindowHints();
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  glfwWindowHint(GLFW_VISIBLE, options.visible ? GLFW_TRUE : GLFW_FALSE);
+  glfwWindowHint(GLFW_AUTO_ICONIFY, GLFW_FALSE);  // keep projecting when focus moves
+  int width = options.width > 0 ? options.width : w->pattern_width_;
+  int height = options.height > 0 ? options.height : w->pattern_height_;
+  double refresh = 60.0;
+  if (monitor) {
+    const GLFWvidmode* mode = glfwGetVideoMode(monitor);
+    width = mode->width;
+    height = mode->height;
+    refresh = mode->refreshRate > 0 ? mode->refreshRate : 60.0;
+    glfwWindowHint(GLFW_REFRESH_RATE, mode->refreshRate);
+  }
+  w->window_ = glfwCreateWindow(width, height, "Fringe projector", monitor, nullptr);
+  if (!w->window_) {
+    internal::releaseGlfw();
+    return ioError("cannot open the projector window (" + internal::lastGlfwError() + ")");
+  }
+  w->stats_.refresh_hz = refresh;
+  glfwMakeContextCurrent(w->window_);
+  glfwSwapInterval(1);
+  glfwGetFramebufferSize(w->window_, &w->width_, &w->height_);
+  w->gl_ = std::make_unique<Gl>();
+  std::string error;
+  w->gl_->program = internal::linkProgram(kVs, kFs, error);
+  if (!error.empty()) return ioError("the projector's shaders do not compile: " + error);
+  glGenVertexArrays(1, &w->gl_->vao);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  for (const auto& p : patterns) {
+    GLuint t = 0;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glPixelStorei(GL_UNPACK_ROW_LENGTH, int(p.cview().stride()));
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, p.width(), p.height(), 0, GL_RED, GL_UNSIGNED_BYTE,
+                 p.data());
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    w->gl_->textures.push_back(t);
+  }
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+  return w;
+}
+
+ProjectorWindow::~ProjectorWindow() {
+  if (!window_) return;
+  glfwMakeContextCurrent(window_);
+  if (gl_) {
+    glDeleteTextures(GLsizei(gl_->textures.size()), gl_->textures.data());
+    glDeleteVertexArrays(1, &gl_->vao);
+    glDeleteProgram(gl_->program);
+  }
+  glfwDestroyWindow(window_);
+  internal::releaseGlfw();
+}
+
+bool ProjectorWindow::closeRequested() const {
+  return glfwWindowShouldClose(window_) != 0;
+}
+
+void ProjectorWindow::drawPattern(int index) {
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  glViewport(0, 0, width_, height_);
+  glUseProgram(gl_->program);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, gl_->textures[std::size_t(index)]);
+  glUniform1i(glGetUniformLocation(gl_->program, "pattern"), 0);
+  glBindVertexArray(gl_->vao);
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+}
+
+Result<Flip> ProjectorWindow::present(int index) {
+  if (index < 0 || std::size_t(index) >= gl_->textures.size())
+    return invalidArgument("pattern " + std::to_string(index) + " does not exist");
+  glfwMakeContextCurrent(window_);
+  drawPattern(index);
+  glfwSwapBuffers(window_);
+  glFinish();  // the swap has happened (with swap interval 1: at a vsync)
+  Flip flip;
+  flip.time = monotonicNow();
+  flip.frame = stats_.flips;
+  flip.pattern = index;
+  if (stats_.flips > 0) {
+    const double period_ms = 1000.0 / stats_.refresh_hz;
+    const double gap_ms = std::chrono::duration<double, std::milli>(flip.time - last_flip_).count();
+    flip.missed = gap_ms > 1.5 * period_ms;
+    stats_.missed_vsyncs += flip.missed ? uint64_t(std::lround(gap_ms / period_ms)) - 1 : 0;
+    stats_.early_flips += gap_ms < 0.5 * period_ms;
+  }
+  last_flip_ = flip.time;
+  last_pattern_ = index;
+  ++stats_.flips;
+  glfwPollEvents();
+  return flip;
+}
+
+Status ProjectorWindow::run(uint64_t flips, const std::function<void(const Flip&)>& on_flip) {
+  const int count = int(gl_->textures.size());
+  for (uint64_t k = 0; (flips == 0 || k < flips) && !stop_requested_ && !closeRequested(); ++k) {
+    auto flip = present(int(k % uint64_t(count)));
+    if (!flip) return flip.status();
+    if (on_flip) on_flip(*flip);
+  }
+  return Status::ok();
+}
+
+Image<uint8_t> ProjectorWindow::readBack() {
+  glfwMakeContextCurrent(window_);
+  // The front buffer holds what was flipped; draw it again into the back buffer and read that
+  // (reading the front buffer is not portable).
+  if (last_pattern_ >= 0) drawPattern(last_pattern_);
+  glFinish();
+  std::vector<uint8_t> rgba(std::size_t(width_) * std::size_t(height_) * 4);
+  glReadBuffer(GL_BACK);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_BYTE, rgba.data());
+  Image<uint8_t> out(width_, height_);
+  for (int y = 0; y < height_; ++y)
+    for (int x = 0; x < width_; ++x)
+      out.at(x, y) =
+          rgba[(std::size_t(height_ - 1 - y) * std::size_t(width_) + std::size_t(x)) * 4];
+  return out;
+}
+
+}  // namespace fringe::render

@@ -25,6 +25,8 @@ int runRecover(int argc, char** argv);
 int runExport(int argc, char** argv);
 int runPlay(int argc, char** argv);
 int runRecord(int argc, char** argv);
+int runMonitors(int argc, char** argv);
+int runProject(int argc, char** argv);
 int runBench(int argc, char** argv);
 int runSimulate(int argc, char** argv);
 int runCalibrate(int argc, char** argv);

@@ -19,6 +19,8 @@ constexpr const char* kUsage =
     "  record     depth video into an MCAP recording (the virtual rig, or --source)\n"
     "  play       a recording's depth video through the sinks again, at its own pace\n"
     "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
+    "  project    the projector loop alone: patterns (or a test screen) fullscreen, one per vsync\n"
+    "  monitors   the monitors a projector window can use\n"
     "  recover    rebuild a recording that was not closed (crash, kill, full disk)\n"
     "  export     a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files\n"
     "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
@@ -63,6 +65,8 @@ int main(int argc, char** argv) {
   if (command == "export") return fringe::tools::runExport(argc - 2, argv + 2);
   if (command == "play") return fringe::tools::runPlay(argc - 2, argv + 2);
   if (command == "record") return fringe::tools::runRecord(argc - 2, argv + 2);
+  if (command == "monitors") return fringe::tools::runMonitors(argc - 2, argv + 2);
+  if (command == "project") return fringe::tools::runProject(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
   if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);

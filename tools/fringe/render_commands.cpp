@@ -1,0 +1,134 @@
+// `fringe monitors` (the displays a projector window can use) and `fringe project` (the
+// projector loop on its own: patterns from a folder or a test screen, one per vsync).
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <vector>
+
+#include "args.h"
+#include "commands.h"
+#include "fringe/io/image_io.h"
+#include "fringe/render/projector_window.h"
+
+namespace fringe::tools {
+namespace {
+
+std::atomic<int> g_project_signal{0};
+extern "C" void onProjectSignal(int signal) {
+  g_project_signal.store(signal);
+}
+
+}  // namespace
+
+int runMonitors(int argc, char** argv) {
+  ArgParser p("monitors", "", "Lists the monitors a projector window can open on (--projector-monitor N).");
+  if (const auto code = parseCommandLine(p, "monitors", argc, argv, false)) return *code;
+  auto monitors = render::listMonitors();
+  if (!monitors) return reportFailure("monitors", monitors.status());
+  if (monitors->empty()) return reportFailure("monitors", notFound("no monitors connected"));
+  for (const auto& m : *monitors) {
+    std::printf("%d  %-20s %dx%d @ %d Hz at (%d, %d)%s\n", m.index, m.name.c_str(), m.width, m.height,
+                m.refresh_hz, m.x, m.y, m.primary ? "  primary" : "");
+  }
+  return 0;
+}
+
+int runProject(int argc, char** argv) {
+  ArgParser p("project", "--patterns DIR | --test-screen white|black|ramp|focus [options]",
+              "Runs the projector loop alone: the patterns of DIR (image files, in name order) fullscreen\n"
+              "on a monitor, one per vsync, cycling, with the flip time of each; prints the flip\n"
+              "statistics (interval p50/p99, missed vsyncs, flips faster than the refresh: a display that\n"
+              "does not throttle swaps). Test screens: white, black, a 16-band grey ramp (response\n"
+              "calibration), a focus chart. Ctrl-C or Esc stops.");
+  p.option("patterns", "DIR", "folder of pattern images (8-bit; all the same size)");
+  p.option("test-screen", "white|black|ramp|focus", "show a test screen instead");
+  p.option("projector-monitor", "N", "monitor index (fringe monitors)", "0");
+  p.option("windowed", "WxH", "a window of this size instead of fullscreen");
+  p.option("flips", "N", "stop after N flips (0: until stopped)", "0");
+  if (const auto code = parseCommandLine(p, "project", argc, argv, false)) return *code;
+  auto monitor = p.getInt("projector-monitor", 0, 0, 64);
+  auto flips = p.getInt("flips", 0, 0, 1 << 30);
+  for (const Status* s : {&monitor.status(), &flips.status()}) {
+    if (!s->isOk()) return reportFailure("project", *s);
+  }
+  render::ProjectorOptions options;
+  options.monitor = *monitor;
+  if (p.has("windowed")) {
+    auto size = parseSize(*p.get("windowed"));
+    if (!size) return reportFailure("project", size.status());
+    options.fullscreen = false;
+    options.width = size->first;
+    options.height = size->second;
+  }
+  std::vector<Image<uint8_t>> patterns;
+  if (p.has("test-screen")) {
+    auto kind = p.getChoice("test-screen", "white", {"white", "black", "ramp", "focus"});
+    if (!kind) return reportFailure("project", kind.status());
+    int w = options.width, h = options.height;
+    if (options.fullscreen) {
+      auto monitors = render::listMonitors();
+      if (!monitors) return reportFailure("project", monitors.status());
+      if (*monitor >= int(monitors->size()))
+        return reportFailure("project", invalidArgument("there is no monitor " + std::to_string(*monitor) +
+                                                        " (see fringe monitors)"));
+      w = (*monitors)[std::size_t(*monitor)].width;
+      h = (*monitors)[std::size_t(*monitor)].height;
+    }
+    const render::TestScreen screen = *kind == "white"   ? render::TestScreen::kWhite
+                                      : *kind == "black" ? render::TestScreen::kBlack
+                                      : *kind == "ramp"  ? render::TestScreen::kGreyRamp
+                                                         : render::TestScreen::kFocusChart;
+    patterns.push_back(render::testScreen(screen, w, h));
+  } else if (p.has("patterns")) {
+    std::vector<std::string> files;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(*p.get("patterns"), ec))
+      if (e.is_regular_file()) files.push_back(e.path().string());
+    if (ec) return reportFailure("project", notFound("cannot read " + *p.get("patterns") + ": " + ec.message()));
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) {
+      auto img = io::loadImage(f);
+      if (!img) return reportFailure("project", img.status());
+      if (img->bit_depth != 8) return reportFailure("project", badInput(f + " is not an 8-bit image"));
+      patterns.push_back(std::move(img->luma8));
+    }
+    if (patterns.empty()) return reportFailure("project", badInput(*p.get("patterns") + " holds no images"));
+  } else {
+    return reportFailure("project", invalidArgument("give --patterns DIR or --test-screen"));
+  }
+  auto projector = render::ProjectorWindow::open(patterns, options);
+  if (!projector) return reportFailure("project", projector.status());
+  std::printf("project: %zu pattern%s at %dx%d, one per vsync (%.0f Hz)\n", patterns.size(),
+              patterns.size() == 1 ? "" : "s", (*projector)->width(), (*projector)->height(),
+              (*projector)->stats().refresh_hz);
+  g_project_signal.store(0);
+  auto old_int = std::signal(SIGINT, onProjectSignal);
+  std::vector<double> intervals;
+  intervals.reserve(1 << 16);
+  MonotonicTime last{};
+  bool any = false;
+  const Status s = (*projector)->run(uint64_t(*flips), [&](const render::Flip& f) {
+    if (any && intervals.size() < intervals.capacity())
+      intervals.push_back(std::chrono::duration<double, std::milli>(f.time - last).count());
+    last = f.time;
+    any = true;
+    if (g_project_signal.load() != 0) (*projector)->stop();
+  });
+  std::signal(SIGINT, old_int);
+  if (!s.isOk()) return reportFailure("project", s);
+  const auto& st = (*projector)->stats();
+  std::sort(intervals.begin(), intervals.end());
+  const double p50 = intervals.empty() ? 0 : intervals[intervals.size() / 2];
+  const double p99 = intervals.empty() ? 0 : intervals[intervals.size() * 99 / 100];
+  std::printf("project: %llu flips; interval p50 %.2f ms p99 %.2f ms; %llu missed vsyncs; %llu flips faster than "
+              "the refresh%s\n",
+              static_cast<unsigned long long>(st.flips), p50, p99, static_cast<unsigned long long>(st.missed_vsyncs),
+              static_cast<unsigned long long>(st.early_flips),
+              st.early_flips * 2 > st.flips ? " (this display does not wait for vsync: no real sync here)" : "");
+  return g_project_signal.load() != 0 ? 130 : 0;
+}
+
+}  // namespace fringe::tools

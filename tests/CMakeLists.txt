@@ -75,6 +75,12 @@ endforeach()
 
 # The OpenGL preview and projector windows, rendered under Xvfb + Mesa (started by the test
 # when there is no display).
-fringe_test(test_preview integration integration/test_preview.cpp)
+# Leak checking is off for these: Mesa's DRI driver is unloaded (dlclose) before LeakSanitizer
+# runs, so its own allocations show up as leaks with no module to suppress them by; ASan still
+# checks every memory access, ours and the driver's.
+add_executable(test_preview integration/test_preview.cpp)
+target_link_libraries(test_preview PRIVATE fringe_test_support fringe::build_settings GTest::gtest_main)
+gtest_discover_tests(test_preview PROPERTIES LABELS integration ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0"
+                     DISCOVERY_TIMEOUT 60)
 target_link_libraries(test_preview PRIVATE fringe::render fringe::io nlohmann_json::nlohmann_json)
 target_compile_definitions(test_preview PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -24,6 +24,7 @@ int runInfo(int argc, char** argv);
 int runRecover(int argc, char** argv);
 int runExport(int argc, char** argv);
 int runPlay(int argc, char** argv);
+int runView(int argc, char** argv);
 int runRecord(int argc, char** argv);
 int runMonitors(int argc, char** argv);
 int runProject(int argc, char** argv);

@@ -18,6 +18,7 @@ constexpr const char* kUsage =
     "  run        recorded fringe frames (images, video, a recording) through the same pipeline\n"
     "  record     depth video into an MCAP recording (the virtual rig, or --source)\n"
     "  play       a recording's depth video through the sinks again, at its own pace\n"
+    "  view       a recording in the preview window, looping\n"
     "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
     "  project    the projector loop alone: patterns (or a test screen) fullscreen, one per vsync\n"
     "  monitors   the monitors a projector window can use\n"
@@ -64,6 +65,7 @@ int main(int argc, char** argv) {
   if (command == "recover") return fringe::tools::runRecover(argc - 2, argv + 2);
   if (command == "export") return fringe::tools::runExport(argc - 2, argv + 2);
   if (command == "play") return fringe::tools::runPlay(argc - 2, argv + 2);
+  if (command == "view") return fringe::tools::runView(argc - 2, argv + 2);
   if (command == "record") return fringe::tools::runRecord(argc - 2, argv + 2);
   if (command == "monitors") return fringe::tools::runMonitors(argc - 2, argv + 2);
   if (command == "project") return fringe::tools::runProject(argc - 2, argv + 2);

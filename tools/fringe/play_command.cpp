@@ -19,6 +19,7 @@
 #include "fringe/io/depth_sequence_writer.h"
 #include "fringe/io/mcap.h"
 #include "fringe/io/recording.h"
+#include "fringe/render/preview_window.h"
 
 namespace fringe::tools {
 namespace {
@@ -55,6 +56,9 @@ int runPlay(int argc, char** argv) {
   p.option("record-compression", "DEPTH,IMAGES", "with --record: zstd|lz4|none for each",
            "zstd,lz4");
   p.flag("quiet", "no statistics line each second");
+  p.flag("preview", "show the frames in the preview window (default: when a display is available)");
+  p.flag("no-preview", "no preview window");
+  p.flag("loop", "play again from the start until stopped (or the preview window closes)");
   if (const auto code = parseCommandLine(p, "play", argc, argv, true)) return *code;
   if (p.positionals().size() != 1)
     return reportFailure("play", invalidArgument("give one recording file"));
@@ -142,6 +146,34 @@ int runPlay(int argc, char** argv) {
     recorder = std::move(started.value());
   }
 
+  // The preview, through the recording's own camera model (or a plain pinhole of the frame's
+  // size when it has none).
+  std::unique_ptr<render::PreviewWindow> preview;
+  if (!p.has("no-preview") && (p.has("preview") || render::displayAvailable())) {
+    decode::LensModel lens;
+    if (auto rig = io::recordingCalibration(c);
+        rig && rig->camera.width == width && rig->camera.height == height) {
+      lens = rig->camera;
+    } else {
+      lens.width = width;
+      lens.height = height;
+      lens.fx = lens.fy = width;
+      lens.cx = 0.5 * (width - 1);
+      lens.cy = 0.5 * (height - 1);
+    }
+    render::PreviewOptions po;
+    po.title = "Fringe preview: " + path;
+    auto opened = render::PreviewWindow::open(lens, po);
+    if (!opened) return reportFailure("play", opened.status());
+    preview = std::move(opened.value());
+  }
+  decode::SharedDepthFrame newest;
+  std::vector<std::string> hud;
+  auto refresh = [&] {
+    if (!preview) return;
+    preview->show(newest, hud);
+    if (preview->closeRequested()) g_play_signal.store(-1);
+  };
   decode::DepthFramePool pool(8,
                               [&](std::size_t) { return decode::makeDepthFrame(width, height); });
   g_play_signal.store(0);
@@ -152,20 +184,26 @@ int runPlay(int argc, char** argv) {
   uint64_t played = 0, gaps = 0, gap_frames = 0, last_sequence = 0, second_played = 0;
   double last_print = 0;
   std::string stop = "end of recording";
+  uint64_t pass_offset = 0;  // added to sequence numbers on each --loop pass (no false gaps)
+  auto wall_pass = wall_start;
   for (std::size_t k = 0; k < order.size(); ++k) {
     if (g_play_signal.load() != 0) {
-      stop = g_play_signal.load() == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)";
+      stop = g_play_signal.load() == SIGINT    ? "interrupted (SIGINT)"
+             : g_play_signal.load() == SIGTERM ? "terminated (SIGTERM)"
+                                               : "preview window closed";
       break;
     }
     const FrameMessages& fm = frames[order[k]];
     if (!fm.depth) continue;
     if (!p.has("fast")) {
       const double due_s = double(fm.depth->log_time - t0) * 1e-9 / *speed;
-      const auto due = wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                        std::chrono::duration<double>(due_s));
-      while (std::chrono::steady_clock::now() < due && g_play_signal.load() == 0)
+      const auto due = wall_pass + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                       std::chrono::duration<double>(due_s));
+      while (std::chrono::steady_clock::now() < due && g_play_signal.load() == 0) {
+        refresh();
         std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
-            due - std::chrono::steady_clock::now(), std::chrono::milliseconds(20)));
+            due - std::chrono::steady_clock::now(), std::chrono::milliseconds(preview ? 8 : 20)));
+      }
     }
     auto handle = pool.acquire();
     while (!handle) {  // every frame is still held by a sink: wait for one back
@@ -197,7 +235,7 @@ int runPlay(int argc, char** argv) {
     } else {
       std::fill(f.texture.data(), f.texture.data() + f.texture.pixelCount(), uint8_t(0));
     }
-    f.sequence = order[k];
+    f.sequence = order[k] + pass_offset;
     f.captured = MonotonicTime(std::chrono::nanoseconds(fm.depth->log_time));
     f.decoded = f.captured;
     f.points = 0;
@@ -209,7 +247,20 @@ int runPlay(int argc, char** argv) {
     decode::SharedDepthFrame shared = std::move(*handle).share();
     if (writer) writer->submit(shared);
     if (recorder) recorder->submit(shared);
+    newest = shared;
+    hud = {"playing " + path,
+           "frame " + std::to_string(order[k]) + "  (" + std::to_string(k + 1) + " of " +
+               std::to_string(order.size()) + ")",
+           "gaps " + std::to_string(gaps) + " (" + std::to_string(gap_frames) + " camera frames)"};
+    refresh();
+    shared.reset();
     ++played;
+    if (p.has("loop") && k + 1 == order.size() && g_play_signal.load() == 0) {
+      pass_offset += order.back() - order.front() + 1;  // the next pass continues the numbering
+      k = std::size_t(-1);                              // the loop's ++k starts the next pass at 0
+      wall_pass = std::chrono::steady_clock::now();
+      newest.reset();
+    }
     ++second_played;
     const double t =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
@@ -227,6 +278,8 @@ int runPlay(int argc, char** argv) {
   }
   std::signal(SIGINT, old_int);
   std::signal(SIGTERM, old_term);
+  newest.reset();
+  preview.reset();
   int code = 0;
   if (writer) {
     const auto ws = writer->finish();
@@ -249,7 +302,8 @@ int runPlay(int argc, char** argv) {
   const double took =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   std::printf(
-      "play: %llu of %zu depth frames (%.2f s recorded, played in %.2f s); %llu gaps (%llu camera "
+      "play: %llu depth frames played, %zu in the recording (%.2f s recorded, played in %.2f s); "
+      "%llu gaps (%llu camera "
       "frames "
       "without depth)",
       static_cast<unsigned long long>(played), order.size(), span, took,
@@ -258,8 +312,23 @@ int runPlay(int argc, char** argv) {
     std::printf("; %llu %s event%s", static_cast<unsigned long long>(n), kind.c_str(),
                 n == 1 ? "" : "s");
   std::printf("; stopped: %s\n", stop.c_str());
-  if (stop != "end of recording" && code == 0) code = 130;
+  if (stop != "end of recording" && stop != "preview window closed" && code == 0) code = 130;
   return code;
+}
+
+int runView(int argc, char** argv) {
+  if (argc < 1 || argv[0][0] == '-') {
+    std::fprintf(argc >= 1 ? stdout : stderr,
+                 "Usage: fringe view FILE.mcap [play options]\n\nShows a recording's depth video "
+                 "in the preview "
+                 "window, looping until the window is closed (fringe play --preview --loop).\n");
+    return argc >= 1 ? 0 : 2;
+  }
+  std::vector<std::string> args(argv, argv + argc);
+  args.insert(args.end(), {"--preview", "--loop", "--quiet"});
+  std::vector<char*> forwarded;
+  for (std::string& a : args) forwarded.push_back(a.data());
+  return runPlay(int(forwarded.size()), forwarded.data());
 }
 
 int runRecord(int argc, char** argv) {

@@ -24,25 +24,27 @@ extern "C" void onProjectSignal(int signal) {
 }  // namespace
 
 int runMonitors(int argc, char** argv) {
-  ArgParser p("monitors", "", "Lists the monitors a projector window can open on (--projector-monitor N).");
+  ArgParser p("monitors", "",
+              "Lists the monitors a projector window can open on (--projector-monitor N).");
   if (const auto code = parseCommandLine(p, "monitors", argc, argv, false)) return *code;
   auto monitors = render::listMonitors();
   if (!monitors) return reportFailure("monitors", monitors.status());
   if (monitors->empty()) return reportFailure("monitors", notFound("no monitors connected"));
   for (const auto& m : *monitors) {
-    std::printf("%d  %-20s %dx%d @ %d Hz at (%d, %d)%s\n", m.index, m.name.c_str(), m.width, m.height,
-                m.refresh_hz, m.x, m.y, m.primary ? "  primary" : "");
+    std::printf("%d  %-20s %dx%d @ %d Hz at (%d, %d)%s\n", m.index, m.name.c_str(), m.width,
+                m.height, m.refresh_hz, m.x, m.y, m.primary ? "  primary" : "");
   }
   return 0;
 }
 
 int runProject(int argc, char** argv) {
-  ArgParser p("project", "--patterns DIR | --test-screen white|black|ramp|focus [options]",
-              "Runs the projector loop alone: the patterns of DIR (image files, in name order) fullscreen\n"
-              "on a monitor, one per vsync, cycling, with the flip time of each; prints the flip\n"
-              "statistics (interval p50/p99, missed vsyncs, flips faster than the refresh: a display that\n"
-              "does not throttle swaps). Test screens: white, black, a 16-band grey ramp (response\n"
-              "calibration), a focus chart. Ctrl-C or Esc stops.");
+  ArgParser p(
+      "project", "--patterns DIR | --test-screen white|black|ramp|focus [options]",
+      "Runs the projector loop alone: the patterns of DIR (image files, in name order) fullscreen\n"
+      "on a monitor, one per vsync, cycling, with the flip time of each; prints the flip\n"
+      "statistics (interval p50/p99, missed vsyncs, flips faster than the refresh: a display that\n"
+      "does not throttle swaps). Test screens: white, black, a 16-band grey ramp (response\n"
+      "calibration), a focus chart. Ctrl-C or Esc stops.");
   p.option("patterns", "DIR", "folder of pattern images (8-bit; all the same size)");
   p.option("test-screen", "white|black|ramp|focus", "show a test screen instead");
   p.option("projector-monitor", "N", "monitor index (fringe monitors)", "0");
@@ -72,8 +74,9 @@ int runProject(int argc, char** argv) {
       auto monitors = render::listMonitors();
       if (!monitors) return reportFailure("project", monitors.status());
       if (*monitor >= int(monitors->size()))
-        return reportFailure("project", invalidArgument("there is no monitor " + std::to_string(*monitor) +
-                                                        " (see fringe monitors)"));
+        return reportFailure("project",
+                             invalidArgument("there is no monitor " + std::to_string(*monitor) +
+                                             " (see fringe monitors)"));
       w = (*monitors)[std::size_t(*monitor)].width;
       h = (*monitors)[std::size_t(*monitor)].height;
     }
@@ -87,15 +90,19 @@ int runProject(int argc, char** argv) {
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(*p.get("patterns"), ec))
       if (e.is_regular_file()) files.push_back(e.path().string());
-    if (ec) return reportFailure("project", notFound("cannot read " + *p.get("patterns") + ": " + ec.message()));
+    if (ec)
+      return reportFailure("project",
+                           notFound("cannot read " + *p.get("patterns") + ": " + ec.message()));
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
       auto img = io::loadImage(f);
       if (!img) return reportFailure("project", img.status());
-      if (img->bit_depth != 8) return reportFailure("project", badInput(f + " is not an 8-bit image"));
+      if (img->bit_depth != 8)
+        return reportFailure("project", badInput(f + " is not an 8-bit image"));
       patterns.push_back(std::move(img->luma8));
     }
-    if (patterns.empty()) return reportFailure("project", badInput(*p.get("patterns") + " holds no images"));
+    if (patterns.empty())
+      return reportFailure("project", badInput(*p.get("patterns") + " holds no images"));
   } else {
     return reportFailure("project", invalidArgument("give --patterns DIR or --test-screen"));
   }
@@ -123,11 +130,15 @@ int runProject(int argc, char** argv) {
   std::sort(intervals.begin(), intervals.end());
   const double p50 = intervals.empty() ? 0 : intervals[intervals.size() / 2];
   const double p99 = intervals.empty() ? 0 : intervals[intervals.size() * 99 / 100];
-  std::printf("project: %llu flips; interval p50 %.2f ms p99 %.2f ms; %llu missed vsyncs; %llu flips faster than "
-              "the refresh%s\n",
-              static_cast<unsigned long long>(st.flips), p50, p99, static_cast<unsigned long long>(st.missed_vsyncs),
-              static_cast<unsigned long long>(st.early_flips),
-              st.early_flips * 2 > st.flips ? " (this display does not wait for vsync: no real sync here)" : "");
+  std::printf(
+      "project: %llu flips; interval p50 %.2f ms p99 %.2f ms; %llu missed vsyncs; %llu flips "
+      "faster than "
+      "the refresh%s\n",
+      static_cast<unsigned long long>(st.flips), p50, p99,
+      static_cast<unsigned long long>(st.missed_vsyncs),
+      static_cast<unsigned long long>(st.early_flips),
+      st.early_flips * 2 > st.flips ? " (this display does not wait for vsync: no real sync here)"
+                                    : "");
   return g_project_signal.load() != 0 ? 130 : 0;
 }
 

@@ -73,7 +73,9 @@ struct PreviewWindow::Gl {
   GLuint fbo = 0, fbo_colour = 0, fbo_depth = 0;
   int fbo_width = 0, fbo_height = 0;
   std::size_t vbo_capacity = 0;
-  GLsizei point_count = 0;
+  GLsizei point_count = 0, index_count = 0;
+  GLuint mesh_ebo = 0;
+  std::size_t ebo_capacity = 0;
   // Glyphs of ASCII 32..126 in a 16 x 6 atlas.
   struct Glyph {
     float u0, v0, u1, v1;
@@ -249,6 +251,7 @@ Result<std::unique_ptr<PreviewWindow>> PreviewWindow::open(const decode::LensMod
   if (!error.empty()) return ioError("the preview's shaders do not compile: " + error);
   glGenVertexArrays(1, &gl.points_vao);
   glGenBuffers(1, &gl.points_vbo);
+  glGenBuffers(1, &gl.mesh_ebo);
   glBindVertexArray(gl.points_vao);
   glBindBuffer(GL_ARRAY_BUFFER, gl.points_vbo);
   glEnableVertexAttribArray(0);
@@ -293,6 +296,7 @@ PreviewWindow::~PreviewWindow() {
       glDeleteProgram(gl_->points_program);
       glDeleteProgram(gl_->text_program);
       glDeleteBuffers(1, &gl_->points_vbo);
+      glDeleteBuffers(1, &gl_->mesh_ebo);
       glDeleteBuffers(1, &gl_->text_vbo);
       glDeleteVertexArrays(1, &gl_->points_vao);
       glDeleteVertexArrays(1, &gl_->text_vao);
@@ -310,6 +314,12 @@ PreviewWindow::~PreviewWindow() {
 
 bool PreviewWindow::closeRequested() const {
   return glfwWindowShouldClose(window_) != 0;
+}
+
+void PreviewWindow::setGeometry(Geometry geometry) {
+  options_.geometry = geometry;
+  if (held_) upload(*held_);
+  dirty_ = true;
 }
 
 void PreviewWindow::setColourMode(ColourMode mode) {
@@ -335,11 +345,18 @@ void PreviewWindow::upload(const decode::DepthFrame& f) {
   }
   const int step = options_.decimation;
   const float z0 = options_.z_min_mm, dz = std::max(1e-3f, options_.z_max_mm - options_.z_min_mm);
+  const bool mesh = options_.geometry == Geometry::kMesh;
+  // Points: the valid pixels only. Mesh: every grid node (invalid ones are never indexed), so a
+  // node's index is its grid position.
+  const int grid_w = (w + step - 1) / step;
   vertices_.clear();
   for (int y = 0; y < h; y += step) {
     for (int x = 0; x < w; x += step) {
       const float z = f.depth.at(x, y);
-      if (!std::isfinite(z)) continue;
+      if (!std::isfinite(z)) {
+        if (mesh) vertices_.push_back(Vertex{0, 0, 0, 0, 0, 0, 0});
+        continue;
+      }
       Vertex v{z * ray_x_.at(x, y), z * ray_y_.at(x, y), z, 0, 0, 0, 255};
       if (options_.colour == ColourMode::kTexture) {
         v.r = v.g = v.b = f.texture.at(x, y);
@@ -362,8 +379,42 @@ void PreviewWindow::upload(const decode::DepthFrame& f) {
     glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(gl_->vbo_capacity), nullptr, GL_DYNAMIC_DRAW);
   }
   glBufferSubData(GL_ARRAY_BUFFER, 0, GLsizeiptr(bytes), vertices_.data());
-  gl_->point_count = GLsizei(vertices_.size());
-  stats_.points = vertices_.size();
+  gl_->point_count = mesh ? 0 : GLsizei(vertices_.size());
+  stats_.points = 0;
+  indices_.clear();
+  if (mesh) {
+    // Two triangles per grid cell whose corners are valid and close in depth (a jump larger
+    // than 3 % of the depth is an occlusion edge, not a surface).
+    const int grid_h = (h + step - 1) / step;
+    auto ok = [&](int a, int b) {
+      const Vertex& va = vertices_[std::size_t(a)];
+      const Vertex& vb = vertices_[std::size_t(b)];
+      return va.a && vb.a && std::fabs(va.z - vb.z) < 0.03f * std::min(va.z, vb.z);
+    };
+    for (int gy = 0; gy + 1 < grid_h; ++gy) {
+      for (int gx = 0; gx + 1 < grid_w; ++gx) {
+        const int i00 = gy * grid_w + gx, i10 = i00 + 1, i01 = i00 + grid_w, i11 = i01 + 1;
+        if (ok(i00, i10) && ok(i00, i01) && ok(i10, i01))
+          indices_.insert(indices_.end(), {uint32_t(i00), uint32_t(i10), uint32_t(i01)});
+        if (ok(i10, i11) && ok(i01, i11) && ok(i10, i01))
+          indices_.insert(indices_.end(), {uint32_t(i10), uint32_t(i11), uint32_t(i01)});
+      }
+    }
+    for (const Vertex& v : vertices_) stats_.points += v.a ? 1 : 0;
+  } else {
+    stats_.points = vertices_.size();
+  }
+  glBindVertexArray(gl_->points_vao);
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gl_->mesh_ebo);
+  const std::size_t index_bytes = indices_.size() * sizeof(uint32_t);
+  if (index_bytes > gl_->ebo_capacity) {
+    gl_->ebo_capacity = std::max(
+        index_bytes, std::size_t(grid_w) * std::size_t(h / step + 1) * 6 * sizeof(uint32_t));
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(gl_->ebo_capacity), nullptr, GL_DYNAMIC_DRAW);
+  }
+  if (index_bytes)
+    glBufferSubData(GL_ELEMENT_ARRAY_BUFFER, 0, GLsizeiptr(index_bytes), indices_.data());
+  gl_->index_count = GLsizei(indices_.size());
 }
 
 void PreviewWindow::draw(const std::vector<std::string>& hud, bool present) {
@@ -391,12 +442,20 @@ void PreviewWindow::draw(const std::vector<std::string>& hud, bool present) {
     glBindVertexArray(gl.points_vao);
     glDrawArrays(GL_POINTS, 0, gl.point_count);
   }
+  if (gl.index_count > 0) {
+    glEnable(GL_DEPTH_TEST);
+    glUseProgram(gl.points_program);
+    glUniformMatrix4fv(glGetUniformLocation(gl.points_program, "mvp"), 1, GL_FALSE, mvp.data());
+    glUniform1f(glGetUniformLocation(gl.points_program, "point_size"), 1.0f);
+    glBindVertexArray(gl.points_vao);
+    glDrawElements(GL_TRIANGLES, gl.index_count, GL_UNSIGNED_INT, nullptr);
+  }
   std::vector<std::string> lines = hud;
   if (help_) {
-    lines.insert(lines.end(),
-                 {"", "left-drag rotate   right-drag pan   scroll zoom",
-                  "double-click / R reset view", "C colour: texture, depth, confidence",
-                  "+ / - point decimation   H this help   Q / Esc close"});
+    lines.insert(lines.end(), {"", "left-drag rotate   right-drag pan   scroll zoom",
+                               "double-click / R reset view",
+                               "C colour: texture, depth, confidence   M points / mesh",
+                               "+ / - point decimation   H this help   Q / Esc close"});
   } else {
     lines.push_back("H: help");
   }
@@ -468,6 +527,10 @@ void PreviewWindow::onKey(GLFWwindow* w, int key, int, int action, int) {
       break;
     case GLFW_KEY_R:
       p->orbit_.reset(0.5f * (p->options_.z_min_mm + p->options_.z_max_mm));
+      break;
+    case GLFW_KEY_M:
+      p->setGeometry(p->options_.geometry == Geometry::kPoints ? Geometry::kMesh
+                                                               : Geometry::kPoints);
       break;
     case GLFW_KEY_C:
       p->setColourMode(p->options_.colour == ColourMode::kTexture ? ColourMode::kDepth

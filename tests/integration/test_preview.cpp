@@ -136,6 +136,43 @@ TEST_F(Preview, PointsLandWhereTheCameraSawThemInTheirColours) {
   ASSERT_TRUE(io::writePng8(artifact("preview-confidence.png"), rgb.cview(), w, 3).isOk());
 }
 
+TEST_F(Preview, TheGridMeshFillsTheSurfaceAndLeavesOcclusionEdgesOpen) {
+  render::PreviewOptions options;
+  options.visible = false;
+  options.decimation = 2;
+  options.point_size = 1;  // as points, every other pixel would stay dark: the mesh fills them
+  options.geometry = render::Geometry::kMesh;
+  options.z_min_mm = 500;
+  options.z_max_mm = 1100;
+  auto window = render::PreviewWindow::open(smallLens(), options);
+  ASSERT_TRUE(window.isOk()) << window.status().message();
+  // Two blocks side by side at very different depths: each is filled, the jump between them is
+  // not bridged.
+  decode::SharedDepthFrame frame = blockFrame(1, 60, 100, 50, 90, 800.0f, 210);
+  auto& f = const_cast<decode::DepthFrame&>(*frame);
+  for (int y = 50; y < 90; ++y)
+    for (int x = 100; x < 140; ++x) f.depth.at(x, y) = 1000.0f;
+  (*window)->show(frame, {});
+  int w = 0, h = 0;
+  const Image<uint8_t> rgb = (*window)->readPixels(&w, &h);
+  uint64_t filled = 0, total = 0;
+  for (int y = 52; y < 87; ++y) {
+    for (int x = 62; x < 97; ++x) {  // inside the near block, clear of its border
+      ++total;
+      filled += pixel(rgb, x, y).r == 210;
+    }
+  }
+  EXPECT_EQ(filled, total) << "a mesh has no gaps between its nodes, even decimated";
+  const Rgb background = pixel(rgb, 150, 115);
+  uint64_t bridged = 0;
+  for (int y = 52; y < 87; ++y) {
+    const Rgb p = pixel(rgb, 99, y);  // between the last near node (98) and the first far (100)
+    bridged += !(p.r == background.r && p.g == background.g && p.b == background.b);
+  }
+  EXPECT_EQ(bridged, 0u) << "a 200 mm jump is an occlusion edge, left open";
+  ASSERT_TRUE(io::writePng8(artifact("preview-mesh.png"), rgb.cview(), w, 3).isOk());
+}
+
 TEST_F(Preview, KeepsUpWithA60FpsProducerBySkippingFramesNeverBlockingIt) {
   render::PreviewOptions options;
   options.visible = false;

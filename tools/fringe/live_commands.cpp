@@ -60,6 +60,7 @@ void addPipelineOptions(ArgParser& p) {
   p.option("preview-colour", "texture|depth|confidence", "what colours the preview's points", "texture");
   p.option("screenshot", "PNG", "save the preview as it was at the end (off-screen unless --preview)");
   p.option("preview-orbit", "YAW,PITCH", "start the preview's view turned by these degrees", "0,0");
+  p.flag("preview-mesh", "show the depth as a grid mesh instead of points (M toggles)");
 }
 
 // Saves the preview's last image when --screenshot asked for it.
@@ -239,6 +240,7 @@ Result<std::unique_ptr<render::PreviewWindow>> openPreview(const ArgParser& p, c
     else if (c == "confidence") options.colour = render::ColourMode::kConfidence;
     else return invalidArgument("--preview-colour must be texture, depth or confidence");
   }
+  if (p.has("preview-mesh")) options.geometry = render::Geometry::kMesh;
   auto window = render::PreviewWindow::open(camera, options);
   if (!window) return window.status();
   if (p.has("preview-orbit")) {

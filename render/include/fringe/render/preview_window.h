@@ -9,7 +9,8 @@
 // the point count bounded (llvmpipe draws ~150k points at a useful rate).
 //
 // Controls (the help overlay, H, lists them): left-drag rotate, right-drag pan, scroll zoom,
-// double-click or R reset, C cycles the colour mode, +/- decimation, H help, Q or Esc close.
+// double-click or R reset, C cycles the colour mode, M points/mesh, +/- decimation, H help,
+// Q or Esc close.
 #pragma once
 
 #include <memory>
@@ -26,10 +27,17 @@ struct GLFWwindow;
 
 namespace fringe::render {
 
+enum class Geometry {
+  kPoints,
+  kMesh
+};  // a point per pixel, or the grid meshed (occlusion
+    // edges left open)
+
 struct PreviewOptions {
   int width = 0, height = 0;  // window size; 0: the camera's, scaled to fit 1280x800
   bool visible = true;        // false: an off-screen window (tests, screenshots)
   ColourMode colour = ColourMode::kTexture;
+  Geometry geometry = Geometry::kPoints;
   int decimation = 0;  // draw every Nth pixel in x and y; 0: chosen for <= 150k points
   float z_min_mm = 0, z_max_mm = 0;  // depth colour range; 0, 0: from the first frame
   float point_size = 0;              // pixels; 0: the decimation step scaled to the window
@@ -67,6 +75,7 @@ class PreviewWindow {
   Image<uint8_t> readPixels(int* width, int* height);
   OrbitCamera& camera() { return orbit_; }
   void setColourMode(ColourMode mode);
+  void setGeometry(Geometry geometry);
 
  private:
   struct Gl;
@@ -92,7 +101,8 @@ class PreviewWindow {
     float x, y, z;
     uint8_t r, g, b, a;
   };
-  std::vector<Vertex> vertices_;  // reused frame to frame
+  std::vector<Vertex> vertices_;   // reused frame to frame
+  std::vector<uint32_t> indices_;  // mesh triangles, reused
   std::vector<std::string> last_hud_;
   bool dragging_left_ = false, dragging_right_ = false;
   double cursor_x_ = 0, cursor_y_ = 0, last_click_ = -1;

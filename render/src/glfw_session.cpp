@@ -55,6 +55,15 @@ std::string lastGlfwError() {
   return g_error;
 }
 
+void hintOpenGl33(bool visible) {
+  glfwDefaultWindowHints();
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
+  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
+  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
+  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
+  glfwWindowHint(GLFW_VISIBLE, visible ? GLFW_TRUE : GLFW_FALSE);
+}
+
 GLuint linkProgram(const char* vertex, const char* fragment, std::string& error) {
   const GLuint v = compile(GL_VERTEX_SHADER, vertex, error);
   const GLuint f = compile(GL_FRAGMENT_SHADER, fragment, error);

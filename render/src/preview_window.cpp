@@ -223,12 +223,7 @@ Result<std::unique_ptr<PreviewWindow>> PreviewWindow::open(const decode::LensMod
     w = std::max(1, int(std::lround(s * float(camera.width))));
     h = std::max(1, int(std::lround(s * float(camera.height))));
   }
-  glfwDefaultWindowHints();
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  glfwWindowHint(GLFW_VISIBLE, options.visible ? GLFW_TRUE : GLFW_FALSE);
+  internal::hintOpenGl33(options.visible);
   p->window_ = glfwCreateWindow(w, h, options.title.c_str(), nullptr, nullptr);
   if (!p->window_) {
     releaseGlfw();

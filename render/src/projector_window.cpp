@@ -111,12 +111,7 @@ Result<std::unique_ptr<ProjectorWindow>> ProjectorWindow::open(
     }
     monitor = monitors[options.monitor];
   }
-  glfwDefaultWindowHints();
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 3);
-  glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 3);
-  glfwWindowHint(GLFW_OPENGL_PROFILE, GLFW_OPENGL_CORE_PROFILE);
-  glfwWindowHint(GLFW_OPENGL_FORWARD_COMPAT, GLFW_TRUE);
-  glfwWindowHint(GLFW_VISIBLE, options.visible ? GLFW_TRUE : GLFW_FALSE);
+  internal::hintOpenGl33(options.visible);
   glfwWindowHint(GLFW_AUTO_ICONIFY, GLFW_FALSE);  // keep projecting when focus moves
   int width = options.width > 0 ? options.width : w->pattern_width_;
   int height = options.height > 0 ? options.height : w->pattern_height_;

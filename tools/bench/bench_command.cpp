@@ -174,6 +174,56 @@ Status benchMetric(const std::string& size, int w, int h, int repeats, bool json
   return Status::ok();
 }
 
+
+// "WxH,WxH,...".
+Result<std::vector<std::pair<int, int>>> parseSizes(const std::string& list) {
+  std::vector<std::pair<int, int>> sizes;
+  std::stringstream in(list);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    auto size = parseSize(item);
+    if (!size) return size.status();
+    sizes.push_back(*size);
+  }
+  return sizes;
+}
+
+// The benchmarks' camera: the virtual rig's head turning and nodding at 800 mm in front of a
+// w x h camera, paced at `fps`, showing the geometric three-frame set decoded in 680..920 mm.
+struct BenchCamera {
+  decode::RigCalibration rig;
+  pipeline::PipelineOptions options;  // decode settings for it; the rest at their defaults
+  std::unique_ptr<capture::VirtualCamera> camera;
+};
+
+Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint64_t frame_limit) {
+  BenchCamera b;
+  b.rig = decode::defaultVirtualRig(w, h);
+  auto scene = capture::parseSceneSpec("head at=0,0,800 sway=4,12,0 period=30");
+  if (!scene) return scene.status();
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.6;
+  decode::PatternSetSpec spec;
+  spec.method = decode::AbsoluteMethod::kGeometric;
+  spec.projector_width = b.rig.projector.width;
+  spec.projector_height = b.rig.projector.height;
+  const double z_min = 680.0, z_max = 920.0;
+  spec.period = std::ceil(1.05 * decode::geometricPeriodFor(b.rig, spec.orientation, z_min, z_max));
+  auto patterns = decode::generatePatternSet(spec);
+  if (!patterns) return patterns.status();
+  capture::VirtualCameraOptions camera_options;
+  camera_options.fps = fps;
+  camera_options.loop_frames = loop_frames;
+  camera_options.frame_limit = frame_limit;
+  auto camera = capture::VirtualCamera::create(b.rig, *scene, photometric, std::move(patterns.value()), camera_options);
+  if (!camera) return camera.status();
+  b.camera = std::move(camera.value());
+  b.options.decode.patterns = spec;
+  b.options.decode.z_min = z_min;
+  b.options.decode.z_max = z_max;
+  return b;
+}
+
 }  // namespace
 
 // `fringe bench pipeline`: the live pipeline on the virtual rig at camera rate.
@@ -196,44 +246,19 @@ int benchPipeline(int argc, char** argv) {
   for (const Status* s : {&frames.status(), &fps.status(), &workers.status()}) {
     if (!s->isOk()) return reportFailure("bench", *s);
   }
-  std::vector<std::pair<int, int>> sizes;
-  {
-    std::stringstream in(p.get("sizes").value_or("1280x1024,1920x1080"));
-    std::string item;
-    while (std::getline(in, item, ',')) {
-      auto sz = parseSize(item);
-      if (!sz) return reportFailure("bench", sz.status());
-      sizes.push_back(*sz);
-    }
-  }
+  auto parsed_sizes = parseSizes(p.get("sizes").value_or("1280x1024,1920x1080"));
+  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
+  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
   std::printf("fringe bench pipeline: virtual rig camera at %.0f fps, %d frames per size, %d decode worker%s, %u cores, "
               "SIMD %s%s\n",
               *fps, *frames, *workers, *workers == 1 ? "" : "s", std::thread::hardware_concurrency(),
               decode::activeSimdTarget().c_str(), p.has("write") ? ", writing to disk" : ", no disk writer");
   for (const auto& [w, h] : sizes) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
-    const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
-    auto scene = capture::parseSceneSpec("head at=0,0,800 sway=4,12,0 period=30");
-    capture::PhotometricOptions photometric;
-    photometric.exposure = 0.6;
-    decode::PatternSetSpec spec;
-    spec.method = decode::AbsoluteMethod::kGeometric;
-    spec.projector_width = rig.projector.width;
-    spec.projector_height = rig.projector.height;
-    const double z_min = 680.0, z_max = 920.0;
-    spec.period = std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, z_min, z_max));
-    auto patterns = decode::generatePatternSet(spec);
-    if (!patterns) return reportFailure("bench", patterns.status());
-    capture::VirtualCameraOptions camera_options;
-    camera_options.fps = *fps;
-    camera_options.loop_frames = 30;
-    camera_options.frame_limit = uint64_t(*frames);
-    auto camera = capture::VirtualCamera::create(rig, *scene, photometric, std::move(patterns.value()), camera_options);
-    if (!camera) return reportFailure("bench", camera.status());
-    pipeline::PipelineOptions options;
-    options.decode.patterns = spec;
-    options.decode.z_min = z_min;
-    options.decode.z_max = z_max;
+    auto bench = benchCamera(w, h, *fps, 30, uint64_t(*frames));
+    if (!bench) return reportFailure("bench", bench.status());
+    const decode::RigCalibration& rig = bench->rig;
+    pipeline::PipelineOptions options = bench->options;
     options.workers = *workers;
     if (p.has("write")) options.output_dir = (std::filesystem::path(*p.get("write")) / size).string();
     // Heap allocations in steady state: counted from the 60th depth frame to the last.
@@ -246,7 +271,7 @@ int benchPipeline(int argc, char** argv) {
         frames_counted.store(n - 60);
       }
     };
-    auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
+    auto pipe = pipeline::Pipeline::create(std::move(bench->camera), rig, options);
     if (!pipe) return reportFailure("bench", pipe.status());
     (*pipe)->start();
     while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(50));
@@ -277,28 +302,10 @@ namespace {
 // Depth frames of the virtual rig's moving head at w x h, decoded by the real pipeline: what
 // the recorder is fed in `bench record` (real depth compresses like real depth, noise and all).
 Result<std::vector<decode::DepthFrame>> renderedDepthFrames(int w, int h, int count) {
-  const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
-  auto scene = capture::parseSceneSpec("head at=0,0,800 sway=4,12,0 period=30");
-  capture::PhotometricOptions photometric;
-  photometric.exposure = 0.6;
-  decode::PatternSetSpec spec;
-  spec.method = decode::AbsoluteMethod::kGeometric;
-  spec.projector_width = rig.projector.width;
-  spec.projector_height = rig.projector.height;
-  const double z_min = 680.0, z_max = 920.0;
-  spec.period = std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, z_min, z_max));
-  auto patterns = decode::generatePatternSet(spec);
-  if (!patterns) return patterns.status();
-  capture::VirtualCameraOptions camera_options;
-  camera_options.fps = 10000;  // as fast as it renders: this is set-up, not the measurement
-  camera_options.loop_frames = count + 2;
-  camera_options.frame_limit = uint64_t(count + 2);
-  auto camera = capture::VirtualCamera::create(rig, *scene, photometric, std::move(patterns.value()), camera_options);
-  if (!camera) return camera.status();
-  pipeline::PipelineOptions options;
-  options.decode.patterns = spec;
-  options.decode.z_min = z_min;
-  options.decode.z_max = z_max;
+  // As fast as it renders: this is set-up, not the measurement.
+  auto bench = benchCamera(w, h, 10000.0, count + 2, uint64_t(count + 2));
+  if (!bench) return bench.status();
+  pipeline::PipelineOptions options = bench->options;
   std::vector<decode::DepthFrame> frames;
   std::mutex mutex;
   options.on_depth = [&](const decode::SharedDepthFrame& f) {
@@ -309,7 +316,7 @@ Result<std::vector<decode::DepthFrame>> renderedDepthFrames(int w, int h, int co
     std::copy(f->texture.data(), f->texture.data() + f->texture.pixelCount(), copy.texture.data());
     frames.push_back(std::move(copy));
   };
-  auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
+  auto pipe = pipeline::Pipeline::create(std::move(bench->camera), bench->rig, options);
   if (!pipe) return pipe.status();
   (*pipe)->start();
   while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -342,16 +349,9 @@ int benchRecord(int argc, char** argv) {
   for (const Status* s : {&frames.status(), &fps.status()}) {
     if (!s->isOk()) return reportFailure("bench", *s);
   }
-  std::vector<std::pair<int, int>> sizes;
-  {
-    std::stringstream in(p.get("sizes").value_or("1280x1024,1920x1080"));
-    std::string item;
-    while (std::getline(in, item, ',')) {
-      auto sz = parseSize(item);
-      if (!sz) return reportFailure("bench", sz.status());
-      sizes.push_back(*sz);
-    }
-  }
+  auto parsed_sizes = parseSizes(p.get("sizes").value_or("1280x1024,1920x1080"));
+  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
+  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
   struct Config {
     std::string name;
     io::mcap::Compression depth, images;
@@ -459,16 +459,9 @@ int benchPreview(int argc, char** argv) {
   }
   if (!render::displayAvailable())
     return reportFailure("bench", ioError("no display: run it under xvfb-run or on a desktop"));
-  std::vector<std::pair<int, int>> sizes;
-  {
-    std::stringstream in(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));
-    std::string item;
-    while (std::getline(in, item, ',')) {
-      auto sz = parseSize(item);
-      if (!sz) return reportFailure("bench", sz.status());
-      sizes.push_back(*sz);
-    }
-  }
+  auto parsed_sizes = parseSizes(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));
+  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
+  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
   std::printf("fringe bench preview: %d preview frames per size, default decimation, %u cores\n", *frames,
               std::thread::hardware_concurrency());
   for (const auto& [w, h] : sizes) {
@@ -502,27 +495,9 @@ int benchPreview(int argc, char** argv) {
     window->reset();
     // The pipeline's cost: the same camera run with and without the preview on the main thread.
     for (const bool with_preview : {false, true}) {
-      auto scene = capture::parseSceneSpec("head at=0,0,800 sway=4,12,0 period=30");
-      capture::PhotometricOptions photometric;
-      photometric.exposure = 0.6;
-      decode::PatternSetSpec spec;
-      spec.method = decode::AbsoluteMethod::kGeometric;
-      spec.projector_width = rig.projector.width;
-      spec.projector_height = rig.projector.height;
-      spec.period = std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, 680.0, 920.0));
-      auto patterns = decode::generatePatternSet(spec);
-      if (!patterns) return reportFailure("bench", patterns.status());
-      capture::VirtualCameraOptions camera_options;
-      camera_options.fps = 60;
-      camera_options.loop_frames = 30;
-      camera_options.frame_limit = uint64_t(*pipeline_frames);
-      auto camera = capture::VirtualCamera::create(rig, *scene, photometric, std::move(patterns.value()), camera_options);
-      if (!camera) return reportFailure("bench", camera.status());
-      pipeline::PipelineOptions po;
-      po.decode.patterns = spec;
-      po.decode.z_min = 680;
-      po.decode.z_max = 920;
-      auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, po);
+      auto bench = benchCamera(w, h, 60.0, 30, uint64_t(*pipeline_frames));
+      if (!bench) return reportFailure("bench", bench.status());
+      auto pipe = pipeline::Pipeline::create(std::move(bench->camera), rig, bench->options);
       if (!pipe) return reportFailure("bench", pipe.status());
       std::unique_ptr<render::PreviewWindow> preview;
       if (with_preview) {
@@ -584,16 +559,9 @@ int runBench(int argc, char** argv) {
   if (const auto code = parseCommandLine(p, "bench decode", argc - 1, argv + 1, false)) return *code;
   auto repeat = p.getInt("repeat", 21, 1, 10000);
   if (!repeat) return reportFailure("bench", repeat.status());
-  std::vector<std::pair<int, int>> sizes;
-  {
-    std::stringstream in(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));
-    std::string item;
-    while (std::getline(in, item, ',')) {
-      auto s = parseSize(item);
-      if (!s) return reportFailure("bench", s.status());
-      sizes.push_back(*s);
-    }
-  }
+  auto parsed_sizes = parseSizes(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));
+  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
+  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
   const bool json = p.has("json");
   if (!p.has("no-pin")) {
     cpu_set_t set;

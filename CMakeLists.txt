@@ -38,8 +38,9 @@ find_package(ZLIB REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(decode)
-add_subdirectory(capture)
 add_subdirectory(io)
+add_subdirectory(sync)
+add_subdirectory(capture)
 add_subdirectory(render)
 add_subdirectory(tools)
 

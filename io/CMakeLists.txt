@@ -12,6 +12,7 @@ add_library(fringe_io
   src/mcap.cpp
   src/depth_recorder.cpp
   src/recording.cpp
+  src/model_file.cpp
 )
 add_library(fringe::io ALIAS fringe_io)
 target_include_directories(fringe_io PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -9,5 +9,5 @@ add_library(fringe_render
 add_library(fringe::render ALIAS fringe_render)
 target_include_directories(fringe_render PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(fringe_render
-  PUBLIC fringe::core fringe::decode Eigen3::Eigen
-  PRIVATE fringe::build_settings PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::FREETYPE)
+  PUBLIC fringe::core fringe::decode fringe::sync Eigen3::Eigen
+  PRIVATE fringe::io fringe::build_settings PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::FREETYPE)

@@ -22,6 +22,7 @@ add_library(fringe_cli STATIC
   fringe/live_commands.cpp
   fringe/recording_commands.cpp
   fringe/play_command.cpp
+  fringe/preview_options.cpp
   fringe/render_commands.cpp
   bench/bench_command.cpp
 )

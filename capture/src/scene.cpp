@@ -1,6 +1,8 @@
 // Scene spec parsing, mesh loading and exact ray intersection.
 #include "fringe/capture/scene.h"
 
+#include "fringe/io/model_file.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -468,168 +470,26 @@ SceneSpec defaultScene() {
 }
 
 namespace {
-// x y z from a PLY vertex's values; false unless all three are finite and fit a float.
-bool toVertex(const std::vector<double>& values, std::size_t xi, Eigen::Vector3f* out) {
-  for (std::size_t k = 0; k < 3; ++k) {
-    if (!(std::fabs(values[xi + k]) < 1e30)) return false;
-  }
-  *out = Eigen::Vector3f(float(values[xi]), float(values[xi + 1]), float(values[xi + 2]));
-  return true;
+// A scene mesh is the model's surface: a point cloud cannot be ray-traced.
+Result<TriangleMesh> toTriangleMesh(io::Model&& model, const std::string& path) {
+  if (model.triangles.empty()) return badInput("mesh " + path + " has no triangles");
+  TriangleMesh mesh;
+  mesh.vertices = std::move(model.positions);
+  mesh.triangles = std::move(model.triangles);
+  return mesh;
 }
 }  // namespace
 
 Result<TriangleMesh> readTriangleMesh(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return notFound("cannot open mesh " + path + ": " + std::strerror(errno));
-  return parseTriangleMesh(in, path);
+  auto model = io::readModel(path);
+  if (!model) return model.status();
+  return toTriangleMesh(std::move(model.value()), path);
 }
 
 Result<TriangleMesh> parseTriangleMesh(std::istream& in, const std::string& path) {
-  TriangleMesh mesh;
-  std::string first;
-  std::getline(in, first);
-  auto addPolygon = [&](const std::vector<int>& poly, const std::string& where) -> Status {
-    if (poly.size() < 3) return badInput("mesh " + path + ": " + where + " has fewer than 3 vertices");
-    for (int v : poly) {
-      if (v < 0 || std::size_t(v) >= mesh.vertices.size()) {
-        return badInput("mesh " + path + ": " + where + " refers to vertex " + std::to_string(v + 1) +
-                        " of " + std::to_string(mesh.vertices.size()));
-      }
-    }
-    for (std::size_t k = 1; k + 1 < poly.size(); ++k) mesh.triangles.push_back({poly[0], poly[k], poly[k + 1]});
-    return Status::ok();
-  };
-  if (trim(first) == "ply") {
-    std::string line, format;
-    long vertex_count = -1, face_count = -1;
-    std::vector<std::string> vertex_props, vertex_types;
-    std::string element;
-    std::string face_count_type, face_index_type;
-    while (std::getline(in, line)) {
-      std::stringstream ls(trim(line));
-      std::string word;
-      ls >> word;
-      if (word == "format") {
-        ls >> format;
-      } else if (word == "element") {
-        long n = -1;
-        ls >> element >> n;
-        if (element == "vertex") vertex_count = n;
-        if (element == "face") face_count = n;
-      } else if (word == "property") {
-        std::string type, name;
-        ls >> type;
-        if (type == "list") {
-          ls >> face_count_type >> face_index_type >> name;
-        } else {
-          ls >> name;
-          if (element == "vertex") {
-            vertex_props.push_back(name);
-            vertex_types.push_back(type);
-          }
-        }
-      } else if (word == "end_header") {
-        break;
-      }
-    }
-    if (vertex_count < 0 || face_count < 0) return badInput("mesh " + path + ": PLY header lacks vertex or face elements");
-    const auto xi = std::find(vertex_props.begin(), vertex_props.end(), "x") - vertex_props.begin();
-    if (std::size_t(xi) + 3 > vertex_props.size() || vertex_props[std::size_t(xi) + 1] != "y" || vertex_props[std::size_t(xi) + 2] != "z") {
-      return badInput("mesh " + path + ": PLY vertices need x y z properties");
-    }
-    if (format == "ascii") {
-      for (long i = 0; i < vertex_count; ++i) {
-        std::vector<double> values(vertex_props.size());
-        for (auto& val : values) {
-          if (!(in >> val)) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is truncated");
-        }
-        Eigen::Vector3f vertex;
-        if (!toVertex(values, std::size_t(xi), &vertex)) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is not a finite position");
-        mesh.vertices.push_back(vertex);
-      }
-      for (long i = 0; i < face_count; ++i) {
-        int n = 0;
-        if (!(in >> n) || n < 0 || n > 1000) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
-        std::vector<int> poly(static_cast<std::size_t>(n));
-        for (int& v : poly) {
-          if (!(in >> v)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
-        }
-        if (Status s = addPolygon(poly, "face " + std::to_string(i)); !s.isOk()) return s;
-      }
-    } else if (format == "binary_little_endian") {
-      auto typeSize = [](const std::string& t) -> int {
-        if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
-        if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
-        if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32") return 4;
-        if (t == "double" || t == "float64") return 8;
-        return 0;
-      };
-      auto readValue = [&](const std::string& t, double* out) -> bool {
-        unsigned char b[8];
-        const int size = typeSize(t);
-        if (size == 0 || !in.read(reinterpret_cast<char*>(b), size)) return false;
-        if (t == "float" || t == "float32") { float f; std::memcpy(&f, b, 4); *out = f; }
-        else if (t == "double" || t == "float64") { double d; std::memcpy(&d, b, 8); *out = d; }
-        else if (size == 1) *out = (t == "char" || t == "int8") ? double(int8_t(b[0])) : double(b[0]);
-        else if (size == 2) { uint16_t u; std::memcpy(&u, b, 2); *out = (t == "short" || t == "int16") ? double(int16_t(u)) : double(u); }
-        else { uint32_t u; std::memcpy(&u, b, 4); *out = (t == "int" || t == "int32") ? double(int32_t(u)) : double(u); }
-        return true;
-      };
-      for (long i = 0; i < vertex_count; ++i) {
-        std::vector<double> values(vertex_props.size());
-        for (std::size_t k = 0; k < values.size(); ++k) {
-          if (!readValue(vertex_types[k], &values[k])) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is truncated");
-        }
-        Eigen::Vector3f vertex;
-        if (!toVertex(values, std::size_t(xi), &vertex)) return badInput("mesh " + path + ": PLY vertex " + std::to_string(i) + " is not a finite position");
-        mesh.vertices.push_back(vertex);
-      }
-      for (long i = 0; i < face_count; ++i) {
-        double n = 0;
-        if (!readValue(face_count_type, &n) || !(n >= 0 && n <= 1000)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
-        std::vector<int> poly(static_cast<std::size_t>(n));
-        for (int& v : poly) {
-          double d;
-          if (!readValue(face_index_type, &d)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " is truncated");
-          if (!(d >= 0 && d < 2147483647.0)) return badInput("mesh " + path + ": PLY face " + std::to_string(i) + " has an invalid vertex index");
-          v = int(d);
-        }
-        if (Status s = addPolygon(poly, "face " + std::to_string(i)); !s.isOk()) return s;
-      }
-    } else {
-      return badInput("mesh " + path + ": PLY format '" + format + "' is not supported (ascii, binary_little_endian)");
-    }
-  } else {
-    // OBJ: 'v x y z' and 'f a b c ...' with 1-based (or negative, relative) indices.
-    in.seekg(0);
-    std::string line;
-    int line_number = 0;
-    while (std::getline(in, line)) {
-      ++line_number;
-      std::stringstream ls(line);
-      std::string word;
-      ls >> word;
-      if (word == "v") {
-        double x, y, z;
-        if (!(ls >> x >> y >> z)) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": bad vertex");
-        Eigen::Vector3f vertex;
-        if (!toVertex({x, y, z}, 0, &vertex)) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": vertex is not a finite position");
-        mesh.vertices.push_back(vertex);
-      } else if (word == "f") {
-        std::vector<int> poly;
-        std::string ref;
-        while (ls >> ref) {
-          const long parsed = std::strtol(ref.substr(0, ref.find('/')).c_str(), nullptr, 10);
-          const int idx = parsed > -(1L << 30) && parsed < (1L << 30) ? int(parsed) : 0;
-          if (idx == 0) return badInput("mesh " + path + ": line " + std::to_string(line_number) + ": bad face index '" + ref + "'");
-          poly.push_back(idx > 0 ? idx - 1 : int(mesh.vertices.size()) + idx);
-        }
-        if (Status s = addPolygon(poly, "line " + std::to_string(line_number)); !s.isOk()) return s;
-      }
-    }
-  }
-  if (mesh.triangles.empty()) return badInput("mesh " + path + " has no triangles");
-  return mesh;
+  auto model = io::parseModel(in, path);
+  if (!model) return model.status();
+  return toTriangleMesh(std::move(model.value()), path);
 }
 
 }  // namespace fringe::capture

@@ -4,6 +4,7 @@
 
 #include <epoxy/gl.h>
 
+#include "fringe/io/model_file.h"
 #include "glfw_session.h"
 // GLFW after epoxy: epoxy provides the GL declarations.
 #define GLFW_INCLUDE_NONE
@@ -313,13 +314,13 @@ bool PreviewWindow::closeRequested() const {
 
 void PreviewWindow::setGeometry(Geometry geometry) {
   options_.geometry = geometry;
-  if (held_) upload(*held_);
+  reupload();
   dirty_ = true;
 }
 
 void PreviewWindow::setColourMode(ColourMode mode) {
   options_.colour = mode;
-  if (held_) upload(*held_);
+  reupload();
   dirty_ = true;
 }
 
@@ -366,15 +367,6 @@ void PreviewWindow::upload(const decode::DepthFrame& f) {
       vertices_.push_back(v);
     }
   }
-  glBindBuffer(GL_ARRAY_BUFFER, gl_->points_vbo);
-  const std::size_t bytes = vertices_.size() * sizeof(Vertex);
-  if (bytes > gl_->vbo_capacity) {
-    gl_->vbo_capacity = std::max<std::size_t>(
-        bytes, std::size_t(w / step + 1) * std::size_t(h / step + 1) * sizeof(Vertex));
-    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(gl_->vbo_capacity), nullptr, GL_DYNAMIC_DRAW);
-  }
-  glBufferSubData(GL_ARRAY_BUFFER, 0, GLsizeiptr(bytes), vertices_.data());
-  gl_->point_count = mesh ? 0 : GLsizei(vertices_.size());
   stats_.points = 0;
   indices_.clear();
   if (mesh) {
@@ -399,17 +391,78 @@ void PreviewWindow::upload(const decode::DepthFrame& f) {
   } else {
     stats_.points = vertices_.size();
   }
+  // Room for a full grid at this decimation, so later frames never reallocate.
+  sendToGpu(mesh, std::size_t(w / step + 1) * std::size_t(h / step + 1),
+            std::size_t(grid_w) * std::size_t(h / step + 1) * 6);
+}
+
+void PreviewWindow::sendToGpu(bool mesh, std::size_t vertex_room, std::size_t index_room) {
   glBindVertexArray(gl_->points_vao);
+  glBindBuffer(GL_ARRAY_BUFFER, gl_->points_vbo);
+  const std::size_t bytes = vertices_.size() * sizeof(Vertex);
+  if (bytes > gl_->vbo_capacity) {
+    gl_->vbo_capacity = std::max(bytes, vertex_room * sizeof(Vertex));
+    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(gl_->vbo_capacity), nullptr, GL_DYNAMIC_DRAW);
+  }
+  if (bytes) glBufferSubData(GL_ARRAY_BUFFER, 0, GLsizeiptr(bytes), vertices_.data());
+  gl_->point_count = mesh ? 0 : GLsizei(vertices_.size());
   glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, gl_->mesh_ebo);
   const std::size_t index_bytes = indices_.size() * sizeof(uint32_t);
   if (index_bytes > gl_->ebo_capacity) {
-    gl_->ebo_capacity = std::max(
-        index_bytes, std::size_t(grid_w) * std::size_t(h / step + 1) * 6 * sizeof(uint32_t));
+    gl_->ebo_capacity = std::max(index_bytes, index_room * sizeof(uint32_t));
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(gl_->ebo_capacity), nullptr, GL_DYNAMIC_DRAW);
   }
   if (index_bytes)
     glBufferSubData(GL_ELEMENT_ARRAY_BUFFER, 0, GLsizeiptr(index_bytes), indices_.data());
   gl_->index_count = GLsizei(indices_.size());
+}
+
+void PreviewWindow::showModel(std::shared_ptr<const io::Model> model, const ModelFraming& framing) {
+  glfwMakeContextCurrent(window_);
+  model_ = std::move(model);
+  model_rotation_ = framing.rotation;
+  model_offset_ = framing.offset;
+  held_.reset();
+  have_frame_ = false;
+  if (options_.colour == ColourMode::kConfidence) options_.colour = ColourMode::kTexture;
+  uploadModel();
+  dirty_ = true;
+}
+
+void PreviewWindow::uploadModel() {
+  const io::Model& m = *model_;
+  const bool mesh = options_.geometry == Geometry::kMesh && !m.triangles.empty();
+  const float z0 = options_.z_min_mm, dz = std::max(1e-6f, options_.z_max_mm - options_.z_min_mm);
+  vertices_.clear();
+  for (std::size_t i = 0; i < m.positions.size(); ++i) {
+    const Eigen::Vector3f p = model_rotation_ * m.positions[i] + model_offset_;
+    Vertex v{p.x(), p.y(), p.z(), 200, 200, 200, 255};  // uncoloured models are light grey
+    if (options_.colour == ColourMode::kDepth) {
+      const auto c = depthColour((p.z() - z0) / dz);
+      v.r = c[0];
+      v.g = c[1];
+      v.b = c[2];
+    } else if (!m.colours.empty()) {
+      v.r = m.colours[i][0];
+      v.g = m.colours[i][1];
+      v.b = m.colours[i][2];
+    }
+    vertices_.push_back(v);
+  }
+  indices_.clear();
+  if (mesh) {
+    for (const Eigen::Vector3i& t : m.triangles)
+      indices_.insert(indices_.end(), {uint32_t(t[0]), uint32_t(t[1]), uint32_t(t[2])});
+  }
+  stats_.points = vertices_.size();
+  sendToGpu(mesh, vertices_.size(), indices_.size());
+}
+
+void PreviewWindow::reupload() {
+  if (model_)
+    uploadModel();
+  else if (held_)
+    upload(*held_);
 }
 
 void PreviewWindow::draw(const std::vector<std::string>& hud, bool present) {
@@ -423,16 +476,19 @@ void PreviewWindow::draw(const std::vector<std::string>& hud, bool present) {
   glClearColor(kBackground[0], kBackground[1], kBackground[2], 1.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   const Fit fit = fitLens(lens_, w, h);
-  const Eigen::Matrix4f mvp =
-      projectionFromLens(lens_, w, h, fit.scale, fit.offset_x, fit.offset_y, 10.0f, 100000.0f) *
-      orbit_.view();
+  // Clip planes follow the view's scale (10 mm .. 100 m at the live preview's 1 m), so a model
+  // in metres or in microns is not clipped away.
+  const float near_mm = 0.01f * std::max(orbit_.distance(), 1e-6f);
+  const Eigen::Matrix4f mvp = projectionFromLens(lens_, w, h, fit.scale, fit.offset_x, fit.offset_y,
+                                                 near_mm, 10000.0f * near_mm) *
+                              orbit_.view();
   if (gl.point_count > 0) {
     glEnable(GL_DEPTH_TEST);
     glUseProgram(gl.points_program);
     glUniformMatrix4fv(glGetUniformLocation(gl.points_program, "mvp"), 1, GL_FALSE, mvp.data());
-    const float size = options_.point_size > 0
-                           ? options_.point_size
-                           : std::max(1.0f, float(options_.decimation) * fit.scale);
+    const float size = options_.point_size > 0 ? options_.point_size
+                       : model_                ? 2.0f
+                                : std::max(1.0f, float(options_.decimation) * fit.scale);
     glUniform1f(glGetUniformLocation(gl.points_program, "point_size"), size);
     glBindVertexArray(gl.points_vao);
     glDrawArrays(GL_POINTS, 0, gl.point_count);
@@ -528,19 +584,21 @@ void PreviewWindow::onKey(GLFWwindow* w, int key, int, int action, int) {
                                                                : Geometry::kPoints);
       break;
     case GLFW_KEY_C:
+      // A model file has no confidence: C toggles texture and depth there.
       p->setColourMode(p->options_.colour == ColourMode::kTexture ? ColourMode::kDepth
-                       : p->options_.colour == ColourMode::kDepth ? ColourMode::kConfidence
-                                                                  : ColourMode::kTexture);
+                       : p->options_.colour == ColourMode::kDepth && !p->model_
+                           ? ColourMode::kConfidence
+                           : ColourMode::kTexture);
       break;
     case GLFW_KEY_EQUAL:
     case GLFW_KEY_KP_ADD:
       p->options_.decimation = std::max(1, p->options_.decimation - 1);
-      if (p->held_) p->upload(*p->held_);
+      p->reupload();
       break;
     case GLFW_KEY_MINUS:
     case GLFW_KEY_KP_SUBTRACT:
       p->options_.decimation = std::min(32, p->options_.decimation + 1);
-      if (p->held_) p->upload(*p->held_);
+      p->reupload();
       break;
     default:
       return;

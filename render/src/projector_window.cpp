@@ -2,6 +2,8 @@
 #include "fringe/render/projector_window.h"
 
 #include <epoxy/gl.h>
+
+#include "fringe/sync/pattern_sequence.h"
 #define GLFW_INCLUDE_NONE
 #include <GLFW/glfw3.h>
 
@@ -96,10 +98,15 @@ Result<std::unique_ptr<ProjectorWindow>> ProjectorWindow::open(
     if (p.width() != patterns[0].width() || p.height() != patterns[0].height())
       return badInput("the patterns are not all the same size");
   }
+  if (options.hold < 1 || options.hold > 64)
+    return invalidArgument("each pattern is held for 1 to 64 vsyncs (got " +
+                           std::to_string(options.hold) + ")");
   FRINGE_RETURN_IF_ERROR(internal::acquireGlfw());
   std::unique_ptr<ProjectorWindow> w(new ProjectorWindow());
   w->pattern_width_ = patterns[0].width();
   w->pattern_height_ = patterns[0].height();
+  w->hold_ = options.hold;
+  w->timeline_ = options.timeline;
   int count = 0;
   GLFWmonitor** monitors = glfwGetMonitors(&count);
   GLFWmonitor* monitor = nullptr;
@@ -202,15 +209,17 @@ Result<Flip> ProjectorWindow::present(int index) {
   }
   last_flip_ = flip.time;
   last_pattern_ = index;
+  if (timeline_) timeline_->publish(flip);
   ++stats_.flips;
   glfwPollEvents();
   return flip;
 }
 
 Status ProjectorWindow::run(uint64_t flips, const std::function<void(const Flip&)>& on_flip) {
-  const int count = int(gl_->textures.size());
+  auto sequence = sync::PatternSequence::create(int(gl_->textures.size()), hold_);
+  if (!sequence) return sequence.status();
   for (uint64_t k = 0; (flips == 0 || k < flips) && !stop_requested_ && !closeRequested(); ++k) {
-    auto flip = present(int(k % uint64_t(count)));
+    auto flip = present(sequence->patternAt(k));
     if (!flip) return flip.status();
     if (on_flip) on_flip(*flip);
   }

@@ -4,6 +4,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <tuple>
+#include <utility>
 
 namespace fringe::render {
 
@@ -42,6 +44,70 @@ Fit fitLens(const decode::LensModel& lens, int window_width, int window_height) 
   fit.offset_x = 0.5f * (float(window_width) - fit.scale * float(lens.width));
   fit.offset_y = 0.5f * (float(window_height) - fit.scale * float(lens.height));
   return fit;
+}
+
+ModelFraming frameModel(const std::vector<Eigen::Vector3f>& positions, int width, int height) {
+  ModelFraming f;
+  decode::LensModel& lens = f.lens;
+  lens.width = width;
+  lens.height = height;
+  lens.cx = 0.5 * (width - 1);
+  lens.cy = 0.5 * (height - 1);
+  lens.fx = lens.fy = height;  // about 53 degrees vertically, unless the model asks otherwise
+  if (positions.empty()) {
+    f.z_min = 0;
+    f.z_max = 1;
+    return f;
+  }
+  float max_tan_x = 0, max_tan_y = 0;
+  bool in_front = true;
+  for (const Eigen::Vector3f& p : positions) {
+    if (p.z() > 0) {
+      max_tan_x = std::max(max_tan_x, std::fabs(p.x() / p.z()));
+      max_tan_y = std::max(max_tan_y, std::fabs(p.y() / p.z()));
+    } else {
+      in_front = false;
+    }
+  }
+  // Every point inside 90 % of the window; wider than 120 degrees is not a camera's view.
+  const double fit_x = max_tan_x > 0 ? 0.45 * width / max_tan_x : 1e9;
+  const double fit_y = max_tan_y > 0 ? 0.45 * height / max_tan_y : 1e9;
+  const double focal = std::min({fit_x, fit_y, 20.0 * height});
+  // Every 1 in `stride` positions: enough for percentiles, bounded work for huge models.
+  const std::size_t stride = std::max<std::size_t>(1, positions.size() / 200000);
+  auto percentiles = [&](int axis, float sign, float shift, std::size_t divisor) {
+    std::vector<float> v;
+    v.reserve(positions.size() / stride + 1);
+    for (std::size_t i = 0; i < positions.size(); i += stride)
+      v.push_back(sign * positions[i][axis] + shift);
+    std::sort(v.begin(), v.end());
+    return std::pair<float, float>(v[v.size() / divisor], v[v.size() - 1 - v.size() / divisor]);
+  };
+  if (in_front && focal >= 0.29 * height) {
+    lens.fx = lens.fy = focal;
+  } else {
+    // The OpenGL convention (y up, seen from +z) turned into the camera's (y down, looking
+    // along +z); the bulk of the model (0.5th to 99.5th percentile, so stray points do not shrink
+    // it) centred in view.
+    f.rotation = Eigen::Vector3f(1, -1, -1).asDiagonal();
+    Eigen::Vector3f lo, hi;
+    for (int axis = 0; axis < 3; ++axis) {
+      const auto [a, b] = percentiles(axis, axis == 0 ? 1.0f : -1.0f, 0.0f, 200);
+      lo[axis] = a;
+      hi[axis] = b;
+    }
+    const Eigen::Vector3f centre = 0.5f * (lo + hi), half = 0.5f * (hi - lo);
+    const double fit = std::max(double(half.x()) * lens.fx / (0.45 * width),
+                                double(half.y()) * lens.fy / (0.45 * height));
+    double distance = double(half.z()) + fit;
+    if (!(distance > 1.05 * double(half.z()))) distance = 1.05 * double(half.z());
+    if (!(distance > 0)) distance = std::max(1.0, double(centre.norm()));  // a single point
+    f.offset = Eigen::Vector3f(0, 0, float(distance)) - centre;
+  }
+  const float z_sign = f.rotation(2, 2);
+  std::tie(f.z_min, f.z_max) = percentiles(2, z_sign, f.offset.z(), 50);
+  if (!(f.z_max > f.z_min)) f.z_max = f.z_min + std::max(1e-3f, 0.01f * std::fabs(f.z_min));
+  return f;
 }
 
 Eigen::Matrix4f projectionFromLens(const decode::LensModel& lens, int window_width,

@@ -1,14 +1,14 @@
-// libFuzzer harness: the PLY (ascii and binary little-endian) and OBJ mesh reader that loads
-// scene meshes for the virtual rig.
+// libFuzzer harness: the PLY (ascii, binary little- and big-endian) and OBJ model reader that
+// `fringe view` and the virtual rig's scene meshes use.
 #include <cstddef>
 #include <cstdint>
 #include <sstream>
 #include <string>
 
-#include "fringe/capture/scene.h"
+#include "fringe/io/model_file.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));
-  (void)fringe::capture::parseTriangleMesh(in, "fuzz.ply");
+  (void)fringe::io::parseModel(in, "fuzz.ply");
   return 0;
 }

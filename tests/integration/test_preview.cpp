@@ -18,9 +18,12 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "fringe/io/image_io.h"
+#include "fringe/io/model_file.h"
 #include "fringe/io/writers.h"
 #include "fringe/render/preview_window.h"
 #include "fringe/render/projector_window.h"
+#include "fringe/render/view_math.h"
 #include "test_support.h"
 
 namespace fringe {
@@ -134,6 +137,154 @@ TEST_F(Preview, PointsLandWhereTheCameraSawThemInTheirColours) {
   rgb = (*window)->readPixels(&w, &h);
   EXPECT_EQ(pixel(rgb, 110, 80).r, 255);
   ASSERT_TRUE(io::writePng8(artifact("preview-confidence.png"), rgb.cview(), w, 3).isOk());
+}
+
+TEST(ModelFraming, KeepsCameraCloudsWhereTheCameraSawThemAndCentresOthers) {
+  // A cloud in camera coordinates: kept as it is, every point inside the window, the widest
+  // one at the 90 % margin.
+  std::vector<Eigen::Vector3f> cloud = {{-100, 0, 1000}, {50, 40, 900}, {0, -30, 1200}};
+  render::ModelFraming f = render::frameModel(cloud, 400, 300);
+  EXPECT_TRUE(f.offset.isZero());
+  EXPECT_TRUE(f.rotation.isIdentity());
+  double widest = 0;
+  for (const auto& p : cloud) {
+    const Eigen::Vector2d px = f.lens.project(p.cast<double>());
+    EXPECT_GE(px.x(), 0.0);
+    EXPECT_LT(px.x(), 400.0);
+    EXPECT_GE(px.y(), 0.0);
+    EXPECT_LT(px.y(), 300.0);
+    widest = std::max(widest, std::fabs(px.x() - f.lens.cx) / 200.0);
+  }
+  EXPECT_NEAR(widest, 0.9, 1e-3);
+  EXPECT_GT(f.z_max, f.z_min);
+
+  // A model about its origin in OpenGL's convention (y up): turned to y down, centred, the
+  // bulk inside the window, its top at the top.
+  std::vector<Eigen::Vector3f> box;
+  for (int i = 0; i < 8; ++i)
+    box.emplace_back(i & 1 ? 1.0f : -1.0f, i & 2 ? 3.0f : -1.0f, i & 4 ? 0.5f : -0.5f);
+  f = render::frameModel(box, 400, 300);
+  EXPECT_FALSE(f.rotation.isIdentity());
+  const Eigen::Vector3f centre = f.rotation * Eigen::Vector3f(0, 1, 0) + f.offset;
+  const Eigen::Vector2d c = f.lens.project(centre.cast<double>());
+  EXPECT_NEAR(c.x(), f.lens.cx, 1e-3);
+  EXPECT_NEAR(c.y(), f.lens.cy, 1e-3);
+  const Eigen::Vector3f top = f.rotation * Eigen::Vector3f(0, 3, 0.5f) + f.offset;
+  EXPECT_LT(f.lens.project(top.cast<double>()).y(), c.y()) << "y up in the file is up on screen";
+  for (const auto& p : box) {
+    const Eigen::Vector3f q = f.rotation * p + f.offset;
+    ASSERT_GT(q.z(), 0.0f);
+    const Eigen::Vector2d px = f.lens.project(q.cast<double>());
+    EXPECT_GE(px.y(), -1.0);
+    EXPECT_LE(px.y(), 300.0);
+  }
+}
+
+TEST_F(Preview, AModelFileIsDrawnAtItsProjectionInItsColours) {
+  // Three coloured 5x5 patches of points in camera coordinates, written as Fringe's PLY and
+  // read back the way `fringe view` does.
+  test::TempDir dir;
+  std::vector<decode::CloudPoint> points;
+  const struct {
+    float x, y, z;
+    uint8_t r, g, b;
+  } patches[] = {{-60, -20, 800, 255, 0, 0}, {0, 0, 700, 0, 255, 0}, {70, 30, 900, 0, 0, 255}};
+  for (const auto& c : patches)
+    for (int j = -2; j <= 2; ++j)
+      for (int i = -2; i <= 2; ++i)
+        points.push_back({c.x + 0.5f * float(i), c.y + 0.5f * float(j), c.z, c.r, c.g, c.b, 0});
+  ASSERT_TRUE(io::writePly(dir.file("patches.ply"), points.data(), points.size()).isOk());
+  auto model = io::readModel(dir.file("patches.ply"));
+  ASSERT_TRUE(model) << model.status().message();
+  const render::ModelFraming framing = render::frameModel(model->positions, 320, 240);
+  render::PreviewOptions options;
+  options.visible = false;
+  options.point_size = 4;  // solid patches: each point covers the gaps to its neighbours
+  options.z_min_mm = framing.z_min;
+  options.z_max_mm = framing.z_max;
+  auto window = render::PreviewWindow::open(framing.lens, options);
+  ASSERT_TRUE(window.isOk()) << window.status().message();
+  (*window)->showModel(std::make_shared<const io::Model>(std::move(model.value())), framing);
+  int w = 0, h = 0;
+  Image<uint8_t> rgb = (*window)->readPixels(&w, &h);
+  ASSERT_EQ(w, 320);
+  ASSERT_EQ(h, 240);
+  ASSERT_TRUE(io::writePng8(artifact("view-model.png"), rgb.cview(), w, 3).isOk());
+  const Rgb background = pixel(rgb, 310, 230);
+  uint64_t coloured = 0;
+  for (const auto& c : patches) {
+    const Eigen::Vector2d px = framing.lens.project(Eigen::Vector3d(c.x, c.y, c.z));
+    const Rgb p = pixel(rgb, int(std::lround(px.x())), int(std::lround(px.y())));
+    EXPECT_EQ(p.r, c.r) << px.transpose();
+    EXPECT_EQ(p.g, c.g);
+    EXPECT_EQ(p.b, c.b);
+  }
+  for (int y = 40; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const Rgb p = pixel(rgb, x, y);
+      coloured += !(p.r == background.r && p.g == background.g && p.b == background.b);
+    }
+  // Each patch spans a few pixels at these depths; nothing else is drawn.
+  EXPECT_GT(coloured, 3u * 9u);
+  EXPECT_LT(coloured, 3u * 100u);
+  // The depth colour map over the model's own depth range: the nearest patch is blue.
+  (*window)->setColourMode(render::ColourMode::kDepth);
+  rgb = (*window)->readPixels(&w, &h);
+  const Eigen::Vector2d near_px = framing.lens.project(Eigen::Vector3d(0, 0, 700));
+  const Rgb n = pixel(rgb, int(std::lround(near_px.x())), int(std::lround(near_px.y())));
+  EXPECT_EQ(n.b, 255);
+  EXPECT_EQ(n.r, 0);
+}
+
+TEST_F(Preview, FringeViewShowsPlyAndTexturedObjAndRejectsBadFiles) {
+  test::TempDir dir;
+  // A textured grid mesh, as `fringe decode` writes it: a flat square, texture white.
+  Image<float> depth(40, 40);
+  Image<uint8_t> texture(40, 40);
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) {
+      depth.at(x, y) = 100.0f;
+      texture.at(x, y) = 255;
+    }
+  ASSERT_TRUE(io::writePng8(dir.file("texture.png"), texture.cview(), 40, 1).isOk());
+  ASSERT_TRUE(io::writeObjGridMesh(dir.file("mesh.obj"), depth.cview(), 10.0f, "texture.png"));
+  const std::string shot = dir.file("shot.png");
+  const auto run = test::runFringe(
+      {"view", dir.file("mesh.obj"), "--preview-mesh", "--size", "320x240", "--screenshot", shot});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("1600 points, 3042 triangles"), std::string::npos) << run.out;
+  auto image = io::loadImage(shot);
+  ASSERT_TRUE(image) << image.status().message();
+  ASSERT_EQ(image->width, 320);
+  // The square is centred and drawn in its texture's white.
+  const uint8_t* centre = &image->rgb.at(3 * 160, 120);
+  EXPECT_EQ(centre[0], 255);
+  EXPECT_EQ(centre[1], 255);
+  EXPECT_EQ(centre[2], 255);
+  std::filesystem::copy_file(shot, artifact("view-obj.png"),
+                             std::filesystem::copy_options::overwrite_existing);
+
+  std::ofstream(dir.file("bad.ply"))
+      << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+         "property float y\nproperty float z\nend_header\n1 2 3\n";
+  const struct {
+    std::vector<std::string> args;
+    std::string expected;
+  } bad[] = {
+      {{dir.file("bad.ply")}, "vertex 1 is truncated"},
+      {{dir.file("missing.ply")}, "cannot open"},
+      {{dir.file("mesh.obj"), "--no-preview"}, "needs its window"},
+      {{dir.file("mesh.obj"), "--size", "3x3"}, "--size takes WxH"},
+  };
+  for (const auto& b : bad) {
+    std::vector<std::string> args = {"view"};
+    args.insert(args.end(), b.args.begin(), b.args.end());
+    args.insert(args.end(), {"--screenshot", shot});
+    const auto r = test::runFringe(args);
+    EXPECT_EQ(r.exit_code, 2) << b.expected << ": " << r.err;
+    EXPECT_NE(r.err.find(b.expected), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 TEST_F(Preview, TheGridMeshFillsTheSurfaceAndLeavesOcclusionEdgesOpen) {
@@ -260,6 +411,8 @@ TEST_F(Preview, TheProjectorShowsEachPatternsExactPixelsInSequence) {
   const auto patterns = fringePatterns(m.width, m.height);
   render::ProjectorOptions options;
   options.monitor = 0;
+  sync::FlipTimeline timeline(64);
+  options.timeline = &timeline;
   auto projector = render::ProjectorWindow::open(patterns, options);
   ASSERT_TRUE(projector.isOk()) << projector.status().message();
   ASSERT_EQ((*projector)->width(), m.width);
@@ -278,6 +431,18 @@ TEST_F(Preview, TheProjectorShowsEachPatternsExactPixelsInSequence) {
   EXPECT_EQ(wrong, 0u) << "every pixel of every pattern, exactly";
   const render::ProjectorStats& s = (*projector)->stats();
   EXPECT_EQ(s.flips, 8u);
+  // Every flip reached sync/'s timeline: frame, pattern and a flip time after the one before.
+  std::vector<sync::ProjectorFlip> published;
+  published.reserve(16);
+  EXPECT_EQ(timeline.readSince(0, published), 0u);
+  ASSERT_EQ(published.size(), 8u);
+  for (std::size_t k = 0; k < published.size(); ++k) {
+    EXPECT_EQ(published[k].frame, k);
+    EXPECT_EQ(published[k].pattern, order[k]);
+    if (k > 0) {
+      EXPECT_GT(published[k].time, published[k - 1].time);
+    }
+  }
   std::printf(
       "projector on %s (%dx%d @ %d Hz): 8 flips, every pattern pixel-exact, %llu missed "
       "vsyncs, %llu flips faster than the refresh (a display that does not throttle "
@@ -290,6 +455,71 @@ TEST_F(Preview, TheProjectorShowsEachPatternsExactPixelsInSequence) {
   auto missing = render::ProjectorWindow::open(patterns, options);
   ASSERT_FALSE(missing.isOk());
   EXPECT_NE(missing.status().message().find("there is no monitor 7"), std::string::npos);
+}
+
+TEST_F(Preview, FringeProjectHoldsEachPatternAndLogsEveryFlip) {
+  test::TempDir dir;
+  const auto patterns =
+      test::runFringe({"patterns", "-o", dir.file("p"), "--width", "64", "--height", "48"});
+  ASSERT_EQ(patterns.exit_code, 0) << patterns.err;
+  const auto run =
+      test::runFringe({"project", "--patterns", dir.file("p"), "--windowed", "64x48", "--flips",
+                       "12", "--hold", "2", "--flip-log", dir.file("flips.csv")});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_NE(run.out.find("3 patterns at 64x48, each for 2 vsyncs"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("12 flips"), std::string::npos) << run.out;
+  std::ifstream csv(dir.file("flips.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "frame,pattern,time_ns,missed");
+  std::vector<int> order;
+  long long last_time = 0;
+  uint64_t frame = 0;
+  while (std::getline(csv, line)) {
+    unsigned long long f = 0;
+    int pattern = 0, missed = 0;
+    long long t = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "%llu,%d,%lld,%d", &f, &pattern, &t, &missed), 4) << line;
+    EXPECT_EQ(f, frame++);
+    EXPECT_GT(t, last_time);
+    last_time = t;
+    order.push_back(pattern);
+  }
+  EXPECT_EQ(order, (std::vector<int>{0, 0, 1, 1, 2, 2, 0, 0, 1, 1, 2, 2}));
+
+  const auto monitors = test::runFringe({"monitors"});
+  ASSERT_EQ(monitors.exit_code, 0) << monitors.err;
+  EXPECT_NE(monitors.out.find("0  "), std::string::npos) << monitors.out;
+  EXPECT_NE(monitors.out.find("primary"), std::string::npos) << monitors.out;
+
+  // Bad input: one line each, exit 2.
+  std::filesystem::create_directories(dir.file("empty"));
+  std::filesystem::create_directories(dir.file("mixed"));
+  std::filesystem::copy_file(dir.file("p/i1.png"), dir.file("mixed/a.png"));
+  ASSERT_EQ(test::runFringe({"patterns", "-o", dir.file("q"), "--width", "32", "--height", "16"})
+                .exit_code,
+            0);
+  std::filesystem::copy_file(dir.file("q/i1.png"), dir.file("mixed/b.png"));
+  const struct {
+    std::vector<std::string> args;
+    std::string expected;
+  } bad[] = {
+      {{"--patterns", dir.file("empty")}, "holds no images"},
+      {{"--patterns", dir.file("nowhere")}, "cannot read"},
+      {{"--patterns", dir.file("mixed")}, "not all the same size"},
+      {{"--patterns", dir.file("p"), "--hold", "0"}, "--hold"},
+      {{"--patterns", dir.file("p"), "--projector-monitor", "9"}, "there is no monitor 9"},
+      {{"--test-screen", "purple"}, "--test-screen"},
+      {{}, "give --patterns DIR or --test-screen"},
+  };
+  for (const auto& b : bad) {
+    std::vector<std::string> args = {"project", "--flips", "1"};
+    args.insert(args.end(), b.args.begin(), b.args.end());
+    const auto r = test::runFringe(args);
+    EXPECT_EQ(r.exit_code, 2) << b.expected << ": " << r.err;
+    EXPECT_NE(r.err.find(b.expected), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 TEST(TestScreens, AreWhatTheirNamesSay) {

@@ -18,7 +18,7 @@ constexpr const char* kUsage =
     "  run        recorded fringe frames (images, video, a recording) through the same pipeline\n"
     "  record     depth video into an MCAP recording (the virtual rig, or --source)\n"
     "  play       a recording's depth video through the sinks again, at its own pace\n"
-    "  view       a recording in the preview window, looping\n"
+    "  view       a recording (looping), a PLY cloud or an OBJ mesh in the preview window\n"
     "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
     "  project    the projector loop alone: patterns (or a test screen) fullscreen, one per vsync\n"
     "  monitors   the monitors a projector window can use\n"

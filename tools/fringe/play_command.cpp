@@ -18,8 +18,11 @@
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/depth_sequence_writer.h"
 #include "fringe/io/mcap.h"
+#include "fringe/io/model_file.h"
 #include "fringe/io/recording.h"
 #include "fringe/render/preview_window.h"
+#include "fringe/render/view_math.h"
+#include "preview_options.h"
 
 namespace fringe::tools {
 namespace {
@@ -56,8 +59,7 @@ int runPlay(int argc, char** argv) {
   p.option("record-compression", "DEPTH,IMAGES", "with --record: zstd|lz4|none for each",
            "zstd,lz4");
   p.flag("quiet", "no statistics line each second");
-  p.flag("preview", "show the frames in the preview window (default: when a display is available)");
-  p.flag("no-preview", "no preview window");
+  addPreviewOptions(p);
   p.flag("loop", "play again from the start until stopped (or the preview window closes)");
   if (const auto code = parseCommandLine(p, "play", argc, argv, true)) return *code;
   if (p.positionals().size() != 1)
@@ -149,7 +151,7 @@ int runPlay(int argc, char** argv) {
   // The preview, through the recording's own camera model (or a plain pinhole of the frame's
   // size when it has none).
   std::unique_ptr<render::PreviewWindow> preview;
-  if (!p.has("no-preview") && (p.has("preview") || render::displayAvailable())) {
+  {
     decode::LensModel lens;
     if (auto rig = io::recordingCalibration(c);
         rig && rig->camera.width == width && rig->camera.height == height) {
@@ -161,9 +163,7 @@ int runPlay(int argc, char** argv) {
       lens.cx = 0.5 * (width - 1);
       lens.cy = 0.5 * (height - 1);
     }
-    render::PreviewOptions po;
-    po.title = "Fringe preview: " + path;
-    auto opened = render::PreviewWindow::open(lens, po);
+    auto opened = openPreview(p, lens, 0, 0, "Fringe preview: " + path);
     if (!opened) return reportFailure("play", opened.status());
     preview = std::move(opened.value());
   }
@@ -279,8 +279,12 @@ int runPlay(int argc, char** argv) {
   std::signal(SIGINT, old_int);
   std::signal(SIGTERM, old_term);
   newest.reset();
-  preview.reset();
   int code = 0;
+  if (Status s = saveScreenshot(p, preview.get()); !s.isOk()) {
+    std::fprintf(stderr, "fringe play: %s\n", s.message().c_str());
+    code = 1;
+  }
+  preview.reset();
   if (writer) {
     const auto ws = writer->finish();
     if (!ws.error.empty()) {
@@ -316,14 +320,94 @@ int runPlay(int argc, char** argv) {
   return code;
 }
 
-int runView(int argc, char** argv) {
-  if (argc < 1 || argv[0][0] == '-') {
-    std::fprintf(argc >= 1 ? stdout : stderr,
-                 "Usage: fringe view FILE.mcap [play options]\n\nShows a recording's depth video "
-                 "in the preview "
-                 "window, looping until the window is closed (fringe play --preview --loop).\n");
-    return argc >= 1 ? 0 : 2;
+namespace {
+
+// MCAP files start with these eight bytes (the spec's magic); anything else is a model file.
+bool startsLikeMcap(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) return false;
+  char magic[8] = {};
+  const bool mcap = std::fread(magic, 1, 8, f) == 8 && std::memcmp(magic, "\x89MCAP0\r\n", 8) == 0;
+  std::fclose(f);
+  return mcap;
+}
+
+// `fringe view FILE.ply|obj`: the model in the preview until the window closes or Ctrl-C;
+// --screenshot alone renders it once off-screen and exits.
+int runViewModel(int argc, char** argv) {
+  ArgParser p("view", "FILE.ply|FILE.obj [options]",
+              "Shows a point cloud or mesh (PLY: ascii or binary; OBJ, with its texture) in the "
+              "preview window.\nFringe's own clouds are in camera coordinates and first appear as "
+              "the camera saw them;\nother models are centred in view. Units are the file's.");
+  addPreviewOptions(p);
+  p.option("size", "WxH", "window size", "1280x800");
+  if (const auto code = parseCommandLine(p, "view", argc, argv, true)) return *code;
+  if (p.positionals().size() != 1) return reportFailure("view", invalidArgument("give one file"));
+  int width = 1280, height = 800;
+  if (p.has("size")) {
+    char extra = 0;
+    if (std::sscanf(p.get("size")->c_str(), "%dx%d%c", &width, &height, &extra) != 2 ||
+        width < 16 || height < 16 || width > 8192 || height > 8192)
+      return reportFailure("view", invalidArgument("--size takes WxH, 16 to 8192 each (got \"" +
+                                                   *p.get("size") + "\")"));
   }
+  const std::string path = p.positionals()[0];
+  auto model = io::readModel(path);
+  if (!model) return reportFailure("view", model.status());
+  const render::ModelFraming framing = render::frameModel(model->positions, width, height);
+  if (p.has("no-preview"))
+    return reportFailure("view",
+                         invalidArgument("fringe view needs its window (drop --no-preview)"));
+  auto preview = openPreview(p, framing.lens, framing.z_min, framing.z_max, "Fringe view: " + path);
+  if (!preview) return reportFailure("view", preview.status());
+  if (!*preview)
+    return reportFailure("view", ioError("no display to open the window on (set DISPLAY, or "
+                                         "give --screenshot PNG to render off-screen)"));
+  char line[256];
+  std::snprintf(line, sizeof(line), "%s: %zu points, %zu triangles%s", path.c_str(),
+                model->positions.size(), model->triangles.size(),
+                model->colours.empty() ? ", no colours" : "");
+  std::vector<std::string> hud = {line};
+  if (!model->note.empty()) hud.push_back(model->note);
+  std::printf("view: %s\n", line);
+  if (!model->note.empty()) std::printf("view: %s\n", model->note.c_str());
+  (*preview)->showModel(std::make_shared<const io::Model>(std::move(model.value())), framing);
+  if (p.has("preview") || !p.has("screenshot")) {
+    g_play_signal.store(0);
+    auto old_int = std::signal(SIGINT, onPlaySignal);
+    auto old_term = std::signal(SIGTERM, onPlaySignal);
+    while (g_play_signal.load() == 0 && !(*preview)->closeRequested()) {
+      (*preview)->show(decode::SharedDepthFrame(), hud);
+      std::this_thread::sleep_for(std::chrono::milliseconds(16));
+    }
+    std::signal(SIGINT, old_int);
+    std::signal(SIGTERM, old_term);
+  } else {
+    (*preview)->show(decode::SharedDepthFrame(), hud);
+  }
+  if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("view", s);
+  if (p.has("screenshot")) std::printf("view: screenshot %s\n", p.get("screenshot")->c_str());
+  const int signal = g_play_signal.load();
+  return signal > 0 ? 128 + signal : 0;
+}
+
+}  // namespace
+
+int runView(int argc, char** argv) {
+  if (argc < 1 || (argv[0][0] == '-' && std::strcmp(argv[0], "--help") != 0 &&
+                   std::strcmp(argv[0], "-h") != 0)) {
+    std::fprintf(stderr, "Usage: fringe view FILE.mcap|FILE.ply|FILE.obj [options]\n");
+    return 2;
+  }
+  if (std::strcmp(argv[0], "--help") == 0 || std::strcmp(argv[0], "-h") == 0) {
+    std::printf(
+        "Usage: fringe view FILE.mcap|FILE.ply|FILE.obj [options]\n\n"
+        "A recording: its depth video in the preview window, looping until the window is "
+        "closed\n(fringe play --preview --loop; play's options apply).\n"
+        "A PLY or OBJ file: the cloud or mesh in the preview (fringe view FILE.ply --help).\n");
+    return 0;
+  }
+  if (!startsLikeMcap(argv[0])) return runViewModel(argc, argv);
   std::vector<std::string> args(argv, argv + argc);
   args.insert(args.end(), {"--preview", "--loop", "--quiet"});
   std::vector<char*> forwarded;

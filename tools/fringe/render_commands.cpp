@@ -2,9 +2,11 @@
 // projector loop on its own: patterns from a folder or a test screen, one per vsync).
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <vector>
 
@@ -41,7 +43,8 @@ int runProject(int argc, char** argv) {
   ArgParser p(
       "project", "--patterns DIR | --test-screen white|black|ramp|focus [options]",
       "Runs the projector loop alone: the patterns of DIR (image files, in name order) fullscreen\n"
-      "on a monitor, one per vsync, cycling, with the flip time of each; prints the flip\n"
+      "on a monitor, one per vsync (or --hold N), cycling, with the flip time of each; prints the "
+      "flip\n"
       "statistics (interval p50/p99, missed vsyncs, flips faster than the refresh: a display that\n"
       "does not throttle swaps). Test screens: white, black, a 16-band grey ramp (response\n"
       "calibration), a focus chart. Ctrl-C or Esc stops.");
@@ -50,14 +53,19 @@ int runProject(int argc, char** argv) {
   p.option("projector-monitor", "N", "monitor index (fringe monitors)", "0");
   p.option("windowed", "WxH", "a window of this size instead of fullscreen");
   p.option("flips", "N", "stop after N flips (0: until stopped)", "0");
+  p.option("hold", "N", "show each pattern for N vsyncs (2: a camera at half the display rate)",
+           "1");
+  p.option("flip-log", "CSV", "write every flip: frame, pattern, time (ns, monotonic), missed");
   if (const auto code = parseCommandLine(p, "project", argc, argv, false)) return *code;
   auto monitor = p.getInt("projector-monitor", 0, 0, 64);
   auto flips = p.getInt("flips", 0, 0, 1 << 30);
-  for (const Status* s : {&monitor.status(), &flips.status()}) {
+  auto hold = p.getInt("hold", 1, 1, 64);
+  for (const Status* s : {&monitor.status(), &flips.status(), &hold.status()}) {
     if (!s->isOk()) return reportFailure("project", *s);
   }
   render::ProjectorOptions options;
   options.monitor = *monitor;
+  options.hold = *hold;
   if (p.has("windowed")) {
     auto size = parseSize(*p.get("windowed"));
     if (!size) return reportFailure("project", size.status());
@@ -106,11 +114,22 @@ int runProject(int argc, char** argv) {
   } else {
     return reportFailure("project", invalidArgument("give --patterns DIR or --test-screen"));
   }
+  std::FILE* flip_log = nullptr;
+  if (p.has("flip-log")) {
+    flip_log = std::fopen(p.get("flip-log")->c_str(), "w");
+    if (!flip_log)
+      return reportFailure(
+          "project", ioError("cannot write " + *p.get("flip-log") + ": " + std::strerror(errno)));
+    std::fputs("frame,pattern,time_ns,missed\n", flip_log);
+  }
   auto projector = render::ProjectorWindow::open(patterns, options);
-  if (!projector) return reportFailure("project", projector.status());
-  std::printf("project: %zu pattern%s at %dx%d, one per vsync (%.0f Hz)\n", patterns.size(),
-              patterns.size() == 1 ? "" : "s", (*projector)->width(), (*projector)->height(),
-              (*projector)->stats().refresh_hz);
+  if (!projector) {
+    if (flip_log) std::fclose(flip_log);
+    return reportFailure("project", projector.status());
+  }
+  std::printf("project: %zu pattern%s at %dx%d, each for %d vsync%s (%.0f Hz)\n", patterns.size(),
+              patterns.size() == 1 ? "" : "s", (*projector)->width(), (*projector)->height(), *hold,
+              *hold == 1 ? "" : "s", (*projector)->stats().refresh_hz);
   g_project_signal.store(0);
   auto old_int = std::signal(SIGINT, onProjectSignal);
   std::vector<double> intervals;
@@ -122,9 +141,16 @@ int runProject(int argc, char** argv) {
       intervals.push_back(std::chrono::duration<double, std::milli>(f.time - last).count());
     last = f.time;
     any = true;
+    if (flip_log)
+      std::fprintf(flip_log, "%llu,%d,%lld,%d\n", static_cast<unsigned long long>(f.frame),
+                   f.pattern, static_cast<long long>(f.time.time_since_epoch().count()),
+                   f.missed ? 1 : 0);
     if (g_project_signal.load() != 0) (*projector)->stop();
   });
   std::signal(SIGINT, old_int);
+  if (flip_log && std::fclose(flip_log) != 0)
+    return reportFailure(
+        "project", ioError("cannot finish " + *p.get("flip-log") + ": " + std::strerror(errno)));
   if (!s.isOk()) return reportFailure("project", s);
   const auto& st = (*projector)->stats();
   std::sort(intervals.begin(), intervals.end());

@@ -24,6 +24,9 @@
 #include "fringe/render/view_math.h"
 
 struct GLFWwindow;
+namespace fringe::io {
+struct Model;
+}
 
 namespace fringe::render {
 
@@ -76,11 +79,21 @@ class PreviewWindow {
   OrbitCamera& camera() { return orbit_; }
   void setColourMode(ColourMode mode);
   void setGeometry(Geometry geometry);
+  // A static model instead of depth frames (fringe view FILE.ply|obj): each position p drawn
+  // at framing.rotation * p + framing.offset, in the coordinates of the lens the window was
+  // opened with (framing.lens; see frameModel()).
+  // Points, or its triangles in mesh geometry when it has any; show() with no frame then keeps
+  // the window responsive.
+  void showModel(std::shared_ptr<const io::Model> model, const ModelFraming& framing);
 
  private:
   struct Gl;
   PreviewWindow() = default;
   void upload(const decode::DepthFrame& frame);
+  void uploadModel();
+  void reupload();  // after a colour, geometry or decimation change
+  // vertices_/indices_ to the GPU; buffers grow to at least the given room, never shrink.
+  void sendToGpu(bool mesh, std::size_t vertex_room, std::size_t index_room);
   void draw(const std::vector<std::string>& hud, bool present);
   static void onKey(GLFWwindow* w, int key, int scancode, int action, int mods);
   static void onMouseButton(GLFWwindow* w, int button, int action, int mods);
@@ -95,8 +108,11 @@ class PreviewWindow {
   PreviewStats stats_;
   bool have_frame_ = false, dirty_ = true, help_ = false;
   uint64_t last_sequence_ = 0;
-  decode::SharedDepthFrame held_;  // the frame being drawn, kept for redraws
-  Image<float> ray_x_, ray_y_;     // normalised ray per pixel (x/z, y/z), from the lens
+  decode::SharedDepthFrame held_;           // the frame being drawn, kept for redraws
+  std::shared_ptr<const io::Model> model_;  // or the model being drawn
+  Eigen::Matrix3f model_rotation_ = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f model_offset_ = Eigen::Vector3f::Zero();
+  Image<float> ray_x_, ray_y_;  // normalised ray per pixel (x/z, y/z), from the lens
   struct Vertex {
     float x, y, z;
     uint8_t r, g, b, a;

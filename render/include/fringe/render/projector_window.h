@@ -4,8 +4,9 @@
 // Patterns are uploaded once, as textures, when the window opens. present() draws pattern i
 // at the display's native pixels (nearest sampling, no scaling when sizes match), swaps with
 // swap interval 1, waits for the GPU (glFinish) and takes the flip time from the monotonic
-// clock — the time the pattern is known to be on its way to the screen. A flip later than 1.5
-// display periods after the one before is a missed vsync, counted. Displays that do not
+// clock — the time the pattern is known to be on its way to the screen — and publishes it to
+// the sync::FlipTimeline given in the options. A flip later than 1.5 display periods after the
+// one before is a missed vsync, counted. Displays that do not
 // throttle swaps (Xvfb) are detected and reported: their flips come faster than the refresh.
 //
 // Threading: one thread (the one that opened it) calls every method.
@@ -20,6 +21,7 @@
 #include "fringe/core/clock.h"
 #include "fringe/core/image.h"
 #include "fringe/core/result.h"
+#include "fringe/sync/flip_timeline.h"
 
 struct GLFWwindow;
 struct GLFWmonitor;
@@ -47,14 +49,14 @@ struct ProjectorOptions {
   bool fullscreen = true;     // false: a window of width x height (tests, set-up on a desktop)
   int width = 0, height = 0;  // windowed size; 0: the patterns' size
   bool visible = true;
+  int hold = 1;  // run(): each pattern for this many vsyncs (sync::PatternSequence)
+  // Borrowed, may be null: every flip is published there for frame<->pattern matching. It
+  // must outlive the window.
+  sync::FlipTimeline* timeline = nullptr;
 };
 
-struct Flip {
-  uint64_t frame = 0;  // flips so far, from 0
-  int pattern = 0;
-  MonotonicTime time{};  // after swap + finish
-  bool missed = false;   // came later than 1.5 display periods after the previous flip
-};
+// A flip: the projector frame, its pattern, when it was done, whether a vsync was missed.
+using Flip = sync::ProjectorFlip;
 
 struct ProjectorStats {
   uint64_t flips = 0, missed_vsyncs = 0, early_flips = 0;  // early: faster than the refresh
@@ -73,8 +75,8 @@ class ProjectorWindow {
 
   // Shows pattern `index` on the next vsync and returns when it has flipped.
   Result<Flip> present(int index);
-  // The pattern loop: pattern (k mod count) at flip k, `flips` of them (0: until stop() or the
-  // window closes), `on_flip` after each (for sync/: the pattern index and its flip time).
+  // The pattern loop: flip k shows sync::PatternSequence(count, hold).patternAt(k), `flips` of
+  // them (0: until stop() or the window closes), `on_flip` after each.
   Status run(uint64_t flips, const std::function<void(const Flip&)>& on_flip);
   void stop() { stop_requested_ = true; }
   bool closeRequested() const;
@@ -95,6 +97,8 @@ class ProjectorWindow {
   int last_pattern_ = -1;
   ProjectorStats stats_;
   MonotonicTime last_flip_{};
+  int hold_ = 1;
+  sync::FlipTimeline* timeline_ = nullptr;
   bool stop_requested_ = false;
 };
 

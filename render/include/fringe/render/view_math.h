@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "fringe/decode/calibration.h"
 
@@ -37,6 +38,22 @@ struct Fit {
   float scale = 1, offset_x = 0, offset_y = 0;
 };
 Fit fitLens(const decode::LensModel& lens, int window_width, int window_height);
+
+// How `fringe view` frames a model file in a window of width x height: a pinhole lens of the
+// window's size and an offset added to every position. A model wholly in front of the origin
+// (z > 0: Fringe's clouds are in camera coordinates) keeps its coordinates, so it is first
+// seen from where the camera saw it, with the focal length that brings every point into view;
+// any other model is taken to follow OpenGL's convention (y up, seen from +z), turned into the
+// camera's (y down, looking along +z) and moved to sit centred in front of the viewer, far
+// enough for the bulk of it to fit the view. The preview draws rotation * p + offset.
+// z_min/z_max: the 2nd and 98th percentile of the moved depths (the depth colour range).
+struct ModelFraming {
+  decode::LensModel lens;
+  Eigen::Matrix3f rotation = Eigen::Matrix3f::Identity();
+  Eigen::Vector3f offset = Eigen::Vector3f::Zero();
+  float z_min = 0, z_max = 0;
+};
+ModelFraming frameModel(const std::vector<Eigen::Vector3f>& positions, int width, int height);
 
 class OrbitCamera {
  public:

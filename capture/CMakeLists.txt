@@ -1,11 +1,12 @@
 # fringe::capture — camera sources: the synthetic fringe renderer, the virtual rig (scenes,
-# ray casting, photometric model). V4L2 and libcamera arrive later.
+# ray casting, photometric model), recorded images and video, V4L2 cameras.
 add_library(fringe_capture
   src/synthetic_fringes.cpp
   src/scene.cpp
   src/virtual_rig.cpp
   src/virtual_camera.cpp
   src/image_sequence.cpp
+  src/v4l2_camera.cpp
 )
 add_library(fringe::capture ALIAS fringe_capture)
 target_include_directories(fringe_capture PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -23,6 +23,7 @@ add_library(fringe_cli STATIC
   fringe/recording_commands.cpp
   fringe/play_command.cpp
   fringe/preview_options.cpp
+  fringe/camera_commands.cpp
   fringe/render_commands.cpp
   bench/bench_command.cpp
 )

@@ -27,6 +27,7 @@ int runPlay(int argc, char** argv);
 int runView(int argc, char** argv);
 int runRecord(int argc, char** argv);
 int runMonitors(int argc, char** argv);
+int runCameras(int argc, char** argv);
 int runProject(int argc, char** argv);
 int runBench(int argc, char** argv);
 int runSimulate(int argc, char** argv);

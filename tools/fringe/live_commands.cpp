@@ -22,6 +22,7 @@
 #include "fringe/io/writers.h"
 #include "fringe/render/preview_window.h"
 #include "pipeline.h"
+#include "camera_options.h"
 #include "preview_options.h"
 #include "recording_source.h"
 
@@ -619,12 +620,14 @@ int runDemo(int argc, char** argv) {
 
 int runRun(int argc, char** argv) {
   ArgParser p(
-      "run", "--source images:DIR|video:FILE|recording:FILE [--calib FILE] -o DIR [options]",
-      "Decodes a recorded fringe sequence through the real-time pipeline, offline: every\n"
-      "frame plus the two before it becomes a metric depth frame; nothing is dropped (the\n"
-      "pipeline waits for the disk). The frames show the three-frame set of --method,\n"
-      "cycling; --frames-per-pattern and --first-phase are the seed decode app's camera rate\n"
-      "and offset. Writes DIR/depth-N.exr, texture-N.png and summary.json.");
+      "run", "--source images:DIR|video:FILE|recording:FILE | --camera v4l2:PATH  --calib FILE -o DIR [options]",
+      "Decodes a fringe sequence through the real-time pipeline: every frame plus the two\n"
+      "before it becomes a metric depth frame. Recorded sources run offline (nothing is\n"
+      "dropped: the pipeline waits for the disk); a live camera runs at its own rate until\n"
+      "--seconds or Ctrl-C, and frames the pipeline has no room for are dropped and counted.\n"
+      "The frames show the three-frame set of --method, cycling; --frames-per-pattern and\n"
+      "--first-phase are the seed decode app's camera rate and offset (for a camera: its\n"
+      "driver's sequence numbers). Writes DIR/depth-N.exr, texture-N.png and summary.json.");
   p.option("source", "images:DIR|video:FILE|recording:FILE",
            "the frames: a folder of images, a video, or a Fringe recording made with --record-raw\n"
            "(its calibration and settings are the defaults)");
@@ -637,16 +640,23 @@ int runRun(int argc, char** argv) {
   p.option("z-max", "MM", "farthest depth", "2000");
   p.option("frames-per-pattern", "N", "camera frames per projected pattern", "1");
   p.option("first-phase", "K", "file frame index where the cycle's first pattern starts", "0");
+  p.option("seconds", "S", "a live camera: stop after S seconds (0: until Ctrl-C)", "0");
+  addCameraOptions(p);
   addPipelineOptions(p);
   if (const auto code = parseCommandLine(p, "run", argc, argv, false)) return *code;
   const auto source_spec = p.get("source");
   const auto output = p.get("output");
-  if (!source_spec)
-    return reportFailure("run", invalidArgument("missing --source images:DIR or video:FILE"));
+  const bool from_camera = p.has("camera");
+  if (!source_spec && !from_camera)
+    return reportFailure("run", invalidArgument("missing --source images:DIR|video:FILE|recording:FILE or --camera v4l2:PATH"));
+  if (source_spec && from_camera)
+    return reportFailure("run", invalidArgument("give --source or --camera, not both"));
   if (!output || output->empty()) return reportFailure("run", invalidArgument("missing -o DIR"));
   std::string path;
-  const bool from_recording = source_spec->rfind("recording:", 0) == 0;
-  if (source_spec->rfind("images:", 0) == 0)
+  const bool from_recording = source_spec && source_spec->rfind("recording:", 0) == 0;
+  if (from_camera)
+    path = *p.get("camera");
+  else if (source_spec->rfind("images:", 0) == 0)
     path = source_spec->substr(7);
   else if (source_spec->rfind("video:", 0) == 0)
     path = source_spec->substr(6);
@@ -696,9 +706,22 @@ int runRun(int argc, char** argv) {
   }
   seq.frames_per_pattern = *rate;
   seq.first_phase_frame = *first;
+  auto seconds = p.getDouble("seconds", 0.0, 0.0, 1e9);
+  if (!seconds) return reportFailure("run", seconds.status());
   std::unique_ptr<capture::FrameSource> source;
   if (recording) {
     source = std::move(recording);
+  } else if (from_camera) {
+    auto opened = openCameraFrom(p, *rate, *first);
+    if (!opened) return reportFailure("run", opened.status());
+    if (opened.value()->format().width != rig->camera.width ||
+        opened.value()->format().height != rig->camera.height)
+      return reportFailure("run", invalidArgument(
+                                      "the camera delivers " + std::to_string(opened.value()->format().width) + "x" +
+                                      std::to_string(opened.value()->format().height) + " but the calibration is for " +
+                                      std::to_string(rig->camera.width) + "x" + std::to_string(rig->camera.height) +
+                                      " (set --camera-size)"));
+    source = std::move(opened.value());
   } else {
     auto opened = capture::ImageSequenceSource::open(path, seq);
     if (!opened) return reportFailure("run", opened.status());
@@ -717,7 +740,7 @@ int runRun(int argc, char** argv) {
     auto yaml = calibrationYaml(*rig);
     if (!yaml) return reportFailure("run", yaml.status());
     options.recording.calibration_yaml = *yaml;
-    options.recording.configuration_json = withPipelineSettings(nlohmann::json{{"command", "run"},   {"source", *source_spec},
+    options.recording.configuration_json = withPipelineSettings(nlohmann::json{{"command", "run"},   {"source", source_spec ? *source_spec : path},
                                                        {"method", *method},  {"period", *period},
                                                        {"z_min_mm", *z_min}, {"z_max_mm", *z_max}}, options).dump();
   }
@@ -728,7 +751,7 @@ int runRun(int argc, char** argv) {
               options.output_dir.empty() ? "no disk output" : output->c_str());
   auto preview = openPreview(p, rig->camera, float(*z_min), float(*z_max));
   if (!preview) return reportFailure("run", preview.status());
-  const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, nullptr, preview->get(), options.recording.path);
+  const auto totals = runToEnd(**pipe, p.has("quiet"), *seconds, nullptr, preview->get(), options.recording.path);
   if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("run", s);
   preview->reset();
   printSummary("run", totals, *output);
@@ -736,7 +759,7 @@ int runRun(int argc, char** argv) {
     std::fprintf(stderr, "fringe run: %s\n", totals.source_error.c_str());
   nlohmann::json summary = totalsJson(totals);
   summary["command"] = "run";
-  summary["source"] = *source_spec;
+  summary["source"] = source_spec ? *source_spec : path;
   std::error_code ec;
   std::filesystem::create_directories(*output, ec);
   const Status written = io::writeFileAtomically(

@@ -22,6 +22,7 @@ constexpr const char* kUsage =
     "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
     "  project    the projector loop alone: patterns (or a test screen) fullscreen, one per vsync\n"
     "  monitors   the monitors a projector window can use\n"
+    "  cameras    the V4L2 cameras: formats, sizes, frame rates, controls\n"
     "  recover    rebuild a recording that was not closed (crash, kill, full disk)\n"
     "  export     a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files\n"
     "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
@@ -67,6 +68,7 @@ int main(int argc, char** argv) {
   if (command == "play") return fringe::tools::runPlay(argc - 2, argv + 2);
   if (command == "view") return fringe::tools::runView(argc - 2, argv + 2);
   if (command == "record") return fringe::tools::runRecord(argc - 2, argv + 2);
+  if (command == "cameras") return fringe::tools::runCameras(argc - 2, argv + 2);
   if (command == "monitors") return fringe::tools::runMonitors(argc - 2, argv + 2);
   if (command == "project") return fringe::tools::runProject(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);

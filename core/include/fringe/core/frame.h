@@ -11,12 +11,24 @@
 
 namespace fringe {
 
+// What a frame's timestamp marks. Drivers differ: V4L2 says start of exposure or end of frame
+// (and an end-of-frame stamp can be later than the moment the frame was dequeued); sources
+// without a device clock stamp the moment the frame reached the host.
+enum class TimestampSource : uint8_t {
+  kUnknown,
+  kStartOfExposure,
+  kEndOfFrame,
+  kHostArrival,  // CLOCK_MONOTONIC when the frame was received (no device timestamp)
+  kSimulated,    // a simulator's ideal frame time
+};
+
 struct FrameInfo {
   uint64_t sequence = 0;      // the source's frame counter (a camera driver's sequence number)
   int pattern_index = -1;     // which pattern of the projected cycle it shows; -1 unknown
   int pattern_count = 3;      // patterns in the cycle
-  MonotonicTime timestamp{};  // start of exposure (or the source's best equivalent)
-  int bit_depth = 8;          // 8: pixels8 holds the frame; 9-16: pixels16, MSB-aligned
+  MonotonicTime timestamp{};  // on the monotonic clock; what it marks: timestamp_source
+  TimestampSource timestamp_source = TimestampSource::kUnknown;
+  int bit_depth = 8;  // 8: pixels8 holds the frame; 9-16: pixels16, MSB-aligned
 };
 
 struct Frame {

@@ -50,6 +50,7 @@ inline Status invalidArgument(std::string m) { return {ErrorCode::kInvalidArgume
 inline Status badInput(std::string m) { return {ErrorCode::kBadInput, std::move(m)}; }
 inline Status notFound(std::string m) { return {ErrorCode::kNotFound, std::move(m)}; }
 inline Status ioError(std::string m) { return {ErrorCode::kIo, std::move(m)}; }
+inline Status internalError(std::string m) { return {ErrorCode::kInternal, std::move(m)}; }
 
 template <typename T>
 class [[nodiscard]] Result {

@@ -1,0 +1,165 @@
+// A V4L2 camera as a live frame source (Linux UVC webcams, PS3Eye-class USB cameras, industrial
+// USB3 cameras with V4L2 drivers, CSI sensors behind a simple V4L2 node).
+//
+// Streaming: memory-mapped driver buffers, a fixed count requested once at open. Each frame is
+// dequeued, its luma written into the pipeline's pooled frame, and the driver buffer queued
+// again at once, so the driver never runs short because the pipeline is busy; frames the
+// pipeline has no room for are dequeued and given straight back (skip()), so their sequence
+// numbers are used up and the gap shows downstream.
+//
+// Formats, best first when none is asked for: GREY (8-bit mono), Y16, Y12, Y10 (mono, shifted
+// to the MSB-aligned 16-bit frames the decoder reads), YUYV/UYVY (the luma bytes), NV12/NV21/
+// YU12/YV12 (the luma plane), MJPG (decoded to grey with OpenCV). Colour formats are reduced to
+// luma: the decoder reads one plane.
+//
+// Sequence numbers are the driver's (32-bit, extended to 64 across wraps); a jump is a dropped
+// frame. Timestamps are the driver's when it says they are CLOCK_MONOTONIC (with the start-of-
+// exposure / end-of-frame flag carried into the frame), else the dequeue time. A driver's
+// end-of-frame stamp may be later than the dequeue (vivid does this): counted, never clamped.
+//
+// Errors: the device vanishing (ENODEV, EIO) ends read() with a one-line error that names the
+// device; open() names what is wrong with a path, a device, a format, a size or a rate, and
+// lists what is supported.
+//
+// Threading: one thread calls read()/skip(); stop() may be called from any thread and wakes a
+// waiting read() at once (an eventfd in the same poll).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "fringe/capture/frame_source.h"
+
+namespace fringe::capture {
+
+struct V4l2Control {
+  uint32_t id = 0;
+  std::string name;  // the driver's name, lower case, spaces as '_' (e.g. "exposure_time_absolute")
+  std::string type;  // "int", "bool", "menu", "button", "int64", ...
+  int64_t minimum = 0, maximum = 0, step = 0, default_value = 0, value = 0;
+  bool read_only = false, inactive = false;
+  std::vector<std::pair<int64_t, std::string>> menu;  // menu controls: value, name
+};
+
+struct V4l2FrameSize {
+  int width = 0, height = 0;  // discrete; for stepwise sizes the maximum
+  bool stepwise = false;
+  int min_width = 0, min_height = 0, step_width = 0, step_height = 0;
+  std::vector<double> rates;  // frames per second, discrete intervals
+};
+
+struct V4l2Format {
+  uint32_t fourcc = 0;
+  std::string fourcc_text;  // "GREY", "YUYV", ...
+  std::string description;
+  bool usable = false;  // Fringe can read it
+  std::vector<V4l2FrameSize> sizes;
+};
+
+struct V4l2DeviceInfo {
+  std::string path, driver, card, bus;
+  bool capture = false;  // a single-planar video capture device with streaming I/O
+  std::vector<V4l2Format> formats;
+  std::vector<V4l2Control> controls;
+};
+
+// Every /dev/video* that is a capture device (others are skipped), by path. Errors only for
+// an unreadable /dev; no devices is an empty list.
+std::vector<V4l2DeviceInfo> listV4l2Cameras();
+// One device, described in full. Errors: no such file, not a V4L2 device, permission denied.
+Result<V4l2DeviceInfo> describeV4l2Device(const std::string& path);
+
+std::string fourccText(uint32_t fourcc);
+// Fringe's formats by name ("GREY", "Y16", "Y10", "Y12", "YUYV", "UYVY", "NV12", "NV21",
+// "YU12", "YV12", "MJPG"); 0 for anything else.
+uint32_t fourccFromText(const std::string& text);
+
+// Writes one driver buffer's luma into `frame` (pixels8 or pixels16, allocated at width x
+// height by the caller; bit_depth set here). `bytesperline` is the driver's row pitch of the
+// first plane. Errors: a buffer shorter than the format needs, an undecodable MJPEG frame.
+Status convertV4l2Buffer(uint32_t fourcc, const uint8_t* data, std::size_t bytes, int width,
+                         int height, int bytesperline, Frame& frame);
+// The bit depth the frames of a format have (8, 10, 12 or 16).
+int v4l2BitDepth(uint32_t fourcc);
+
+struct V4l2Options {
+  std::string device = "/dev/video0";
+  int width = 0, height = 0;  // 0, 0: the device's current size
+  double fps = 0;             // 0: the device's current rate
+  std::string format;         // "": the best Fringe can read (see above); or a name
+  int buffers = 4;            // driver buffers (2..32)
+  // Controls set before streaming, by name or numeric id, e.g. {"exposure_time_absolute", 100},
+  // {"auto_exposure", 1}. A name the device lacks is an error listing its controls.
+  std::vector<std::pair<std::string, int64_t>> controls;
+  // Which pattern a frame shows, until sync/ knows better: the projector runs free at the
+  // camera's rate, each pattern held frames_per_pattern frames; driver sequence s shows
+  // pattern ((s - first_phase_frame) / frames_per_pattern) mod pattern_count.
+  int frames_per_pattern = 1;
+  int first_phase_frame = 0;
+  int pattern_count = 3;
+  // read() gives up with an error after this long without a frame (0: waits for ever, e.g.
+  // for an external trigger).
+  double stall_timeout_s = 5.0;
+  std::vector<std::string> check() const;
+};
+
+struct V4l2Stats {
+  uint64_t frames = 0;           // dequeued
+  uint64_t gaps = 0;             // sequence jumps
+  uint64_t missing = 0;          // sequence numbers skipped in them
+  uint64_t late_timestamps = 0;  // device timestamp after the dequeue time
+  uint64_t corrupt = 0;          // buffers the driver flagged, or that did not decode: dropped
+  uint64_t bytes_converted = 0;  // luma bytes written into pool frames
+  double convert_seconds = 0;    // time spent writing them (the per-frame capture overhead)
+};
+
+class V4l2Camera : public FrameSource {
+ public:
+  static Result<std::unique_ptr<V4l2Camera>> open(const V4l2Options& options);
+  ~V4l2Camera() override;
+  V4l2Camera(const V4l2Camera&) = delete;
+  V4l2Camera& operator=(const V4l2Camera&) = delete;
+
+  SourceFormat format() const override { return format_; }
+  bool live() const override { return true; }
+  Result<ReadOutcome> read(Frame& frame) override;
+  Result<ReadOutcome> skip() override;
+  void stop() override;
+  std::string describe() const override;
+
+  uint32_t fourcc() const { return fourcc_; }
+  TimestampSource timestampSource() const { return timestamp_source_; }
+  // Counters; read them on the capture thread or after it has stopped.
+  const V4l2Stats& stats() const { return stats_; }
+
+ private:
+  struct Buffer {
+    void* data = nullptr;
+    std::size_t length = 0;
+  };
+  V4l2Camera() = default;
+  // Waits for and dequeues one buffer; kStopped when stopped. `index`/`bytes`/info filled.
+  Result<ReadOutcome> dequeue(uint32_t* index, std::size_t* bytes, FrameInfo* info);
+  Status requeue(uint32_t index);
+
+  V4l2Options options_;
+  int fd_ = -1, wake_fd_ = -1;
+  std::vector<Buffer> buffers_;
+  bool streaming_ = false;
+  uint32_t fourcc_ = 0;
+  int bytesperline_ = 0;
+  SourceFormat format_;
+  TimestampSource timestamp_source_ = TimestampSource::kUnknown;
+  std::string card_;
+  std::atomic<bool> stopped_{false};
+  bool have_sequence_ = false;
+  uint32_t last_sequence32_ = 0;
+  uint64_t sequence_high_ = 0;  // wraps of the 32-bit counter, << 32
+  uint64_t last_sequence_ = 0;
+  V4l2Stats stats_;
+};
+
+}  // namespace fringe::capture

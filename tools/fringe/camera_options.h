@@ -1,0 +1,20 @@
+// The live camera's command-line options (fringe run --camera v4l2:PATH ...).
+#pragma once
+
+#include <memory>
+
+#include "args.h"
+#include "fringe/capture/v4l2_camera.h"
+#include "fringe/core/result.h"
+
+namespace fringe::tools {
+
+// --camera, --camera-format, --camera-size, --camera-fps, --camera-buffers, --camera-control,
+// --camera-stall-s.
+void addCameraOptions(ArgParser& p);
+// Opens the camera --camera names (p.has("camera") must hold).
+Result<std::unique_ptr<capture::V4l2Camera>> openCameraFrom(const ArgParser& p,
+                                                            int frames_per_pattern,
+                                                            int first_phase_frame);
+
+}  // namespace fringe::tools

@@ -90,3 +90,13 @@ gtest_discover_tests(test_preview PROPERTIES LABELS integration ENVIRONMENT "ASA
                      DISCOVERY_TIMEOUT 60)
 target_link_libraries(test_preview PRIVATE fringe::render fringe::io nlohmann_json::nlohmann_json)
 target_compile_definitions(test_preview PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# The VM suite (label vm): tests/vm/run-vm-tests boots Debian's kernel in qemu and runs
+# test_vm_capture inside it against the kernel's own drivers. test_vm_capture is built here but
+# not run on the host: it needs the drivers the guest loads.
+add_executable(test_vm_capture vm/test_vm_capture.cpp)
+target_link_libraries(test_vm_capture PRIVATE fringe_test_support fringe::build_settings fringe::capture fringe::io
+  nlohmann_json::nlohmann_json GTest::gtest_main)
+add_test(NAME VmSuite.KernelDrivers
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-vm-tests --build ${CMAKE_BINARY_DIR})
+set_tests_properties(VmSuite.KernelDrivers PROPERTIES LABELS vm TIMEOUT 900 RUN_SERIAL TRUE)

@@ -34,6 +34,15 @@ std::string errnoText(int e) {
   return std::strerror(e);
 }
 
+// Driver strings are fixed-size byte arrays in no stated encoding (vivid's hold Latin-1):
+// printable ASCII is kept, anything else becomes '?', so they print and serialise safely.
+std::string driverText(const uint8_t* bytes, std::size_t size) {
+  std::string out;
+  for (std::size_t i = 0; i < size && bytes[i]; ++i)
+    out += bytes[i] >= 0x20 && bytes[i] < 0x7f ? char(bytes[i]) : '?';
+  return out;
+}
+
 // Fringe's formats, best first (mono before colour; deeper mono first).
 constexpr uint32_t kPreference[] = {V4L2_PIX_FMT_GREY,   V4L2_PIX_FMT_Y16,  V4L2_PIX_FMT_Y12,
                                     V4L2_PIX_FMT_Y10,    V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_UYVY,
@@ -228,9 +237,9 @@ Result<V4l2DeviceInfo> describeV4l2Device(const std::string& path) {
     if (e == ENOTTY || e == EINVAL) return badInput(path + " is not a V4L2 device");
     return ioError("cannot query " + path + ": " + errnoText(e));
   }
-  info.driver = reinterpret_cast<const char*>(cap.driver);
-  info.card = reinterpret_cast<const char*>(cap.card);
-  info.bus = reinterpret_cast<const char*>(cap.bus_info);
+  info.driver = driverText(cap.driver, sizeof(cap.driver));
+  info.card = driverText(cap.card, sizeof(cap.card));
+  info.bus = driverText(cap.bus_info, sizeof(cap.bus_info));
   const uint32_t caps =
       (cap.capabilities & V4L2_CAP_DEVICE_CAPS) ? cap.device_caps : cap.capabilities;
   info.capture = (caps & V4L2_CAP_VIDEO_CAPTURE) && (caps & V4L2_CAP_STREAMING);
@@ -241,7 +250,7 @@ Result<V4l2DeviceInfo> describeV4l2Device(const std::string& path) {
       V4l2Format f;
       f.fourcc = desc.pixelformat;
       f.fourcc_text = fourccText(desc.pixelformat);
-      f.description = reinterpret_cast<const char*>(desc.description);
+      f.description = driverText(desc.description, sizeof(desc.description));
       f.usable = usableFormat(desc.pixelformat);
       v4l2_frmsizeenum size{};
       size.pixel_format = desc.pixelformat;
@@ -282,7 +291,7 @@ Result<V4l2DeviceInfo> describeV4l2Device(const std::string& path) {
       if (!(q.flags & V4L2_CTRL_FLAG_DISABLED) && q.type != V4L2_CTRL_TYPE_CTRL_CLASS) {
         V4l2Control c;
         c.id = id;
-        c.name = controlName(reinterpret_cast<const char*>(q.name));
+        c.name = controlName(driverText(q.name, sizeof(q.name)).c_str());
         c.type = controlType(q.type);
         c.minimum = q.minimum;
         c.maximum = q.maximum;
@@ -303,7 +312,7 @@ Result<V4l2DeviceInfo> describeV4l2Device(const std::string& path) {
             m.index = uint32_t(i);
             if (xioctl(*fd, VIDIOC_QUERYMENU, &m) != 0) continue;
             c.menu.emplace_back(i, q.type == V4L2_CTRL_TYPE_MENU
-                                       ? std::string(reinterpret_cast<const char*>(m.name))
+                                       ? driverText(m.name, sizeof(m.name))
                                        : std::to_string(m.value));
           }
         }
@@ -688,6 +697,16 @@ Result<ReadOutcome> V4l2Camera::skip() {
   if (!got || *got != ReadOutcome::kFrame) return got;
   FRINGE_RETURN_IF_ERROR(requeue(index));
   return ReadOutcome::kFrame;
+}
+
+std::vector<std::pair<std::string, double>> V4l2Camera::counters() const {
+  return {{"frames", double(stats_.frames)},
+          {"gaps", double(stats_.gaps)},
+          {"missing", double(stats_.missing)},
+          {"late_timestamps", double(stats_.late_timestamps)},
+          {"corrupt", double(stats_.corrupt)},
+          {"copy_ms_per_frame",
+           stats_.frames ? 1000.0 * stats_.convert_seconds / double(stats_.frames) : 0.0}};
 }
 
 std::string V4l2Camera::describe() const {

@@ -154,7 +154,7 @@ int runCameras(int argc, char** argv) {
   if (p.has("json")) {
     nlohmann::json out = nlohmann::json::array();
     for (const auto& d : devices) out.push_back(deviceJson(d));
-    std::printf("%s\n", out.dump(2).c_str());
+    std::printf("%s\n", out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     return 0;
   }
   if (devices.empty()) {

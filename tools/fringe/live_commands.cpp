@@ -760,6 +760,12 @@ int runRun(int argc, char** argv) {
   nlohmann::json summary = totalsJson(totals);
   summary["command"] = "run";
   summary["source"] = source_spec ? *source_spec : path;
+  if (const auto counters = (*pipe)->source().counters(); !counters.empty()) {
+    nlohmann::json camera = nlohmann::json::object();
+    for (const auto& [name, value] : counters) camera[name] = value;
+    summary["camera"] = camera;
+    std::printf("run: camera %s\n", camera.dump().c_str());
+  }
   std::error_code ec;
   std::filesystem::create_directories(*output, ec);
   const Status written = io::writeFileAtomically(

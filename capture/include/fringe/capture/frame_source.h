@@ -7,6 +7,8 @@
 
 #include <atomic>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "fringe/core/frame.h"
 #include "fringe/core/result.h"
@@ -36,6 +38,9 @@ class FrameSource {
   virtual Result<ReadOutcome> skip() = 0;
   virtual void stop() = 0;
   virtual std::string describe() const = 0;
+  // The source's own counters by name (a camera's driver gaps, ...), for the run's summary.
+  // Read once the capture thread has stopped.
+  virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }
 };
 
 }  // namespace fringe::capture

@@ -20,8 +20,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <memory>
 #include <istream>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -36,8 +36,8 @@ struct Ray {
 };
 
 struct Hit {
-  double t = 0.0;             // distance along the ray, mm
-  Eigen::Vector3d normal;     // unit, facing the ray origin
+  double t = 0.0;          // distance along the ray, mm
+  Eigen::Vector3d normal;  // unit, facing the ray origin
   double albedo = 0.0;
   int object = -1;
 };
@@ -61,13 +61,13 @@ struct SceneObject {
   int step_count = 3;                         // steps
   std::string mesh_file;                      // mesh
   double mesh_scale = 1.0;
-  Eigen::Vector3d position{0.0, 0.0, 1000.0};     // centre in the camera frame, mm
+  Eigen::Vector3d position{0.0, 0.0, 1000.0};  // centre in the camera frame, mm
   Eigen::Vector3d rotation_degrees{0.0, 0.0, 0.0};
   double albedo = 0.8;
-  Eigen::Vector3d velocity{0.0, 0.0, 0.0};       // mm per frame
-  Eigen::Vector3d spin_degrees{0.0, 0.0, 0.0};   // degrees per frame
-  Eigen::Vector3d sway_degrees{0.0, 0.0, 0.0};   // amplitude of the swinging rotation
-  int sway_period = 60;                          // frames per swing
+  Eigen::Vector3d velocity{0.0, 0.0, 0.0};      // mm per frame
+  Eigen::Vector3d spin_degrees{0.0, 0.0, 0.0};  // degrees per frame
+  Eigen::Vector3d sway_degrees{0.0, 0.0, 0.0};  // amplitude of the swinging rotation
+  int sway_period = 60;                         // frames per swing
 };
 
 // The built-in head (ShapeKind::kHead) as a triangle mesh, centred at the origin, nose -z.

@@ -46,7 +46,7 @@ struct SyntheticCapture {
   // Unwrapped phase as the decoder reports it for these frames (the seed's sign: it falls
   // along the fringe axis), radians; NaN where the projector does not reach.
   Image<float> true_phase;
-  Image<uint8_t> region;     // 0 = background without fringes, 1.. = object index
+  Image<uint8_t> region;  // 0 = background without fringes, 1.. = object index
 };
 
 Result<SyntheticCapture> renderSyntheticFringes(const SyntheticOptions& options);

@@ -129,6 +129,8 @@ class V4l2Camera : public FrameSource {
   Result<ReadOutcome> skip() override;
   void stop() override;
   std::string describe() const override;
+  // frames, gaps, missing, late_timestamps, corrupt, copy_ms_per_frame.
+  std::vector<std::pair<std::string, double>> counters() const override;
 
   uint32_t fourcc() const { return fourcc_; }
   TimestampSource timestampSource() const { return timestamp_source_; }

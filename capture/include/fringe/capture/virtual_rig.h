@@ -33,25 +33,25 @@
 namespace fringe::capture {
 
 struct PhotometricOptions {
-  double exposure = 0.85;          // signal for albedo 1, projector white, 1 m, normal incidence
-  double ambient = 0.05;           // ambient light relative to that projector white
-  double projector_black = 0.01;   // projector's black level, fraction of its white
+  double exposure = 0.85;         // signal for albedo 1, projector white, 1 m, normal incidence
+  double ambient = 0.05;          // ambient light relative to that projector white
+  double projector_black = 0.01;  // projector's black level, fraction of its white
   decode::ResponseModel projector_response;  // shape of the projector's output (gamma)
-  double read_noise = 1.0;         // Gaussian read noise, grey levels on the 8-bit scale
-  double full_well_electrons = 0;  // shot noise from this capacity at full scale; 0 = none
-  double camera_blur_pixels = 0;   // Gaussian defocus sigma on the camera image
+  double read_noise = 1.0;                   // Gaussian read noise, grey levels on the 8-bit scale
+  double full_well_electrons = 0;    // shot noise from this capacity at full scale; 0 = none
+  double camera_blur_pixels = 0;     // Gaussian defocus sigma on the camera image
   double projector_blur_pixels = 0;  // Gaussian defocus sigma on the pattern, projector pixels
-  int bit_depth = 8;               // 8, 10, 12 or 16
-  uint32_t seed = 1;               // noise seed: the same calls in the same order repeat
+  int bit_depth = 8;                 // 8, 10, 12 or 16
+  uint32_t seed = 1;                 // noise seed: the same calls in the same order repeat
   std::vector<std::string> check() const;
 };
 
 // Per-pixel truth for one frame time, camera-sized.
 struct GroundTruth {
   enum Visibility : uint8_t { kNothing = 0, kUnlit = 1, kLit = 2 };
-  Image<float> depth;       // Z in the camera frame, mm; NaN where the ray hits nothing
-  Image<float> x, y;        // X and Y in the camera frame, mm; NaN where nothing
-  Image<float> projector_u; // projector column and row that light the point; NaN unless lit
+  Image<float> depth;        // Z in the camera frame, mm; NaN where the ray hits nothing
+  Image<float> x, y;         // X and Y in the camera frame, mm; NaN where nothing
+  Image<float> projector_u;  // projector column and row that light the point; NaN unless lit
   Image<float> projector_v;
   Image<uint8_t> visibility;
   Image<float> irradiance;  // cos(incidence) * (1000/d)^2 * albedo where lit (internal use)
@@ -90,8 +90,8 @@ class VirtualRig {
   bool moves_ = false;
   int truth_frame_ = -1;
   GroundTruth truth_;
-  Image<float> camera_rays_;    // undistorted normalised ray (x, y) per pixel, interleaved
-  Image<float> signal_;         // scratch, camera-sized
+  Image<float> camera_rays_;  // undistorted normalised ray (x, y) per pixel, interleaved
+  Image<float> signal_;       // scratch, camera-sized
   Image<float> blurred_pattern_;
   std::mt19937_64 rng_;
 };

@@ -1,0 +1,353 @@
+// Capture tests against the kernel's own drivers. They run inside the VM suite's guest
+// (tests/vm/run-vm-tests boots Debian's kernel and runs tests/vm/guest/*.sh, which load the
+// driver and start this binary); on a machine without the driver loaded they fail, they do
+// not skip: this binary is not part of the host's ctest run.
+//
+// vivid (drivers/media/test-drivers/vivid): discovery, every format Fringe reads giving the
+// same luma, 60 fps with the driver's sequence numbers and timestamps, its dropped-buffer
+// injection seen as gaps, bad requests answered with what is supported, a busy device,
+// permissions, and an unplug.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <linux/videodev2.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <thread>
+
+#include "fringe/capture/v4l2_camera.h"
+#include "fringe/decode/calibration.h"
+#include "fringe/io/calibration_file.h"
+#include "test_support.h"
+
+namespace fringe::capture {
+namespace {
+
+// The vivid capture node, found by driver name (its number depends on what else is loaded).
+std::string vividCapture() {
+  for (const auto& d : listV4l2Cameras())
+    if (d.driver == "vivid") return d.path;
+  return "";
+}
+
+// vivid's video output node (same driver, not a capture device).
+std::string vividOutput() {
+  for (int i = 0; i < 64; ++i) {
+    const std::string path = "/dev/video" + std::to_string(i);
+    auto d = describeV4l2Device(path);
+    if (d && d->driver == "vivid" && !d->capture) return path;
+  }
+  return "";
+}
+
+// Sets a control through a second file descriptor, as another program would.
+bool setControlById(const std::string& path, const std::string& name, int64_t value) {
+  auto info = describeV4l2Device(path);
+  if (!info) return false;
+  for (const auto& c : info->controls) {
+    if (c.name != name) continue;
+    const int fd = ::open(path.c_str(), O_RDWR);
+    if (fd < 0) return false;
+    v4l2_control set{};
+    set.id = c.id;
+    set.value = int32_t(value);
+    const bool ok = ::ioctl(fd, VIDIOC_S_CTRL, &set) == 0;
+    ::close(fd);
+    return ok;
+  }
+  return false;
+}
+
+double meanLuma(const Frame& f) {
+  double sum = 0;
+  for (int y = 0; y < f.height(); ++y)
+    for (int x = 0; x < f.width(); ++x)
+      sum += f.info.bit_depth == 8 ? f.pixels8.at(x, y) : f.pixels16.at(x, y) / 256.0;
+  return sum / (double(f.width()) * f.height());
+}
+
+class Vivid : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    device_ = vividCapture();
+    ASSERT_FALSE(device_.empty()) << "no vivid capture device: the guest script loads vivid";
+  }
+  std::string device_;
+};
+
+TEST_F(Vivid, CamerasListsTheDriverWithItsFormatsSizesRatesAndControls) {
+  const auto r = test::runFringe({"cameras", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  const nlohmann::json* vivid = nullptr;
+  for (const auto& d : j)
+    if (d["driver"] == "vivid") vivid = &d;
+  ASSERT_NE(vivid, nullptr) << r.out;
+  std::set<std::string> formats;
+  bool rates_listed = false;
+  for (const auto& f : (*vivid)["formats"]) {
+    if (f["usable"].get<bool>()) formats.insert(f["fourcc"].get<std::string>());
+    for (const auto& s : f["sizes"])
+      if (s["width"] == 320 && s["height"] == 180 && !s["fps"].empty() && s["fps"].back() == 60.0)
+        rates_listed = true;
+  }
+  for (const char* f : {"GREY", "Y16", "YUYV", "NV12"}) EXPECT_TRUE(formats.count(f)) << f;
+  EXPECT_TRUE(rates_listed) << "320x180 at up to 60 fps";
+  bool drop_control = false;
+  for (const auto& c : (*vivid)["controls"])
+    drop_control = drop_control || c["name"] == "percentage_of_dropped_buffers";
+  EXPECT_TRUE(drop_control);
+  const auto text = test::runFringe({"cameras"});
+  EXPECT_NE(text.out.find("vivid"), std::string::npos) << text.out;
+}
+
+TEST_F(Vivid, CapturesAt60FpsWithTheDriversSequenceAndTimestamps) {
+  V4l2Options o;
+  o.device = device_;
+  o.format = "GREY";
+  o.width = 320;
+  o.height = 180;
+  o.fps = 60;
+  auto cam = V4l2Camera::open(o);
+  ASSERT_TRUE(cam) << cam.status().message();
+  EXPECT_EQ((*cam)->format().frames_per_second, 60.0);
+  Frame frame = makeFrame(320, 180, 8);
+  constexpr int kFrames = 180;
+  std::vector<uint64_t> sequence;
+  std::vector<MonotonicTime> stamps;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < kFrames; ++i) {
+    auto got = (*cam)->read(frame);
+    ASSERT_TRUE(got) << got.status().message();
+    ASSERT_EQ(*got, ReadOutcome::kFrame);
+    sequence.push_back(frame.info.sequence);
+    stamps.push_back(frame.info.timestamp);
+    EXPECT_EQ(frame.info.pattern_index, int(frame.info.sequence % 3));
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  uint64_t jumps = 0;
+  for (std::size_t i = 1; i < sequence.size(); ++i) {
+    ASSERT_GT(sequence[i], sequence[i - 1]);
+    jumps += sequence[i] - sequence[i - 1] - 1;
+    EXPECT_GE(stamps[i], stamps[i - 1]) << "timestamps never go back";
+  }
+  const V4l2Stats& st = (*cam)->stats();
+  EXPECT_EQ(st.missing, jumps) << "every skipped sequence number is counted";
+  EXPECT_LE(st.missing, 3u) << "under TCG vivid may skip a number when the guest falls behind";
+  const double span = std::chrono::duration<double>(stamps.back() - stamps.front()).count();
+  const double rate = double(sequence.back() - sequence.front()) / span;
+  EXPECT_NEAR(rate, 60.0, 1.0) << "the driver's timestamps";
+  EXPECT_EQ(frame.info.timestamp_source, TimestampSource::kEndOfFrame) << "vivid's default";
+  std::printf(
+      "vivid GREY 320x180 at 60 fps: %d frames, %.2f fps by the driver's timestamps, %.2f by the "
+      "wall clock, %llu gaps (%llu missing), %llu of %d timestamps later than the dequeue, "
+      "luma copy %.4f ms/frame\n",
+      kFrames, rate, double(kFrames - 1) / wall, static_cast<unsigned long long>(st.gaps),
+      static_cast<unsigned long long>(st.missing),
+      static_cast<unsigned long long>(st.late_timestamps), kFrames,
+      1000.0 * st.convert_seconds / double(st.frames));
+}
+
+TEST_F(Vivid, EveryFormatGivesTheSameLuma) {
+  // A still picture (the counters off the on-screen text), so formats can be compared.
+  std::map<std::string, double> means;
+  for (const char* format :
+       {"GREY", "Y10", "Y12", "Y16", "YUYV", "UYVY", "NV12", "NV21", "YU12", "YV12"}) {
+    V4l2Options o;
+    o.device = device_;
+    o.format = format;
+    o.width = 640;
+    o.height = 480;
+    o.fps = 25;
+    o.controls = {{"osd_text_mode", 2}};
+    auto cam = V4l2Camera::open(o);
+    ASSERT_TRUE(cam) << format << ": " << cam.status().message();
+    Frame frame = makeFrame(640, 480, v4l2BitDepth((*cam)->fourcc()));
+    for (int i = 0; i < 3; ++i) {
+      auto got = (*cam)->read(frame);
+      ASSERT_TRUE(got) << got.status().message();
+    }
+    means[format] = meanLuma(frame);
+  }
+  std::string line;
+  for (const auto& [f, m] : means) line += f + " " + std::to_string(m) + "  ";
+  std::printf("vivid 640x480 colour bars, mean luma per format: %s\n", line.c_str());
+  // vivid draws mono formats full range and YUV ones in studio range (16..235): within each
+  // family every format gives exactly the same luma, across them the range mapping applies.
+  for (const char* f : {"Y10", "Y12", "Y16"}) EXPECT_EQ(means[f], means["GREY"]) << f << ": " << line;
+  for (const char* f : {"UYVY", "NV12", "NV21", "YU12", "YV12"})
+    EXPECT_EQ(means[f], means["YUYV"]) << f << ": " << line;
+  EXPECT_NEAR(means["YUYV"], 16.0 + means["GREY"] * 219.0 / 255.0, 1.0) << line;
+}
+
+TEST_F(Vivid, DroppedBuffersShowAsGapsInTheSequence) {
+  V4l2Options o;
+  o.device = device_;
+  o.format = "GREY";
+  o.width = 320;
+  o.height = 180;
+  o.fps = 60;
+  o.controls = {{"percentage_of_dropped_buffers", 20}};
+  auto cam = V4l2Camera::open(o);
+  ASSERT_TRUE(cam) << cam.status().message();
+  Frame frame = makeFrame(320, 180, 8);
+  uint64_t first = 0, last = 0;
+  for (int i = 0; i < 100; ++i) {
+    auto got = (*cam)->read(frame);
+    ASSERT_TRUE(got) << got.status().message();
+    if (i == 0) first = frame.info.sequence;
+    last = frame.info.sequence;
+  }
+  const V4l2Stats& st = (*cam)->stats();
+  EXPECT_EQ(last - first + 1, 100 + st.missing) << "frames + missing = the sequence span";
+  EXPECT_GE(st.missing, 8u);
+  EXPECT_LE(st.missing, 50u);
+  EXPECT_GE(st.gaps, 5u);
+  std::printf("vivid dropping 20%%: 100 frames, %llu gaps, %llu sequence numbers missing\n",
+              static_cast<unsigned long long>(st.gaps),
+              static_cast<unsigned long long>(st.missing));
+  // Back to normal for the tests after this one.
+  cam->reset();
+  EXPECT_TRUE(setControlById(device_, "percentage_of_dropped_buffers", 0));
+}
+
+TEST_F(Vivid, BadRequestsSayWhatIsSupported) {
+  auto expectError = [&](V4l2Options o, const std::string& expected) {
+    o.device = o.device.empty() ? device_ : o.device;
+    auto cam = V4l2Camera::open(o);
+    ASSERT_FALSE(cam) << expected;
+    EXPECT_NE(cam.status().message().find(expected), std::string::npos) << cam.status().message();
+    EXPECT_EQ(cam.status().message().find('\n'), std::string::npos);
+  };
+  V4l2Options size;
+  size.format = "GREY";
+  size.width = 333;
+  size.height = 333;
+  expectError(size, "does not offer GREY at 333x333; it offers 320x180, 640x360, 640x480");
+  V4l2Options rate;
+  rate.format = "GREY";
+  rate.width = 640;
+  rate.height = 480;
+  rate.fps = 60;
+  expectError(rate, "does not offer 60 fps at 640x480; it offers 1, 2, 4, 5, 10, 12.5, 15, 25 fps");
+  V4l2Options mjpeg;
+  mjpeg.format = "MJPG";
+  expectError(mjpeg, "does not offer MJPG; it offers");
+  V4l2Options control;
+  control.controls = {{"no_such_control", 1}};
+  expectError(control, "has no control 'no_such_control'; it has");
+  V4l2Options range;
+  range.controls = {{"percentage_of_dropped_buffers", 500}};
+  expectError(range, "control percentage_of_dropped_buffers takes 0 to 100 (got 500)");
+  const std::string output = vividOutput();
+  ASSERT_FALSE(output.empty());
+  V4l2Options not_capture;
+  not_capture.device = output;
+  expectError(not_capture, "is not a video capture device");
+
+  // Busy: a second program cannot stream while the first does.
+  V4l2Options first;
+  first.device = device_;
+  auto streaming = V4l2Camera::open(first);
+  ASSERT_TRUE(streaming) << streaming.status().message();
+  expectError(V4l2Options{}, "is busy (another program is streaming from it)");
+  const auto busy = test::runFringe(
+      {"run", "--camera", "v4l2:" + device_, "--calib", "/nonexistent", "-o", "/tmp/busy"});
+  EXPECT_NE(busy.exit_code, 0);
+  streaming->reset();
+
+  // The command line: one line, exit 2 for what the user asked wrongly.
+  test::TempDir dir;
+  const auto bad = test::runFringe({"cameras", "--device", output});
+  EXPECT_EQ(bad.exit_code, 2) << bad.err;
+  EXPECT_NE(bad.err.find("is not a video capture device"), std::string::npos) << bad.err;
+}
+
+TEST_F(Vivid, PermissionDeniedSaysWhatToCheck) {
+  struct stat st {};
+  ASSERT_EQ(::stat(device_.c_str(), &st), 0);
+  ASSERT_EQ(::chmod(device_.c_str(), 0600), 0);
+  // As "nobody": the node is root's alone now.
+  const std::string cmd = "setpriv --reuid=65534 --regid=65534 --clear-groups " +
+                          std::string(FRINGE_BINARY) + " cameras --device " + device_ +
+                          " 2>&1; echo rc=$?";
+  std::FILE* pipe = ::popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string out;
+  char buf[512];
+  while (std::fgets(buf, sizeof(buf), pipe)) out += buf;
+  ::pclose(pipe);
+  ::chmod(device_.c_str(), st.st_mode & 07777);
+  EXPECT_NE(out.find("permission denied opening " + device_), std::string::npos) << out;
+  EXPECT_NE(out.find("'video' group"), std::string::npos) << out;
+  EXPECT_NE(out.find("rc=1"), std::string::npos) << out;
+}
+
+TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipeline) {
+  // The pipeline on vivid's colour bars: no depth to speak of, but every frame arrives, with
+  // its sequence number, and the run stops on time with its summary.
+  test::TempDir dir;
+  ASSERT_TRUE(
+      io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(320, 180)).isOk());
+  const auto r = test::runFringe({"run", "--camera", "v4l2:" + device_, "--camera-format", "YUYV",
+                                  "--camera-size", "320x180", "--camera-fps", "60", "--calib",
+                                  dir.file("rig.yml"), "--seconds", "3", "--no-write", "--quiet",
+                                  "--no-preview", "-o", dir.file("out")});
+  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+  std::ifstream in(dir.file("out/summary.json"));
+  ASSERT_TRUE(in) << r.out;
+  const auto summary = nlohmann::json::parse(in);
+  std::printf("fringe run --camera vivid 320x180 YUYV 60 fps, 3 s: %s\n", summary.dump().c_str());
+  EXPECT_GE(summary["frames_in"].get<uint64_t>(), 120u) << summary.dump();
+  // Every frame the driver handed over entered the pipeline; the driver's own gaps (vivid
+  // skips numbers when the guest's CPU is busy) are in the camera's counters.
+  ASSERT_TRUE(summary.contains("camera")) << summary.dump();
+  EXPECT_EQ(summary["camera"]["frames"].get<double>(), double(summary["frames_in"].get<uint64_t>()));
+}
+
+TEST(VividUnplug, ADisconnectEndsTheStreamWithOneClearError) {
+  const std::string device = vividCapture();
+  ASSERT_FALSE(device.empty());
+  V4l2Options o;
+  o.device = device;
+  o.format = "GREY";
+  o.width = 320;
+  o.height = 180;
+  o.fps = 60;
+  auto cam = V4l2Camera::open(o);
+  ASSERT_TRUE(cam) << cam.status().message();
+  Frame frame = makeFrame(320, 180, 8);
+  for (int i = 0; i < 10; ++i) ASSERT_TRUE((*cam)->read(frame));
+  ASSERT_TRUE(setControlById(device, "disconnect", 1)) << "vivid's disconnect button";
+  const auto pressed = std::chrono::steady_clock::now();
+  Status error;
+  for (int i = 0; i < 200; ++i) {
+    auto got = (*cam)->read(frame);
+    if (!got) {
+      error = got.status();
+      break;
+    }
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - pressed).count();
+  ASSERT_FALSE(error.isOk()) << "reads went on after the unplug";
+  EXPECT_EQ(error.code(), ErrorCode::kIo);
+  EXPECT_TRUE(error.message().find("disconnected") != std::string::npos ||
+              error.message().find("unplugged") != std::string::npos)
+      << error.message();
+  EXPECT_LT(seconds, 2.0);
+  std::printf("vivid unplugged: \"%s\" %.3f s after the disconnect\n", error.message().c_str(),
+              seconds);
+}
+
+}  // namespace
+}  // namespace fringe::capture

@@ -14,9 +14,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -26,6 +30,8 @@
 #include "fringe/capture/v4l2_camera.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/io/calibration_file.h"
+#include "fringe/io/image_io.h"
+#include "fringe/io/writers.h"
 #include "test_support.h"
 
 namespace fringe::capture {
@@ -183,7 +189,8 @@ TEST_F(Vivid, EveryFormatGivesTheSameLuma) {
   std::printf("vivid 640x480 colour bars, mean luma per format: %s\n", line.c_str());
   // vivid draws mono formats full range and YUV ones in studio range (16..235): within each
   // family every format gives exactly the same luma, across them the range mapping applies.
-  for (const char* f : {"Y10", "Y12", "Y16"}) EXPECT_EQ(means[f], means["GREY"]) << f << ": " << line;
+  for (const char* f : {"Y10", "Y12", "Y16"})
+    EXPECT_EQ(means[f], means["GREY"]) << f << ": " << line;
   for (const char* f : {"UYVY", "NV12", "NV21", "YU12", "YV12"})
     EXPECT_EQ(means[f], means["YUYV"]) << f << ": " << line;
   EXPECT_NEAR(means["YUYV"], 16.0 + means["GREY"] * 219.0 / 255.0, 1.0) << line;
@@ -311,7 +318,148 @@ TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipeline) {
   // Every frame the driver handed over entered the pipeline; the driver's own gaps (vivid
   // skips numbers when the guest's CPU is busy) are in the camera's counters.
   ASSERT_TRUE(summary.contains("camera")) << summary.dump();
-  EXPECT_EQ(summary["camera"]["frames"].get<double>(), double(summary["frames_in"].get<uint64_t>()));
+  EXPECT_EQ(summary["camera"]["frames"].get<double>(),
+            double(summary["frames_in"].get<uint64_t>()));
+}
+
+// The virtual rig's frames through a real V4L2 node: a producer thread writes the three
+// geometric-method frames of a tilted plane into v4l2loopback's output side, cycling at 30 fps;
+// `fringe run --camera` captures them through the kernel, decodes them live, and the depth it
+// writes is compared with the rig's ground truth.
+TEST(Loopback, TheFullPipelineDecodesKernelDeliveredFringeFramesToTheTruth) {
+  std::string device;
+  for (const auto& d : listV4l2Cameras())
+    if (d.card == "fringe-loopback") device = d.path;
+  if (device.empty()) device = "/dev/video40";
+  test::TempDir dir;
+  constexpr int kW = 320, kH = 240;
+  ASSERT_TRUE(io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(kW, kH)).isOk());
+  const std::string sim = dir.file("sim");
+  const auto simulated =
+      test::runFringe({"simulate", "--calib", dir.file("rig.yml"), "--method", "geometric",
+                       "--period", "120", "--scene", "plane at=0,0,1000 rot=5,-8,0", "-o", sim});
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.err;
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(sim))
+    if (e.path().extension() == ".png") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  ASSERT_EQ(files.size(), 3u);
+  std::vector<io::LoadedImage> frames;
+  for (const auto& f : files) {
+    auto img = io::loadImage(f);
+    ASSERT_TRUE(img) << img.status().message();
+    ASSERT_EQ(img->width, kW);
+    frames.push_back(std::move(img.value()));
+  }
+
+  // The producer: S_FMT on the output side, then one write() per frame (v4l2loopback numbers
+  // each write: sequence k carries frame k, pattern k mod 3).
+  const int out = ::open(device.c_str(), O_RDWR);
+  ASSERT_GE(out, 0) << device << ": " << std::strerror(errno);
+  v4l2_format fmt{};
+  fmt.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+  fmt.fmt.pix.width = kW;
+  fmt.fmt.pix.height = kH;
+  fmt.fmt.pix.pixelformat = V4L2_PIX_FMT_GREY;
+  fmt.fmt.pix.field = V4L2_FIELD_NONE;
+  fmt.fmt.pix.bytesperline = kW;
+  fmt.fmt.pix.sizeimage = kW * kH;
+  ASSERT_EQ(::ioctl(out, VIDIOC_S_FMT, &fmt), 0) << std::strerror(errno);
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> written{0};
+  std::thread producer([&] {
+    auto next = std::chrono::steady_clock::now();
+    for (uint64_t k = 0; !stop.load(); ++k) {
+      const Image<uint8_t>& f = frames[k % 3].luma8;
+      if (::write(out, f.data(), std::size_t(kW) * kH) != kW * kH) break;
+      written.store(k + 1);
+      next += std::chrono::microseconds(33333);
+      std::this_thread::sleep_until(next);
+    }
+  });
+  while (written.load() < 3) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const auto r =
+      test::runFringe({"run", "--camera", "v4l2:" + device, "--calib", dir.file("rig.yml"),
+                       "--period", "120", "--z-min", "900", "--z-max", "1100", "--seconds", "4",
+                       "--quiet", "--no-preview", "-o", dir.file("out")});
+  stop.store(true);
+  producer.join();
+  ::close(out);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  std::ifstream in(dir.file("out/summary.json"));
+  const auto summary = nlohmann::json::parse(in);
+  const uint64_t depth_frames = summary["depth_frames_out"].get<uint64_t>();
+  EXPECT_GE(depth_frames, 10u) << summary.dump();
+
+  // The same three frames decoded from their files, offline: the camera path must give the
+  // very same depth, bit for bit (the kernel delivered the bytes unchanged, and every window
+  // holds the same three patterns).
+  const auto offline = test::runFringe(
+      {"run", "--source", "images:" + sim, "--calib", dir.file("rig.yml"), "--period", "120",
+       "--z-min", "900", "--z-max", "1100", "--quiet", "--no-preview", "-o", dir.file("offline")});
+  ASSERT_EQ(offline.exit_code, 0) << offline.err;
+  std::vector<float> offline_z;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("offline"))) {
+    if (e.path().extension() != ".exr") continue;
+    auto depth = io::readExr(e.path().string());
+    ASSERT_TRUE(depth) << depth.status().message();
+    for (const auto& [name, plane] : depth->channels)
+      if (name == "Z") offline_z = plane;
+  }
+  ASSERT_EQ(offline_z.size(), std::size_t(kW) * kH);
+  uint64_t differing = 0;
+
+  // Depth against the truth on every lit pixel of every depth frame written.
+  auto truth = io::readExr(sim + "/truth.exr");
+  ASSERT_TRUE(truth) << truth.status().message();
+  const std::vector<float>* z_true = nullptr;
+  const std::vector<float>* visible = nullptr;
+  for (const auto& [name, plane] : truth->channels) {
+    if (name == "Z") z_true = &plane;
+    if (name == "visibility") visible = &plane;
+  }
+  ASSERT_TRUE(z_true && visible);
+  std::vector<double> errors;
+  uint64_t lit = 0, decoded = 0, checked_frames = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("out"))) {
+    if (e.path().extension() != ".exr") continue;
+    auto depth = io::readExr(e.path().string());
+    ASSERT_TRUE(depth) << depth.status().message();
+    const std::vector<float>* z = nullptr;
+    for (const auto& [name, plane] : depth->channels)
+      if (name == "Z") z = &plane;
+    ASSERT_NE(z, nullptr);
+    ++checked_frames;
+    ASSERT_EQ(z->size(), offline_z.size());
+    for (std::size_t i = 0; i < z->size(); ++i) {
+      const float a = (*z)[i], b = offline_z[i];
+      differing += !((std::isnan(a) && std::isnan(b)) || a == b);
+    }
+    for (std::size_t i = 0; i < z->size(); ++i) {
+      if ((*visible)[i] != 2.0f) continue;
+      ++lit;
+      if (!std::isfinite((*z)[i])) continue;
+      ++decoded;
+      errors.push_back(std::fabs(double((*z)[i]) - double((*z_true)[i])));
+    }
+  }
+  ASSERT_GT(checked_frames, 0u);
+  ASSERT_FALSE(errors.empty());
+  std::sort(errors.begin(), errors.end());
+  const double p50 = errors[errors.size() / 2], p95 = errors[errors.size() * 95 / 100];
+  std::printf(
+      "v4l2loopback 320x240 GREY at 30 fps through fringe run: %llu frames captured, %s camera, "
+      "%llu depth frames (%llu checked), %.1f %% of lit pixels decoded, |depth - truth| p50 %.3f "
+      "mm p95 %.3f mm (the rendered frames' noise), %llu pixels differing from the offline "
+      "decode\n",
+      static_cast<unsigned long long>(summary["frames_in"].get<uint64_t>()),
+      summary["camera"].dump().c_str(), static_cast<unsigned long long>(depth_frames),
+      static_cast<unsigned long long>(checked_frames), 100.0 * double(decoded) / double(lit), p50,
+      p95, static_cast<unsigned long long>(differing));
+  EXPECT_EQ(differing, 0u) << "every depth frame from the camera equals the offline decode";
+  EXPECT_GT(double(decoded) / double(lit), 0.95);
+  EXPECT_LT(p50, 1.0);
+  EXPECT_LT(p95, 3.0);
 }
 
 TEST(VividUnplug, ADisconnectEndsTheStreamWithOneClearError) {

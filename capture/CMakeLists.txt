@@ -1,5 +1,5 @@
 # fringe::capture — camera sources: the synthetic fringe renderer, the virtual rig (scenes,
-# ray casting, photometric model), recorded images and video, V4L2 cameras.
+# ray casting, photometric model), recorded images and video, V4L2 and libcamera cameras.
 add_library(fringe_capture
   src/synthetic_fringes.cpp
   src/scene.cpp
@@ -7,7 +7,8 @@ add_library(fringe_capture
   src/virtual_camera.cpp
   src/image_sequence.cpp
   src/v4l2_camera.cpp
+  src/libcamera_camera.cpp
 )
 add_library(fringe::capture ALIAS fringe_capture)
 target_include_directories(fringe_capture PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(fringe_capture PUBLIC fringe::core fringe::decode Eigen3::Eigen PRIVATE fringe::io opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+target_link_libraries(fringe_capture PUBLIC fringe::core fringe::decode Eigen3::Eigen PRIVATE fringe::io PkgConfig::LIBCAMERA opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)

@@ -44,10 +44,11 @@ std::string driverText(const uint8_t* bytes, std::size_t size) {
 }
 
 // Fringe's formats, best first (mono before colour; deeper mono first).
-constexpr uint32_t kPreference[] = {V4L2_PIX_FMT_GREY,   V4L2_PIX_FMT_Y16,  V4L2_PIX_FMT_Y12,
-                                    V4L2_PIX_FMT_Y10,    V4L2_PIX_FMT_YUYV, V4L2_PIX_FMT_UYVY,
-                                    V4L2_PIX_FMT_NV12,   V4L2_PIX_FMT_NV21, V4L2_PIX_FMT_YUV420,
-                                    V4L2_PIX_FMT_YVU420, V4L2_PIX_FMT_MJPEG};
+constexpr uint32_t kPreference[] = {V4L2_PIX_FMT_GREY,   V4L2_PIX_FMT_Y16,   V4L2_PIX_FMT_Y12,
+                                    V4L2_PIX_FMT_Y10,    V4L2_PIX_FMT_YUYV,  V4L2_PIX_FMT_UYVY,
+                                    V4L2_PIX_FMT_NV12,   V4L2_PIX_FMT_NV21,  V4L2_PIX_FMT_YUV420,
+                                    V4L2_PIX_FMT_YVU420, V4L2_PIX_FMT_RGB24, V4L2_PIX_FMT_BGR24,
+                                    V4L2_PIX_FMT_MJPEG};
 
 bool usableFormat(uint32_t f) {
   return std::find(std::begin(kPreference), std::end(kPreference), f) != std::end(kPreference);
@@ -136,6 +137,12 @@ Result<int> openDevice(const std::string& path) {
 
 }  // namespace
 
+std::string readableFormats() {
+  std::string out;
+  for (const uint32_t f : kPreference) out += (out.empty() ? "" : ", ") + fourccText(f);
+  return out;
+}
+
 std::string fourccText(uint32_t f) {
   std::string s;
   for (int i = 0; i < 4; ++i) {
@@ -189,9 +196,11 @@ Status convertV4l2Buffer(uint32_t fourcc, const uint8_t* data, std::size_t bytes
       std::memcpy(&frame.pixels8.at(0, y), grey.ptr<uint8_t>(y), std::size_t(width));
     return Status::ok();
   }
-  const int bytes_per_pixel = fourcc == V4L2_PIX_FMT_YUYV || fourcc == V4L2_PIX_FMT_UYVY ? 2
-                              : depth > 8                                                ? 2
-                                                                                         : 1;
+  const bool rgb = fourcc == V4L2_PIX_FMT_RGB24 || fourcc == V4L2_PIX_FMT_BGR24;
+  const int bytes_per_pixel = rgb                                                          ? 3
+                              : fourcc == V4L2_PIX_FMT_YUYV || fourcc == V4L2_PIX_FMT_UYVY ? 2
+                              : depth > 8                                                  ? 2
+                                                                                           : 1;
   if (bytesperline < width * bytes_per_pixel)
     return badInput("the driver's row pitch " + std::to_string(bytesperline) +
                     " is shorter than a row of " + std::to_string(width) + " pixels");
@@ -205,7 +214,14 @@ Status convertV4l2Buffer(uint32_t fourcc, const uint8_t* data, std::size_t bytes
     const uint8_t* row = data + std::size_t(bytesperline) * std::size_t(y);
     if (depth == 8) {
       uint8_t* out = &frame.pixels8.at(0, y);
-      if (fourcc == V4L2_PIX_FMT_YUYV || fourcc == V4L2_PIX_FMT_UYVY) {
+      if (rgb) {
+        // BT.601 luma, as a YUV camera would give it: (77 R + 150 G + 29 B) / 256.
+        const int r = fourcc == V4L2_PIX_FMT_RGB24 ? 0 : 2, b = 2 - r;
+        for (int x = 0; x < width; ++x) {
+          const uint8_t* p = row + 3 * x;
+          out[x] = uint8_t((77 * p[r] + 150 * p[1] + 29 * p[b] + 128) >> 8);
+        }
+      } else if (fourcc == V4L2_PIX_FMT_YUYV || fourcc == V4L2_PIX_FMT_UYVY) {
         const int offset = fourcc == V4L2_PIX_FMT_YUYV ? 0 : 1;
         for (int x = 0; x < width; ++x) out[x] = row[2 * x + offset];
       } else {  // GREY, and the luma plane of NV12/NV21/YU12/YV12 (it comes first)
@@ -354,9 +370,8 @@ std::vector<std::string> V4l2Options::check() const {
   if (!(fps >= 0 && fps <= 10000)) problems.push_back("the camera rate must be 0 to 10000 fps");
   if (buffers < 2 || buffers > 32) problems.push_back("the camera needs 2 to 32 driver buffers");
   if (!format.empty() && fourccFromText(format) == 0)
-    problems.push_back(
-        "unknown camera format '" + format +
-        "' (Fringe reads GREY, Y16, Y12, Y10, YUYV, UYVY, NV12, NV21, YU12, YV12, MJPG)");
+    problems.push_back("unknown camera format '" + format + "' (Fringe reads " + readableFormats() +
+                       ")");
   if (frames_per_pattern < 1) problems.push_back("frames per pattern must be at least 1");
   if (first_phase_frame < 0) problems.push_back("the first phase frame must be 0 or later");
   if (pattern_count < 1) problems.push_back("the pattern count must be at least 1");
@@ -390,9 +405,8 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
         if (d.fourcc == f && !chosen) chosen = &d;
     }
     if (!chosen)
-      return badInput(
-          path + " offers no format Fringe reads (it offers " + joined(offered) +
-          "; Fringe reads GREY, Y16, Y12, Y10, YUYV, UYVY, NV12, NV21, YU12, YV12, MJPG)");
+      return badInput(path + " offers no format Fringe reads (it offers " + joined(offered) +
+                      "; Fringe reads " + readableFormats() + ")");
   }
   // The size: one the format lists (or within its stepwise range).
   if (options.width > 0) {
@@ -544,6 +558,10 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
   v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (xioctl(cam->fd_, VIDIOC_STREAMON, &type) != 0) {
     if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
+    if (errno == EPIPE)
+      return badInput(path +
+                      ": its media pipeline is not set up (the linked subdevices' formats differ; "
+                      "set them with media-ctl)");
     return ioError("cannot start streaming from " + path + ": " + errnoText(errno));
   }
   cam->streaming_ = true;
@@ -715,9 +733,12 @@ std::string V4l2Camera::describe() const {
                    : timestamp_source_ == TimestampSource::kHostArrival   ? "host arrival"
                                                                           : "not yet seen";
   char b[256];
-  std::snprintf(b, sizeof(b), "v4l2 %s (%s): %s %dx%d at %s fps, %zu buffers, timestamps %s",
+  const std::string rate = format_.frames_per_second > 0
+                               ? "at " + rateText(format_.frames_per_second) + " fps"
+                               : "(rate not reported)";
+  std::snprintf(b, sizeof(b), "v4l2 %s (%s): %s %dx%d %s, %zu buffers, timestamps %s",
                 options_.device.c_str(), card_.c_str(), fourccText(fourcc_).c_str(), format_.width,
-                format_.height, rateText(format_.frames_per_second).c_str(), buffers_.size(), ts);
+                format_.height, rate.c_str(), buffers_.size(), ts);
   return b;
 }
 

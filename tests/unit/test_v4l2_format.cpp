@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 #include <linux/videodev2.h>
 
+#include <array>
 #include <opencv2/imgcodecs.hpp>
+#include <utility>
 #include <vector>
 
 #include "fringe/capture/v4l2_camera.h"
@@ -50,6 +52,31 @@ TEST(V4l2Format, PackedYuvKeepsTheLumaBytes) {
     for (int y = 0; y < kH; ++y)
       for (int x = 0; x < kW; ++x)
         EXPECT_EQ(frame.pixels8.at(x, y), lumaAt(x, y)) << fourccText(fourcc);
+  }
+}
+
+TEST(V4l2Format, RgbBecomesBt601Luma) {
+  const int pitch = 3 * kW + kPad;
+  std::vector<uint8_t> rgb(std::size_t(pitch) * kH, 0), bgr(std::size_t(pitch) * kH, 0);
+  auto colour = [](int x, int y) {
+    return std::array<int, 3>{(x * 40) % 256, (y * 60 + 10) % 256, (x * y * 13 + 7) % 256};
+  };
+  for (int y = 0; y < kH; ++y)
+    for (int x = 0; x < kW; ++x)
+      for (int c = 0; c < 3; ++c) {
+        rgb[std::size_t(y * pitch + 3 * x + c)] = uint8_t(colour(x, y)[std::size_t(c)]);
+        bgr[std::size_t(y * pitch + 3 * x + c)] = uint8_t(colour(x, y)[std::size_t(2 - c)]);
+      }
+  for (const auto& [fourcc, data] :
+       {std::pair{V4L2_PIX_FMT_RGB24, &rgb}, std::pair{V4L2_PIX_FMT_BGR24, &bgr}}) {
+    Frame frame = makeFrame(kW, kH, 8);
+    ASSERT_TRUE(convertV4l2Buffer(fourcc, data->data(), data->size(), kW, kH, pitch, frame).isOk());
+    for (int y = 0; y < kH; ++y)
+      for (int x = 0; x < kW; ++x) {
+        const auto c = colour(x, y);
+        const double luma = 0.299 * c[0] + 0.587 * c[1] + 0.114 * c[2];
+        EXPECT_NEAR(frame.pixels8.at(x, y), luma, 1.0) << fourccText(fourcc);
+      }
   }
 }
 
@@ -122,7 +149,8 @@ TEST(V4l2Format, FourccNamesAndOptionChecks) {
   EXPECT_EQ(fourccText(V4L2_PIX_FMT_Y16), "Y16");
   EXPECT_EQ(fourccFromText("y16"), V4L2_PIX_FMT_Y16);
   EXPECT_EQ(fourccFromText("MJPEG"), V4L2_PIX_FMT_MJPEG);
-  EXPECT_EQ(fourccFromText("RGB3"), 0u);
+  EXPECT_EQ(fourccFromText("RGB3"), V4L2_PIX_FMT_RGB24);
+  EXPECT_EQ(fourccFromText("BA81"), 0u) << "Bayer is not read";
   V4l2Options o;
   EXPECT_TRUE(o.check().empty());
   o.format = "BA81";

@@ -6,7 +6,9 @@
 // vivid (drivers/media/test-drivers/vivid): discovery, every format Fringe reads giving the
 // same luma, 60 fps with the driver's sequence numbers and timestamps, its dropped-buffer
 // injection seen as gaps, bad requests answered with what is supported, a busy device,
-// permissions, and an unplug.
+// permissions, and an unplug. vimc: through V4L2 once media-ctl has set its pipeline, and
+// through libcamera's vimc pipeline handler. v4l2loopback: the full pipeline on the virtual
+// rig's frames delivered by the kernel, against the ground truth.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <linux/videodev2.h>
@@ -19,6 +21,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -27,6 +30,7 @@
 #include <set>
 #include <thread>
 
+#include "fringe/capture/libcamera_camera.h"
 #include "fringe/capture/v4l2_camera.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/io/calibration_file.h"
@@ -460,6 +464,205 @@ TEST(Loopback, TheFullPipelineDecodesKernelDeliveredFringeFramesToTheTruth) {
   EXPECT_GT(double(decoded) / double(lit), 0.95);
   EXPECT_LT(p50, 1.0);
   EXPECT_LT(p95, 3.0);
+}
+
+// The device node of a vimc entity, by its name in sysfs ("RGB/YUV Capture").
+std::string vimcNode(const std::string& entity) {
+  for (const auto& d : listV4l2Cameras()) {
+    if (d.driver != "vimc") continue;
+    std::ifstream name("/sys/class/video4linux/" + d.path.substr(5) + "/name");
+    std::string n;
+    std::getline(name, n);
+    if (n == entity) return d.path;
+  }
+  return "";
+}
+
+std::string vimcMediaDevice() {
+  for (int i = 0; i < 16; ++i) {
+    std::ifstream model("/sys/bus/media/devices/media" + std::to_string(i) + "/model");
+    std::string m;
+    std::getline(model, m);
+    if (m == "VIMC MDEV") return "/dev/media" + std::to_string(i);
+  }
+  return "";
+}
+
+TEST(Vimc, ThroughV4l2OnceMediaCtlHasSetThePipeline) {
+  const std::string node = vimcNode("RGB/YUV Capture"), media = vimcMediaDevice();
+  ASSERT_FALSE(node.empty()) << "no vimc RGB/YUV Capture node: the guest script loads vimc";
+  ASSERT_FALSE(media.empty());
+  V4l2Options o;
+  o.device = node;
+  o.format = "RGB3";
+  o.width = 640;
+  o.height = 480;
+  // Unconfigured, the sensor's RGB format does not match what the debayer takes: streaming
+  // fails, and the error says what to do.
+  auto unset = V4l2Camera::open(o);
+  ASSERT_FALSE(unset);
+  EXPECT_NE(unset.status().message().find("media pipeline is not set up"), std::string::npos)
+      << unset.status().message();
+  // Every enabled link of the graph is validated when streaming starts, the sensor's link to
+  // the raw capture node too: that node takes the sensor's Bayer format (BA81) as well.
+  {
+    const std::string raw = vimcNode("Raw Capture 0");
+    ASSERT_FALSE(raw.empty());
+    const int fd = ::open(raw.c_str(), O_RDWR);
+    ASSERT_GE(fd, 0);
+    v4l2_format f{};
+    f.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    f.fmt.pix.width = 640;
+    f.fmt.pix.height = 480;
+    f.fmt.pix.pixelformat = V4L2_PIX_FMT_SBGGR8;
+    f.fmt.pix.field = V4L2_FIELD_NONE;
+    EXPECT_EQ(::ioctl(fd, VIDIOC_S_FMT, &f), 0) << std::strerror(errno);
+    ::close(fd);
+  }
+  // Each pad of the path sensor -> debayer -> scaler -> capture, one media-ctl call each.
+  for (const char* pad :
+       {"\"Sensor A\":0[fmt:SBGGR8_1X8/640x480]", "\"Debayer A\":0[fmt:SBGGR8_1X8/640x480]",
+        "\"Debayer A\":1[fmt:RGB888_1X24/640x480]", "\"Scaler\":0[fmt:RGB888_1X24/640x480]",
+        "\"Scaler\":1[fmt:RGB888_1X24/640x480]"}) {
+    const std::string cmd = "media-ctl -d " + media + " -V '" + pad + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  auto cam = V4l2Camera::open(o);
+  if (!cam) std::system(("media-ctl -d " + media + " -p").c_str());  // what the pipeline looks like
+  ASSERT_TRUE(cam) << cam.status().message();
+  Frame frame = makeFrame(640, 480, 8);
+  std::vector<uint64_t> sequence;
+  for (int i = 0; i < 10; ++i) {
+    auto got = (*cam)->read(frame);
+    ASSERT_TRUE(got) << got.status().message();
+    sequence.push_back(frame.info.sequence);
+  }
+  for (std::size_t i = 1; i < sequence.size(); ++i) EXPECT_GT(sequence[i], sequence[i - 1]);
+  const double mean = meanLuma(frame);
+  EXPECT_GT(mean, 20.0);
+  EXPECT_LT(mean, 235.0);
+  std::printf(
+      "vimc through V4L2 (media-ctl set): %s, 10 frames, sequence %llu..%llu, %llu missing, mean "
+      "luma %.1f\n",
+      (*cam)->describe().c_str(), static_cast<unsigned long long>(sequence.front()),
+      static_cast<unsigned long long>(sequence.back()),
+      static_cast<unsigned long long>((*cam)->stats().missing), mean);
+}
+
+TEST(Libcamera, ListsAndCapturesVimcThroughItsPipelineHandler) {
+  auto cameras = listLibcameraCameras();
+  ASSERT_TRUE(cameras) << cameras.status().message();
+  ASSERT_FALSE(cameras->empty()) << "libcamera found no camera (udev database?)";
+  const LibcameraInfo& info = cameras->front();
+  EXPECT_NE(info.id.find("vimc"), std::string::npos) << info.id;
+  bool usable = false;
+  std::string formats;
+  for (const auto& f : info.formats) {
+    usable = usable || f.usable;
+    formats += f.format + " ";
+  }
+  EXPECT_TRUE(usable) << formats;
+  std::string controls;
+  for (const auto& c : info.controls) controls += c + " ";
+  std::printf("libcamera camera 1: '%s', formats %s, controls %s\n", info.id.c_str(),
+              formats.c_str(), controls.c_str());
+
+  // 640x480 is not a size vimc's scaler gives: libcamera adjusts, and Fringe says so.
+  LibcameraOptions o;
+  o.camera = "1";
+  o.width = 640;
+  o.height = 480;
+  int width = 640, height = 480;
+  {
+    auto cam = LibcameraCamera::open(o);
+    if (!cam) {
+      const std::string m = cam.status().message();
+      const auto at = m.find("nearest: ");
+      ASSERT_NE(at, std::string::npos) << m;
+      ASSERT_EQ(std::sscanf(m.c_str() + at + 9, "%dx%d", &width, &height), 2) << m;
+      std::printf("libcamera adjusted 640x480: %s\n", m.c_str());
+    }
+  }
+  o.width = width;
+  o.height = height;
+  auto cam = LibcameraCamera::open(o);
+  ASSERT_TRUE(cam) << cam.status().message();
+  Frame frame = makeFrame(width, height, 8);
+  std::vector<uint64_t> sequence;
+  std::vector<MonotonicTime> stamps;
+  for (int i = 0; i < 15; ++i) {
+    auto got = (*cam)->read(frame);
+    ASSERT_TRUE(got) << got.status().message();
+    sequence.push_back(frame.info.sequence);
+    stamps.push_back(frame.info.timestamp);
+  }
+  for (std::size_t i = 1; i < sequence.size(); ++i) {
+    EXPECT_GT(sequence[i], sequence[i - 1]);
+    EXPECT_GT(stamps[i], stamps[i - 1]);
+  }
+  const LibcameraStats& st = (*cam)->stats();
+  const double mean = meanLuma(frame);
+  EXPECT_GT(mean, 20.0);
+  EXPECT_LT(mean, 235.0);
+  const double span = std::chrono::duration<double>(stamps.back() - stamps.front()).count();
+  std::printf(
+      "libcamera vimc %s: 15 frames at %.1f fps (timestamps), %llu missing, %llu with "
+      "SensorTimestamp, "
+      "mean luma %.1f, luma %.3f ms/frame\n",
+      (*cam)->describe().c_str(), double(sequence.back() - sequence.front()) / span,
+      static_cast<unsigned long long>(st.missing),
+      static_cast<unsigned long long>(st.sensor_timestamps), mean,
+      1000.0 * st.convert_seconds / double(st.frames));
+
+  // Busy: another program cannot have the camera while this one streams.
+  const auto busy = test::runFringe(
+      {"run", "--camera", "libcamera:1", "--calib", "/nonexistent", "-o", "/tmp/b"});
+  EXPECT_NE(busy.exit_code, 0);
+  cam->reset();
+
+  // Bad requests name what is there.
+  LibcameraOptions missing;
+  missing.camera = "7";
+  auto none = LibcameraCamera::open(missing);
+  ASSERT_FALSE(none);
+  EXPECT_NE(none.status().message().find("libcamera has no camera '7'; it has 1: "),
+            std::string::npos)
+      << none.status().message();
+  LibcameraOptions bayer;
+  bayer.camera = "1";
+  bayer.format = "NV61";
+  auto nv = LibcameraCamera::open(bayer);
+  ASSERT_FALSE(nv);
+  EXPECT_NE(nv.status().message().find("does not offer NV61; it offers"), std::string::npos)
+      << nv.status().message();
+  if (controls.find("ExposureTime ") == std::string::npos) {
+    LibcameraOptions exposure;
+    exposure.camera = "1";
+    exposure.width = width;
+    exposure.height = height;
+    exposure.exposure_us = 5000;
+    auto e = LibcameraCamera::open(exposure);
+    ASSERT_FALSE(e);
+    EXPECT_NE(e.status().message().find("has no ExposureTime control; it has"), std::string::npos)
+        << e.status().message();
+  }
+
+  // fringe run through libcamera: frames flow through the pipeline and are counted.
+  test::TempDir dir;
+  ASSERT_TRUE(
+      io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(width, height)).isOk());
+  const auto r = test::runFringe({"run", "--camera", "libcamera:1", "--camera-size",
+                                  std::to_string(width) + "x" + std::to_string(height), "--calib",
+                                  dir.file("rig.yml"), "--seconds", "3", "--no-write", "--quiet",
+                                  "--no-preview", "-o", dir.file("out")});
+  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+  std::ifstream in(dir.file("out/summary.json"));
+  ASSERT_TRUE(in) << r.err;
+  const auto summary = nlohmann::json::parse(in);
+  EXPECT_GE(summary["frames_in"].get<uint64_t>(), 5u) << summary.dump();
+  std::printf("fringe run --camera libcamera:1, 3 s: frames_in %llu, camera %s\n",
+              static_cast<unsigned long long>(summary["frames_in"].get<uint64_t>()),
+              summary["camera"].dump().c_str());
 }
 
 TEST(VividUnplug, ADisconnectEndsTheStreamWithOneClearError) {

@@ -1,5 +1,5 @@
-// `fringe cameras` (every V4L2 capture device: formats, sizes, rates, controls) and the camera
-// options `fringe run --camera v4l2:PATH` shares.
+// `fringe cameras` (every V4L2 capture device: formats, sizes, rates, controls; then the cameras
+// libcamera finds) and the camera options `fringe run --camera` takes.
 #include <cinttypes>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -8,6 +8,8 @@
 #include "args.h"
 #include "camera_options.h"
 #include "commands.h"
+#include "fringe/capture/libcamera_camera.h"
+#include "fringe/capture/v4l2_camera.h"
 
 namespace fringe::tools {
 namespace {
@@ -76,43 +78,47 @@ nlohmann::json deviceJson(const capture::V4l2DeviceInfo& d) {
 }  // namespace
 
 void addCameraOptions(ArgParser& p) {
-  p.option("camera", "v4l2:PATH", "a live V4L2 camera (fringe cameras lists them)");
-  p.option(
-      "camera-format", "FOURCC",
-      "GREY, Y16, Y12, Y10, YUYV, UYVY, NV12, NV21, YU12, YV12, MJPG (default: the best offered)");
+  p.option("camera", "v4l2:PATH|libcamera:ID",
+           "a live camera: a V4L2 device, or a libcamera camera by id or number (fringe cameras "
+           "lists both)");
+  p.option("camera-format", "FOURCC",
+           "V4L2: GREY, Y16, Y12, Y10, YUYV, UYVY, NV12, NV21, YU12, YV12, RGB3, BGR3, MJPG; "
+           "libcamera: its names "
+           "(R8, YUYV, NV12, BGR888, ...) (default: the best offered)");
   p.option("camera-size", "WxH", "frame size (default: the camera's current)");
   p.option("camera-fps", "FPS", "frame rate (default: the camera's current)");
   p.option("camera-buffers", "N", "driver buffers", "4");
-  p.option("camera-control", "NAME=V,...",
-           "controls set before streaming, e.g. auto_exposure=1,exposure_time_absolute=100");
+  p.option(
+      "camera-control", "NAME=V,...",
+      "controls set before streaming: V4L2 names (auto_exposure=1,exposure_time_absolute=100) or "
+      "libcamera's ExposureTime=US,AnalogueGain=G");
   p.option("camera-stall-s", "S",
            "stop with an error after S seconds without a frame (0: wait for ever)", "5");
 }
 
-Result<std::unique_ptr<capture::V4l2Camera>> openCameraFrom(const ArgParser& p,
-                                                            int frames_per_pattern,
-                                                            int first_phase_frame) {
-  capture::V4l2Options o;
+Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
+                                                             int frames_per_pattern,
+                                                             int first_phase_frame) {
   const std::string spec = *p.get("camera");
-  if (spec.rfind("v4l2:", 0) != 0)
-    return invalidArgument("--camera takes v4l2:PATH (e.g. v4l2:/dev/video0), got \"" + spec +
-                           "\"");
-  o.device = spec.substr(5);
-  if (p.has("camera-format")) o.format = *p.get("camera-format");
+  const bool v4l2 = spec.rfind("v4l2:", 0) == 0, libcamera = spec.rfind("libcamera:", 0) == 0;
+  if (!v4l2 && !libcamera)
+    return invalidArgument(
+        "--camera takes v4l2:PATH (e.g. v4l2:/dev/video0) or libcamera:ID (e.g. libcamera:1), got "
+        "\"" +
+        spec + "\"");
+  int width = 0, height = 0;
   if (p.has("camera-size")) {
     auto size = parseSize(*p.get("camera-size"));
     if (!size) return size.status();
-    o.width = size->first;
-    o.height = size->second;
+    width = size->first;
+    height = size->second;
   }
   auto fps = p.getDouble("camera-fps", 0.0, 0.0, 10000.0);
   auto buffers = p.getInt("camera-buffers", 4, 2, 32);
   auto stall = p.getDouble("camera-stall-s", 5.0, 0.0, 86400.0);
   for (const Status* s : {&fps.status(), &buffers.status(), &stall.status()})
     if (!s->isOk()) return *s;
-  o.fps = *fps;
-  o.buffers = *buffers;
-  o.stall_timeout_s = *stall;
+  std::vector<std::pair<std::string, long long>> controls;
   if (p.has("camera-control")) {
     std::stringstream list(*p.get("camera-control"));
     std::string item;
@@ -124,20 +130,58 @@ Result<std::unique_ptr<capture::V4l2Camera>> openCameraFrom(const ArgParser& p,
       if (eq == std::string::npos || eq == 0 || !end || *end != '\0' ||
           end == item.c_str() + eq + 1)
         return invalidArgument("--camera-control takes NAME=VALUE,... (got \"" + item + "\")");
-      o.controls.emplace_back(item.substr(0, eq), value);
+      controls.emplace_back(item.substr(0, eq), value);
     }
   }
+  if (libcamera) {
+    capture::LibcameraOptions o;
+    o.camera = spec.substr(10);
+    if (p.has("camera-format")) o.format = *p.get("camera-format");
+    o.width = width;
+    o.height = height;
+    o.fps = *fps;
+    o.buffers = *buffers;
+    o.stall_timeout_s = *stall;
+    for (const auto& [name, value] : controls) {
+      if (name == "ExposureTime") {
+        o.exposure_us = value;
+      } else if (name == "AnalogueGain") {
+        o.gain = double(value);
+      } else {
+        return invalidArgument(
+            "a libcamera camera takes --camera-control ExposureTime=US and AnalogueGain=G (got \"" +
+            name + "\")");
+      }
+    }
+    o.frames_per_pattern = frames_per_pattern;
+    o.first_phase_frame = first_phase_frame;
+    auto cam = capture::LibcameraCamera::open(o);
+    if (!cam) return cam.status();
+    return std::unique_ptr<capture::FrameSource>(std::move(cam.value()));
+  }
+  capture::V4l2Options o;
+  o.device = spec.substr(5);
+  if (p.has("camera-format")) o.format = *p.get("camera-format");
+  o.width = width;
+  o.height = height;
+  o.fps = *fps;
+  o.buffers = *buffers;
+  o.stall_timeout_s = *stall;
+  for (const auto& [name, value] : controls) o.controls.emplace_back(name, int64_t(value));
   o.frames_per_pattern = frames_per_pattern;
   o.first_phase_frame = first_phase_frame;
-  return capture::V4l2Camera::open(o);
+  auto cam = capture::V4l2Camera::open(o);
+  if (!cam) return cam.status();
+  return std::unique_ptr<capture::FrameSource>(std::move(cam.value()));
 }
 
 int runCameras(int argc, char** argv) {
-  ArgParser p("cameras", "[--device PATH] [--json]",
-              "Lists the V4L2 capture devices (/dev/video*): driver, formats with their sizes and\n"
-              "frame rates, and controls with their ranges and values. Formats Fringe cannot read\n"
-              "are marked.");
-  p.option("device", "PATH", "describe this device only");
+  ArgParser p(
+      "cameras", "[--device PATH] [--json]",
+      "Lists the V4L2 capture devices (/dev/video*): driver, formats with their sizes and\n"
+      "frame rates, and controls with their ranges and values; then the cameras libcamera\n"
+      "finds, with their stream formats and controls. Formats Fringe cannot read are marked.");
+  p.option("device", "PATH", "describe this V4L2 device only");
   p.flag("json", "print JSON");
   if (const auto code = parseCommandLine(p, "cameras", argc, argv, false)) return *code;
   std::vector<capture::V4l2DeviceInfo> devices;
@@ -151,19 +195,56 @@ int runCameras(int argc, char** argv) {
   } else {
     devices = capture::listV4l2Cameras();
   }
+  // libcamera's cameras too, unless one V4L2 device was asked for.
+  std::vector<capture::LibcameraInfo> lc_cameras;
+  std::string lc_error;
+  if (!p.has("device")) {
+    auto listed = capture::listLibcameraCameras();
+    if (listed) {
+      lc_cameras = std::move(listed.value());
+    } else {
+      lc_error = listed.status().message();
+    }
+  }
   if (p.has("json")) {
     nlohmann::json out = nlohmann::json::array();
     for (const auto& d : devices) out.push_back(deviceJson(d));
+    for (const auto& c : lc_cameras) {
+      nlohmann::json formats = nlohmann::json::array();
+      for (const auto& f : c.formats)
+        formats.push_back({{"format", f.format},
+                           {"usable", f.usable},
+                           {"min", {f.min_width, f.min_height}},
+                           {"max", {f.max_width, f.max_height}},
+                           {"sizes", f.sizes}});
+      out.push_back({{"libcamera", c.index},
+                     {"id", c.id},
+                     {"model", c.model},
+                     {"formats", formats},
+                     {"controls", c.controls}});
+    }
     std::printf("%s\n", out.dump(2, ' ', false, nlohmann::json::error_handler_t::replace).c_str());
     return 0;
   }
-  if (devices.empty()) {
+  if (devices.empty())
     std::printf(
-        "no V4L2 capture devices (/dev/video*): is the camera plugged in, and its driver "
-        "loaded? (ls /dev/video*, dmesg)\n");
-    return 0;
-  }
+        "no V4L2 capture devices (/dev/video*): is the camera plugged in, and its driver loaded? "
+        "(ls "
+        "/dev/video*, dmesg)\n");
   for (const auto& d : devices) printDevice(d);
+  if (p.has("device")) return 0;
+  if (!lc_error.empty()) std::printf("libcamera: %s\n", lc_error.c_str());
+  if (lc_cameras.empty() && lc_error.empty()) std::printf("libcamera: no cameras\n");
+  for (const auto& c : lc_cameras) {
+    std::printf("libcamera:%d  '%s'%s%s (--camera libcamera:%d)\n", c.index, c.id.c_str(),
+                c.model.empty() ? "" : " model ", c.model.c_str(), c.index);
+    for (const auto& f : c.formats)
+      std::printf("  %-8s %dx%d to %dx%d%s\n", f.format.c_str(), f.min_width, f.min_height,
+                  f.max_width, f.max_height, f.usable ? "" : "  (Fringe cannot read this format)");
+    std::string names;
+    for (const auto& n : c.controls) names += (names.empty() ? "" : ", ") + n;
+    if (!names.empty()) std::printf("  controls: %s\n", names.c_str());
+  }
   return 0;
 }
 

@@ -1,10 +1,10 @@
-// The live camera's command-line options (fringe run --camera v4l2:PATH ...).
+// The live camera's command-line options (fringe run --camera v4l2:PATH|libcamera:ID ...).
 #pragma once
 
 #include <memory>
 
 #include "args.h"
-#include "fringe/capture/v4l2_camera.h"
+#include "fringe/capture/frame_source.h"
 #include "fringe/core/result.h"
 
 namespace fringe::tools {
@@ -12,9 +12,9 @@ namespace fringe::tools {
 // --camera, --camera-format, --camera-size, --camera-fps, --camera-buffers, --camera-control,
 // --camera-stall-s.
 void addCameraOptions(ArgParser& p);
-// Opens the camera --camera names (p.has("camera") must hold).
-Result<std::unique_ptr<capture::V4l2Camera>> openCameraFrom(const ArgParser& p,
-                                                            int frames_per_pattern,
-                                                            int first_phase_frame);
+// Opens the camera --camera names (p.has("camera") must hold): a V4L2 or a libcamera camera.
+Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
+                                                             int frames_per_pattern,
+                                                             int first_phase_frame);
 
 }  // namespace fringe::tools

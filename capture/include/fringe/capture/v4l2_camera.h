@@ -9,8 +9,8 @@
 //
 // Formats, best first when none is asked for: GREY (8-bit mono), Y16, Y12, Y10 (mono, shifted
 // to the MSB-aligned 16-bit frames the decoder reads), YUYV/UYVY (the luma bytes), NV12/NV21/
-// YU12/YV12 (the luma plane), MJPG (decoded to grey with OpenCV). Colour formats are reduced to
-// luma: the decoder reads one plane.
+// YU12/YV12 (the luma plane), RGB3/BGR3 (BT.601 luma), MJPG (decoded to grey with OpenCV). Colour
+// formats are reduced to luma: the decoder reads one plane.
 //
 // Sequence numbers are the driver's (32-bit, extended to 64 across wraps); a jump is a dropped
 // frame. Timestamps are the driver's when it says they are CLOCK_MONOTONIC (with the start-of-
@@ -73,8 +73,10 @@ std::vector<V4l2DeviceInfo> listV4l2Cameras();
 Result<V4l2DeviceInfo> describeV4l2Device(const std::string& path);
 
 std::string fourccText(uint32_t fourcc);
+// "GREY, Y16, ...": the formats Fringe reads, best first.
+std::string readableFormats();
 // Fringe's formats by name ("GREY", "Y16", "Y10", "Y12", "YUYV", "UYVY", "NV12", "NV21",
-// "YU12", "YV12", "MJPG"); 0 for anything else.
+// "YU12", "YV12", "RGB3", "BGR3", "MJPG"); 0 for anything else.
 uint32_t fourccFromText(const std::string& text);
 
 // Writes one driver buffer's luma into `frame` (pixels8 or pixels16, allocated at width x

@@ -441,6 +441,10 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
   }
   fmt.fmt.pix.pixelformat = chosen->fourcc;
   fmt.fmt.pix.field = V4L2_FIELD_NONE;
+  // The driver's own pitch for this format: a pitch left from the previous format would be
+  // taken as a request for padded rows.
+  fmt.fmt.pix.bytesperline = 0;
+  fmt.fmt.pix.sizeimage = 0;
   if (xioctl(cam->fd_, VIDIOC_S_FMT, &fmt) != 0) {
     if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
     return ioError("cannot set " + chosen->fourcc_text + " on " + path + ": " + errnoText(errno));
@@ -527,36 +531,72 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
                           : ""));
   }
 
+  cam->buffer_count_ = options.buffers;
+  cam->wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (cam->wake_fd_ < 0) return ioError(std::string("eventfd: ") + errnoText(errno));
+  // Zero copy where the frame needs no conversion: the driver writes into pooled frames.
+  const int w = cam->format_.width;
+  const bool packed_mono = (cam->fourcc_ == V4L2_PIX_FMT_GREY && cam->bytesperline_ == w) ||
+                           (cam->fourcc_ == V4L2_PIX_FMT_Y16 && cam->bytesperline_ == 2 * w);
+  if (!options.zero_copy) {
+    cam->copy_reason_ = "zero copy turned off";
+  } else if (cam->fourcc_ != V4L2_PIX_FMT_GREY && cam->fourcc_ != V4L2_PIX_FMT_Y16) {
+    cam->copy_reason_ = fourccText(cam->fourcc_) + " needs converting";
+  } else if (!packed_mono) {
+    cam->copy_reason_ = "rows padded to " + std::to_string(cam->bytesperline_) + " bytes";
+  }
+  if (options.zero_copy && packed_mono) {
+    v4l2_requestbuffers req{};
+    req.count = uint32_t(options.buffers);
+    req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    req.memory = V4L2_MEMORY_USERPTR;
+    if (xioctl(cam->fd_, VIDIOC_REQBUFS, &req) == 0 && req.count >= 2) {
+      cam->userptr_ = true;
+      cam->buffer_count_ = int(req.count);
+      return cam;  // streaming starts in prime(), with the pipeline's frames
+    }
+    if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
+    cam->copy_reason_ = "the driver takes no user-pointer buffers (" + errnoText(errno) + ")";
+  }
+  FRINGE_RETURN_IF_ERROR(cam->startMmap());
+  return cam;
+}
+
+Status V4l2Camera::startMmap() {
+  const std::string& path = options_.device;
   v4l2_requestbuffers req{};
-  req.count = uint32_t(options.buffers);
+  req.count = uint32_t(options_.buffers);
   req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   req.memory = V4L2_MEMORY_MMAP;
-  if (xioctl(cam->fd_, VIDIOC_REQBUFS, &req) != 0) {
+  if (xioctl(fd_, VIDIOC_REQBUFS, &req) != 0) {
     if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
     return ioError(path + " does not stream through memory-mapped buffers: " + errnoText(errno));
   }
   if (req.count < 2)
     return ioError(path + " granted only " + std::to_string(req.count) + " buffer");
+  buffer_count_ = int(req.count);
   for (uint32_t i = 0; i < req.count; ++i) {
     v4l2_buffer b{};
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     b.memory = V4L2_MEMORY_MMAP;
     b.index = i;
-    if (xioctl(cam->fd_, VIDIOC_QUERYBUF, &b) != 0)
+    if (xioctl(fd_, VIDIOC_QUERYBUF, &b) != 0)
       return ioError("cannot query buffer " + std::to_string(i) + " of " + path + ": " +
                      errnoText(errno));
-    void* data =
-        ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, cam->fd_, b.m.offset);
+    void* data = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, b.m.offset);
     if (data == MAP_FAILED)
       return ioError("cannot map a buffer of " + path + ": " + errnoText(errno));
-    cam->buffers_.push_back({data, b.length});
-    if (xioctl(cam->fd_, VIDIOC_QBUF, &b) != 0)
+    buffers_.push_back({data, b.length});
+    if (xioctl(fd_, VIDIOC_QBUF, &b) != 0)
       return ioError("cannot queue a buffer of " + path + ": " + errnoText(errno));
   }
-  cam->wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (cam->wake_fd_ < 0) return ioError(std::string("eventfd: ") + errnoText(errno));
+  return streamOn();
+}
+
+Status V4l2Camera::streamOn() {
+  const std::string& path = options_.device;
   v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (xioctl(cam->fd_, VIDIOC_STREAMON, &type) != 0) {
+  if (xioctl(fd_, VIDIOC_STREAMON, &type) != 0) {
     if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
     if (errno == EPIPE)
       return badInput(path +
@@ -564,8 +604,69 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
                       "set them with media-ctl)");
     return ioError("cannot start streaming from " + path + ": " + errnoText(errno));
   }
-  cam->streaming_ = true;
-  return cam;
+  streaming_ = true;
+  return Status::ok();
+}
+
+Status V4l2Camera::queueUserptr(uint32_t index) {
+  Frame& f = *held_[index];
+  if (f.width() != format_.width || f.height() != format_.height ||
+      f.info.bit_depth != format_.bit_depth)
+    return internalError("a pooled frame is not the camera's size and depth");
+  v4l2_buffer b{};
+  b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+  b.memory = V4L2_MEMORY_USERPTR;
+  b.index = index;
+  void* data = format_.bit_depth == 8 ? static_cast<void*>(f.pixels8.data())
+                                      : static_cast<void*>(f.pixels16.data());
+  b.m.userptr = reinterpret_cast<unsigned long>(data);
+  b.length = uint32_t(std::size_t(format_.width) * std::size_t(format_.height) *
+                      (format_.bit_depth > 8 ? 2 : 1));
+  if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
+    if (errno == ENODEV) return ioError("camera " + options_.device + " disconnected");
+    return ioError("cannot queue a frame to " + options_.device + ": " + errnoText(errno));
+  }
+  return Status::ok();
+}
+
+Status V4l2Camera::prime(FramePool& pool) {
+  if (!userptr_ || primed_) return Status::ok();
+  held_.clear();
+  held_.resize(std::size_t(buffer_count_));
+  Status queued = Status::ok();
+  for (int i = 0; i < buffer_count_ && queued.isOk(); ++i) {
+    auto h = pool.acquire();
+    if (!h) return internalError("the frame pool has no frame for the camera's buffers");
+    (*h)->info.bit_depth = format_.bit_depth;
+    held_[std::size_t(i)] = std::move(*h);
+    queued = queueUserptr(uint32_t(i));
+  }
+  if (!queued.isOk()) {
+    // The driver takes no user memory after all (some need physically contiguous buffers):
+    // memory-mapped buffers and one copy instead.
+    held_.clear();
+    v4l2_requestbuffers req{};
+    req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    req.memory = V4L2_MEMORY_USERPTR;
+    xioctl(fd_, VIDIOC_REQBUFS, &req);
+    userptr_ = false;
+    copy_reason_ = "the driver refused user memory (" + queued.message() + ")";
+    return startMmap();
+  }
+  FRINGE_RETURN_IF_ERROR(streamOn());
+  primed_ = true;
+  return Status::ok();
+}
+
+void V4l2Camera::release() {
+  if (!userptr_) return;
+  if (streaming_) {
+    v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    xioctl(fd_, VIDIOC_STREAMOFF, &type);  // the driver lets go of every queued frame
+    streaming_ = false;
+  }
+  held_.clear();
+  primed_ = false;
 }
 
 V4l2Camera::~V4l2Camera() {
@@ -573,6 +674,7 @@ V4l2Camera::~V4l2Camera() {
     v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     xioctl(fd_, VIDIOC_STREAMOFF, &type);
   }
+  held_.clear();  // only now that the driver no longer writes into them
   for (const Buffer& b : buffers_) ::munmap(b.data, b.length);
   if (fd_ >= 0) ::close(fd_);
   if (wake_fd_ >= 0) ::close(wake_fd_);
@@ -605,7 +707,7 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
                      " s (camera stalled, or waiting for a trigger)");
     v4l2_buffer b{};
     b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    b.memory = V4L2_MEMORY_MMAP;
+    b.memory = userptr_ ? V4L2_MEMORY_USERPTR : V4L2_MEMORY_MMAP;
     if (xioctl(fd_, VIDIOC_DQBUF, &b) != 0) {
       if (errno == EAGAIN) continue;
       if (errno == ENODEV) return ioError("camera " + path + " disconnected");
@@ -615,7 +717,8 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
       return ioError("cannot take a frame from " + path + ": " + errnoText(errno));
     }
     const MonotonicTime dequeued = monotonicNow();
-    if (b.index >= buffers_.size()) return ioError(path + " returned a buffer it never had");
+    if (b.index >= (userptr_ ? held_.size() : buffers_.size()))
+      return ioError(path + " returned a buffer it never had");
     ++stats_.frames;
     // The 32-bit driver counter, extended across wraps.
     const uint32_t s32 = b.sequence;
@@ -659,6 +762,7 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
 }
 
 Status V4l2Camera::requeue(uint32_t index) {
+  if (userptr_) return queueUserptr(index);
   v4l2_buffer b{};
   b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   b.memory = V4L2_MEMORY_MMAP;
@@ -670,7 +774,63 @@ Status V4l2Camera::requeue(uint32_t index) {
   return Status::ok();
 }
 
+Result<ReadOutcome> V4l2Camera::exchange(FrameHandle& handle) {
+  if (!userptr_) return read(*handle);
+  if (!primed_) return internalError("a zero-copy camera must be primed with the pool first");
+  for (;;) {
+    uint32_t index = 0;
+    std::size_t bytes = 0;
+    FrameInfo info;
+    auto got = dequeue(&index, &bytes, &info);
+    if (!got || *got != ReadOutcome::kFrame) return got;
+    if (bytes == 0) {
+      ++stats_.corrupt;
+      FRINGE_RETURN_IF_ERROR(requeue(index));
+      continue;
+    }
+    // The driver filled held_[index] in place: it goes out, the fresh frame goes in.
+    info.bit_depth = format_.bit_depth;
+    (*held_[index]).info = info;
+    std::swap(handle, held_[index]);
+    (*held_[index]).info.bit_depth = format_.bit_depth;
+    FRINGE_RETURN_IF_ERROR(queueUserptr(index));
+    ++stats_.zero_copy_frames;
+    return ReadOutcome::kFrame;
+  }
+}
+
 Result<ReadOutcome> V4l2Camera::read(Frame& frame) {
+  if (userptr_) {
+    // Without a pipeline: the camera's own pool, and a copy out of it.
+    if (!primed_) {
+      const int w = format_.width, h = format_.height, depth = format_.bit_depth;
+      own_pool_ = std::make_unique<FramePool>(std::size_t(buffer_count_) + 1,
+                                              [&](std::size_t) { return makeFrame(w, h, depth); });
+      FRINGE_RETURN_IF_ERROR(prime(*own_pool_));
+      if (!userptr_) return read(frame);  // prime() fell back to memory-mapped buffers
+    }
+    auto spare = own_pool_->acquire();
+    if (!spare) return internalError("the camera's own frame pool is empty");
+    auto got = exchange(*spare);
+    if (!got || *got != ReadOutcome::kFrame) return got;
+    --stats_.zero_copy_frames;  // copied below after all
+    if (frame.width() != format_.width || frame.height() != format_.height)
+      return internalError("the frame is not the camera's size");
+    const Frame& filled = **spare;
+    const auto start = std::chrono::steady_clock::now();
+    if (format_.bit_depth == 8)
+      std::memcpy(frame.pixels8.data(), filled.pixels8.data(),
+                  std::size_t(format_.width) * format_.height);
+    else
+      std::memcpy(frame.pixels16.data(), filled.pixels16.data(),
+                  std::size_t(format_.width) * format_.height * 2);
+    stats_.convert_seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    stats_.bytes_converted +=
+        std::size_t(format_.width) * format_.height * (format_.bit_depth > 8 ? 2 : 1);
+    frame.info = filled.info;
+    return ReadOutcome::kFrame;
+  }
   for (;;) {
     uint32_t index = 0;
     std::size_t bytes = 0;
@@ -708,6 +868,8 @@ Result<ReadOutcome> V4l2Camera::read(Frame& frame) {
 }
 
 Result<ReadOutcome> V4l2Camera::skip() {
+  if (userptr_ && !primed_)
+    return internalError("a zero-copy camera must be primed with the pool first");
   uint32_t index = 0;
   std::size_t bytes = 0;
   FrameInfo info;
@@ -723,6 +885,7 @@ std::vector<std::pair<std::string, double>> V4l2Camera::counters() const {
           {"missing", double(stats_.missing)},
           {"late_timestamps", double(stats_.late_timestamps)},
           {"corrupt", double(stats_.corrupt)},
+          {"zero_copy_frames", double(stats_.zero_copy_frames)},
           {"copy_ms_per_frame",
            stats_.frames ? 1000.0 * stats_.convert_seconds / double(stats_.frames) : 0.0}};
 }
@@ -736,9 +899,11 @@ std::string V4l2Camera::describe() const {
   const std::string rate = format_.frames_per_second > 0
                                ? "at " + rateText(format_.frames_per_second) + " fps"
                                : "(rate not reported)";
-  std::snprintf(b, sizeof(b), "v4l2 %s (%s): %s %dx%d %s, %zu buffers, timestamps %s",
-                options_.device.c_str(), card_.c_str(), fourccText(fourcc_).c_str(), format_.width,
-                format_.height, rate.c_str(), buffers_.size(), ts);
+  std::snprintf(
+      b, sizeof(b), "v4l2 %s (%s): %s %dx%d %s, %d %s buffers, timestamps %s",
+      options_.device.c_str(), card_.c_str(), fourccText(fourcc_).c_str(), format_.width,
+      format_.height, rate.c_str(), buffer_count_,
+      userptr_ ? "zero-copy (user pointer)" : ("memory-mapped (" + copy_reason_ + ")").c_str(), ts);
   return b;
 }
 

@@ -157,6 +157,7 @@ TEST_F(Vivid, CapturesAt60FpsWithTheDriversSequenceAndTimestamps) {
   const double rate = double(sequence.back() - sequence.front()) / span;
   EXPECT_NEAR(rate, 60.0, 1.0) << "the driver's timestamps";
   EXPECT_EQ(frame.info.timestamp_source, TimestampSource::kEndOfFrame) << "vivid's default";
+  EXPECT_TRUE((*cam)->zeroCopy()) << "vivid takes user-pointer buffers for GREY";
   std::printf(
       "vivid GREY 320x180 at 60 fps: %d frames, %.2f fps by the driver's timestamps, %.2f by the "
       "wall clock, %llu gaps (%llu missing), %llu of %d timestamps later than the dequeue, "
@@ -303,27 +304,42 @@ TEST_F(Vivid, PermissionDeniedSaysWhatToCheck) {
   EXPECT_NE(out.find("rc=1"), std::string::npos) << out;
 }
 
-TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipeline) {
+TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipelineZeroCopyForMono) {
   // The pipeline on vivid's colour bars: no depth to speak of, but every frame arrives, with
-  // its sequence number, and the run stops on time with its summary.
+  // its sequence number, and the run stops on time with its summary. GREY goes straight into
+  // the pipeline's frames (user-pointer buffers, no copy); YUYV needs its luma picked out.
   test::TempDir dir;
   ASSERT_TRUE(
       io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(320, 180)).isOk());
-  const auto r = test::runFringe({"run", "--camera", "v4l2:" + device_, "--camera-format", "YUYV",
-                                  "--camera-size", "320x180", "--camera-fps", "60", "--calib",
-                                  dir.file("rig.yml"), "--seconds", "3", "--no-write", "--quiet",
-                                  "--no-preview", "-o", dir.file("out")});
-  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
-  std::ifstream in(dir.file("out/summary.json"));
-  ASSERT_TRUE(in) << r.out;
-  const auto summary = nlohmann::json::parse(in);
-  std::printf("fringe run --camera vivid 320x180 YUYV 60 fps, 3 s: %s\n", summary.dump().c_str());
-  EXPECT_GE(summary["frames_in"].get<uint64_t>(), 120u) << summary.dump();
-  // Every frame the driver handed over entered the pipeline; the driver's own gaps (vivid
-  // skips numbers when the guest's CPU is busy) are in the camera's counters.
-  ASSERT_TRUE(summary.contains("camera")) << summary.dump();
-  EXPECT_EQ(summary["camera"]["frames"].get<double>(),
-            double(summary["frames_in"].get<uint64_t>()));
+  for (const std::string format : {"GREY", "YUYV"}) {
+    const std::string out = dir.file("out-" + format);
+    const auto r = test::runFringe({"run", "--camera", "v4l2:" + device_, "--camera-format", format,
+                                    "--camera-size", "320x180", "--camera-fps", "60", "--calib",
+                                    dir.file("rig.yml"), "--seconds", "2", "--no-write", "--quiet",
+                                    "--no-preview", "-o", out});
+    EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+    std::ifstream in(out + "/summary.json");
+    ASSERT_TRUE(in) << r.out;
+    const auto summary = nlohmann::json::parse(in);
+    ASSERT_TRUE(summary.contains("camera")) << summary.dump();
+    const auto& camera = summary["camera"];
+    std::printf("fringe run --camera vivid 320x180 %s 60 fps, 2 s: frames_in %llu, camera %s\n",
+                format.c_str(),
+                static_cast<unsigned long long>(summary["frames_in"].get<uint64_t>()),
+                camera.dump().c_str());
+    EXPECT_GE(summary["frames_in"].get<uint64_t>(), 80u) << summary.dump();
+    // Every frame the driver handed over entered the pipeline; the driver's own gaps (vivid
+    // skips numbers when the guest's CPU is busy) are in the camera's counters.
+    EXPECT_EQ(camera["frames"].get<double>(), double(summary["frames_in"].get<uint64_t>()));
+    if (format == "GREY") {
+      EXPECT_EQ(camera["zero_copy_frames"].get<double>(), camera["frames"].get<double>())
+          << "mono frames are never copied";
+      EXPECT_EQ(camera["copy_ms_per_frame"].get<double>(), 0.0);
+      EXPECT_NE(r.out.find("zero-copy (user pointer)"), std::string::npos) << r.out;
+    } else {
+      EXPECT_EQ(camera["zero_copy_frames"].get<double>(), 0.0);
+    }
+  }
 }
 
 // The virtual rig's frames through a real V4L2 node: a producer thread writes the three

@@ -97,7 +97,7 @@ Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineO
                    int width, int height, int bit_depth)
     : source_(std::move(source)),
       options_(options),
-      frames_(options.ring_frames + std::size_t(options.workers) * 3 + 12,
+      frames_(options.ring_frames + std::size_t(options.workers) * 3 + 12 + source_->buffersHeld(),
               [&](std::size_t) { return makeFrame(width, height, bit_depth); }),
       depth_frames_(std::size_t(options.workers) * 3 + 2 * options.writer_queue_frames + 8,
                     [&](std::size_t) { return decode::makeDepthFrame(width, height); }),
@@ -181,6 +181,14 @@ void Pipeline::requestStop(const std::string& reason) {
 
 void Pipeline::captureLoop() {
   const bool live = source_->live();
+  // A zero-copy camera takes its device's buffers from the pool now.
+  if (Status primed = source_->prime(frames_); !primed.isOk()) {
+    std::lock_guard<std::mutex> lock(totals_mutex_);
+    source_error_ = primed.message();
+    if (stop_reason_.empty()) stop_reason_ = "source error";
+    ring_.close();
+    return;
+  }
   for (;;) {
     auto handle = frames_.acquire();
     if (!handle) {
@@ -194,7 +202,7 @@ void Pipeline::captureLoop() {
       pool_exhausted_.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
-    auto got = source_->read(**handle);
+    auto got = source_->exchange(*handle);
     if (!got) {
       std::lock_guard<std::mutex> lock(totals_mutex_);
       source_error_ = got.status().message();
@@ -215,6 +223,7 @@ void Pipeline::captureLoop() {
     }
     while (!ring_.tryPush(*handle)) std::this_thread::sleep_for(std::chrono::microseconds(200));
   }
+  source_->release();  // a zero-copy camera stops and gives its held frames back
   ring_.close();
 }
 

@@ -1,9 +1,12 @@
 // The real-time pipeline: camera source -> ring -> sliding window -> decode workers ->
 // in-order fan-out to the sinks (disk writer, live preview slot, statistics).
 //
-//   capture thread   FrameSource::read into a pooled frame; SpscRing (reject when full:
-//                    counted ring_full; pool empty: the frame time is skipped, counted
-//                    pool_exhausted). Offline sources wait for room instead: nothing is lost.
+//   capture thread   FrameSource::exchange: a pooled frame filled by copy, or — a zero-copy
+//                    camera — swapped for one its driver filled in place (the camera holds
+//                    buffersHeld() pooled frames queued in the device, primed at the start and
+//                    released at the end); SpscRing (reject when full: counted ring_full; pool
+//                    empty: the frame time is skipped, counted pool_exhausted). Offline sources
+//                    wait for room instead: nothing is lost.
 //   framer thread    SlidingWindow: each frame + the two before it -> one window (restarts
 //                    counted); windows numbered densely; work queue (block: backpressure goes
 //                    to the ring, where it is counted).

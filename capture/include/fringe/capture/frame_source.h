@@ -38,6 +38,20 @@ class FrameSource {
   virtual Result<ReadOutcome> skip() = 0;
   virtual void stop() = 0;
   virtual std::string describe() const = 0;
+  // Zero-copy sources stream straight into the pipeline's pooled frames (a camera whose driver
+  // writes into them). prime() lends the source the pool before the first frame: it takes
+  // buffersHeld() frames and keeps them queued in the device while streaming. exchange() gives
+  // the source a fresh pooled frame and returns the filled one in its place (ownership of both
+  // moves: the handle passed in is the source's now). release() stops streaming and gives every
+  // held frame back; the pipeline calls it after the last exchange, before the pool goes.
+  // Others fill a pooled frame by copy: exchange() is read().
+  virtual std::size_t buffersHeld() const { return 0; }
+  virtual Status prime(FramePool& pool) {
+    (void)pool;
+    return Status::ok();
+  }
+  virtual Result<ReadOutcome> exchange(FrameHandle& handle) { return read(*handle); }
+  virtual void release() {}
   // The source's own counters by name (a camera's driver gaps, ...), for the run's summary.
   // Read once the capture thread has stopped.
   virtual std::vector<std::pair<std::string, double>> counters() const { return {}; }

@@ -1,11 +1,16 @@
 // A V4L2 camera as a live frame source (Linux UVC webcams, PS3Eye-class USB cameras, industrial
 // USB3 cameras with V4L2 drivers, CSI sensors behind a simple V4L2 node).
 //
-// Streaming: memory-mapped driver buffers, a fixed count requested once at open. Each frame is
-// dequeued, its luma written into the pipeline's pooled frame, and the driver buffer queued
-// again at once, so the driver never runs short because the pipeline is busy; frames the
-// pipeline has no room for are dequeued and given straight back (skip()), so their sequence
-// numbers are used up and the gap shows downstream.
+// Streaming, zero-copy for mono formats: when the frame is GREY or Y16 with rows packed, the
+// driver writes straight into the pipeline's pooled frames (V4L2 user-pointer buffers): the
+// camera holds `buffers` pooled frames queued in the device, and each dequeued frame is
+// swapped for a fresh one from the pool (exchange()), which is queued in its place — no copy.
+// Otherwise (a conversion is needed, padded rows, or a driver without user pointers):
+// memory-mapped driver buffers, requested once at open; each frame is dequeued, its luma
+// written into the pooled frame and the buffer queued again at once. Either way the driver
+// never runs short because the pipeline is busy; frames the pipeline has no room for are
+// dequeued and given straight back (skip()), so their sequence numbers are used up and the gap
+// shows downstream.
 //
 // Formats, best first when none is asked for: GREY (8-bit mono), Y16, Y12, Y10 (mono, shifted
 // to the MSB-aligned 16-bit frames the decoder reads), YUYV/UYVY (the luma bytes), NV12/NV21/
@@ -105,17 +110,21 @@ struct V4l2Options {
   // read() gives up with an error after this long without a frame (0: waits for ever, e.g.
   // for an external trigger).
   double stall_timeout_s = 5.0;
+  // Stream mono frames straight into the pipeline's frames where the driver can (false:
+  // always memory-mapped driver buffers and one copy).
+  bool zero_copy = true;
   std::vector<std::string> check() const;
 };
 
 struct V4l2Stats {
-  uint64_t frames = 0;           // dequeued
-  uint64_t gaps = 0;             // sequence jumps
-  uint64_t missing = 0;          // sequence numbers skipped in them
-  uint64_t late_timestamps = 0;  // device timestamp after the dequeue time
-  uint64_t corrupt = 0;          // buffers the driver flagged, or that did not decode: dropped
-  uint64_t bytes_converted = 0;  // luma bytes written into pool frames
-  double convert_seconds = 0;    // time spent writing them (the per-frame capture overhead)
+  uint64_t frames = 0;            // dequeued
+  uint64_t gaps = 0;              // sequence jumps
+  uint64_t missing = 0;           // sequence numbers skipped in them
+  uint64_t late_timestamps = 0;   // device timestamp after the dequeue time
+  uint64_t corrupt = 0;           // buffers the driver flagged, or that did not decode: dropped
+  uint64_t bytes_converted = 0;   // luma bytes written into pool frames
+  uint64_t zero_copy_frames = 0;  // frames the driver wrote straight into a pooled frame
+  double convert_seconds = 0;     // time spent writing them (the per-frame capture overhead)
 };
 
 class V4l2Camera : public FrameSource {
@@ -127,11 +136,17 @@ class V4l2Camera : public FrameSource {
 
   SourceFormat format() const override { return format_; }
   bool live() const override { return true; }
+  // Copies the frame into `frame` (zero-copy mode: from a frame of the camera's own pool).
   Result<ReadOutcome> read(Frame& frame) override;
   Result<ReadOutcome> skip() override;
   void stop() override;
+  std::size_t buffersHeld() const override { return userptr_ ? std::size_t(buffer_count_) : 0; }
+  Status prime(FramePool& pool) override;
+  Result<ReadOutcome> exchange(FrameHandle& handle) override;
+  void release() override;
+  bool zeroCopy() const { return userptr_; }
   std::string describe() const override;
-  // frames, gaps, missing, late_timestamps, corrupt, copy_ms_per_frame.
+  // frames, gaps, missing, late_timestamps, corrupt, zero_copy_frames, copy_ms_per_frame.
   std::vector<std::pair<std::string, double>> counters() const override;
 
   uint32_t fourcc() const { return fourcc_; }
@@ -148,10 +163,20 @@ class V4l2Camera : public FrameSource {
   // Waits for and dequeues one buffer; kStopped when stopped. `index`/`bytes`/info filled.
   Result<ReadOutcome> dequeue(uint32_t* index, std::size_t* bytes, FrameInfo* info);
   Status requeue(uint32_t index);
+  Status startMmap();  // requests, maps and queues the driver's buffers, starts streaming
+  Status streamOn();
+  Status queueUserptr(uint32_t index);  // queues held_[index]'s pixels
 
   V4l2Options options_;
   int fd_ = -1, wake_fd_ = -1;
-  std::vector<Buffer> buffers_;
+  std::vector<Buffer> buffers_;  // memory-mapped mode
+  bool userptr_ = false, primed_ = false;
+  std::string copy_reason_;  // why frames are copied, when they are
+  int buffer_count_ = 0;
+  // Zero-copy mode. own_pool_ (for read() without a pipeline) is declared before held_ so the
+  // handles go back before the pool does.
+  std::unique_ptr<FramePool> own_pool_;
+  std::vector<FrameHandle> held_;  // by driver buffer index: the pooled frame queued there
   bool streaming_ = false;
   uint32_t fourcc_ = 0;
   int bytesperline_ = 0;

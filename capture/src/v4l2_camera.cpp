@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -232,9 +233,17 @@ Status convertV4l2Buffer(uint32_t fourcc, const uint8_t* data, std::size_t bytes
       // Little-endian words; Y10/Y12 hold the value in the low bits: shift to the MSB-aligned
       // words the decoder reads (bit_depth says how many are significant).
       const int shift = 16 - depth;
-      for (int x = 0; x < width; ++x) {
-        const uint16_t v = uint16_t(row[2 * x] | (row[2 * x + 1] << 8));
-        out[x] = uint16_t(v << shift);
+      if constexpr (std::endian::native == std::endian::little) {
+        // The words are already the host's: a copy (Y16), or a copy and a shift the compiler
+        // vectorises (Y10, Y12).
+        std::memcpy(out, row, std::size_t(width) * 2);
+        if (shift > 0)
+          for (int x = 0; x < width; ++x) out[x] = uint16_t(out[x] << shift);
+      } else {
+        for (int x = 0; x < width; ++x) {
+          const uint16_t v = uint16_t(row[2 * x] | (row[2 * x + 1] << 8));
+          out[x] = uint16_t(v << shift);
+        }
       }
     }
   }

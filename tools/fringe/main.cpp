@@ -31,7 +31,7 @@ constexpr const char* kUsage =
     "  simulate   render pattern captures on the virtual rig, with ground truth\n"
     "  calibrate  measure the rig: `fringe calibrate response` (projector gamma)\n"
     "  bench      benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`,\n"
-    "             `fringe bench record`, `fringe bench preview`\n"
+    "             `fringe bench record`, `fringe bench preview`, `fringe bench capture`\n"
     "\n"
     "Environment:\n"
     "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"

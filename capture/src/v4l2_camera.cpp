@@ -20,6 +20,8 @@
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
 
+#include "fringe/core/log.h"
+
 namespace fringe::capture {
 namespace {
 
@@ -390,10 +392,21 @@ std::vector<std::string> V4l2Options::check() const {
 Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options) {
   if (const auto problems = options.check(); !problems.empty())
     return invalidArgument(problems.front());
-  auto described = describeV4l2Device(options.device);
+  std::unique_ptr<V4l2Camera> cam(new V4l2Camera());
+  cam->options_ = options;
+  cam->wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (cam->wake_fd_ < 0) return ioError(std::string("eventfd: ") + errnoText(errno));
+  FRINGE_RETURN_IF_ERROR(cam->connect());
+  return cam;
+}
+
+// Opens the device and negotiates everything the options ask for; streaming starts here
+// (memory-mapped) or in prime() (zero copy). Also used to reopen after an unplug.
+Status V4l2Camera::connect() {
+  auto described = describeV4l2Device(options_.device);
   if (!described) return described.status();
   const V4l2DeviceInfo& info = *described;
-  const std::string& path = options.device;
+  const std::string& path = options_.device;
   if (!info.capture)
     return badInput(path + " (" + info.card + ") is not a video capture device with streaming I/O");
 
@@ -401,8 +414,8 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
   std::vector<std::string> offered;
   for (const auto& f : info.formats) offered.push_back(f.fourcc_text);
   const V4l2Format* chosen = nullptr;
-  if (!options.format.empty()) {
-    const uint32_t want = fourccFromText(options.format);
+  if (!options_.format.empty()) {
+    const uint32_t want = fourccFromText(options_.format);
     for (const auto& f : info.formats)
       if (f.fourcc == want) chosen = &f;
     if (!chosen)
@@ -418,35 +431,33 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
                       "; Fringe reads " + readableFormats() + ")");
   }
   // The size: one the format lists (or within its stepwise range).
-  if (options.width > 0) {
+  if (options_.width > 0) {
     bool ok = chosen->sizes.empty();
     for (const auto& s : chosen->sizes) {
       if (s.stepwise)
-        ok = ok || (options.width >= s.min_width && options.width <= s.width &&
-                    options.height >= s.min_height && options.height <= s.height);
+        ok = ok || (options_.width >= s.min_width && options_.width <= s.width &&
+                    options_.height >= s.min_height && options_.height <= s.height);
       else
-        ok = ok || (options.width == s.width && options.height == s.height);
+        ok = ok || (options_.width == s.width && options_.height == s.height);
     }
     if (!ok)
       return invalidArgument(path + " does not offer " + chosen->fourcc_text + " at " +
-                             std::to_string(options.width) + "x" + std::to_string(options.height) +
-                             "; it offers " + sizesText(*chosen));
+                             std::to_string(options_.width) + "x" +
+                             std::to_string(options_.height) + "; it offers " + sizesText(*chosen));
   }
 
-  std::unique_ptr<V4l2Camera> cam(new V4l2Camera());
-  cam->options_ = options;
-  cam->card_ = info.card;
+  card_ = info.card;
   auto fd = openDevice(path);
   if (!fd) return fd.status();
-  cam->fd_ = *fd;
+  fd_ = *fd;
 
   v4l2_format fmt{};
   fmt.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  if (xioctl(cam->fd_, VIDIOC_G_FMT, &fmt) != 0)
+  if (xioctl(fd_, VIDIOC_G_FMT, &fmt) != 0)
     return ioError("cannot read the format of " + path + ": " + errnoText(errno));
-  if (options.width > 0) {
-    fmt.fmt.pix.width = uint32_t(options.width);
-    fmt.fmt.pix.height = uint32_t(options.height);
+  if (options_.width > 0) {
+    fmt.fmt.pix.width = uint32_t(options_.width);
+    fmt.fmt.pix.height = uint32_t(options_.height);
   }
   fmt.fmt.pix.pixelformat = chosen->fourcc;
   fmt.fmt.pix.field = V4L2_FIELD_NONE;
@@ -454,65 +465,65 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
   // taken as a request for padded rows.
   fmt.fmt.pix.bytesperline = 0;
   fmt.fmt.pix.sizeimage = 0;
-  if (xioctl(cam->fd_, VIDIOC_S_FMT, &fmt) != 0) {
+  if (xioctl(fd_, VIDIOC_S_FMT, &fmt) != 0) {
     if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
     return ioError("cannot set " + chosen->fourcc_text + " on " + path + ": " + errnoText(errno));
   }
   if (fmt.fmt.pix.pixelformat != chosen->fourcc)
     return badInput(path + " would not take " + chosen->fourcc_text + " (it chose " +
                     fourccText(fmt.fmt.pix.pixelformat) + ")");
-  if (options.width > 0 &&
-      (int(fmt.fmt.pix.width) != options.width || int(fmt.fmt.pix.height) != options.height))
+  if (options_.width > 0 &&
+      (int(fmt.fmt.pix.width) != options_.width || int(fmt.fmt.pix.height) != options_.height))
     return badInput(path + " chose " + std::to_string(fmt.fmt.pix.width) + "x" +
                     std::to_string(fmt.fmt.pix.height) + " instead of " +
-                    std::to_string(options.width) + "x" + std::to_string(options.height));
+                    std::to_string(options_.width) + "x" + std::to_string(options_.height));
   if (fmt.fmt.pix.field != V4L2_FIELD_NONE && fmt.fmt.pix.field != V4L2_FIELD_ANY)
     return badInput(path + " delivers interlaced fields; Fringe needs progressive frames");
-  cam->fourcc_ = fmt.fmt.pix.pixelformat;
-  cam->bytesperline_ = int(fmt.fmt.pix.bytesperline);
-  if (cam->bytesperline_ == 0)
-    cam->bytesperline_ = int(fmt.fmt.pix.width) * (v4l2BitDepth(cam->fourcc_) > 8 ||
-                                                           cam->fourcc_ == V4L2_PIX_FMT_YUYV ||
-                                                           cam->fourcc_ == V4L2_PIX_FMT_UYVY
-                                                       ? 2
-                                                       : 1);
-  cam->format_.width = int(fmt.fmt.pix.width);
-  cam->format_.height = int(fmt.fmt.pix.height);
-  cam->format_.bit_depth = v4l2BitDepth(cam->fourcc_);
+  fourcc_ = fmt.fmt.pix.pixelformat;
+  bytesperline_ = int(fmt.fmt.pix.bytesperline);
+  if (bytesperline_ == 0)
+    bytesperline_ =
+        int(fmt.fmt.pix.width) *
+        (v4l2BitDepth(fourcc_) > 8 || fourcc_ == V4L2_PIX_FMT_YUYV || fourcc_ == V4L2_PIX_FMT_UYVY
+             ? 2
+             : 1);
+  format_.width = int(fmt.fmt.pix.width);
+  format_.height = int(fmt.fmt.pix.height);
+  format_.bit_depth = v4l2BitDepth(fourcc_);
 
   // The rate: one the size lists, set as a frame interval; the driver's answer is what counts.
   const V4l2FrameSize* size = nullptr;
   for (const auto& s : chosen->sizes)
-    if (!s.stepwise && s.width == cam->format_.width && s.height == cam->format_.height) size = &s;
+    if (!s.stepwise && s.width == format_.width && s.height == format_.height) size = &s;
   v4l2_streamparm parm{};
   parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-  const bool have_parm = xioctl(cam->fd_, VIDIOC_G_PARM, &parm) == 0;
-  if (options.fps > 0) {
+  const bool have_parm = xioctl(fd_, VIDIOC_G_PARM, &parm) == 0;
+  if (options_.fps > 0) {
     if (size && !size->rates.empty() &&
         std::none_of(size->rates.begin(), size->rates.end(),
-                     [&](double r) { return std::fabs(r - options.fps) < 1e-3 * r; })) {
+                     [&](double r) { return std::fabs(r - options_.fps) < 1e-3 * r; })) {
       std::vector<std::string> rates;
       for (double r : size->rates) rates.push_back(rateText(r));
-      return invalidArgument(path + " does not offer " + rateText(options.fps) + " fps at " +
+      return invalidArgument(path + " does not offer " + rateText(options_.fps) + " fps at " +
                              std::to_string(size->width) + "x" + std::to_string(size->height) +
                              "; it offers " + joined(rates) + " fps");
     }
     if (!have_parm || !(parm.parm.capture.capability & V4L2_CAP_TIMEPERFRAME))
       return invalidArgument(path + " does not let its frame rate be set");
-    const uint32_t denominator = uint32_t(std::lround(options.fps * 1000.0));
+    const uint32_t denominator = uint32_t(std::lround(options_.fps * 1000.0));
     const uint32_t divisor = std::gcd(1000u, denominator);
     parm.parm.capture.timeperframe.numerator = 1000u / divisor;
     parm.parm.capture.timeperframe.denominator = denominator / divisor;
-    if (xioctl(cam->fd_, VIDIOC_S_PARM, &parm) != 0)
-      return ioError("cannot set " + rateText(options.fps) + " fps on " + path + ": " +
+    if (xioctl(fd_, VIDIOC_S_PARM, &parm) != 0)
+      return ioError("cannot set " + rateText(options_.fps) + " fps on " + path + ": " +
                      errnoText(errno));
   }
-  if (xioctl(cam->fd_, VIDIOC_G_PARM, &parm) == 0 && parm.parm.capture.timeperframe.numerator > 0)
-    cam->format_.frames_per_second = double(parm.parm.capture.timeperframe.denominator) /
-                                     double(parm.parm.capture.timeperframe.numerator);
+  if (xioctl(fd_, VIDIOC_G_PARM, &parm) == 0 && parm.parm.capture.timeperframe.numerator > 0)
+    format_.frames_per_second = double(parm.parm.capture.timeperframe.denominator) /
+                                double(parm.parm.capture.timeperframe.numerator);
 
   // Controls, by name or id, checked against what the device says about each.
-  for (const auto& [name, value] : options.controls) {
+  for (const auto& [name, value] : options_.controls) {
     const V4l2Control* control = nullptr;
     char* end = nullptr;
     const unsigned long id = std::strtoul(name.c_str(), &end, 0);
@@ -532,7 +543,7 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
     v4l2_control set{};
     set.id = control->id;
     set.value = int32_t(value);
-    if (xioctl(cam->fd_, VIDIOC_S_CTRL, &set) != 0)
+    if (xioctl(fd_, VIDIOC_S_CTRL, &set) != 0)
       return ioError(path + ": cannot set " + control->name + " to " + std::to_string(value) +
                      ": " + errnoText(errno) +
                      (errno == EACCES || errno == EBUSY
@@ -540,35 +551,32 @@ Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options)
                           : ""));
   }
 
-  cam->buffer_count_ = options.buffers;
-  cam->wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (cam->wake_fd_ < 0) return ioError(std::string("eventfd: ") + errnoText(errno));
+  buffer_count_ = options_.buffers;
   // Zero copy where the frame needs no conversion: the driver writes into pooled frames.
-  const int w = cam->format_.width;
-  const bool packed_mono = (cam->fourcc_ == V4L2_PIX_FMT_GREY && cam->bytesperline_ == w) ||
-                           (cam->fourcc_ == V4L2_PIX_FMT_Y16 && cam->bytesperline_ == 2 * w);
-  if (!options.zero_copy) {
-    cam->copy_reason_ = "zero copy turned off";
-  } else if (cam->fourcc_ != V4L2_PIX_FMT_GREY && cam->fourcc_ != V4L2_PIX_FMT_Y16) {
-    cam->copy_reason_ = fourccText(cam->fourcc_) + " needs converting";
+  const int w = format_.width;
+  const bool packed_mono = (fourcc_ == V4L2_PIX_FMT_GREY && bytesperline_ == w) ||
+                           (fourcc_ == V4L2_PIX_FMT_Y16 && bytesperline_ == 2 * w);
+  if (!options_.zero_copy) {
+    copy_reason_ = "zero copy turned off";
+  } else if (fourcc_ != V4L2_PIX_FMT_GREY && fourcc_ != V4L2_PIX_FMT_Y16) {
+    copy_reason_ = fourccText(fourcc_) + " needs converting";
   } else if (!packed_mono) {
-    cam->copy_reason_ = "rows padded to " + std::to_string(cam->bytesperline_) + " bytes";
+    copy_reason_ = "rows padded to " + std::to_string(bytesperline_) + " bytes";
   }
-  if (options.zero_copy && packed_mono) {
+  if (options_.zero_copy && packed_mono) {
     v4l2_requestbuffers req{};
-    req.count = uint32_t(options.buffers);
+    req.count = uint32_t(options_.buffers);
     req.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     req.memory = V4L2_MEMORY_USERPTR;
-    if (xioctl(cam->fd_, VIDIOC_REQBUFS, &req) == 0 && req.count >= 2) {
-      cam->userptr_ = true;
-      cam->buffer_count_ = int(req.count);
-      return cam;  // streaming starts in prime(), with the pipeline's frames
+    if (xioctl(fd_, VIDIOC_REQBUFS, &req) == 0 && req.count >= 2) {
+      userptr_ = true;
+      buffer_count_ = int(req.count);
+      return Status::ok();  // streaming starts in prime(), with the pipeline's frames
     }
     if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
-    cam->copy_reason_ = "the driver takes no user-pointer buffers (" + errnoText(errno) + ")";
+    copy_reason_ = "the driver takes no user-pointer buffers (" + errnoText(errno) + ")";
   }
-  FRINGE_RETURN_IF_ERROR(cam->startMmap());
-  return cam;
+  return startMmap();
 }
 
 Status V4l2Camera::startMmap() {
@@ -632,6 +640,10 @@ Status V4l2Camera::queueUserptr(uint32_t index) {
   b.length = uint32_t(std::size_t(format_.width) * std::size_t(format_.height) *
                       (format_.bit_depth > 8 ? 2 : 1));
   if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
+    if (errno == ENODEV && options_.reconnect_s > 0) {
+      lost_ = true;  // the next dequeue reconnects
+      return Status::ok();
+    }
     if (errno == ENODEV) return ioError("camera " + options_.device + " disconnected");
     return ioError("cannot queue a frame to " + options_.device + ": " + errnoText(errno));
   }
@@ -639,6 +651,7 @@ Status V4l2Camera::queueUserptr(uint32_t index) {
 }
 
 Status V4l2Camera::prime(FramePool& pool) {
+  pool_ = &pool;
   if (!userptr_ || primed_) return Status::ok();
   held_.clear();
   held_.resize(std::size_t(buffer_count_));
@@ -689,6 +702,59 @@ V4l2Camera::~V4l2Camera() {
   if (wake_fd_ >= 0) ::close(wake_fd_);
 }
 
+void V4l2Camera::dropDevice() {
+  if (fd_ >= 0 && streaming_) {
+    v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+    xioctl(fd_, VIDIOC_STREAMOFF, &type);  // fails on a vanished device; closing is what counts
+  }
+  streaming_ = false;
+  held_.clear();
+  for (const Buffer& b : buffers_) ::munmap(b.data, b.length);
+  buffers_.clear();
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  userptr_ = primed_ = false;
+  copy_reason_.clear();
+}
+
+Status V4l2Camera::reconnect(const Status& loss) {
+  if (!(options_.reconnect_s > 0)) return loss;
+  const auto lost_at = std::chrono::steady_clock::now();
+  dropDevice();
+  ++stats_.disconnects;
+  FRINGE_LOG(
+      kCapture, kWarn,
+      loss.message() << "; waiting up to " << options_.reconnect_s << " s for it to come back");
+  for (;;) {
+    // Every quarter second, or at once when stopped.
+    pollfd wake{wake_fd_, POLLIN, 0};
+    ::poll(&wake, 1, 250);
+    if (stopped_.load()) return Status::ok();  // the caller sees the stop
+    const double waited =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - lost_at).count();
+    if (waited > options_.reconnect_s)
+      return ioError(loss.message() + " and did not come back within " +
+                     rateText(options_.reconnect_s) + " s");
+    struct stat st {};
+    if (::stat(options_.device.c_str(), &st) != 0) continue;
+    Status connected = connect();
+    if (connected.isOk() && userptr_ && pool_) connected = prime(*pool_);
+    if (!connected.isOk()) {  // e.g. still settling: try again
+      dropDevice();
+      continue;
+    }
+    // The driver counts from 0 again: go on after the frames the outage cost, so the gap shows.
+    const double fps = format_.frames_per_second > 0 ? format_.frames_per_second : 30.0;
+    sequence_offset_ = last_sequence_ + 1 + uint64_t(std::llround(waited * fps));
+    sequence_high_ = 0;
+    have_sequence32_ = false;
+    ++stats_.reconnects;
+    FRINGE_LOG(kCapture, kWarn,
+               "camera " << options_.device << " is back after " << waited << " s");
+    return Status::ok();
+  }
+}
+
 void V4l2Camera::stop() {
   stopped_.store(true);
   if (wake_fd_ >= 0) {
@@ -701,6 +767,11 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
   const std::string& path = options_.device;
   for (;;) {
     if (stopped_.load()) return ReadOutcome::kStopped;
+    if (lost_) {
+      lost_ = false;
+      FRINGE_RETURN_IF_ERROR(reconnect(ioError("camera " + path + " disconnected")));
+      continue;
+    }
     pollfd fds[2] = {{fd_, POLLIN, 0}, {wake_fd_, POLLIN, 0}};
     // A camera that sends nothing for this long is stalled or waits for a trigger that
     // never comes: say so rather than hang.
@@ -719,8 +790,13 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
     b.memory = userptr_ ? V4L2_MEMORY_USERPTR : V4L2_MEMORY_MMAP;
     if (xioctl(fd_, VIDIOC_DQBUF, &b) != 0) {
       if (errno == EAGAIN) continue;
-      if (errno == ENODEV) return ioError("camera " + path + " disconnected");
-      if (errno == EIO) return ioError("camera " + path + " failed (I/O error; unplugged?)");
+      if (errno == ENODEV || errno == EIO) {
+        const Status loss = errno == ENODEV
+                                ? ioError("camera " + path + " disconnected")
+                                : ioError("camera " + path + " failed (I/O error; unplugged?)");
+        FRINGE_RETURN_IF_ERROR(reconnect(loss));
+        continue;
+      }
       if (errno == EPIPE)
         return ioError("camera " + path + " stopped: its pipeline is not set up (EPIPE)");
       return ioError("cannot take a frame from " + path + ": " + errnoText(errno));
@@ -731,10 +807,11 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
     ++stats_.frames;
     // The 32-bit driver counter, extended across wraps.
     const uint32_t s32 = b.sequence;
-    if (have_sequence_ && s32 < last_sequence32_ && last_sequence32_ - s32 > 0x80000000u)
+    if (have_sequence32_ && s32 < last_sequence32_ && last_sequence32_ - s32 > 0x80000000u)
       sequence_high_ += 1ull << 32;
     last_sequence32_ = s32;
-    const uint64_t sequence = sequence_high_ | s32;
+    have_sequence32_ = true;
+    const uint64_t sequence = sequence_offset_ + (sequence_high_ | s32);
     if (have_sequence_ && sequence > last_sequence_ + 1) {
       ++stats_.gaps;
       stats_.missing += sequence - last_sequence_ - 1;
@@ -777,6 +854,10 @@ Status V4l2Camera::requeue(uint32_t index) {
   b.memory = V4L2_MEMORY_MMAP;
   b.index = index;
   if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
+    if (errno == ENODEV && options_.reconnect_s > 0) {
+      lost_ = true;  // the next dequeue reconnects
+      return Status::ok();
+    }
     if (errno == ENODEV) return ioError("camera " + options_.device + " disconnected");
     return ioError("cannot give a buffer back to " + options_.device + ": " + errnoText(errno));
   }
@@ -792,6 +873,10 @@ Result<ReadOutcome> V4l2Camera::exchange(FrameHandle& handle) {
     FrameInfo info;
     auto got = dequeue(&index, &bytes, &info);
     if (!got || *got != ReadOutcome::kFrame) return got;
+    if (!userptr_) {  // reconnected with memory-mapped buffers after all
+      FRINGE_RETURN_IF_ERROR(requeue(index));
+      return read(*handle);
+    }
     if (bytes == 0) {
       ++stats_.corrupt;
       FRINGE_RETURN_IF_ERROR(requeue(index));
@@ -813,8 +898,9 @@ Result<ReadOutcome> V4l2Camera::read(Frame& frame) {
     // Without a pipeline: the camera's own pool, and a copy out of it.
     if (!primed_) {
       const int w = format_.width, h = format_.height, depth = format_.bit_depth;
-      own_pool_ = std::make_unique<FramePool>(std::size_t(buffer_count_) + 1,
-                                              [&](std::size_t) { return makeFrame(w, h, depth); });
+      if (!own_pool_)
+        own_pool_ = std::make_unique<FramePool>(
+            std::size_t(buffer_count_) + 1, [&](std::size_t) { return makeFrame(w, h, depth); });
       FRINGE_RETURN_IF_ERROR(prime(*own_pool_));
       if (!userptr_) return read(frame);  // prime() fell back to memory-mapped buffers
     }
@@ -846,6 +932,10 @@ Result<ReadOutcome> V4l2Camera::read(Frame& frame) {
     FrameInfo info;
     auto got = dequeue(&index, &bytes, &info);
     if (!got || *got != ReadOutcome::kFrame) return got;
+    if (userptr_) {  // reconnected with user-pointer buffers
+      FRINGE_RETURN_IF_ERROR(requeue(index));
+      return read(frame);
+    }
     if (bytes == 0) {
       // The driver flagged the buffer as corrupt: give it back; its sequence number is used
       // up, so the next frame shows the gap.
@@ -895,6 +985,8 @@ std::vector<std::pair<std::string, double>> V4l2Camera::counters() const {
           {"late_timestamps", double(stats_.late_timestamps)},
           {"corrupt", double(stats_.corrupt)},
           {"zero_copy_frames", double(stats_.zero_copy_frames)},
+          {"disconnects", double(stats_.disconnects)},
+          {"reconnects", double(stats_.reconnects)},
           {"copy_ms_per_frame",
            stats_.frames ? 1000.0 * stats_.convert_seconds / double(stats_.frames) : 0.0}};
 }

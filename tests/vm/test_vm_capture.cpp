@@ -716,5 +716,62 @@ TEST(VividUnplug, ADisconnectEndsTheStreamWithOneClearError) {
               seconds);
 }
 
+TEST(VividUnplug, ReconnectsWhenTheCameraComesBack) {
+  const std::string device = vividCapture();
+  ASSERT_FALSE(device.empty());
+  test::TempDir dir;
+  ASSERT_TRUE(
+      io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(320, 180)).isOk());
+  std::remove("/tmp/fringe-replug");
+  std::remove("/tmp/fringe-replugged");
+  // fringe run in the background, told to wait for the camera up to 20 s after an unplug.
+  const std::string out = dir.file("out");
+  const std::string cmd = std::string(FRINGE_BINARY) + " run --camera v4l2:" + device +
+                          " --camera-format GREY --camera-size 320x180 --camera-fps 60"
+                          " --camera-reconnect 20 --calib " +
+                          dir.file("rig.yml") + " --seconds 9 --no-write --quiet --no-preview -o " +
+                          out + " > " + dir.file("run.log") + " 2>&1; echo $? > " +
+                          dir.file("run.rc");
+  std::thread runner([&] { (void)std::system(cmd.c_str()); });
+  // Unplug once the run is streaming (its start-up takes seconds under emulation).
+  for (int i = 0; i < 300; ++i) {
+    std::ifstream started(dir.file("run.log"));
+    const std::string text((std::istreambuf_iterator<char>(started)),
+                           std::istreambuf_iterator<char>());
+    if (text.find("run: v4l2") != std::string::npos) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  const bool pressed = setControlById(device, "disconnect", 1);
+  std::ofstream(std::string("/tmp/fringe-replug")) << "now\n";  // the guest script reloads vivid
+  runner.join();
+  EXPECT_TRUE(pressed);
+  std::ifstream rc_file(dir.file("run.rc"));
+  int rc = -1;
+  rc_file >> rc;
+  std::ifstream log_file(dir.file("run.log"));
+  const std::string log((std::istreambuf_iterator<char>(log_file)),
+                        std::istreambuf_iterator<char>());
+  EXPECT_EQ(rc, 0) << log;
+  EXPECT_NE(log.find("disconnected; waiting up to 20 s"), std::string::npos) << log;
+  EXPECT_NE(log.find("is back after"), std::string::npos) << log;
+  std::ifstream in(out + "/summary.json");
+  ASSERT_TRUE(in) << log;
+  const auto summary = nlohmann::json::parse(in);
+  const auto& camera = summary["camera"];
+  EXPECT_EQ(camera["disconnects"].get<double>(), 1.0) << camera.dump();
+  EXPECT_EQ(camera["reconnects"].get<double>(), 1.0) << camera.dump();
+  EXPECT_GE(camera["gaps"].get<double>(), 1.0) << "the outage is a gap in the sequence";
+  EXPECT_EQ(summary["stop_reason"], "time limit") << summary.dump();
+  EXPECT_EQ(camera["frames"].get<double>(), double(summary["frames_in"].get<uint64_t>()));
+  const auto back = log.find("is back after");
+  const std::string outage =
+      back == std::string::npos ? "" : log.substr(back, log.find('\n', back) - back);
+  std::printf(
+      "vivid unplugged 1.5 s into streaming and reloaded: camera %s; run stopped by %s; camera "
+      "%s\n",
+      outage.c_str(), summary["stop_reason"].get<std::string>().c_str(), camera.dump().c_str());
+}
+
 }  // namespace
 }  // namespace fringe::capture

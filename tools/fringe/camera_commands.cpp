@@ -94,6 +94,10 @@ void addCameraOptions(ArgParser& p) {
       "libcamera's ExposureTime=US,AnalogueGain=G");
   p.option("camera-stall-s", "S",
            "stop with an error after S seconds without a frame (0: wait for ever)", "5");
+  p.option("camera-reconnect", "S",
+           "V4L2: when the camera is unplugged, wait up to S seconds for it to come back and go on "
+           "(0: stop)",
+           "0");
 }
 
 Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
@@ -116,7 +120,8 @@ Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
   auto fps = p.getDouble("camera-fps", 0.0, 0.0, 10000.0);
   auto buffers = p.getInt("camera-buffers", 4, 2, 32);
   auto stall = p.getDouble("camera-stall-s", 5.0, 0.0, 86400.0);
-  for (const Status* s : {&fps.status(), &buffers.status(), &stall.status()})
+  auto reconnect = p.getDouble("camera-reconnect", 0.0, 0.0, 86400.0);
+  for (const Status* s : {&fps.status(), &buffers.status(), &stall.status(), &reconnect.status()})
     if (!s->isOk()) return *s;
   std::vector<std::pair<std::string, long long>> controls;
   if (p.has("camera-control")) {
@@ -167,6 +172,7 @@ Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
   o.fps = *fps;
   o.buffers = *buffers;
   o.stall_timeout_s = *stall;
+  o.reconnect_s = *reconnect;
   for (const auto& [name, value] : controls) o.controls.emplace_back(name, int64_t(value));
   o.frames_per_pattern = frames_per_pattern;
   o.first_phase_frame = first_phase_frame;

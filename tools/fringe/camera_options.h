@@ -10,7 +10,7 @@
 namespace fringe::tools {
 
 // --camera, --camera-format, --camera-size, --camera-fps, --camera-buffers, --camera-control,
-// --camera-stall-s.
+// --camera-stall-s, --camera-reconnect.
 void addCameraOptions(ArgParser& p);
 // Opens the camera --camera names (p.has("camera") must hold): a V4L2 or a libcamera camera.
 Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,

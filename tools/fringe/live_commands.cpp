@@ -749,6 +749,7 @@ int runRun(int argc, char** argv) {
   if (!pipe) return reportFailure("run", pipe.status());
   std::printf("run: %s -> %s\n", described.c_str(),
               options.output_dir.empty() ? "no disk output" : output->c_str());
+  std::fflush(stdout);  // a log that follows the run sees it start
   auto preview = openPreview(p, rig->camera, float(*z_min), float(*z_max));
   if (!preview) return reportFailure("run", preview.status());
   const auto totals = runToEnd(**pipe, p.has("quiet"), *seconds, nullptr, preview->get(), options.recording.path);

@@ -113,18 +113,22 @@ struct V4l2Options {
   // Stream mono frames straight into the pipeline's frames where the driver can (false:
   // always memory-mapped driver buffers and one copy).
   bool zero_copy = true;
+  // After an unplug (ENODEV, EIO): wait up to this long for the device to come back and go on
+  // streaming (the outage shows as a sequence gap); 0: stop with the error at once.
+  double reconnect_s = 0;
   std::vector<std::string> check() const;
 };
 
 struct V4l2Stats {
-  uint64_t frames = 0;            // dequeued
-  uint64_t gaps = 0;              // sequence jumps
-  uint64_t missing = 0;           // sequence numbers skipped in them
-  uint64_t late_timestamps = 0;   // device timestamp after the dequeue time
-  uint64_t corrupt = 0;           // buffers the driver flagged, or that did not decode: dropped
-  uint64_t bytes_converted = 0;   // luma bytes written into pool frames
-  uint64_t zero_copy_frames = 0;  // frames the driver wrote straight into a pooled frame
-  double convert_seconds = 0;     // time spent writing them (the per-frame capture overhead)
+  uint64_t frames = 0;           // dequeued
+  uint64_t gaps = 0;             // sequence jumps
+  uint64_t missing = 0;          // sequence numbers skipped in them
+  uint64_t late_timestamps = 0;  // device timestamp after the dequeue time
+  uint64_t corrupt = 0;          // buffers the driver flagged, or that did not decode: dropped
+  uint64_t bytes_converted = 0;  // luma bytes written into pool frames
+  uint64_t zero_copy_frames = 0;
+  uint64_t disconnects = 0, reconnects = 0;  // frames the driver wrote straight into a pooled frame
+  double convert_seconds = 0;  // time spent writing them (the per-frame capture overhead)
 };
 
 class V4l2Camera : public FrameSource {
@@ -165,6 +169,10 @@ class V4l2Camera : public FrameSource {
   Status requeue(uint32_t index);
   Status startMmap();  // requests, maps and queues the driver's buffers, starts streaming
   Status streamOn();
+  Status connect();   // opens and negotiates (open(), and again after an unplug)
+  void dropDevice();  // closes the device and lets go of its buffers
+  // After `loss` (an unplug): reconnects within reconnect_s, or returns why not.
+  Status reconnect(const Status& loss);
   Status queueUserptr(uint32_t index);  // queues held_[index]'s pixels
 
   V4l2Options options_;
@@ -177,6 +185,10 @@ class V4l2Camera : public FrameSource {
   // handles go back before the pool does.
   std::unique_ptr<FramePool> own_pool_;
   std::vector<FrameHandle> held_;  // by driver buffer index: the pooled frame queued there
+  FramePool* pool_ = nullptr;      // borrowed in prime(), for priming again after a reconnect
+  bool lost_ = false;              // a requeue found the device gone: reconnect before the next
+  uint64_t sequence_offset_ = 0;   // added to the driver's count (it restarts after a reconnect)
+  bool have_sequence32_ = false;
   bool streaming_ = false;
   uint32_t fourcc_ = 0;
   int bytesperline_ = 0;

@@ -30,7 +30,7 @@ add_library(fringe_cli STATIC
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
 target_link_libraries(fringe_cli
   PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::render fringe_pipeline
-  PRIVATE fringe_bench opencv_core opencv_imgproc nlohmann_json::nlohmann_json)
+  PRIVATE fringe_bench opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 
 add_executable(fringe fringe/main.cpp bench/allocation_counter.cpp)
 target_link_libraries(fringe PRIVATE fringe_cli)

@@ -168,6 +168,44 @@ TEST_F(Vivid, CapturesAt60FpsWithTheDriversSequenceAndTimestamps) {
       1000.0 * st.convert_seconds / double(st.frames));
 }
 
+TEST_F(Vivid, SustainsItsRateAtLargerSizes) {
+  // vivid's own ceilings: 25 fps at 640x480, 12.5 fps at 1280x720 (its frame-interval table).
+  const struct {
+    int w, h;
+    double fps;
+    int frames;
+  } modes[] = {{640, 480, 25, 75}, {1280, 720, 12.5, 30}};
+  for (const auto& m : modes) {
+    V4l2Options o;
+    o.device = device_;
+    o.format = "GREY";
+    o.width = m.w;
+    o.height = m.h;
+    o.fps = m.fps;
+    auto cam = V4l2Camera::open(o);
+    ASSERT_TRUE(cam) << cam.status().message();
+    Frame frame = makeFrame(m.w, m.h, 8);
+    MonotonicTime first{}, last{};
+    uint64_t first_seq = 0, last_seq = 0;
+    for (int i = 0; i < m.frames; ++i) {
+      auto got = (*cam)->read(frame);
+      ASSERT_TRUE(got) << got.status().message();
+      if (i == 0) {
+        first = frame.info.timestamp;
+        first_seq = frame.info.sequence;
+      }
+      last = frame.info.timestamp;
+      last_seq = frame.info.sequence;
+    }
+    const double rate =
+        double(last_seq - first_seq) / std::chrono::duration<double>(last - first).count();
+    EXPECT_NEAR(rate, m.fps, 0.05 * m.fps);
+    std::printf(
+        "vivid GREY %dx%d at %g fps: %d frames, %.2f fps by the driver's timestamps, %llu gaps\n",
+        m.w, m.h, m.fps, m.frames, rate, static_cast<unsigned long long>((*cam)->stats().gaps));
+  }
+}
+
 TEST_F(Vivid, EveryFormatGivesTheSameLuma) {
   // A still picture (the counters off the on-screen text), so formats can be compared.
   std::map<std::string, double> means;

@@ -12,6 +12,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <sstream>
 #include <string>
@@ -609,6 +610,7 @@ int benchCapture(int argc, char** argv) {
       {"YUYV", capture::fourccFromText("YUYV"), 4, cv::COLOR_YUV2GRAY_YUYV},
       {"NV12", capture::fourccFromText("NV12"), 3, cv::COLOR_YUV2GRAY_NV12},
       {"RGB3", capture::fourccFromText("RGB3"), 6, cv::COLOR_RGB2GRAY},
+      {"MJPG", capture::fourccFromText("MJPG"), 0, -2},  // a JPEG of a fringe-like picture
   };
   auto median = [&](auto&& fn) {
     std::vector<double> t;
@@ -625,10 +627,18 @@ int benchCapture(int argc, char** argv) {
   for (const auto& [w, h] : *parsed_sizes) {
     for (const Format& f : formats) {
       const int depth = capture::v4l2BitDepth(f.fourcc);
-      const std::size_t bytes =
-          std::size_t(w) * std::size_t(h) * std::size_t(f.bytes_per_pixel_x2) / 2;
+      std::size_t bytes = std::size_t(w) * std::size_t(h) * std::size_t(f.bytes_per_pixel_x2) / 2;
       std::vector<uint8_t> buffer(bytes);
       for (std::size_t i = 0; i < bytes; ++i) buffer[i] = uint8_t((i * 2654435761u) >> 24);
+      if (f.opencv_code == -2) {
+        // What a webcam sends: a JPEG (quality 90) of smooth fringes.
+        cv::Mat picture(h, w, CV_8UC3);
+        for (int y = 0; y < h; ++y)
+          for (int x = 0; x < w; ++x)
+            picture.at<cv::Vec3b>(y, x) = cv::Vec3b::all(uint8_t(127.5 + 100 * std::sin(x * 0.3)));
+        cv::imencode(".jpg", picture, buffer, {cv::IMWRITE_JPEG_QUALITY, 90});
+        bytes = buffer.size();
+      }
       const int pitch =
           f.fourcc == capture::fourccFromText("NV12") ? w : w * f.bytes_per_pixel_x2 / 2;
       Frame frame = makeFrame(w, h, depth);
@@ -637,9 +647,16 @@ int benchCapture(int argc, char** argv) {
         status = capture::convertV4l2Buffer(f.fourcc, buffer.data(), bytes, w, h, pitch, frame);
       });
       if (!status.isOk()) return reportFailure("bench", status);
-      const bool zero_copy = f.opencv_code < 0 && depth != 10;
+      const bool zero_copy = f.opencv_code == -1 && depth != 10;
       std::string baseline;
-      if (f.opencv_code >= 0) {
+      if (f.opencv_code == -2) {
+        const cv::Mat encoded(1, int(bytes), CV_8UC1, buffer.data());
+        cv::Mat colour;
+        const double cv_ms = median([&] { colour = cv::imdecode(encoded, cv::IMREAD_COLOR); });
+        char b[96];
+        std::snprintf(b, sizeof(b), "OpenCV imdecode to colour %7.3f ms", cv_ms);
+        baseline = b;
+      } else if (f.opencv_code >= 0) {
         const int rows = f.fourcc == capture::fourccFromText("NV12") ? h * 3 / 2 : h;
         const int type = f.fourcc == capture::fourccFromText("RGB3")   ? CV_8UC3
                          : f.fourcc == capture::fourccFromText("NV12") ? CV_8UC1

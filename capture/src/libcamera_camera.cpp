@@ -332,17 +332,7 @@ Result<ReadOutcome> LibcameraCamera::read(Frame& frame) {
       FRINGE_RETURN_IF_ERROR(requeue(request));
       continue;
     }
-    const uint32_t s32 = meta.sequence;
-    if (have_sequence_ && s32 < last_sequence32_ && last_sequence32_ - s32 > 0x80000000u)
-      sequence_high_ += 1ull << 32;
-    last_sequence32_ = s32;
-    const uint64_t sequence = sequence_high_ | s32;
-    if (have_sequence_ && sequence > last_sequence_ + 1) {
-      ++stats_.gaps;
-      stats_.missing += sequence - last_sequence_ - 1;
-    }
-    have_sequence_ = true;
-    last_sequence_ = sequence;
+    const uint64_t sequence = sequence_.next(meta.sequence, &stats_.gaps, &stats_.missing);
     FrameInfo info;
     info.sequence = sequence;
     if (auto sensor = request->metadata().get(lc::controls::SensorTimestamp)) {
@@ -353,15 +343,9 @@ Result<ReadOutcome> LibcameraCamera::read(Frame& frame) {
       info.timestamp = MonotonicTime(std::chrono::nanoseconds(meta.timestamp));
       info.timestamp_source = TimestampSource::kUnknown;
     }
-    const uint64_t from_first = sequence >= uint64_t(options_.first_phase_frame)
-                                    ? sequence - uint64_t(options_.first_phase_frame)
-                                    : UINT64_MAX;
     info.pattern_count = options_.pattern_count;
-    info.pattern_index =
-        from_first == UINT64_MAX || from_first % uint64_t(options_.frames_per_pattern) != 0
-            ? -1
-            : int((from_first / uint64_t(options_.frames_per_pattern)) %
-                  uint64_t(options_.pattern_count));
+    info.pattern_index = internal::freeRunPattern(
+        sequence, options_.frames_per_pattern, options_.first_phase_frame, options_.pattern_count);
     const Mapped& m = mapped_[request->cookie()];
     const std::size_t bytes = meta.planes().empty()
                                   ? m.length

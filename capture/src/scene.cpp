@@ -1,8 +1,6 @@
 // Scene spec parsing, mesh loading and exact ray intersection.
 #include "fringe/capture/scene.h"
 
-#include "fringe/io/model_file.h"
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -10,6 +8,8 @@
 #include <limits>
 #include <numbers>
 #include <sstream>
+
+#include "fringe/io/model_file.h"
 
 namespace fringe::capture {
 namespace {
@@ -99,7 +99,9 @@ struct Bvh {
     std::vector<Eigen::Vector3f> centroids(m.triangles.size());
     for (std::size_t i = 0; i < m.triangles.size(); ++i) {
       const auto& t = m.triangles[i];
-      centroids[i] = (m.vertices[std::size_t(t[0])] + m.vertices[std::size_t(t[1])] + m.vertices[std::size_t(t[2])]) / 3.0f;
+      centroids[i] = (m.vertices[std::size_t(t[0])] + m.vertices[std::size_t(t[1])] +
+                      m.vertices[std::size_t(t[2])]) /
+                     3.0f;
     }
     nodes.clear();
     nodes.reserve(2 * order.size() + 1);
@@ -134,7 +136,9 @@ struct Bvh {
     if (extent.z() > extent[axis]) axis = 2;
     const int mid = first + count / 2;
     std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
-                     [&](int a, int b) { return centroids[std::size_t(a)][axis] < centroids[std::size_t(b)][axis]; });
+                     [&](int a, int b) {
+                       return centroids[std::size_t(a)][axis] < centroids[std::size_t(b)][axis];
+                     });
     buildNode(first, mid - first, centroids);
     const int right = buildNode(mid, first + count - mid, centroids);
     nodes[std::size_t(index)].first = right;
@@ -156,7 +160,9 @@ struct Bvh {
       double t_box;
       int axis;
       bool inside;
-      if (!intersectBox(o, inv_d, n.lo.cast<double>(), n.hi.cast<double>(), t_min, best, &t_box, &axis, &inside)) continue;
+      if (!intersectBox(o, inv_d, n.lo.cast<double>(), n.hi.cast<double>(), t_min, best, &t_box,
+                        &axis, &inside))
+        continue;
       if (n.count == 0) {
         const int left = int(&n - nodes.data()) + 1;
         if (top + 2 > 64) continue;
@@ -202,15 +208,16 @@ struct Scene::Posed {
   Bvh bvh;
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes;  // box and steps, object frame
 
-  bool intersectLocal(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max,
-                      double* t_hit, Eigen::Vector3d* n) const {
+  bool intersectLocal(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                      double t_max, double* t_hit, Eigen::Vector3d* n) const {
     switch (spec.kind) {
       case ShapeKind::kPlane: {
         if (std::fabs(d.z()) < 1e-15) return false;
         const double t = -o.z() / d.z();
         if (!(t > t_min && t < t_max)) return false;
         const Eigen::Vector3d p = o + t * d;
-        if (std::fabs(p.x()) > 0.5 * spec.size.x() || std::fabs(p.y()) > 0.5 * spec.size.y()) return false;
+        if (std::fabs(p.x()) > 0.5 * spec.size.x() || std::fabs(p.y()) > 0.5 * spec.size.y())
+          return false;
         *t_hit = t;
         *n = Eigen::Vector3d(0, 0, -1);
         return true;
@@ -237,7 +244,8 @@ struct Scene::Posed {
           double t;
           int axis;
           bool inside;
-          if (intersectBox(o, inv_d, lo, hi, t_min, best, &t, &axis, &inside) && t > t_min && t < best) {
+          if (intersectBox(o, inv_d, lo, hi, t_min, best, &t, &axis, &inside) && t > t_min &&
+              t < best) {
             best = t;
             found = true;
             *n = Eigen::Vector3d::Zero();
@@ -264,8 +272,10 @@ Result<std::unique_ptr<Scene>> Scene::build(const SceneSpec& spec, int frame) {
     auto posed = std::make_unique<Posed>();
     posed->spec = spec.objects[i];
     const SceneObject& o = posed->spec;
-    const double swing = std::sin(2.0 * 3.14159265358979323846 * double(frame) / double(o.sway_period));
-    posed->rotation = rotationFromDegrees(o.rotation_degrees + double(frame) * o.spin_degrees + swing * o.sway_degrees);
+    const double swing =
+        std::sin(2.0 * 3.14159265358979323846 * double(frame) / double(o.sway_period));
+    posed->rotation = rotationFromDegrees(o.rotation_degrees + double(frame) * o.spin_degrees +
+                                          swing * o.sway_degrees);
     posed->position = o.position + double(frame) * o.velocity;
     const Eigen::Vector3d half = 0.5 * o.size;
     if (o.kind == ShapeKind::kBox) {
@@ -374,9 +384,11 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
         o.mesh_file = value;
         continue;
       }
-      if (!parseNumbers(value, v)) return badInput(where + ": " + key + "=" + value + " is not a number list");
+      if (!parseNumbers(value, v))
+        return badInput(where + ": " + key + "=" + value + " is not a number list");
       auto vec3 = [&](Eigen::Vector3d& out) -> Status {
-        if (v.size() != 3) return badInput(where + ": " + key + " needs 3 numbers, got " + std::to_string(v.size()));
+        if (v.size() != 3)
+          return badInput(where + ": " + key + " needs 3 numbers, got " + std::to_string(v.size()));
         out = {v[0], v[1], v[2]};
         return Status::ok();
       };
@@ -397,14 +409,17 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
         }
         o.sway_period = int(v[0]);
       } else if (key == "albedo") {
-        if (v.size() != 1 || v[0] < 0.0 || v[0] > 1.0) return badInput(where + ": albedo must be one number in 0..1");
+        if (v.size() != 1 || v[0] < 0.0 || v[0] > 1.0)
+          return badInput(where + ": albedo must be one number in 0..1");
         o.albedo = v[0];
       } else if (key == "r" && o.kind == ShapeKind::kSphere) {
-        if (v.size() != 1 || v[0] <= 0.0) return badInput(where + ": r must be one positive number (mm)");
+        if (v.size() != 1 || v[0] <= 0.0)
+          return badInput(where + ": r must be one positive number (mm)");
         o.radius = v[0];
       } else if (key == "size" && o.kind != ShapeKind::kSphere && o.kind != ShapeKind::kMesh) {
         const std::size_t want = o.kind == ShapeKind::kPlane ? 2 : 3;
-        if (v.size() != want) return badInput(where + ": size needs " + std::to_string(want) + " numbers");
+        if (v.size() != want)
+          return badInput(where + ": size needs " + std::to_string(want) + " numbers");
         for (double x : v) {
           if (x <= 0.0) return badInput(where + ": size must be positive (mm)");
         }
@@ -422,7 +437,8 @@ Result<SceneSpec> parseSceneSpec(std::string_view text) {
       }
       if (!s.isOk()) return s;
     }
-    if (o.kind == ShapeKind::kMesh && o.mesh_file.empty()) return badInput(where + ": mesh needs file=PATH");
+    if (o.kind == ShapeKind::kMesh && o.mesh_file.empty())
+      return badInput(where + ": mesh needs file=PATH");
     spec.objects.push_back(o);
   }
   if (spec.objects.empty()) return badInput("scene spec has no objects");
@@ -437,18 +453,22 @@ TriangleMesh headMesh() {
   constexpr int kLat = 96, kLon = 128;
   const double pi = 3.14159265358979323846;
   const Eigen::Vector3d radii(75.0, 105.0, 90.0);
-  auto bump = [](const Eigen::Vector3d& dir, const Eigen::Vector3d& centre, double width, double height) {
+  auto bump = [](const Eigen::Vector3d& dir, const Eigen::Vector3d& centre, double width,
+                 double height) {
     const double angle = std::acos(std::clamp(dir.dot(centre.normalized()), -1.0, 1.0));
     return height * std::exp(-(angle / width) * (angle / width));
   };
-  const Eigen::Vector3d nose(0.0, 0.12, -1.0), left_eye(-0.38, -0.22, -1.0), right_eye(0.38, -0.22, -1.0);
+  const Eigen::Vector3d nose(0.0, 0.12, -1.0), left_eye(-0.38, -0.22, -1.0),
+      right_eye(0.38, -0.22, -1.0);
   for (int i = 0; i <= kLat; ++i) {
     const double polar = pi * i / kLat;  // 0 at the crown (-y, up in the image)
     for (int j = 0; j < kLon; ++j) {
       const double around = 2.0 * pi * j / kLon;
-      const Eigen::Vector3d dir(std::sin(polar) * std::sin(around), -std::cos(polar), -std::sin(polar) * std::cos(around));
+      const Eigen::Vector3d dir(std::sin(polar) * std::sin(around), -std::cos(polar),
+                                -std::sin(polar) * std::cos(around));
       const double scale = 1.0 + (bump(dir, nose, 0.22, 22.0) - bump(dir, left_eye, 0.16, 9.0) -
-                                  bump(dir, right_eye, 0.16, 9.0)) / 90.0;
+                                  bump(dir, right_eye, 0.16, 9.0)) /
+                                     90.0;
       mesh.vertices.emplace_back((dir.cwiseProduct(radii) * scale).cast<float>());
     }
   }

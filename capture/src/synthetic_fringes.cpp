@@ -11,10 +11,14 @@ namespace fringe::capture {
 
 const char* toString(SyntheticShape shape) {
   switch (shape) {
-    case SyntheticShape::kPlane: return "plane";
-    case SyntheticShape::kSphere: return "sphere";
-    case SyntheticShape::kSteps: return "steps";
-    case SyntheticShape::kTwoObjects: return "two-objects";
+    case SyntheticShape::kPlane:
+      return "plane";
+    case SyntheticShape::kSphere:
+      return "sphere";
+    case SyntheticShape::kSteps:
+      return "steps";
+    case SyntheticShape::kTwoObjects:
+      return "two-objects";
   }
   return "?";
 }
@@ -89,8 +93,10 @@ Result<SyntheticCapture> renderSyntheticFringes(const SyntheticOptions& o) {
   SyntheticCapture capture;
   capture.true_phase.reset(o.width, o.height);
   capture.region.reset(o.width, o.height);
-  for (auto& f : capture.frames8) f.reset(o.bit_depth == 8 ? o.width : 0, o.bit_depth == 8 ? o.height : 0);
-  for (auto& f : capture.frames16) f.reset(o.bit_depth == 16 ? o.width : 0, o.bit_depth == 16 ? o.height : 0);
+  for (auto& f : capture.frames8)
+    f.reset(o.bit_depth == 8 ? o.width : 0, o.bit_depth == 8 ? o.height : 0);
+  for (auto& f : capture.frames16)
+    f.reset(o.bit_depth == 16 ? o.width : 0, o.bit_depth == 16 ? o.height : 0);
 
   std::mt19937 rng(o.seed);
   std::normal_distribution<double> noise(0.0, o.noise_sigma > 0.0 ? o.noise_sigma : 1.0);

@@ -20,6 +20,7 @@
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>
 
+#include "fringe/capture/internal/driver_sequence.h"
 #include "fringe/core/log.h"
 
 namespace fringe::capture {
@@ -639,15 +640,17 @@ Status V4l2Camera::queueUserptr(uint32_t index) {
   b.m.userptr = reinterpret_cast<unsigned long>(data);
   b.length = uint32_t(std::size_t(format_.width) * std::size_t(format_.height) *
                       (format_.bit_depth > 8 ? 2 : 1));
-  if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
-    if (errno == ENODEV && options_.reconnect_s > 0) {
-      lost_ = true;  // the next dequeue reconnects
-      return Status::ok();
-    }
-    if (errno == ENODEV) return ioError("camera " + options_.device + " disconnected");
-    return ioError("cannot queue a frame to " + options_.device + ": " + errnoText(errno));
+  return queueBuffer(b);
+}
+
+Status V4l2Camera::queueBuffer(v4l2_buffer& b) {
+  if (xioctl(fd_, VIDIOC_QBUF, &b) == 0) return Status::ok();
+  if (errno == ENODEV && options_.reconnect_s > 0) {
+    lost_ = true;  // the next dequeue reconnects
+    return Status::ok();
   }
-  return Status::ok();
+  if (errno == ENODEV) return ioError("camera " + options_.device + " disconnected");
+  return ioError("cannot give a buffer back to " + options_.device + ": " + errnoText(errno));
 }
 
 Status V4l2Camera::prime(FramePool& pool) {
@@ -745,9 +748,7 @@ Status V4l2Camera::reconnect(const Status& loss) {
     }
     // The driver counts from 0 again: go on after the frames the outage cost, so the gap shows.
     const double fps = format_.frames_per_second > 0 ? format_.frames_per_second : 30.0;
-    sequence_offset_ = last_sequence_ + 1 + uint64_t(std::llround(waited * fps));
-    sequence_high_ = 0;
-    have_sequence32_ = false;
+    sequence_.restartAfter(uint64_t(std::llround(waited * fps)));
     ++stats_.reconnects;
     FRINGE_LOG(kCapture, kWarn,
                "camera " << options_.device << " is back after " << waited << " s");
@@ -805,19 +806,7 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
     if (b.index >= (userptr_ ? held_.size() : buffers_.size()))
       return ioError(path + " returned a buffer it never had");
     ++stats_.frames;
-    // The 32-bit driver counter, extended across wraps.
-    const uint32_t s32 = b.sequence;
-    if (have_sequence32_ && s32 < last_sequence32_ && last_sequence32_ - s32 > 0x80000000u)
-      sequence_high_ += 1ull << 32;
-    last_sequence32_ = s32;
-    have_sequence32_ = true;
-    const uint64_t sequence = sequence_offset_ + (sequence_high_ | s32);
-    if (have_sequence_ && sequence > last_sequence_ + 1) {
-      ++stats_.gaps;
-      stats_.missing += sequence - last_sequence_ - 1;
-    }
-    have_sequence_ = true;
-    last_sequence_ = sequence;
+    const uint64_t sequence = sequence_.next(b.sequence, &stats_.gaps, &stats_.missing);
     info->sequence = sequence;
     if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
       info->timestamp = MonotonicTime(std::chrono::seconds(b.timestamp.tv_sec) +
@@ -832,15 +821,9 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
       info->timestamp_source = TimestampSource::kHostArrival;
     }
     timestamp_source_ = info->timestamp_source;
-    const uint64_t from_first = sequence >= uint64_t(options_.first_phase_frame)
-                                    ? sequence - uint64_t(options_.first_phase_frame)
-                                    : UINT64_MAX;
     info->pattern_count = options_.pattern_count;
-    info->pattern_index =
-        from_first == UINT64_MAX || from_first % uint64_t(options_.frames_per_pattern) != 0
-            ? -1  // before the cycle starts, or a repeat within a pattern's dwell
-            : int((from_first / uint64_t(options_.frames_per_pattern)) %
-                  uint64_t(options_.pattern_count));
+    info->pattern_index = internal::freeRunPattern(
+        sequence, options_.frames_per_pattern, options_.first_phase_frame, options_.pattern_count);
     *index = b.index;
     *bytes = (b.flags & V4L2_BUF_FLAG_ERROR) ? 0 : b.bytesused;
     return ReadOutcome::kFrame;
@@ -853,15 +836,7 @@ Status V4l2Camera::requeue(uint32_t index) {
   b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   b.memory = V4L2_MEMORY_MMAP;
   b.index = index;
-  if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
-    if (errno == ENODEV && options_.reconnect_s > 0) {
-      lost_ = true;  // the next dequeue reconnects
-      return Status::ok();
-    }
-    if (errno == ENODEV) return ioError("camera " + options_.device + " disconnected");
-    return ioError("cannot give a buffer back to " + options_.device + ": " + errnoText(errno));
-  }
-  return Status::ok();
+  return queueBuffer(b);
 }
 
 Result<ReadOutcome> V4l2Camera::exchange(FrameHandle& handle) {

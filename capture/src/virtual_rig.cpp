@@ -13,7 +13,8 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 void gaussianBlurInPlace(ImageView<float> image, double sigma) {
   if (sigma <= 0.0) return;
-  cv::Mat m(image.height(), image.width(), CV_32F, image.data(), std::size_t(image.stride()) * sizeof(float));
+  cv::Mat m(image.height(), image.width(), CV_32F, image.data(),
+            std::size_t(image.stride()) * sizeof(float));
   cv::GaussianBlur(m, m, cv::Size(0, 0), sigma, sigma, cv::BORDER_REPLICATE);
 }
 
@@ -34,12 +35,17 @@ std::vector<std::string> PhotometricOptions::check() const {
   std::vector<std::string> problems;
   if (!(exposure > 0.0 && exposure <= 100.0)) problems.push_back("exposure must be in (0, 100]");
   if (!(ambient >= 0.0 && ambient <= 10.0)) problems.push_back("ambient must be in [0, 10]");
-  if (!(projector_black >= 0.0 && projector_black < 1.0)) problems.push_back("projector black level must be in [0, 1)");
-  if (!(read_noise >= 0.0 && read_noise <= 100.0)) problems.push_back("read noise must be 0..100 grey levels");
+  if (!(projector_black >= 0.0 && projector_black < 1.0))
+    problems.push_back("projector black level must be in [0, 1)");
+  if (!(read_noise >= 0.0 && read_noise <= 100.0))
+    problems.push_back("read noise must be 0..100 grey levels");
   if (!(full_well_electrons >= 0.0)) problems.push_back("full-well capacity must be >= 0");
-  if (!(camera_blur_pixels >= 0.0 && camera_blur_pixels <= 50.0)) problems.push_back("camera blur must be 0..50 pixels");
-  if (!(projector_blur_pixels >= 0.0 && projector_blur_pixels <= 50.0)) problems.push_back("projector blur must be 0..50 pixels");
-  if (bit_depth != 8 && bit_depth != 10 && bit_depth != 12 && bit_depth != 16) problems.push_back("bit depth must be 8, 10, 12 or 16");
+  if (!(camera_blur_pixels >= 0.0 && camera_blur_pixels <= 50.0))
+    problems.push_back("camera blur must be 0..50 pixels");
+  if (!(projector_blur_pixels >= 0.0 && projector_blur_pixels <= 50.0))
+    problems.push_back("projector blur must be 0..50 pixels");
+  if (bit_depth != 8 && bit_depth != 10 && bit_depth != 12 && bit_depth != 16)
+    problems.push_back("bit depth must be 8, 10, 12 or 16");
   for (auto& p : projector_response.check()) problems.push_back(p);
   return problems;
 }
@@ -98,7 +104,9 @@ Status VirtualRig::computeTruth(int frame) {
   const auto& proj = calibration_.projector;
   const int w = cam.width, h = cam.height;
   GroundTruth& t = truth_;
-  for (Image<float>* img : {&t.depth, &t.x, &t.y, &t.projector_u, &t.projector_v, &t.irradiance, &t.albedo}) img->reset(w, h);
+  for (Image<float>* img :
+       {&t.depth, &t.x, &t.y, &t.projector_u, &t.projector_v, &t.irradiance, &t.albedo})
+    img->reset(w, h);
   t.visibility.reset(w, h);
   t.lit_pixels = 0;
   const Eigen::Vector3d projector_centre = calibration_.projectorCentre();
@@ -130,12 +138,15 @@ Status VirtualRig::computeTruth(int frame) {
       const Eigen::Vector3d pp = R * p + T;
       if (pp.z() <= 0.0) continue;
       const Eigen::Vector2d uv = proj.project(pp);
-      if (!(uv.x() >= -0.5 && uv.x() <= proj.width - 0.5 && uv.y() >= -0.5 && uv.y() <= proj.height - 0.5)) continue;
+      if (!(uv.x() >= -0.5 && uv.x() <= proj.width - 0.5 && uv.y() >= -0.5 &&
+            uv.y() <= proj.height - 0.5))
+        continue;
       Hit blocker;
       if (scene.intersect({projector_centre, -l}, 1e-6, distance - 0.05, &blocker)) continue;
       t.projector_u.at(x, y) = float(uv.x());
       t.projector_v.at(x, y) = float(uv.y());
-      t.irradiance.at(x, y) = float(hit.albedo * cos_incidence * (1000.0 / distance) * (1000.0 / distance));
+      t.irradiance.at(x, y) =
+          float(hit.albedo * cos_incidence * (1000.0 / distance) * (1000.0 / distance));
       t.visibility.at(x, y) = GroundTruth::kLit;
       ++t.lit_pixels;
     }
@@ -147,10 +158,12 @@ Status VirtualRig::renderSignal(int frame, ImageView<const float> pattern, Image
   const auto& cam = calibration_.camera;
   const auto& proj = calibration_.projector;
   if (pattern.width() != proj.width || pattern.height() != proj.height) {
-    return invalidArgument("pattern is " + std::to_string(pattern.width()) + "x" + std::to_string(pattern.height()) +
-                           " but the projector is " + std::to_string(proj.width) + "x" + std::to_string(proj.height));
+    return invalidArgument("pattern is " + std::to_string(pattern.width()) + "x" +
+                           std::to_string(pattern.height()) + " but the projector is " +
+                           std::to_string(proj.width) + "x" + std::to_string(proj.height));
   }
-  if (out.width() != cam.width || out.height() != cam.height) return invalidArgument("output must be camera-sized");
+  if (out.width() != cam.width || out.height() != cam.height)
+    return invalidArgument("output must be camera-sized");
   auto truth_or = truth(frame);
   if (!truth_or.isOk()) return truth_or.status();
   const GroundTruth& t = *truth_or.value();
@@ -163,7 +176,8 @@ Status VirtualRig::renderSignal(int frame, ImageView<const float> pattern, Image
     const float* src = pattern.row(y);
     float* dst = blurred_pattern_.row(y);
     for (int x = 0; x < proj.width; ++x) {
-      const double r = linear ? double(std::clamp(src[x], 0.0f, 1.0f)) : ph.projector_response.evaluate(src[x]);
+      const double r =
+          linear ? double(std::clamp(src[x], 0.0f, 1.0f)) : ph.projector_response.evaluate(src[x]);
       dst[x] = float(ph.projector_black + (1.0 - ph.projector_black) * r);
     }
   }
@@ -174,7 +188,8 @@ Status VirtualRig::renderSignal(int frame, ImageView<const float> pattern, Image
     for (int x = 0; x < cam.width; ++x) {
       double s = ph.ambient * t.albedo.at(x, y);
       if (t.visibility.at(x, y) == GroundTruth::kLit) {
-        s += t.irradiance.at(x, y) * samplePattern(emitted, t.projector_u.at(x, y), t.projector_v.at(x, y));
+        s += t.irradiance.at(x, y) *
+             samplePattern(emitted, t.projector_u.at(x, y), t.projector_v.at(x, y));
       }
       o[x] = float(ph.exposure * s);
     }
@@ -186,7 +201,8 @@ Status VirtualRig::renderSignal(int frame, ImageView<const float> pattern, Image
 namespace {
 
 template <typename T>
-void quantise(ImageView<const float> signal, const PhotometricOptions& ph, std::mt19937_64& rng, ImageView<T> out) {
+void quantise(ImageView<const float> signal, const PhotometricOptions& ph, std::mt19937_64& rng,
+              ImageView<T> out) {
   const double levels = double((1u << ph.bit_depth) - 1);
   const double read_sigma = ph.read_noise / 255.0;  // in units of full scale
   std::normal_distribution<double> gauss(0.0, 1.0);
@@ -208,7 +224,9 @@ void quantise(ImageView<const float> signal, const PhotometricOptions& ph, std::
 }  // namespace
 
 Status VirtualRig::render(int frame, ImageView<const float> pattern, ImageView<uint8_t> out) {
-  if (photometric_.bit_depth != 8) return invalidArgument("this rig is " + std::to_string(photometric_.bit_depth) + "-bit: render into a 16-bit image");
+  if (photometric_.bit_depth != 8)
+    return invalidArgument("this rig is " + std::to_string(photometric_.bit_depth) +
+                           "-bit: render into a 16-bit image");
   signal_.reset(calibration_.camera.width, calibration_.camera.height);
   if (Status s = renderSignal(frame, pattern, signal_.view()); !s.isOk()) return s;
   quantise<uint8_t>(signal_.cview(), photometric_, rng_, out);
@@ -216,7 +234,8 @@ Status VirtualRig::render(int frame, ImageView<const float> pattern, ImageView<u
 }
 
 Status VirtualRig::render(int frame, ImageView<const float> pattern, ImageView<uint16_t> out) {
-  if (photometric_.bit_depth == 8) return invalidArgument("this rig is 8-bit: render into an 8-bit image");
+  if (photometric_.bit_depth == 8)
+    return invalidArgument("this rig is 8-bit: render into an 8-bit image");
   signal_.reset(calibration_.camera.width, calibration_.camera.height);
   if (Status s = renderSignal(frame, pattern, signal_.view()); !s.isOk()) return s;
   quantise<uint16_t>(signal_.cview(), photometric_, rng_, out);

@@ -24,38 +24,34 @@ std::optional<ProjectorFlip> FlipTimeline::latest() const {
   return ring_[(published_ - 1) % ring_.size()];
 }
 
-std::optional<ProjectorFlip> FlipTimeline::at(uint64_t frame) const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  // Held entries are in frame order: binary search over the ring's logical order.
-  const uint64_t held = std::min<uint64_t>(published_, ring_.size());
-  const uint64_t first = published_ - held;
-  uint64_t lo = first, hi = published_;
+template <typename Before>
+uint64_t FlipTimeline::firstHeldFailing(const Before& before) const {
+  // Held entries are in frame (and time) order: binary search over the ring's logical order.
+  uint64_t lo = published_ - std::min<uint64_t>(published_, ring_.size()), hi = published_;
   while (lo < hi) {
     const uint64_t mid = lo + (hi - lo) / 2;
-    if (ring_[mid % ring_.size()].frame < frame)
+    if (before(ring_[mid % ring_.size()]))
       lo = mid + 1;
     else
       hi = mid;
   }
-  if (lo < published_ && ring_[lo % ring_.size()].frame == frame) return ring_[lo % ring_.size()];
+  return lo;
+}
+
+std::optional<ProjectorFlip> FlipTimeline::at(uint64_t frame) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const uint64_t i = firstHeldFailing([&](const ProjectorFlip& f) { return f.frame < frame; });
+  if (i < published_ && ring_[i % ring_.size()].frame == frame) return ring_[i % ring_.size()];
   return std::nullopt;
 }
 
 std::optional<ProjectorFlip> FlipTimeline::onScreenAt(MonotonicTime time) const {
   std::lock_guard<std::mutex> lock(mutex_);
-  const uint64_t held = std::min<uint64_t>(published_, ring_.size());
-  const uint64_t first = published_ - held;
   // The first held flip later than `time`; the one before it was on screen.
-  uint64_t lo = first, hi = published_;
-  while (lo < hi) {
-    const uint64_t mid = lo + (hi - lo) / 2;
-    if (ring_[mid % ring_.size()].time <= time)
-      lo = mid + 1;
-    else
-      hi = mid;
-  }
-  if (lo == first) return std::nullopt;  // before anything held
-  return ring_[(lo - 1) % ring_.size()];
+  const uint64_t i = firstHeldFailing([&](const ProjectorFlip& f) { return f.time <= time; });
+  const uint64_t first = published_ - std::min<uint64_t>(published_, ring_.size());
+  if (i == first) return std::nullopt;  // before anything held
+  return ring_[(i - 1) % ring_.size()];
 }
 
 uint64_t FlipTimeline::readSince(uint64_t from_frame, std::vector<ProjectorFlip>& out) const {

@@ -84,6 +84,17 @@ double meanLuma(const Frame& f) {
   return sum / (double(f.width()) * f.height());
 }
 
+// vivid's GREY stream at a size and rate.
+V4l2Options vividGrey(const std::string& device, int width, int height, double fps) {
+  V4l2Options o;
+  o.device = device;
+  o.format = "GREY";
+  o.width = width;
+  o.height = height;
+  o.fps = fps;
+  return o;
+}
+
 class Vivid : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -120,12 +131,7 @@ TEST_F(Vivid, CamerasListsTheDriverWithItsFormatsSizesRatesAndControls) {
 }
 
 TEST_F(Vivid, CapturesAt60FpsWithTheDriversSequenceAndTimestamps) {
-  V4l2Options o;
-  o.device = device_;
-  o.format = "GREY";
-  o.width = 320;
-  o.height = 180;
-  o.fps = 60;
+  V4l2Options o = vividGrey(device_, 320, 180, 60);
   auto cam = V4l2Camera::open(o);
   ASSERT_TRUE(cam) << cam.status().message();
   EXPECT_EQ((*cam)->format().frames_per_second, 60.0);
@@ -240,12 +246,7 @@ TEST_F(Vivid, EveryFormatGivesTheSameLuma) {
 }
 
 TEST_F(Vivid, DroppedBuffersShowAsGapsInTheSequence) {
-  V4l2Options o;
-  o.device = device_;
-  o.format = "GREY";
-  o.width = 320;
-  o.height = 180;
-  o.fps = 60;
+  V4l2Options o = vividGrey(device_, 320, 180, 60);
   o.controls = {{"percentage_of_dropped_buffers", 20}};
   auto cam = V4l2Camera::open(o);
   ASSERT_TRUE(cam) << cam.status().message();
@@ -722,12 +723,7 @@ TEST(Libcamera, ListsAndCapturesVimcThroughItsPipelineHandler) {
 TEST(VividUnplug, ADisconnectEndsTheStreamWithOneClearError) {
   const std::string device = vividCapture();
   ASSERT_FALSE(device.empty());
-  V4l2Options o;
-  o.device = device;
-  o.format = "GREY";
-  o.width = 320;
-  o.height = 180;
-  o.fps = 60;
+  V4l2Options o = vividGrey(device, 320, 180, 60);
   auto cam = V4l2Camera::open(o);
   ASSERT_TRUE(cam) << cam.status().message();
   Frame frame = makeFrame(320, 180, 8);

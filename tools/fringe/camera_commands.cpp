@@ -138,15 +138,21 @@ Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
       controls.emplace_back(item.substr(0, eq), value);
     }
   }
-  if (libcamera) {
-    capture::LibcameraOptions o;
-    o.camera = spec.substr(10);
+  // What both backends take alike.
+  auto common = [&](auto& o) {
     if (p.has("camera-format")) o.format = *p.get("camera-format");
     o.width = width;
     o.height = height;
     o.fps = *fps;
     o.buffers = *buffers;
     o.stall_timeout_s = *stall;
+    o.frames_per_pattern = frames_per_pattern;
+    o.first_phase_frame = first_phase_frame;
+  };
+  if (libcamera) {
+    capture::LibcameraOptions o;
+    o.camera = spec.substr(10);
+    common(o);
     for (const auto& [name, value] : controls) {
       if (name == "ExposureTime") {
         o.exposure_us = value;
@@ -158,24 +164,15 @@ Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
             name + "\")");
       }
     }
-    o.frames_per_pattern = frames_per_pattern;
-    o.first_phase_frame = first_phase_frame;
     auto cam = capture::LibcameraCamera::open(o);
     if (!cam) return cam.status();
     return std::unique_ptr<capture::FrameSource>(std::move(cam.value()));
   }
   capture::V4l2Options o;
   o.device = spec.substr(5);
-  if (p.has("camera-format")) o.format = *p.get("camera-format");
-  o.width = width;
-  o.height = height;
-  o.fps = *fps;
-  o.buffers = *buffers;
-  o.stall_timeout_s = *stall;
+  common(o);
   o.reconnect_s = *reconnect;
   for (const auto& [name, value] : controls) o.controls.emplace_back(name, int64_t(value));
-  o.frames_per_pattern = frames_per_pattern;
-  o.first_phase_frame = first_phase_frame;
   auto cam = capture::V4l2Camera::open(o);
   if (!cam) return cam.status();
   return std::unique_ptr<capture::FrameSource>(std::move(cam.value()));

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "fringe/capture/frame_source.h"
+#include "fringe/capture/internal/driver_sequence.h"
 
 namespace libcamera {
 class Camera;
@@ -128,9 +129,7 @@ class LibcameraCamera : public FrameSource {
   std::size_t completed_head_ = 0, completed_count_ = 0;
   bool stopped_ = false, disconnected_ = false;
 
-  bool have_sequence_ = false;
-  uint32_t last_sequence32_ = 0;
-  uint64_t sequence_high_ = 0, last_sequence_ = 0;
+  internal::DriverSequence sequence_;
   LibcameraStats stats_;
 };
 

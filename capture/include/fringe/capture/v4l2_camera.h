@@ -37,6 +37,9 @@
 #include <vector>
 
 #include "fringe/capture/frame_source.h"
+#include "fringe/capture/internal/driver_sequence.h"
+
+struct v4l2_buffer;
 
 namespace fringe::capture {
 
@@ -173,7 +176,8 @@ class V4l2Camera : public FrameSource {
   void dropDevice();  // closes the device and lets go of its buffers
   // After `loss` (an unplug): reconnects within reconnect_s, or returns why not.
   Status reconnect(const Status& loss);
-  Status queueUserptr(uint32_t index);  // queues held_[index]'s pixels
+  Status queueUserptr(uint32_t index);      // queues held_[index]'s pixels
+  Status queueBuffer(v4l2_buffer& buffer);  // QBUF; an unplug is noted for reconnect()
 
   V4l2Options options_;
   int fd_ = -1, wake_fd_ = -1;
@@ -187,8 +191,6 @@ class V4l2Camera : public FrameSource {
   std::vector<FrameHandle> held_;  // by driver buffer index: the pooled frame queued there
   FramePool* pool_ = nullptr;      // borrowed in prime(), for priming again after a reconnect
   bool lost_ = false;              // a requeue found the device gone: reconnect before the next
-  uint64_t sequence_offset_ = 0;   // added to the driver's count (it restarts after a reconnect)
-  bool have_sequence32_ = false;
   bool streaming_ = false;
   uint32_t fourcc_ = 0;
   int bytesperline_ = 0;
@@ -196,10 +198,7 @@ class V4l2Camera : public FrameSource {
   TimestampSource timestamp_source_ = TimestampSource::kUnknown;
   std::string card_;
   std::atomic<bool> stopped_{false};
-  bool have_sequence_ = false;
-  uint32_t last_sequence32_ = 0;
-  uint64_t sequence_high_ = 0;  // wraps of the 32-bit counter, << 32
-  uint64_t last_sequence_ = 0;
+  internal::DriverSequence sequence_;
   V4l2Stats stats_;
 };
 

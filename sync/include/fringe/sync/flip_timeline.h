@@ -49,6 +49,11 @@ class FlipTimeline {
   std::size_t capacity() const { return ring_.size(); }
 
  private:
+  // The logical index of the first held flip for which `before` is false (`before` holds for a
+  // prefix of them); published_ when it holds for all. Call with the mutex held.
+  template <typename Before>
+  uint64_t firstHeldFailing(const Before& before) const;  // defined and used in the .cpp
+
   mutable std::mutex mutex_;
   std::vector<ProjectorFlip> ring_;  // published flip i at ring_[i % capacity]
   uint64_t published_ = 0;           // flips published so far

@@ -8,6 +8,7 @@ add_library(fringe_capture
   src/image_sequence.cpp
   src/v4l2_camera.cpp
   src/libcamera_camera.cpp
+  src/jpeg_decoder.cpp
 )
 add_library(fringe::capture ALIAS fringe_capture)
 target_include_directories(fringe_capture PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

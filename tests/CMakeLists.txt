@@ -30,6 +30,8 @@ fringe_test(test_io unit unit/test_io.cpp)
 fringe_test(test_mcap unit unit/test_mcap.cpp)
 target_link_libraries(test_mcap PRIVATE fringe::io)
 target_link_libraries(test_io PRIVATE fringe::io OpenEXR::OpenEXR PkgConfig::PNG)
+fringe_test(test_jpeg_decoder unit unit/test_jpeg_decoder.cpp)
+target_link_libraries(test_jpeg_decoder PRIVATE opencv_core opencv_imgcodecs)
 fringe_test(test_v4l2_format unit unit/test_v4l2_format.cpp)
 target_link_libraries(test_v4l2_format PRIVATE opencv_core opencv_imgcodecs)
 fringe_test(test_sync unit unit/test_sync.cpp)
@@ -96,7 +98,7 @@ target_compile_definitions(test_preview PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOU
 # not run on the host: it needs the drivers the guest loads.
 add_executable(test_vm_capture vm/test_vm_capture.cpp)
 target_link_libraries(test_vm_capture PRIVATE fringe_test_support fringe::build_settings fringe::capture fringe::io
-  nlohmann_json::nlohmann_json GTest::gtest_main)
+  nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs GTest::gtest_main)
 add_test(NAME VmSuite.KernelDrivers
   COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-vm-tests --build ${CMAKE_BINARY_DIR})
 set_tests_properties(VmSuite.KernelDrivers PROPERTIES LABELS vm TIMEOUT 900 RUN_SERIAL TRUE)

@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "fringe/capture/internal/jpeg_decoder.h"
 #include "fringe/capture/v4l2_camera.h"
 
 namespace fringe::capture {
@@ -350,10 +351,19 @@ Result<ReadOutcome> LibcameraCamera::read(Frame& frame) {
     const std::size_t bytes = meta.planes().empty()
                                   ? m.length
                                   : std::min<std::size_t>(m.length, meta.planes()[0].bytesused);
+    if (fourcc_ == V4L2_PIX_FMT_MJPEG) {  // decoded off this thread, one frame behind
+      if (!jpeg_)
+        jpeg_ = std::make_unique<internal::BackgroundJpegDecoder>(format_.width, format_.height,
+                                                                  m.length);
+      auto decoded = jpeg_->exchange(m.data, bytes, info, frame);
+      FRINGE_RETURN_IF_ERROR(requeue(request));
+      if (!decoded) ++stats_.failed;
+      if (!decoded || !*decoded) continue;
+      return ReadOutcome::kFrame;
+    }
     const auto start = std::chrono::steady_clock::now();
     const Status converted =
-        convertV4l2Buffer(fourcc_, m.data, fourcc_ == V4L2_PIX_FMT_MJPEG ? bytes : m.length,
-                          format_.width, format_.height, stride_, frame);
+        convertV4l2Buffer(fourcc_, m.data, m.length, format_.width, format_.height, stride_, frame);
     stats_.convert_seconds +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     FRINGE_RETURN_IF_ERROR(requeue(request));

@@ -21,6 +21,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "fringe/capture/internal/driver_sequence.h"
+#include "fringe/capture/internal/jpeg_decoder.h"
 #include "fringe/core/log.h"
 
 namespace fringe::capture {
@@ -920,6 +921,26 @@ Result<ReadOutcome> V4l2Camera::read(Frame& frame) {
     }
     if (frame.width() != format_.width || frame.height() != format_.height)
       return internalError("the pipeline's frame is not the camera's size");
+    if (fourcc_ == V4L2_PIX_FMT_MJPEG) {
+      // Decoded on the decoder's thread: here only the compressed bytes are copied out, and
+      // the frame before comes back decoded.
+      if (!jpeg_)
+        jpeg_ = std::make_unique<internal::BackgroundJpegDecoder>(format_.width, format_.height,
+                                                                  buffers_[index].length);
+      const auto start = std::chrono::steady_clock::now();
+      auto decoded = jpeg_->exchange(static_cast<const uint8_t*>(buffers_[index].data),
+                                     std::min(bytes, buffers_[index].length), info, frame);
+      stats_.convert_seconds +=
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      FRINGE_RETURN_IF_ERROR(requeue(index));
+      if (!decoded) {
+        ++stats_.corrupt;  // a JPEG that does not decode: dropped, the gap shows
+        continue;
+      }
+      if (!*decoded) continue;  // the first frame: it is decoding now
+      stats_.bytes_converted += std::size_t(format_.width) * std::size_t(format_.height);
+      return ReadOutcome::kFrame;
+    }
     const auto start = std::chrono::steady_clock::now();
     const Status converted =
         convertV4l2Buffer(fourcc_, static_cast<const uint8_t*>(buffers_[index].data),

@@ -112,7 +112,8 @@ TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
   const auto kind =
       test::runFringe({"run", "--source", "camera0", "--calib", sim + "/calib.yml", "-o", out});
   EXPECT_EQ(kind.exit_code, 2);
-  EXPECT_NE(kind.err.find("images:DIR, video:FILE or recording:FILE"), std::string::npos) << kind.err;
+  EXPECT_NE(kind.err.find("images:DIR, video:FILE or recording:FILE"), std::string::npos)
+      << kind.err;
 }
 
 TEST(CliLive, RunDecodesAVideoFile) {
@@ -148,6 +149,58 @@ TEST(CliLive, RunDecodesAVideoFile) {
                                     sim + "/calib.yml", "-o", dir.file("bad")});
   EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("not a readable video"), std::string::npos) << bad.err;
+}
+
+TEST(CliLive, CameraOptionsAndTheirConfigFileSayWhatIsWrong) {
+  // No camera on this machine: every case fails before streaming, with one line naming the
+  // problem (the VM suite runs the cameras themselves).
+  test::TempDir dir;
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir.file(name)) << text;
+    return dir.file(name);
+  };
+  ASSERT_EQ(
+      test::runFringe({"simulate", "--method", "geometric", "--frames", "3", "-o", dir.file("sim")})
+          .exit_code,
+      0);
+  const struct {
+    std::vector<std::string> args;
+    std::string expected;
+  } cases[] = {
+      {{"--camera", "usb:0"}, "--camera takes v4l2:PATH"},
+      {{"--camera", "v4l2:/dev/fringe-no-camera"}, "no such camera device: /dev/fringe-no-camera"},
+      {{"--camera", "v4l2:/dev/null"}, "/dev/null is not a V4L2 device"},
+      {{"--camera", "v4l2:/dev/null", "--source", "images:x"},
+       "give --source or --camera, not both"},
+      {{"--camera", "v4l2:/dev/null", "--camera-control", "exposure"},
+       "--camera-control takes NAME=VALUE"},
+      {{"--camera", "v4l2:/dev/null", "--camera-buffers", "1"}, "camera-buffers"},
+      {{"--camera", "v4l2:/dev/null", "--camera-format", "BA81"}, "unknown camera format 'BA81'"},
+      {{"--camera-config", dir.file("missing.json")}, "cannot open camera config"},
+      {{"--camera-config", write("a.json", "[1, 2]")}, "is not a JSON object"},
+      {{"--camera-config", write("b.json", "{\"exposure\": 3}")},
+       "unknown key \"exposure\" (known: camera, format"},
+      {{"--camera-config", write("c.json", "{\"controls\": {\"gain\": \"high\"}}")},
+       "control \"gain\" must be an integer"},
+      {{"--camera-config", write("d.json", "{\"fps\": \"fast\", \"camera\": \"v4l2:/dev/null\"}")},
+       "--camera-fps"},
+      {{"--camera-config",
+        write("e.json", "{\"camera\": \"v4l2:/dev/fringe-from-config\", \"fps\": 30}")},
+       "no such camera device: /dev/fringe-from-config"},
+      // The command line wins over the file.
+      {{"--camera-config", dir.file("e.json"), "--camera", "v4l2:/dev/fringe-from-command-line"},
+       "no such camera device: /dev/fringe-from-command-line"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args = {"run", "--calib",       dir.file("sim") + "/calib.yml",
+                                     "-o",  dir.file("out"), "--no-preview"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const auto r = test::runFringe(args);
+    EXPECT_NE(r.exit_code, 0) << c.expected;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos)
+        << "wanted '" << c.expected << "' in: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
 }
 
 TEST(CliLive, SigintStopsTheDemoCleanlyWithinTwoSeconds) {

@@ -27,6 +27,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <set>
 #include <thread>
 
@@ -379,6 +380,83 @@ TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipelineZeroCopyForMono) {
       EXPECT_EQ(camera["zero_copy_frames"].get<double>(), 0.0);
     }
   }
+  // The same from a camera config file, its controls included: vivid dropping half its
+  // buffers shows as about as many numbers missing as frames arriving.
+  const std::string config = dir.file("camera.json");
+  std::ofstream(config) << "{\"camera\": \"v4l2:" << device_
+                        << "\", \"format\": \"GREY\", \"size\": \"320x180\", \"fps\": 60, "
+                           "\"controls\": {\"percentage_of_dropped_buffers\": 50}}";
+  const auto r = test::runFringe({"run", "--camera-config", config, "--calib", dir.file("rig.yml"),
+                                  "--seconds", "2", "--no-write", "--quiet", "--no-preview", "-o",
+                                  dir.file("out-config")});
+  EXPECT_TRUE(setControlById(device_, "percentage_of_dropped_buffers", 0));
+  EXPECT_EQ(r.exit_code, 0) << r.err << r.out;
+  std::ifstream in(dir.file("out-config") + "/summary.json");
+  ASSERT_TRUE(in) << r.out;
+  const auto summary = nlohmann::json::parse(in);
+  const auto& camera = summary["camera"];
+  std::printf("fringe run --camera-config (vivid GREY, 50 %% dropped): camera %s\n",
+              camera.dump().c_str());
+  EXPECT_GT(camera["missing"].get<double>(), 0.6 * camera["frames"].get<double>()) << camera.dump();
+}
+
+// Writes frames into v4l2loopback's output side from a thread of its own, cycling through
+// them at 30 fps (v4l2loopback numbers each write: sequence k carries frame k mod count).
+class LoopbackProducer {
+ public:
+  LoopbackProducer(const std::string& device, uint32_t fourcc, int width, int height,
+                   std::vector<std::vector<uint8_t>> frames)
+      : frames_(std::move(frames)) {
+    fd_ = ::open(device.c_str(), O_RDWR);
+    if (fd_ < 0) {
+      error_ = device + ": " + std::strerror(errno);
+      return;
+    }
+    v4l2_format fmt{};
+    fmt.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
+    fmt.fmt.pix.width = uint32_t(width);
+    fmt.fmt.pix.height = uint32_t(height);
+    fmt.fmt.pix.pixelformat = fourcc;
+    fmt.fmt.pix.field = V4L2_FIELD_NONE;
+    fmt.fmt.pix.bytesperline = fourcc == V4L2_PIX_FMT_GREY ? uint32_t(width) : 0;
+    fmt.fmt.pix.sizeimage = uint32_t(width * height);
+    if (::ioctl(fd_, VIDIOC_S_FMT, &fmt) != 0) {
+      error_ = std::string("S_FMT on the output side: ") + std::strerror(errno);
+      return;
+    }
+    thread_ = std::thread([this] {
+      auto next = std::chrono::steady_clock::now();
+      for (uint64_t k = 0; !stop_.load(); ++k) {
+        const auto& f = frames_[k % frames_.size()];
+        if (::write(fd_, f.data(), f.size()) != ssize_t(f.size())) break;
+        written_.store(k + 1);
+        next += std::chrono::microseconds(33333);
+        std::this_thread::sleep_until(next);
+      }
+    });
+    while (written_.load() < frames_.size())
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ~LoopbackProducer() {
+    stop_.store(true);
+    if (thread_.joinable()) thread_.join();
+    if (fd_ >= 0) ::close(fd_);
+  }
+  const std::string& error() const { return error_; }
+
+ private:
+  std::vector<std::vector<uint8_t>> frames_;
+  int fd_ = -1;
+  std::string error_;
+  std::atomic<bool> stop_{false};
+  std::atomic<uint64_t> written_{0};
+  std::thread thread_;
+};
+
+std::string loopbackDevice(const std::string& label, const std::string& fallback) {
+  for (const auto& d : listV4l2Cameras())
+    if (d.card == label) return d.path;
+  return fallback;
 }
 
 // The virtual rig's frames through a real V4L2 node: a producer thread writes the three
@@ -386,10 +464,7 @@ TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipelineZeroCopyForMono) {
 // `fringe run --camera` captures them through the kernel, decodes them live, and the depth it
 // writes is compared with the rig's ground truth.
 TEST(Loopback, TheFullPipelineDecodesKernelDeliveredFringeFramesToTheTruth) {
-  std::string device;
-  for (const auto& d : listV4l2Cameras())
-    if (d.card == "fringe-loopback") device = d.path;
-  if (device.empty()) device = "/dev/video40";
+  const std::string device = loopbackDevice("fringe-loopback", "/dev/video40");
   test::TempDir dir;
   constexpr int kW = 320, kH = 240;
   ASSERT_TRUE(io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(kW, kH)).isOk());
@@ -411,39 +486,16 @@ TEST(Loopback, TheFullPipelineDecodesKernelDeliveredFringeFramesToTheTruth) {
     frames.push_back(std::move(img.value()));
   }
 
-  // The producer: S_FMT on the output side, then one write() per frame (v4l2loopback numbers
-  // each write: sequence k carries frame k, pattern k mod 3).
-  const int out = ::open(device.c_str(), O_RDWR);
-  ASSERT_GE(out, 0) << device << ": " << std::strerror(errno);
-  v4l2_format fmt{};
-  fmt.type = V4L2_BUF_TYPE_VIDEO_OUTPUT;
-  fmt.fmt.pix.width = kW;
-  fmt.fmt.pix.height = kH;
-  fmt.fmt.pix.pixelformat = V4L2_PIX_FMT_GREY;
-  fmt.fmt.pix.field = V4L2_FIELD_NONE;
-  fmt.fmt.pix.bytesperline = kW;
-  fmt.fmt.pix.sizeimage = kW * kH;
-  ASSERT_EQ(::ioctl(out, VIDIOC_S_FMT, &fmt), 0) << std::strerror(errno);
-  std::atomic<bool> stop{false};
-  std::atomic<uint64_t> written{0};
-  std::thread producer([&] {
-    auto next = std::chrono::steady_clock::now();
-    for (uint64_t k = 0; !stop.load(); ++k) {
-      const Image<uint8_t>& f = frames[k % 3].luma8;
-      if (::write(out, f.data(), std::size_t(kW) * kH) != kW * kH) break;
-      written.store(k + 1);
-      next += std::chrono::microseconds(33333);
-      std::this_thread::sleep_until(next);
-    }
-  });
-  while (written.load() < 3) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  std::vector<std::vector<uint8_t>> bytes;
+  for (const auto& f : frames)
+    bytes.emplace_back(f.luma8.data(), f.luma8.data() + std::size_t(kW) * kH);
+  auto producer = std::make_unique<LoopbackProducer>(device, V4L2_PIX_FMT_GREY, kW, kH, bytes);
+  ASSERT_TRUE(producer->error().empty()) << producer->error();
   const auto r =
       test::runFringe({"run", "--camera", "v4l2:" + device, "--calib", dir.file("rig.yml"),
                        "--period", "120", "--z-min", "900", "--z-max", "1100", "--seconds", "4",
                        "--quiet", "--no-preview", "-o", dir.file("out")});
-  stop.store(true);
-  producer.join();
-  ::close(out);
+  producer.reset();
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   std::ifstream in(dir.file("out/summary.json"));
   const auto summary = nlohmann::json::parse(in);
@@ -519,6 +571,88 @@ TEST(Loopback, TheFullPipelineDecodesKernelDeliveredFringeFramesToTheTruth) {
   EXPECT_GT(double(decoded) / double(lit), 0.95);
   EXPECT_LT(p50, 1.0);
   EXPECT_LT(p95, 3.0);
+}
+
+// The same plane as MJPEG, as a webcam sends it: JPEG-compressed frames through the kernel,
+// decoded on the camera's decoder thread, then the pipeline; against the truth (JPEG's loss
+// adds to the error, so the bounds are wider than the lossless GREY path's).
+TEST(Loopback, MjpegFramesDecodeOffTheCaptureThreadToTheTruth) {
+  const std::string device = loopbackDevice("fringe-loopback-mjpeg", "/dev/video41");
+  test::TempDir dir;
+  constexpr int kW = 320, kH = 240;
+  ASSERT_TRUE(io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(kW, kH)).isOk());
+  const std::string sim = dir.file("sim");
+  ASSERT_EQ(
+      test::runFringe({"simulate", "--calib", dir.file("rig.yml"), "--method", "geometric",
+                       "--period", "120", "--scene", "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
+          .exit_code,
+      0);
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(sim))
+    if (e.path().extension() == ".png") files.push_back(e.path().string());
+  std::sort(files.begin(), files.end());
+  ASSERT_EQ(files.size(), 3u);
+  std::vector<std::vector<uint8_t>> jpegs;
+  for (const auto& f : files) {
+    const cv::Mat grey = cv::imread(f, cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(grey.empty());
+    std::vector<uint8_t> jpeg;
+    ASSERT_TRUE(cv::imencode(".jpg", grey, jpeg, {cv::IMWRITE_JPEG_QUALITY, 98}));
+    jpegs.push_back(std::move(jpeg));
+  }
+  auto producer = std::make_unique<LoopbackProducer>(device, V4L2_PIX_FMT_MJPEG, kW, kH, jpegs);
+  ASSERT_TRUE(producer->error().empty()) << producer->error();
+  const auto r =
+      test::runFringe({"run", "--camera", "v4l2:" + device, "--camera-format", "MJPG", "--calib",
+                       dir.file("rig.yml"), "--period", "120", "--z-min", "900", "--z-max", "1100",
+                       "--seconds", "4", "--quiet", "--no-preview", "-o", dir.file("out")});
+  producer.reset();
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  std::ifstream in(dir.file("out/summary.json"));
+  const auto summary = nlohmann::json::parse(in);
+  EXPECT_GE(summary["depth_frames_out"].get<uint64_t>(), 10u) << summary.dump();
+  EXPECT_EQ(summary["camera"]["corrupt"].get<double>(), 0.0) << summary.dump();
+  auto truth = io::readExr(sim + "/truth.exr");
+  ASSERT_TRUE(truth) << truth.status().message();
+  const std::vector<float>* z_true = nullptr;
+  const std::vector<float>* visible = nullptr;
+  for (const auto& [name, plane] : truth->channels) {
+    if (name == "Z") z_true = &plane;
+    if (name == "visibility") visible = &plane;
+  }
+  ASSERT_TRUE(z_true && visible);
+  std::vector<double> errors;
+  uint64_t lit = 0, decoded = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir.file("out"))) {
+    if (e.path().extension() != ".exr") continue;
+    auto depth = io::readExr(e.path().string());
+    ASSERT_TRUE(depth) << depth.status().message();
+    for (const auto& [name, z] : depth->channels) {
+      if (name != "Z") continue;
+      for (std::size_t i = 0; i < z.size(); ++i) {
+        if ((*visible)[i] != 2.0f) continue;
+        ++lit;
+        if (!std::isfinite(z[i])) continue;
+        ++decoded;
+        errors.push_back(std::fabs(double(z[i]) - double((*z_true)[i])));
+      }
+    }
+  }
+  ASSERT_FALSE(errors.empty());
+  std::sort(errors.begin(), errors.end());
+  const double p50 = errors[errors.size() / 2], p95 = errors[errors.size() * 95 / 100];
+  std::printf(
+      "v4l2loopback 320x240 MJPG (quality 98, %zu-%zu bytes a frame) at 30 fps through fringe run: "
+      "frames_in %llu, %llu depth frames, %.1f %% of lit pixels decoded, |depth - truth| p50 %.3f "
+      "mm p95 %.3f mm; camera %s\n",
+      std::min({jpegs[0].size(), jpegs[1].size(), jpegs[2].size()}),
+      std::max({jpegs[0].size(), jpegs[1].size(), jpegs[2].size()}),
+      static_cast<unsigned long long>(summary["frames_in"].get<uint64_t>()),
+      static_cast<unsigned long long>(summary["depth_frames_out"].get<uint64_t>()),
+      100.0 * double(decoded) / double(lit), p50, p95, summary["camera"].dump().c_str());
+  EXPECT_GT(double(decoded) / double(lit), 0.9);
+  EXPECT_LT(p50, 2.0);
+  EXPECT_LT(p95, 6.0);
 }
 
 // The device node of a vimc entity, by its name in sysfs ("RGB/YUV Capture").

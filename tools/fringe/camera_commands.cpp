@@ -1,7 +1,11 @@
 // `fringe cameras` (every V4L2 capture device: formats, sizes, rates, controls; then the cameras
 // libcamera finds) and the camera options `fringe run --camera` takes.
+#include <algorithm>
+#include <cerrno>
 #include <cinttypes>
 #include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -94,10 +98,70 @@ void addCameraOptions(ArgParser& p) {
       "libcamera's ExposureTime=US,AnalogueGain=G");
   p.option("camera-stall-s", "S",
            "stop with an error after S seconds without a frame (0: wait for ever)", "5");
+  p.option("camera-config", "JSON",
+           "camera settings from a file: {\"camera\": \"v4l2:/dev/video0\", \"format\": \"GREY\", "
+           "\"size\": "
+           "\"640x480\", \"fps\": 60, \"controls\": {\"exposure_time_absolute\": 100}} (options "
+           "given here win)");
   p.option("camera-reconnect", "S",
            "V4L2: when the camera is unplugged, wait up to S seconds for it to come back and go on "
            "(0: stop)",
            "0");
+}
+
+Status applyCameraConfig(ArgParser& p) {
+  if (!p.has("camera-config")) return Status::ok();
+  const std::string path = *p.get("camera-config");
+  std::ifstream in(path);
+  if (!in) return notFound("cannot open camera config " + path + ": " + std::strerror(errno));
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (j.is_discarded() || !j.is_object())
+    return badInput("camera config " + path + " is not a JSON object");
+  // Keys and the options they stand for; what the command line gives wins.
+  const std::vector<std::pair<std::string, std::string>> keys = {
+      {"camera", "camera"},
+      {"format", "camera-format"},
+      {"size", "camera-size"},
+      {"fps", "camera-fps"},
+      {"buffers", "camera-buffers"},
+      {"stall_s", "camera-stall-s"},
+      {"reconnect_s", "camera-reconnect"},
+      {"controls", "camera-control"}};
+  std::string known;
+  for (const auto& [key, option] : keys) known += (known.empty() ? "" : ", ") + key;
+  for (const auto& [key, value] : j.items()) {
+    const auto it =
+        std::find_if(keys.begin(), keys.end(), [&](const auto& k) { return k.first == key; });
+    if (it == keys.end())
+      return badInput("camera config " + path + ": unknown key \"" + key + "\" (known: " + known +
+                      ")");
+    const std::string& option = it->second;
+    if (key == "controls") {
+      if (!value.is_object())
+        return badInput("camera config " + path +
+                        ": \"controls\" must be an object of name: integer");
+      std::string list;
+      for (const auto& [name, v] : value.items()) {
+        if (!v.is_number_integer())
+          return badInput("camera config " + path + ": control \"" + name +
+                          "\" must be an integer");
+        list += (list.empty() ? "" : ",") + name + "=" + std::to_string(v.get<long long>());
+      }
+      // The command line's controls come after, so they win over the file's.
+      if (p.has(option)) list += (list.empty() ? "" : ",") + *p.get(option);
+      if (!list.empty()) p.set(option, list);
+      continue;
+    }
+    if (p.has(option)) continue;
+    if (value.is_string()) {
+      p.set(option, value.get<std::string>());
+    } else if (value.is_number() && key != "camera" && key != "format" && key != "size") {
+      p.set(option, value.dump());
+    } else {
+      return badInput("camera config " + path + ": \"" + key + "\" has the wrong type");
+    }
+  }
+  return Status::ok();
 }
 
 Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,

@@ -10,8 +10,12 @@
 namespace fringe::tools {
 
 // --camera, --camera-format, --camera-size, --camera-fps, --camera-buffers, --camera-control,
-// --camera-stall-s, --camera-reconnect.
+// --camera-stall-s, --camera-reconnect, --camera-config.
 void addCameraOptions(ArgParser& p);
+// --camera-config FILE: fills in the camera options the command line leaves out (its controls
+// go first, the command line's after them). Errors: unreadable file, not JSON, unknown keys,
+// wrong types.
+Status applyCameraConfig(ArgParser& p);
 // Opens the camera --camera names (p.has("camera") must hold): a V4L2 or a libcamera camera.
 Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
                                                              int frames_per_pattern,

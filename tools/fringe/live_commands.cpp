@@ -1,18 +1,20 @@
 // `fringe demo` (the virtual rig as a live 60 fps camera through the real-time pipeline, to
 // disk) and `fringe run` (a recorded fringe sequence through the same pipeline, offline).
+#include <sys/statvfs.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <nlohmann/json.hpp>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
-#include <sys/statvfs.h>
-#include <unistd.h>
 
 #include "args.h"
+#include "camera_options.h"
 #include "commands.h"
 #include "fringe/capture/image_sequence.h"
 #include "fringe/capture/virtual_camera.h"
@@ -22,7 +24,6 @@
 #include "fringe/io/writers.h"
 #include "fringe/render/preview_window.h"
 #include "pipeline.h"
-#include "camera_options.h"
 #include "preview_options.h"
 #include "recording_source.h"
 
@@ -40,16 +41,27 @@ void addPipelineOptions(ArgParser& p) {
   p.option("workers", "N", "decode worker threads", "1");
   p.option("ring", "FRAMES", "camera ring buffer size", "8");
   p.flag("no-write", "decode only: do not write the depth sequence");
-  p.option("record", "FILE", "also record the depth video into an MCAP file (see fringe info, fringe recover)");
-  p.flag("record-raw", "with --record: also record the raw camera fringe frames (re-decode later: run --source recording:FILE)");
-  p.flag("record-points", "with --record: also record the point cloud (sensor_msgs/PointCloud2, ~10x larger)");
-  p.option("record-depth", "f32|u16", "depth as float32 metres (32FC1) or 16-bit counts (16UC1) of --record-depth-scale", "f32");
-  p.option("record-depth-scale", "MM", "with --record-depth u16: millimetres per count (1 = what ROS assumes)", "1");
-  p.option("record-compression", "DEPTH,IMAGES", "chunk compression (zstd|lz4|none) for depth+confidence and for texture+raw", "zstd,lz4");
-  p.option("record-segment-mb", "MB", "start a new file (NAME_0.mcap, NAME_1.mcap, ...) at this size", "off");
+  p.option("record", "FILE",
+           "also record the depth video into an MCAP file (see fringe info, fringe recover)");
+  p.flag("record-raw",
+         "with --record: also record the raw camera fringe frames (re-decode later: run --source "
+         "recording:FILE)");
+  p.flag("record-points",
+         "with --record: also record the point cloud (sensor_msgs/PointCloud2, ~10x larger)");
+  p.option("record-depth", "f32|u16",
+           "depth as float32 metres (32FC1) or 16-bit counts (16UC1) of --record-depth-scale",
+           "f32");
+  p.option("record-depth-scale", "MM",
+           "with --record-depth u16: millimetres per count (1 = what ROS assumes)", "1");
+  p.option("record-compression", "DEPTH,IMAGES",
+           "chunk compression (zstd|lz4|none) for depth+confidence and for texture+raw",
+           "zstd,lz4");
+  p.option("record-segment-mb", "MB",
+           "start a new file (NAME_0.mcap, NAME_1.mcap, ...) at this size", "off");
   p.option("record-segment-s", "SECONDS", "start a new file after this much recorded time", "off");
   p.option("record-memory-mb", "MB", "cap on the memory the recorder's queue may hold", "off");
-  p.option("record-throttle-ms", "MS", "testing aid: make the recorder's disk this slow per frame", "0");
+  p.option("record-throttle-ms", "MS", "testing aid: make the recorder's disk this slow per frame",
+           "0");
   p.flag("ply", "also write a point cloud per frame (large: about 1.5 GB/s at 1080p 60 fps)");
   p.flag("no-motion-rule", "keep pixels that moved within the window");
   p.option("temporal-filter", "ALPHA",
@@ -76,11 +88,12 @@ Status recorderOptionsFrom(const ArgParser& p, io::RecorderOptions& r) {
   const std::string compression = p.get("record-compression").value_or("zstd,lz4");
   const std::size_t comma = compression.find(',');
   const std::string depth_name = compression.substr(0, comma);
-  const std::string image_name = comma == std::string::npos ? depth_name : compression.substr(comma + 1);
+  const std::string image_name =
+      comma == std::string::npos ? depth_name : compression.substr(comma + 1);
   if (!io::mcap::parseCompression(depth_name, r.depth_compression) ||
       !io::mcap::parseCompression(image_name, r.image_compression)) {
-    return invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none (got \"" + compression +
-                           "\")");
+    return invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none (got \"" +
+                           compression + "\")");
   }
   if (p.has("record-segment-mb")) {
     auto mb = p.getDouble("record-segment-mb", 0.0, 1.0, 1e7);
@@ -112,16 +125,17 @@ nlohmann::json withPipelineSettings(nlohmann::json j, const pipeline::PipelineOp
                    {"temporal_gate_mm", o.temporal_gate_mm},
                    {"depth_sequence_dir", o.output_dir},
                    {"ply", o.write_ply}};
-  j["recorder"] = {{"raw_frames", r.raw_frames},
-                   {"point_cloud", r.point_cloud},
-                   {"depth_encoding", r.depth_encoding == io::DepthEncoding::kUint16 ? "16UC1" : "32FC1 m"},
-                   {"depth_scale_mm", r.depth_scale_mm},
-                   {"depth_compression", io::mcap::toString(r.depth_compression)},
-                   {"image_compression", io::mcap::toString(r.image_compression)},
-                   {"segment_bytes", r.segment_bytes},
-                   {"segment_seconds", r.segment_seconds},
-                   {"memory_cap_bytes", r.memory_cap_bytes},
-                   {"sync_every_frames", r.sync_every_frames}};
+  j["recorder"] = {
+      {"raw_frames", r.raw_frames},
+      {"point_cloud", r.point_cloud},
+      {"depth_encoding", r.depth_encoding == io::DepthEncoding::kUint16 ? "16UC1" : "32FC1 m"},
+      {"depth_scale_mm", r.depth_scale_mm},
+      {"depth_compression", io::mcap::toString(r.depth_compression)},
+      {"image_compression", io::mcap::toString(r.image_compression)},
+      {"segment_bytes", r.segment_bytes},
+      {"segment_seconds", r.segment_seconds},
+      {"memory_cap_bytes", r.memory_cap_bytes},
+      {"sync_every_frames", r.sync_every_frames}};
   return j;
 }
 
@@ -151,19 +165,24 @@ Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
 std::string statsLine(const pipeline::Pipeline& pipe, const pipeline::PipelineTotals& now,
                       const pipeline::PipelineTotals& before, double dt) {
   char line[640];
-  const uint64_t drops = now.ring_full + now.pool_exhausted + now.decode_failed + now.depth_pool_exhausted;
-  int n = std::snprintf(line, sizeof(line),
-                        "%6.1f s  camera %5.1f fps  depth %5.1f fps  ring %zu  writer %zu  dropped %llu (ring %llu, pool "
-                        "%llu, writer %llu)  restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f ms",
-                        now.seconds, double(now.source_frames - before.source_frames) / dt,
-                        double(now.depth_frames - before.depth_frames) / dt, pipe.ringDepth(), pipe.writerDepth(),
-                        static_cast<unsigned long long>(drops), static_cast<unsigned long long>(now.ring_full),
-                        static_cast<unsigned long long>(now.pool_exhausted),
-                        static_cast<unsigned long long>(now.writer.dropped_queue_full),
-                        static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern),
-                        now.decode_p50_ms, now.decode_p99_ms, now.latency_p50_ms, now.latency_p99_ms);
+  const uint64_t drops =
+      now.ring_full + now.pool_exhausted + now.decode_failed + now.depth_pool_exhausted;
+  int n = std::snprintf(
+      line, sizeof(line),
+      "%6.1f s  camera %5.1f fps  depth %5.1f fps  ring %zu  writer %zu  dropped %llu (ring %llu, "
+      "pool "
+      "%llu, writer %llu)  restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f "
+      "ms",
+      now.seconds, double(now.source_frames - before.source_frames) / dt,
+      double(now.depth_frames - before.depth_frames) / dt, pipe.ringDepth(), pipe.writerDepth(),
+      static_cast<unsigned long long>(drops), static_cast<unsigned long long>(now.ring_full),
+      static_cast<unsigned long long>(now.pool_exhausted),
+      static_cast<unsigned long long>(now.writer.dropped_queue_full),
+      static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern),
+      now.decode_p50_ms, now.decode_p99_ms, now.latency_p50_ms, now.latency_p99_ms);
   if (now.has_recorder && n > 0 && std::size_t(n) < sizeof(line)) {
-    std::snprintf(line + n, sizeof(line) - std::size_t(n), "  recorded %llu (durable %llu, dropped %llu)",
+    std::snprintf(line + n, sizeof(line) - std::size_t(n),
+                  "  recorded %llu (durable %llu, dropped %llu)",
                   static_cast<unsigned long long>(now.recorder.recorded),
                   static_cast<unsigned long long>(now.recorder.durable),
                   static_cast<unsigned long long>(now.recorder.dropped_queue_full));
@@ -174,25 +193,32 @@ std::string statsLine(const pipeline::Pipeline& pipe, const pipeline::PipelineTo
 // Runs the pipeline until its source ends, the time is up or a signal arrives; prints the
 // statistics once a second.
 // The preview's heads-up lines: rates, drops by reason, latency, the recorder and its disk.
-std::vector<std::string> hudLines(const pipeline::Pipeline& pipe, const pipeline::PipelineTotals& now,
+std::vector<std::string> hudLines(const pipeline::Pipeline& pipe,
+                                  const pipeline::PipelineTotals& now,
                                   const pipeline::PipelineTotals& before, double dt,
-                                  const render::PreviewWindow& preview, const std::string& record_path) {
+                                  const render::PreviewWindow& preview,
+                                  const std::string& record_path) {
   char line[256];
   std::vector<std::string> out;
-  std::snprintf(line, sizeof(line), "camera %5.1f fps   depth %5.1f fps   preview drew %llu, skipped %llu",
+  std::snprintf(line, sizeof(line),
+                "camera %5.1f fps   depth %5.1f fps   preview drew %llu, skipped %llu",
                 dt > 0 ? double(now.source_frames - before.source_frames) / dt : 0.0,
                 dt > 0 ? double(now.depth_frames - before.depth_frames) / dt : 0.0,
                 static_cast<unsigned long long>(preview.stats().drawn),
                 static_cast<unsigned long long>(preview.stats().skipped));
   out.push_back(line);
-  std::snprintf(line, sizeof(line), "dropped: ring %llu  no buffer %llu  decode %llu  writer %llu  restarts %llu",
-                static_cast<unsigned long long>(now.ring_full), static_cast<unsigned long long>(now.pool_exhausted),
-                static_cast<unsigned long long>(now.decode_failed + now.depth_pool_exhausted),
-                static_cast<unsigned long long>(now.writer.dropped_queue_full + now.recorder.dropped_queue_full),
-                static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern));
+  std::snprintf(
+      line, sizeof(line),
+      "dropped: ring %llu  no buffer %llu  decode %llu  writer %llu  restarts %llu",
+      static_cast<unsigned long long>(now.ring_full),
+      static_cast<unsigned long long>(now.pool_exhausted),
+      static_cast<unsigned long long>(now.decode_failed + now.depth_pool_exhausted),
+      static_cast<unsigned long long>(now.writer.dropped_queue_full +
+                                      now.recorder.dropped_queue_full),
+      static_cast<unsigned long long>(now.window.restarts_gap + now.window.restarts_pattern));
   out.push_back(line);
-  std::snprintf(line, sizeof(line), "latency p50 %.1f p99 %.1f ms   decode p50 %.1f ms", now.latency_p50_ms,
-                now.latency_p99_ms, now.decode_p50_ms);
+  std::snprintf(line, sizeof(line), "latency p50 %.1f p99 %.1f ms   decode p50 %.1f ms",
+                now.latency_p50_ms, now.latency_p99_ms, now.decode_p50_ms);
   out.push_back(line);
   if (now.has_recorder) {
     struct statvfs fs {};
@@ -370,18 +396,20 @@ void printSummary(const char* command, const pipeline::PipelineTotals& t,
     }
   }
   if (t.has_recorder) {
-    std::printf("%s: recorded %llu depth frames (%.1f MB in %llu file%s, writer CPU %.2f s)%s\n", command,
-                static_cast<unsigned long long>(t.recorder.recorded), double(t.recorder.bytes) / 1e6,
-                static_cast<unsigned long long>(t.recorder.segments), t.recorder.segments == 1 ? "" : "s",
-                t.recorder.writer_cpu_seconds, t.recorder.closed_cleanly ? ", closed cleanly" : "");
+    std::printf(
+        "%s: recorded %llu depth frames (%.1f MB in %llu file%s, writer CPU %.2f s)%s\n", command,
+        static_cast<unsigned long long>(t.recorder.recorded), double(t.recorder.bytes) / 1e6,
+        static_cast<unsigned long long>(t.recorder.segments), t.recorder.segments == 1 ? "" : "s",
+        t.recorder.writer_cpu_seconds, t.recorder.closed_cleanly ? ", closed cleanly" : "");
     if (t.recorder.raw_submitted > 0) {
-      std::printf("%s: recorded %llu raw camera frames (%llu not recorded: the disk fell behind)\n", command,
-                  static_cast<unsigned long long>(t.recorder.raw_recorded),
+      std::printf("%s: recorded %llu raw camera frames (%llu not recorded: the disk fell behind)\n",
+                  command, static_cast<unsigned long long>(t.recorder.raw_recorded),
                   static_cast<unsigned long long>(t.recorder.raw_dropped));
     }
     if (t.recorder.dropped_queue_full) {
-      std::printf("%s: %llu depth frames not recorded, the disk fell behind (recorded as an event)\n", command,
-                  static_cast<unsigned long long>(t.recorder.dropped_queue_full));
+      std::printf(
+          "%s: %llu depth frames not recorded, the disk fell behind (recorded as an event)\n",
+          command, static_cast<unsigned long long>(t.recorder.dropped_queue_full));
     }
     if (!t.recorder.error.empty()) {
       std::fprintf(stderr, "fringe %s: recording stopped: %s (%llu frames kept; %s)\n", command,
@@ -406,7 +434,9 @@ int exitCodeFor(const pipeline::PipelineTotals& t) {
 
 // The calibration as the YAML text of its file (for the recording's attachment).
 Result<std::string> calibrationYaml(const decode::RigCalibration& rig) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("fringe-calib-" + std::to_string(::getpid()) + ".yml")).string();
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("fringe-calib-" + std::to_string(::getpid()) + ".yml"))
+                               .string();
   FRINGE_RETURN_IF_ERROR(io::writeCalibration(path, rig));
   std::ifstream in(path);
   std::stringstream text;
@@ -537,9 +567,16 @@ int runDemo(int argc, char** argv) {
     auto yaml = calibrationYaml(rig);
     if (!yaml) return reportFailure("demo", yaml.status());
     options.recording.calibration_yaml = *yaml;
-    options.recording.configuration_json = withPipelineSettings(nlohmann::json{{"command", "demo"}, {"method", decode::toString(spec.method)},
-                                                       {"period", spec.period}, {"z_min_mm", z_min}, {"z_max_mm", z_max},
-                                                       {"fps", *fps}, {"scene", p.get("scene").value_or(kDefaultLiveScene)}}, options).dump();
+    options.recording.configuration_json =
+        withPipelineSettings(nlohmann::json{{"command", "demo"},
+                                            {"method", decode::toString(spec.method)},
+                                            {"period", spec.period},
+                                            {"z_min_mm", z_min},
+                                            {"z_max_mm", z_max},
+                                            {"fps", *fps},
+                                            {"scene", p.get("scene").value_or(kDefaultLiveScene)}},
+                             options)
+            .dump();
   }
   auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
   if (!pipe) return reportFailure("demo", pipe.status());
@@ -551,12 +588,14 @@ int runDemo(int argc, char** argv) {
   auto preview = openPreview(p, rig.camera, float(z_min), float(z_max));
   if (!preview) return reportFailure("demo", preview.status());
   decode::SharedDepthFrame last;
-  const auto totals = runToEnd(**pipe, p.has("quiet"), 0.0, &last, preview->get(), options.recording.path);
+  const auto totals =
+      runToEnd(**pipe, p.has("quiet"), 0.0, &last, preview->get(), options.recording.path);
   if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("demo", s);
   if (*preview) {
-    std::printf("demo: preview drew %llu depth frames, skipped %llu (the pipeline never waited for it)\n",
-                static_cast<unsigned long long>((*preview)->stats().drawn),
-                static_cast<unsigned long long>((*preview)->stats().skipped));
+    std::printf(
+        "demo: preview drew %llu depth frames, skipped %llu (the pipeline never waited for it)\n",
+        static_cast<unsigned long long>((*preview)->stats().drawn),
+        static_cast<unsigned long long>((*preview)->stats().skipped));
   }
   preview->reset();
 
@@ -620,7 +659,9 @@ int runDemo(int argc, char** argv) {
 
 int runRun(int argc, char** argv) {
   ArgParser p(
-      "run", "--source images:DIR|video:FILE|recording:FILE | --camera v4l2:PATH  --calib FILE -o DIR [options]",
+      "run",
+      "--source images:DIR|video:FILE|recording:FILE | --camera v4l2:PATH  --calib FILE -o DIR "
+      "[options]",
       "Decodes a fringe sequence through the real-time pipeline: every frame plus the two\n"
       "before it becomes a metric depth frame. Recorded sources run offline (nothing is\n"
       "dropped: the pipeline waits for the disk); a live camera runs at its own rate until\n"
@@ -644,11 +685,14 @@ int runRun(int argc, char** argv) {
   addCameraOptions(p);
   addPipelineOptions(p);
   if (const auto code = parseCommandLine(p, "run", argc, argv, false)) return *code;
+  if (Status s = applyCameraConfig(p); !s.isOk()) return reportFailure("run", s);
   const auto source_spec = p.get("source");
   const auto output = p.get("output");
   const bool from_camera = p.has("camera");
   if (!source_spec && !from_camera)
-    return reportFailure("run", invalidArgument("missing --source images:DIR|video:FILE|recording:FILE or --camera v4l2:PATH"));
+    return reportFailure(
+        "run", invalidArgument(
+                   "missing --source images:DIR|video:FILE|recording:FILE or --camera v4l2:PATH"));
   if (source_spec && from_camera)
     return reportFailure("run", invalidArgument("give --source or --camera, not both"));
   if (!output || output->empty()) return reportFailure("run", invalidArgument("missing -o DIR"));
@@ -663,7 +707,8 @@ int runRun(int argc, char** argv) {
   else if (from_recording)
     path = source_spec->substr(10);
   else
-    return reportFailure("run", invalidArgument("--source must be images:DIR, video:FILE or recording:FILE"));
+    return reportFailure(
+        "run", invalidArgument("--source must be images:DIR, video:FILE or recording:FILE"));
   // A recording brings its own calibration and the settings it was decoded with live; the
   // command line overrides them.
   std::unique_ptr<pipeline::RecordingSource> recording;
@@ -681,7 +726,8 @@ int runRun(int argc, char** argv) {
   if (!p.has("calib") && !recording)
     return reportFailure(
         "run", invalidArgument("missing --calib FILE (metric decoding needs the rig calibration)"));
-  auto rig = p.has("calib") ? io::readCalibration(*p.get("calib")) : io::recordingCalibration(recording->contents());
+  auto rig = p.has("calib") ? io::readCalibration(*p.get("calib"))
+                            : io::recordingCalibration(recording->contents());
   if (!rig) return reportFailure("run", rig.status());
   auto setting = [&](const char* option, const char* key) {
     if (!p.has(option) && recorded_settings.contains(key)) {
@@ -716,11 +762,12 @@ int runRun(int argc, char** argv) {
     if (!opened) return reportFailure("run", opened.status());
     if (opened.value()->format().width != rig->camera.width ||
         opened.value()->format().height != rig->camera.height)
-      return reportFailure("run", invalidArgument(
-                                      "the camera delivers " + std::to_string(opened.value()->format().width) + "x" +
-                                      std::to_string(opened.value()->format().height) + " but the calibration is for " +
-                                      std::to_string(rig->camera.width) + "x" + std::to_string(rig->camera.height) +
-                                      " (set --camera-size)"));
+      return reportFailure(
+          "run",
+          invalidArgument("the camera delivers " + std::to_string(opened.value()->format().width) +
+                          "x" + std::to_string(opened.value()->format().height) +
+                          " but the calibration is for " + std::to_string(rig->camera.width) + "x" +
+                          std::to_string(rig->camera.height) + " (set --camera-size)"));
     source = std::move(opened.value());
   } else {
     auto opened = capture::ImageSequenceSource::open(path, seq);
@@ -735,14 +782,21 @@ int runRun(int argc, char** argv) {
   options.decode.patterns.projector_height = rig->projector.height;
   options.decode.z_min = *z_min;
   options.decode.z_max = *z_max;
-  if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk()) return reportFailure("run", s);
+  if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk())
+    return reportFailure("run", s);
   if (!options.recording.path.empty()) {
     auto yaml = calibrationYaml(*rig);
     if (!yaml) return reportFailure("run", yaml.status());
     options.recording.calibration_yaml = *yaml;
-    options.recording.configuration_json = withPipelineSettings(nlohmann::json{{"command", "run"},   {"source", source_spec ? *source_spec : path},
-                                                       {"method", *method},  {"period", *period},
-                                                       {"z_min_mm", *z_min}, {"z_max_mm", *z_max}}, options).dump();
+    options.recording.configuration_json =
+        withPipelineSettings(nlohmann::json{{"command", "run"},
+                                            {"source", source_spec ? *source_spec : path},
+                                            {"method", *method},
+                                            {"period", *period},
+                                            {"z_min_mm", *z_min},
+                                            {"z_max_mm", *z_max}},
+                             options)
+            .dump();
   }
   const std::string described = source->describe();
   auto pipe = pipeline::Pipeline::create(std::move(source), *rig, options);
@@ -752,7 +806,8 @@ int runRun(int argc, char** argv) {
   std::fflush(stdout);  // a log that follows the run sees it start
   auto preview = openPreview(p, rig->camera, float(*z_min), float(*z_max));
   if (!preview) return reportFailure("run", preview.status());
-  const auto totals = runToEnd(**pipe, p.has("quiet"), *seconds, nullptr, preview->get(), options.recording.path);
+  const auto totals =
+      runToEnd(**pipe, p.has("quiet"), *seconds, nullptr, preview->get(), options.recording.path);
   if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("run", s);
   preview->reset();
   printSummary("run", totals, *output);

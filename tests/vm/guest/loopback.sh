@@ -1,7 +1,7 @@
 # v4l2loopback: the virtual rig's fringe frames written into a real V4L2 device node by a
 # producer, captured by `fringe run --camera` through the kernel, decoded and checked against
 # the rig's ground truth.
-modprobe v4l2loopback devices=1 video_nr=40 exclusive_caps=0 card_label=fringe-loopback ||
+modprobe v4l2loopback devices=2 video_nr=40,41 exclusive_caps=0,0 card_label=fringe-loopback,fringe-loopback-mjpeg ||
   { echo "v4l2loopback did not load"; exit 1; }
 run() { chroot /host /usr/bin/env -i PATH=/usr/bin:/bin HOME=/tmp FRINGE_VM=1 "$@"; }
 rc=0

@@ -30,6 +30,7 @@
 
 #include "fringe/capture/frame_source.h"
 #include "fringe/capture/internal/driver_sequence.h"
+#include "fringe/capture/internal/jpeg_decoder.h"
 
 namespace libcamera {
 class Camera;
@@ -116,7 +117,8 @@ class LibcameraCamera : public FrameSource {
   std::unique_ptr<libcamera::FrameBufferAllocator> allocator_;
   libcamera::Stream* stream_ = nullptr;
   std::vector<std::unique_ptr<libcamera::Request>> requests_;
-  std::vector<Mapped> mapped_;  // by request cookie
+  std::vector<Mapped> mapped_;                             // by request cookie
+  std::unique_ptr<internal::BackgroundJpegDecoder> jpeg_;  // MJPEG: decodes off the capture thread
   bool acquired_ = false, started_ = false;
   uint32_t fourcc_ = 0;  // the V4L2 code the conversion uses
   int stride_ = 0;

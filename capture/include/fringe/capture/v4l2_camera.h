@@ -14,8 +14,9 @@
 //
 // Formats, best first when none is asked for: GREY (8-bit mono), Y16, Y12, Y10 (mono, shifted
 // to the MSB-aligned 16-bit frames the decoder reads), YUYV/UYVY (the luma bytes), NV12/NV21/
-// YU12/YV12 (the luma plane), RGB3/BGR3 (BT.601 luma), MJPG (decoded to grey with OpenCV). Colour
-// formats are reduced to luma: the decoder reads one plane.
+// YU12/YV12 (the luma plane), RGB3/BGR3 (BT.601 luma), MJPG (decoded to grey with OpenCV on a
+// thread of the camera's own, one frame behind, so the capture thread only copies the bytes).
+// Colour formats are reduced to luma: the decoder reads one plane.
 //
 // Sequence numbers are the driver's (32-bit, extended to 64 across wraps); a jump is a dropped
 // frame. Timestamps are the driver's when it says they are CLOCK_MONOTONIC (with the start-of-
@@ -38,6 +39,7 @@
 
 #include "fringe/capture/frame_source.h"
 #include "fringe/capture/internal/driver_sequence.h"
+#include "fringe/capture/internal/jpeg_decoder.h"
 
 struct v4l2_buffer;
 
@@ -189,8 +191,9 @@ class V4l2Camera : public FrameSource {
   // handles go back before the pool does.
   std::unique_ptr<FramePool> own_pool_;
   std::vector<FrameHandle> held_;  // by driver buffer index: the pooled frame queued there
-  FramePool* pool_ = nullptr;      // borrowed in prime(), for priming again after a reconnect
-  bool lost_ = false;              // a requeue found the device gone: reconnect before the next
+  std::unique_ptr<internal::BackgroundJpegDecoder> jpeg_;  // MJPEG: decodes off the capture thread
+  FramePool* pool_ = nullptr;  // borrowed in prime(), for priming again after a reconnect
+  bool lost_ = false;          // a requeue found the device gone: reconnect before the next
   bool streaming_ = false;
   uint32_t fourcc_ = 0;
   int bytesperline_ = 0;

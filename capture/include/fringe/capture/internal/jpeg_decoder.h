@@ -10,6 +10,7 @@
 // the destructor.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <mutex>
@@ -34,7 +35,8 @@ class BackgroundJpegDecoder {
   // holds it; an error when that frame did not decode to width x height grey.
   Result<bool> exchange(const uint8_t* jpeg, std::size_t bytes, const FrameInfo& info, Frame& out);
 
-  uint64_t decoded() const { return decoded_; }
+  // Frames decoded so far (any thread may read it while the decoder runs).
+  uint64_t decoded() const { return decoded_.load(); }
 
  private:
   struct Slot {
@@ -54,7 +56,7 @@ class BackgroundJpegDecoder {
   std::condition_variable cv_;
   int job_ = -1;  // slot the decoder should decode; -1 none
   bool done_ = false, quit_ = false;
-  uint64_t decoded_ = 0;
+  std::atomic<uint64_t> decoded_{0};
   std::thread thread_;
 };
 

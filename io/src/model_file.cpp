@@ -270,24 +270,27 @@ Result<Model> parsePly(std::istream& in, const std::string& name) {
     // Vectors grow as data arrives: a header's count is not trusted for an allocation.
     std::vector<double> item(e.properties.size());
     std::vector<long> polygon;
+    // An element without properties holds no data, however many it claims: nothing to read.
+    if (e.properties.empty()) continue;
     for (long n = 0; n < e.count; ++n) {
-      const std::string where = name + ": " + e.name + " " + std::to_string(n);
+      // Built only when there is an error to report (it names the item).
+      auto where = [&] { return name + ": " + e.name + " " + std::to_string(n); };
       for (std::size_t k = 0; k < e.properties.size(); ++k) {
         const PlyProperty& p = e.properties[k];
         if (!p.list) {
-          if (!values.read(p.type, &item[k])) return badInput(where + " is truncated or malformed");
+          if (!values.read(p.type, &item[k])) return badInput(where() + " is truncated or malformed");
           continue;
         }
         double count = 0;
         if (!values.read(p.count_type, &count) || !(count >= 0 && count <= kMaxPolygon))
-          return badInput(where + ": bad list length");
+          return badInput(where() + ": bad list length");
         if (int(k) == fi) polygon.clear();
         for (int j = 0; j < int(count); ++j) {
           double v = 0;
-          if (!values.read(p.type, &v)) return badInput(where + " is truncated or malformed");
+          if (!values.read(p.type, &v)) return badInput(where() + " is truncated or malformed");
           if (int(k) == fi) {
             if (!(v >= 0 && v < 2147483647.0))
-              return badInput(where + " has an invalid vertex index");
+              return badInput(where() + " has an invalid vertex index");
             polygon.push_back(long(v));
           }
         }
@@ -296,7 +299,7 @@ Result<Model> parsePly(std::istream& in, const std::string& name) {
         Eigen::Vector3f position;
         if (!finitePosition(item[std::size_t(xi)], item[std::size_t(yi)], item[std::size_t(zi)],
                             &position))
-          return badInput(where + " is not a finite position");
+          return badInput(where() + " is not a finite position");
         model.positions.push_back(position);
         if (colour) {
           const auto& props = e.properties;
@@ -306,7 +309,7 @@ Result<Model> parsePly(std::istream& in, const std::string& name) {
                colourByte(item[std::size_t(bi)], isFloat(props[std::size_t(bi)].type))});
         }
       } else if (face && fi >= 0) {
-        if (Status s = addPolygon(polygon, vertex_count, where, model); !s.isOk()) return s;
+        if (Status s = addPolygon(polygon, vertex_count, where(), model); !s.isOk()) return s;
       }
     }
     if (vertex) vertex_count = model.positions.size();

@@ -47,6 +47,17 @@ target_link_libraries(test_yaml_subset PRIVATE fringe::io opencv_core)
 fringe_test(test_args unit unit/test_args.cpp ${PROJECT_SOURCE_DIR}/tools/fringe/args.cpp)
 target_include_directories(test_args PRIVATE ${PROJECT_SOURCE_DIR}/tools/fringe)
 
+# The sync firmware in simavr: the cross-compiled ELF, unmodified (firmware/).
+if(TARGET fringe_firmware)
+  pkg_check_modules(SIMAVR REQUIRED IMPORTED_TARGET simavr)
+  pkg_check_modules(LIBELF REQUIRED IMPORTED_TARGET libelf)
+  fringe_test(test_firmware_simavr integration integration/test_firmware_simavr.cpp)
+  target_link_libraries(test_firmware_simavr PRIVATE PkgConfig::SIMAVR PkgConfig::LIBELF
+    fringe::sync_protocol)
+  target_compile_definitions(test_firmware_simavr PRIVATE FRINGE_FIRMWARE_ELF="${FRINGE_FIRMWARE_ELF}")
+  add_dependencies(test_firmware_simavr fringe_firmware)
+endif()
+
 fringe_test(test_cli integration integration/test_cli.cpp)
 target_link_libraries(test_cli PRIVATE fringe::io nlohmann_json::nlohmann_json)
 add_dependencies(test_cli fringe)

@@ -3,6 +3,8 @@
 add_library(fringe_sync
   src/pattern_sequence.cpp
   src/flip_timeline.cpp
+  src/frame_matcher.cpp
+  src/clock_sync.cpp
 )
 add_library(fringe::sync ALIAS fringe_sync)
 target_include_directories(fringe_sync PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -4,9 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
+#include <random>
 #include <thread>
 
+#include "fringe/sync/clock_sync.h"
 #include "fringe/sync/flip_timeline.h"
+#include "fringe/sync/frame_matcher.h"
 #include "fringe/sync/pattern_sequence.h"
 
 namespace fringe::sync {
@@ -118,6 +122,216 @@ TEST(FlipTimeline, AReaderThreadSeesEveryFlipInOrderWhileThePublisherRuns) {
   EXPECT_EQ(out_of_order, 0u);
   EXPECT_EQ(seen + lost, kFlips) << "every flip either read or counted as lost";
 }
+
+// ---- Frame <-> pattern matching by time ----------------------------------------------------
+
+namespace matching {
+
+constexpr int64_t kMs = 1000000;
+constexpr int64_t kPeriod = 16666667;       // 60 Hz projector
+constexpr int64_t kFirstFlip = 1000 * kMs;  // the first flip at t = 1 s
+constexpr int64_t kLatency = 25 * kMs;      // display-to-camera latency
+
+MonotonicTime at(int64_t ns) {
+  return MonotonicTime(std::chrono::nanoseconds(ns));
+}
+
+MatchOptions options(double exposure_s = 0.008) {
+  MatchOptions o;
+  o.latency_s = double(kLatency) * 1e-9;
+  o.exposure_s = exposure_s;
+  o.timing_sigma_s = 0.5e-3;
+  o.min_confidence = 0.999;
+  return o;
+}
+
+// Flips of frames [0, count) at 60 Hz, pattern k % 3; `late` delays frame `late_frame` and all
+// after it by one period (a missed vsync).
+void publishFlips(FlipTimeline& timeline, uint64_t count, int64_t missed_after = -1) {
+  for (uint64_t k = 0; k < count; ++k) {
+    int64_t t = kFirstFlip + int64_t(k) * kPeriod;
+    if (missed_after >= 0 && int64_t(k) > missed_after) t += kPeriod;
+    timeline.publish(flipAt(k, int(k % 3), t));
+  }
+}
+
+// The camera timestamp whose exposure starts `into_ms` after flip k is seen.
+MonotonicTime cameraTime(uint64_t k, double into_ms) {
+  return at(kFirstFlip + int64_t(k) * kPeriod + kLatency + int64_t(into_ms * 1e6));
+}
+
+TEST(FrameMatcher, AssignsEachFrameThePatternOnScreenDuringItsExposure) {
+  FlipTimeline timeline(64);
+  publishFlips(timeline, 10);
+  auto matcher = FrameMatcher::create(options());
+  ASSERT_TRUE(matcher);
+  std::vector<int> patterns;
+  std::vector<uint64_t> frames;
+  for (uint64_t k = 0; k < 6; ++k) {
+    const PatternMatch m = matcher->match(timeline, cameraTime(k, 4.0));
+    EXPECT_EQ(m.status, MatchStatus::kAssigned) << k;
+    EXPECT_GT(m.confidence, 0.999);
+    EXPECT_NEAR(m.margin_before_s, 0.004, 1e-6);
+    EXPECT_NEAR(m.margin_after_s, 0.016666667 - 0.004 - 0.008, 1e-6);
+    patterns.push_back(m.assignedPattern());
+    frames.push_back(m.projector_frame);
+  }
+  EXPECT_EQ(patterns, (std::vector<int>{0, 1, 2, 0, 1, 2}));
+  EXPECT_EQ(frames, (std::vector<uint64_t>{0, 1, 2, 3, 4, 5}));
+}
+
+TEST(FrameMatcher, MarksLateAndBorderlineFramesInsteadOfGuessing) {
+  FlipTimeline timeline(64);
+  publishFlips(timeline, 10);
+  auto matcher = FrameMatcher::create(options());
+  ASSERT_TRUE(matcher);
+  // 5 ms late: the 8 ms exposure runs 0.33 ms into the next pattern.
+  PatternMatch late = matcher->match(timeline, cameraTime(0, 9.0));
+  EXPECT_EQ(late.status, MatchStatus::kMixed);
+  EXPECT_EQ(late.assignedPattern(), -1);
+  EXPECT_LT(late.margin_after_s, 0);
+  // 1 ms from the next flip: 2 sigma, confidence 0.977 < 0.999.
+  PatternMatch close = matcher->match(timeline, cameraTime(1, 7.6667));
+  EXPECT_EQ(close.status, MatchStatus::kUncertain);
+  EXPECT_NEAR(close.confidence, 0.977, 0.002);
+  EXPECT_EQ(close.assignedPattern(), -1);
+  EXPECT_EQ(close.pattern, 1) << "reported, not assigned";
+  // 2 ms from it (4 sigma): assigned.
+  PatternMatch clear = matcher->match(timeline, cameraTime(2, 6.6667));
+  EXPECT_EQ(clear.status, MatchStatus::kAssigned);
+  EXPECT_EQ(clear.assignedPattern(), 2);
+  // Just after a flip (0.3 ms in) is as uncertain as just before one.
+  PatternMatch early = matcher->match(timeline, cameraTime(3, 0.3));
+  EXPECT_EQ(early.status, MatchStatus::kUncertain);
+}
+
+TEST(FrameMatcher, ADoubledFrameAndAMissedVsyncAreDuplicatesNotNewPatterns) {
+  FlipTimeline timeline(64);
+  publishFlips(timeline, 10, /*missed_after=*/3);  // frame 4 shown one period late
+  auto matcher = FrameMatcher::create(options(0.002));
+  ASSERT_TRUE(matcher);
+  // A camera at 120 Hz with 2 ms exposures sees each pattern twice.
+  EXPECT_EQ(matcher->match(timeline, cameraTime(0, 3.0)).status, MatchStatus::kAssigned);
+  const PatternMatch second = matcher->match(timeline, cameraTime(0, 11.3));
+  EXPECT_EQ(second.status, MatchStatus::kDuplicate);
+  EXPECT_EQ(second.assignedPattern(), -1);
+  EXPECT_EQ(matcher->match(timeline, cameraTime(1, 3.0)).assignedPattern(), 1);
+  // Projector frame 3 stays on screen two periods: the camera frame in its second period
+  // saw pattern 0 again, not pattern 1.
+  matcher->reset();
+  EXPECT_EQ(matcher->match(timeline, cameraTime(3, 4.0)).assignedPattern(), 0);
+  const PatternMatch repeat = matcher->match(timeline, cameraTime(4, 4.0));
+  EXPECT_EQ(repeat.status, MatchStatus::kDuplicate);
+  EXPECT_EQ(repeat.projector_frame, 3u);
+  const PatternMatch after = matcher->match(timeline, cameraTime(5, 4.0));
+  EXPECT_EQ(after.assignedPattern(), 1);  // projector frame 4, shown one period late
+  EXPECT_EQ(after.projector_frame, 4u);
+}
+
+TEST(FrameMatcher, ADroppedCameraFrameDoesNotShiftTheFramesAfterIt) {
+  FlipTimeline timeline(64);
+  publishFlips(timeline, 10);
+  auto matcher = FrameMatcher::create(options());
+  ASSERT_TRUE(matcher);
+  std::vector<int> got;
+  for (uint64_t k : {0, 1, 3, 4, 5})
+    got.push_back(matcher->match(timeline, cameraTime(k, 4.0)).assignedPattern());
+  EXPECT_EQ(got, (std::vector<int>{0, 1, 0, 1, 2}));
+}
+
+TEST(FrameMatcher, WaitsForTheNextFlipAndSaysWhenTheTimelineNoLongerReaches) {
+  FlipTimeline timeline(8);
+  publishFlips(timeline, 3);
+  auto matcher = FrameMatcher::create(options());
+  ASSERT_TRUE(matcher);
+  EXPECT_EQ(matcher->match(timeline, cameraTime(2, 4.0)).status, MatchStatus::kPending);
+  timeline.publish(flipAt(3, 0, kFirstFlip + 3 * kPeriod));
+  EXPECT_EQ(matcher->match(timeline, cameraTime(2, 4.0)).assignedPattern(), 2);
+  EXPECT_EQ(matcher->match(timeline, at(kFirstFlip - kMs)).status, MatchStatus::kNoProjectorData);
+  // 20 more flips: the first ones are overwritten in the 8-flip ring.
+  for (uint64_t k = 4; k < 24; ++k)
+    timeline.publish(flipAt(k, int(k % 3), kFirstFlip + int64_t(k) * kPeriod));
+  matcher->reset();
+  EXPECT_EQ(matcher->match(timeline, cameraTime(5, 4.0)).status, MatchStatus::kNoProjectorData);
+  EXPECT_EQ(matcher->match(timeline, cameraTime(20, 4.0)).assignedPattern(), 20 % 3);
+}
+
+TEST(FrameMatcher, RejectsOptionsThatMakeNoSense) {
+  MatchOptions o = options();
+  o.timing_sigma_s = 0;
+  EXPECT_FALSE(FrameMatcher::create(o));
+  o = options();
+  o.min_confidence = 1.0;
+  EXPECT_NE(FrameMatcher::create(o).status().message().find("minimum confidence"),
+            std::string::npos);
+  o = options(-1);
+  EXPECT_FALSE(FrameMatcher::create(o));
+}
+
+// A device clock 80 ppm fast, 3.2 s behind the host, pinged every 100 ms over a link with
+// random, asymmetric delays; its VSYNC edges go onto the host clock through the estimate and
+// the camera frames are matched against them.
+TEST(ClockSync, RecoversOffsetAndDriftAndKeepsMatchingExactOverAMinute) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> delay(0.15e-3, 1.5e-3);
+  const double drift = 80e-6, offset = 3.2;
+  auto device_us = [&](double host_s) {
+    return uint64_t(std::llround((host_s - offset) * (1 + drift) * 1e6));
+  };
+  auto host = [](double s) {
+    return MonotonicTime(std::chrono::nanoseconds(int64_t(std::llround(s * 1e9))));
+  };
+  ClockSync sync(256, 0.5, 4);
+  EXPECT_FALSE(sync.estimate().valid);
+  double worst_offset_error = 0;
+  for (int i = 0; i < 600; ++i) {
+    const double sent = 10.0 + 0.1 * i;
+    const double there = sent + delay(rng);
+    const double back = there + delay(rng);
+    sync.add({host(sent), host(back), device_us(there)});
+    if (i >= 50) {
+      const ClockEstimate e = sync.estimate();
+      const double error = double((e.toHost(device_us(sent)) - host(sent)).count()) * 1e-9;
+      worst_offset_error = std::max(worst_offset_error, std::fabs(error));
+    }
+  }
+  const ClockEstimate e = sync.estimate();
+  ASSERT_TRUE(e.valid);
+  EXPECT_EQ(e.samples, 128);
+  EXPECT_NEAR(e.drift_ppm, 80.0, 5.0) << "the device runs 80 ppm fast";
+  EXPECT_LT(worst_offset_error, 0.5e-3);
+  EXPECT_GT(e.uncertainty_s, 0.1e-3);
+  EXPECT_LT(e.uncertainty_s, 1e-3);
+
+  // The device's VSYNC edges at 60 Hz, on the host clock through the estimate.
+  FlipTimeline timeline(256);
+  for (uint64_t k = 0; k < 200; ++k) {
+    const double true_host = 70.0 + double(k) / 60.0;
+    timeline.publish(
+        flipAt(k, int(k % 3), e.toHost(device_us(true_host)).time_since_epoch().count()));
+  }
+  MatchOptions o = options();
+  o.latency_s = 0.0;
+  auto matcher = FrameMatcher::create(o);
+  ASSERT_TRUE(matcher);
+  for (uint64_t k = 0; k + 1 < 200; ++k) {
+    const PatternMatch m = matcher->match(timeline, host(70.0 + double(k) / 60.0 + 0.004));
+    ASSERT_EQ(m.assignedPattern(), int(k % 3)) << "frame " << k;
+  }
+}
+
+TEST(SequenceUnwrapper, CarriesThirtyTwoBitCountersOnAcrossTheirWrap) {
+  SequenceUnwrapper u;
+  EXPECT_EQ(u.unwrap(0xFFFFFFFDu), 0xFFFFFFFDull);
+  EXPECT_EQ(u.unwrap(0xFFFFFFFFu), 0xFFFFFFFFull);
+  EXPECT_EQ(u.unwrap(0u), 0x100000000ull);
+  EXPECT_EQ(u.unwrap(5u), 0x100000005ull);
+  EXPECT_EQ(u.unwrap(3u), 0x100000003ull) << "a late, older value steps back";
+  u.reset();
+  EXPECT_EQ(u.unwrap(7u), 7u);
+}
+
+}  // namespace matching
 
 }  // namespace
 }  // namespace fringe::sync

@@ -112,4 +112,8 @@ target_link_libraries(test_vm_capture PRIVATE fringe_test_support fringe::build_
   nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs GTest::gtest_main)
 add_test(NAME VmSuite.KernelDrivers
   COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-vm-tests --build ${CMAKE_BINARY_DIR})
+add_executable(test_vm_sync vm/test_vm_sync.cpp)
+target_link_libraries(test_vm_sync PRIVATE fringe::sync fringe::build_settings GTest::gtest_main)
+target_compile_definitions(test_vm_sync PRIVATE FRINGE_SYNC_GADGET="$<TARGET_FILE:fringe-sync-gadget>")
+add_dependencies(test_vm_sync fringe-sync-gadget)
 set_tests_properties(VmSuite.KernelDrivers PROPERTIES LABELS vm TIMEOUT 900 RUN_SERIAL TRUE)

@@ -34,3 +34,10 @@ target_link_libraries(fringe_cli
 
 add_executable(fringe fringe/main.cpp bench/allocation_counter.cpp)
 target_link_libraries(fringe PRIVATE fringe_cli)
+
+# The Linux USB-gadget sync controller (FunctionFS + GPIO lines), a program of its own: it runs
+# on the controller board, not beside fringe.
+pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod)
+add_executable(fringe-sync-gadget sync_gadget/fringe_sync_gadget.cpp)
+target_link_libraries(fringe-sync-gadget PRIVATE fringe::sync_protocol PkgConfig::GPIOD
+  Threads::Threads fringe::build_settings)

@@ -19,10 +19,12 @@ MonotonicTime ClockEstimate::toHost(uint64_t device_us) const {
   return MonotonicTime(std::chrono::nanoseconds(int64_t(std::llround(host_s * 1e9))));
 }
 
-ClockSync::ClockSync(std::size_t capacity, double keep_fraction, int min_samples)
+ClockSync::ClockSync(std::size_t capacity, double keep_fraction, int min_samples,
+                     double min_drift_span_s)
     : ring_(std::max<std::size_t>(capacity, 4)),
       keep_fraction_(std::clamp(keep_fraction, 0.05, 1.0)),
-      min_samples_(std::max(min_samples, 2)) {
+      min_samples_(std::max(min_samples, 2)),
+      min_drift_span_s_(min_drift_span_s) {
   order_.reserve(ring_.size());
 }
 
@@ -72,8 +74,16 @@ void ClockSync::refit() {
   const double dn = double(n);
   const double var = sxx - sx * sx / dn;
   double slope = 1.0;
-  // A drift needs a spread of device times (well above the exchange noise) to be measured.
-  if (var > 1e-6) slope = (sxy - sx * sy / dn) / var;
+  // A drift needs a spread of device times well above the exchange noise: over a short span
+  // the slope would be mostly noise, worse than assuming none (crystals are within ~100 ppm).
+  double first_us = double(ring_[order_[0]].device_us), last_us = first_us;
+  for (std::size_t j = 0; j < n; ++j) {
+    first_us = std::min(first_us, double(ring_[order_[j]].device_us));
+    last_us = std::max(last_us, double(ring_[order_[j]].device_us));
+  }
+  if ((last_us - first_us) * 1e-6 >= min_drift_span_s_ && var > 0) {
+    slope = (sxy - sx * sy / dn) / var;
+  }
   const double intercept = (sy - slope * sx) / dn;
   double ss = 0;
   for (std::size_t j = 0; j < n; ++j) {

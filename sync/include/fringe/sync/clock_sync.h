@@ -41,8 +41,10 @@ struct ClockEstimate {
 
 class ClockSync {
  public:
-  // Keeps the last `capacity` samples (allocated once); fits the fastest `keep_fraction`.
-  explicit ClockSync(std::size_t capacity = 256, double keep_fraction = 0.5, int min_samples = 4);
+  // Keeps the last `capacity` samples (allocated once); fits the fastest `keep_fraction`; fits
+  // a drift once the fitted exchanges span min_drift_span_s of device time (before: none).
+  explicit ClockSync(std::size_t capacity = 256, double keep_fraction = 0.5, int min_samples = 4,
+                     double min_drift_span_s = 5.0);
   void add(const ClockSample& sample);
   void reset();
   ClockEstimate estimate() const { return estimate_; }
@@ -53,6 +55,7 @@ class ClockSync {
   std::size_t count_ = 0;  // samples added since reset
   double keep_fraction_;
   int min_samples_;
+  double min_drift_span_s_;
   std::vector<std::size_t> order_;  // scratch for the fit, sized once
   ClockEstimate estimate_;
 };

@@ -1,0 +1,14 @@
+# USB: Fringe's sync controller link (libusb, usbfs) against fringe-sync-gadget (configfs,
+# FunctionFS) across dummy_hcd, Linux's loopback USB host+device controller. The test binary
+# starts and stops the gadget itself and unbinds/rebinds it for the unplug test.
+for m in dummy_hcd libcomposite usb_f_fs; do
+  modprobe $m || { echo "$m did not load"; exit 1; }
+done
+# The chroot sees /host/sys, a bind of /sys without its submounts: configfs goes there.
+mount -t configfs none /host/sys/kernel/config || { echo "configfs did not mount"; exit 1; }
+ls /host/sys/class/udc
+run() { chroot /host /usr/bin/env -i PATH=/usr/bin:/bin HOME=/tmp FRINGE_VM=1 "$@"; }
+rc=0
+run "$FRINGE_VM_BUILD/tests/test_vm_sync" --gtest_color=no || rc=1
+umount /host/sys/kernel/config
+exit $rc

@@ -34,6 +34,9 @@ fringe_test(test_jpeg_decoder unit unit/test_jpeg_decoder.cpp)
 target_link_libraries(test_jpeg_decoder PRIVATE opencv_core opencv_imgcodecs)
 fringe_test(test_v4l2_format unit unit/test_v4l2_format.cpp)
 target_link_libraries(test_v4l2_format PRIVATE opencv_core opencv_imgcodecs)
+fringe_test(test_sync_protocol unit unit/test_sync_protocol.cpp)
+target_link_libraries(test_sync_protocol PRIVATE fringe::sync)
+target_compile_definitions(test_sync_protocol PRIVATE FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 fringe_test(test_sync unit unit/test_sync.cpp)
 target_link_libraries(test_sync PRIVATE fringe::sync)
 fringe_test(test_model_file unit unit/test_model_file.cpp)
@@ -85,9 +88,9 @@ target_compile_definitions(test_recording PRIVATE FRINGE_SOURCE_DIR="${PROJECT_S
 add_dependencies(test_recording fringe)
 
 # The fuzz corpus replayed through each libFuzzer harness (see tests/fuzz/, scripts/fuzz).
-foreach(harness mcap calibration mesh)
+foreach(harness mcap calibration mesh sync_protocol)
   fringe_test(test_fuzz_corpus_${harness} unit unit/test_fuzz_corpus.cpp fuzz/fuzz_${harness}.cpp)
-  target_link_libraries(test_fuzz_corpus_${harness} PRIVATE fringe::io)
+  target_link_libraries(test_fuzz_corpus_${harness} PRIVATE fringe::io fringe::sync)
   target_compile_definitions(test_fuzz_corpus_${harness} PRIVATE
     FUZZ_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${harness}")
 endforeach()
@@ -114,6 +117,7 @@ add_test(NAME VmSuite.KernelDrivers
   COMMAND ${PROJECT_SOURCE_DIR}/tests/vm/run-vm-tests --build ${CMAKE_BINARY_DIR})
 add_executable(test_vm_sync vm/test_vm_sync.cpp)
 target_link_libraries(test_vm_sync PRIVATE fringe::sync fringe::build_settings GTest::gtest_main)
-target_compile_definitions(test_vm_sync PRIVATE FRINGE_SYNC_GADGET="$<TARGET_FILE:fringe-sync-gadget>")
-add_dependencies(test_vm_sync fringe-sync-gadget)
+target_compile_definitions(test_vm_sync PRIVATE FRINGE_SYNC_GADGET="$<TARGET_FILE:fringe-sync-gadget>"
+  FRINGE_BINARY="$<TARGET_FILE:fringe>")
+add_dependencies(test_vm_sync fringe-sync-gadget fringe)
 set_tests_properties(VmSuite.KernelDrivers PROPERTIES LABELS vm TIMEOUT 900 RUN_SERIAL TRUE)

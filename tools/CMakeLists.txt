@@ -25,11 +25,13 @@ add_library(fringe_cli STATIC
   fringe/preview_options.cpp
   fringe/camera_commands.cpp
   fringe/render_commands.cpp
+  fringe/sync_commands.cpp
+  fringe/sync_options.cpp
   bench/bench_command.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
 target_link_libraries(fringe_cli
-  PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::render fringe_pipeline
+  PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::sync fringe::render fringe_pipeline
   PRIVATE fringe_bench opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 
 add_executable(fringe fringe/main.cpp bench/allocation_counter.cpp)

@@ -7,7 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "fringe/sync_protocol.h"
+#include "fringe/sync/protocol.h"
 
 namespace fringe::sync {
 namespace {
@@ -488,8 +488,11 @@ void UsbSyncLink::readerLoop() {
     }
     const MonotonicTime received = monotonicNow();
     fringe_sync_message m{};
-    if (fringe_sync_decode(buffer, std::size_t(got), &m) != FRINGE_SYNC_OK &&
-        !(m.kind == FRINGE_SYNC_REPLY_ACK && m.version != FRINGE_SYNC_PROTOCOL_VERSION)) {
+    if (auto decoded = decodeMessage(buffer, std::size_t(got))) {
+      m = *decoded;
+    } else if (fringe_sync_decode(buffer, std::size_t(got), &m) != FRINGE_SYNC_ERROR_VERSION ||
+               m.kind != FRINGE_SYNC_REPLY_ACK) {
+      // Only a version refusal from another protocol version is read (command() reports it).
       std::lock_guard<std::mutex> lock(counters_mutex_);
       ++counters_.malformed;
       continue;

@@ -330,5 +330,48 @@ TEST(UsbLink, SaysWhatIsWrongWhenNoControllerAnswers) {
       << mismatch.status().message();
 }
 
+struct CommandResult {
+  int code = -1;
+  std::string output;
+};
+CommandResult fringe(const std::string& args) {
+  CommandResult r;
+  std::FILE* pipe = ::popen((std::string(FRINGE_BINARY) + " " + args + " 2>&1").c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buffer[4096];
+  std::size_t n;
+  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) r.output.append(buffer, n);
+  const int status = ::pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(UsbLink, FringeSyncStatusAndTestReportTheController) {
+  {
+    GadgetProcess gadget({"--simulate-vsync", "60", "--serial", "CLI"});
+    ASSERT_TRUE(gadget.waitEnumerated());
+    const CommandResult status = fringe("sync status --pings 10");
+    std::printf("fringe sync status:\n%s", status.output.c_str());
+    EXPECT_EQ(status.code, 0);
+    EXPECT_NE(status.output.find("Fringe sync gadget, serial CLI"), std::string::npos);
+    EXPECT_NE(status.output.find("ping round trip"), std::string::npos);
+    EXPECT_NE(status.output.find("clock: offset"), std::string::npos);
+    const CommandResult test = fringe("sync test --seconds 3 --trigger-delay-us 2000");
+    std::printf("fringe sync test:\n%s", test.output.c_str());
+    EXPECT_EQ(test.code, 0);
+    EXPECT_NE(test.output.find(" 0 missing"), std::string::npos);
+    EXPECT_NE(test.output.find("vsync: "), std::string::npos);
+    EXPECT_NE(test.output.find("trigger: "), std::string::npos);
+    const CommandResult bad = fringe("sync test --trigger-width-us 5");
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.output.find("--trigger-width-us must be between 10 and 10000"), std::string::npos)
+        << bad.output;
+  }
+  const CommandResult none = fringe("sync test --seconds 1");
+  EXPECT_EQ(none.code, 2);
+  EXPECT_NE(none.output.find("no sync controller 1209:0001 found"), std::string::npos)
+      << none.output;
+}
+
 }  // namespace
 }  // namespace fringe::sync

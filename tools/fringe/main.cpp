@@ -23,6 +23,7 @@ constexpr const char* kUsage =
     "  project    the projector loop alone: patterns (or a test screen) fullscreen, one per vsync\n"
     "  monitors   the monitors a projector window can use\n"
     "  cameras    the V4L2 cameras: formats, sizes, frame rates, controls\n"
+    "  sync       the USB sync controller: `fringe sync status`, `fringe sync test`\n"
     "  recover    rebuild a recording that was not closed (crash, kill, full disk)\n"
     "  export     a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files\n"
     "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
@@ -73,6 +74,7 @@ int main(int argc, char** argv) {
   if (command == "project") return fringe::tools::runProject(argc - 2, argv + 2);
   if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
   if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
+  if (command == "sync") return fringe::tools::runSync(argc - 2, argv + 2);
   if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);
   std::fprintf(stderr, "fringe: unknown command '%s' (see fringe --help)\n", command.c_str());
   return 2;

@@ -8,6 +8,7 @@ add_library(fringe_decode
   src/response.cpp
   src/metric_decoder.cpp
   src/sliding_window.cpp
+  src/pattern_check.cpp
   src/geometric_depth.cpp
   src/geometric_simd.cpp
   src/patterns.cpp

@@ -57,7 +57,9 @@ struct Rig {
 // faults a camera and a sync link produce.
 class FaultySource : public capture::FrameSource {
  public:
-  enum class Fault { kNone, kDrop, kSwapWithNext, kUnknownPattern, kWrongPattern };
+  // kProjectorSlip: from this frame on the projector is one pattern behind the count (it
+  // showed a pattern twice): each frame carries the pixels of the one before, its label kept.
+  enum class Fault { kNone, kDrop, kSwapWithNext, kUnknownPattern, kWrongPattern, kProjectorSlip };
   FaultySource(std::unique_ptr<capture::FrameSource> inner, std::map<uint64_t, Fault> faults)
       : inner_(std::move(inner)), faults_(std::move(faults)) {}
   capture::SourceFormat format() const override { return inner_->format(); }
@@ -76,6 +78,16 @@ class FaultySource : public capture::FrameSource {
       const auto it = faults_.find(frame.info.sequence);
       const Fault fault = it == faults_.end() ? Fault::kNone : it->second;
       if (fault == Fault::kDrop) continue;
+      if (fault == Fault::kProjectorSlip) slipping_ = true;
+      if (slipping_) {
+        if (previous_.empty()) previous_.reset(frame.pixels8.width(), frame.pixels8.height());
+        std::swap_ranges(frame.pixels8.data(), frame.pixels8.data() + frame.pixels8.pixelCount(),
+                         previous_.data());
+      } else {
+        if (previous_.empty()) previous_.reset(frame.pixels8.width(), frame.pixels8.height());
+        std::copy(frame.pixels8.data(), frame.pixels8.data() + frame.pixels8.pixelCount(),
+                  previous_.data());
+      }
       if (fault == Fault::kUnknownPattern) frame.info.pattern_index = -1;
       if (fault == Fault::kWrongPattern)
         frame.info.pattern_index = (frame.info.pattern_index + 1) % 3;
@@ -99,6 +111,8 @@ class FaultySource : public capture::FrameSource {
   std::unique_ptr<capture::FrameSource> inner_;
   std::map<uint64_t, Fault> faults_;
   std::unique_ptr<Frame> held_;
+  Image<uint8_t> previous_;  // the last frame's pixels (kProjectorSlip)
+  bool slipping_ = false;
 };
 
 struct FrameCheck {
@@ -254,6 +268,68 @@ TEST(Pipeline, DroppedReorderedAndMislabelledFramesRestartTheWindowNeverGiveWron
     }
   }
   EXPECT_EQ(t.depth_frames + t.window.fillingTotal() + t.window.unknown_pattern, t.source_frames);
+}
+
+// A free-running camera's count labels the frames; at frame 20 the projector shows a pattern
+// twice, so from there every label is one pattern ahead of what the frame shows. Nothing in
+// the sequence numbers says so. The self-check sees it in the frames, excludes the one frame
+// before the shift is confirmed, realigns, and every depth frame after it is right again;
+// without the check every depth frame after the slip is wrong.
+TEST(Pipeline, TheSelfCheckCatchesAProjectorSlipThatTheCountCannotSee) {
+  Rig rig;
+  using F = FaultySource::Fault;
+  constexpr uint64_t kSlip = 20;
+  auto run = [&](bool self_check) {
+    auto camera = rig.camera(kScene, 60, false, 60.0);
+    capture::VirtualCamera* truth = camera.get();
+    auto faulty = std::make_unique<FaultySource>(std::move(camera), std::map<uint64_t, F>{{kSlip, F::kProjectorSlip}});
+    pipeline::PipelineOptions o = rig.options();
+    o.self_check = self_check;
+    PipelineRun result;
+    std::mutex m;
+    o.on_depth = [&](const decode::SharedDepthFrame& f) {
+      // Past the slip a frame shows what the rig rendered for the frame before it.
+      auto t = truth->truth(f->sequence >= kSlip ? f->sequence - 1 : f->sequence);
+      std::lock_guard<std::mutex> lock(m);
+      result.sequences.push_back(f->sequence);
+      if (t) result.checks.push_back(checkAgainstTruth(*f, **t));
+    };
+    auto pipe = pipeline::Pipeline::create(std::move(faulty), rig.calibration, o);
+    EXPECT_TRUE(pipe.isOk()) << pipe.status().message();
+    (*pipe)->start();
+    while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    result.totals = (*pipe)->stop();
+    return result;
+  };
+  const PipelineRun checked = run(true);
+  EXPECT_TRUE(checked.totals.accountsForEveryFrame());
+  EXPECT_TRUE(checked.totals.has_self_check);
+  EXPECT_EQ(checked.totals.self_check.realignments, 1u);
+  EXPECT_EQ(checked.totals.self_check.excluded, 1u);
+  EXPECT_EQ(checked.totals.window.unknown_pattern, 1u) << "the excluded frame";
+  std::size_t after = 0;
+  for (const FrameCheck& c : checked.checks) {
+    EXPECT_NE(c.sequence, kSlip) << "a window ending on the excluded frame";
+    if (c.sequence > kSlip) ++after;
+    EXPECT_LE(c.outliers, 0.02) << "depth frame " << c.sequence << " is wrong";
+    EXPECT_GE(c.coverage, 0.85) << c.sequence;
+  }
+  EXPECT_EQ(after, 60 - kSlip - 3) << "windows restart after the excluded frame, then every one";
+
+  const PipelineRun unchecked = run(false);
+  std::size_t wrong = 0, past = 0;
+  for (const FrameCheck& c : unchecked.checks) {
+    if (c.sequence < kSlip + 2) continue;
+    ++past;
+    if (c.outliers > 0.2 || c.coverage < 0.5) ++wrong;
+  }
+  EXPECT_EQ(wrong, past) << "without the check, the slipped labels give wrong depth";
+  std::printf("projector slip at frame %llu: self-check excluded %llu frame, realigned %llu time, "
+              "%zu later depth frames right; without it %zu of %zu later depth frames wrong\n",
+              static_cast<unsigned long long>(kSlip),
+              static_cast<unsigned long long>(checked.totals.self_check.excluded),
+              static_cast<unsigned long long>(checked.totals.self_check.realignments), after, wrong,
+              past);
 }
 
 TEST(Pipeline, StaticSceneKeepsEveryPixelsFringeOrderOver100Frames) {

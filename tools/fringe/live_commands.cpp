@@ -68,6 +68,8 @@ void addPipelineOptions(ArgParser& p) {
            "smooth depth over time, 0 < ALPHA <= 1 (changes beyond --temporal-gate pass through)",
            "off");
   p.option("temporal-gate", "MM", "largest depth change the temporal filter smooths", "4");
+  p.flag("self-check", "check each frame's pattern from its content: exclude contradicted frames,\n"
+                       "realign the sequence after a slip (a repeated or vanished frame)");
   p.flag("quiet", "no statistics line each second");
   addPreviewOptions(p);
 }
@@ -123,6 +125,7 @@ nlohmann::json withPipelineSettings(nlohmann::json j, const pipeline::PipelineOp
                    {"motion_reject_radians", o.decode.motion_reject_radians},
                    {"temporal_filter_alpha", o.temporal_alpha},
                    {"temporal_gate_mm", o.temporal_gate_mm},
+                   {"self_check", o.self_check},
                    {"depth_sequence_dir", o.output_dir},
                    {"ply", o.write_ply}};
   j["recorder"] = {
@@ -159,6 +162,7 @@ Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
   auto gate = p.getDouble("temporal-gate", 4.0, 0.01, 1000.0);
   FRINGE_RETURN_IF_ERROR(gate.status());
   o.temporal_gate_mm = *gate;
+  o.self_check = p.has("self-check");
   return Status::ok();
 }
 
@@ -346,6 +350,12 @@ nlohmann::json totalsJson(const pipeline::PipelineTotals& t) {
                    {"bytes", t.writer.bytes},
                    {"error", t.writer.error}};
   }
+  if (t.has_self_check) {
+    const auto& c = t.self_check;
+    j["self_check"] = {{"checked", c.checked},         {"confirmed", c.confirmed},
+                       {"contradicted", c.contradicted}, {"unclear", c.unclear},
+                       {"excluded", c.excluded},       {"realignments", c.realignments}};
+  }
   if (!t.source_error.empty()) j["source_error"] = t.source_error;
   nlohmann::json edges = nlohmann::json::array();
   for (const auto& e : t.edges()) {
@@ -380,6 +390,17 @@ void printSummary(const char* command, const pipeline::PipelineTotals& t,
       static_cast<unsigned long long>(w.restarts_gap),
       static_cast<unsigned long long>(w.restarts_pattern), t.latency_p50_ms, t.latency_p99_ms,
       t.stop_reason.c_str());
+  if (t.has_self_check) {
+    const auto& c = t.self_check;
+    std::printf("%s: self-check: %llu frames checked, %llu confirmed, %llu unclear, %llu "
+                "contradicted (%llu excluded), %llu realignments\n",
+                command, static_cast<unsigned long long>(c.checked),
+                static_cast<unsigned long long>(c.confirmed),
+                static_cast<unsigned long long>(c.unclear),
+                static_cast<unsigned long long>(c.contradicted),
+                static_cast<unsigned long long>(c.excluded),
+                static_cast<unsigned long long>(c.realignments));
+  }
   if (t.has_writer) {
     std::printf("%s: wrote %llu depth frames (%.1f MB) to %s", command,
                 static_cast<unsigned long long>(t.writer.written), double(t.writer.bytes) / 1e6,

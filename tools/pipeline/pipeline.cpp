@@ -127,6 +127,12 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
     FRINGE_RETURN_IF_ERROR(decoder->prepare(rig, options.decode));
     p->decoders_.push_back(std::move(decoder));
   }
+  if (options.self_check) {
+    auto check = decode::PatternSelfCheck::create(format.width, format.height,
+                                                  options.self_check_options);
+    if (!check) return check.status();
+    p->self_check_.emplace(std::move(check.value()));
+  }
   if (!options.output_dir.empty()) {
     io::DepthSequenceOptions w;
     w.directory = options.output_dir;
@@ -231,6 +237,7 @@ void Pipeline::framerLoop() {
   uint64_t index = 0;
   while (auto frame = ring_.pop()) {
     if (recorder_) recorder_->submitRaw(**frame);  // every camera frame, before any decoding
+    if (self_check_) self_check_->check(**frame);
     auto window = window_.push(std::move(*frame).share());
     const decode::SlidingWindowStats& s = window_.stats();
     windows_.store(s.windows, std::memory_order_relaxed);
@@ -247,6 +254,7 @@ void Pipeline::framerLoop() {
   {
     std::lock_guard<std::mutex> lock(totals_mutex_);
     window_stats_ = window_.stats();
+    if (self_check_) self_check_stats_ = self_check_->stats();
   }
   window_.reset();
   work_.close();
@@ -395,6 +403,7 @@ PipelineTotals Pipeline::snapshot() const {
   t.seconds = started_.load() ? toMs(monotonicNow() - start_time_) / 1000.0 : 0.0;
   t.has_writer = bool(writer_);
   t.has_recorder = bool(recorder_);
+  t.has_self_check = options_.self_check;
   if (recorder_) {
     t.recorder.recorded = recorder_->recorded();
     t.recorder.durable = recorder_->durableFrames();
@@ -425,6 +434,7 @@ PipelineTotals Pipeline::stop() {
   {
     std::lock_guard<std::mutex> lock(totals_mutex_);
     t.window = window_stats_;
+    t.self_check = self_check_stats_;
     t.stop_reason = stop_reason_;
     t.source_error = source_error_;
   }

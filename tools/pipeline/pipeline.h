@@ -26,6 +26,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -37,6 +38,7 @@
 #include "fringe/core/spsc_ring.h"
 #include "fringe/decode/depth_frame.h"
 #include "fringe/decode/metric_decoder.h"
+#include "fringe/decode/pattern_check.h"
 #include "fringe/decode/sliding_window.h"
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/depth_sequence_writer.h"
@@ -61,6 +63,11 @@ struct PipelineOptions {
   io::RecorderOptions recording;
   double temporal_alpha = 0.0;
   double temporal_gate_mm = 4.0;
+  // The image self-check (decode/pattern_check.h) on the framer thread, before the sliding
+  // window: frames whose content contradicts their pattern are excluded (counted as unknown
+  // pattern), and a slip in the sequence is realigned.
+  bool self_check = false;
+  decode::PatternCheckOptions self_check_options;
   // Called on the fan-out thread with every depth frame, in order (tests, tools). Must be
   // quick: the fan-out waits for it.
   std::function<void(const decode::SharedDepthFrame&)> on_depth;
@@ -101,6 +108,8 @@ struct PipelineTotals {
   bool has_writer = false;
   io::RecorderStats recorder;
   bool has_recorder = false;
+  decode::SelfCheckStats self_check;
+  bool has_self_check = false;
   double latency_p50_ms = 0, latency_p99_ms = 0, decode_p50_ms = 0, decode_p99_ms = 0;
   double seconds = 0;
   std::string stop_reason;
@@ -167,6 +176,7 @@ class Pipeline {
   std::unique_ptr<io::DepthSequenceWriter> writer_;
   std::unique_ptr<io::DepthRecorder> recorder_;
   decode::SlidingWindow window_;  // framer thread only
+  std::optional<decode::PatternSelfCheck> self_check_;  // framer thread only
   Image<float> filtered_;         // fan-out thread only: the temporal filter's state
   uint64_t filtered_sequence_ = 0;
   bool filtered_valid_ = false;
@@ -185,6 +195,7 @@ class Pipeline {
   LatencyHistogram latency_, decode_time_;
   mutable std::mutex totals_mutex_;
   decode::SlidingWindowStats window_stats_;  // copied by the framer at the end
+  decode::SelfCheckStats self_check_stats_;  // likewise
   std::string stop_reason_, source_error_;
 };
 

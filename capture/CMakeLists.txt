@@ -5,6 +5,7 @@ add_library(fringe_capture
   src/scene.cpp
   src/virtual_rig.cpp
   src/virtual_camera.cpp
+  src/free_run_rig.cpp
   src/image_sequence.cpp
   src/v4l2_camera.cpp
   src/libcamera_camera.cpp

@@ -8,9 +8,10 @@ target_link_libraries(fringe_bench
   PRIVATE fringe::build_settings opencv_core opencv_structured_light opencv_phase_unwrapping)
 
 # The real-time pipeline: the stages of capture/, decode/ and io/ wired into threads.
-add_library(fringe_pipeline STATIC pipeline/pipeline.cpp pipeline/recording_source.cpp)
+add_library(fringe_pipeline STATIC pipeline/pipeline.cpp pipeline/recording_source.cpp
+  pipeline/timeline_assigner.cpp)
 target_include_directories(fringe_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pipeline)
-target_link_libraries(fringe_pipeline PUBLIC fringe::core fringe::decode fringe::io fringe::capture PRIVATE fringe::build_settings)
+target_link_libraries(fringe_pipeline PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::sync PRIVATE fringe::build_settings)
 
 add_library(fringe_cli STATIC
   fringe/args.cpp

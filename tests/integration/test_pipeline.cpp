@@ -8,9 +8,13 @@
 #include <map>
 #include <mutex>
 
+#include "fringe/capture/free_run_rig.h"
 #include "fringe/capture/virtual_camera.h"
+#include "fringe/sync/flip_timeline.h"
+#include "fringe/sync/frame_matcher.h"
 #include "fringe/decode/metric_decoder.h"
 #include "pipeline.h"
+#include "timeline_assigner.h"
 
 namespace fringe {
 namespace {
@@ -330,6 +334,92 @@ TEST(Pipeline, TheSelfCheckCatchesAProjectorSlipThatTheCountCannotSee) {
               static_cast<unsigned long long>(checked.totals.self_check.excluded),
               static_cast<unsigned long long>(checked.totals.self_check.realignments), after, wrong,
               past);
+}
+
+// Software sync end to end: a camera running free at 57 fps beside a 60 Hz projector that also
+// misses a vsync now and then. The frame matcher assigns patterns from the recorded flip times;
+// every frame it assigns saw exactly that one pattern (checked against what the simulated
+// exposure really integrated), the mixed ones are excluded, and every depth frame is right.
+TEST(Pipeline, SoftwareSyncAssignsOnlyFramesThatSawOnePattern) {
+  Rig rig;
+  capture::PhotometricOptions ph;
+  ph.exposure = 0.6;
+  capture::FreeRunOptions fr;
+  fr.display_hz = 60;
+  fr.camera_fps = 57;
+  fr.exposure_s = 0.004;
+  fr.latency_s = 0.030;
+  fr.camera_phase_s = 0.001;
+  fr.missed_vsync_every = 25;
+  fr.loop_frames = 6;
+  fr.frame_limit = 171;
+  fr.paced = false;
+  sync::FlipTimeline timeline(4096);
+  auto patterns = decode::generatePatternSet(rig.spec);
+  ASSERT_TRUE(patterns);
+  auto made = capture::FreeRunRig::create(
+      rig.calibration, capture::parseSceneSpec(kScene).value(), ph, std::move(patterns.value()), fr,
+      [&](uint64_t flip, int pattern, MonotonicTime t, bool missed) {
+        timeline.publish({flip, pattern, t, missed});
+      });
+  ASSERT_TRUE(made) << made.status().message();
+  capture::FreeRunRig* free_run = made->get();
+  sync::MatchOptions m;
+  m.latency_s = fr.latency_s;
+  m.exposure_s = fr.exposure_s;
+  m.timing_sigma_s = 0.5e-3;
+  auto matcher = sync::FrameMatcher::create(m);
+  ASSERT_TRUE(matcher);
+  pipeline::TimelineAssigner assigner(timeline, std::move(matcher.value()));
+  std::map<uint64_t, int> assigned;
+  std::mutex am;
+  pipeline::PipelineOptions o = rig.options();
+  o.assign_patterns = [&](Frame& f) {
+    assigner.assign(f);
+    std::lock_guard<std::mutex> lock(am);
+    assigned[f.info.sequence] = f.info.pattern_index;
+  };
+  std::vector<FrameCheck> checks;
+  std::mutex cm;
+  o.on_depth = [&](const decode::SharedDepthFrame& f) {
+    auto t = free_run->truth(f->sequence);
+    std::lock_guard<std::mutex> lock(cm);
+    if (t) checks.push_back(checkAgainstTruth(*f, **t));
+  };
+  auto pipe = pipeline::Pipeline::create(std::move(made.value()), rig.calibration, o);
+  ASSERT_TRUE(pipe.isOk()) << pipe.status().message();
+  (*pipe)->start();
+  while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const auto totals = (*pipe)->stop();
+  EXPECT_TRUE(totals.accountsForEveryFrame());
+  ASSERT_EQ(assigned.size(), 171u);
+  int clean_assigned = 0, mixed_seen = 0;
+  for (const auto& [sequence, pattern] : assigned) {
+    const capture::ExposureContent c = free_run->content(sequence);
+    if (c.share < 0.999) ++mixed_seen;
+    if (pattern < 0) continue;
+    EXPECT_EQ(pattern, c.pattern) << "frame " << sequence << " assigned the wrong pattern";
+    EXPECT_GT(c.share, 0.999) << "frame " << sequence << " saw two patterns but was assigned";
+    ++clean_assigned;
+  }
+  const auto stats = assigner.stats();
+  using S = sync::MatchStatus;
+  EXPECT_GT(stats.by_status[std::size_t(S::kMixed)], 10u);
+  EXPECT_GT(stats.by_status[std::size_t(S::kDuplicate)] + stats.by_status[std::size_t(S::kUncertain)], 0u);
+  EXPECT_GT(clean_assigned, 80);
+  EXPECT_GT(checks.size(), 40u);
+  for (const FrameCheck& c : checks) {
+    EXPECT_LE(c.outliers, 0.02) << "depth frame " << c.sequence << " is wrong";
+    EXPECT_GE(c.coverage, 0.85) << c.sequence;
+  }
+  std::printf("software sync, camera 57 fps free beside a 60 Hz projector missing a vsync every 25 "
+              "flips: %d of 171 frames assigned (every one pure), %d frames really mixed, %llu "
+              "matched as mixed, %llu uncertain, %llu duplicates; %zu depth frames, all right\n",
+              clean_assigned, mixed_seen,
+              static_cast<unsigned long long>(stats.by_status[std::size_t(S::kMixed)]),
+              static_cast<unsigned long long>(stats.by_status[std::size_t(S::kUncertain)]),
+              static_cast<unsigned long long>(stats.by_status[std::size_t(S::kDuplicate)]),
+              checks.size());
 }
 
 TEST(Pipeline, StaticSceneKeepsEveryPixelsFringeOrderOver100Frames) {

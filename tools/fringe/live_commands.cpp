@@ -16,6 +16,7 @@
 #include "args.h"
 #include "camera_options.h"
 #include "commands.h"
+#include "fringe/capture/free_run_rig.h"
 #include "fringe/capture/image_sequence.h"
 #include "fringe/capture/virtual_camera.h"
 #include "fringe/io/atomic_file.h"
@@ -23,9 +24,12 @@
 #include "fringe/io/recording.h"
 #include "fringe/io/writers.h"
 #include "fringe/render/preview_window.h"
+#include "fringe/sync/exposure_guidance.h"
+#include "fringe/sync/flip_timeline.h"
 #include "pipeline.h"
 #include "preview_options.h"
 #include "recording_source.h"
+#include "timeline_assigner.h"
 
 namespace fringe::tools {
 namespace {
@@ -467,6 +471,55 @@ Result<std::string> calibrationYaml(const decode::RigCalibration& rig) {
   return text.str();
 }
 
+void addSoftwareSyncOptions(ArgParser& p) {
+  p.option("exposure-ms", "MS", "software sync: the camera's exposure", "4");
+  p.option("sync-latency-ms", "MS",
+           "software sync: display-to-camera latency (fringe calibrate latency measures it)");
+  p.option("timing-sigma-ms", "MS", "software sync: flip and camera time uncertainty", "0.5");
+}
+
+Result<sync::MatchOptions> matchOptionsFrom(const ArgParser& p, double default_latency_ms) {
+  sync::MatchOptions m;
+  auto exposure = p.getDouble("exposure-ms", 4.0, 0.01, 1000.0);
+  auto latency = p.getDouble("sync-latency-ms", default_latency_ms, -1000.0, 1000.0);
+  auto sigma = p.getDouble("timing-sigma-ms", 0.5, 0.001, 100.0);
+  for (const Status* s : {&exposure.status(), &latency.status(), &sigma.status()}) {
+    if (!s->isOk()) return *s;
+  }
+  m.exposure_s = *exposure * 1e-3;
+  m.latency_s = *latency * 1e-3;
+  m.timing_sigma_s = *sigma * 1e-3;
+  if (const auto errors = m.check(); !errors.empty()) return invalidArgument(errors.front());
+  return m;
+}
+
+void printExposureAdvice(const char* command, const sync::ExposurePlan& plan) {
+  const sync::ExposureAdvice advice = sync::adviseExposure(plan);
+  for (const auto& n : advice.notes) std::printf("%s: exposure: %s\n", command, n.c_str());
+  for (const auto& w : advice.warnings) std::printf("%s: WARNING: %s\n", command, w.c_str());
+}
+
+void printSyncSummary(const char* command, const pipeline::TimelineAssigner::Stats& s,
+                      nlohmann::json& summary) {
+  using sync::MatchStatus;
+  auto n = [&](MatchStatus m) { return static_cast<unsigned long long>(s.by_status[std::size_t(m)]); };
+  std::printf(
+      "%s: sync: %llu frames matched to the flips: %llu assigned, %llu mixed (exposed across a "
+      "flip), %llu uncertain (too close to one), %llu duplicates, %llu without projector data; "
+      "longest wait for a flip %.1f ms\n",
+      command, static_cast<unsigned long long>(s.total()), n(MatchStatus::kAssigned),
+      n(MatchStatus::kMixed), n(MatchStatus::kUncertain), n(MatchStatus::kDuplicate),
+      n(MatchStatus::kNoProjectorData), s.longest_wait_ms);
+  summary["sync"] = {{"frames", s.total()},
+                     {"assigned", n(MatchStatus::kAssigned)},
+                     {"mixed", n(MatchStatus::kMixed)},
+                     {"uncertain", n(MatchStatus::kUncertain)},
+                     {"duplicate", n(MatchStatus::kDuplicate)},
+                     {"no_projector_data", n(MatchStatus::kNoProjectorData)},
+                     {"timed_out", s.timed_out},
+                     {"longest_wait_ms", s.longest_wait_ms}};
+}
+
 }  // namespace
 
 int runDemo(int argc, char** argv) {
@@ -500,8 +553,25 @@ int runDemo(int argc, char** argv) {
   p.option("calib", "FILE", "rig calibration instead of the built-in rig");
   p.option("method", "geometric|marker", "three-frame absolute method", "geometric");
   p.option("noise", "SIGMA", "camera read noise, 8-bit grey levels", "1");
+  p.option("sync", "locked|software",
+           "locked: the camera paced by the projector's vsync, each frame one pattern;\n"
+           "software: a free-running camera beside the projector, every frame matched to the\n"
+           "pattern on screen by its timestamp (mixed and duplicate frames excluded)",
+           "locked");
+  p.option("display-hz", "HZ", "software sync: the virtual projector's refresh rate", "60");
+  p.option("latency-ms", "MS", "software sync: the virtual rig's display-to-camera latency", "30");
+  p.option("camera-phase-ms", "MS",
+           "software sync: first exposure start after the first flip (default: the phase that\n"
+           "centres each exposure in a pattern, as a lucky free-running camera would be)");
+  p.option("flip-jitter-ms", "MS", "software sync: scatter of the recorded flip times", "0.2");
+  p.option("missed-vsync-every", "N", "software sync: the projector misses a vsync every N flips",
+           "0 (never)");
+  addSoftwareSyncOptions(p);
   addPipelineOptions(p);
   if (const auto code = parseCommandLine(p, "demo", argc, argv, false)) return *code;
+  auto sync_mode = p.getChoice("sync", "locked", {"locked", "software"});
+  if (!sync_mode) return reportFailure("demo", sync_mode.status());
+  const bool software_sync = *sync_mode == "software";
   const std::string out = p.get("output").value_or("fringe-demo");
   auto seconds = p.getDouble("seconds", 3.0, 0.05, 86400.0);
   auto fps = p.getDouble("fps", 60.0, 1.0, 1000.0);
@@ -574,12 +644,65 @@ int runDemo(int argc, char** argv) {
       *loop, rig.camera.width, rig.camera.height, decode::toString(spec.method), spec.period, z_min,
       z_max);
   std::fflush(stdout);
-  auto camera = capture::VirtualCamera::create(rig, *scene, photometric,
-                                               std::move(patterns.value()), camera_options);
-  if (!camera) return reportFailure("demo", camera.status());
-  capture::VirtualCamera* camera_ptr = camera->get();
+  // Software sync: the projector's flips go onto this timeline as the virtual projector
+  // "shows" them; the matcher reads it on the framer thread. It outlives the pipeline.
+  sync::FlipTimeline timeline(4096);
+  std::shared_ptr<pipeline::TimelineAssigner> assigner;
+  std::unique_ptr<capture::FrameSource> source;
+  std::function<Result<const capture::GroundTruth*>(uint64_t)> truth_of;
+  if (software_sync) {
+    capture::FreeRunOptions fr;
+    auto display = p.getDouble("display-hz", 60.0, 1.0, 1000.0);
+    auto latency = p.getDouble("latency-ms", 30.0, 0.0, 1000.0);
+    // Centred: (exposure start - latency) half the spare time after a flip.
+    auto exposure_ms = p.getDouble("exposure-ms", 4.0, 0.01, 1000.0);
+    const double period_ms = 1000.0 / (display ? *display : 60.0);
+    const double centred = std::fmod(
+        (period_ms - (exposure_ms ? *exposure_ms : 4.0)) / 2 + (latency ? *latency : 30.0),
+        period_ms);
+    auto phase = p.getDouble("camera-phase-ms", centred, 0.0, 1000.0);
+    auto jitter = p.getDouble("flip-jitter-ms", 0.2, 0.0, 10.0);
+    auto missed = p.getInt("missed-vsync-every", 0, 0, 1 << 30);
+    for (const Status* st : {&display.status(), &latency.status(), &phase.status(),
+                             &jitter.status(), &missed.status()}) {
+      if (!st->isOk()) return reportFailure("demo", *st);
+    }
+    auto match = matchOptionsFrom(p, *latency);
+    if (!match) return reportFailure("demo", match.status());
+    fr.display_hz = *display;
+    fr.camera_fps = *fps;
+    fr.exposure_s = match->exposure_s;
+    fr.latency_s = *latency * 1e-3;
+    fr.camera_phase_s = *phase * 1e-3;
+    fr.flip_jitter_s = *jitter * 1e-3;
+    fr.missed_vsync_every = *missed;
+    fr.loop_frames = *loop;
+    fr.frame_limit = camera_options.frame_limit;
+    printExposureAdvice("demo", {fr.display_hz, 1, fr.camera_fps, fr.exposure_s,
+                                 match->timing_sigma_s, true});
+    auto made = capture::FreeRunRig::create(
+        rig, *scene, photometric, std::move(patterns.value()), fr,
+        [&timeline](uint64_t flip, int pattern, MonotonicTime recorded, bool missed_vsync) {
+          timeline.publish({flip, pattern, recorded, missed_vsync});
+        });
+    if (!made) return reportFailure("demo", made.status());
+    capture::FreeRunRig* rig_ptr = made->get();
+    truth_of = [rig_ptr](uint64_t s) { return rig_ptr->truth(s); };
+    auto matcher = sync::FrameMatcher::create(*match);
+    if (!matcher) return reportFailure("demo", matcher.status());
+    assigner = std::make_shared<pipeline::TimelineAssigner>(timeline, std::move(matcher.value()));
+    source = std::move(made.value());
+  } else {
+    auto camera = capture::VirtualCamera::create(rig, *scene, photometric,
+                                                 std::move(patterns.value()), camera_options);
+    if (!camera) return reportFailure("demo", camera.status());
+    capture::VirtualCamera* camera_ptr = camera->get();
+    truth_of = [camera_ptr](uint64_t s) { return camera_ptr->truth(s); };
+    source = std::move(camera.value());
+  }
 
   pipeline::PipelineOptions options;
+  if (assigner) options.assign_patterns = [assigner](Frame& f) { assigner->assign(f); };
   options.decode.patterns = spec;
   options.decode.z_min = z_min;
   options.decode.z_max = z_max;
@@ -599,7 +722,7 @@ int runDemo(int argc, char** argv) {
                              options)
             .dump();
   }
-  auto pipe = pipeline::Pipeline::create(std::move(camera.value()), rig, options);
+  auto pipe = pipeline::Pipeline::create(std::move(source), rig, options);
   if (!pipe) return reportFailure("demo", pipe.status());
   std::printf(
       "demo: %s -> %d decode worker%s -> %s (ready in %.1f s)\n",
@@ -623,7 +746,7 @@ int runDemo(int argc, char** argv) {
   // The last depth frame against the rig's truth for its camera frame.
   nlohmann::json accuracy;
   if (last) {
-    auto truth = camera_ptr->truth(last->sequence);
+    auto truth = truth_of(last->sequence);
     if (truth) {
       const capture::GroundTruth& t = **truth;
       uint64_t lit = 0, good = 0, outliers = 0;
@@ -658,8 +781,9 @@ int runDemo(int argc, char** argv) {
   last.reset();
   printSummary("demo", totals, out);
   nlohmann::json summary = totalsJson(totals);
+  if (assigner) printSyncSummary("demo", assigner->stats(), summary);
   summary["command"] = "demo";
-  summary["source"] = {{"kind", "virtual rig"},
+  summary["source"] = {{"kind", software_sync ? "virtual rig, free-running camera" : "virtual rig"},
                        {"width", rig.camera.width},
                        {"height", rig.camera.height},
                        {"fps", *fps},

@@ -236,6 +236,9 @@ void Pipeline::captureLoop() {
 void Pipeline::framerLoop() {
   uint64_t index = 0;
   while (auto frame = ring_.pop()) {
+    // The timeline's assignment is recorded with the raw frame (a replay has no timeline);
+    // the self-check, which needs only the frames, runs again on a replay.
+    if (options_.assign_patterns) options_.assign_patterns(**frame);
     if (recorder_) recorder_->submitRaw(**frame);  // every camera frame, before any decoding
     if (self_check_) self_check_->check(**frame);
     auto window = window_.push(std::move(*frame).share());

@@ -67,6 +67,10 @@ struct PipelineOptions {
   // window: frames whose content contradicts their pattern are excluded (counted as unknown
   // pattern), and a slip in the sequence is realigned.
   bool self_check = false;
+  // Called on the framer thread with every camera frame before the self-check and the window,
+  // to set its pattern_index (software or hardware sync: TimelineAssigner). Empty: the
+  // source's own labels stand.
+  std::function<void(Frame&)> assign_patterns;
   decode::PatternCheckOptions self_check_options;
   // Called on the fan-out thread with every depth frame, in order (tests, tools). Must be
   // quick: the fan-out waits for it.

@@ -8,6 +8,7 @@ add_library(fringe_sync
   src/usb_link.cpp
   src/protocol.cpp
   src/exposure_guidance.cpp
+  src/latency.cpp
 )
 add_library(fringe::sync ALIAS fringe_sync)
 target_include_directories(fringe_sync PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

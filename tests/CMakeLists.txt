@@ -79,6 +79,10 @@ fringe_test(test_metric_accuracy integration integration/test_metric_accuracy.cp
 fringe_test(test_pipeline integration integration/test_pipeline.cpp)
 target_link_libraries(test_pipeline PRIVATE fringe_pipeline)
 
+fringe_test(test_cli_sync integration integration/test_cli_sync.cpp)
+target_link_libraries(test_cli_sync PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(test_cli_sync fringe)
+
 fringe_test(test_cli_live integration integration/test_cli_live.cpp)
 target_link_libraries(test_cli_live PRIVATE fringe::io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_videoio)
 add_dependencies(test_cli_live fringe)

@@ -28,6 +28,7 @@ add_library(fringe_cli STATIC
   fringe/render_commands.cpp
   fringe/sync_commands.cpp
   fringe/sync_options.cpp
+  fringe/latency_command.cpp
   bench/bench_command.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)

@@ -36,18 +36,23 @@ ExposureAdvice adviseExposure(const ExposurePlan& plan) {
           "sync controller (--sync usb)",
           std::max(0.0, a.pattern_s / 2 - 2 * guard) * 1e3, plan.display_hz / 2));
     }
-    const double patterns_per_frame = plan.camera_fps * a.pattern_s;
-    if (patterns_per_frame < 0.99) {
+    const double frames_per_pattern = plan.camera_fps * a.pattern_s;
+    if (frames_per_pattern > 1.01) {
       a.notes.push_back(format(
           "the camera (%.2f fps) is faster than the patterns change (%.2f per second): frames "
           "that see a pattern already seen are duplicates and are excluded",
           plan.camera_fps, 1.0 / a.pattern_s));
-    } else if (patterns_per_frame > 1.01) {
+    } else if (frames_per_pattern < 0.99) {
       a.warnings.push_back(
           format("the camera (%.2f fps) is slower than the patterns change (%.2f per second): it "
                  "misses patterns, and the sliding window needs three in a row",
                  plan.camera_fps, 1.0 / a.pattern_s));
     }
+  } else if (plan.camera_fps * a.pattern_s < 0.99) {
+    a.warnings.push_back(
+        format("the camera (%.2f fps) is slower than the patterns change (%.2f "
+               "per second): trigger it on every pattern (--trigger-divider)",
+               plan.camera_fps, 1.0 / a.pattern_s));
   }
   const double periods = plan.exposure_s / period;
   if (std::fabs(periods - std::round(periods)) > 0.05 || periods < 0.95) {
@@ -55,8 +60,8 @@ ExposureAdvice adviseExposure(const ExposurePlan& plan) {
         "on a DLP projector (colour wheel) expose a whole number of display periods (%.2f ms): "
         "%.2f ms sees part of each frame's colour sequence, so grey levels flicker from frame "
         "to frame (the seed's advice: at least 1/60 s). With one pattern per vsync that leaves "
-        "no margin; hold patterns for 2 vsyncs and expose one period, or use an LCD/LCoS "
-        "projector",
+        "no margin: hold patterns for 2 vsyncs and expose one period with a camera triggered "
+        "from VSYNC (--sync usb), or 3 vsyncs free running; or use an LCD/LCoS projector",
         period * 1e3, plan.exposure_s * 1e3));
   }
   if (plan.exposure_s > a.pattern_s) {

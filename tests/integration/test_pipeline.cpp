@@ -10,9 +10,9 @@
 
 #include "fringe/capture/free_run_rig.h"
 #include "fringe/capture/virtual_camera.h"
+#include "fringe/decode/metric_decoder.h"
 #include "fringe/sync/flip_timeline.h"
 #include "fringe/sync/frame_matcher.h"
-#include "fringe/decode/metric_decoder.h"
 #include "pipeline.h"
 #include "timeline_assigner.h"
 
@@ -286,7 +286,8 @@ TEST(Pipeline, TheSelfCheckCatchesAProjectorSlipThatTheCountCannotSee) {
   auto run = [&](bool self_check) {
     auto camera = rig.camera(kScene, 60, false, 60.0);
     capture::VirtualCamera* truth = camera.get();
-    auto faulty = std::make_unique<FaultySource>(std::move(camera), std::map<uint64_t, F>{{kSlip, F::kProjectorSlip}});
+    auto faulty = std::make_unique<FaultySource>(std::move(camera),
+                                                 std::map<uint64_t, F>{{kSlip, F::kProjectorSlip}});
     pipeline::PipelineOptions o = rig.options();
     o.self_check = self_check;
     PipelineRun result;
@@ -328,12 +329,12 @@ TEST(Pipeline, TheSelfCheckCatchesAProjectorSlipThatTheCountCannotSee) {
     if (c.outliers > 0.2 || c.coverage < 0.5) ++wrong;
   }
   EXPECT_EQ(wrong, past) << "without the check, the slipped labels give wrong depth";
-  std::printf("projector slip at frame %llu: self-check excluded %llu frame, realigned %llu time, "
-              "%zu later depth frames right; without it %zu of %zu later depth frames wrong\n",
-              static_cast<unsigned long long>(kSlip),
-              static_cast<unsigned long long>(checked.totals.self_check.excluded),
-              static_cast<unsigned long long>(checked.totals.self_check.realignments), after, wrong,
-              past);
+  std::printf(
+      "projector slip at frame %llu: self-check excluded %llu frame, realigned %llu time, "
+      "%zu later depth frames right; without it %zu of %zu later depth frames wrong\n",
+      static_cast<unsigned long long>(kSlip),
+      static_cast<unsigned long long>(checked.totals.self_check.excluded),
+      static_cast<unsigned long long>(checked.totals.self_check.realignments), after, wrong, past);
 }
 
 // Software sync end to end: a camera running free at 57 fps beside a 60 Hz projector that also
@@ -405,21 +406,23 @@ TEST(Pipeline, SoftwareSyncAssignsOnlyFramesThatSawOnePattern) {
   const auto stats = assigner.stats();
   using S = sync::MatchStatus;
   EXPECT_GT(stats.by_status[std::size_t(S::kMixed)], 10u);
-  EXPECT_GT(stats.by_status[std::size_t(S::kDuplicate)] + stats.by_status[std::size_t(S::kUncertain)], 0u);
+  EXPECT_GT(
+      stats.by_status[std::size_t(S::kDuplicate)] + stats.by_status[std::size_t(S::kUncertain)],
+      0u);
   EXPECT_GT(clean_assigned, 80);
   EXPECT_GT(checks.size(), 40u);
   for (const FrameCheck& c : checks) {
     EXPECT_LE(c.outliers, 0.02) << "depth frame " << c.sequence << " is wrong";
     EXPECT_GE(c.coverage, 0.85) << c.sequence;
   }
-  std::printf("software sync, camera 57 fps free beside a 60 Hz projector missing a vsync every 25 "
-              "flips: %d of 171 frames assigned (every one pure), %d frames really mixed, %llu "
-              "matched as mixed, %llu uncertain, %llu duplicates; %zu depth frames, all right\n",
-              clean_assigned, mixed_seen,
-              static_cast<unsigned long long>(stats.by_status[std::size_t(S::kMixed)]),
-              static_cast<unsigned long long>(stats.by_status[std::size_t(S::kUncertain)]),
-              static_cast<unsigned long long>(stats.by_status[std::size_t(S::kDuplicate)]),
-              checks.size());
+  std::printf(
+      "software sync, camera 57 fps free beside a 60 Hz projector missing a vsync every 25 "
+      "flips: %d of 171 frames assigned (every one pure), %d frames really mixed, %llu "
+      "matched as mixed, %llu uncertain, %llu duplicates; %zu depth frames, all right\n",
+      clean_assigned, mixed_seen,
+      static_cast<unsigned long long>(stats.by_status[std::size_t(S::kMixed)]),
+      static_cast<unsigned long long>(stats.by_status[std::size_t(S::kUncertain)]),
+      static_cast<unsigned long long>(stats.by_status[std::size_t(S::kDuplicate)]), checks.size());
 }
 
 TEST(Pipeline, StaticSceneKeepsEveryPixelsFringeOrderOver100Frames) {

@@ -9,8 +9,10 @@
 #include <thread>
 
 #include "fringe/sync/clock_sync.h"
+#include "fringe/sync/exposure_guidance.h"
 #include "fringe/sync/flip_timeline.h"
 #include "fringe/sync/frame_matcher.h"
+#include "fringe/sync/latency.h"
 #include "fringe/sync/pattern_sequence.h"
 
 namespace fringe::sync {
@@ -332,6 +334,100 @@ TEST(SequenceUnwrapper, CarriesThirtyTwoBitCountersOnAcrossTheirWrap) {
 }
 
 }  // namespace matching
+
+}  // namespace
+}  // namespace fringe::sync
+
+namespace fringe::sync {
+namespace {
+
+TEST(ExposureGuidance, SaysHowManyFramesAreCleanAndWarnsWhereItMatters) {
+  ExposurePlan plan;  // 60 Hz, one pattern per vsync, 8 ms, sigma 0.5 ms, free running
+  ExposureAdvice a = adviseExposure(plan);
+  EXPECT_NEAR(a.pattern_s, 1.0 / 60, 1e-9);
+  EXPECT_NEAR(a.clean_share, (1.0 / 60 - 0.008 - 2 * 3.1 * 0.5e-3) * 60, 1e-6);
+  ASSERT_FALSE(a.warnings.empty()) << "33% clean frames deserves a warning";
+  EXPECT_NE(a.warnings[0].find("--hold 2"), std::string::npos);
+  bool dlp = false;
+  for (const auto& n : a.notes) dlp = dlp || n.find("colour wheel") != std::string::npos;
+  EXPECT_TRUE(dlp) << "8 ms is not a whole number of display periods";
+  // Patterns held two vsyncs, a 30 fps camera triggered from VSYNC exposing one display period:
+  // no warning, no DLP note. Free running, the same plan leaves only 40% of frames clean.
+  plan.hold = 2;
+  plan.camera_fps = 30;
+  plan.exposure_s = 1.0 / 60;
+  plan.free_running = false;
+  a = adviseExposure(plan);
+  EXPECT_TRUE(a.warnings.empty());
+  for (const auto& n : a.notes) EXPECT_EQ(n.find("colour wheel"), std::string::npos) << n;
+  plan.free_running = true;
+  a = adviseExposure(plan);
+  EXPECT_NEAR(a.clean_share, 0.407, 0.01);
+  EXPECT_FALSE(a.warnings.empty());
+  plan.free_running = false;
+  // A camera slower than the patterns misses some; a longer exposure than a pattern mixes all.
+  plan.hold = 1;
+  plan.camera_fps = 50;
+  plan.exposure_s = 0.020;
+  a = adviseExposure(plan);
+  bool slower = false, longer = false;
+  for (const auto& w : a.warnings) {
+    slower = slower || w.find("slower than the patterns change") != std::string::npos;
+    longer = longer || w.find("longer than a pattern is shown") != std::string::npos;
+  }
+  EXPECT_TRUE(slower);
+  EXPECT_TRUE(longer);
+}
+
+// Flashes of 10 vsyncs at 60 Hz seen by a 59 fps camera with a 4 ms exposure and a 37.5 ms
+// latency, brightness from the exposure's white share plus noise.
+TEST(LatencyEstimate, RecoversTheLatencyFromFlashesAndSaysWhenItCannot) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.5);
+  auto at = [](double s) { return MonotonicTime(std::chrono::nanoseconds(int64_t(s * 1e9))); };
+  std::vector<FlashFlip> flips;
+  for (int k = 0; k < 600; ++k) flips.push_back({at(1.0 + k / 60.0), (k / 10) % 2 == 1});
+  auto white_share = [&](double a, double b) {
+    double covered = 0;
+    for (int k = 0; k + 1 < 600; ++k) {
+      if (!flips[std::size_t(k)].white) continue;
+      const double from = 1.0 + k / 60.0, to = 1.0 + (k + 1) / 60.0;
+      covered += std::max(0.0, std::min(b, to) - std::max(a, from));
+    }
+    return covered / (b - a);
+  };
+  auto frames_for = [&](double fps, double phase) {
+    std::vector<FlashFrame> frames;
+    for (int s = 0; s < int(8 * fps); ++s) {
+      const double t = 1.05 + phase + s / fps;
+      frames.push_back(
+          {at(t), 20 + 200 * white_share(t - 0.0375, t - 0.0375 + 0.004) + noise(rng)});
+    }
+    return frames;
+  };
+  LatencyOptions o;
+  o.exposure_s = 0.004;
+  auto e = estimateLatency(frames_for(59.0, 0.0), flips, o);
+  ASSERT_TRUE(e) << e.status().message();
+  EXPECT_NEAR(e->latency_s, 0.0375, 0.0002);
+  EXPECT_GT(e->edges_measured, 3);
+  EXPECT_LT(e->spread_s, 0.001);
+  EXPECT_NEAR(e->black, 20, 2);
+  EXPECT_NEAR(e->white, 220, 2);
+  // A camera locked to the display in a phase where no exposure straddles an edge: bounded
+  // only, and said so.
+  auto locked = estimateLatency(frames_for(60.0, 0.0092), flips, o);
+  ASSERT_FALSE(locked);
+  EXPECT_NE(locked.status().message().find("no camera frame was exposed across a flash edge"),
+            std::string::npos);
+  // A camera that does not see the projector.
+  std::vector<FlashFrame> dark = frames_for(59.0, 0.0);
+  for (auto& f : dark) f.brightness = 20 + noise(rng) * 0.01;
+  auto blind = estimateLatency(dark, flips, o);
+  ASSERT_FALSE(blind);
+  EXPECT_NE(blind.status().message().find("does not see the flashes"), std::string::npos);
+  EXPECT_FALSE(estimateLatency({}, flips, o));
+}
 
 }  // namespace
 }  // namespace fringe::sync

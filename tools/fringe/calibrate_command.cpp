@@ -23,7 +23,9 @@ constexpr const char* kCalibrateUsage =
     "Measurements:\n"
     "  response   the projector-camera response (gamma): uniform grey levels, fitted, stored in\n"
     "             the calibration file for fringe decode --calib and fringe patterns "
-    "--precompensate\n";
+    "--precompensate\n"
+    "  latency    the display-to-camera latency for software sync (--sync-latency-ms), from\n"
+    "             black/white flashes seen by a free-running camera\n";
 
 void levelName(char* buffer, std::size_t size, int code) {
   std::snprintf(buffer, size, "level-%03d.png", code);
@@ -212,6 +214,7 @@ int runCalibrate(int argc, char** argv) {
   }
   const std::string what = argv[0];
   if (what == "response") return runResponse(argc - 1, argv + 1);
+  if (what == "latency") return runLatency(argc - 1, argv + 1);
   std::fprintf(stderr, "fringe calibrate: unknown measurement '%s' (see fringe calibrate --help)\n",
                what.c_str());
   return 2;

@@ -33,6 +33,7 @@ int runBench(int argc, char** argv);
 int runSimulate(int argc, char** argv);
 int runCalibrate(int argc, char** argv);
 int runSync(int argc, char** argv);
+int runLatency(int argc, char** argv);
 
 // Prints "fringe <command>: <message>" and returns the exit code for the status.
 int reportFailure(const std::string& command, const Status& status);

@@ -72,8 +72,9 @@ void addPipelineOptions(ArgParser& p) {
            "smooth depth over time, 0 < ALPHA <= 1 (changes beyond --temporal-gate pass through)",
            "off");
   p.option("temporal-gate", "MM", "largest depth change the temporal filter smooths", "4");
-  p.flag("self-check", "check each frame's pattern from its content: exclude contradicted frames,\n"
-                       "realign the sequence after a slip (a repeated or vanished frame)");
+  p.flag("self-check",
+         "check each frame's pattern from its content: exclude contradicted frames,\n"
+         "realign the sequence after a slip (a repeated or vanished frame)");
   p.flag("quiet", "no statistics line each second");
   addPreviewOptions(p);
 }
@@ -356,9 +357,9 @@ nlohmann::json totalsJson(const pipeline::PipelineTotals& t) {
   }
   if (t.has_self_check) {
     const auto& c = t.self_check;
-    j["self_check"] = {{"checked", c.checked},         {"confirmed", c.confirmed},
+    j["self_check"] = {{"checked", c.checked},           {"confirmed", c.confirmed},
                        {"contradicted", c.contradicted}, {"unclear", c.unclear},
-                       {"excluded", c.excluded},       {"realignments", c.realignments}};
+                       {"excluded", c.excluded},         {"realignments", c.realignments}};
   }
   if (!t.source_error.empty()) j["source_error"] = t.source_error;
   nlohmann::json edges = nlohmann::json::array();
@@ -396,14 +397,14 @@ void printSummary(const char* command, const pipeline::PipelineTotals& t,
       t.stop_reason.c_str());
   if (t.has_self_check) {
     const auto& c = t.self_check;
-    std::printf("%s: self-check: %llu frames checked, %llu confirmed, %llu unclear, %llu "
-                "contradicted (%llu excluded), %llu realignments\n",
-                command, static_cast<unsigned long long>(c.checked),
-                static_cast<unsigned long long>(c.confirmed),
-                static_cast<unsigned long long>(c.unclear),
-                static_cast<unsigned long long>(c.contradicted),
-                static_cast<unsigned long long>(c.excluded),
-                static_cast<unsigned long long>(c.realignments));
+    std::printf(
+        "%s: self-check: %llu frames checked, %llu confirmed, %llu unclear, %llu "
+        "contradicted (%llu excluded), %llu realignments\n",
+        command, static_cast<unsigned long long>(c.checked),
+        static_cast<unsigned long long>(c.confirmed), static_cast<unsigned long long>(c.unclear),
+        static_cast<unsigned long long>(c.contradicted),
+        static_cast<unsigned long long>(c.excluded),
+        static_cast<unsigned long long>(c.realignments));
   }
   if (t.has_writer) {
     std::printf("%s: wrote %llu depth frames (%.1f MB) to %s", command,
@@ -502,7 +503,9 @@ void printExposureAdvice(const char* command, const sync::ExposurePlan& plan) {
 void printSyncSummary(const char* command, const pipeline::TimelineAssigner::Stats& s,
                       nlohmann::json& summary) {
   using sync::MatchStatus;
-  auto n = [&](MatchStatus m) { return static_cast<unsigned long long>(s.by_status[std::size_t(m)]); };
+  auto n = [&](MatchStatus m) {
+    return static_cast<unsigned long long>(s.by_status[std::size_t(m)]);
+  };
   std::printf(
       "%s: sync: %llu frames matched to the flips: %llu assigned, %llu mixed (exposed across a "
       "flip), %llu uncertain (too close to one), %llu duplicates, %llu without projector data; "
@@ -678,8 +681,8 @@ int runDemo(int argc, char** argv) {
     fr.missed_vsync_every = *missed;
     fr.loop_frames = *loop;
     fr.frame_limit = camera_options.frame_limit;
-    printExposureAdvice("demo", {fr.display_hz, 1, fr.camera_fps, fr.exposure_s,
-                                 match->timing_sigma_s, true});
+    printExposureAdvice(
+        "demo", {fr.display_hz, 1, fr.camera_fps, fr.exposure_s, match->timing_sigma_s, true});
     auto made = capture::FreeRunRig::create(
         rig, *scene, photometric, std::move(patterns.value()), fr,
         [&timeline](uint64_t flip, int pattern, MonotonicTime recorded, bool missed_vsync) {

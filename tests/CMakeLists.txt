@@ -76,6 +76,9 @@ add_dependencies(test_realdata fringe)
 
 fringe_test(test_metric_accuracy integration integration/test_metric_accuracy.cpp)
 
+fringe_test(test_hardware_flips unit unit/test_hardware_flips.cpp)
+target_link_libraries(test_hardware_flips PRIVATE fringe_pipeline)
+
 fringe_test(test_pipeline integration integration/test_pipeline.cpp)
 target_link_libraries(test_pipeline PRIVATE fringe_pipeline)
 

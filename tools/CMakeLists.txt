@@ -9,7 +9,7 @@ target_link_libraries(fringe_bench
 
 # The real-time pipeline: the stages of capture/, decode/ and io/ wired into threads.
 add_library(fringe_pipeline STATIC pipeline/pipeline.cpp pipeline/recording_source.cpp
-  pipeline/timeline_assigner.cpp)
+  pipeline/timeline_assigner.cpp pipeline/hardware_flips.cpp)
 target_include_directories(fringe_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pipeline)
 target_link_libraries(fringe_pipeline PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::sync PRIVATE fringe::build_settings)
 

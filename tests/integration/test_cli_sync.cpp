@@ -77,6 +77,25 @@ TEST(CliSync, CalibrateLatencyRecoversTheVirtualRigsLatency) {
   EXPECT_NE(range.err.find("--exposure-ms"), std::string::npos) << range.err;
 }
 
+TEST(CliSync, RunWithTimelineSyncNeedsALiveCameraAndItsLatency) {
+  test::TempDir dir;
+  const auto files =
+      test::runFringe({"run", "--source", "images:" + dir.path(), "--calib", dir.file("none.yml"),
+                       "-o", dir.file("out"), "--sync", "software"});
+  EXPECT_EQ(files.exit_code, 2);
+  EXPECT_NE(files.err.find("--sync software needs a live --camera"), std::string::npos)
+      << files.err;
+  const auto latency =
+      test::runFringe({"run", "--camera", "v4l2:/dev/video99", "--calib", dir.file("none.yml"),
+                       "-o", dir.file("out"), "--sync", "usb"});
+  EXPECT_EQ(latency.exit_code, 2);
+  EXPECT_NE(latency.err.find("needs --sync-latency-ms"), std::string::npos) << latency.err;
+  EXPECT_NE(latency.err.find("fringe calibrate latency"), std::string::npos);
+  const auto mode = test::runFringe({"run", "--camera", "v4l2:/dev/video99", "--sync", "genlock"});
+  EXPECT_EQ(mode.exit_code, 2);
+  EXPECT_NE(mode.err.find("--sync must be one of"), std::string::npos) << mode.err;
+}
+
 TEST(CliSync, SyncCommandsSayWhatIsWrongWithoutAController) {
   // No controller on this machine (the VM suite runs these against the gadget).
   const auto status = test::runFringe({"sync", "status", "--sync-usb", "1209:7777"});

@@ -24,11 +24,16 @@
 #include "fringe/io/recording.h"
 #include "fringe/io/writers.h"
 #include "fringe/render/preview_window.h"
+#include "fringe/render/projector_window.h"
 #include "fringe/sync/exposure_guidance.h"
 #include "fringe/sync/flip_timeline.h"
+#include "fringe/sync/pattern_sequence.h"
+#include "fringe/sync/usb_link.h"
 #include "pipeline.h"
 #include "preview_options.h"
 #include "recording_source.h"
+#include "hardware_flips.h"
+#include "sync_options.h"
 #include "timeline_assigner.h"
 
 namespace fringe::tools {
@@ -246,10 +251,13 @@ std::vector<std::string> hudLines(const pipeline::Pipeline& pipe,
   return out;
 }
 
+// `tick`, when given, runs once per loop turn on this (the main) thread in place of the idle
+// sleep — the projector loop: one flip per call, blocking to the vsync; false stops the run.
 pipeline::PipelineTotals runToEnd(pipeline::Pipeline& pipe, bool quiet, double seconds_limit,
                                   decode::SharedDepthFrame* last_frame,
                                   render::PreviewWindow* preview = nullptr,
-                                  const std::string& record_path = "") {
+                                  const std::string& record_path = "",
+                                  const std::function<bool(std::string&)>& tick = {}) {
   g_signal.store(0);
   auto old_int = std::signal(SIGINT, onStopSignal);
   auto old_term = std::signal(SIGTERM, onStopSignal);
@@ -276,9 +284,16 @@ pipeline::PipelineTotals runToEnd(pipeline::Pipeline& pipe, bool quiet, double s
         pipe.requestStop("preview window closed");
         asked = true;
       }
-      std::this_thread::sleep_for(std::chrono::milliseconds(8));
-    } else {
+      if (!tick) std::this_thread::sleep_for(std::chrono::milliseconds(8));
+    } else if (!tick) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (tick) {
+      std::string why;
+      if (!tick(why) && !asked) {
+        pipe.requestStop(why);
+        asked = true;
+      }
     }
     if (!asked && g_signal.load() != 0) {
       pipe.requestStop(g_signal.load() == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)");
@@ -830,9 +845,38 @@ int runRun(int argc, char** argv) {
   p.option("frames-per-pattern", "N", "camera frames per projected pattern", "1");
   p.option("first-phase", "K", "file frame index where the cycle's first pattern starts", "0");
   p.option("seconds", "S", "a live camera: stop after S seconds (0: until Ctrl-C)", "0");
+  p.option("sync", "count|software|usb",
+           "a live camera: how each frame's pattern is known. count: the driver's sequence\n"
+           "numbers (--frames-per-pattern, --first-phase; a camera locked to the projector);\n"
+           "software: Fringe drives the projector (--projector-monitor) and matches each frame\n"
+           "to the pattern on screen by its timestamp (--sync-latency-ms from fringe calibrate\n"
+           "latency); usb: the same, with the flips timed by a USB sync controller's VSYNC\n"
+           "input, which can also trigger the camera (--trigger-*); its --sync-latency-ms\n"
+           "counts from the VSYNC edge (a triggered camera: the trigger delay plus the\n"
+           "camera's own trigger-to-exposure delay)",
+           "count");
+  p.option("projector-monitor", "N", "--sync software|usb: the projector's monitor", "0");
+  p.flag("projector-windowed", "--sync software|usb: a projector window, not fullscreen");
+  p.option("hold", "N", "--sync software|usb: vsyncs each pattern is shown", "1");
+  addSoftwareSyncOptions(p);
+  addSyncUsbOptions(p);
+  addTriggerOptions(p);
   addCameraOptions(p);
   addPipelineOptions(p);
   if (const auto code = parseCommandLine(p, "run", argc, argv, false)) return *code;
+  auto sync_mode = p.getChoice("sync", "count", {"count", "software", "usb"});
+  if (!sync_mode) return reportFailure("run", sync_mode.status());
+  const bool timeline_sync = *sync_mode != "count";
+  if (timeline_sync && !p.has("camera")) {
+    return reportFailure("run", invalidArgument("--sync " + *sync_mode +
+                                                " needs a live --camera (recorded frames have no "
+                                                "projector running beside them)"));
+  }
+  if (timeline_sync && !p.has("sync-latency-ms")) {
+    return reportFailure("run", invalidArgument("--sync " + *sync_mode +
+                                                " needs --sync-latency-ms: measure it with "
+                                                "`fringe calibrate latency --camera ...`"));
+  }
   if (Status s = applyCameraConfig(p); !s.isOk()) return reportFailure("run", s);
   const auto source_spec = p.get("source");
   const auto output = p.get("output");
@@ -947,6 +991,95 @@ int runRun(int argc, char** argv) {
             .dump();
   }
   const std::string described = source->describe();
+  // --sync software|usb: Fringe drives the projector itself, publishing its flips; frames are
+  // matched against them (or against the controller's VSYNC edges, paired with them).
+  sync::FlipTimeline software_flips(4096), hardware_flips(4096);
+  std::unique_ptr<render::ProjectorWindow> projector;
+  std::optional<sync::PatternSequence> sequence;
+  uint64_t projector_frame = 0;
+  std::shared_ptr<pipeline::TimelineAssigner> assigner;
+  std::optional<Result<std::unique_ptr<sync::UsbSyncLink>>> link;
+  std::unique_ptr<pipeline::HardwareFlipFuser> fuser;
+  std::thread fuser_thread;
+  std::atomic<bool> stop_fuser{false};
+  struct JoinOnExit {  // every return path stops the edge thread before the link goes
+    std::atomic<bool>& stop;
+    std::thread& thread;
+    ~JoinOnExit() {
+      stop.store(true);
+      if (thread.joinable()) thread.join();
+    }
+  } join_fuser{stop_fuser, fuser_thread};
+  if (timeline_sync) {
+    auto monitor = p.getInt("projector-monitor", 0, 0, 64);
+    auto hold = p.getInt("hold", 1, 1, 64);
+    if (!monitor) return reportFailure("run", monitor.status());
+    if (!hold) return reportFailure("run", hold.status());
+    auto match = matchOptionsFrom(p, 0.0);
+    if (!match) return reportFailure("run", match.status());
+    auto made_sequence = sync::PatternSequence::create(3, *hold);
+    if (!made_sequence) return reportFailure("run", made_sequence.status());
+    sequence = *made_sequence;
+    auto set = decode::generatePatternSet(options.decode.patterns);
+    if (!set) return reportFailure("run", set.status());
+    std::vector<Image<uint8_t>> screens;
+    for (const auto& pattern : *set) {
+      Image<uint8_t> g(pattern.width(), pattern.height());
+      for (std::size_t i = 0; i < pattern.pixelCount(); ++i) {
+        g.data()[i] = uint8_t(std::lround(std::clamp(pattern.data()[i], 0.0f, 1.0f) * 255.0f));
+      }
+      screens.push_back(std::move(g));
+    }
+    render::ProjectorOptions po;
+    po.monitor = *monitor;
+    po.fullscreen = !p.has("projector-windowed");
+    po.timeline = &software_flips;
+    auto window = render::ProjectorWindow::open(screens, po);
+    if (!window) return reportFailure("run", window.status());
+    projector = std::move(window.value());
+    const double refresh = 60.0;  // refined by the window's own measurement as it runs
+    printExposureAdvice("run", {refresh, *hold, source->format().frames_per_second > 0
+                                                    ? source->format().frames_per_second
+                                                    : refresh / *hold,
+                                match->exposure_s, match->timing_sigma_s, *sync_mode != "usb"});
+    const sync::FlipTimeline* matched = &software_flips;
+    if (*sync_mode == "usb") {
+      auto usb = syncUsbOptions(p);
+      if (!usb) return reportFailure("run", usb.status());
+      auto trigger = triggerConfig(p);
+      if (!trigger) return reportFailure("run", trigger.status());
+      link.emplace(sync::UsbSyncLink::open(*usb));
+      if (!*link) return reportFailure("run", link->status());
+      if (Status st = (**link)->configure(*trigger); !st) return reportFailure("run", st);
+      if (Status st = (**link)->start(); !st) return reportFailure("run", st);
+      fuser = std::make_unique<pipeline::HardwareFlipFuser>(software_flips, hardware_flips,
+                                                            1.0 / refresh);
+      // Edges are paired once their software flip has surely been published: 2/3 of a period.
+      fuser_thread = std::thread([&] {
+        std::vector<sync::SyncEvent> events;
+        std::vector<sync::SyncEvent> waiting;
+        events.reserve(256);
+        while (!stop_fuser.load()) {
+          (**link)->readEvents(events, 256, std::chrono::milliseconds(5));
+          for (const auto& e : events) {
+            if (e.kind == sync::SyncEventKind::kVsync) waiting.push_back(e);
+          }
+          const auto ripe = monotonicNow() - std::chrono::microseconds(int64_t(0.67e6 / refresh));
+          std::size_t n = 0;
+          while (n < waiting.size() && waiting[n].host_time <= ripe) {
+            fuser->onEdge(waiting[n].sequence, waiting[n].host_time);
+            ++n;
+          }
+          waiting.erase(waiting.begin(), waiting.begin() + std::ptrdiff_t(n));
+        }
+      });
+      matched = &hardware_flips;
+    }
+    auto matcher = sync::FrameMatcher::create(*match);
+    if (!matcher) return reportFailure("run", matcher.status());
+    assigner = std::make_shared<pipeline::TimelineAssigner>(*matched, std::move(matcher.value()));
+    options.assign_patterns = [assigner](Frame& f) { assigner->assign(f); };
+  }
   auto pipe = pipeline::Pipeline::create(std::move(source), *rig, options);
   if (!pipe) return reportFailure("run", pipe.status());
   std::printf("run: %s -> %s\n", described.c_str(),
@@ -954,14 +1087,54 @@ int runRun(int argc, char** argv) {
   std::fflush(stdout);  // a log that follows the run sees it start
   auto preview = openPreview(p, rig->camera, float(*z_min), float(*z_max));
   if (!preview) return reportFailure("run", preview.status());
-  const auto totals =
-      runToEnd(**pipe, p.has("quiet"), *seconds, nullptr, preview->get(), options.recording.path);
+  std::function<bool(std::string&)> tick;
+  if (projector) {
+    tick = [&](std::string& why) {
+      auto flipped = projector->present(sequence->patternAt(projector_frame++));
+      if (!flipped) {
+        why = "projector: " + flipped.status().message();
+        return false;
+      }
+      if (projector->closeRequested()) {
+        why = "projector window closed";
+        return false;
+      }
+      return true;
+    };
+  }
+  const auto totals = runToEnd(**pipe, p.has("quiet"), *seconds, nullptr, preview->get(),
+                               options.recording.path, tick);
+  stop_fuser.store(true);
+  if (fuser_thread.joinable()) fuser_thread.join();
   if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("run", s);
   preview->reset();
   printSummary("run", totals, *output);
   if (!totals.source_error.empty())
     std::fprintf(stderr, "fringe run: %s\n", totals.source_error.c_str());
   nlohmann::json summary = totalsJson(totals);
+  if (assigner) printSyncSummary("run", assigner->stats(), summary);
+  if (projector) {
+    const auto& ps = projector->stats();
+    std::printf("run: projector: %llu flips at %.2f Hz, %llu missed vsyncs\n",
+                static_cast<unsigned long long>(ps.flips), ps.refresh_hz,
+                static_cast<unsigned long long>(ps.missed_vsyncs));
+    summary["projector"] = {{"flips", ps.flips}, {"missed_vsyncs", ps.missed_vsyncs}};
+  }
+  if (fuser) {
+    const auto fs = fuser->stats();
+    const auto lc = link && *link ? (**link)->counters() : sync::UsbLinkCounters{};
+    std::printf("run: sync controller: %llu VSYNC edges, %llu paired with the projector's flips, "
+                "%llu the projector missed; %llu lost on the controller, %llu disconnects, %.2f s "
+                "without sync\n",
+                static_cast<unsigned long long>(fs.edges),
+                static_cast<unsigned long long>(fs.paired),
+                static_cast<unsigned long long>(fs.held),
+                static_cast<unsigned long long>(lc.lost_on_device),
+                static_cast<unsigned long long>(lc.disconnects), lc.sync_lost_s);
+    summary["sync_controller"] = {{"edges", fs.edges},          {"paired", fs.paired},
+                                  {"held", fs.held},            {"lost_on_device", lc.lost_on_device},
+                                  {"disconnects", lc.disconnects}, {"sync_lost_s", lc.sync_lost_s}};
+  }
   summary["command"] = "run";
   summary["source"] = source_spec ? *source_spec : path;
   if (const auto counters = (*pipe)->source().counters(); !counters.empty()) {

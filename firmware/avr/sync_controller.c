@@ -150,6 +150,11 @@ static void set_latch_inactive(void) {
 ISR(TIMER1_CAPT_vect) {
   uint16_t captured = ICR1;
   uint64_t ticks = extend(captured);
+  if (flags & FRINGE_SYNC_FLAG_BOTH_EDGES) {
+    /* Catch the opposite edge next: a changed edge select must be followed by clearing ICF1. */
+    TCCR1B ^= _BV(ICES1);
+    TIFR1 = _BV(ICF1);
+  }
   if (!running) return;
   uint32_t sequence = vsync_sequence++;
   push_event(FRINGE_SYNC_EVENT_VSYNC, sequence, ticks, 0);

@@ -106,6 +106,7 @@ Result<std::unique_ptr<ProjectorWindow>> ProjectorWindow::open(
   w->pattern_width_ = patterns[0].width();
   w->pattern_height_ = patterns[0].height();
   w->hold_ = options.hold;
+  w->sync_patch_ = std::max(0, options.sync_patch);
   w->timeline_ = options.timeline;
   int count = 0;
   GLFWmonitor** monitors = glfwGetMonitors(&count);
@@ -187,12 +188,22 @@ void ProjectorWindow::drawPattern(int index) {
   glUniform1i(glGetUniformLocation(gl_->program, "pattern"), 0);
   glBindVertexArray(gl_->vao);
   glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  if (sync_patch_ > 0) {
+    const int side = std::min({sync_patch_, width_, height_});
+    const float level = patch_white_ ? 1.0f : 0.0f;
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(0, height_ - side, side, side);  // GL's origin is the bottom-left corner
+    glClearColor(level, level, level, 1.0f);
+    glClear(GL_COLOR_BUFFER_BIT);
+    glDisable(GL_SCISSOR_TEST);
+  }
 }
 
 Result<Flip> ProjectorWindow::present(int index) {
   if (index < 0 || std::size_t(index) >= gl_->textures.size())
     return invalidArgument("pattern " + std::to_string(index) + " does not exist");
   glfwMakeContextCurrent(window_);
+  patch_white_ = stats_.flips % 2 == 0;  // this flip's patch level (readBack draws it again)
   drawPattern(index);
   glfwSwapBuffers(window_);
   glFinish();  // the swap has happened (with swap interval 1: at a vsync)

@@ -402,6 +402,7 @@ Status UsbSyncLink::configure(const TriggerConfig& c) {
   if (c.vsync_falling) flags |= FRINGE_SYNC_FLAG_VSYNC_FALLING;
   if (c.strobe) flags |= FRINGE_SYNC_FLAG_STROBE;
   if (c.active_low) flags |= FRINGE_SYNC_FLAG_TRIGGER_ACTIVE_LOW;
+  if (c.both_edges) flags |= FRINGE_SYNC_FLAG_BOTH_EDGES;
   const uint32_t arg = c.width_us | (c.divider << 16) | (flags << 24);
   if (Status s = commandOk(FRINGE_SYNC_CMD_CONFIGURE, c.delay_us, arg, "the configuration"); !s) {
     return s;

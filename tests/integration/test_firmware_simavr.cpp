@@ -456,6 +456,27 @@ TEST_F(FirmwareTest, TriggersEveryOtherVsyncAt240Hz) {
   checkEvents(board().events, vsync, 1000, 2);
 }
 
+// A photodiode on the projector's sync patch (white on even flips, black on odd ones): the
+// input toggles once per flip, and with BOTH_EDGES every edge is a frame.
+TEST_F(FirmwareTest, BothEdgesMakeEveryToggleOfASyncPatchAFrame) {
+  configureAndStart(2000, 200, 1, FRINGE_SYNC_FLAG_BOTH_EDGES);
+  board().events.clear();
+  std::vector<uint64_t> edges;
+  uint64_t next_poll = board().cycle() + kPollCycles;
+  const uint64_t start = board().cycle() + 5000;
+  bool level = false;
+  for (int k = 0; k < 40; ++k) {
+    runPolling(board(), start + uint64_t(k) * 266667, next_poll, true);
+    level = !level;
+    board().setVsync(level);
+    edges.push_back(board().cycle());
+  }
+  runPolling(board(), board().cycle() + 40 * kPollCycles, next_poll, true);
+  const auto f = checkPulses(edges, board().triggerEdges(), 2000, 200, 1);
+  printFigures("sync patch, both edges", 2000, 200, f);
+  checkEvents(board().events, edges, 2000, 1);
+}
+
 TEST_F(FirmwareTest, StopsTriggeringOnStopAndRestartsCountsOnStart) {
   configureAndStart(1000, 100, 1);
   driveVsync(board(), 266667, 5);

@@ -457,6 +457,33 @@ TEST_F(Preview, TheProjectorShowsEachPatternsExactPixelsInSequence) {
   EXPECT_NE(missing.status().message().find("there is no monitor 7"), std::string::npos);
 }
 
+// The sync patch for a photodiode: white on even flips, black on odd ones, the pattern
+// everywhere else.
+TEST_F(Preview, TheSyncPatchTogglesWithEveryFlip) {
+  const auto patterns = fringePatterns(64, 48);
+  render::ProjectorOptions options;
+  options.fullscreen = false;
+  options.sync_patch = 8;
+  auto projector = render::ProjectorWindow::open(patterns, options);
+  ASSERT_TRUE(projector.isOk()) << projector.status().message();
+  std::vector<int> patch;
+  uint64_t elsewhere_wrong = 0;
+  ASSERT_TRUE((*projector)
+                  ->run(6,
+                        [&](const render::Flip& f) {
+                          const Image<uint8_t> shown = (*projector)->readBack();
+                          patch.push_back(shown.at(3, 3));
+                          EXPECT_EQ(shown.at(7, 7), shown.at(0, 0)) << "the patch is 8 px";
+                          const auto& p = patterns[std::size_t(f.pattern)];
+                          for (int y = 0; y < 48; ++y)
+                            for (int x = 0; x < 64; ++x)
+                              if (x >= 8 || y >= 8) elsewhere_wrong += shown.at(x, y) != p.at(x, y);
+                        })
+                  .isOk());
+  EXPECT_EQ(patch, (std::vector<int>{255, 0, 255, 0, 255, 0}));
+  EXPECT_EQ(elsewhere_wrong, 0u);
+}
+
 TEST_F(Preview, FringeProjectHoldsEachPatternAndLogsEveryFlip) {
   test::TempDir dir;
   const auto patterns =

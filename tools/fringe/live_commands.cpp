@@ -858,6 +858,10 @@ int runRun(int argc, char** argv) {
   p.option("projector-monitor", "N", "--sync software|usb: the projector's monitor", "0");
   p.flag("projector-windowed", "--sync software|usb: a projector window, not fullscreen");
   p.option("hold", "N", "--sync software|usb: vsyncs each pattern is shown", "1");
+  p.option("sync-patch", "PX",
+           "--sync usb: a toggling square of this side in the projector's top-left corner, for a\n"
+           "photodiode on the controller's input (HDMI projectors; with --sync-both-edges)",
+           "0 (none)");
   addSoftwareSyncOptions(p);
   addSyncUsbOptions(p);
   addTriggerOptions(p);
@@ -1030,10 +1034,13 @@ int runRun(int argc, char** argv) {
       }
       screens.push_back(std::move(g));
     }
+    auto patch = p.getInt("sync-patch", 0, 0, 4096);
+    if (!patch) return reportFailure("run", patch.status());
     render::ProjectorOptions po;
     po.monitor = *monitor;
     po.fullscreen = !p.has("projector-windowed");
     po.timeline = &software_flips;
+    po.sync_patch = *patch;
     auto window = render::ProjectorWindow::open(screens, po);
     if (!window) return reportFailure("run", window.status());
     projector = std::move(window.value());

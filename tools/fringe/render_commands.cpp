@@ -56,16 +56,22 @@ int runProject(int argc, char** argv) {
   p.option("hold", "N", "show each pattern for N vsyncs (2: a camera at half the display rate)",
            "1");
   p.option("flip-log", "CSV", "write every flip: frame, pattern, time (ns, monotonic), missed");
+  p.option("sync-patch", "PX",
+           "a square of this side in the top-left corner, white on even flips and black on odd\n"
+           "ones, for a photodiode on a sync controller's input (HDMI projectors)",
+           "0 (none)");
   if (const auto code = parseCommandLine(p, "project", argc, argv, false)) return *code;
   auto monitor = p.getInt("projector-monitor", 0, 0, 64);
   auto flips = p.getInt("flips", 0, 0, 1 << 30);
   auto hold = p.getInt("hold", 1, 1, 64);
-  for (const Status* s : {&monitor.status(), &flips.status(), &hold.status()}) {
+  auto patch = p.getInt("sync-patch", 0, 0, 4096);
+  for (const Status* s : {&monitor.status(), &flips.status(), &hold.status(), &patch.status()}) {
     if (!s->isOk()) return reportFailure("project", *s);
   }
   render::ProjectorOptions options;
   options.monitor = *monitor;
   options.hold = *hold;
+  options.sync_patch = *patch;
   if (p.has("windowed")) {
     auto size = parseSize(*p.get("windowed"));
     if (!size) return reportFailure("project", size.status());

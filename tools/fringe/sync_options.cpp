@@ -40,6 +40,9 @@ void addTriggerOptions(ArgParser& p) {
   p.flag("vsync-falling", "the frame edge is VSYNC's falling edge (active-low VSYNC)");
   p.flag("strobe", "report the camera's strobe output (wired to the strobe input)");
   p.flag("trigger-active-low", "the camera triggers on a low pulse");
+  p.flag("sync-both-edges",
+         "every input edge is a frame: a photodiode on the projector's sync patch\n"
+         "(--sync-patch), which toggles each flip");
 }
 
 Result<sync::TriggerConfig> triggerConfig(const ArgParser& p) {
@@ -61,6 +64,7 @@ Result<sync::TriggerConfig> triggerConfig(const ArgParser& p) {
   c.vsync_falling = p.has("vsync-falling");
   c.strobe = p.has("strobe");
   c.active_low = p.has("trigger-active-low");
+  c.both_edges = p.has("sync-both-edges");
   return c;
 }
 

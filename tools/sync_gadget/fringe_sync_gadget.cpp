@@ -344,8 +344,9 @@ class Controller {
       fail(std::string("line ") + std::to_string(offset) + " (" + what + ") is not on " +
            o_.gpio_chip);
     }
+    // Inputs take both edges; which count is decided per configuration (flags) in edgeLoop.
     int r = output ? gpiod_line_request_output(line, "fringe-sync", 0)
-                   : gpiod_line_request_rising_edge_events(line, "fringe-sync");
+                   : gpiod_line_request_both_edges_events(line, "fringe-sync");
     if (r != 0) {
       fail(std::string("cannot request line ") + std::to_string(offset) + " (" + what +
            "): " + std::strerror(errno) + " (is it used by another program?)");
@@ -571,8 +572,16 @@ class Controller {
       if (r <= 0) continue;
       gpiod_line_event event{};
       if (gpiod_line_event_read(vsync_, &event) != 0) continue;
+      uint32_t f;
+      {
+        std::lock_guard<std::mutex> lock(config_mutex_);
+        f = flags_;
+      }
+      const bool rising = event.event_type == GPIOD_LINE_EVENT_RISING_EDGE;
+      const bool wanted = (f & FRINGE_SYNC_FLAG_BOTH_EDGES) ||
+                          rising == !(f & FRINGE_SYNC_FLAG_VSYNC_FALLING);
       // Line event stamps are CLOCK_MONOTONIC on Linux 5.7 and later.
-      onEdge(int64_t(event.ts.tv_sec) * 1000000000 + event.ts.tv_nsec);
+      if (wanted) onEdge(int64_t(event.ts.tv_sec) * 1000000000 + event.ts.tv_nsec);
     }
   }
 
@@ -582,6 +591,7 @@ class Controller {
       if (gpiod_line_event_wait(strobe_, &timeout) <= 0) continue;
       gpiod_line_event event{};
       if (gpiod_line_event_read(strobe_, &event) != 0) continue;
+      if (event.event_type != GPIOD_LINE_EVENT_RISING_EDGE) continue;
       uint32_t sequence;
       bool report;
       {

@@ -77,6 +77,7 @@
   0x01 /* the frame edge is the falling one (VGA VSYNC is often active low) */
 #define FRINGE_SYNC_FLAG_STROBE 0x02 /* report the camera's strobe output */
 #define FRINGE_SYNC_FLAG_TRIGGER_ACTIVE_LOW 0x04
+#define FRINGE_SYNC_FLAG_BOTH_EDGES 0x08 /* every edge is a frame (a photodiode on a patch that toggles each flip) */
 
 #define FRINGE_SYNC_CAP_TRIGGER 0x01
 #define FRINGE_SYNC_CAP_STROBE 0x02

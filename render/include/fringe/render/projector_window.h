@@ -50,6 +50,10 @@ struct ProjectorOptions {
   int width = 0, height = 0;  // windowed size; 0: the patterns' size
   bool visible = true;
   int hold = 1;  // run(): each pattern for this many vsyncs (sync::PatternSequence)
+  // A square of this side (pixels; 0: none) in the top-left corner, white on even flips and
+  // black on odd ones: a photodiode taped on it gives a USB sync controller an edge on every
+  // flip (both edges: --sync-both-edges), for projectors without a VGA VSYNC (HDMI).
+  int sync_patch = 0;
   // Borrowed, may be null: every flip is published there for frame<->pattern matching. It
   // must outlive the window.
   sync::FlipTimeline* timeline = nullptr;
@@ -98,6 +102,8 @@ class ProjectorWindow {
   ProjectorStats stats_;
   MonotonicTime last_flip_{};
   int hold_ = 1;
+  int sync_patch_ = 0;
+  bool patch_white_ = true;
   sync::FlipTimeline* timeline_ = nullptr;
   bool stop_requested_ = false;
 };

@@ -59,6 +59,7 @@ struct TriggerConfig {
   bool vsync_falling = false;
   bool strobe = false;
   bool active_low = false;
+  bool both_edges = false;  // every input edge is a frame (a photodiode on a toggling patch)
 };
 
 enum class SyncEventKind { kVsync, kTrigger, kStrobe };

@@ -13,6 +13,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
@@ -328,6 +330,122 @@ TEST(UsbLink, SaysWhatIsWrongWhenNoControllerAnswers) {
       mismatch.status().message().find("speaks protocol version 2, this Fringe speaks version 1"),
       std::string::npos)
       << mismatch.status().message();
+}
+
+// gpio-sim: a chip of simulated lines made through configfs; a line's "pull" attribute drives
+// an input as an external signal would (edge events included), "value" shows an output.
+class SimulatedGpioChip {
+ public:
+  SimulatedGpioChip() {
+    namespace fs = std::filesystem;
+    root_ = "/sys/kernel/config/gpio-sim/fringe";
+    fs::create_directory(root_);
+    fs::create_directory(root_ + "/bank0");
+    write(root_ + "/bank0/num_lines", "4");
+    write(root_ + "/live", "1");
+    chip_ = read(root_ + "/bank0/chip_name");
+    device_ = read(root_ + "/dev_name");
+  }
+  ~SimulatedGpioChip() {
+    write(root_ + "/live", "0");
+    std::error_code ec;
+    std::filesystem::remove(root_ + "/bank0", ec);
+    std::filesystem::remove(root_, ec);
+  }
+  bool ok() const { return !chip_.empty() && !device_.empty(); }
+  std::string devicePath() const { return "/dev/" + chip_; }
+  void pull(int line, bool up) { write(lineFile(line, "pull"), up ? "pull-up" : "pull-down"); }
+  int value(int line) const { return std::atoi(read(lineFile(line, "value")).c_str()); }
+
+ private:
+  std::string lineFile(int line, const char* what) const {
+    return "/sys/devices/platform/" + device_ + "/" + chip_ + "/sim_gpio" + std::to_string(line) +
+           "/" + what;
+  }
+  static void write(const std::string& path, const std::string& text) {
+    std::ofstream(path) << text << "\n";
+  }
+  static std::string read(const std::string& path) {
+    std::ifstream in(path);
+    std::string s;
+    std::getline(in, s);
+    return s;
+  }
+  std::string root_, chip_, device_;
+};
+
+// The gadget on real (simulated) GPIO lines: VSYNC edges from an input line's events, the
+// trigger pulse on an output line, both edges on request.
+TEST(UsbLink, TheGadgetReadsVsyncFromAGpioLineAndPulsesTheTriggerLine) {
+  SimulatedGpioChip chip;
+  ASSERT_TRUE(chip.ok()) << "gpio-sim did not make a chip";
+  chip.pull(0, false);
+  GadgetProcess gadget({"--gpio-chip", chip.devicePath(), "--vsync-line", "0", "--trigger-line",
+                        "1", "--serial", "GPIO"});
+  ASSERT_TRUE(gadget.waitEnumerated());
+  UsbLinkOptions o;
+  o.serial = "GPIO";
+  auto link = UsbSyncLink::open(o);
+  ASSERT_TRUE(link) << link.status().message();
+  EXPECT_EQ((*link)->info().capabilities & 1u, 1u) << "a trigger line was given";
+  TriggerConfig config;
+  config.delay_us = 2000;
+  config.width_us = 8000;  // long enough for this test to see it under emulation
+  ASSERT_TRUE((*link)->configure(config));
+  ASSERT_TRUE((*link)->start());
+  constexpr int kEdges = 20;
+  int pulses_seen = 0;
+  for (int k = 0; k < kEdges; ++k) {
+    chip.pull(0, true);  // the projector's frame edge
+    bool high = false;
+    const auto until = std::chrono::steady_clock::now() + 30ms;
+    while (std::chrono::steady_clock::now() < until) {
+      high = high || chip.value(1) == 1;
+      std::this_thread::sleep_for(500us);
+    }
+    pulses_seen += high;
+    chip.pull(0, false);
+    std::this_thread::sleep_for(10ms);
+  }
+  std::vector<SyncEvent> batch, all;
+  for (int i = 0; i < 10; ++i) {
+    (*link)->readEvents(batch, 256, 100ms);
+    all.insert(all.end(), batch.begin(), batch.end());
+  }
+  int vsyncs = 0, triggers = 0;
+  std::vector<uint64_t> times;
+  for (const auto& e : all) {
+    if (e.kind == SyncEventKind::kVsync) {
+      EXPECT_EQ(e.sequence, uint64_t(vsyncs)) << "vsync events in order, none missing";
+      ++vsyncs;
+      times.push_back(e.device_us);
+    }
+    if (e.kind == SyncEventKind::kTrigger) ++triggers;
+  }
+  EXPECT_EQ(vsyncs, kEdges) << "one event per rising edge (the falling ones are not frames)";
+  EXPECT_EQ(triggers, kEdges);
+  EXPECT_GE(pulses_seen, kEdges * 3 / 4) << "the trigger line went high after the edges";
+  EXPECT_EQ(chip.value(1), 0) << "the trigger line rests low";
+  // Both edges: every pull change is a frame.
+  config.both_edges = true;
+  ASSERT_TRUE((*link)->configure(config));
+  ASSERT_TRUE((*link)->start());
+  for (int k = 0; k < 5; ++k) {
+    chip.pull(0, true);
+    std::this_thread::sleep_for(20ms);
+    chip.pull(0, false);
+    std::this_thread::sleep_for(20ms);
+  }
+  int both = 0;
+  for (int i = 0; i < 5; ++i) {
+    (*link)->readEvents(batch, 256, 100ms);
+    for (const auto& e : batch) both += e.kind == SyncEventKind::kVsync;
+  }
+  EXPECT_EQ(both, 10);
+  std::printf(
+      "gpio-sim: %d rising edges on the VSYNC line -> %d vsync and %d trigger events; the "
+      "trigger line seen high after %d of them; both edges: 10 changes -> %d events\n",
+      kEdges, vsyncs, triggers, pulses_seen, both);
 }
 
 struct CommandResult {

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <optional>
@@ -54,6 +55,11 @@ class Board {
     avr_->frequency = uint32_t(kHz);
     avr_->log = LOG_ERROR;
     avr_load_firmware(avr_, &firmware);
+    // The loader copied them; what elf_read_firmware allocated is ours to free.
+    std::free(firmware.flash);
+    std::free(firmware.eeprom);
+    std::free(firmware.fuse);
+    std::free(firmware.lockbits);
     trigger_pin_ = avr_io_getirq(avr_, AVR_IOCTL_IOPORT_GETIRQ('B'), IOPORT_IRQ_PIN5);
     vsync_pin_ = avr_io_getirq(avr_, AVR_IOCTL_IOPORT_GETIRQ('D'), IOPORT_IRQ_PIN4);
     strobe_pin_ = avr_io_getirq(avr_, AVR_IOCTL_IOPORT_GETIRQ('E'), IOPORT_IRQ_PIN6);
@@ -64,7 +70,10 @@ class Board {
     run(100 * kCyclesPerUs);
   }
   ~Board() {
-    if (avr_ != nullptr) avr_terminate(avr_);
+    if (avr_ != nullptr) {
+      avr_terminate(avr_);  // frees the core's memories and I/O modules, not the core itself
+      std::free(avr_);
+    }
   }
   Board(const Board&) = delete;
   Board& operator=(const Board&) = delete;

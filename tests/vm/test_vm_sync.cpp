@@ -332,6 +332,37 @@ TEST(UsbLink, SaysWhatIsWrongWhenNoControllerAnswers) {
       << mismatch.status().message();
 }
 
+// A controller that sends broken messages: each is counted and dropped, the stream goes on.
+TEST(UsbLink, MalformedEventsAreCountedAndSkipped) {
+  GadgetProcess gadget({"--simulate-vsync", "100", "--corrupt-every", "7"});
+  ASSERT_TRUE(gadget.waitEnumerated());
+  auto link = UsbSyncLink::open(UsbLinkOptions{});
+  ASSERT_TRUE(link) << link.status().message();
+  ASSERT_TRUE((*link)->configure(TriggerConfig{}));
+  ASSERT_TRUE((*link)->start());
+  std::vector<SyncEvent> batch;
+  uint64_t received = 0, last_vsync = 0, last_trigger = 0;
+  const auto end = std::chrono::steady_clock::now() + 2s;
+  while (std::chrono::steady_clock::now() < end) {
+    (*link)->readEvents(batch, 256, 100ms);
+    for (const auto& e : batch) {
+      ++received;
+      if (e.kind == SyncEventKind::kVsync) last_vsync = std::max(last_vsync, e.sequence);
+      if (e.kind == SyncEventKind::kTrigger) last_trigger = std::max(last_trigger, e.sequence);
+    }
+  }
+  const UsbLinkCounters c = (*link)->counters();
+  EXPECT_TRUE((*link)->connected());
+  const uint64_t sent = last_vsync + 1 + last_trigger + 1;
+  std::printf("usb malformed: %llu events sent, %llu received, %llu malformed counted\n",
+              static_cast<unsigned long long>(sent), static_cast<unsigned long long>(received),
+              static_cast<unsigned long long>(c.malformed));
+  EXPECT_GT(c.malformed, 10u);
+  EXPECT_NEAR(double(received + c.malformed), double(sent), 3.0)
+      << "every event either arrived or was counted as malformed";
+  ASSERT_TRUE((*link)->stop()) << "commands still work";
+}
+
 // gpio-sim: a chip of simulated lines made through configfs; a line's "pull" attribute drives
 // an input as an external signal would (edge events included), "value" shows an output.
 class SimulatedGpioChip {

@@ -64,6 +64,7 @@ struct Options {
   double clock_offset_us = 0, clock_drift_ppm = 0;
   std::size_t queue = 256;
   int protocol_version = FRINGE_SYNC_PROTOCOL_VERSION;  // another: answer as such a controller
+  int corrupt_every = 0;  // tests: spoil the magic byte of every Nth event sent (0: never)
 };
 
 [[noreturn]] void fail(const std::string& message) {
@@ -85,6 +86,7 @@ void usage() {
       "  --ffs-dir DIR          where FunctionFS is mounted (default /dev/ffs-NAME)\n"
       "  --clock-offset-us US, --clock-drift-ppm PPM   shift/skew the reported clock (tests)\n"
       "  --protocol-version N   answer as a controller of protocol version N (tests)\n"
+      "  --corrupt-every N      spoil every Nth event message (tests of the host's checks)\n"
       "Needs root, configfs and the libcomposite and usb_f_fs modules.");
 }
 
@@ -500,6 +502,10 @@ class Controller {
         }
       }
       fringe_sync_encode(&m, bytes);
+      if (o_.corrupt_every > 0 && m.kind <= FRINGE_SYNC_EVENT_LOST &&
+          ++events_sent_ % uint64_t(o_.corrupt_every) == 0) {
+        bytes[0] = uint8_t(bytes[0] ^ 0xFF);
+      }
       // A write blocks until the host reads it; if the host goes away the message is lost
       // (and so are the events behind it while nobody is connected).
       while (!g_stop.load()) {
@@ -578,8 +584,8 @@ class Controller {
         f = flags_;
       }
       const bool rising = event.event_type == GPIOD_LINE_EVENT_RISING_EDGE;
-      const bool wanted = (f & FRINGE_SYNC_FLAG_BOTH_EDGES) ||
-                          rising == !(f & FRINGE_SYNC_FLAG_VSYNC_FALLING);
+      const bool wanted =
+          (f & FRINGE_SYNC_FLAG_BOTH_EDGES) || rising == !(f & FRINGE_SYNC_FLAG_VSYNC_FALLING);
       // Line event stamps are CLOCK_MONOTONIC on Linux 5.7 and later.
       if (wanted) onEdge(int64_t(event.ts.tv_sec) * 1000000000 + event.ts.tv_nsec);
     }
@@ -614,6 +620,7 @@ class Controller {
   std::vector<std::thread> threads_;
   std::atomic<bool> enabled_{false}, running_{false};
   std::atomic<int> alive_{0};
+  uint64_t events_sent_ = 0;  // writer thread only
 
   std::mutex config_mutex_;
   uint32_t delay_us_ = 1000, width_us_ = 100, divider_ = 1, flags_ = 0, divider_count_ = 0;
@@ -668,6 +675,8 @@ int main(int argc, char** argv) {
       o.clock_offset_us = number("--clock-offset-us", value());
     } else if (a == "--protocol-version") {
       o.protocol_version = int(number("--protocol-version", value()));
+    } else if (a == "--corrupt-every") {
+      o.corrupt_every = int(number("--corrupt-every", value()));
     } else if (a == "--clock-drift-ppm") {
       o.clock_drift_ppm = number("--clock-drift-ppm", value());
     } else {

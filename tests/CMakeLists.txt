@@ -55,9 +55,11 @@ target_include_directories(test_args PRIVATE ${PROJECT_SOURCE_DIR}/tools/fringe)
 if(TARGET fringe_firmware)
   pkg_check_modules(SIMAVR REQUIRED IMPORTED_TARGET simavr)
   pkg_check_modules(LIBELF REQUIRED IMPORTED_TARGET libelf)
-  fringe_test(test_firmware_simavr integration integration/test_firmware_simavr.cpp)
-  target_link_libraries(test_firmware_simavr PRIVATE PkgConfig::SIMAVR PkgConfig::LIBELF
-    fringe::sync_protocol)
+  add_executable(test_firmware_simavr integration/test_firmware_simavr.cpp)
+  target_link_libraries(test_firmware_simavr PRIVATE fringe_test_support fringe::build_settings
+    GTest::gtest_main PkgConfig::SIMAVR PkgConfig::LIBELF fringe::sync_protocol)
+  gtest_discover_tests(test_firmware_simavr DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
+    ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan-simavr.supp")
   target_compile_definitions(test_firmware_simavr PRIVATE FRINGE_FIRMWARE_ELF="${FRINGE_FIRMWARE_ELF}")
   add_dependencies(test_firmware_simavr fringe_firmware)
 endif()

@@ -4,6 +4,11 @@
 #include <cmath>
 
 namespace fringe::sync {
+namespace {
+
+constexpr int kMaxRun = 256;  // longest run of flips of one pattern followed (hold is at most 64)
+
+}  // namespace
 
 std::vector<std::string> MatchOptions::check() const {
   std::vector<std::string> errors;
@@ -61,12 +66,23 @@ PatternMatch FrameMatcher::match(const FlipTimeline& flips, MonotonicTime camera
   // In flip-time terms: the exposure covers [start, end] shifted back by the latency.
   const MonotonicTime start = camera_time - latency;
   const MonotonicTime end = start + exposure;
-  const auto shown = flips.onScreenAt(start);
+  auto shown = flips.onScreenAt(start);
   if (!shown) return m;  // kNoProjectorData
+  // A pattern held over several vsyncs (--hold) is flipped to itself: its run of flips is one
+  // interval on screen, from the run's first flip to the next flip of another pattern.
+  for (int k = 0; k < kMaxRun; ++k) {
+    if (shown->frame == 0) break;
+    const auto before = flips.at(shown->frame - 1);
+    if (!before || before->pattern != shown->pattern) break;
+    shown = before;
+  }
   m.projector_frame = shown->frame;
   m.pattern = shown->pattern;
   m.margin_before_s = duration<double>(start - shown->time).count();
-  const auto next = flips.at(shown->frame + 1);
+  auto next = flips.at(shown->frame + 1);
+  for (int k = 0; next && next->pattern == shown->pattern && k < kMaxRun; ++k) {
+    next = flips.at(next->frame + 1);
+  }
   if (!next) {
     m.status = MatchStatus::kPending;
     return m;

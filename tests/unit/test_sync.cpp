@@ -258,6 +258,33 @@ TEST(FrameMatcher, WaitsForTheNextFlipAndSaysWhenTheTimelineNoLongerReaches) {
   EXPECT_EQ(matcher->match(timeline, cameraTime(20, 4.0)).assignedPattern(), 20 % 3);
 }
 
+// Patterns held for two vsyncs each (--hold 2): the projector flips to the same pattern at
+// every other vsync. A 16 ms exposure across that inner flip still saw one pattern; a second
+// frame under the same held pattern is a duplicate.
+TEST(FrameMatcher, APatternHeldOverSeveralVsyncsIsOneInterval) {
+  FlipTimeline timeline(64);
+  for (uint64_t k = 0; k < 12; ++k) {
+    timeline.publish(flipAt(k, int((k / 2) % 3), kFirstFlip + int64_t(k) * kPeriod));
+  }
+  auto matcher = FrameMatcher::create(options(0.016));
+  ASSERT_TRUE(matcher);
+  std::vector<int> patterns;
+  for (uint64_t pair = 0; pair < 5; ++pair) {
+    // Exposure from 8 ms into the first vsync of the pair to 8 ms into the second.
+    const PatternMatch m = matcher->match(timeline, cameraTime(2 * pair, 8.3));
+    EXPECT_EQ(m.status, MatchStatus::kAssigned) << pair;
+    EXPECT_EQ(m.projector_frame, 2 * pair) << "the run's first flip";
+    EXPECT_NEAR(m.margin_after_s, 2 * 0.016666667 - 0.0083 - 0.016, 1e-6);
+    patterns.push_back(m.assignedPattern());
+  }
+  EXPECT_EQ(patterns, (std::vector<int>{0, 1, 2, 0, 1}));
+  auto fast = FrameMatcher::create(options(0.004));
+  ASSERT_TRUE(fast);
+  EXPECT_EQ(fast->match(timeline, cameraTime(4, 4.0)).assignedPattern(), 2);
+  EXPECT_EQ(fast->match(timeline, cameraTime(5, 4.0)).status, MatchStatus::kDuplicate);
+  EXPECT_EQ(fast->match(timeline, cameraTime(6, 4.0)).assignedPattern(), 0);
+}
+
 TEST(FrameMatcher, RejectsOptionsThatMakeNoSense) {
   MatchOptions o = options();
   o.timing_sigma_s = 0;

@@ -8,7 +8,9 @@
 // confidence that the exposure saw one pattern only is Phi(before / sigma) * Phi(after /
 // sigma), where before/after are the margins between the exposure and the flips around it.
 // A frame is assigned only when that confidence reaches min_confidence; every other frame is
-// marked with the reason and keeps pattern -1, so the decoder never sees a guess.
+// marked with the reason and keeps pattern -1, so the decoder never sees a guess. Consecutive
+// flips of the same pattern (a pattern held for several vsyncs) count as one interval: the
+// first of them is the frame's projector frame.
 #pragma once
 
 #include <cstdint>

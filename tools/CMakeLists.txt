@@ -30,6 +30,7 @@ add_library(fringe_cli STATIC
   fringe/sync_options.cpp
   fringe/latency_command.cpp
   bench/bench_command.cpp
+  bench/bench_sync.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
 target_link_libraries(fringe_cli

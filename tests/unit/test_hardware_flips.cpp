@@ -1,9 +1,11 @@
 // Hardware-timed flips: VSYNC edges paired with the projector loop's flips, a missed flip
-// held, edges before the loop started dropped; then frames matched against the result.
+// held, edges before the loop started dropped; then frames matched against the result; and
+// the timeline assigner when the flips stop coming.
 #include <gtest/gtest.h>
 
 #include "fringe/sync/frame_matcher.h"
 #include "hardware_flips.h"
+#include "timeline_assigner.h"
 
 namespace fringe::pipeline {
 namespace {
@@ -51,6 +53,45 @@ TEST(HardwareFlipFuser, PairsEdgesWithTheLoopsFlipsAndHoldsAMissedOne) {
   EXPECT_EQ(matcher->match(hardware, ms(100 + 6 * period + 5)).status,
             sync::MatchStatus::kDuplicate);
   EXPECT_EQ(matcher->match(hardware, ms(100 + 7 * period + 5)).assignedPattern(), 1);
+}
+
+// The projector stops flipping (a stalled loop, an unplugged controller): the first frame
+// waits its max_wait for the flip after it, the ones after it do not hold the framer up.
+TEST(TimelineAssigner, AStoppedTimelineCostsOneWaitNotOnePerFrame) {
+  sync::FlipTimeline timeline(64);
+  const double period = 1000.0 / 60;
+  for (uint64_t k = 0; k < 5; ++k)
+    timeline.publish({k, int(k % 3), ms(100 + double(k) * period), false});
+  sync::MatchOptions o;
+  o.exposure_s = 0.004;
+  auto matcher = sync::FrameMatcher::create(o);
+  ASSERT_TRUE(matcher);
+  TimelineAssigner assigner(timeline, std::move(matcher.value()), std::chrono::milliseconds(30));
+  Frame f = makeFrame(4, 4, 8);
+  f.info.timestamp = ms(100 + 2 * period + 5);
+  assigner.assign(f);
+  EXPECT_EQ(f.info.pattern_index, 2);
+  const auto start = std::chrono::steady_clock::now();
+  for (int i = 0; i < 10; ++i) {
+    f.info.timestamp = ms(100 + (6 + i) * period + 5);  // after the last flip: never resolved
+    assigner.assign(f);
+    EXPECT_EQ(f.info.pattern_index, -1);
+  }
+  const double elapsed_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(elapsed_ms, 30.0);
+  EXPECT_LT(elapsed_ms, 30.0 + 10 * 5.0) << "one full wait, then about a millisecond a frame";
+  const auto s = assigner.stats();
+  EXPECT_EQ(s.timed_out, 10u);
+  EXPECT_EQ(s.by_status[std::size_t(sync::MatchStatus::kAssigned)], 1u);
+  // The timeline moves again: frames are matched again, with the full wait available.
+  for (uint64_t k = 5; k < 20; ++k)
+    timeline.publish({k, int(k % 3), ms(100 + double(k) * period), false});
+  f.info.timestamp = ms(100 + 17 * period + 5);
+  assigner.assign(f);
+  f.info.timestamp = ms(100 + 18 * period + 5);
+  assigner.assign(f);
+  EXPECT_EQ(f.info.pattern_index, 0);
 }
 
 }  // namespace

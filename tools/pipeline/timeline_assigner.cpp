@@ -11,9 +11,13 @@ TimelineAssigner::TimelineAssigner(const sync::FlipTimeline& timeline, sync::Fra
 
 void TimelineAssigner::assign(Frame& frame) {
   const auto started = std::chrono::steady_clock::now();
+  // While the timeline has stopped (the projector loop stalled, the controller unplugged), do
+  // not wait a whole max_wait on every frame: after one timeout, only a millisecond each until
+  // a frame finds its flip again.
+  const auto wait = timeline_stalled_ ? std::chrono::milliseconds(1) : max_wait_;
   sync::PatternMatch m = matcher_.match(timeline_, frame.info.timestamp);
   while (m.status == sync::MatchStatus::kPending) {
-    if (std::chrono::steady_clock::now() - started >= max_wait_) break;
+    if (std::chrono::steady_clock::now() - started >= wait) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
     m = matcher_.match(timeline_, frame.info.timestamp);
   }
@@ -22,6 +26,7 @@ void TimelineAssigner::assign(Frame& frame) {
   if (waited > longest_wait_ms_.load(std::memory_order_relaxed)) {
     longest_wait_ms_.store(waited, std::memory_order_relaxed);
   }
+  timeline_stalled_ = m.status == sync::MatchStatus::kPending;
   if (m.status == sync::MatchStatus::kPending) {
     timed_out_.fetch_add(1, std::memory_order_relaxed);
     m.status = sync::MatchStatus::kNoProjectorData;

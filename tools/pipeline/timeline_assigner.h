@@ -1,7 +1,8 @@
 // Software (or hardware-timed) sync for the pipeline: each camera frame's pattern found on the
 // projector's flip timeline by sync::FrameMatcher, on the framer thread (PipelineOptions::
 // assign_patterns). A frame whose next flip is not on the timeline yet waits for it, at most
-// max_wait; frames that are not assigned keep pattern -1 and are excluded by the window.
+// max_wait (after a timeout, 1 ms until the timeline moves again); frames that are not
+// assigned keep pattern -1 and are excluded by the window.
 #pragma once
 
 #include <array>
@@ -35,6 +36,7 @@ class TimelineAssigner {
   const sync::FlipTimeline& timeline_;
   sync::FrameMatcher matcher_;
   std::chrono::milliseconds max_wait_;
+  bool timeline_stalled_ = false;  // the last frame timed out waiting (framer thread only)
   std::array<std::atomic<uint64_t>, 6> by_status_{};
   std::atomic<uint64_t> timed_out_{0};
   std::atomic<double> longest_wait_ms_{0};

@@ -95,7 +95,7 @@ int benchSync(int argc, char** argv) {
     const double c = median(check_ms), d = median(decode_ms);
     std::printf(
         "%4dx%-4d  self-check %7.3f ms/frame (%llu confirmed of %d, %.1f allocations/frame)"
-        "   seed three-phase decode %7.3f ms/frame   (the check costs %.1f%% of a decode)\n",
+        "   Fringe three-phase decode %7.3f ms/frame   (the check costs %.1f%% of a decode)\n",
         w, h, c, static_cast<unsigned long long>(check->stats().confirmed), *count, allocations, d,
         d > 0 ? 100.0 * c / d : 0.0);
     std::fflush(stdout);

@@ -78,6 +78,9 @@ add_dependencies(test_realdata fringe)
 
 fringe_test(test_metric_accuracy integration integration/test_metric_accuracy.cpp)
 
+fringe_test(test_calibration_workflow integration integration/test_calibration_workflow.cpp)
+target_link_libraries(test_calibration_workflow PRIVATE fringe_calibration)
+
 fringe_test(test_hardware_flips unit unit/test_hardware_flips.cpp)
 target_link_libraries(test_hardware_flips PRIVATE fringe_pipeline)
 

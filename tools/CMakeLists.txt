@@ -13,6 +13,15 @@ add_library(fringe_pipeline STATIC pipeline/pipeline.cpp pipeline/recording_sour
 target_include_directories(fringe_pipeline PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pipeline)
 target_link_libraries(fringe_pipeline PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::sync PRIVATE fringe::build_settings)
 
+# Calibration: boards, lens and stereo fits with their diagnostics, projector correspondences
+# (local homographies, inverse camera), session folders, rendered sessions for the tests.
+add_library(fringe_calibration STATIC calibration/board.cpp calibration/lens_calibration.cpp
+  calibration/projector_corners.cpp calibration/session.cpp calibration/virtual_session.cpp)
+target_include_directories(fringe_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/calibration)
+target_link_libraries(fringe_calibration
+  PUBLIC fringe::core fringe::decode fringe::capture opencv_core
+  PRIVATE fringe::io fringe::build_settings opencv_imgproc opencv_calib3d opencv_aruco nlohmann_json::nlohmann_json)
+
 add_library(fringe_cli STATIC
   fringe/args.cpp
   fringe/decode_command.cpp

@@ -202,6 +202,16 @@ struct Bvh {
 
 struct Scene::Posed {
   SceneObject spec;
+
+  // Plain or textured albedo at plane-local point p.
+  double albedoAt(const Eigen::Vector3d& p) const {
+    if (!spec.texture) return spec.albedo;
+    const Image<uint8_t>& tex = *spec.texture;
+    const double u = p.x() / spec.texel_mm + 0.5 * tex.width();
+    const double v = p.y() / spec.texel_mm + 0.5 * tex.height();
+    if (!(u >= 0.0 && v >= 0.0 && u < tex.width() && v < tex.height())) return spec.albedo;
+    return spec.albedo * tex.at(int(u), int(v)) / 255.0;
+  }
   Eigen::Matrix3d rotation;  // object -> camera
   Eigen::Vector3d position;
   TriangleMesh mesh;
@@ -321,11 +331,28 @@ bool Scene::intersect(const Ray& ray, double t_min, double t_max, Hit* hit) cons
       Eigen::Vector3d world_n = p.rotation * n;
       if (world_n.dot(ray.direction) > 0.0) world_n = -world_n;
       hit->normal = world_n;
-      hit->albedo = p.spec.albedo;
+      hit->albedo = p.spec.texture ? p.albedoAt(o + t * d) : p.spec.albedo;
       hit->object = int(i);
     }
   }
   return found;
+}
+
+bool Scene::textured(int object) const {
+  return object >= 0 && std::size_t(object) < objects_.size() &&
+         objects_[std::size_t(object)]->spec.kind == ShapeKind::kPlane &&
+         objects_[std::size_t(object)]->spec.texture != nullptr;
+}
+
+double Scene::albedoAlong(int object, const Ray& ray) const {
+  const Posed& p = *objects_[std::size_t(object)];
+  const Eigen::Vector3d o = p.rotation.transpose() * (ray.origin - p.position);
+  const Eigen::Vector3d d = p.rotation.transpose() * ray.direction;
+  if (std::fabs(d.z()) < 1e-15) return std::numeric_limits<double>::quiet_NaN();
+  const Eigen::Vector3d local = o - (o.z() / d.z()) * d;
+  if (std::fabs(local.x()) > 0.5 * p.spec.size.x() || std::fabs(local.y()) > 0.5 * p.spec.size.y())
+    return std::numeric_limits<double>::quiet_NaN();
+  return p.albedoAt(local);
 }
 
 Result<SceneSpec> parseSceneSpec(std::string_view text) {

@@ -34,6 +34,8 @@ std::vector<std::string> MetricDecodeOptions::check() const {
   }
   if (!(std::isfinite(z_min) && z_min > 0.0)) problems.push_back("z-min must be a positive depth in mm");
   if (!(std::isfinite(z_max) && z_max > z_min)) problems.push_back("z-max must be greater than z-min");
+  if (coordinates_only && patterns.method == AbsoluteMethod::kGeometric)
+    problems.push_back("the geometric method has no projector coordinate without depth: use gray or multi");
   return problems;
 }
 
@@ -56,7 +58,8 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   options_.patterns.projector_height = rig.projector.height;
   if (auto problems = options_.check(); !problems.empty()) return invalidArgument(problems.front());
   rig_ = rig;
-  FRINGE_RETURN_IF_ERROR(triangulator_.prepare(rig, options_.patterns.orientation));
+  prepared_ = false;
+  if (!options_.coordinates_only) FRINGE_RETURN_IF_ERROR(triangulator_.prepare(rig, options_.patterns.orientation));
   {
     auto table = PhaseCorrection::build(options_.correct_response ? rig.response : ResponseModel{},
                                         options_.correct_response ? options_.patterns.precompensation : ResponseModel{});
@@ -72,6 +75,7 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     geometric_table_ = std::move(table.value());
     geometric_max_depth_ = geometric_table_.max_depth;
   }
+  prepared_ = true;
   return Status::ok();
 }
 
@@ -263,7 +267,7 @@ void MetricDecoder::markerCoordinates() {
 template <typename T>
 Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value,
                                  float saturation, ImageView<const T> newest, ImageView<const T> cycle_before) {
-  if (!triangulator_.prepared()) return invalidArgument("metric decoder used before prepare()");
+  if (!prepared_) return invalidArgument("metric decoder used before prepare()");
   const PatternSetSpec& spec = options_.patterns;
   if (int(frames.size()) != spec.frameCount()) {
     return badInput(std::string("the ") + toString(spec.method) + " pattern set has " +
@@ -439,6 +443,11 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     }
   }
   r.timings.order_ms = lap.lapMs();
+  if (options_.coordinates_only) {
+    r.cloud_size = 0;
+    r.timings.total_ms = total.elapsedMs();
+    return Status::ok();
+  }
 
   triangulator_.triangulate(r.coordinate.cview(), r.depth.view(), r.x.view(), r.y.view());
   r.timings.triangulate_ms = lap.lapMs();

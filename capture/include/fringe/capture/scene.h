@@ -16,6 +16,8 @@
 // (degrees per frame about the centre), sway=AX,AY,AZ with period=N (a rotation swinging by
 // A sin(2 pi frame / N) degrees: turning, nodding; the motion repeats every N frames). Example:
 //   plane at=0,0,1300; sphere r=150 at=-120,0,950; steps size=300,300,120 at=220,60,1050
+// A plane may also carry a printed texture (SceneObject::texture, set in code: a calibration
+// board): reflectance = albedo * texel / 255, the image centred on the plane, row 0 at -y.
 #pragma once
 
 #include <Eigen/Core>
@@ -26,6 +28,7 @@
 #include <string_view>
 #include <vector>
 
+#include "fringe/core/image.h"
 #include "fringe/core/result.h"
 
 namespace fringe::capture {
@@ -68,6 +71,10 @@ struct SceneObject {
   Eigen::Vector3d spin_degrees{0.0, 0.0, 0.0};  // degrees per frame
   Eigen::Vector3d sway_degrees{0.0, 0.0, 0.0};  // amplitude of the swinging rotation
   int sway_period = 60;                         // frames per swing
+  // Planes: a printed texture (shared, immutable), texel_mm millimetres per texel. Texels
+  // outside the plane are cut off; plane outside the texture has the plain albedo.
+  std::shared_ptr<const Image<uint8_t>> texture;
+  double texel_mm = 1.0;
 };
 
 // The built-in head (ShapeKind::kHead) as a triangle mesh, centred at the origin, nose -z.
@@ -92,6 +99,13 @@ class Scene {
 
   // Nearest hit with t in (t_min, t_max), or false.
   bool intersect(const Ray& ray, double t_min, double t_max, Hit* hit) const;
+
+  // Whether object `object` is a plane with a texture.
+  bool textured(int object) const;
+  // Albedo where `ray` meets the (unbounded) plane of textured object `object`: what a
+  // supersampled pixel footprint averages. NaN when the ray runs parallel to it or misses
+  // the plane's rectangle.
+  double albedoAlong(int object, const Ray& ray) const;
 
  private:
   struct Posed;

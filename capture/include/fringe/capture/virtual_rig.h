@@ -83,6 +83,7 @@ class VirtualRig {
  private:
   VirtualRig() = default;
   Status computeTruth(int frame);
+  double footprintAlbedo(const Scene& scene, int object, int x, int y, double centre) const;
 
   decode::RigCalibration calibration_;
   SceneSpec scene_spec_;

@@ -46,6 +46,10 @@ struct MetricDecodeOptions {
   // below that its confidence is scaled by 1 - change / threshold. Unlike comparing
   // intensities, this sees motion at every phase of the fringe.
   double motion_reject_radians = 0.06;
+  // Calibration: stop at the absolute projector coordinate (result().coordinate, modulation,
+  // texture), no triangulation and no depth range, so the rig needs only its image sizes.
+  // Not for the geometric method, whose coordinate comes from the depth.
+  bool coordinates_only = false;
   std::vector<std::string> check() const;
 };
 
@@ -120,6 +124,7 @@ class MetricDecoder {
   void markerCoordinates();
 
   MetricDecodeOptions options_;
+  bool prepared_ = false;
   RigCalibration rig_;
   Triangulator triangulator_;
   PhaseCorrection phase_correction_;

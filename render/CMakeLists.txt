@@ -5,6 +5,7 @@ add_library(fringe_render
   src/view_math.cpp
   src/preview_window.cpp
   src/projector_window.cpp
+  src/image_window.cpp
 )
 add_library(fringe::render ALIAS fringe_render)
 target_include_directories(fringe_render PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

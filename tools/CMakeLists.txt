@@ -16,7 +16,8 @@ target_link_libraries(fringe_pipeline PUBLIC fringe::core fringe::decode fringe:
 # Calibration: boards, lens and stereo fits with their diagnostics, projector correspondences
 # (local homographies, inverse camera), session folders, rendered sessions for the tests.
 add_library(fringe_calibration STATIC calibration/board.cpp calibration/lens_calibration.cpp
-  calibration/projector_corners.cpp calibration/session.cpp calibration/virtual_session.cpp)
+  calibration/projector_corners.cpp calibration/session.cpp calibration/virtual_session.cpp
+  calibration/plane_check.cpp)
 target_include_directories(fringe_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/calibration)
 target_link_libraries(fringe_calibration
   PUBLIC fringe::core fringe::decode fringe::capture opencv_core
@@ -38,12 +39,15 @@ add_library(fringe_cli STATIC
   fringe/sync_commands.cpp
   fringe/sync_options.cpp
   fringe/latency_command.cpp
+  fringe/geometry_calibration.cpp
+  fringe/interactive_calibration.cpp
   bench/bench_command.cpp
   bench/bench_sync.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
 target_link_libraries(fringe_cli
   PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::sync fringe::render fringe_pipeline
+    fringe_calibration
   PRIVATE fringe_bench opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json)
 
 add_executable(fringe fringe/main.cpp bench/allocation_counter.cpp)

@@ -1,14 +1,20 @@
 // The calibration workflow against rendered sessions: the virtual rig renders a printed board
-// at random poses with a known camera and projector, the real detectors and fits run on the
-// images, and the recovered calibration must match the truth.
+// (footprint-integrated, so its corners sit at sub-pixel positions) at random poses in front of
+// a camera and projector of known calibration, the real detectors and fits run on the images,
+// and what they recover must match the truth. Bounds are stated per test; they are a few times
+// the spread seen over seeds, well above the rendering noise (read noise 1 grey level, 0.6 px
+// optical blur), so a regression in detection or fitting shows.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
+#include <fstream>
 
-#include "fringe/core/clock.h"
 #include "fringe/decode/calibration.h"
+#include "fringe/io/calibration_file.h"
+#include "fringe/io/writers.h"
+#include "plane_check.h"
 #include "session.h"
 #include "test_support.h"
 #include "virtual_session.h"
@@ -16,123 +22,205 @@
 namespace fringe::calibration {
 namespace {
 
+constexpr double kPi = 3.14159265358979323846;
+
 VirtualSessionOptions standardOptions() {
   VirtualSessionOptions o;
   o.truth = calibrationTestRig();
   o.board = *parseBoardSpec("checker:9x7:25:blank=200");
   o.photometric.exposure = 0.42;
   o.photometric.read_noise = 1.0;
-  o.photometric.camera_blur_pixels = std::getenv("CBLUR") ? std::atof(std::getenv("CBLUR")) : 0.6;
-  o.photometric.projector_blur_pixels = std::getenv("PBLUR") ? std::atof(std::getenv("PBLUR")) : 0.8;
+  o.photometric.camera_blur_pixels = 0.6;
   o.views = 12;
-  o.photometric.projector_response.gamma = std::getenv("GAMMA") ? std::atof(std::getenv("GAMMA")) : 1.0;
   o.checker.squares_x = 8;
   o.checker.squares_y = 6;
   o.checker.square_px = 40;
   return o;
 }
 
-void printLens(const char* what, const decode::LensModel& got, const decode::LensModel& truth) {
-  std::printf("%s: fx %.3f (true %.3f) fy %.3f (%.3f) cx %.3f (%.3f) cy %.3f (%.3f) k1 %.5f (%.5f) k2 %.5f (%.5f) p1 %.6f p2 %.6f\n",
-              what, got.fx, truth.fx, got.fy, truth.fy, got.cx, truth.cx, got.cy, truth.cy, got.distortion[0],
-              truth.distortion[0], got.distortion[1], truth.distortion[1], got.distortion[2], got.distortion[3]);
+VirtualSessionOptions cameraOnly(int views) {
+  VirtualSessionOptions o = standardOptions();
+  o.camera_only = true;
+  o.room_light = 1.6;
+  o.views = views;
+  o.max_tilt_degrees = 45;
+  return o;
 }
 
-TEST(CalibrationWorkflow, Experiment) {
-  fringe::test::TempDir dir;
-  const auto options = standardOptions();
-  Stopwatch watch;
-  auto camera_options = options;
-  camera_options.camera_only = true;
-  camera_options.room_light = 1.6;
-  camera_options.views = 24;
-  camera_options.max_tilt_degrees = std::getenv("TILT") ? std::atof(std::getenv("TILT")) : 45;
-  auto camera_session = renderVirtualSession(camera_options, dir.file("camera"));
-  ASSERT_TRUE(camera_session.isOk()) << camera_session.status().message();
-  std::printf("rendered camera views in %.1f s\n", watch.lapMs() / 1000);
-  auto images = loadBoardImages(dir.file("camera"));
+
+bool anyContains(const std::vector<std::string>& lines, const std::string& text) {
+  for (const auto& l : lines)
+    if (l.find(text) != std::string::npos) return true;
+  return false;
+}
+
+void expectLensNear(const char* what, const decode::LensModel& got, const decode::LensModel& truth, double focal_fraction,
+                    double centre_px, double k1, double k2) {
+  std::printf("%s: fx %.2f (true %.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f) k1 %.5f (%.5f) k2 %.5f (%.5f)\n",
+              what, got.fx, truth.fx, got.fy, truth.fy, got.cx, truth.cx, got.cy, truth.cy, got.distortion[0],
+              truth.distortion[0], got.distortion[1], truth.distortion[1]);
+  EXPECT_NEAR(got.fx, truth.fx, focal_fraction * truth.fx) << what;
+  EXPECT_NEAR(got.fy, truth.fy, focal_fraction * truth.fy) << what;
+  EXPECT_NEAR(got.cx, truth.cx, centre_px) << what;
+  EXPECT_NEAR(got.cy, truth.cy, centre_px) << what;
+  EXPECT_NEAR(got.distortion[0], truth.distortion[0], k1) << what;
+  EXPECT_NEAR(got.distortion[1], truth.distortion[1], k2) << what;
+  EXPECT_NEAR(got.distortion[2], truth.distortion[2], 0.001) << what;
+  EXPECT_NEAR(got.distortion[3], truth.distortion[3], 0.001) << what;
+}
+
+TEST(CalibrationDiagnostics, TooFewViewsAreRefusedWithTheReason) {
+  test::TempDir dir;
+  ASSERT_TRUE(renderVirtualSession(cameraOnly(1), dir.path()).isOk());
+  auto images = loadBoardImages(dir.path());
   ASSERT_TRUE(images.isOk());
-  for (std::size_t v = 0; v < images->size(); ++v) {
-    auto det = detectBoard(options.board, (*images)[v].pixels.cview());
-    if (!det) continue;
-    const auto& pose = camera_session->poses[v];
-    double ex = 0, ey = 0, e2 = 0, emax = 0;
-    for (std::size_t k = 0; k < det->image.size(); ++k) {
-      const auto& o = det->object[k];
-      const Eigen::Vector2d p = options.truth.camera.project(pose.R * Eigen::Vector3d(o.x, o.y, o.z) + pose.t);
-      const double dx = det->image[k].x - p.x(), dy = det->image[k].y - p.y();
-      ex += dx; ey += dy; e2 += dx * dx + dy * dy; emax = std::max(emax, std::hypot(dx, dy));
-    }
-    const double n = double(det->image.size());
-    const Eigen::Vector3d normal = pose.R.col(2);
-    std::printf("view %zu: corner error mean %.3f,%.3f rms %.3f max %.3f; tilt %.1f deg; blur %.2f\n", v, ex / n, ey / n,
-                std::sqrt(e2 / n), emax, std::acos(std::fabs(normal.z())) * 180 / M_PI, det->sharpness);
+  auto fit = calibrateCamera(standardOptions().board, *images, CalibrationOptions{});
+  ASSERT_FALSE(fit.isOk());
+  EXPECT_EQ(fit.status().code(), ErrorCode::kBadInput);
+  EXPECT_NE(fit.status().message().find("1 view with the board found"), std::string::npos) << fit.status().message();
+  EXPECT_NE(fit.status().message().find("at least 3"), std::string::npos);
+}
+
+TEST(CalibrationDiagnostics, PureTranslationsAreRefused) {
+  test::TempDir dir;
+  auto o = cameraOnly(6);
+  o.parallel_views = true;
+  ASSERT_TRUE(renderVirtualSession(o, dir.path()).isOk());
+  auto images = loadBoardImages(dir.path());
+  ASSERT_TRUE(images.isOk());
+  auto fit = calibrateCamera(o.board, *images, CalibrationOptions{});
+  ASSERT_FALSE(fit.isOk());
+  EXPECT_NE(fit.status().message().find("pure translation"), std::string::npos) << fit.status().message();
+  EXPECT_NE(fit.status().message().find("tilt it"), std::string::npos);
+}
+
+TEST(CalibrationDiagnostics, FewViewsTurnedAboutOneAxisAreWarnedAbout) {
+  test::TempDir dir;
+  auto o = cameraOnly(6);
+  o.one_axis = true;
+  ASSERT_TRUE(renderVirtualSession(o, dir.path()).isOk());
+  auto images = loadBoardImages(dir.path());
+  ASSERT_TRUE(images.isOk());
+  auto fit = calibrateCamera(o.board, *images, CalibrationOptions{});
+  ASSERT_TRUE(fit.isOk()) << fit.status().message();
+  for (const auto& w : fit->warnings) std::printf("warning: %s\n", w.c_str());
+  EXPECT_TRUE(anyContains(fit->warnings, "turned about one axis only"));
+  EXPECT_TRUE(anyContains(fit->warnings, "only 6 views"));
+}
+
+TEST(CalibrationDiagnostics, MissingBlurredAndDuplicateViewsAreLeftOutAndNamed) {
+  test::TempDir dir;
+  ASSERT_TRUE(renderVirtualSession(cameraOnly(5), dir.path()).isOk());
+  auto images = loadBoardImages(dir.path());
+  ASSERT_TRUE(images.isOk());
+  // A duplicate (the board not moved), an empty frame, a blurred one.
+  NamedImage duplicate{"again", Image<uint8_t>((*images)[0].pixels.width(), (*images)[0].pixels.height())};
+  std::copy((*images)[0].pixels.data(), (*images)[0].pixels.data() + (*images)[0].pixels.pixelCount(),
+            duplicate.pixels.data());
+  NamedImage empty{"empty", Image<uint8_t>(duplicate.pixels.width(), duplicate.pixels.height())};
+  empty.pixels.fill(40);
+  auto blurred_options = cameraOnly(1);
+  blurred_options.photometric.camera_blur_pixels = 3.5;
+  blurred_options.seed = 99;
+  ASSERT_TRUE(renderVirtualSession(blurred_options, dir.file("blurred")).isOk());
+  auto blurred = loadGrey8(dir.file("blurred/view-01/board.png"));
+  ASSERT_TRUE(blurred.isOk());
+  images->push_back(std::move(duplicate));
+  images->push_back(std::move(empty));
+  images->push_back({"blurred", std::move(blurred.value())});
+  auto fit = calibrateCamera(standardOptions().board, *images, CalibrationOptions{});
+  ASSERT_TRUE(fit.isOk()) << fit.status().message();
+  std::map<std::string, std::string> notes;
+  for (const auto& v : fit->views) {
+    std::printf("%s: %s%s\n", v.name.c_str(), v.camera ? "used" : "left out: ", v.note.c_str());
+    notes[v.name] = v.camera ? "" : v.note;
   }
-  auto camera_report = calibrateCamera(options.board, *images, CalibrationOptions{});
-  ASSERT_TRUE(camera_report.isOk()) << camera_report.status().message();
-  for (const auto& line : camera_report->summary()) std::printf("%s\n", line.c_str());
-  printLens("camera", camera_report->rig.camera, options.truth.camera);
-  std::printf("calibrated camera in %.1f s\n", watch.lapMs() / 1000);
-  if (std::getenv("KEEP")) { std::system(("cp -r " + dir.path() + " /tmp/keep").c_str()); }
-  if (std::getenv("CAMERA_ONLY")) return;
-  auto session = renderVirtualSession(options, dir.path());
-  ASSERT_TRUE(session.isOk()) << session.status().message();
-  std::printf("rendered in %.1f s\n", watch.lapMs() / 1000);
-  for (std::size_t v = 0; v < session->poses.size(); ++v) {
-    const auto vd = dir.file(session->spec.views[v].name);
-    auto lit = loadGrey8(vd + "/checker.png");
-    auto black = loadGrey8(vd + "/black.png");
-    Image<uint8_t> diff(lit->width(), lit->height());
-    for (int y = 0; y < lit->height(); ++y)
-      for (int x = 0; x < lit->width(); ++x) diff.at(x, y) = uint8_t(std::max(0, lit->at(x, y) - black->at(x, y)));
-    ProjectedChecker checker = options.checker;
-    checker.origin = session->spec.views[v].checker_origin;
-    auto found = detectProjectedChecker(checker, diff.cview());
-    if (!found) { std::printf("view %zu: no checker\n", v); continue; }
-    const auto& pose = session->poses[v];
-    const auto& rig = options.truth;
-    const Eigen::Vector3d normal = pose.R.col(2), C = rig.projectorCentre();
-    double e2 = 0, emax = 0, ex = 0, ey = 0;
-    const auto pc = checker.corners();
-    for (std::size_t k = 0; k < pc.size(); ++k) {
-      const Eigen::Vector2d n = rig.projector.pixelToNormalised(Eigen::Vector2d(pc[k].x, pc[k].y));
-      const Eigen::Vector3d d = rig.R.transpose() * Eigen::Vector3d(n.x(), n.y(), 1.0);
-      const double sdist = normal.dot(pose.t - C) / normal.dot(d);
-      const Eigen::Vector2d p = rig.camera.project(C + sdist * d);
-      const double dx = (*found)[k].x - p.x(), dy = (*found)[k].y - p.y();
-      ex += dx; ey += dy; e2 += dx * dx + dy * dy; emax = std::max(emax, std::hypot(dx, dy));
-    }
-    const double cnt = double(pc.size());
-    std::printf("view %zu projected: mean %.3f,%.3f rms %.3f max %.3f\n", v, ex / cnt, ey / cnt, std::sqrt(e2 / cnt), emax);
+  EXPECT_NE(notes["again"].find("a duplicate of view-01"), std::string::npos);
+  EXPECT_NE(notes["empty"].find("no 8x6-corner checkerboard found"), std::string::npos);
+  EXPECT_NE(notes["blurred"].find("blurred"), std::string::npos);
+  EXPECT_EQ(fit->camera.views.size(), 5u);
+}
+
+TEST(CalibrationBoards, CharucoBoardsCalibrateTheCamera) {
+  test::TempDir dir;
+  auto o = cameraOnly(14);
+  o.board = *parseBoardSpec("charuco:8x6:30:22:5x5_100");
+  o.max_tilt_degrees = 35;
+  ASSERT_TRUE(renderVirtualSession(o, dir.path()).isOk());
+  auto images = loadBoardImages(dir.path());
+  ASSERT_TRUE(images.isOk());
+  auto fit = calibrateCamera(o.board, *images, CalibrationOptions{});
+  ASSERT_TRUE(fit.isOk()) << fit.status().message();
+  for (const auto& v : fit->views) if (!v.camera) std::printf("%s left out: %s\n", v.name.c_str(), v.note.c_str());
+  std::printf("charuco: %zu views used, %.3f px rms\n", fit->camera.views.size(), fit->camera.rms_px);
+  expectLensNear("charuco camera", fit->rig.camera, o.truth.camera, 0.003, 4.0, 0.01, 0.05);
+  EXPECT_LT(fit->camera.rms_px, 0.15);
+}
+
+TEST(CalibrationBoards, SpecsParseAndBadOnesSayWhy) {
+  auto checker = parseBoardSpec("checker:9x7:25:blank=200");
+  ASSERT_TRUE(checker.isOk());
+  EXPECT_EQ(checker->cornerCount(), 48);
+  EXPECT_EQ(checker->toString(), "checker:9x7:25:blank=200");
+  EXPECT_FLOAT_EQ(checker->corners()[9].x, 50.0f);  // corner (1, 1)
+  EXPECT_FLOAT_EQ(checker->corners()[9].y, 50.0f);
+  auto charuco = parseBoardSpec("charuco:10x7:20:15");
+  ASSERT_TRUE(charuco.isOk());
+  EXPECT_EQ(charuco->dictionary, "5x5_100");
+  for (const auto& [text, why] : std::vector<std::pair<std::string, std::string>>{
+           {"checker:8x8:25", "different square counts"},
+           {"checker:9x7", "expected checker:CxR"},
+           {"charuco:10x7:20:25", "smaller than the square"},
+           {"charuco:10x7:20:15:7x7_9", "unknown ArUco dictionary"},
+           {"charuco:30x30:20:15:4x4_50", "more markers than"},
+           {"square:9x7:25", "expected checker:CxR"},
+           {"checker:9x7:-3", "square size"}}) {
+    auto parsed = parseBoardSpec(text);
+    ASSERT_FALSE(parsed.isOk()) << text;
+    EXPECT_NE(parsed.status().message().find(why), std::string::npos) << text << ": " << parsed.status().message();
   }
-  for (auto method : {ProjectorMethod::kHomography, ProjectorMethod::kInverseCamera}) {
-    CalibrationOptions co;
-    co.method = method;
-    if (std::getenv("CORRECT")) co.response.gamma = std::atof(std::getenv("GAMMA"));
-    auto report = calibrateSession(dir.path(), session->spec, &camera_report->rig.camera, co);
-    ASSERT_TRUE(report.isOk()) << report.status().message();
-    std::printf("calibrated in %.1f s\n", watch.lapMs() / 1000);
-    for (const auto& line : report->summary()) std::printf("%s\n", line.c_str());
-    if (method == ProjectorMethod::kHomography && std::getenv("DEBUG6")) {
-      auto board_image = loadGrey8(dir.file("view-06/board.png"));
-      auto det = detectBoard(options.board, board_image->cview());
-      const auto& pose = session->poses[5];
-      for (std::size_t k = 0; k < det->image.size(); ++k) {
-        const auto& o = det->object[k];
-        const Eigen::Vector3d X = pose.R * Eigen::Vector3d(o.x, o.y, o.z) + pose.t;
-        const Eigen::Vector2d pc = options.truth.camera.project(X);
-        const Eigen::Vector2d pp = options.truth.projector.project(options.truth.R * X + options.truth.T);
-        std::printf("corner %zu cam %.2f,%.2f (true %.2f,%.2f) proj true %.2f,%.2f\n", k, det->image[k].x, det->image[k].y, pc.x(), pc.y(), pp.x(), pp.y());
-      }
-    }
-    printLens("camera", report->rig.camera, options.truth.camera);
-    printLens("projector", report->rig.projector, options.truth.projector);
-    const Eigen::Vector3d c = report->rig.projectorCentre();
-    const Eigen::Vector3d tc = options.truth.projectorCentre();
-    const double angle = Eigen::AngleAxisd(report->rig.R * options.truth.R.transpose()).angle() * 180 / M_PI;
-    std::printf("centre %.2f %.2f %.2f (true %.2f %.2f %.2f), rotation off by %.4f deg\n", c.x(), c.y(), c.z(), tc.x(),
-                tc.y(), tc.z(), angle);
+  auto sheet = drawSheet(*checker, 0.5, 10.0);
+  ASSERT_TRUE(sheet.isOk());
+  EXPECT_EQ(sheet->pixels.width(), (225 + 200 + 20) * 2);
+  EXPECT_EQ(sheet->pixels.height(), (175 + 20) * 2);
+  EXPECT_EQ(sheet->pixels.at(20 + 5, 20 + 5), 0);    // the first square is black
+  EXPECT_EQ(sheet->pixels.at(20 + 55, 20 + 5), 255);  // the second white
+  EXPECT_FALSE(drawSheet(*checker, 0.3, 10.0).isOk());  // 25 mm is not whole 0.3 mm pixels
+}
+
+TEST(CalibrationSessions, SessionFilesRoundTripAndBadOnesSayWhy) {
+  test::TempDir dir;
+  SessionSpec spec;
+  spec.board = *parseBoardSpec("charuco:10x7:20:15:4x4_100:blank=120");
+  spec.projector_width = 1920;
+  spec.projector_height = 1080;
+  spec.period = 24;
+  spec.checker.square_px = 50;
+  spec.views = {{"view-01", {100, 200}}, {"view-02", {300, 50}}};
+  ASSERT_TRUE(writeSessionSpec(dir.path(), spec).isOk());
+  auto read = readSessionSpec(dir.path());
+  ASSERT_TRUE(read.isOk()) << read.status().message();
+  EXPECT_EQ(read->board.toString(), spec.board.toString());
+  EXPECT_EQ(read->projector_width, 1920);
+  EXPECT_EQ(read->period, 24);
+  EXPECT_EQ(read->checker.square_px, 50);
+  ASSERT_EQ(read->views.size(), 2u);
+  EXPECT_EQ(read->views[1].checker_origin, cv::Point2i(300, 50));
+  for (const auto& [text, why] : std::vector<std::pair<std::string, std::string>>{
+           {"{", "session.json"},
+           {R"({"format":"something"})", "not a Fringe calibration session"},
+           {R"({"format":"fringe-calibration-session","version":2})", "version 2"},
+           {R"({"format":"fringe-calibration-session","version":1,"board":"checker:9x7:25","projector":[1024,768],
+               "period":16,"checker":{"squares":[8,6],"square_px":40},"views":[{"name":"../x"}]})",
+            "not a plain folder name"}}) {
+    std::ofstream(dir.file("session.json")) << text;
+    auto bad = readSessionSpec(dir.path());
+    ASSERT_FALSE(bad.isOk()) << text;
+    EXPECT_NE(bad.status().message().find(why), std::string::npos) << bad.status().message();
   }
+  auto missing = readSessionSpec(dir.file("nowhere"));
+  ASSERT_FALSE(missing.isOk());
+  EXPECT_EQ(missing.status().code(), ErrorCode::kNotFound);
 }
 
 }  // namespace

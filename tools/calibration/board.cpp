@@ -161,10 +161,10 @@ void refineCorners(const cv::Mat& grey, std::vector<cv::Point2f>& corners) {
 // vector when one is found but its corners are inconsistent. The classic detector takes ~10 ms
 // at 1 Mpixel and finds steeply tilted boards; the sector-based one (SB) copes better with blur
 // and noise but takes 30-100 times as long, so it is the second try.
-std::optional<std::vector<cv::Point2f>> findChecker(const cv::Mat& grey, int cols, int rows) {
+std::optional<std::vector<cv::Point2f>> findChecker(const cv::Mat& grey, int cols, int rows, bool thorough) {
   const cv::Size size(cols, rows);
   bool seen = false;
-  for (int attempt = 0; attempt < 2; ++attempt) {
+  for (int attempt = 0; attempt < (thorough ? 2 : 1); ++attempt) {
     std::vector<cv::Point2f> corners;
     const bool ok = attempt == 0 ? cv::findChessboardCorners(grey, size, corners,
                                                              cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
@@ -300,11 +300,11 @@ Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double
   return sheet;
 }
 
-Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image) {
+Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image, bool thorough) {
   const cv::Mat grey = asMat(image);
   BoardDetection found;
   if (board.kind == BoardKind::kChecker) {
-    auto checker = findChecker(grey, board.cornersX(), board.cornersY());
+    auto checker = findChecker(grey, board.cornersX(), board.cornersY(), thorough);
     if (!checker)
       return notFound("no " + std::to_string(board.cornersX()) + "x" + std::to_string(board.cornersY()) +
                       "-corner checkerboard found (is all of it in view, with a white border, in focus, and not "
@@ -373,7 +373,7 @@ Image<float> drawProjectedChecker(const ProjectedChecker& checker, int projector
 Result<std::vector<cv::Point2f>> detectProjectedChecker(const ProjectedChecker& checker,
                                                         ImageView<const uint8_t> image) {
   const cv::Size size(checker.squares_x - 1, checker.squares_y - 1);
-  auto found = findChecker(asMat(image), size.width, size.height);
+  auto found = findChecker(asMat(image), size.width, size.height, true);
   if (!found)
     return notFound("the projected checkerboard (" + std::to_string(size.width) + "x" + std::to_string(size.height) +
                     " corners) is not in view: it must fall whole on the board's blank strip");

@@ -67,7 +67,8 @@ struct BoardDetection {
 };
 
 // Finds the board; NotFound (with what was seen) when it is not there. An 8-bit grey image.
-Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image);
+// `thorough` false skips the slow second detector (live previews).
+Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image, bool thorough = true);
 
 // A plain checkerboard of cx x cy squares, `square_px` projector pixels each, its top-left
 // square's outer corner at `origin` (projector pixels), white (1) elsewhere black (0): the

@@ -183,9 +183,9 @@ Result<PoseDiagnostics> diagnosePoses(const std::string& device, const std::vect
   } else if (std::min(d.tilt_x_spread_degrees, d.tilt_y_spread_degrees) < 0.5 * options.warn_angle_spread_degrees) {
     const bool about_y = d.tilt_x_spread_degrees < d.tilt_y_spread_degrees;
     d.warnings.push_back(device + format(": the board turned about one axis only (%.1f degrees about the other): "
-                                         "tilt it %s as well",
+                                         "tilt it ",
                                          std::min(d.tilt_x_spread_degrees, d.tilt_y_spread_degrees)) +
-                         (about_y ? "up and down (top towards and away from you)" : "left and right"));
+                         (about_y ? "up and down (top towards and away from you)" : "left and right") + " as well");
   }
   CoverageMap coverage(width, height);
   for (const auto& v : views) coverage.add(v.image);

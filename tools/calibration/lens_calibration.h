@@ -42,8 +42,11 @@ struct LensFitOptions {
   bool fit_tangential = true;
   int min_views = 3;             // fewer: refused
   int recommended_views = 10;    // fewer: a warning
-  double min_angle_spread_degrees = 5.0;    // board orientations: less than this apart is refused
-  double warn_angle_spread_degrees = 15.0;  // ... and less than this a warning
+  // Board orientations, measured before the fit through a nominal lens (so an uncorrected
+  // distortion makes parallel views look up to ~6 degrees apart): less than this apart is
+  // refused, and less than the second a warning.
+  double min_angle_spread_degrees = 10.0;
+  double warn_angle_spread_degrees = 20.0;
   double min_coverage = 0.5;     // fraction of the coverage map's cells
   double outlier_factor = 3.0;   // a view worse than this many times the median (and 0.5 px) is named
   std::vector<std::string> check() const;

@@ -115,7 +115,9 @@ Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t
   for (int attempt = 0; attempt < 20000; ++attempt) {
     double rx = range(-options.max_tilt_degrees, options.max_tilt_degrees);
     double ry = range(-options.max_tilt_degrees, options.max_tilt_degrees);
-    double rz = range(-20.0, 20.0);
+    // Half the projector views with the board upside down: its printed corners then reach the
+    // projector's right side too (the blank strip, on the right, takes the checker otherwise).
+    double rz = range(-20.0, 20.0) + (!options.camera_only && unit(rng) < 0.5 ? 180.0 : 0.0);
     if (options.parallel_views) rx = ry = rz = 0.0;
     if (options.one_axis) rx = rz = 0.0;
     BoardPose pose;
@@ -278,6 +280,27 @@ Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options
   }
   FRINGE_RETURN_IF_ERROR(writeSessionSpec(dir, spec));
   return session;
+}
+
+Result<SessionSpec> renderCheckView(const VirtualSessionOptions& options, const BoardPose& pose,
+                                    const std::filesystem::path& dir) {
+  FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
+  SessionSpec spec;
+  spec.board = options.board;
+  spec.projector_width = options.truth.projector.width;
+  spec.projector_height = options.truth.projector.height;
+  spec.period = options.period;
+  auto white = renderBoardView(options, pose, nullptr, 0);
+  if (!white) return white.status();
+  FRINGE_RETURN_IF_ERROR(writeGrey(dir / "board.png", *white));
+  auto set = decode::generatePatternSet(spec.columnSet());
+  if (!set) return set.status();
+  for (std::size_t k = 0; k < set->size(); ++k) {
+    auto frame = renderBoardView(options, pose, &(*set)[k], int(k) + 1);
+    if (!frame) return frame.status();
+    FRINGE_RETURN_IF_ERROR(writeGrey(dir / structuredLightFile(spec.columnSet(), true, int(k)), *frame));
+  }
+  return spec;
 }
 
 }  // namespace fringe::calibration

@@ -4,7 +4,7 @@
 // what `fringe calibrate ... --virtual` runs on.
 //
 // Poses: the board tilted up to max_tilt_degrees about each axis and turned up to 20 degrees
-// in its plane, its centre at distance_min..distance_max, placed so every printed corner is in the camera image and lit
+// in its plane (projector views: half of them upside down), its centre at distance_min..distance_max, placed so every printed corner is in the camera image and lit
 // by the projector (camera-only sessions: anywhere in the camera image), and (with a blank
 // strip) so the projected checker falls whole on the strip.
 #pragma once
@@ -67,6 +67,10 @@ Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options
 // frame for the live virtual camera.
 Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, const BoardPose& pose,
                                        const Image<float>* pattern, int frame_seed);
+
+// One view for `fringe calibrate check`: board.png and the column set of `options` at `pose`.
+Result<SessionSpec> renderCheckView(const VirtualSessionOptions& options, const BoardPose& pose,
+                                    const std::filesystem::path& dir);
 
 // The scene object for the printed sheet at `pose`.
 Result<capture::SceneObject> boardObject(const BoardSpec& board, const BoardPose& pose, double texel_mm);

@@ -1,5 +1,5 @@
-// `fringe calibrate`: measurements that go into the rig calibration file. Now: the projector
-// response (`fringe calibrate response`); camera and projector geometry come later.
+// `fringe calibrate`: measurements that go into the rig calibration file: the projector
+// response (here), the latency (latency_command.cpp) and the geometry (geometry_calibration.cpp).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +8,7 @@
 
 #include "args.h"
 #include "commands.h"
+#include "geometry_calibration.h"
 #include "fringe/capture/virtual_rig.h"
 #include "fringe/decode/response.h"
 #include "fringe/io/atomic_file.h"
@@ -25,7 +26,16 @@ constexpr const char* kCalibrateUsage =
     "             the calibration file for fringe decode --calib and fringe patterns "
     "--precompensate\n"
     "  latency    the display-to-camera latency for software sync (--sync-latency-ms), from\n"
-    "             black/white flashes seen by a free-running camera\n";
+    "             black/white flashes seen by a free-running camera\n"
+    "  board      the calibration board to print (checkerboard or ChArUco)\n"
+    "  camera     the camera's lens from board views (a folder, the virtual rig, or live)\n"
+    "  projector  the projector's lens and pose: local homographies of Gray-code + phase\n"
+    "             coordinates (Moreno & Taubin) or the inverse camera (the seed's method)\n"
+    "  system     camera, projector and pose at once, refined together\n"
+    "  check      scan the flat board with a calibration: flatness and scale error\n"
+    "\n"
+    "Order on a new rig: response (gamma) first, then system (or camera, then projector),\n"
+    "then check. See the README's \"Calibrating a rig\".\n";
 
 void levelName(char* buffer, std::size_t size, int code) {
   std::snprintf(buffer, size, "level-%03d.png", code);
@@ -215,6 +225,11 @@ int runCalibrate(int argc, char** argv) {
   const std::string what = argv[0];
   if (what == "response") return runResponse(argc - 1, argv + 1);
   if (what == "latency") return runLatency(argc - 1, argv + 1);
+  if (what == "board") return runCalibrateBoard(argc - 1, argv + 1);
+  if (what == "camera") return runCalibrateCamera(argc - 1, argv + 1);
+  if (what == "projector") return runCalibrateProjector(argc - 1, argv + 1);
+  if (what == "system") return runCalibrateSystem(argc - 1, argv + 1);
+  if (what == "check") return runCalibrateCheck(argc - 1, argv + 1);
   std::fprintf(stderr, "fringe calibrate: unknown measurement '%s' (see fringe calibrate --help)\n",
                what.c_str());
   return 2;

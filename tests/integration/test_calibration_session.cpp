@@ -1,0 +1,175 @@
+// The full calibration against rendered sessions (the slow half of test_calibration_workflow): the virtual rig renders a printed board
+// (footprint-integrated, so its corners sit at sub-pixel positions) at random poses in front of
+// a camera and projector of known calibration, the real detectors and fits run on the images,
+// and what they recover must match the truth. Bounds are stated per test; they are a few times
+// the spread seen over seeds, well above the rendering noise (read noise 1 grey level, 0.6 px
+// optical blur), so a regression in detection or fitting shows.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+
+#include "fringe/decode/calibration.h"
+#include "fringe/io/calibration_file.h"
+#include "fringe/io/writers.h"
+#include "plane_check.h"
+#include "session.h"
+#include "test_support.h"
+#include "virtual_session.h"
+
+namespace fringe::calibration {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+VirtualSessionOptions standardOptions() {
+  VirtualSessionOptions o;
+  o.truth = calibrationTestRig();
+  o.board = *parseBoardSpec("checker:9x7:25:blank=200");
+  o.photometric.exposure = 0.42;
+  o.photometric.read_noise = 1.0;
+  o.photometric.camera_blur_pixels = 0.6;
+  o.views = 12;
+  o.checker.squares_x = 8;
+  o.checker.squares_y = 6;
+  o.checker.square_px = 40;
+  return o;
+}
+
+VirtualSessionOptions cameraOnly(int views) {
+  VirtualSessionOptions o = standardOptions();
+  o.camera_only = true;
+  o.room_light = 1.6;
+  o.views = views;
+  o.max_tilt_degrees = 45;
+  return o;
+}
+
+double rotationErrorDegrees(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a * b.transpose()).angle() * 180.0 / kPi;
+}
+
+bool anyContains(const std::vector<std::string>& lines, const std::string& text) {
+  for (const auto& l : lines)
+    if (l.find(text) != std::string::npos) return true;
+  return false;
+}
+
+void expectLensNear(const char* what, const decode::LensModel& got, const decode::LensModel& truth, double focal_fraction,
+                    double centre_px, double k1, double k2) {
+  std::printf("%s: fx %.2f (true %.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f) k1 %.5f (%.5f) k2 %.5f (%.5f)\n",
+              what, got.fx, truth.fx, got.fy, truth.fy, got.cx, truth.cx, got.cy, truth.cy, got.distortion[0],
+              truth.distortion[0], got.distortion[1], truth.distortion[1]);
+  EXPECT_NEAR(got.fx, truth.fx, focal_fraction * truth.fx) << what;
+  EXPECT_NEAR(got.fy, truth.fy, focal_fraction * truth.fy) << what;
+  EXPECT_NEAR(got.cx, truth.cx, centre_px) << what;
+  EXPECT_NEAR(got.cy, truth.cy, centre_px) << what;
+  EXPECT_NEAR(got.distortion[0], truth.distortion[0], k1) << what;
+  EXPECT_NEAR(got.distortion[1], truth.distortion[1], k2) << what;
+  EXPECT_NEAR(got.distortion[2], truth.distortion[2], 0.001) << what;
+  EXPECT_NEAR(got.distortion[3], truth.distortion[3], 0.001) << what;
+}
+
+// The whole rig, both projector methods, the file round trip and the plane check.
+TEST(CalibrationWorkflow, RecoversTheRigByBothMethods) {
+  test::TempDir dir;
+  const auto options = standardOptions();
+  const auto& truth = options.truth;
+  auto camera_session = renderVirtualSession(cameraOnly(24), dir.file("camera"));
+  ASSERT_TRUE(camera_session.isOk()) << camera_session.status().message();
+  auto images = loadBoardImages(dir.file("camera"));
+  ASSERT_TRUE(images.isOk()) << images.status().message();
+  auto camera = calibrateCamera(options.board, *images, CalibrationOptions{});
+  ASSERT_TRUE(camera.isOk()) << camera.status().message();
+  for (const auto& line : camera->summary()) std::printf("%s\n", line.c_str());
+  // Camera: 24 views at up to 45 degrees: focal length within 0.1%, principal point within 2 px.
+  expectLensNear("camera", camera->rig.camera, truth.camera, 0.001, 2.0, 0.003, 0.01);
+  EXPECT_LT(camera->camera.rms_px, 0.08);  // the rendering's corner noise is ~0.03 px
+  EXPECT_EQ(camera->camera.views.size(), 24u);
+
+  auto session = renderVirtualSession(options, dir.file("system"));
+  ASSERT_TRUE(session.isOk()) << session.status().message();
+  struct Bounds {
+    ProjectorMethod method;
+    double focal, centre_px, rotation_deg, centre_mm, rms;
+  };
+  // Local homographies: sub-pixel projector corners over the whole board. The inverse camera:
+  // a smaller projected board per view, and a plane that carries the camera's errors.
+  // The principal point and the rotation trade off (3 px of cx is 0.12 degrees), so their
+  // bounds go together.
+  for (const Bounds& b : {Bounds{ProjectorMethod::kHomography, 0.002, 5.0, 0.25, 1.5, 0.08},
+                          Bounds{ProjectorMethod::kInverseCamera, 0.005, 12.0, 0.5, 4.0, 0.16}}) {
+    CalibrationOptions co;
+    co.method = b.method;
+    auto report = calibrateSession(dir.file("system"), session->spec, &camera->rig.camera, co);
+    ASSERT_TRUE(report.isOk()) << toString(b.method) << ": " << report.status().message();
+    for (const auto& line : report->summary()) std::printf("%s: %s\n", toString(b.method), line.c_str());
+    const auto& rig = report->rig;
+    expectLensNear(toString(b.method), rig.projector, truth.projector, b.focal, b.centre_px, 0.01, 0.03);
+    const double rotation = rotationErrorDegrees(rig.R, truth.R);
+    const double centre = (rig.projectorCentre() - truth.projectorCentre()).norm();
+    std::printf("%s: rotation %.4f degrees off, projector centre %.2f mm off, stereo %.3f px rms\n", toString(b.method),
+                rotation, centre, report->stereo.rms_px);
+    EXPECT_LT(rotation, b.rotation_deg);
+    EXPECT_LT(centre, b.centre_mm);
+    EXPECT_LT(report->stereo.rms_px, b.rms);
+    EXPECT_LT(report->projector.rms_px, b.rms);
+    EXPECT_FALSE(anyContains(report->warnings, "gamma")) << "a linear projector raised the gamma warning";
+
+    // The file round-trips, and the check scan measures the board flat and to scale.
+    const std::string file = dir.file(std::string(toString(b.method)) + ".yml");
+    ASSERT_TRUE(io::writeCalibration(file, rig).isOk());
+    auto read = io::readCalibration(file);
+    ASSERT_TRUE(read.isOk()) << read.status().message();
+    EXPECT_NEAR(read->projector.fx, rig.projector.fx, 1e-9);
+    EXPECT_NEAR(read->camera.distortion[1], rig.camera.distortion[1], 1e-12);
+    EXPECT_NEAR((read->T - rig.T).norm(), 0.0, 1e-9);
+    EXPECT_NEAR((read->R - rig.R).norm(), 0.0, 1e-9);
+
+    VirtualSessionOptions check_options = options;
+    BoardPose pose;
+    pose.R = Eigen::AngleAxisd(20.0 * kPi / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+    pose.t = Eigen::Vector3d(0, 0, 800) - pose.R * Eigen::Vector3d(112.5, 87.5, 0);
+    auto view = renderCheckView(check_options, pose, dir.file("check"));
+    ASSERT_TRUE(view.isOk()) << view.status().message();
+    auto check = checkPlane(*read, *view, dir.file("check"), 6.0f);
+    ASSERT_TRUE(check.isOk()) << check.status().message();
+    std::printf("%s: check: flatness %.3f mm rms (p99 %.3f), scale error %+.3f%%, corners %.3f mm rms, %d points\n",
+                toString(b.method), check->flatness_rms_mm, check->flatness_p99_mm, check->scale_error_percent,
+                check->corner_rms_mm, check->points);
+    EXPECT_LT(check->flatness_rms_mm, 0.2);
+    EXPECT_LT(std::fabs(check->scale_error_percent), 0.15);
+    EXPECT_NEAR(check->distance_mm, 800.0, 3.0);
+  }
+}
+
+// An uncorrected projector gamma makes the decoded coordinates wave at three times the fringe
+// frequency; the report says so and points at fringe calibrate response.
+TEST(CalibrationWorkflow, AnUncorrectedGammaIsReported) {
+  test::TempDir dir;
+  auto camera = calibrationTestRig().camera;
+  for (const double gamma : {1.0, 2.2}) {
+    VirtualSessionOptions o = standardOptions();
+    o.views = 4;
+    o.projected_checker = false;
+    o.photometric.projector_response.gamma = gamma;
+    const std::string where = dir.file("gamma-" + std::to_string(gamma));
+    auto session = renderVirtualSession(o, where);
+    ASSERT_TRUE(session.isOk()) << session.status().message();
+    CalibrationOptions co;
+    co.projector_fit.recommended_views = 4;
+    auto report = calibrateSession(where, session->spec, &camera, co);
+    ASSERT_TRUE(report.isOk()) << report.status().message();
+    double wave = 0;
+    for (const auto& v : report->views) wave = std::max(wave, v.wave_px);
+    std::printf("gamma %.1f uncorrected: coordinates wave by up to %.3f px\n", gamma, wave);
+    EXPECT_EQ(anyContains(report->warnings, "fringe calibrate response"), gamma != 1.0);
+    if (gamma == 1.0) EXPECT_LT(wave, 0.02);
+    else EXPECT_GT(wave, 0.2);
+  }
+}
+
+}  // namespace
+}  // namespace fringe::calibration

@@ -82,6 +82,14 @@ fringe_test(test_metric_accuracy integration integration/test_metric_accuracy.cp
 # take a minute or more each: labelled slow, they run on the release build only.
 fringe_test(test_calibration_workflow integration integration/test_calibration_workflow.cpp)
 target_link_libraries(test_calibration_workflow PRIVATE fringe_calibration fringe::io)
+# Mesa's driver leaks at exit under LeakSanitizer (see test_preview below): the live window's
+# child process runs without the leak check.
+add_executable(test_cli_calibration integration/test_cli_calibration.cpp)
+target_link_libraries(test_cli_calibration PRIVATE fringe_test_support fringe::build_settings GTest::gtest_main
+  fringe::io nlohmann_json::nlohmann_json)
+gtest_discover_tests(test_cli_calibration DISCOVERY_TIMEOUT 60 PROPERTIES LABELS integration
+  ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+add_dependencies(test_cli_calibration fringe)
 add_executable(test_calibration_session integration/test_calibration_session.cpp)
 target_link_libraries(test_calibration_session PRIVATE fringe_test_support fringe::build_settings GTest::gtest_main
   fringe_calibration fringe::io)

@@ -171,5 +171,39 @@ TEST(CalibrationWorkflow, AnUncorrectedGammaIsReported) {
   }
 }
 
+// The command line end to end: camera, then projector with its file, then the check scan with
+// the result, which passes; a calibration with the baseline 2% long fails the check (exit 3).
+TEST(CalibrationWorkflow, TheCommandsCalibrateAndCheckTheVirtualRig) {
+  test::TempDir dir;
+  auto camera = test::runFringe({"calibrate", "camera", "--virtual", "-o", dir.file("cam.yml")});
+  ASSERT_EQ(camera.exit_code, 0) << camera.err;
+  auto projector = test::runFringe({"calibrate", "projector", "--virtual", "--calib", dir.file("cam.yml"), "-o",
+                                    dir.file("rig.yml"), "--report", dir.file("rig.json")});
+  ASSERT_EQ(projector.exit_code, 0) << projector.err;
+  std::printf("%s", projector.out.c_str());
+  EXPECT_NE(projector.out.find("the virtual projector's truth"), std::string::npos);
+  auto rig = io::readCalibration(dir.file("rig.yml"));
+  ASSERT_TRUE(rig.isOk()) << rig.status().message();
+  const auto truth = calibrationTestRig();
+  EXPECT_NEAR(rig->projector.fx, truth.projector.fx, 0.002 * truth.projector.fx);
+  EXPECT_LT((rig->projectorCentre() - truth.projectorCentre()).norm(), 1.5);
+  EXPECT_NEAR(rig->camera.fx, truth.camera.fx, 0.001 * truth.camera.fx);  // kept from cam.yml
+
+  auto check = test::runFringe({"calibrate", "check", "--calib", dir.file("rig.yml"), "--virtual",
+                                "--max-scale-error", "0.15", "--max-flatness-mm", "0.2"});
+  std::printf("%s", check.out.c_str());
+  EXPECT_EQ(check.exit_code, 0) << check.out << check.err;
+  EXPECT_NE(check.out.find("scale error"), std::string::npos);
+
+  decode::RigCalibration stretched = *rig;
+  stretched.T *= 1.02;
+  ASSERT_TRUE(io::writeCalibration(dir.file("stretched.yml"), stretched).isOk());
+  auto bad = test::runFringe({"calibrate", "check", "--calib", dir.file("stretched.yml"), "--virtual",
+                              "--max-scale-error", "0.15"});
+  std::printf("%s", bad.out.c_str());
+  EXPECT_EQ(bad.exit_code, 3);
+  EXPECT_NE(bad.out.find("FAILED: scale error"), std::string::npos) << bad.out;
+}
+
 }  // namespace
 }  // namespace fringe::calibration

@@ -201,12 +201,13 @@ Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, con
   scene.objects.push_back(std::move(object.value()));
   capture::PhotometricOptions photometric = options.photometric;
   photometric.seed = options.photometric.seed + uint32_t(frame_seed);
+  if (options.camera_only) photometric.ambient = options.room_light;  // as renderVirtualSession
   auto rig = capture::VirtualRig::create(options.truth, scene, photometric);
   if (!rig) return rig.status();
   Image<float> white;
   if (pattern == nullptr) {
     white.reset(options.truth.projector.width, options.truth.projector.height);
-    white.fill(1.0f);
+    white.fill(options.camera_only ? 0.0f : 1.0f);  // camera-only views: the projector off
     pattern = &white;
   }
   Image<uint8_t> out(options.truth.camera.width, options.truth.camera.height);

@@ -63,8 +63,8 @@ decode::RigCalibration calibrationTestRig();
 // Chooses the poses and renders every view's images into `dir` (session.json included).
 Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options, const std::filesystem::path& dir);
 
-// The board alone at `pose` under projector white (or `pattern`, projector-sized, 0..1): one
-// frame for the live virtual camera.
+// The board alone at `pose` under projector white (camera-only options: room light, the
+// projector off) or `pattern` (projector-sized, 0..1): one frame for the live virtual camera.
 Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, const BoardPose& pose,
                                        const Image<float>* pattern, int frame_seed);
 

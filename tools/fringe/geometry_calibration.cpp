@@ -210,6 +210,8 @@ int runCalibrateCamera(int argc, char** argv) {
   if (!p.has("output")) return reportFailure(command, invalidArgument("missing -o FILE"));
   if (int(p.has("images")) + int(p.has("virtual")) + int(p.has("camera")) != 1)
     return reportFailure(command, invalidArgument("give one source: --images DIR, --virtual or --camera DEV"));
+  if (p.has("interactive") && !p.has("virtual"))
+    return reportFailure(command, invalidArgument("--interactive goes with --virtual (--camera is always interactive)"));
   auto base = calibrationFrom(p);
   if (!base) return reportFailure(command, base.status());
 
@@ -218,7 +220,7 @@ int runCalibrateCamera(int argc, char** argv) {
   std::optional<decode::RigCalibration> truth;
   if (p.has("images")) {
     images_dir = *p.get("images");
-  } else if (p.has("virtual")) {
+  } else if (p.has("virtual") && !p.has("interactive")) {
     auto vo = virtualOptionsFrom(p, *board, true);
     if (!vo) return reportFailure(command, vo.status());
     images_dir = p.has("save-session") ? std::filesystem::path(*p.get("save-session")) : scratch.path();
@@ -299,6 +301,8 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   if (!p.has("output")) return reportFailure(command, invalidArgument("missing -o FILE"));
   if (int(p.has("session")) + int(p.has("virtual")) + int(p.has("camera")) != 1)
     return reportFailure(command, invalidArgument("give one source: --session DIR, --virtual or --camera DEV"));
+  if (p.has("interactive") && !p.has("virtual"))
+    return reportFailure(command, invalidArgument("--interactive goes with --virtual (--camera is always interactive)"));
   if (!system && !p.has("calib"))
     return reportFailure(command, invalidArgument("missing --calib FILE with the camera's lens (fringe calibrate "
                                                   "camera writes it; fringe calibrate system does both)"));
@@ -318,7 +322,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   if (base && !system) camera = base->camera;
   if (p.has("session")) {
     session_dir = *p.get("session");
-  } else if (p.has("virtual")) {
+  } else if (p.has("virtual") && !p.has("interactive")) {
     auto board = boardFrom(p);
     if (!board) return reportFailure(command, board.status());
     auto vo = virtualOptionsFrom(p, *board, false);

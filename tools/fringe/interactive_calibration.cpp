@@ -4,6 +4,7 @@
 // random pose after each capture and every two seconds.
 #include <chrono>
 #include <cstdio>
+#include <deque>
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
@@ -69,8 +70,18 @@ class VirtualLiveSource : public LiveSource {
   int height() const override { return options_.truth.camera.height; }
   Result<Image<uint8_t>> next(int pattern) override {
     if (std::chrono::steady_clock::now() - since_ > std::chrono::seconds(2)) move();
-    return calibration::renderBoardView(options_, pose_, pattern >= 0 ? &(*patterns_)[std::size_t(pattern)] : nullptr,
-                                        ++frame_);
+    // A render takes most of a second: the same pose under the same pattern is not redone.
+    if (cached_pose_ != index_ || cached_pattern_ != pattern) {
+      auto frame = calibration::renderBoardView(
+          options_, pose_, pattern >= 0 ? &(*patterns_)[std::size_t(pattern)] : nullptr, ++frame_);
+      if (!frame) return frame.status();
+      cached_ = std::move(frame.value());
+      cached_pose_ = index_;
+      cached_pattern_ = pattern;
+    }
+    Image<uint8_t> copy(cached_.width(), cached_.height());
+    std::copy(cached_.data(), cached_.data() + cached_.pixelCount(), copy.data());
+    return copy;
   }
   void captured() override { move(); }
 
@@ -86,6 +97,8 @@ class VirtualLiveSource : public LiveSource {
   cv::Point2i origin_;
   int index_ = 0, frame_ = 0;
   std::chrono::steady_clock::time_point since_;
+  Image<uint8_t> cached_;
+  int cached_pose_ = -1, cached_pattern_ = -2;
 };
 
 // The camera image in grey with the corners, the accepted views' coverage and the HUD.
@@ -200,6 +213,7 @@ Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& ti
   FRINGE_RETURN_IF_ERROR(show(s, preview_pattern));
   std::printf("%s: %s\n", title.c_str(), message.c_str());
   std::fflush(stdout);
+  std::deque<int> pending;
   for (;;) {
     auto frame = s.source->next(preview_pattern);
     if (!frame) return frame.status();
@@ -211,7 +225,12 @@ Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& ti
     const Image<uint8_t> shown = overlay(*frame, found, *coverage, hud);
     (*window)->show(shown.cview());
     if ((*window)->closeRequested()) return invalidArgument("the window was closed: aborted, nothing calibrated");
-    for (int key : (*window)->takeKeys()) {
+    for (int key : (*window)->takeKeys()) pending.push_back(key);
+    // One capture per frame: a second press must see the board where it is now, not the frame
+    // the first one took.
+    while (!pending.empty()) {
+      const int key = pending.front();
+      pending.pop_front();
       if (key == 27) return invalidArgument("aborted (Escape), nothing calibrated");
       if (key == 'q' || key == '\n') return Status::ok();
       if (key == ' ' || key == 'c') {
@@ -222,6 +241,7 @@ Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& ti
         std::fflush(stdout);
         s.source->captured();
         FRINGE_RETURN_IF_ERROR(show(s, preview_pattern));
+        break;
       }
     }
   }

@@ -4,12 +4,16 @@
 // and what they recover must match the truth. Bounds are stated per test; they are a few times
 // the spread seen over seeds, well above the rendering noise (read noise 1 grey level, 0.6 px
 // optical blur), so a regression in detection or fitting shows.
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <thread>
 
 #include "fringe/decode/calibration.h"
 #include "fringe/io/calibration_file.h"
@@ -203,6 +207,64 @@ TEST(CalibrationWorkflow, TheCommandsCalibrateAndCheckTheVirtualRig) {
   std::printf("%s", bad.out.c_str());
   EXPECT_EQ(bad.exit_code, 3);
   EXPECT_NE(bad.out.find("FAILED: scale error"), std::string::npos) << bad.out;
+}
+
+std::string shell(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return out;
+  char buffer[256];
+  while (std::size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
+  pclose(pipe);
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+// The live projector session on the virtual rig: each SPACE shows the Gray-code + phase sets
+// one after another and writes a session view; session.json is there after every view, and Q
+// calibrates from what was captured.
+TEST(CalibrationWorkflow, TheLiveProjectorSessionCapturesAndCalibrates) {
+  auto display = test::ensureDisplay();
+  ASSERT_TRUE(display.isOk()) << display.status().message();
+  test::TempDir dir;
+  ASSERT_TRUE(io::writeCalibration(dir.file("cam.yml"), calibrationTestRig()).isOk());
+  const pid_t child = fork();
+  if (child == 0) {
+    const int out = ::open(dir.file("out.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, 1);
+    dup2(out, 2);
+    execl(FRINGE_BINARY, "fringe", "calibrate", "projector", "--virtual", "--interactive", "--calib",
+          dir.file("cam.yml").c_str(), "-o", dir.file("rig.yml").c_str(), "--save-session",
+          dir.file("session").c_str(), "--min-views", "3", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const std::string window = shell("timeout 30 xdotool search --sync --name 'Fringe calibration: projector' | head -1");
+  ASSERT_FALSE(window.empty()) << "the camera window never appeared";
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  for (int i = 0; i < 4; ++i) {
+    shell("xdotool windowfocus --sync " + window + " key space");
+    // Wait for the view's session entry before the next press (a capture takes seconds).
+    for (int wait = 0; wait < 600; ++wait) {
+      auto spec = readSessionSpec(dir.file("session"));
+      if (spec.isOk() && int(spec->views.size()) > i) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  }
+  shell("xdotool windowfocus --sync " + window + " key q");
+  int status = 0;
+  waitpid(child, &status, 0);
+  std::ifstream in(dir.file("out.txt"));
+  const std::string out((std::istreambuf_iterator<char>(in)), {});
+  std::printf("%s", out.c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  ASSERT_EQ(WEXITSTATUS(status), 0);
+  auto spec = readSessionSpec(dir.file("session"));
+  ASSERT_TRUE(spec.isOk()) << spec.status().message();
+  EXPECT_EQ(spec->views.size(), 4u);
+  auto rig = io::readCalibration(dir.file("rig.yml"));
+  ASSERT_TRUE(rig.isOk()) << rig.status().message();
+  EXPECT_NEAR(rig->projector.fx, 1480.0, 0.01 * 1480.0);
+  EXPECT_LT((rig->projectorCentre() - calibrationTestRig().projectorCentre()).norm(), 5.0);
 }
 
 }  // namespace

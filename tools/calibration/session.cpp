@@ -421,6 +421,15 @@ Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, con
   }
   std::vector<ViewPoints> projector_points;
   for (const auto& s : stereo_views) projector_points.push_back({s.name, s.object, s.projector});
+  if (int(projector_points.size()) < options.projector_fit.min_views) {
+    // Say why the views failed: the fit's own message would only count them.
+    for (const auto& r : report.views) {
+      if (r.camera && !r.projector && !r.note.empty())
+        return badInput("projector: " + std::to_string(projector_points.size()) + " of " +
+                        std::to_string(views.size()) + " views gave projector points (need " +
+                        std::to_string(options.projector_fit.min_views) + "); " + r.note);
+    }
+  }
   auto projector_fit = fitLens("projector", projector_points, spec.projector_width, spec.projector_height,
                                options.projector_fit);
   if (!projector_fit) return projector_fit.status();

@@ -193,8 +193,8 @@ Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t
                   " mm (a smaller board, or other distances)");
 }
 
-Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, const BoardPose& pose,
-                                       const Image<float>* pattern, int frame_seed) {
+Result<std::unique_ptr<capture::VirtualRig>> boardRig(const VirtualSessionOptions& options, const BoardPose& pose,
+                                                      int frame_seed) {
   auto object = boardObject(options.board, pose, options.texel_mm);
   if (!object) return object.status();
   capture::SceneSpec scene;
@@ -202,7 +202,25 @@ Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, con
   capture::PhotometricOptions photometric = options.photometric;
   photometric.seed = options.photometric.seed + uint32_t(frame_seed);
   if (options.camera_only) photometric.ambient = options.room_light;  // as renderVirtualSession
-  auto rig = capture::VirtualRig::create(options.truth, scene, photometric);
+  return capture::VirtualRig::create(options.truth, scene, photometric);
+}
+
+Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, capture::VirtualRig& rig,
+                                       const Image<float>* pattern) {
+  Image<float> white;
+  if (pattern == nullptr) {
+    white.reset(options.truth.projector.width, options.truth.projector.height);
+    white.fill(options.camera_only ? 0.0f : 1.0f);  // camera-only views: the projector off
+    pattern = &white;
+  }
+  Image<uint8_t> out(options.truth.camera.width, options.truth.camera.height);
+  FRINGE_RETURN_IF_ERROR(rig.render(0, pattern->cview(), out.view()));
+  return out;
+}
+
+Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, const BoardPose& pose,
+                                       const Image<float>* pattern, int frame_seed) {
+  auto rig = boardRig(options, pose, frame_seed);
   if (!rig) return rig.status();
   Image<float> white;
   if (pattern == nullptr) {

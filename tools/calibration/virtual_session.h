@@ -68,6 +68,13 @@ Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options
 Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, const BoardPose& pose,
                                        const Image<float>* pattern, int frame_seed);
 
+// The same from a rig posed once (boardRig): many patterns on one pose without casting the
+// rays again.
+Result<std::unique_ptr<capture::VirtualRig>> boardRig(const VirtualSessionOptions& options, const BoardPose& pose,
+                                                      int frame_seed);
+Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, capture::VirtualRig& rig,
+                                       const Image<float>* pattern);
+
 // One view for `fringe calibrate check`: board.png and the column set of `options` at `pose`.
 Result<SessionSpec> renderCheckView(const VirtualSessionOptions& options, const BoardPose& pose,
                                     const std::filesystem::path& dir);

@@ -1,7 +1,7 @@
 // The live calibration capture, like the seed's scanner menu: a camera window with the board's
 // corners, the coverage so far and what to do next; keys capture, finish or abort. The camera is
 // a real one (--camera) or the virtual rig (--virtual --interactive), whose board moves to a new
-// random pose after each capture and every two seconds.
+// random pose after each capture (as a user would move it).
 #include <chrono>
 #include <cstdio>
 #include <deque>
@@ -62,18 +62,24 @@ class CameraLiveSource : public LiveSource {
 
 class VirtualLiveSource : public LiveSource {
  public:
-  VirtualLiveSource(calibration::VirtualSessionOptions options, const std::vector<Image<float>>* patterns)
-      : options_(std::move(options)), patterns_(patterns) {
+  VirtualLiveSource(calibration::VirtualSessionOptions options,
+                    std::shared_ptr<const std::vector<Image<float>>> patterns)
+      : options_(std::move(options)), patterns_(std::move(patterns)) {
     move();
   }
   int width() const override { return options_.truth.camera.width; }
   int height() const override { return options_.truth.camera.height; }
   Result<Image<uint8_t>> next(int pattern) override {
-    if (std::chrono::steady_clock::now() - since_ > std::chrono::seconds(2)) move();
     // A render takes most of a second: the same pose under the same pattern is not redone.
     if (cached_pose_ != index_ || cached_pattern_ != pattern) {
-      auto frame = calibration::renderBoardView(
-          options_, pose_, pattern >= 0 ? &(*patterns_)[std::size_t(pattern)] : nullptr, ++frame_);
+      if (!rig_ || rig_pose_ != index_) {
+        auto rig = calibration::boardRig(options_, pose_, ++frame_);
+        if (!rig) return rig.status();
+        rig_ = std::move(rig.value());
+        rig_pose_ = index_;
+      }
+      auto frame =
+          calibration::renderBoardView(options_, *rig_, pattern >= 0 ? &(*patterns_)[std::size_t(pattern)] : nullptr);
       if (!frame) return frame.status();
       cached_ = std::move(frame.value());
       cached_pose_ = index_;
@@ -89,16 +95,16 @@ class VirtualLiveSource : public LiveSource {
   void move() {
     auto pose = calibration::randomBoardPose(options_, options_.seed, index_++, &origin_);
     if (pose) pose_ = *pose;
-    since_ = std::chrono::steady_clock::now();
   }
   calibration::VirtualSessionOptions options_;
-  const std::vector<Image<float>>* patterns_;
+  std::shared_ptr<const std::vector<Image<float>>> patterns_;  // shared with the session
   calibration::BoardPose pose_;
   cv::Point2i origin_;
   int index_ = 0, frame_ = 0;
-  std::chrono::steady_clock::time_point since_;
   Image<uint8_t> cached_;
   int cached_pose_ = -1, cached_pattern_ = -2;
+  std::unique_ptr<capture::VirtualRig> rig_;  // posed at rig_pose_
+  int rig_pose_ = -1;
 };
 
 // The camera image in grey with the corners, the accepted views' coverage and the HUD.
@@ -148,7 +154,8 @@ Result<Image<uint8_t>> settledFrame(LiveSource& source, int pattern, int settle_
 struct Session {
   std::unique_ptr<LiveSource> source;
   std::unique_ptr<render::ProjectorWindow> projector;
-  std::vector<Image<float>> patterns;  // what the projector can show, in projector_patterns order
+  // What the projector can show; shared with a virtual source, which renders them.
+  std::shared_ptr<const std::vector<Image<float>>> patterns;
   int settle_ms = 300;
   bool real = false;
 };
@@ -157,7 +164,7 @@ struct Session {
 Result<Session> openSession(ArgParser& p, const BoardSpec& board, std::vector<Image<float>> patterns,
                             bool camera_only) {
   Session s;
-  s.patterns = std::move(patterns);
+  s.patterns = std::make_shared<const std::vector<Image<float>>>(std::move(patterns));
   auto settle = p.getInt("settle-ms", 300, 0, 10000);
   if (!settle) return settle.status();
   s.settle_ms = *settle;
@@ -167,11 +174,11 @@ Result<Session> openSession(ArgParser& p, const BoardSpec& board, std::vector<Im
     if (!camera) return camera.status();
     s.source = std::make_unique<CameraLiveSource>(std::move(camera.value()));
     s.real = true;
-    if (!s.patterns.empty()) {
+    if (!s.patterns->empty()) {
       auto monitor = p.getInt("monitor", 0, 0, 16);
       if (!monitor) return monitor.status();
       std::vector<Image<uint8_t>> images;
-      for (const auto& pattern : s.patterns) {
+      for (const auto& pattern : *s.patterns) {
         Image<uint8_t> image(pattern.width(), pattern.height());
         for (int y = 0; y < pattern.height(); ++y)
           for (int x = 0; x < pattern.width(); ++x)
@@ -188,7 +195,7 @@ Result<Session> openSession(ArgParser& p, const BoardSpec& board, std::vector<Im
   } else {
     auto vo = virtualOptionsFrom(p, board, camera_only);
     if (!vo) return vo.status();
-    s.source = std::make_unique<VirtualLiveSource>(*vo, &s.patterns);
+    s.source = std::make_unique<VirtualLiveSource>(*vo, s.patterns);
   }
   return s;
 }

@@ -691,17 +691,18 @@ int runBench(int argc, char** argv) {
   if (argc >= 1 && std::string(argv[0]) == "record") return benchRecord(argc - 1, argv + 1);
   if (argc >= 1 && std::string(argv[0]) == "capture") return benchCapture(argc - 1, argv + 1);
   if (argc >= 1 && std::string(argv[0]) == "sync") return benchSync(argc - 1, argv + 1);
+  if (argc >= 1 && std::string(argv[0]) == "calibrate") return benchCalibration(argc - 1, argv + 1);
   if (argc < 1 || std::string(argv[0]) != "decode") {
     if (argc >= 1 && (std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h")) {
       std::puts(
-          "Usage: fringe bench decode|pipeline|record|preview|capture|sync [options]   (fringe bench "
+          "Usage: fringe bench decode|pipeline|record|preview|capture|sync|calibrate [options]   (fringe bench "
           "decode --help)");
       return 0;
     }
     return reportFailure(
         "bench",
         invalidArgument(
-            "expected a benchmark name: decode, pipeline, record, preview, capture or sync"));
+            "expected a benchmark name: decode, pipeline, record, preview, capture, sync or calibrate"));
   }
   ArgParser p(
       "bench decode", "[options]",

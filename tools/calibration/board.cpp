@@ -158,9 +158,9 @@ void refineCorners(const cv::Mat& grey, std::vector<cv::Point2f>& corners) {
 }
 
 // A checkerboard's corners, refined, oriented and checked: nullopt when none is found, an empty
-// vector when one is found but its corners are inconsistent. The classic detector takes ~10 ms
-// at 1 Mpixel and finds steeply tilted boards; the sector-based one (SB) copes better with blur
-// and noise but takes 30-100 times as long, so it is the second try.
+// vector when one is found but its corners are inconsistent. The classic detector is fast
+// and finds steeply tilted boards; the sector-based one (SB) copes better with blur and noise
+// but is far slower (fringe bench calibrate), so it is the second try.
 std::optional<std::vector<cv::Point2f>> findChecker(const cv::Mat& grey, int cols, int rows, bool thorough) {
   const cv::Size size(cols, rows);
   bool seen = false;

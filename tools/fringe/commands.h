@@ -35,6 +35,7 @@ int runCalibrate(int argc, char** argv);
 int runSync(int argc, char** argv);
 int runLatency(int argc, char** argv);
 int benchSync(int argc, char** argv);
+int benchCalibration(int argc, char** argv);
 
 // Prints "fringe <command>: <message>" and returns the exit code for the status.
 int reportFailure(const std::string& command, const Status& status);

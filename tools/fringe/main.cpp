@@ -36,7 +36,7 @@ constexpr const char* kUsage =
     "             print a board, calibrate the lenses and the pose, check a scan)\n"
     "  bench      benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`,\n"
     "             `fringe bench record`, `fringe bench preview`, `fringe bench capture`,\n"
-    "             `fringe bench sync`\n"
+    "             `fringe bench sync`, `fringe bench calibrate`\n"
     "\n"
     "Environment:\n"
     "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"

@@ -32,8 +32,8 @@ struct ImageWindow::Gl {
   GLuint program = 0, vao = 0, texture = 0;
 };
 
-Result<std::unique_ptr<ImageWindow>> ImageWindow::open(int width, int height, const std::string& title,
-                                                       bool visible) {
+Result<std::unique_ptr<ImageWindow>> ImageWindow::open(int width, int height,
+                                                       const std::string& title, bool visible) {
   if (width <= 0 || height <= 0) return invalidArgument("the image window needs a positive size");
   FRINGE_RETURN_IF_ERROR(internal::acquireGlfw());
   std::unique_ptr<ImageWindow> w(new ImageWindow());
@@ -41,8 +41,8 @@ Result<std::unique_ptr<ImageWindow>> ImageWindow::open(int width, int height, co
   w->height_ = height;
   const double scale = std::min({1.0, 1280.0 / width, 800.0 / height});
   internal::hintOpenGl33(visible);
-  w->window_ = glfwCreateWindow(std::max(1, int(width * scale)), std::max(1, int(height * scale)), title.c_str(),
-                                nullptr, nullptr);
+  w->window_ = glfwCreateWindow(std::max(1, int(width * scale)), std::max(1, int(height * scale)),
+                                title.c_str(), nullptr, nullptr);
   if (!w->window_) {
     internal::releaseGlfw();
     return ioError("cannot open the camera window (" + internal::lastGlfwError() + ")");
@@ -83,11 +83,16 @@ void ImageWindow::onKey(GLFWwindow* window, int key, int, int action, int) {
   if (action != GLFW_PRESS) return;
   auto* self = static_cast<ImageWindow*>(glfwGetWindowUserPointer(window));
   if (self == nullptr) return;
-  if (key == GLFW_KEY_ESCAPE) self->keys_.push_back(27);
-  else if (key == GLFW_KEY_ENTER || key == GLFW_KEY_KP_ENTER) self->keys_.push_back('\n');
-  else if (key == GLFW_KEY_SPACE) self->keys_.push_back(' ');
-  else if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z) self->keys_.push_back('a' + (key - GLFW_KEY_A));
-  else if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9) self->keys_.push_back('0' + (key - GLFW_KEY_0));
+  if (key == GLFW_KEY_ESCAPE)
+    self->keys_.push_back(27);
+  else if (key == GLFW_KEY_ENTER || key == GLFW_KEY_KP_ENTER)
+    self->keys_.push_back('\n');
+  else if (key == GLFW_KEY_SPACE)
+    self->keys_.push_back(' ');
+  else if (key >= GLFW_KEY_A && key <= GLFW_KEY_Z)
+    self->keys_.push_back('a' + (key - GLFW_KEY_A));
+  else if (key >= GLFW_KEY_0 && key <= GLFW_KEY_9)
+    self->keys_.push_back('0' + (key - GLFW_KEY_0));
 }
 
 void ImageWindow::show(ImageView<const uint8_t> rgb) {
@@ -119,6 +124,8 @@ std::vector<int> ImageWindow::takeKeys() {
   return keys;
 }
 
-bool ImageWindow::closeRequested() const { return glfwWindowShouldClose(window_) != 0; }
+bool ImageWindow::closeRequested() const {
+  return glfwWindowShouldClose(window_) != 0;
+}
 
 }  // namespace fringe::render

@@ -1,9 +1,9 @@
-// The full calibration against rendered sessions (the slow half of test_calibration_workflow): the virtual rig renders a printed board
-// (footprint-integrated, so its corners sit at sub-pixel positions) at random poses in front of
-// a camera and projector of known calibration, the real detectors and fits run on the images,
-// and what they recover must match the truth. Bounds are stated per test; they are a few times
-// the spread seen over seeds, well above the rendering noise (read noise 1 grey level, 0.6 px
-// optical blur), so a regression in detection or fitting shows.
+// The full calibration against rendered sessions (the slow half of test_calibration_workflow): the
+// virtual rig renders a printed board (footprint-integrated, so its corners sit at sub-pixel
+// positions) at random poses in front of a camera and projector of known calibration, the real
+// detectors and fits run on the images, and what they recover must match the truth. Bounds are
+// stated per test; they are a few times the spread seen over seeds, well above the rendering noise
+// (read noise 1 grey level, 0.6 px optical blur), so a regression in detection or fitting shows.
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -15,6 +15,7 @@
 #include <fstream>
 #include <thread>
 
+#include "calibration_fixtures.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
@@ -26,54 +27,12 @@
 namespace fringe::calibration {
 namespace {
 
+using namespace fixtures;  // NOLINT(google-build-using-namespace): the shared set-up
+
 constexpr double kPi = 3.14159265358979323846;
-
-VirtualSessionOptions standardOptions() {
-  VirtualSessionOptions o;
-  o.truth = calibrationTestRig();
-  o.board = *parseBoardSpec("checker:9x7:25:blank=200");
-  o.photometric.exposure = 0.42;
-  o.photometric.read_noise = 1.0;
-  o.photometric.camera_blur_pixels = 0.6;
-  o.views = 12;
-  o.checker.squares_x = 8;
-  o.checker.squares_y = 6;
-  o.checker.square_px = 40;
-  return o;
-}
-
-VirtualSessionOptions cameraOnly(int views) {
-  VirtualSessionOptions o = standardOptions();
-  o.camera_only = true;
-  o.room_light = 1.6;
-  o.views = views;
-  o.max_tilt_degrees = 45;
-  return o;
-}
 
 double rotationErrorDegrees(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(a * b.transpose()).angle() * 180.0 / kPi;
-}
-
-bool anyContains(const std::vector<std::string>& lines, const std::string& text) {
-  for (const auto& l : lines)
-    if (l.find(text) != std::string::npos) return true;
-  return false;
-}
-
-void expectLensNear(const char* what, const decode::LensModel& got, const decode::LensModel& truth, double focal_fraction,
-                    double centre_px, double k1, double k2) {
-  std::printf("%s: fx %.2f (true %.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f) k1 %.5f (%.5f) k2 %.5f (%.5f)\n",
-              what, got.fx, truth.fx, got.fy, truth.fy, got.cx, truth.cx, got.cy, truth.cy, got.distortion[0],
-              truth.distortion[0], got.distortion[1], truth.distortion[1]);
-  EXPECT_NEAR(got.fx, truth.fx, focal_fraction * truth.fx) << what;
-  EXPECT_NEAR(got.fy, truth.fy, focal_fraction * truth.fy) << what;
-  EXPECT_NEAR(got.cx, truth.cx, centre_px) << what;
-  EXPECT_NEAR(got.cy, truth.cy, centre_px) << what;
-  EXPECT_NEAR(got.distortion[0], truth.distortion[0], k1) << what;
-  EXPECT_NEAR(got.distortion[1], truth.distortion[1], k2) << what;
-  EXPECT_NEAR(got.distortion[2], truth.distortion[2], 0.001) << what;
-  EXPECT_NEAR(got.distortion[3], truth.distortion[3], 0.001) << what;
 }
 
 // The whole rig, both projector methods, the file round trip and the plane check.
@@ -109,18 +68,21 @@ TEST(CalibrationWorkflow, RecoversTheRigByBothMethods) {
     co.method = b.method;
     auto report = calibrateSession(dir.file("system"), session->spec, &camera->rig.camera, co);
     ASSERT_TRUE(report.isOk()) << toString(b.method) << ": " << report.status().message();
-    for (const auto& line : report->summary()) std::printf("%s: %s\n", toString(b.method), line.c_str());
+    for (const auto& line : report->summary())
+      std::printf("%s: %s\n", toString(b.method), line.c_str());
     const auto& rig = report->rig;
-    expectLensNear(toString(b.method), rig.projector, truth.projector, b.focal, b.centre_px, 0.01, 0.03);
+    expectLensNear(toString(b.method), rig.projector, truth.projector, b.focal, b.centre_px, 0.01,
+                   0.03);
     const double rotation = rotationErrorDegrees(rig.R, truth.R);
     const double centre = (rig.projectorCentre() - truth.projectorCentre()).norm();
-    std::printf("%s: rotation %.4f degrees off, projector centre %.2f mm off, stereo %.3f px rms\n", toString(b.method),
-                rotation, centre, report->stereo.rms_px);
+    std::printf("%s: rotation %.4f degrees off, projector centre %.2f mm off, stereo %.3f px rms\n",
+                toString(b.method), rotation, centre, report->stereo.rms_px);
     EXPECT_LT(rotation, b.rotation_deg);
     EXPECT_LT(centre, b.centre_mm);
     EXPECT_LT(report->stereo.rms_px, b.rms);
     EXPECT_LT(report->projector.rms_px, b.rms);
-    EXPECT_FALSE(anyContains(report->warnings, "gamma")) << "a linear projector raised the gamma warning";
+    EXPECT_FALSE(anyContains(report->warnings, "gamma"))
+        << "a linear projector raised the gamma warning";
 
     // The file round-trips, and the check scan measures the board flat and to scale.
     const std::string file = dir.file(std::string(toString(b.method)) + ".yml");
@@ -140,9 +102,11 @@ TEST(CalibrationWorkflow, RecoversTheRigByBothMethods) {
     ASSERT_TRUE(view.isOk()) << view.status().message();
     auto check = checkPlane(*read, *view, dir.file("check"), 6.0f);
     ASSERT_TRUE(check.isOk()) << check.status().message();
-    std::printf("%s: check: flatness %.3f mm rms (p99 %.3f), scale error %+.3f%%, corners %.3f mm rms, %d points\n",
-                toString(b.method), check->flatness_rms_mm, check->flatness_p99_mm, check->scale_error_percent,
-                check->corner_rms_mm, check->points);
+    std::printf(
+        "%s: check: flatness %.3f mm rms (p99 %.3f), scale error %+.3f%%, corners %.3f mm rms, %d "
+        "points\n",
+        toString(b.method), check->flatness_rms_mm, check->flatness_p99_mm,
+        check->scale_error_percent, check->corner_rms_mm, check->points);
     EXPECT_LT(check->flatness_rms_mm, 0.2);
     EXPECT_LT(std::fabs(check->scale_error_percent), 0.15);
     EXPECT_NEAR(check->distance_mm, 800.0, 3.0);
@@ -170,8 +134,10 @@ TEST(CalibrationWorkflow, AnUncorrectedGammaIsReported) {
     for (const auto& v : report->views) wave = std::max(wave, v.wave_px);
     std::printf("gamma %.1f uncorrected: coordinates wave by up to %.3f px\n", gamma, wave);
     EXPECT_EQ(anyContains(report->warnings, "fringe calibrate response"), gamma != 1.0);
-    if (gamma == 1.0) EXPECT_LT(wave, 0.02);
-    else EXPECT_GT(wave, 0.2);
+    if (gamma == 1.0)
+      EXPECT_LT(wave, 0.02);
+    else
+      EXPECT_GT(wave, 0.2);
   }
 }
 
@@ -181,8 +147,9 @@ TEST(CalibrationWorkflow, TheCommandsCalibrateAndCheckTheVirtualRig) {
   test::TempDir dir;
   auto camera = test::runFringe({"calibrate", "camera", "--virtual", "-o", dir.file("cam.yml")});
   ASSERT_EQ(camera.exit_code, 0) << camera.err;
-  auto projector = test::runFringe({"calibrate", "projector", "--virtual", "--calib", dir.file("cam.yml"), "-o",
-                                    dir.file("rig.yml"), "--report", dir.file("rig.json")});
+  auto projector =
+      test::runFringe({"calibrate", "projector", "--virtual", "--calib", dir.file("cam.yml"), "-o",
+                       dir.file("rig.yml"), "--report", dir.file("rig.json")});
   ASSERT_EQ(projector.exit_code, 0) << projector.err;
   std::printf("%s", projector.out.c_str());
   EXPECT_NE(projector.out.find("the virtual projector's truth"), std::string::npos);
@@ -202,22 +169,11 @@ TEST(CalibrationWorkflow, TheCommandsCalibrateAndCheckTheVirtualRig) {
   decode::RigCalibration stretched = *rig;
   stretched.T *= 1.02;
   ASSERT_TRUE(io::writeCalibration(dir.file("stretched.yml"), stretched).isOk());
-  auto bad = test::runFringe({"calibrate", "check", "--calib", dir.file("stretched.yml"), "--virtual",
-                              "--max-scale-error", "0.15"});
+  auto bad = test::runFringe({"calibrate", "check", "--calib", dir.file("stretched.yml"),
+                              "--virtual", "--max-scale-error", "0.15"});
   std::printf("%s", bad.out.c_str());
   EXPECT_EQ(bad.exit_code, 3);
   EXPECT_NE(bad.out.find("FAILED: scale error"), std::string::npos) << bad.out;
-}
-
-std::string shell(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return out;
-  char buffer[256];
-  while (std::size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-  pclose(pipe);
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-  return out;
 }
 
 // The live projector session on the virtual rig: each SPACE shows the Gray-code + phase sets
@@ -233,16 +189,18 @@ TEST(CalibrationWorkflow, TheLiveProjectorSessionCapturesAndCalibrates) {
     const int out = ::open(dir.file("out.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     dup2(out, 1);
     dup2(out, 2);
-    execl(FRINGE_BINARY, "fringe", "calibrate", "projector", "--virtual", "--interactive", "--calib",
-          dir.file("cam.yml").c_str(), "-o", dir.file("rig.yml").c_str(), "--save-session",
-          dir.file("session").c_str(), "--min-views", "3", static_cast<char*>(nullptr));
+    execl(FRINGE_BINARY, "fringe", "calibrate", "projector", "--virtual", "--interactive",
+          "--calib", dir.file("cam.yml").c_str(), "-o", dir.file("rig.yml").c_str(),
+          "--save-session", dir.file("session").c_str(), "--min-views", "3",
+          static_cast<char*>(nullptr));
     _exit(127);
   }
-  const std::string window = shell("timeout 30 xdotool search --sync --name 'Fringe calibration: projector' | head -1");
+  const std::string window = test::shellOutput(
+      "timeout 30 xdotool search --sync --name 'Fringe calibration: projector' | head -1");
   ASSERT_FALSE(window.empty()) << "the camera window never appeared";
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   for (int i = 0; i < 4; ++i) {
-    shell("xdotool windowfocus --sync " + window + " key space");
+    test::shellOutput("xdotool windowfocus --sync " + window + " key space");
     // Wait for the view's session entry before the next press (a capture takes seconds).
     for (int wait = 0; wait < 600; ++wait) {
       auto spec = readSessionSpec(dir.file("session"));
@@ -250,7 +208,7 @@ TEST(CalibrationWorkflow, TheLiveProjectorSessionCapturesAndCalibrates) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   }
-  shell("xdotool windowfocus --sync " + window + " key q");
+  test::shellOutput("xdotool windowfocus --sync " + window + " key q");
   int status = 0;
   waitpid(child, &status, 0);
   std::ifstream in(dir.file("out.txt"));

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 
+#include "calibration_fixtures.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
@@ -22,52 +23,9 @@
 namespace fringe::calibration {
 namespace {
 
+using namespace fixtures;  // NOLINT(google-build-using-namespace): the shared set-up
+
 constexpr double kPi = 3.14159265358979323846;
-
-VirtualSessionOptions standardOptions() {
-  VirtualSessionOptions o;
-  o.truth = calibrationTestRig();
-  o.board = *parseBoardSpec("checker:9x7:25:blank=200");
-  o.photometric.exposure = 0.42;
-  o.photometric.read_noise = 1.0;
-  o.photometric.camera_blur_pixels = 0.6;
-  o.views = 12;
-  o.checker.squares_x = 8;
-  o.checker.squares_y = 6;
-  o.checker.square_px = 40;
-  return o;
-}
-
-VirtualSessionOptions cameraOnly(int views) {
-  VirtualSessionOptions o = standardOptions();
-  o.camera_only = true;
-  o.room_light = 1.6;
-  o.views = views;
-  o.max_tilt_degrees = 45;
-  return o;
-}
-
-
-bool anyContains(const std::vector<std::string>& lines, const std::string& text) {
-  for (const auto& l : lines)
-    if (l.find(text) != std::string::npos) return true;
-  return false;
-}
-
-void expectLensNear(const char* what, const decode::LensModel& got, const decode::LensModel& truth, double focal_fraction,
-                    double centre_px, double k1, double k2) {
-  std::printf("%s: fx %.2f (true %.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f) k1 %.5f (%.5f) k2 %.5f (%.5f)\n",
-              what, got.fx, truth.fx, got.fy, truth.fy, got.cx, truth.cx, got.cy, truth.cy, got.distortion[0],
-              truth.distortion[0], got.distortion[1], truth.distortion[1]);
-  EXPECT_NEAR(got.fx, truth.fx, focal_fraction * truth.fx) << what;
-  EXPECT_NEAR(got.fy, truth.fy, focal_fraction * truth.fy) << what;
-  EXPECT_NEAR(got.cx, truth.cx, centre_px) << what;
-  EXPECT_NEAR(got.cy, truth.cy, centre_px) << what;
-  EXPECT_NEAR(got.distortion[0], truth.distortion[0], k1) << what;
-  EXPECT_NEAR(got.distortion[1], truth.distortion[1], k2) << what;
-  EXPECT_NEAR(got.distortion[2], truth.distortion[2], 0.001) << what;
-  EXPECT_NEAR(got.distortion[3], truth.distortion[3], 0.001) << what;
-}
 
 TEST(CalibrationDiagnostics, TooFewViewsAreRefusedWithTheReason) {
   test::TempDir dir;
@@ -77,7 +35,8 @@ TEST(CalibrationDiagnostics, TooFewViewsAreRefusedWithTheReason) {
   auto fit = calibrateCamera(standardOptions().board, *images, CalibrationOptions{});
   ASSERT_FALSE(fit.isOk());
   EXPECT_EQ(fit.status().code(), ErrorCode::kBadInput);
-  EXPECT_NE(fit.status().message().find("1 view with the board found"), std::string::npos) << fit.status().message();
+  EXPECT_NE(fit.status().message().find("1 view with the board found"), std::string::npos)
+      << fit.status().message();
   EXPECT_NE(fit.status().message().find("at least 3"), std::string::npos);
 }
 
@@ -90,7 +49,8 @@ TEST(CalibrationDiagnostics, PureTranslationsAreRefused) {
   ASSERT_TRUE(images.isOk());
   auto fit = calibrateCamera(o.board, *images, CalibrationOptions{});
   ASSERT_FALSE(fit.isOk());
-  EXPECT_NE(fit.status().message().find("pure translation"), std::string::npos) << fit.status().message();
+  EXPECT_NE(fit.status().message().find("pure translation"), std::string::npos)
+      << fit.status().message();
   EXPECT_NE(fit.status().message().find("tilt it"), std::string::npos);
 }
 
@@ -114,9 +74,10 @@ TEST(CalibrationDiagnostics, MissingBlurredAndDuplicateViewsAreLeftOutAndNamed) 
   auto images = loadBoardImages(dir.path());
   ASSERT_TRUE(images.isOk());
   // A duplicate (the board not moved), an empty frame, a blurred one.
-  NamedImage duplicate{"again", Image<uint8_t>((*images)[0].pixels.width(), (*images)[0].pixels.height())};
-  std::copy((*images)[0].pixels.data(), (*images)[0].pixels.data() + (*images)[0].pixels.pixelCount(),
-            duplicate.pixels.data());
+  NamedImage duplicate{"again",
+                       Image<uint8_t>((*images)[0].pixels.width(), (*images)[0].pixels.height())};
+  std::copy((*images)[0].pixels.data(),
+            (*images)[0].pixels.data() + (*images)[0].pixels.pixelCount(), duplicate.pixels.data());
   NamedImage empty{"empty", Image<uint8_t>(duplicate.pixels.width(), duplicate.pixels.height())};
   empty.pixels.fill(40);
   auto blurred_options = cameraOnly(1);
@@ -151,8 +112,10 @@ TEST(CalibrationBoards, CharucoBoardsCalibrateTheCamera) {
   ASSERT_TRUE(images.isOk());
   auto fit = calibrateCamera(o.board, *images, CalibrationOptions{});
   ASSERT_TRUE(fit.isOk()) << fit.status().message();
-  for (const auto& v : fit->views) if (!v.camera) std::printf("%s left out: %s\n", v.name.c_str(), v.note.c_str());
-  std::printf("charuco: %zu views used, %.3f px rms\n", fit->camera.views.size(), fit->camera.rms_px);
+  for (const auto& v : fit->views)
+    if (!v.camera) std::printf("%s left out: %s\n", v.name.c_str(), v.note.c_str());
+  std::printf("charuco: %zu views used, %.3f px rms\n", fit->camera.views.size(),
+              fit->camera.rms_px);
   expectLensNear("charuco camera", fit->rig.camera, o.truth.camera, 0.003, 4.0, 0.01, 0.05);
   EXPECT_LT(fit->camera.rms_px, 0.15);
 }
@@ -177,14 +140,15 @@ TEST(CalibrationBoards, SpecsParseAndBadOnesSayWhy) {
            {"checker:9x7:-3", "square size"}}) {
     auto parsed = parseBoardSpec(text);
     ASSERT_FALSE(parsed.isOk()) << text;
-    EXPECT_NE(parsed.status().message().find(why), std::string::npos) << text << ": " << parsed.status().message();
+    EXPECT_NE(parsed.status().message().find(why), std::string::npos)
+        << text << ": " << parsed.status().message();
   }
   auto sheet = drawSheet(*checker, 0.5, 10.0);
   ASSERT_TRUE(sheet.isOk());
   EXPECT_EQ(sheet->pixels.width(), (225 + 200 + 20) * 2);
   EXPECT_EQ(sheet->pixels.height(), (175 + 20) * 2);
-  EXPECT_EQ(sheet->pixels.at(20 + 5, 20 + 5), 0);    // the first square is black
-  EXPECT_EQ(sheet->pixels.at(20 + 55, 20 + 5), 255);  // the second white
+  EXPECT_EQ(sheet->pixels.at(20 + 5, 20 + 5), 0);       // the first square is black
+  EXPECT_EQ(sheet->pixels.at(20 + 55, 20 + 5), 255);    // the second white
   EXPECT_FALSE(drawSheet(*checker, 0.3, 10.0).isOk());  // 25 mm is not whole 0.3 mm pixels
 }
 
@@ -206,13 +170,14 @@ TEST(CalibrationSessions, SessionFilesRoundTripAndBadOnesSayWhy) {
   EXPECT_EQ(read->checker.square_px, 50);
   ASSERT_EQ(read->views.size(), 2u);
   EXPECT_EQ(read->views[1].checker_origin, cv::Point2i(300, 50));
-  for (const auto& [text, why] : std::vector<std::pair<std::string, std::string>>{
-           {"{", "session.json"},
-           {R"({"format":"something"})", "not a Fringe calibration session"},
-           {R"({"format":"fringe-calibration-session","version":2})", "version 2"},
-           {R"({"format":"fringe-calibration-session","version":1,"board":"checker:9x7:25","projector":[1024,768],
+  for (
+      const auto& [text, why] : std::vector<std::pair<std::string, std::string>>{
+          {"{", "session.json"},
+          {R"({"format":"something"})", "not a Fringe calibration session"},
+          {R"({"format":"fringe-calibration-session","version":2})", "version 2"},
+          {R"({"format":"fringe-calibration-session","version":1,"board":"checker:9x7:25","projector":[1024,768],
                "period":16,"checker":{"squares":[8,6],"square_px":40},"views":[{"name":"../x"}]})",
-            "not a plain folder name"}}) {
+           "not a plain folder name"}}) {
     std::ofstream(dir.file("session.json")) << text;
     auto bad = readSessionSpec(dir.path());
     ASSERT_FALSE(bad.isOk()) << text;

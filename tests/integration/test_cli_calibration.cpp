@@ -20,7 +20,9 @@
 namespace fringe {
 namespace {
 
-bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 
 TEST(CliCalibration, TheBoardToPrintHasWholePixelSquares) {
   test::TempDir dir;
@@ -39,8 +41,9 @@ TEST(CliCalibration, TheBoardToPrintHasWholePixelSquares) {
 
 TEST(CliCalibration, TheVirtualCameraIsRecoveredAndReported) {
   test::TempDir dir;
-  const auto r = test::runFringe({"calibrate", "camera", "--virtual", "-o", dir.file("cam.yml"), "--report",
-                                  dir.file("report.json"), "--save-session", dir.file("views")});
+  const auto r =
+      test::runFringe({"calibrate", "camera", "--virtual", "-o", dir.file("cam.yml"), "--report",
+                       dir.file("report.json"), "--save-session", dir.file("views")});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::printf("%s", r.out.c_str());
   EXPECT_TRUE(contains(r.out, "reprojection error")) << r.out;
@@ -57,8 +60,9 @@ TEST(CliCalibration, TheVirtualCameraIsRecoveredAndReported) {
   EXPECT_EQ(report["camera"]["coverage_map"].size(), 6u);
 
   // The same views again from the folder, one left out by name.
-  const auto again = test::runFringe({"calibrate", "camera", "--board", "checker:9x7:25:blank=200", "--images",
-                                      dir.file("views"), "--exclude", "view-03", "-o", dir.file("cam2.yml")});
+  const auto again =
+      test::runFringe({"calibrate", "camera", "--board", "checker:9x7:25:blank=200", "--images",
+                       dir.file("views"), "--exclude", "view-03", "-o", dir.file("cam2.yml")});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_TRUE(contains(again.out, "view view-03: not used: left out (--exclude)")) << again.out;
   EXPECT_TRUE(contains(again.out, "over 23 views")) << again.out;
@@ -67,8 +71,8 @@ TEST(CliCalibration, TheVirtualCameraIsRecoveredAndReported) {
 TEST(CliCalibration, BadInputGetsOneLineAndTheRightExitCode) {
   test::TempDir dir;
   // One board view only: refused with the reason.
-  ASSERT_EQ(test::runFringe({"calibrate", "camera", "--virtual", "--views", "1", "-o", dir.file("x.yml"),
-                             "--save-session", dir.file("one")})
+  ASSERT_EQ(test::runFringe({"calibrate", "camera", "--virtual", "--views", "1", "-o",
+                             dir.file("x.yml"), "--save-session", dir.file("one")})
                 .exit_code,
             2);
   struct Case {
@@ -78,28 +82,35 @@ TEST(CliCalibration, BadInputGetsOneLineAndTheRightExitCode) {
   };
   std::ofstream(dir.file("broken.yml")) << "%YAML:1.0\ncamera_matrix: [1, 2\n";
   const std::vector<Case> cases = {
-      {{"calibrate", "camera", "--images", dir.file("one"), "-o", dir.file("x.yml")}, 2, "missing --board"},
-      {{"calibrate", "camera", "--board", "checker:8x8:25", "--images", dir.file("one"), "-o", dir.file("x.yml")},
+      {{"calibrate", "camera", "--images", dir.file("one"), "-o", dir.file("x.yml")},
+       2,
+       "missing --board"},
+      {{"calibrate", "camera", "--board", "checker:8x8:25", "--images", dir.file("one"), "-o",
+        dir.file("x.yml")},
        2,
        "different square counts"},
-      {{"calibrate", "camera", "--board", "checker:9x7:25", "--images", dir.file("one"), "-o", dir.file("x.yml")},
+      {{"calibrate", "camera", "--board", "checker:9x7:25", "--images", dir.file("one"), "-o",
+        dir.file("x.yml")},
        2,
        "1 view with the board found"},
-      {{"calibrate", "camera", "--board", "checker:9x7:25", "--images", dir.file("nowhere"), "-o", dir.file("x.yml")},
+      {{"calibrate", "camera", "--board", "checker:9x7:25", "--images", dir.file("nowhere"), "-o",
+        dir.file("x.yml")},
        2,
        "no folder"},
-      {{"calibrate", "camera", "--board", "checker:9x7:25", "--virtual", "--images", dir.file("one"), "-o",
-        dir.file("x.yml")},
+      {{"calibrate", "camera", "--board", "checker:9x7:25", "--virtual", "--images",
+        dir.file("one"), "-o", dir.file("x.yml")},
        2,
        "give one source"},
       {{"calibrate", "projector", "--virtual", "-o", dir.file("x.yml")}, 2, "missing --calib"},
-      {{"calibrate", "projector", "--session", dir.file("nowhere"), "--calib", dir.file("broken.yml"), "-o",
-        dir.file("x.yml")},
+      {{"calibrate", "projector", "--session", dir.file("nowhere"), "--calib",
+        dir.file("broken.yml"), "-o", dir.file("x.yml")},
        2,
        "broken.yml"},
-      {{"calibrate", "system", "--session", dir.file("nowhere"), "-o", dir.file("x.yml")}, 2, "no session.json"},
-      {{"calibrate", "system", "--virtual", "--method", "inverse-camera", "--board", "checker:9x7:25", "-o",
-        dir.file("x.yml")},
+      {{"calibrate", "system", "--session", dir.file("nowhere"), "-o", dir.file("x.yml")},
+       2,
+       "no session.json"},
+      {{"calibrate", "system", "--virtual", "--method", "inverse-camera", "--board",
+        "checker:9x7:25", "-o", dir.file("x.yml")},
        2,
        "blank strip"},
       {{"calibrate", "check", "--virtual", "--board", "checker:9x7:25"}, 2, "missing --calib"},
@@ -115,17 +126,6 @@ TEST(CliCalibration, BadInputGetsOneLineAndTheRightExitCode) {
   }
 }
 
-std::string shell(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return out;
-  char buffer[256];
-  while (std::size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-  pclose(pipe);
-  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
-  return out;
-}
-
 pid_t startInteractive(const std::string& dir) {
   const pid_t child = fork();
   if (child == 0) {
@@ -134,7 +134,8 @@ pid_t startInteractive(const std::string& dir) {
     dup2(out, 1);
     dup2(err, 2);
     execl(FRINGE_BINARY, "fringe", "calibrate", "camera", "--virtual", "--interactive", "-o",
-          (dir + "/cam.yml").c_str(), "--save-session", (dir + "/views").c_str(), static_cast<char*>(nullptr));
+          (dir + "/cam.yml").c_str(), "--save-session", (dir + "/views").c_str(),
+          static_cast<char*>(nullptr));
     _exit(127);
   }
   return child;
@@ -166,21 +167,23 @@ TEST(CliCalibration, TheLiveWindowCapturesViewsByKeyAndCalibrates) {
   test::TempDir dir;
   const pid_t child = startInteractive(dir.path());
   ASSERT_GT(child, 0);
-  const std::string window = shell("timeout 30 xdotool search --sync --name 'Fringe calibration: camera' | head -1");
+  const std::string window = test::shellOutput(
+      "timeout 30 xdotool search --sync --name 'Fringe calibration: camera' | head -1");
   ASSERT_FALSE(window.empty()) << "the camera window never appeared (is xdotool installed?)";
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   for (int i = 0; i < 12; ++i) {
-    shell("xdotool windowfocus --sync " + window + " key space");
+    test::shellOutput("xdotool windowfocus --sync " + window + " key space");
     std::this_thread::sleep_for(std::chrono::milliseconds(600));
   }
-  shell("xdotool windowfocus --sync " + window + " key q");
+  test::shellOutput("xdotool windowfocus --sync " + window + " key q");
   const int code = waitFor(child, 120);
   const std::string out = slurp(dir.file("out.txt"));
   std::printf("%s", out.c_str());
   ASSERT_EQ(code, 0) << slurp(dir.file("err.txt"));
   EXPECT_TRUE(contains(out, "view-01 kept")) << out;
   int kept = 0;
-  for (std::size_t at = out.find(" kept"); at != std::string::npos; at = out.find(" kept", at + 1)) ++kept;
+  for (std::size_t at = out.find(" kept"); at != std::string::npos; at = out.find(" kept", at + 1))
+    ++kept;
   EXPECT_GE(kept, 8) << out;
   auto rig = io::readCalibration(dir.file("cam.yml"));
   ASSERT_TRUE(rig.isOk()) << rig.status().message();
@@ -189,11 +192,13 @@ TEST(CliCalibration, TheLiveWindowCapturesViewsByKeyAndCalibrates) {
   // Escape aborts: nothing written, exit 2, the reason on stderr.
   test::TempDir second;
   const pid_t aborted = startInteractive(second.path());
-  const std::string window2 = shell("timeout 30 xdotool search --sync --name 'Fringe calibration: camera' | head -1");
+  const std::string window2 = test::shellOutput(
+      "timeout 30 xdotool search --sync --name 'Fringe calibration: camera' | head -1");
   ASSERT_FALSE(window2.empty());
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  shell("xdotool windowfocus --sync " + window2 + " key Escape");
-  EXPECT_EQ(waitFor(aborted, 60), 2) << slurp(second.file("out.txt")) << slurp(second.file("err.txt"));
+  test::shellOutput("xdotool windowfocus --sync " + window2 + " key Escape");
+  EXPECT_EQ(waitFor(aborted, 60), 2)
+      << slurp(second.file("out.txt")) << slurp(second.file("err.txt"));
   EXPECT_TRUE(contains(slurp(second.file("err.txt")), "aborted (Escape)"));
   EXPECT_FALSE(std::filesystem::exists(second.file("cam.yml")));
 }

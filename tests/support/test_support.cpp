@@ -67,6 +67,17 @@ CommandResult runFringe(const std::vector<std::string>& args) {
   return r;
 }
 
+std::string shellOutput(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return out;
+  char buffer[256];
+  while (std::size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
+  pclose(pipe);
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
 std::string realDataDir(const std::string& set) {
   const std::filesystem::path dir =
       std::filesystem::path(FRINGE_SHARED_DIR) / "data" / "real" / set;

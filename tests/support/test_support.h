@@ -33,6 +33,9 @@ struct CommandResult {
 // Runs the built fringe binary with `args` (shell-quoted here), capturing both streams.
 CommandResult runFringe(const std::vector<std::string>& args);
 
+// Runs `command` in the shell and returns its stdout, trailing newlines and spaces removed.
+std::string shellOutput(const std::string& command);
+
 // Path of ../shared/data/real/<set>, or "" when the shared data is absent.
 std::string realDataDir(const std::string& set);
 

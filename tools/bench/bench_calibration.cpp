@@ -23,7 +23,8 @@ struct Errors {
   double rms() const { return n ? std::sqrt(sum2 / n) : 0.0; }
 };
 
-void accumulate(Errors& e, const std::vector<cv::Point2f>& found, const std::vector<cv::Point2f>& truth) {
+void accumulate(Errors& e, const std::vector<cv::Point2f>& found,
+                const std::vector<cv::Point2f>& truth) {
   // Orientation-free: each found corner against the nearest true one.
   for (const auto& f : found) {
     double best = 1e18;
@@ -36,18 +37,20 @@ void accumulate(Errors& e, const std::vector<cv::Point2f>& found, const std::vec
 }  // namespace
 
 int benchCalibration(int argc, char** argv) {
-  ArgParser p("bench calibrate", "[--views N]",
-              "Corner detection (Fringe's: OpenCV's classic detector + cornerSubPix + the neighbour\n"
-              "check; against OpenCV's findChessboardCornersSB with CALIB_CB_ACCURACY) per view,\n"
-              "with the corner error against the rendered truth; the local-homography projector\n"
-              "corners per view; the camera lens fit. Views: the virtual rig, the board tilted up to\n"
-              "45 degrees, 960x768.");
+  ArgParser p(
+      "bench calibrate", "[--views N]",
+      "Corner detection (Fringe's: OpenCV's classic detector + cornerSubPix + the neighbour\n"
+      "check; against OpenCV's findChessboardCornersSB with CALIB_CB_ACCURACY) per view,\n"
+      "with the corner error against the rendered truth; the local-homography projector\n"
+      "corners per view; the camera lens fit. Views: the virtual rig, the board tilted up to\n"
+      "45 degrees, 960x768.");
   p.option("views", "N", "camera views to render", "12");
   if (const auto code = parseCommandLine(p, "bench calibrate", argc, argv, false)) return *code;
   auto count = p.getInt("views", 12, 3, 200);
   if (!count) return reportFailure("bench calibrate", count.status());
   std::random_device seed;
-  const auto dir = std::filesystem::temp_directory_path() / ("fringe-bench-calibrate-" + std::to_string(seed()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("fringe-bench-calibrate-" + std::to_string(seed()));
   struct Cleanup {
     std::filesystem::path path;
     ~Cleanup() {
@@ -80,7 +83,8 @@ int benchCalibration(int argc, char** argv) {
     std::vector<cv::Point2f> truth;
     const auto& pose = session->poses[v];
     for (const auto& c : o.board.corners()) {
-      const Eigen::Vector2d px = o.truth.camera.project(pose.R * Eigen::Vector3d(c.x, c.y, c.z) + pose.t);
+      const Eigen::Vector2d px =
+          o.truth.camera.project(pose.R * Eigen::Vector3d(c.x, c.y, c.z) + pose.t);
       truth.emplace_back(float(px.x()), float(px.y()));
     }
     const auto& image = (*images)[v].pixels;
@@ -93,8 +97,8 @@ int benchCalibration(int argc, char** argv) {
     }
     std::vector<cv::Point2f> corners;
     sw.lapMs();
-    const bool ok = cv::findChessboardCornersSB(calibration::asMat(image.cview()), cv::Size(8, 6), corners,
-                                                cv::CALIB_CB_ACCURACY);
+    const bool ok = cv::findChessboardCornersSB(calibration::asMat(image.cview()), cv::Size(8, 6),
+                                                corners, cv::CALIB_CB_ACCURACY);
     opencv_ms += sw.lapMs();
     if (ok) {
       ++opencv_found;
@@ -102,17 +106,23 @@ int benchCalibration(int argc, char** argv) {
     }
   }
   const double n = double(images->size());
-  std::printf("corners  Fringe (classic + cornerSubPix + check)  %7.1f ms/view  found %d/%zu  error %.3f px rms\n",
-              ours_ms / n, ours_found, images->size(), ours.rms());
-  std::printf("corners  OpenCV findChessboardCornersSB+ACCURACY  %7.1f ms/view  found %d/%zu  error %.3f px rms\n",
-              opencv_ms / n, opencv_found, images->size(), opencv.rms());
+  std::printf(
+      "corners  Fringe (classic + cornerSubPix + check)  %7.1f ms/view  found %d/%zu  error %.3f "
+      "px rms\n",
+      ours_ms / n, ours_found, images->size(), ours.rms());
+  std::printf(
+      "corners  OpenCV findChessboardCornersSB+ACCURACY  %7.1f ms/view  found %d/%zu  error %.3f "
+      "px rms\n",
+      opencv_ms / n, opencv_found, images->size(), opencv.rms());
 
   Stopwatch fit_watch;
   auto fit = calibration::calibrateCamera(o.board, *images, calibration::CalibrationOptions{});
   const double fit_ms = fit_watch.elapsedMs();
   if (!fit) return reportFailure("bench calibrate", fit.status());
-  std::printf("camera   detect + screen + fit, %zu views   %7.1f ms  (%.3f px rms, fx %+.2f px off the truth)\n",
-              images->size(), fit_ms, fit->camera.rms_px, fit->rig.camera.fx - o.truth.camera.fx);
+  std::printf(
+      "camera   detect + screen + fit, %zu views   %7.1f ms  (%.3f px rms, fx %+.2f px off the "
+      "truth)\n",
+      images->size(), fit_ms, fit->camera.rms_px, fit->rig.camera.fx - o.truth.camera.fx);
 
   calibration::VirtualSessionOptions po = o;
   po.camera_only = false;
@@ -124,11 +134,14 @@ int benchCalibration(int argc, char** argv) {
   co.projector_fit.min_views = 3;
   co.projector_fit.recommended_views = 3;
   Stopwatch projector_watch;
-  auto report = calibration::calibrateSession(dir / "projector", projector_session->spec, &o.truth.camera, co);
+  auto report = calibration::calibrateSession(dir / "projector", projector_session->spec,
+                                              &o.truth.camera, co);
   const double projector_ms = projector_watch.elapsedMs();
   if (!report) return reportFailure("bench calibrate", report.status());
-  std::printf("projector local homographies, 3 views       %7.1f ms/view  (load + decode 2 x %d frames, 48 windows of 49x49)\n",
-              projector_ms / 3.0, projector_session->spec.columnSet().frameCount());
+  std::printf(
+      "projector local homographies, 3 views       %7.1f ms/view  (load + decode 2 x %d frames, 48 "
+      "windows of 49x49)\n",
+      projector_ms / 3.0, projector_session->spec.columnSet().frameCount());
   return 0;
 }
 

@@ -5,10 +5,10 @@
 #include <charconv>
 #include <cmath>
 #include <map>
-#include <optional>
 #include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <sstream>
 
 namespace fringe::calibration {
@@ -104,14 +104,16 @@ void orientCorners(std::vector<cv::Point2f>& corners, int cols, int rows) {
 // corners within two grid steps of it (lens distortion is negligible over that span), by more
 // than `limit` pixels. A detector's poor first guess can pull cornerSubPix onto a square's
 // edge; this catches it. `grid` gives each corner's (column, row).
-int inconsistentCorners(const std::vector<cv::Point2f>& corners, const std::vector<cv::Point2i>& grid, double limit) {
+int inconsistentCorners(const std::vector<cv::Point2f>& corners,
+                        const std::vector<cv::Point2i>& grid, double limit) {
   int bad = 0;
   std::vector<cv::Point2f> from, to;
   for (std::size_t k = 0; k < corners.size(); ++k) {
     from.clear();
     to.clear();
     for (std::size_t m = 0; m < corners.size(); ++m) {
-      if (m == k || std::abs(grid[m].x - grid[k].x) > 2 || std::abs(grid[m].y - grid[k].y) > 2) continue;
+      if (m == k || std::abs(grid[m].x - grid[k].x) > 2 || std::abs(grid[m].y - grid[k].y) > 2)
+        continue;
       from.emplace_back(float(grid[m].x), float(grid[m].y));
       to.push_back(corners[m]);
     }
@@ -119,7 +121,8 @@ int inconsistentCorners(const std::vector<cv::Point2f>& corners, const std::vect
     const cv::Mat H = cv::findHomography(from, to, 0);
     if (H.empty()) continue;
     std::vector<cv::Point2f> predicted;
-    cv::perspectiveTransform(std::vector<cv::Point2f>{cv::Point2f(float(grid[k].x), float(grid[k].y))}, predicted, H);
+    cv::perspectiveTransform(
+        std::vector<cv::Point2f>{cv::Point2f(float(grid[k].x), float(grid[k].y))}, predicted, H);
     if (cv::norm(predicted[0] - corners[k]) > limit) ++bad;
   }
   return bad;
@@ -139,7 +142,6 @@ std::vector<cv::Point2i> fullGrid(int cols, int rows) {
 }
 
 constexpr double kInconsistentPx = 1.0;
-
 
 // findChessboardCornersSB's own sub-pixel estimate (CALIB_CB_ACCURACY) drifts by a tenth of a
 // pixel or more when the board is steeply tilted (measured on the virtual rig: 0.1-0.2 px rms
@@ -161,15 +163,18 @@ void refineCorners(const cv::Mat& grey, std::vector<cv::Point2f>& corners) {
 // vector when one is found but its corners are inconsistent. The classic detector is fast
 // and finds steeply tilted boards; the sector-based one (SB) copes better with blur and noise
 // but is far slower (fringe bench calibrate), so it is the second try.
-std::optional<std::vector<cv::Point2f>> findChecker(const cv::Mat& grey, int cols, int rows, bool thorough) {
+std::optional<std::vector<cv::Point2f>> findChecker(const cv::Mat& grey, int cols, int rows,
+                                                    bool thorough) {
   const cv::Size size(cols, rows);
   bool seen = false;
   for (int attempt = 0; attempt < (thorough ? 2 : 1); ++attempt) {
     std::vector<cv::Point2f> corners;
-    const bool ok = attempt == 0 ? cv::findChessboardCorners(grey, size, corners,
-                                                             cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE |
-                                                                 cv::CALIB_CB_FAST_CHECK)
-                                 : cv::findChessboardCornersSB(grey, size, corners, cv::CALIB_CB_EXHAUSTIVE);
+    const bool ok =
+        attempt == 0
+            ? cv::findChessboardCorners(grey, size, corners,
+                                        cv::CALIB_CB_ADAPTIVE_THRESH |
+                                            cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK)
+            : cv::findChessboardCornersSB(grey, size, corners, cv::CALIB_CB_EXHAUSTIVE);
     if (!ok || corners.size() != std::size_t(cols * rows)) continue;
     seen = true;
     refineCorners(grey, corners);
@@ -200,8 +205,8 @@ std::vector<cv::Point3f> BoardSpec::corners() const {
 
 std::string BoardSpec::toString() const {
   std::ostringstream s;
-  s << (kind == BoardKind::kChecker ? "checker:" : "charuco:") << squares_x << "x" << squares_y << ":"
-    << square_mm;
+  s << (kind == BoardKind::kChecker ? "checker:" : "charuco:") << squares_x << "x" << squares_y
+    << ":" << square_mm;
   if (kind == BoardKind::kCharuco) s << ":" << marker_mm << ":" << dictionary;
   if (blank_mm > 0) s << ":blank=" << blank_mm;
   return s.str();
@@ -212,13 +217,18 @@ std::vector<std::string> BoardSpec::check() const {
   if (squares_x < 3 || squares_y < 3 || squares_x > 60 || squares_y > 60)
     problems.push_back("a board needs 3 to 60 squares each way");
   if (kind == BoardKind::kChecker && squares_x == squares_y)
-    problems.push_back("a checkerboard needs different square counts across and down, so its orientation is unique");
-  if (!(square_mm > 0.5 && square_mm < 1000.0)) problems.push_back("square size must be 0.5-1000 mm");
+    problems.push_back(
+        "a checkerboard needs different square counts across and down, so its orientation is "
+        "unique");
+  if (!(square_mm > 0.5 && square_mm < 1000.0))
+    problems.push_back("square size must be 0.5-1000 mm");
   if (kind == BoardKind::kCharuco) {
     if (!(marker_mm > 0.0 && marker_mm < square_mm))
       problems.push_back("the ChArUco marker must be smaller than the square");
-    if (!dictionaries().count(dictionary)) problems.push_back("unknown ArUco dictionary " + dictionary);
-    else if (squares_x * squares_y / 2 > int(cv::aruco::getPredefinedDictionary(dictionaries().at(dictionary))->bytesList.rows))
+    if (!dictionaries().count(dictionary))
+      problems.push_back("unknown ArUco dictionary " + dictionary);
+    else if (squares_x * squares_y / 2 >
+             int(cv::aruco::getPredefinedDictionary(dictionaries().at(dictionary))->bytesList.rows))
       problems.push_back("the board has more markers than dictionary " + dictionary + " holds");
   }
   if (!(blank_mm >= 0.0 && blank_mm < 5000.0)) problems.push_back("blank strip must be 0-5000 mm");
@@ -226,9 +236,10 @@ std::vector<std::string> BoardSpec::check() const {
 }
 
 Result<BoardSpec> parseBoardSpec(std::string_view text) {
-  const std::string usage = "board \"" + std::string(text) +
-                            "\": expected checker:CxR:SQUARE_MM or charuco:CxR:SQUARE_MM:MARKER_MM[:DICT], "
-                            "optionally :blank=MM";
+  const std::string usage =
+      "board \"" + std::string(text) +
+      "\": expected checker:CxR:SQUARE_MM or charuco:CxR:SQUARE_MM:MARKER_MM[:DICT], "
+      "optionally :blank=MM";
   std::vector<std::string> parts = split(text, ':');
   BoardSpec board;
   if (!parts.empty() && parts.back().rfind("blank=", 0) == 0) {
@@ -249,8 +260,8 @@ Result<BoardSpec> parseBoardSpec(std::string_view text) {
   }
   const auto dims = split(parts[1], 'x');
   double cx = 0, cy = 0;
-  if (dims.size() != 2 || !parseNumber(dims[0], &cx) || !parseNumber(dims[1], &cy) || cx != std::floor(cx) ||
-      cy != std::floor(cy) || cx > 1000 || cy > 1000)
+  if (dims.size() != 2 || !parseNumber(dims[0], &cx) || !parseNumber(dims[1], &cy) ||
+      cx != std::floor(cx) || cy != std::floor(cy) || cx > 1000 || cy > 1000)
     return invalidArgument(usage);
   board.squares_x = int(cx);
   board.squares_y = int(cy);
@@ -260,12 +271,13 @@ Result<BoardSpec> parseBoardSpec(std::string_view text) {
   return board;
 }
 
-Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double margin_mm, uint8_t black) {
+Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double margin_mm,
+                             uint8_t black) {
   auto whole = [&](double mm, const char* what) -> Result<int> {
     const double n = mm / mm_per_pixel;
     if (std::fabs(n - std::round(n)) > 1e-6)
-      return invalidArgument(std::string("the ") + what + " is not a whole number of " + std::to_string(mm_per_pixel) +
-                             " mm pixels");
+      return invalidArgument(std::string("the ") + what + " is not a whole number of " +
+                             std::to_string(mm_per_pixel) + " mm pixels");
     return int(std::lround(n));
   };
   auto square = whole(board.square_mm, "square size");
@@ -276,7 +288,8 @@ Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double
   if (!blank) return blank.status();
   const int pattern_w = board.squares_x * *square, pattern_h = board.squares_y * *square;
   const int width = pattern_w + *blank + 2 * *margin, height = pattern_h + 2 * *margin;
-  if (double(width) * double(height) > 4e8) return invalidArgument("the sheet would be over 400 megapixels");
+  if (double(width) * double(height) > 4e8)
+    return invalidArgument("the sheet would be over 400 megapixels");
   SheetImage sheet;
   sheet.mm_per_pixel = mm_per_pixel;
   sheet.pattern_origin_mm = {*margin * mm_per_pixel, *margin * mm_per_pixel};
@@ -289,7 +302,8 @@ Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double
     pattern = cv::Mat(pattern_h, pattern_w, CV_8U, cv::Scalar(255));
     for (int j = 0; j < board.squares_y; ++j)
       for (int i = 0; i < board.squares_x; ++i)
-        if ((i + j) % 2 == 0) pattern(cv::Rect(i * *square, j * *square, *square, *square)).setTo(0);
+        if ((i + j) % 2 == 0)
+          pattern(cv::Rect(i * *square, j * *square, *square, *square)).setTo(0);
   }
   cv::Mat out(height, width, CV_8U, sheet.pixels.data(), std::size_t(sheet.pixels.width()));
   pattern.copyTo(out(cv::Rect(*margin, *margin, pattern_w, pattern_h)));
@@ -300,18 +314,22 @@ Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double
   return sheet;
 }
 
-Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image, bool thorough) {
+Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image,
+                                   bool thorough) {
   const cv::Mat grey = asMat(image);
   BoardDetection found;
   if (board.kind == BoardKind::kChecker) {
     auto checker = findChecker(grey, board.cornersX(), board.cornersY(), thorough);
     if (!checker)
-      return notFound("no " + std::to_string(board.cornersX()) + "x" + std::to_string(board.cornersY()) +
-                      "-corner checkerboard found (is all of it in view, with a white border, in focus, and not "
+      return notFound("no " + std::to_string(board.cornersX()) + "x" +
+                      std::to_string(board.cornersY()) +
+                      "-corner checkerboard found (is all of it in view, with a white border, in "
+                      "focus, and not "
                       "over-exposed?)");
     if (checker->empty())
-      return notFound("a checkerboard was seen but its corners do not form a consistent grid (partly hidden, "
-                      "bent, or a glare across it?)");
+      return notFound(
+          "a checkerboard was seen but its corners do not form a consistent grid (partly hidden, "
+          "bent, or a glare across it?)");
     std::vector<cv::Point2f> corners = std::move(*checker);
     const auto object = board.corners();
     found.image = corners;
@@ -326,15 +344,19 @@ Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8
     found.markers = int(marker_ids.size());
     if (marker_ids.size() < 2)
       return notFound("no ChArUco board found (" + std::to_string(marker_ids.size()) +
-                      " markers seen; is it the " + board.dictionary + " dictionary, lit and in focus?)");
+                      " markers seen; is it the " + board.dictionary +
+                      " dictionary, lit and in focus?)");
     std::vector<cv::Point2f> corners;
     std::vector<int> ids;
     cv::aruco::interpolateCornersCharuco(marker_corners, marker_ids, grey, charuco, corners, ids);
     if (ids.size() < 6)
-      return notFound("ChArUco board seen but only " + std::to_string(ids.size()) + " corners found (need 6)");
+      return notFound("ChArUco board seen but only " + std::to_string(ids.size()) +
+                      " corners found (need 6)");
     if (inconsistentCorners(corners, gridOf(ids, board.cornersX()), kInconsistentPx) > 0)
-      return notFound("a ChArUco board was seen but its corners do not form a consistent grid (bent, or a glare "
-                      "across it?)");
+      return notFound(
+          "a ChArUco board was seen but its corners do not form a consistent grid (bent, or a "
+          "glare "
+          "across it?)");
     const auto object = board.corners();
     for (std::size_t k = 0; k < ids.size(); ++k) {
       found.image.push_back(corners[k]);
@@ -350,11 +372,13 @@ std::vector<cv::Point2f> ProjectedChecker::corners() const {
   std::vector<cv::Point2f> points;
   for (int j = 1; j < squares_y; ++j)
     for (int i = 1; i < squares_x; ++i)
-      points.emplace_back(float(origin.x + i * square_px) - 0.5f, float(origin.y + j * square_px) - 0.5f);
+      points.emplace_back(float(origin.x + i * square_px) - 0.5f,
+                          float(origin.y + j * square_px) - 0.5f);
   return points;
 }
 
-Image<float> drawProjectedChecker(const ProjectedChecker& checker, int projector_width, int projector_height) {
+Image<float> drawProjectedChecker(const ProjectedChecker& checker, int projector_width,
+                                  int projector_height) {
   Image<float> pattern(projector_width, projector_height);
   for (int y = 0; y < projector_height; ++y) {
     float* row = pattern.row(y);
@@ -375,11 +399,13 @@ Result<std::vector<cv::Point2f>> detectProjectedChecker(const ProjectedChecker& 
   const cv::Size size(checker.squares_x - 1, checker.squares_y - 1);
   auto found = findChecker(asMat(image), size.width, size.height, true);
   if (!found)
-    return notFound("the projected checkerboard (" + std::to_string(size.width) + "x" + std::to_string(size.height) +
+    return notFound("the projected checkerboard (" + std::to_string(size.width) + "x" +
+                    std::to_string(size.height) +
                     " corners) is not in view: it must fall whole on the board's blank strip");
   if (found->empty())
-    return notFound("the projected checkerboard's corners do not form a consistent grid (does it run off the "
-                    "blank strip?)");
+    return notFound(
+        "the projected checkerboard's corners do not form a consistent grid (does it run off the "
+        "blank strip?)");
   std::vector<cv::Point2f> corners = std::move(*found);
   const auto projector = checker.corners();
   const cv::Point2f along_projector = projector.back() - projector.front();

@@ -54,9 +54,11 @@ Result<BoardSpec> parseBoardSpec(std::string_view text);
 struct SheetImage {
   Image<uint8_t> pixels;
   double mm_per_pixel = 0;
-  cv::Point2d pattern_origin_mm;  // where board coordinate (0, 0) lies on the sheet, from its top left
+  cv::Point2d
+      pattern_origin_mm;  // where board coordinate (0, 0) lies on the sheet, from its top left
 };
-Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double margin_mm, uint8_t black = 0);
+Result<SheetImage> drawSheet(const BoardSpec& board, double mm_per_pixel, double margin_mm,
+                             uint8_t black = 0);
 
 struct BoardDetection {
   std::vector<cv::Point2f> image;   // corner pixels (integer = pixel centre)
@@ -68,7 +70,8 @@ struct BoardDetection {
 
 // Finds the board; NotFound (with what was seen) when it is not there. An 8-bit grey image.
 // `thorough` false skips the slow second detector (live previews).
-Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image, bool thorough = true);
+Result<BoardDetection> detectBoard(const BoardSpec& board, ImageView<const uint8_t> image,
+                                   bool thorough = true);
 
 // A plain checkerboard of cx x cy squares, `square_px` projector pixels each, its top-left
 // square's outer corner at `origin` (projector pixels), white (1) elsewhere black (0): the
@@ -82,7 +85,8 @@ struct ProjectedChecker {
   int widthPx() const { return squares_x * square_px; }
   int heightPx() const { return squares_y * square_px; }
 };
-Image<float> drawProjectedChecker(const ProjectedChecker& checker, int projector_width, int projector_height);
+Image<float> drawProjectedChecker(const ProjectedChecker& checker, int projector_width,
+                                  int projector_height);
 
 // The projected checker's corners in a camera image (8-bit), ordered like corners(): of the two
 // orderings a 180-degree symmetric detection allows, the one running the same way as the

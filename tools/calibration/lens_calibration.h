@@ -40,15 +40,16 @@ struct CoverageMap {
 struct LensFitOptions {
   bool fit_k3 = false;
   bool fit_tangential = true;
-  int min_views = 3;             // fewer: refused
-  int recommended_views = 10;    // fewer: a warning
+  int min_views = 3;           // fewer: refused
+  int recommended_views = 10;  // fewer: a warning
   // Board orientations, measured before the fit through a nominal lens (so an uncorrected
   // distortion makes parallel views look up to ~6 degrees apart): less than this apart is
   // refused, and less than the second a warning.
   double min_angle_spread_degrees = 10.0;
   double warn_angle_spread_degrees = 20.0;
-  double min_coverage = 0.5;     // fraction of the coverage map's cells
-  double outlier_factor = 3.0;   // a view worse than this many times the median (and 0.5 px) is named
+  double min_coverage = 0.5;  // fraction of the coverage map's cells
+  double outlier_factor =
+      3.0;  // a view worse than this many times the median (and 0.5 px) is named
   std::vector<std::string> check() const;
 };
 
@@ -60,12 +61,12 @@ struct ViewError {
 
 struct LensFit {
   decode::LensModel lens;
-  double rms_px = 0;                   // over every point of every view
+  double rms_px = 0;  // over every point of every view
   std::vector<ViewError> views;
-  std::vector<cv::Mat> rvecs, tvecs;   // board -> device pose per view
+  std::vector<cv::Mat> rvecs, tvecs;                      // board -> device pose per view
   double fx_std = 0, fy_std = 0, cx_std = 0, cy_std = 0;  // one-sigma uncertainty, pixels
   CoverageMap coverage;
-  std::vector<std::string> warnings;   // each one a sentence saying what to do
+  std::vector<std::string> warnings;  // each one a sentence saying what to do
 };
 
 // What the views' geometry allows, before fitting: an error (Status) for the cases no fit can
@@ -73,14 +74,16 @@ struct LensFit {
 // names the lens in messages ("camera", "projector").
 struct PoseDiagnostics {
   double angle_spread_degrees = 0;  // largest angle between two views' board normals
-  double tilt_x_spread_degrees = 0, tilt_y_spread_degrees = 0;  // spread of the tilts about each image axis
+  double tilt_x_spread_degrees = 0,
+         tilt_y_spread_degrees = 0;  // spread of the tilts about each image axis
   std::vector<std::string> warnings;
 };
-Result<PoseDiagnostics> diagnosePoses(const std::string& device, const std::vector<ViewPoints>& views, int width,
-                                      int height, const LensFitOptions& options);
+Result<PoseDiagnostics> diagnosePoses(const std::string& device,
+                                      const std::vector<ViewPoints>& views, int width, int height,
+                                      const LensFitOptions& options);
 
-Result<LensFit> fitLens(const std::string& device, const std::vector<ViewPoints>& views, int width, int height,
-                        const LensFitOptions& options);
+Result<LensFit> fitLens(const std::string& device, const std::vector<ViewPoints>& views, int width,
+                        int height, const LensFitOptions& options);
 
 // Per view: the same board points seen by the camera and lit by the projector.
 struct StereoView {

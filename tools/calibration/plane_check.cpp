@@ -16,7 +16,8 @@ Result<PlaneCheck> checkPlane(const decode::RigCalibration& rig, const SessionSp
   auto board_image = loadGrey8(view_dir / "board.png");
   if (!board_image) return board_image.status();
   if (board_image->width() != rig.camera.width || board_image->height() != rig.camera.height)
-    return badInput((view_dir / "board.png").string() + " is " + std::to_string(board_image->width()) + "x" +
+    return badInput((view_dir / "board.png").string() + " is " +
+                    std::to_string(board_image->width()) + "x" +
                     std::to_string(board_image->height()) + " but the calibrated camera is " +
                     std::to_string(rig.camera.width) + "x" + std::to_string(rig.camera.height));
   auto detection = detectBoard(spec.board, board_image->cview());
@@ -57,8 +58,9 @@ Result<PlaneCheck> checkPlane(const decode::RigCalibration& rig, const SessionSp
     }
   }
   if (points.size() < 100)
-    return badInput(view_dir.string() + ": only " + std::to_string(points.size()) +
-                    " decoded points on the board (is it lit by the projector, and the exposure right?)");
+    return badInput(
+        view_dir.string() + ": only " + std::to_string(points.size()) +
+        " decoded points on the board (is it lit by the projector, and the exposure right?)");
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   for (const auto& p : points) centroid += p;
   centroid /= double(points.size());
@@ -74,19 +76,22 @@ Result<PlaneCheck> checkPlane(const decode::RigCalibration& rig, const SessionSp
   // Robust: pixels straddling a black/white edge of the print mix two phases and stand off the
   // plane by a millimetre or two; they are the p99, not the surface's noise.
   std::vector<double> sorted = distances;
-  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2), sorted.end());
+  std::nth_element(sorted.begin(), sorted.begin() + std::ptrdiff_t(sorted.size() / 2),
+                   sorted.end());
   check.flatness_rms_mm = 1.4826 * sorted[sorted.size() / 2];
   const auto k = std::size_t(0.99 * double(distances.size() - 1));
   std::nth_element(distances.begin(), distances.begin() + std::ptrdiff_t(k), distances.end());
   check.flatness_p99_mm = distances[k];
   const double plane_d = normal.dot(centroid);
   check.distance_mm = plane_d / normal.z();  // where the optical axis meets the plane
-  check.tilt_degrees = std::acos(std::min(1.0, std::fabs(normal.z()))) * 180.0 / 3.14159265358979323846;
+  check.tilt_degrees =
+      std::acos(std::min(1.0, std::fabs(normal.z()))) * 180.0 / 3.14159265358979323846;
 
   // Corners on the scanned plane, then the best similarity onto the printed grid.
   Eigen::Matrix3Xd measured(3, detection->image.size()), printed(3, detection->image.size());
   for (std::size_t i = 0; i < detection->image.size(); ++i) {
-    const Eigen::Vector2d n = rig.camera.pixelToNormalised(Eigen::Vector2d(detection->image[i].x, detection->image[i].y));
+    const Eigen::Vector2d n =
+        rig.camera.pixelToNormalised(Eigen::Vector2d(detection->image[i].x, detection->image[i].y));
     const Eigen::Vector3d ray(n.x(), n.y(), 1.0);
     measured.col(Eigen::Index(i)) = (plane_d / normal.dot(ray)) * ray;
     const auto& o = detection->object[i];
@@ -96,7 +101,8 @@ Result<PlaneCheck> checkPlane(const decode::RigCalibration& rig, const SessionSp
   const double scale = similarity.block<3, 3>(0, 0).col(0).norm();
   double corner2 = 0;
   for (Eigen::Index i = 0; i < printed.cols(); ++i) {
-    const Eigen::Vector3d mapped = similarity.block<3, 3>(0, 0) * printed.col(i) + similarity.block<3, 1>(0, 3);
+    const Eigen::Vector3d mapped =
+        similarity.block<3, 3>(0, 0) * printed.col(i) + similarity.block<3, 1>(0, 3);
     corner2 += (mapped - measured.col(i)).squaredNorm();
   }
   check.corners = int(printed.cols());

@@ -14,11 +14,11 @@
 namespace fringe::calibration {
 
 struct PlaneCheck {
-  int points = 0;                  // decoded points on the board
-  double flatness_rms_mm = 0;      // about the fitted plane: robust (1.4826 x median |distance|)
-  double flatness_p99_mm = 0;      // 99th percentile of |distance|
-  double distance_mm = 0;          // the plane's distance from the camera along the optical axis
-  double tilt_degrees = 0;         // between the plane's normal and the optical axis
+  int points = 0;              // decoded points on the board
+  double flatness_rms_mm = 0;  // about the fitted plane: robust (1.4826 x median |distance|)
+  double flatness_p99_mm = 0;  // 99th percentile of |distance|
+  double distance_mm = 0;      // the plane's distance from the camera along the optical axis
+  double tilt_degrees = 0;     // between the plane's normal and the optical axis
   int corners = 0;
   double scale_error_percent = 0;  // corner spacing measured / printed - 1
   double corner_rms_mm = 0;        // corners about the printed grid after the best similarity

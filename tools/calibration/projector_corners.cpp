@@ -13,15 +13,20 @@ constexpr double kTwoPi = 6.283185307179586;
 
 std::vector<std::string> LocalHomographyOptions::check() const {
   std::vector<std::string> problems;
-  if (half_window < 3 || half_window > 200) problems.push_back("the homography window must be 3-200 pixels each side");
+  if (half_window < 3 || half_window > 200)
+    problems.push_back("the homography window must be 3-200 pixels each side");
   if (min_pixels < 8) problems.push_back("a homography window needs at least 8 decoded pixels");
-  if (!(outlier_px > 0.05 && outlier_px < 100)) problems.push_back("the homography outlier distance must be 0.05-100 px");
+  if (!(outlier_px > 0.05 && outlier_px < 100))
+    problems.push_back("the homography outlier distance must be 0.05-100 px");
   return problems;
 }
 
-Result<StereoView> projectorCornersByHomography(const std::string& name, const BoardDetection& board,
-                                                ImageView<const float> u, ImageView<const float> v, double period,
-                                                const LocalHomographyOptions& options, ProjectorCornerStats* stats) {
+Result<StereoView> projectorCornersByHomography(const std::string& name,
+                                                const BoardDetection& board,
+                                                ImageView<const float> u, ImageView<const float> v,
+                                                double period,
+                                                const LocalHomographyOptions& options,
+                                                ProjectorCornerStats* stats) {
   if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
   StereoView view;
   view.name = name;
@@ -89,7 +94,8 @@ Result<StereoView> projectorCornersByHomography(const std::string& name, const B
       // The wave a response error leaves: the residual along each coded axis against the third
       // harmonic of that axis's fringe phase (three-step phase shifting turns a distorted
       // sinusoid into a phase error at three times the fringe frequency). Noise averages out.
-      const double phase_u = 3.0 * kTwoPi * projector[i].x / period, phase_v = 3.0 * kTwoPi * projector[i].y / period;
+      const double phase_u = 3.0 * kTwoPi * projector[i].x / period,
+                   phase_v = 3.0 * kTwoPi * projector[i].y / period;
       wave[0] += d.x * std::sin(phase_u);
       wave[1] += d.x * std::cos(phase_u);
       wave[2] += d.y * std::sin(phase_v);
@@ -105,21 +111,25 @@ Result<StereoView> projectorCornersByHomography(const std::string& name, const B
   s.residual_rms_px = residual_count > 0 ? std::sqrt(residual_sum / double(residual_count)) : 0.0;
   if (residual_count > 0) {
     const double n = double(residual_count);
-    s.wave_px = std::max(2.0 / n * std::hypot(wave[0], wave[1]), 2.0 / n * std::hypot(wave[2], wave[3]));
+    s.wave_px =
+        std::max(2.0 / n * std::hypot(wave[0], wave[1]), 2.0 / n * std::hypot(wave[2], wave[3]));
   }
   if (stats != nullptr) *stats = s;
   if (s.corners < 6) {
-    return notFound("view " + name + ": only " + std::to_string(s.corners) + " of " +
-                    std::to_string(board.image.size()) +
-                    " corners have decoded projector coordinates around them (is the board lit by the "
-                    "projector, and the exposure right?)");
+    return notFound(
+        "view " + name + ": only " + std::to_string(s.corners) + " of " +
+        std::to_string(board.image.size()) +
+        " corners have decoded projector coordinates around them (is the board lit by the "
+        "projector, and the exposure right?)");
   }
   return view;
 }
 
-Result<StereoView> projectorCornersByInverseCamera(const std::string& name, const BoardDetection& printed,
+Result<StereoView> projectorCornersByInverseCamera(const std::string& name,
+                                                   const BoardDetection& printed,
                                                    const std::vector<cv::Point2f>& projected,
-                                                   const ProjectedChecker& checker, const decode::LensModel& camera) {
+                                                   const ProjectedChecker& checker,
+                                                   const decode::LensModel& camera) {
   const cv::Mat K = cameraMatrix(camera), D = distortionVector(camera);
   cv::Mat rvec, tvec;
   if (!cv::solvePnP(printed.object, printed.image, K, D, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE))
@@ -154,7 +164,8 @@ Result<StereoView> projectorCornersByInverseCamera(const std::string& name, cons
   return view;
 }
 
-double saturatedShare(ImageView<const uint8_t> image, const std::vector<cv::Point2f>& corners, int level) {
+double saturatedShare(ImageView<const uint8_t> image, const std::vector<cv::Point2f>& corners,
+                      int level) {
   std::vector<cv::Point2f> hull_points;
   cv::convexHull(corners, hull_points);
   std::vector<cv::Point> hull;

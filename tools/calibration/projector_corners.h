@@ -4,10 +4,10 @@
 // columns and rows, which decode to an absolute projector column and row per camera pixel
 // (decode::MetricDecoder, coordinates only). Around each printed corner the camera->projector
 // map is a homography (the board is flat; the lenses are smooth over a small window), fitted by
-// least squares to the decoded pixels in a window (misread ones dropped) and applied to the corner: the corner in
-// projector pixels, sub-pixel, without knowing the camera's calibration. The fit's residual
-// says how clean the coordinates are: a projector gamma the phase was not corrected for makes
-// them wave at three times the fringe frequency, which the residual's harmonic content shows.
+// least squares to the decoded pixels in a window (misread ones dropped) and applied to the corner:
+// the corner in projector pixels, sub-pixel, without knowing the camera's calibration. The fit's
+// residual says how clean the coordinates are: a projector gamma the phase was not corrected for
+// makes them wave at three times the fringe frequency, which the residual's harmonic content shows.
 //
 // Inverse camera (the seed's method, Lanman & Taubin): the printed corners give the board's
 // plane through the calibrated camera; the projector shows a checkerboard of known pixel corners
@@ -29,8 +29,8 @@
 namespace fringe::calibration {
 
 struct LocalHomographyOptions {
-  int half_window = 24;   // pixels each side of the corner (Moreno & Taubin: 47 x 47)
-  int min_pixels = 40;    // decoded pixels a window needs
+  int half_window = 24;     // pixels each side of the corner (Moreno & Taubin: 47 x 47)
+  int min_pixels = 40;      // decoded pixels a window needs
   double outlier_px = 1.0;  // a decoded pixel this far from the window's homography is dropped
   std::vector<std::string> check() const;
 };
@@ -46,17 +46,23 @@ struct ProjectorCornerStats {
 
 // `u` and `v`: absolute projector column and row per camera pixel, NaN where not decoded;
 // `period` the fringe period they were decoded from (for the wave measure).
-Result<StereoView> projectorCornersByHomography(const std::string& name, const BoardDetection& board,
-                                                ImageView<const float> u, ImageView<const float> v, double period,
-                                                const LocalHomographyOptions& options, ProjectorCornerStats* stats);
+Result<StereoView> projectorCornersByHomography(const std::string& name,
+                                                const BoardDetection& board,
+                                                ImageView<const float> u, ImageView<const float> v,
+                                                double period,
+                                                const LocalHomographyOptions& options,
+                                                ProjectorCornerStats* stats);
 
 // `printed`: the printed board's corners; `projected`: the projected checker's corners in the
 // camera image, in the order of `checker.corners()`.
-Result<StereoView> projectorCornersByInverseCamera(const std::string& name, const BoardDetection& printed,
+Result<StereoView> projectorCornersByInverseCamera(const std::string& name,
+                                                   const BoardDetection& printed,
                                                    const std::vector<cv::Point2f>& projected,
-                                                   const ProjectedChecker& checker, const decode::LensModel& camera);
+                                                   const ProjectedChecker& checker,
+                                                   const decode::LensModel& camera);
 
 // Share of the board's pixels at or above `level` (8-bit): over-exposure under the projector.
-double saturatedShare(ImageView<const uint8_t> image, const std::vector<cv::Point2f>& corners, int level = 250);
+double saturatedShare(ImageView<const uint8_t> image, const std::vector<cv::Point2f>& corners,
+                      int level = 250);
 
 }  // namespace fringe::calibration

@@ -34,8 +34,9 @@ double median(std::vector<double> v) {
 }
 
 // Absolute projector coordinates of one structured-light set, NaN where not decoded.
-Result<Image<float>> decodeCoordinates(const std::filesystem::path& view_dir, const decode::PatternSetSpec& set,
-                                       bool columns, int width, int height, const CalibrationOptions& options) {
+Result<Image<float>> decodeCoordinates(const std::filesystem::path& view_dir,
+                                       const decode::PatternSetSpec& set, bool columns, int width,
+                                       int height, const CalibrationOptions& options) {
   std::vector<Image<uint8_t>> frames;
   for (int i = 0; i < set.frameCount(); ++i) {
     const auto path = view_dir / structuredLightFile(set, columns, i);
@@ -63,19 +64,26 @@ Result<Image<float>> decodeCoordinates(const std::filesystem::path& view_dir, co
   FRINGE_RETURN_IF_ERROR(decoder.decode(views).withContext(view_dir.string()));
   const auto& coordinate = decoder.result().coordinate;
   Image<float> out(width, height);
-  for (int y = 0; y < height; ++y) std::copy(coordinate.row(y), coordinate.row(y) + width, out.row(y));
+  for (int y = 0; y < height; ++y)
+    std::copy(coordinate.row(y), coordinate.row(y) + width, out.row(y));
   return out;
 }
 
 nlohmann::json viewErrorsJson(const std::vector<ViewError>& views) {
   nlohmann::json a = nlohmann::json::array();
-  for (const auto& v : views) a.push_back({{"view", v.name}, {"rms_px", v.rms_px}, {"points", v.points}});
+  for (const auto& v : views)
+    a.push_back({{"view", v.name}, {"rms_px", v.rms_px}, {"points", v.points}});
   return a;
 }
 
 nlohmann::json lensJson(const decode::LensModel& lens) {
-  return {{"width", lens.width}, {"height", lens.height}, {"fx", lens.fx},        {"fy", lens.fy},
-          {"cx", lens.cx},       {"cy", lens.cy},         {"distortion", lens.distortion}};
+  return {{"width", lens.width},
+          {"height", lens.height},
+          {"fx", lens.fx},
+          {"fy", lens.fy},
+          {"cx", lens.cx},
+          {"cy", lens.cy},
+          {"distortion", lens.distortion}};
 }
 
 }  // namespace
@@ -103,11 +111,14 @@ decode::PatternSetSpec SessionSpec::rowSet() const {
 
 std::vector<std::string> SessionSpec::check() const {
   std::vector<std::string> problems = board.check();
-  if (projector_width < 16 || projector_height < 16 || projector_width > 16384 || projector_height > 16384)
+  if (projector_width < 16 || projector_height < 16 || projector_width > 16384 ||
+      projector_height > 16384)
     problems.push_back("projector size must be 16-16384 pixels each way");
-  if (!(period >= 4 && period <= 1024)) problems.push_back("fringe period must be 4-1024 projector pixels");
+  if (!(period >= 4 && period <= 1024))
+    problems.push_back("fringe period must be 4-1024 projector pixels");
   if (checker.squares_x < 3 || checker.squares_y < 3 || checker.square_px < 4)
-    problems.push_back("the projected checker needs 3 or more squares each way of 4 or more pixels");
+    problems.push_back(
+        "the projected checker needs 3 or more squares each way of 4 or more pixels");
   std::set<std::string> names;
   for (const auto& v : views) {
     if (v.name.empty() || v.name.find('/') != std::string::npos || v.name == "." || v.name == "..")
@@ -128,18 +139,22 @@ Status writeSessionSpec(const std::filesystem::path& dir, const SessionSpec& spe
   j["board"] = spec.board.toString();
   j["projector"] = {spec.projector_width, spec.projector_height};
   j["period"] = spec.period;
-  j["checker"] = {{"squares", {spec.checker.squares_x, spec.checker.squares_y}}, {"square_px", spec.checker.square_px}};
+  j["checker"] = {{"squares", {spec.checker.squares_x, spec.checker.squares_y}},
+                  {"square_px", spec.checker.square_px}};
   j["views"] = nlohmann::json::array();
   for (const auto& v : spec.views)
-    j["views"].push_back({{"name", v.name}, {"checker_origin", {v.checker_origin.x, v.checker_origin.y}}});
+    j["views"].push_back(
+        {{"name", v.name}, {"checker_origin", {v.checker_origin.x, v.checker_origin.y}}});
   return io::writeFileAtomically((dir / "session.json").string(), j.dump(2) + "\n");
 }
 
 Result<SessionSpec> readSessionSpec(const std::filesystem::path& dir) {
   const auto path = dir / "session.json";
   std::ifstream in(path);
-  if (!in) return notFound("no session.json in " + dir.string() + " (a session folder is written by fringe calibrate "
-                           "system --save-session or the live capture)");
+  if (!in)
+    return notFound("no session.json in " + dir.string() +
+                    " (a session folder is written by fringe calibrate "
+                    "system --save-session or the live capture)");
   SessionSpec spec;
   try {
     const nlohmann::json j = nlohmann::json::parse(in);
@@ -161,14 +176,16 @@ Result<SessionSpec> readSessionSpec(const std::filesystem::path& dir) {
       SessionView view;
       view.name = v.at("name").get<std::string>();
       if (v.contains("checker_origin")) {
-        view.checker_origin = {v["checker_origin"].at(0).get<int>(), v["checker_origin"].at(1).get<int>()};
+        view.checker_origin = {v["checker_origin"].at(0).get<int>(),
+                               v["checker_origin"].at(1).get<int>()};
       }
       spec.views.push_back(view);
     }
   } catch (const nlohmann::json::exception& e) {
     return badInput(path.string() + ": " + e.what());
   }
-  if (auto problems = spec.check(); !problems.empty()) return badInput(path.string() + ": " + problems.front());
+  if (auto problems = spec.check(); !problems.empty())
+    return badInput(path.string() + ": " + problems.front());
   return spec;
 }
 
@@ -193,20 +210,24 @@ Result<std::vector<NamedImage>> loadBoardImages(const std::filesystem::path& dir
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     if (entry.is_directory() && std::filesystem::exists(entry.path() / "board.png")) {
       files.emplace_back(entry.path().filename().string(), entry.path() / "board.png");
-    } else if (entry.is_regular_file() && std::regex_match(entry.path().filename().string(), image_name)) {
+    } else if (entry.is_regular_file() &&
+               std::regex_match(entry.path().filename().string(), image_name)) {
       files.emplace_back(entry.path().stem().string(), entry.path());
     }
   }
   if (ec) return ioError("cannot read " + dir.string() + ": " + ec.message());
   std::sort(files.begin(), files.end());
-  if (files.empty()) return notFound("no board images in " + dir.string() + " (PNG/JPEG/TIFF, or VIEW/board.png)");
+  if (files.empty())
+    return notFound("no board images in " + dir.string() + " (PNG/JPEG/TIFF, or VIEW/board.png)");
   std::vector<NamedImage> images;
   for (const auto& [name, path] : files) {
     auto image = loadGrey8(path);
     if (!image) return image.status();
-    if (!images.empty() && (image->width() != images[0].pixels.width() || image->height() != images[0].pixels.height()))
-      return badInput(path.string() + " is " + std::to_string(image->width()) + "x" + std::to_string(image->height()) +
-                      " but " + images[0].name + " is " + std::to_string(images[0].pixels.width()) + "x" +
+    if (!images.empty() && (image->width() != images[0].pixels.width() ||
+                            image->height() != images[0].pixels.height()))
+      return badInput(path.string() + " is " + std::to_string(image->width()) + "x" +
+                      std::to_string(image->height()) + " but " + images[0].name + " is " +
+                      std::to_string(images[0].pixels.width()) + "x" +
                       std::to_string(images[0].pixels.height()) + ": one camera, one size");
     images.push_back({name, std::move(image.value())});
   }
@@ -220,11 +241,11 @@ ViewScreener::ViewScreener(int width, int height, const ViewScreenOptions& optio
 
 std::string ViewScreener::offer(const std::string& name, const BoardDetection& detection) {
   if (int(detection.image.size()) < options_.min_corners)
-    return format("only %.0f corners found (need %.0f): show more of the board", double(detection.image.size()),
-                  double(options_.min_corners));
+    return format("only %.0f corners found (need %.0f): show more of the board",
+                  double(detection.image.size()), double(options_.min_corners));
   if (detection.sharpness > options_.max_blur_px)
-    return format("blurred (edges %.1f px wide, limit %.1f): hold the board still, or focus", detection.sharpness,
-                  options_.max_blur_px);
+    return format("blurred (edges %.1f px wide, limit %.1f): hold the board still, or focus",
+                  detection.sharpness, options_.max_blur_px);
   for (const auto& a : accepted_) {
     double sum = 0;
     int shared = 0;
@@ -236,8 +257,9 @@ std::string ViewScreener::offer(const std::string& name, const BoardDetection& d
       ++shared;
     }
     if (shared * 2 >= int(detection.ids.size()) && sum / shared < options_.min_motion_px)
-      return "a duplicate of " + a.name + format(" (corners %.1f px from it): move or tilt the board between views",
-                                                 sum / shared);
+      return "a duplicate of " + a.name +
+             format(" (corners %.1f px from it): move or tilt the board between views",
+                    sum / shared);
   }
   accepted_.push_back({name, detection.ids, detection.image});
   coverage_.add(detection.image);
@@ -249,7 +271,8 @@ std::vector<std::string> CalibrationOptions::check() const {
   for (auto& p : projector_fit.check()) problems.push_back(p);
   for (auto& p : homography.check()) problems.push_back(p);
   if (!(screen.max_blur_px > 0)) problems.push_back("the blur limit must be positive");
-  if (!(noise_threshold >= 0 && noise_threshold < 255)) problems.push_back("noise threshold must be 0-255");
+  if (!(noise_threshold >= 0 && noise_threshold < 255))
+    problems.push_back("noise threshold must be 0-255");
   for (auto& p : response.check()) problems.push_back("response: " + p);
   return problems;
 }
@@ -264,7 +287,8 @@ struct ScreenedView {
 
 // Detects and screens every image; the accepted ones, in order.
 std::vector<ScreenedView> screenViews(const BoardSpec& board, const std::vector<NamedImage>& images,
-                                      const CalibrationOptions& options, CalibrationReport& report) {
+                                      const CalibrationOptions& options,
+                                      CalibrationReport& report) {
   std::vector<ScreenedView> accepted;
   if (images.empty()) return accepted;
   ViewScreener screener(images[0].pixels.width(), images[0].pixels.height(), options.screen);
@@ -311,7 +335,8 @@ void addWarnings(std::vector<std::string>& to, const std::vector<std::string>& f
 
 }  // namespace
 
-Result<CalibrationReport> calibrateCamera(const BoardSpec& board, const std::vector<NamedImage>& images,
+Result<CalibrationReport> calibrateCamera(const BoardSpec& board,
+                                          const std::vector<NamedImage>& images,
                                           const CalibrationOptions& options) {
   if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
   if (images.empty()) return badInput("no images");
@@ -327,8 +352,9 @@ Result<CalibrationReport> calibrateCamera(const BoardSpec& board, const std::vec
   return report;
 }
 
-Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, const SessionSpec& spec,
-                                           const decode::LensModel* camera, const CalibrationOptions& options) {
+Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir,
+                                           const SessionSpec& spec, const decode::LensModel* camera,
+                                           const CalibrationOptions& options) {
   if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
   if (auto problems = spec.check(); !problems.empty()) return invalidArgument(problems.front());
   if (spec.views.empty()) return badInput(dir.string() + ": the session lists no views");
@@ -336,15 +362,17 @@ Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, con
   for (const auto& v : spec.views) {
     auto image = loadGrey8(dir / v.name / "board.png");
     if (!image) return image.status();
-    if (!boards.empty() && (image->width() != boards[0].pixels.width() || image->height() != boards[0].pixels.height()))
-      return badInput((dir / v.name / "board.png").string() + " differs in size from the first view's");
+    if (!boards.empty() && (image->width() != boards[0].pixels.width() ||
+                            image->height() != boards[0].pixels.height()))
+      return badInput((dir / v.name / "board.png").string() +
+                      " differs in size from the first view's");
     boards.push_back({v.name, std::move(image.value())});
   }
   const int width = boards[0].pixels.width(), height = boards[0].pixels.height();
   if (camera != nullptr && (camera->width != width || camera->height != height))
     return badInput("the given camera calibration is " + std::to_string(camera->width) + "x" +
-                    std::to_string(camera->height) + " but the session's images are " + std::to_string(width) + "x" +
-                    std::to_string(height));
+                    std::to_string(camera->height) + " but the session's images are " +
+                    std::to_string(width) + "x" + std::to_string(height));
   CalibrationReport report;
   const auto views = screenViews(spec.board, boards, options, report);
   decode::LensModel camera_lens;
@@ -366,10 +394,11 @@ Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, con
     ViewReport& r = report.views[v.report_index];
     const auto view_dir = dir / v.name;
     if (r.saturated > options.saturation_warning) {
-      report.warnings.push_back("view " + v.name +
-                                format(": %.0f%% of the board's pixels are saturated under the projector's white: "
-                                       "lower the camera's exposure or gain (or the projector's brightness)",
-                                       100.0 * r.saturated));
+      report.warnings.push_back(
+          "view " + v.name +
+          format(": %.0f%% of the board's pixels are saturated under the projector's white: "
+                 "lower the camera's exposure or gain (or the projector's brightness)",
+                 100.0 * r.saturated));
     }
     Result<StereoView> correspondences = badInput("no method");
     if (options.method == ProjectorMethod::kHomography) {
@@ -378,9 +407,8 @@ Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, con
       auto pv = decodeCoordinates(view_dir, rows, false, width, height, options);
       if (!pv) return pv.status();
       ProjectorCornerStats stats;
-      correspondences =
-          projectorCornersByHomography(v.name, v.detection, u->cview(), pv->cview(), spec.period, options.homography,
-                                       &stats);
+      correspondences = projectorCornersByHomography(v.name, v.detection, u->cview(), pv->cview(),
+                                                     spec.period, options.homography, &stats);
       r.homography_residual_px = stats.residual_rms_px;
       r.wave_px = stats.wave_px;
       if (correspondences) waves.push_back(stats.wave_px);
@@ -389,18 +417,22 @@ Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, con
       if (!black) return black.status();
       auto lit = loadGrey8(view_dir / "checker.png");
       if (!lit) return lit.status();
-      if (lit->width() != width || lit->height() != height || black->width() != width || black->height() != height)
-        return badInput(view_dir.string() + ": checker.png and black.png must be the size of board.png");
+      if (lit->width() != width || lit->height() != height || black->width() != width ||
+          black->height() != height)
+        return badInput(view_dir.string() +
+                        ": checker.png and black.png must be the size of board.png");
       // What the projector added: the printed board and the ambient light cancel.
       Image<uint8_t> difference(width, height);
       for (int y = 0; y < height; ++y)
-        for (int x = 0; x < width; ++x) difference.at(x, y) = uint8_t(std::max(0, lit->at(x, y) - black->at(x, y)));
+        for (int x = 0; x < width; ++x)
+          difference.at(x, y) = uint8_t(std::max(0, lit->at(x, y) - black->at(x, y)));
       ProjectedChecker checker = spec.checker;
       for (const auto& sv : spec.views)
         if (sv.name == v.name) checker.origin = sv.checker_origin;
       auto projected = detectProjectedChecker(checker, difference.cview());
       if (projected) {
-        correspondences = projectorCornersByInverseCamera(v.name, v.detection, *projected, checker, camera_lens);
+        correspondences =
+            projectorCornersByInverseCamera(v.name, v.detection, *projected, checker, camera_lens);
       } else {
         correspondences = projected.status();
       }
@@ -413,11 +445,12 @@ Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, con
     stereo_views.push_back(std::move(correspondences.value()));
   }
   if (!waves.empty() && median(waves) > options.wavy_warning_px) {
-    report.warnings.push_back(format("projector: the decoded projector coordinates wave by %.2f px at three times the "
-                                     "fringe frequency (a corrected response leaves under %.2f): the projector's "
-                                     "gamma distorts the phase; run fringe calibrate response first and pass its file "
-                                     "with --calib",
-                                     median(waves), options.wavy_warning_px));
+    report.warnings.push_back(
+        format("projector: the decoded projector coordinates wave by %.2f px at three times the "
+               "fringe frequency (a corrected response leaves under %.2f): the projector's "
+               "gamma distorts the phase; run fringe calibrate response first and pass its file "
+               "with --calib",
+               median(waves), options.wavy_warning_px));
   }
   std::vector<ViewPoints> projector_points;
   for (const auto& s : stereo_views) projector_points.push_back({s.name, s.object, s.projector});
@@ -430,14 +463,15 @@ Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, con
                         std::to_string(options.projector_fit.min_views) + "); " + r.note);
     }
   }
-  auto projector_fit = fitLens("projector", projector_points, spec.projector_width, spec.projector_height,
-                               options.projector_fit);
+  auto projector_fit = fitLens("projector", projector_points, spec.projector_width,
+                               spec.projector_height, options.projector_fit);
   if (!projector_fit) return projector_fit.status();
   report.projector = std::move(projector_fit.value());
   report.has_projector = true;
   addWarnings(report.warnings, report.projector.warnings);
-  auto stereo = fitStereo(stereo_views, camera_lens, report.projector.lens,
-                          options.refine_all && options.method == ProjectorMethod::kHomography && camera == nullptr);
+  auto stereo = fitStereo(
+      stereo_views, camera_lens, report.projector.lens,
+      options.refine_all && options.method == ProjectorMethod::kHomography && camera == nullptr);
   if (!stereo) return stereo.status();
   report.stereo = std::move(stereo.value());
   addWarnings(report.warnings, report.stereo.warnings);
@@ -451,11 +485,14 @@ std::vector<std::string> CalibrationReport::summary() const {
     const auto& l = fit.lens;
     lines.push_back(std::string(device) +
                     format(": fx %.2f fy %.2f (+-%.2f px)", l.fx, l.fy, fit.fx_std) +
-                    format(", principal point %.2f, %.2f (+-%.2f px)", l.cx, l.cy, std::max(fit.cx_std, fit.cy_std)));
-    lines.push_back(std::string("  distortion k1 ") + format("%.5f k2 %.5f p1 %.6f", l.distortion[0], l.distortion[1],
-                                                             l.distortion[2]) +
-                    format(" p2 %.6f k3 %.5f", l.distortion[3], l.distortion[4]));
-    lines.push_back(format("  reprojection error %.3f px rms over %.0f views", fit.rms_px, double(fit.views.size())));
+                    format(", principal point %.2f, %.2f (+-%.2f px)", l.cx, l.cy,
+                           std::max(fit.cx_std, fit.cy_std)));
+    lines.push_back(
+        std::string("  distortion k1 ") +
+        format("%.5f k2 %.5f p1 %.6f", l.distortion[0], l.distortion[1], l.distortion[2]) +
+        format(" p2 %.6f k3 %.5f", l.distortion[3], l.distortion[4]));
+    lines.push_back(format("  reprojection error %.3f px rms over %.0f views", fit.rms_px,
+                           double(fit.views.size())));
     std::string per_view = "  per view:";
     for (const auto& v : fit.views) per_view += " " + v.name + format(" %.2f", v.rms_px);
     lines.push_back(per_view);
@@ -469,7 +506,8 @@ std::vector<std::string> CalibrationReport::summary() const {
       line += format("%.0f corners, blur %.2f px", double(v.corners), v.blur_px);
       if (has_projector) line += v.projector ? ", projector ok" : ", projector: " + v.note;
       if (v.homography_residual_px > 0)
-        line += format(", homography residual %.3f px, wave %.3f px", v.homography_residual_px, v.wave_px);
+        line += format(", homography residual %.3f px, wave %.3f px", v.homography_residual_px,
+                       v.wave_px);
     } else {
       line += "not used: " + v.note;
     }
@@ -479,10 +517,11 @@ std::vector<std::string> CalibrationReport::summary() const {
   if (has_projector) {
     lens_lines("projector", projector);
     const Eigen::Vector3d c = rig.projectorCentre();
-    lines.push_back(format("stereo: reprojection error %.3f px rms (camera %.3f, projector %.3f)", stereo.rms_px,
-                           stereo.camera_rms_px, stereo.projector_rms_px));
-    lines.push_back(format("  projector centre in the camera frame: %.1f, %.1f, %.1f mm", c.x(), c.y(), c.z()) +
-                    format(", baseline %.1f mm", rig.T.norm()));
+    lines.push_back(format("stereo: reprojection error %.3f px rms (camera %.3f, projector %.3f)",
+                           stereo.rms_px, stereo.camera_rms_px, stereo.projector_rms_px));
+    lines.push_back(
+        format("  projector centre in the camera frame: %.1f, %.1f, %.1f mm", c.x(), c.y(), c.z()) +
+        format(", baseline %.1f mm", rig.T.norm()));
   }
   for (const auto& w : warnings) lines.push_back("warning: " + w);
   return lines;

@@ -30,14 +30,14 @@ enum class ProjectorMethod { kHomography, kInverseCamera };
 const char* toString(ProjectorMethod method);
 
 struct SessionView {
-  std::string name;                   // its folder
-  cv::Point2i checker_origin{0, 0};   // where the projected checker was shown
+  std::string name;                  // its folder
+  cv::Point2i checker_origin{0, 0};  // where the projected checker was shown
 };
 
 struct SessionSpec {
   BoardSpec board;
   int projector_width = 0, projector_height = 0;
-  double period = 16.0;  // finest fringe period of the Gray-code + phase sets, projector pixels
+  double period = 16.0;      // finest fringe period of the Gray-code + phase sets, projector pixels
   ProjectedChecker checker;  // size; the origin is per view
   std::vector<SessionView> views;
   decode::PatternSetSpec columnSet() const;
@@ -53,8 +53,8 @@ std::string structuredLightFile(const decode::PatternSetSpec& set, bool columns,
 // Accepts or rejects views as they come (a folder, or a live camera): blurred views, views that
 // add nothing new (the board where an accepted view had it), views with too few corners.
 struct ViewScreenOptions {
-  double max_blur_px = 2.0;       // edge blur sigma, pixels
-  double min_motion_px = 0;       // mean corner motion from every accepted view; 0: 1.5% of the diagonal
+  double max_blur_px = 2.0;  // edge blur sigma, pixels
+  double min_motion_px = 0;  // mean corner motion from every accepted view; 0: 1.5% of the diagonal
   int min_corners = 6;
 };
 class ViewScreener {
@@ -81,9 +81,9 @@ struct CalibrationOptions {
   LocalHomographyOptions homography;
   ViewScreenOptions screen;
   ProjectorMethod method = ProjectorMethod::kHomography;
-  bool refine_all = true;          // joint refinement of lenses and pose at the end
-  float noise_threshold = 6.0f;    // structured-light decode: minimum fringe amplitude, 8-bit levels
-  decode::ResponseModel response;  // projector response to correct the phase by (from --calib)
+  bool refine_all = true;        // joint refinement of lenses and pose at the end
+  float noise_threshold = 6.0f;  // structured-light decode: minimum fringe amplitude, 8-bit levels
+  decode::ResponseModel response;    // projector response to correct the phase by (from --calib)
   std::vector<std::string> exclude;  // view names to leave out
   double saturation_warning = 0.02;  // share of the board's pixels saturated that warns
   double wavy_warning_px = 0.05;     // local-homography third-harmonic wave that warns of gamma
@@ -96,9 +96,9 @@ struct ViewReport {
   std::string note;                        // why left out, or what is odd about it
   int corners = 0;
   double blur_px = 0;
-  double saturated = 0;                     // share of the board's pixels
-  double homography_residual_px = 0;        // local-homography method: rms about the fits
-  double wave_px = 0;                       // ... and its third-harmonic wave (gamma)
+  double saturated = 0;               // share of the board's pixels
+  double homography_residual_px = 0;  // local-homography method: rms about the fits
+  double wave_px = 0;                 // ... and its third-harmonic wave (gamma)
 };
 
 struct CalibrationReport {
@@ -122,12 +122,14 @@ Result<std::vector<NamedImage>> loadBoardImages(const std::filesystem::path& dir
 Result<Image<uint8_t>> loadGrey8(const std::filesystem::path& path);
 
 // Camera intrinsics from board images; `report` gets every view's verdict.
-Result<CalibrationReport> calibrateCamera(const BoardSpec& board, const std::vector<NamedImage>& images,
+Result<CalibrationReport> calibrateCamera(const BoardSpec& board,
+                                          const std::vector<NamedImage>& images,
                                           const CalibrationOptions& options);
 
 // Projector (and, when `camera` is null, camera) from a session folder. The result's rig holds
 // both lenses and the pose; the response is the caller's to keep.
-Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir, const SessionSpec& spec,
-                                           const decode::LensModel* camera, const CalibrationOptions& options);
+Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir,
+                                           const SessionSpec& spec, const decode::LensModel* camera,
+                                           const CalibrationOptions& options);
 
 }  // namespace fringe::calibration

@@ -14,7 +14,7 @@ namespace {
 
 constexpr double kRadians = 3.14159265358979323846 / 180.0;
 constexpr double kSheetMarginMm = 25.0;  // white border round the pattern: the detectors need it
-constexpr uint8_t kPrintedBlack = 20;  // toner reflects a little
+constexpr uint8_t kPrintedBlack = 20;    // toner reflects a little
 
 Eigen::Matrix3d eulerDegrees(double rx, double ry, double rz) {
   return (Eigen::AngleAxisd(rz * kRadians, Eigen::Vector3d::UnitZ()) *
@@ -24,13 +24,14 @@ Eigen::Matrix3d eulerDegrees(double rx, double ry, double rz) {
 }
 
 bool inside(const Eigen::Vector2d& p, int width, int height, double margin) {
-  return p.x() >= margin && p.y() >= margin && p.x() <= width - 1 - margin && p.y() <= height - 1 - margin;
+  return p.x() >= margin && p.y() >= margin && p.x() <= width - 1 - margin &&
+         p.y() <= height - 1 - margin;
 }
 
 // A point on the board (camera frame) seen by the camera and lit by the projector, both from
 // the front.
-bool visibleAndLit(const decode::RigCalibration& rig, const Eigen::Vector3d& X, const Eigen::Vector3d& normal,
-                   double margin) {
+bool visibleAndLit(const decode::RigCalibration& rig, const Eigen::Vector3d& X,
+                   const Eigen::Vector3d& normal, double margin) {
   if (X.z() <= 0 || normal.dot(-X.normalized()) < 0.25) return false;
   if (!inside(rig.camera.project(X), rig.camera.width, rig.camera.height, margin)) return false;
   const Eigen::Vector3d P = rig.R * X + rig.T;
@@ -50,10 +51,13 @@ std::vector<std::string> VirtualSessionOptions::check() const {
   for (auto& p : photometric.check()) problems.push_back(p);
   if (photometric.bit_depth != 8) problems.push_back("calibration sessions are rendered at 8 bits");
   if (views < 1 || views > 500) problems.push_back("views must be 1-500");
-  if (!(distance_min > 50 && distance_max >= distance_min)) problems.push_back("distances must be ordered and over 50 mm");
-  if (!(max_tilt_degrees >= 0 && max_tilt_degrees <= 70)) problems.push_back("tilt must be 0-70 degrees");
+  if (!(distance_min > 50 && distance_max >= distance_min))
+    problems.push_back("distances must be ordered and over 50 mm");
+  if (!(max_tilt_degrees >= 0 && max_tilt_degrees <= 70))
+    problems.push_back("tilt must be 0-70 degrees");
   if (projected_checker && !camera_only && board.blank_mm < checker.widthPx() * 0.1)
-    problems.push_back("the projected checker needs a blank strip on the board (--board ...:blank=MM)");
+    problems.push_back(
+        "the projected checker needs a blank strip on the board (--board ...:blank=MM)");
   return problems;
 }
 
@@ -75,16 +79,19 @@ decode::RigCalibration calibrationTestRig() {
   // 180 mm to the right, 30 mm up, toed in to meet the camera's axis near 800 mm, and pitched
   // down so the middle of its upward throw lands on the camera's axis.
   const Eigen::Vector3d centre(180.0, -30.0, 10.0);
-  const double pitch = std::atan2(rig.projector.cy - 0.5 * (rig.projector.height - 1), rig.projector.fy);
-  const Eigen::Matrix3d toward = (Eigen::AngleAxisd(std::atan2(180.0, 800.0), Eigen::Vector3d::UnitY()) *
-                                  Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
-                                     .toRotationMatrix();
+  const double pitch =
+      std::atan2(rig.projector.cy - 0.5 * (rig.projector.height - 1), rig.projector.fy);
+  const Eigen::Matrix3d toward =
+      (Eigen::AngleAxisd(std::atan2(180.0, 800.0), Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   rig.R = toward;
   rig.T = -rig.R * centre;
   return rig;
 }
 
-Result<capture::SceneObject> boardObject(const BoardSpec& board, const BoardPose& pose, double texel_mm) {
+Result<capture::SceneObject> boardObject(const BoardSpec& board, const BoardPose& pose,
+                                         double texel_mm) {
   auto sheet = drawSheet(board, texel_mm, kSheetMarginMm, kPrintedBlack);
   if (!sheet) return sheet.status();
   capture::SceneObject o;
@@ -93,7 +100,8 @@ Result<capture::SceneObject> boardObject(const BoardSpec& board, const BoardPose
   o.size = Eigen::Vector3d(w, h, 0.0);
   o.albedo = 0.85;
   // Board coordinate b sits at plane-local b + offset.
-  const Eigen::Vector3d offset(sheet->pattern_origin_mm.x - 0.5 * w, sheet->pattern_origin_mm.y - 0.5 * h, 0.0);
+  const Eigen::Vector3d offset(sheet->pattern_origin_mm.x - 0.5 * w,
+                               sheet->pattern_origin_mm.y - 0.5 * h, 0.0);
   o.position = pose.t - pose.R * offset;
   const Eigen::Vector3d euler = pose.R.eulerAngles(2, 1, 0);  // z, y, x: R = Rz Ry Rx
   o.rotation_degrees = Eigen::Vector3d(euler[2], euler[1], euler[0]) / kRadians;
@@ -102,8 +110,8 @@ Result<capture::SceneObject> boardObject(const BoardSpec& board, const BoardPose
   return o;
 }
 
-Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t seed, int view_index,
-                                  cv::Point2i* checker_origin) {
+Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t seed,
+                                  int view_index, cv::Point2i* checker_origin) {
   std::mt19937_64 rng(seed * 1000003ULL + uint64_t(view_index));
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   auto range = [&](double lo, double hi) { return lo + (hi - lo) * unit(rng); };
@@ -129,38 +137,46 @@ Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t
       const int margin = 20;
       const int span_x = rig.projector.width - checker.widthPx() - 2 * margin;
       const int span_y = rig.projector.height - checker.heightPx() - 2 * margin;
-      if (span_x < 0 || span_y < 0) return invalidArgument("the projected checker is larger than the projector image");
+      if (span_x < 0 || span_y < 0)
+        return invalidArgument("the projected checker is larger than the projector image");
       origin = {margin + int(unit(rng) * span_x), margin + int(unit(rng) * span_y)};
-      const Eigen::Vector2d centre_px(origin.x + 0.5 * checker.widthPx() - 0.5, origin.y + 0.5 * checker.heightPx() - 0.5);
+      const Eigen::Vector2d centre_px(origin.x + 0.5 * checker.widthPx() - 0.5,
+                                      origin.y + 0.5 * checker.heightPx() - 0.5);
       const Eigen::Vector2d n = rig.projector.pixelToNormalised(centre_px);
       const Eigen::Vector3d d = rig.R.transpose() * Eigen::Vector3d(n.x(), n.y(), 1.0);
       const double s = (depth - projector_centre.z()) / d.z();
       anchor = projector_centre + s * d;
-      anchor_board = Eigen::Vector3d(board.patternWidthMm() + 0.5 * board.blank_mm, 0.5 * board.patternHeightMm(), 0);
+      anchor_board = Eigen::Vector3d(board.patternWidthMm() + 0.5 * board.blank_mm,
+                                     0.5 * board.patternHeightMm(), 0);
     } else {
       const double spread = options.camera_only ? 0.4 : 0.35;
       const Eigen::Vector2d px(range(0.5 - spread, 0.5 + spread) * rig.camera.width,
                                range(0.5 - spread, 0.5 + spread) * rig.camera.height);
       const Eigen::Vector2d n = rig.camera.pixelToNormalised(px);
       anchor = depth * Eigen::Vector3d(n.x(), n.y(), 1.0);
-      anchor_board = Eigen::Vector3d(0.5 * board.patternWidthMm(), 0.5 * board.patternHeightMm(), 0);
+      anchor_board =
+          Eigen::Vector3d(0.5 * board.patternWidthMm(), 0.5 * board.patternHeightMm(), 0);
     }
     pose.t = anchor - pose.R * anchor_board;
     const Eigen::Vector3d normal = pose.R * Eigen::Vector3d(0, 0, -1);
     bool ok = true;
     // The detectors need the whole pattern, its outer squares and a little white round it.
     const double quiet = 6.0, pw = board.patternWidthMm(), ph = board.patternHeightMm();
-    for (const auto& [bx, by] : {std::pair{-quiet, -quiet}, {pw + quiet, -quiet}, {-quiet, ph + quiet}, {pw + quiet, ph + quiet}}) {
+    for (const auto& [bx, by] : {std::pair{-quiet, -quiet},
+                                 {pw + quiet, -quiet},
+                                 {-quiet, ph + quiet},
+                                 {pw + quiet, ph + quiet}}) {
       const Eigen::Vector3d X = pose.R * Eigen::Vector3d(bx, by, 0.0) + pose.t;
-      if (X.z() <= 0 || !inside(rig.camera.project(X), rig.camera.width, rig.camera.height, 4.0)) ok = false;
+      if (X.z() <= 0 || !inside(rig.camera.project(X), rig.camera.width, rig.camera.height, 4.0))
+        ok = false;
     }
     for (const auto& c : board.corners()) {
       if (!ok) break;
       const Eigen::Vector3d X = pose.R * Eigen::Vector3d(c.x, c.y, c.z) + pose.t;
-      const bool seen = options.camera_only
-                            ? X.z() > 0 && normal.dot(-X.normalized()) > 0.25 &&
-                                  inside(rig.camera.project(X), rig.camera.width, rig.camera.height, 12.0)
-                            : visibleAndLit(rig, X, normal, 12.0);
+      const bool seen = options.camera_only ? X.z() > 0 && normal.dot(-X.normalized()) > 0.25 &&
+                                                  inside(rig.camera.project(X), rig.camera.width,
+                                                         rig.camera.height, 12.0)
+                                            : visibleAndLit(rig, X, normal, 12.0);
       if (!seen) {
         ok = false;
         break;
@@ -176,8 +192,10 @@ Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t
         const double s = normal.dot(pose.t - projector_centre) / normal.dot(d);
         const Eigen::Vector3d X = projector_centre + s * d;
         const Eigen::Vector3d b = pose.R.transpose() * (X - pose.t);
-        const double strip_left = board.patternWidthMm() + 4.0, strip_right = board.patternWidthMm() + board.blank_mm - 4.0;
-        if (!(s > 0 && b.x() > strip_left && b.x() < strip_right && b.y() > 4.0 && b.y() < board.patternHeightMm() - 4.0) ||
+        const double strip_left = board.patternWidthMm() + 4.0,
+                     strip_right = board.patternWidthMm() + board.blank_mm - 4.0;
+        if (!(s > 0 && b.x() > strip_left && b.x() < strip_right && b.y() > 4.0 &&
+              b.y() < board.patternHeightMm() - 4.0) ||
             !inside(rig.camera.project(X), rig.camera.width, rig.camera.height, 12.0)) {
           ok = false;
           break;
@@ -188,13 +206,14 @@ Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t
     if (checker_origin != nullptr) *checker_origin = origin;
     return pose;
   }
-  return badInput("no board pose puts the whole board in both the camera's and the projector's view at " +
-                  std::to_string(int(options.distance_min)) + "-" + std::to_string(int(options.distance_max)) +
-                  " mm (a smaller board, or other distances)");
+  return badInput(
+      "no board pose puts the whole board in both the camera's and the projector's view at " +
+      std::to_string(int(options.distance_min)) + "-" + std::to_string(int(options.distance_max)) +
+      " mm (a smaller board, or other distances)");
 }
 
-Result<std::unique_ptr<capture::VirtualRig>> boardRig(const VirtualSessionOptions& options, const BoardPose& pose,
-                                                      int frame_seed) {
+Result<std::unique_ptr<capture::VirtualRig>> boardRig(const VirtualSessionOptions& options,
+                                                      const BoardPose& pose, int frame_seed) {
   auto object = boardObject(options.board, pose, options.texel_mm);
   if (!object) return object.status();
   capture::SceneSpec scene;
@@ -205,8 +224,8 @@ Result<std::unique_ptr<capture::VirtualRig>> boardRig(const VirtualSessionOption
   return capture::VirtualRig::create(options.truth, scene, photometric);
 }
 
-Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, capture::VirtualRig& rig,
-                                       const Image<float>* pattern) {
+Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options,
+                                       capture::VirtualRig& rig, const Image<float>* pattern) {
   Image<float> white;
   if (pattern == nullptr) {
     white.reset(options.truth.projector.width, options.truth.projector.height);
@@ -222,18 +241,11 @@ Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, con
                                        const Image<float>* pattern, int frame_seed) {
   auto rig = boardRig(options, pose, frame_seed);
   if (!rig) return rig.status();
-  Image<float> white;
-  if (pattern == nullptr) {
-    white.reset(options.truth.projector.width, options.truth.projector.height);
-    white.fill(options.camera_only ? 0.0f : 1.0f);  // camera-only views: the projector off
-    pattern = &white;
-  }
-  Image<uint8_t> out(options.truth.camera.width, options.truth.camera.height);
-  FRINGE_RETURN_IF_ERROR((*rig)->render(0, pattern->cview(), out.view()));
-  return out;
+  return renderBoardView(options, **rig, pattern);
 }
 
-Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options, const std::filesystem::path& dir) {
+Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options,
+                                            const std::filesystem::path& dir) {
   if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
   VirtualSession session;
@@ -290,7 +302,8 @@ Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options
     }
     if (structured_light) {
       for (std::size_t k = 0; k < columns.size(); ++k)
-        FRINGE_RETURN_IF_ERROR(shoot(columns[k], structuredLightFile(spec.columnSet(), true, int(k))));
+        FRINGE_RETURN_IF_ERROR(
+            shoot(columns[k], structuredLightFile(spec.columnSet(), true, int(k))));
       for (std::size_t k = 0; k < rows.size(); ++k)
         FRINGE_RETURN_IF_ERROR(shoot(rows[k], structuredLightFile(spec.rowSet(), false, int(k))));
     }
@@ -317,7 +330,8 @@ Result<SessionSpec> renderCheckView(const VirtualSessionOptions& options, const 
   for (std::size_t k = 0; k < set->size(); ++k) {
     auto frame = renderBoardView(options, pose, &(*set)[k], int(k) + 1);
     if (!frame) return frame.status();
-    FRINGE_RETURN_IF_ERROR(writeGrey(dir / structuredLightFile(spec.columnSet(), true, int(k)), *frame));
+    FRINGE_RETURN_IF_ERROR(
+        writeGrey(dir / structuredLightFile(spec.columnSet(), true, int(k)), *frame));
   }
   return spec;
 }

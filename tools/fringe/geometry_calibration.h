@@ -20,7 +20,8 @@ int runCalibrateCheck(int argc, char** argv);
 void addBoardOptions(ArgParser& p);
 Result<calibration::BoardSpec> boardFrom(const ArgParser& p);
 // The virtual rig's session options from --views --seed --virtual-gamma --noise.
-Result<calibration::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p, const calibration::BoardSpec& board,
+Result<calibration::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p,
+                                                              const calibration::BoardSpec& board,
                                                               bool camera_only);
 
 // Live capture (interactive_calibration.cpp): --camera DEV (and its options), --monitor,
@@ -29,11 +30,13 @@ void addInteractiveOptions(ArgParser& p);
 // The camera window: SPACE (or C) captures a view, which is screened at once (found, sharp,
 // new) and written to `dir`/view-NN.png when kept; Q or Enter finishes; Escape aborts.
 Status captureCameraViews(ArgParser& p, const calibration::BoardSpec& board,
-                          const calibration::ViewScreenOptions& screen, const std::filesystem::path& dir);
+                          const calibration::ViewScreenOptions& screen,
+                          const std::filesystem::path& dir);
 // The same with the projector: each capture shows the method's patterns one after another
 // and writes a session view (board.png, ...); session.json is rewritten after every view, so
 // a session cut short stays readable.
 Status captureProjectorSession(ArgParser& p, const calibration::BoardSpec& board,
-                               calibration::ProjectorMethod method, const std::filesystem::path& dir);
+                               calibration::ProjectorMethod method,
+                               const std::filesystem::path& dir);
 
 }  // namespace fringe::tools

@@ -37,7 +37,8 @@ class LiveSource {
 
 class CameraLiveSource : public LiveSource {
  public:
-  explicit CameraLiveSource(std::unique_ptr<capture::FrameSource> camera) : camera_(std::move(camera)) {
+  explicit CameraLiveSource(std::unique_ptr<capture::FrameSource> camera)
+      : camera_(std::move(camera)) {
     const auto f = camera_->format();
     frame_ = makeFrame(f.width, f.height, f.bit_depth);
   }
@@ -50,7 +51,8 @@ class CameraLiveSource : public LiveSource {
     Image<uint8_t> grey(width(), height());
     for (int y = 0; y < height(); ++y) {
       for (int x = 0; x < width(); ++x)
-        grey.at(x, y) = frame_.info.bit_depth == 8 ? frame_.pixels8.at(x, y) : uint8_t(frame_.pixels16.at(x, y) >> 8);
+        grey.at(x, y) = frame_.info.bit_depth == 8 ? frame_.pixels8.at(x, y)
+                                                   : uint8_t(frame_.pixels16.at(x, y) >> 8);
     }
     return grey;
   }
@@ -78,8 +80,8 @@ class VirtualLiveSource : public LiveSource {
         rig_ = std::move(rig.value());
         rig_pose_ = index_;
       }
-      auto frame =
-          calibration::renderBoardView(options_, *rig_, pattern >= 0 ? &(*patterns_)[std::size_t(pattern)] : nullptr);
+      auto frame = calibration::renderBoardView(
+          options_, *rig_, pattern >= 0 ? &(*patterns_)[std::size_t(pattern)] : nullptr);
       if (!frame) return frame.status();
       cached_ = std::move(frame.value());
       cached_pose_ = index_;
@@ -109,11 +111,13 @@ class VirtualLiveSource : public LiveSource {
 
 // The camera image in grey with the corners, the accepted views' coverage and the HUD.
 Image<uint8_t> overlay(const Image<uint8_t>& grey, const Result<calibration::BoardDetection>& found,
-                       const calibration::CoverageMap& coverage, const std::vector<std::string>& hud) {
+                       const calibration::CoverageMap& coverage,
+                       const std::vector<std::string>& hud) {
   Image<uint8_t> rgb(3 * grey.width(), grey.height());
   cv::Mat out(grey.height(), grey.width(), CV_8UC3, rgb.data());
   cv::cvtColor(calibration::asMat(grey.cview()), out, cv::COLOR_GRAY2RGB);
-  const double cw = double(grey.width()) / coverage.cols, ch = double(grey.height()) / coverage.rows;
+  const double cw = double(grey.width()) / coverage.cols,
+               ch = double(grey.height()) / coverage.rows;
   for (int r = 0; r < coverage.rows; ++r) {
     for (int c = 0; c < coverage.cols; ++c) {
       if (coverage.counts[std::size_t(r * coverage.cols + c)] == 0) continue;
@@ -127,8 +131,10 @@ Image<uint8_t> overlay(const Image<uint8_t>& grey, const Result<calibration::Boa
   }
   int y = 22;
   for (const auto& line : hud) {
-    cv::putText(out, line, cv::Point(10, y), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
-    cv::putText(out, line, cv::Point(10, y), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(255, 255, 0), 1, cv::LINE_AA);
+    cv::putText(out, line, cv::Point(10, y), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 3,
+                cv::LINE_AA);
+    cv::putText(out, line, cv::Point(10, y), cv::FONT_HERSHEY_SIMPLEX, 0.55,
+                cv::Scalar(255, 255, 0), 1, cv::LINE_AA);
     y += 22;
   }
   return rgb;
@@ -161,8 +167,8 @@ struct Session {
 };
 
 // Opens the camera (or the virtual rig) and, when `patterns` is not empty, the projector.
-Result<Session> openSession(ArgParser& p, const BoardSpec& board, std::vector<Image<float>> patterns,
-                            bool camera_only) {
+Result<Session> openSession(ArgParser& p, const BoardSpec& board,
+                            std::vector<Image<float>> patterns, bool camera_only) {
   Session s;
   s.patterns = std::make_shared<const std::vector<Image<float>>>(std::move(patterns));
   auto settle = p.getInt("settle-ms", 300, 0, 10000);
@@ -182,7 +188,8 @@ Result<Session> openSession(ArgParser& p, const BoardSpec& board, std::vector<Im
         Image<uint8_t> image(pattern.width(), pattern.height());
         for (int y = 0; y < pattern.height(); ++y)
           for (int x = 0; x < pattern.width(); ++x)
-            image.at(x, y) = uint8_t(std::lround(std::clamp(pattern.at(x, y), 0.0f, 1.0f) * 255.0f));
+            image.at(x, y) =
+                uint8_t(std::lround(std::clamp(pattern.at(x, y), 0.0f, 1.0f) * 255.0f));
         images.push_back(std::move(image));
       }
       render::ProjectorOptions po;
@@ -210,8 +217,8 @@ Status show(Session& s, int pattern) {
 
 // The shared loop: preview until a key; `capture` handles SPACE with the current frame and says
 // what happened. Returns when Q/Enter (ok) or Escape/close (aborted).
-Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& title, int preview_pattern,
-                       const calibration::CoverageMap* coverage,
+Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& title,
+                       int preview_pattern, const calibration::CoverageMap* coverage,
                        const std::function<Result<std::string>(const Image<uint8_t>&)>& capture,
                        const std::function<std::string()>& progress) {
   auto window = render::ImageWindow::open(s.source->width(), s.source->height(), title);
@@ -231,7 +238,8 @@ Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& ti
                                           : std::string("board not found")};
     const Image<uint8_t> shown = overlay(*frame, found, *coverage, hud);
     (*window)->show(shown.cview());
-    if ((*window)->closeRequested()) return invalidArgument("the window was closed: aborted, nothing calibrated");
+    if ((*window)->closeRequested())
+      return invalidArgument("the window was closed: aborted, nothing calibrated");
     for (int key : (*window)->takeKeys()) pending.push_back(key);
     // One capture per frame: a second press must see the board where it is now, not the frame
     // the first one took.
@@ -258,13 +266,16 @@ Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& ti
 
 void addInteractiveOptions(ArgParser& p) {
   addCameraOptions(p);
-  p.flag("interactive", "with --virtual: the live window on the virtual rig (try the capture flow without hardware)");
+  p.flag(
+      "interactive",
+      "with --virtual: the live window on the virtual rig (try the capture flow without hardware)");
   p.option("monitor", "N", "live: the projector's monitor (fringe monitors)", "0");
   p.flag("windowed", "live: the projector in a window instead of fullscreen");
   p.option("settle-ms", "MS", "live: wait after each pattern change before taking a frame", "300");
 }
 
-Status captureCameraViews(ArgParser& p, const BoardSpec& board, const calibration::ViewScreenOptions& screen,
+Status captureCameraViews(ArgParser& p, const BoardSpec& board,
+                          const calibration::ViewScreenOptions& screen,
                           const std::filesystem::path& dir) {
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
   auto session = openSession(p, board, {}, true);
@@ -283,14 +294,16 @@ Status captureCameraViews(ArgParser& p, const BoardSpec& board, const calibratio
   };
   auto progress = [&] {
     char line[160];
-    std::snprintf(line, sizeof(line), "%d views kept (10-20 recommended), coverage %.0f%%", screener.accepted(),
-                  100.0 * screener.coverage().fraction());
+    std::snprintf(line, sizeof(line), "%d views kept (10-20 recommended), coverage %.0f%%",
+                  screener.accepted(), 100.0 * screener.coverage().fraction());
     return std::string(line);
   };
-  return interactiveLoop(*session, board, "Fringe calibration: camera", -1, &screener.coverage(), capture, progress);
+  return interactiveLoop(*session, board, "Fringe calibration: camera", -1, &screener.coverage(),
+                         capture, progress);
 }
 
-Status captureProjectorSession(ArgParser& p, const BoardSpec& board, calibration::ProjectorMethod method,
+Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
+                               calibration::ProjectorMethod method,
                                const std::filesystem::path& dir) {
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
   calibration::SessionSpec spec;
@@ -303,7 +316,8 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board, calibration
     auto monitor = p.getInt("monitor", 0, 0, 16);
     if (!monitor) return monitor.status();
     if (*monitor >= int(monitors->size()))
-      return invalidArgument("there is no monitor " + std::to_string(*monitor) + " (fringe monitors lists them)");
+      return invalidArgument("there is no monitor " + std::to_string(*monitor) +
+                             " (fringe monitors lists them)");
     spec.projector_width = (*monitors)[std::size_t(*monitor)].width;
     spec.projector_height = (*monitors)[std::size_t(*monitor)].height;
   } else {
@@ -319,14 +333,16 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board, calibration
                            (spec.projector_height - spec.checker.heightPx()) / 2);
   // Patterns: 0 white, 1 black, 2 the checker, then the column and row sets.
   std::vector<Image<float>> patterns;
-  Image<float> white(spec.projector_width, spec.projector_height), black(spec.projector_width, spec.projector_height);
+  Image<float> white(spec.projector_width, spec.projector_height),
+      black(spec.projector_width, spec.projector_height);
   white.fill(1.0f);
   black.fill(0.0f);
   patterns.push_back(std::move(white));
   patterns.push_back(std::move(black));
   calibration::ProjectedChecker checker = spec.checker;
   checker.origin = origin;
-  patterns.push_back(calibration::drawProjectedChecker(checker, spec.projector_width, spec.projector_height));
+  patterns.push_back(
+      calibration::drawProjectedChecker(checker, spec.projector_width, spec.projector_height));
   const bool homography = method == calibration::ProjectorMethod::kHomography;
   const auto columns = spec.columnSet(), rows = spec.rowSet();
   if (homography) {
@@ -371,10 +387,11 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board, calibration
     return std::string(name) + " captured (" + std::to_string(found->image.size()) + " corners)";
   };
   auto progress = [&] {
-    return std::to_string(views) + " views captured (10-15 recommended), " + calibration::toString(method);
+    return std::to_string(views) + " views captured (10-15 recommended), " +
+           calibration::toString(method);
   };
-  FRINGE_RETURN_IF_ERROR(
-      interactiveLoop(*session, board, "Fringe calibration: projector", 0, &coverage, capture, progress));
+  FRINGE_RETURN_IF_ERROR(interactiveLoop(*session, board, "Fringe calibration: projector", 0,
+                                         &coverage, capture, progress));
   if (views == 0) return badInput("no views were captured");
   return Status::ok();
 }

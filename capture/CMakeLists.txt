@@ -13,4 +13,4 @@ add_library(fringe_capture
 )
 add_library(fringe::capture ALIAS fringe_capture)
 target_include_directories(fringe_capture PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(fringe_capture PUBLIC fringe::core fringe::decode Eigen3::Eigen PRIVATE fringe::io PkgConfig::LIBCAMERA opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio)
+target_link_libraries(fringe_capture PUBLIC fringe::core fringe::decode Eigen3::Eigen PRIVATE fringe::io PkgConfig::LIBCAMERA opencv_core opencv_imgproc)

@@ -79,7 +79,8 @@ add_dependencies(test_realdata fringe)
 fringe_test(test_metric_accuracy integration integration/test_metric_accuracy.cpp)
 
 # The calibration workflow on rendered sessions. The two that render full projector sessions
-# take a minute or more each: labelled slow, they run on the release build only.
+# take a minute or more each: labelled slow (alone: gtest_discover_tests cannot pass a list of
+# labels), they run on the release build only.
 fringe_test(test_calibration_workflow integration integration/test_calibration_workflow.cpp)
 target_link_libraries(test_calibration_workflow PRIVATE fringe_calibration fringe::io)
 # Mesa's driver leaks at exit under LeakSanitizer (see test_preview below): the live window's
@@ -93,7 +94,7 @@ add_dependencies(test_cli_calibration fringe)
 add_executable(test_calibration_session integration/test_calibration_session.cpp)
 target_link_libraries(test_calibration_session PRIVATE fringe_test_support fringe::build_settings GTest::gtest_main
   fringe_calibration fringe::io)
-gtest_discover_tests(test_calibration_session DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "integration;slow" TIMEOUT 900)
+gtest_discover_tests(test_calibration_session DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow TIMEOUT 900)
 
 fringe_test(test_hardware_flips unit unit/test_hardware_flips.cpp)
 target_link_libraries(test_hardware_flips PRIVATE fringe_pipeline)

@@ -49,7 +49,7 @@ target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
 target_link_libraries(fringe_cli
   PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::sync fringe::render fringe_pipeline
     fringe_calibration
-  PRIVATE fringe_bench opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d nlohmann_json::nlohmann_json)
+  PRIVATE fringe_bench opencv_core opencv_imgproc opencv_calib3d nlohmann_json::nlohmann_json)
 
 add_executable(fringe fringe/main.cpp bench/allocation_counter.cpp)
 target_link_libraries(fringe PRIVATE fringe_cli)

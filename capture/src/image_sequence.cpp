@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags only; the codecs are io::codecs
 #include <opencv2/imgproc.hpp>
-#include <opencv2/videoio.hpp>
+#include <opencv2/videoio.hpp>  // the CAP_ constants only
+
+#include "fringe/io/opencv_codecs.h"
 
 namespace fringe::capture {
 namespace {
@@ -64,20 +66,25 @@ Result<std::unique_ptr<ImageSequenceSource>> ImageSequenceSource::open(
     if (ec) return notFound("cannot read folder " + path + ": " + ec.message());
     std::sort(source->files_.begin(), source->files_.end());
     if (source->files_.empty()) return badInput("no image frames in " + path);
-    FRINGE_RETURN_IF_ERROR(toGrey(cv::imread(source->files_.front(), cv::IMREAD_UNCHANGED), first,
-                                  source->files_.front()));
+    auto image = io::codecs::imread(source->files_.front(), cv::IMREAD_UNCHANGED);
+    if (!image) return image.status();
+    FRINGE_RETURN_IF_ERROR(toGrey(*image, first, source->files_.front()));
   } else if (std::filesystem::exists(path, ec)) {
     // FFmpeg only: OpenCV's other back ends (GStreamer, image-sequence patterns) would each
     // try the file too, and some leak when it is not theirs.
-    source->video_ = std::make_unique<cv::VideoCapture>(path, cv::CAP_FFMPEG);
-    if (!source->video_->isOpened())
-      return badInput(path + ": not a readable video file or image folder");
+    auto video = io::codecs::VideoReader::open(path, cv::CAP_FFMPEG);
+    if (!video && video.status().code() != ErrorCode::kBadInput) return video.status();
+    if (!video) return badInput(path + ": not a readable video file or image folder");
+    source->video_ = std::move(*video);
     cv::Mat frame;
     if (!source->video_->read(frame)) return badInput(path + ": the video has no frames");
     FRINGE_RETURN_IF_ERROR(toGrey(frame, first, path));
     source->video_->set(cv::CAP_PROP_POS_FRAMES, 0);
-    if (int(source->video_->get(cv::CAP_PROP_POS_FRAMES)) != 0)
-      source->video_ = std::make_unique<cv::VideoCapture>(path);
+    if (int(source->video_->get(cv::CAP_PROP_POS_FRAMES)) != 0) {
+      auto reopened = io::codecs::VideoReader::open(path, cv::CAP_ANY);
+      if (!reopened) return reopened.status();
+      source->video_ = std::move(*reopened);
+    }
   } else {
     return notFound(path + ": no such folder or video file");
   }
@@ -99,7 +106,9 @@ Result<bool> ImageSequenceSource::readFileFrame(int index, Frame* frame) {
   } else {
     if (index >= int(files_.size())) return false;
     what = files_[std::size_t(index)];
-    raw = cv::imread(what, cv::IMREAD_UNCHANGED);
+    auto image = io::codecs::imread(what, cv::IMREAD_UNCHANGED);
+    if (!image) return image.status();
+    raw = std::move(*image);
   }
   if (!frame) return true;
   FRINGE_RETURN_IF_ERROR(toGrey(raw, grey, what));

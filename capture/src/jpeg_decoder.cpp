@@ -2,7 +2,9 @@
 #include "fringe/capture/internal/jpeg_decoder.h"
 
 #include <cstring>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags only; the codecs are io::codecs
+
+#include "fringe/io/opencv_codecs.h"
 
 namespace fringe::capture::internal {
 
@@ -39,12 +41,14 @@ void BackgroundJpegDecoder::run() {
     // With a destination given, OpenCV leaves it untouched when it finds no decoder for the
     // bytes: the JPEG start-of-image marker is checked here instead.
     bool ok = s.bytes >= 4 && s.jpeg[0] == 0xFF && s.jpeg[1] == 0xD8;
+    Status loaded = Status::ok();
     try {
-      if (ok) cv::imdecode(encoded, cv::IMREAD_GRAYSCALE, &grey);
+      if (ok) loaded = io::codecs::imdecode(encoded, cv::IMREAD_GRAYSCALE, grey);
     } catch (const cv::Exception&) {
       ok = false;
     }
-    s.status = !ok || grey.empty() ? badInput("a camera frame is not a decodable JPEG")
+    s.status = !loaded.isOk()        ? loaded
+               : !ok || grey.empty() ? badInput("a camera frame is not a decodable JPEG")
                : grey.data != target || grey.cols != width_ || grey.rows != height_
                    ? badInput("a camera JPEG is " + std::to_string(grey.cols) + "x" +
                               std::to_string(grey.rows) + ", not the " + std::to_string(width_) +

@@ -18,11 +18,12 @@
 #include <cstring>
 #include <filesystem>
 #include <numeric>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags only; the codecs are io::codecs
 
 #include "fringe/capture/internal/driver_sequence.h"
 #include "fringe/capture/internal/jpeg_decoder.h"
 #include "fringe/core/log.h"
+#include "fringe/io/opencv_codecs.h"
 
 namespace fringe::capture {
 namespace {
@@ -188,7 +189,7 @@ Status convertV4l2Buffer(uint32_t fourcc, const uint8_t* data, std::size_t bytes
     const cv::Mat encoded(1, int(bytes), CV_8UC1, const_cast<uint8_t*>(data));
     cv::Mat grey;
     try {
-      grey = cv::imdecode(encoded, cv::IMREAD_GRAYSCALE);
+      FRINGE_RETURN_IF_ERROR(io::codecs::imdecode(encoded, cv::IMREAD_GRAYSCALE, grey));
     } catch (const cv::Exception&) {
       grey.release();
     }
@@ -617,6 +618,12 @@ Status V4l2Camera::streamOn() {
   v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (xioctl(fd_, VIDIOC_STREAMON, &type) != 0) {
     if (errno == EBUSY) return ioError(path + " is busy (another program is streaming from it)");
+    if (errno == ENODEV && options_.reconnect_s > 0) {
+      // Unplugged between the negotiation and the start (a slow start-up makes this likely):
+      // the same wait as an unplug mid-stream.
+      lost_ = true;  // the next dequeue reconnects
+      return Status::ok();
+    }
     if (errno == EPIPE)
       return badInput(path +
                       ": its media pipeline is not set up (the linked subdevices' formats differ; "
@@ -743,7 +750,8 @@ Status V4l2Camera::reconnect(const Status& loss) {
     if (::stat(options_.device.c_str(), &st) != 0) continue;
     Status connected = connect();
     if (connected.isOk() && userptr_ && pool_) connected = prime(*pool_);
-    if (!connected.isOk()) {  // e.g. still settling: try again
+    if (!connected.isOk() || lost_) {  // e.g. still settling, or gone again: try again
+      lost_ = false;
       dropDevice();
       continue;
     }

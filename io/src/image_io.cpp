@@ -6,8 +6,10 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags only
 #include <opencv2/imgproc.hpp>
+
+#include "fringe/io/opencv_codecs.h"
 
 namespace fringe::io {
 namespace {
@@ -41,7 +43,8 @@ class StderrCapture {
       std::fclose(file_);
       file_ = nullptr;
     }
-    while (!first_line.empty() && (first_line.back() == '\n' || first_line.back() == '\r')) first_line.pop_back();
+    while (!first_line.empty() && (first_line.back() == '\n' || first_line.back() == '\r'))
+      first_line.pop_back();
     return first_line;
   }
 
@@ -55,15 +58,18 @@ class StderrCapture {
 Result<LoadedImage> loadImage(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return notFound(path + ": no such file");
-  if (std::filesystem::is_directory(path, ec)) return badInput(path + ": is a folder, not an image");
+  if (std::filesystem::is_directory(path, ec))
+    return badInput(path + ": is a folder, not an image");
   cv::Mat mat;
   std::string codec_message;
   try {
     // Codec libraries (libpng, libjpeg) print their own warnings and errors on stderr; catch
     // them so a user sees one line from Fringe, with the codec's reason folded in.
     StderrCapture capture;
-    mat = cv::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
+    auto read = codecs::imread(path, cv::IMREAD_UNCHANGED | cv::IMREAD_IGNORE_ORIENTATION);
     codec_message = capture.finish();
+    if (!read) return read.status();
+    mat = std::move(*read);
   } catch (const cv::Exception& e) {
     return badInput(path + ": cannot decode image (" + e.err + ")");
   }

@@ -79,4 +79,39 @@ GLuint linkProgram(const char* vertex, const char* fragment, std::string& error)
   return p;
 }
 
+const char* const kFullWindowQuadVertexShader = R"(#version 330 core
+const vec2 corners[4] = vec2[](vec2(-1.0, -1.0), vec2(1.0, -1.0), vec2(-1.0, 1.0), vec2(1.0, 1.0));
+out vec2 v_uv;
+void main() {
+  vec2 c = corners[gl_VertexID];
+  gl_Position = vec4(c, 0.0, 1.0);
+  v_uv = vec2(0.5 * (c.x + 1.0), 0.5 * (1.0 - c.y));
+})";
+
+GLuint createTexture(GLint internal_format, int width, int height, GLenum format,
+                     const void* pixels, int row_length, GLint filter) {
+  GLuint t = 0;
+  glGenTextures(1, &t);
+  glBindTexture(GL_TEXTURE_2D, t);
+  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, pixels ? row_length : 0);
+  glTexImage2D(GL_TEXTURE_2D, 0, internal_format, width, height, 0, GLenum(format),
+               GL_UNSIGNED_BYTE, pixels);
+  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, filter);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, filter);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  return t;
+}
+
+void drawFullWindowQuad(GLuint program, GLuint vao, GLuint texture, const char* sampler) {
+  glUseProgram(program);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, texture);
+  glUniform1i(glGetUniformLocation(program, sampler), 0);
+  glBindVertexArray(vao);
+  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+}
+
 }  // namespace fringe::render::internal

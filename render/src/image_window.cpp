@@ -12,14 +12,6 @@
 namespace fringe::render {
 namespace {
 
-constexpr const char* kVs = R"(#version 330 core
-const vec2 corners[4] = vec2[](vec2(-1.0, -1.0), vec2(1.0, -1.0), vec2(-1.0, 1.0), vec2(1.0, 1.0));
-out vec2 v_uv;
-void main() {
-  vec2 c = corners[gl_VertexID];
-  gl_Position = vec4(c, 0.0, 1.0);
-  v_uv = vec2(0.5 * (c.x + 1.0), 0.5 * (1.0 - c.y));
-})";
 constexpr const char* kFs = R"(#version 330 core
 in vec2 v_uv;
 uniform sampler2D image;
@@ -53,17 +45,10 @@ Result<std::unique_ptr<ImageWindow>> ImageWindow::open(int width, int height,
   glfwSwapInterval(0);  // the camera sets the pace
   w->gl_ = std::make_unique<Gl>();
   std::string error;
-  w->gl_->program = internal::linkProgram(kVs, kFs, error);
+  w->gl_->program = internal::linkProgram(internal::kFullWindowQuadVertexShader, kFs, error);
   if (!error.empty()) return ioError("the camera window's shaders do not compile: " + error);
   glGenVertexArrays(1, &w->gl_->vao);
-  glGenTextures(1, &w->gl_->texture);
-  glBindTexture(GL_TEXTURE_2D, w->gl_->texture);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  glTexImage2D(GL_TEXTURE_2D, 0, GL_RGB8, width, height, 0, GL_RGB, GL_UNSIGNED_BYTE, nullptr);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  w->gl_->texture = internal::createTexture(GL_RGB8, width, height, GL_RGB, nullptr, 0, GL_LINEAR);
   return w;
 }
 
@@ -107,12 +92,7 @@ void ImageWindow::show(ImageView<const uint8_t> rgb) {
   int fb_w = 0, fb_h = 0;
   glfwGetFramebufferSize(window_, &fb_w, &fb_h);
   glViewport(0, 0, fb_w, fb_h);
-  glUseProgram(gl_->program);
-  glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_2D, gl_->texture);
-  glUniform1i(glGetUniformLocation(gl_->program, "image"), 0);
-  glBindVertexArray(gl_->vao);
-  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  internal::drawFullWindowQuad(gl_->program, gl_->vao, gl_->texture, "image");
   glfwSwapBuffers(window_);
   glfwPollEvents();
 }

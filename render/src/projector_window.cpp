@@ -16,15 +16,7 @@
 namespace fringe::render {
 namespace {
 
-// A full-window quad sampling the pattern texture texel for pixel (nearest).
-constexpr const char* kVs = R"(#version 330 core
-const vec2 corners[4] = vec2[](vec2(-1.0, -1.0), vec2(1.0, -1.0), vec2(-1.0, 1.0), vec2(1.0, 1.0));
-out vec2 v_uv;
-void main() {
-  vec2 c = corners[gl_VertexID];
-  gl_Position = vec4(c, 0.0, 1.0);
-  v_uv = vec2(0.5 * (c.x + 1.0), 0.5 * (1.0 - c.y));  // texture row 0 = the pattern's top row
-})";
+// The pattern texture, texel for pixel (nearest), in grey.
 constexpr const char* kFs = R"(#version 330 core
 in vec2 v_uv;
 uniform sampler2D pattern;
@@ -142,24 +134,12 @@ Result<std::unique_ptr<ProjectorWindow>> ProjectorWindow::open(
   glfwGetFramebufferSize(w->window_, &w->width_, &w->height_);
   w->gl_ = std::make_unique<Gl>();
   std::string error;
-  w->gl_->program = internal::linkProgram(kVs, kFs, error);
+  w->gl_->program = internal::linkProgram(internal::kFullWindowQuadVertexShader, kFs, error);
   if (!error.empty()) return ioError("the projector's shaders do not compile: " + error);
   glGenVertexArrays(1, &w->gl_->vao);
-  glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-  for (const auto& p : patterns) {
-    GLuint t = 0;
-    glGenTextures(1, &t);
-    glBindTexture(GL_TEXTURE_2D, t);
-    glPixelStorei(GL_UNPACK_ROW_LENGTH, int(p.cview().stride()));
-    glTexImage2D(GL_TEXTURE_2D, 0, GL_R8, p.width(), p.height(), 0, GL_RED, GL_UNSIGNED_BYTE,
-                 p.data());
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    w->gl_->textures.push_back(t);
-  }
-  glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+  for (const auto& p : patterns)
+    w->gl_->textures.push_back(internal::createTexture(
+        GL_R8, p.width(), p.height(), GL_RED, p.data(), int(p.cview().stride()), GL_NEAREST));
   return w;
 }
 
@@ -182,12 +162,8 @@ bool ProjectorWindow::closeRequested() const {
 void ProjectorWindow::drawPattern(int index) {
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   glViewport(0, 0, width_, height_);
-  glUseProgram(gl_->program);
-  glActiveTexture(GL_TEXTURE0);
-  glBindTexture(GL_TEXTURE_2D, gl_->textures[std::size_t(index)]);
-  glUniform1i(glGetUniformLocation(gl_->program, "pattern"), 0);
-  glBindVertexArray(gl_->vao);
-  glDrawArrays(GL_TRIANGLE_STRIP, 0, 4);
+  internal::drawFullWindowQuad(gl_->program, gl_->vao, gl_->textures[std::size_t(index)],
+                               "pattern");
   if (sync_patch_ > 0) {
     const int side = std::min({sync_patch_, width_, height_});
     const float level = patch_white_ ? 1.0f : 0.0f;

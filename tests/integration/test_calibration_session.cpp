@@ -56,14 +56,17 @@ TEST(CalibrationWorkflow, RecoversTheRigByBothMethods) {
   ASSERT_TRUE(session.isOk()) << session.status().message();
   struct Bounds {
     ProjectorMethod method;
-    double focal, centre_px, rotation_deg, centre_mm, rms;
+    double focal, centre_px, tangential, rotation_deg, centre_mm, rms;
   };
   // Local homographies: sub-pixel projector corners over the whole board. The inverse camera:
   // a smaller projected board per view, and a plane that carries the camera's errors.
-  // The principal point and the rotation trade off (3 px of cx is 0.12 degrees), so their
-  // bounds go together.
-  for (const Bounds& b : {Bounds{ProjectorMethod::kHomography, 0.002, 5.0, 0.25, 1.5, 0.08},
-                          Bounds{ProjectorMethod::kInverseCamera, 0.005, 12.0, 0.5, 4.0, 0.16}}) {
+  // The principal point, the tangential distortion and the rotation trade off (3 px of cx is
+  // 0.12 degrees; with the inverse camera, 11 px of cx came with 0.0018 of p2 and 0.35 degrees
+  // on one set of poses, the check scan still flat to 0.13 mm and to scale within 0.06%), so
+  // their bounds go together.
+  for (const Bounds& b :
+       {Bounds{ProjectorMethod::kHomography, 0.002, 5.0, 0.001, 0.25, 1.5, 0.08},
+        Bounds{ProjectorMethod::kInverseCamera, 0.005, 12.0, 0.003, 0.5, 4.0, 0.16}}) {
     CalibrationOptions co;
     co.method = b.method;
     auto report = calibrateSession(dir.file("system"), session->spec, &camera->rig.camera, co);
@@ -72,7 +75,7 @@ TEST(CalibrationWorkflow, RecoversTheRigByBothMethods) {
       std::printf("%s: %s\n", toString(b.method), line.c_str());
     const auto& rig = report->rig;
     expectLensNear(toString(b.method), rig.projector, truth.projector, b.focal, b.centre_px, 0.01,
-                   0.03);
+                   0.03, b.tangential);
     const double rotation = rotationErrorDegrees(rig.R, truth.R);
     const double centre = (rig.projectorCentre() - truth.projectorCentre()).norm();
     std::printf("%s: rotation %.4f degrees off, projector centre %.2f mm off, stereo %.3f px rms\n",
@@ -81,6 +84,15 @@ TEST(CalibrationWorkflow, RecoversTheRigByBothMethods) {
     EXPECT_LT(centre, b.centre_mm);
     EXPECT_LT(report->stereo.rms_px, b.rms);
     EXPECT_LT(report->projector.rms_px, b.rms);
+    // Every rendered view is usable by both methods: the sampler puts the whole projected
+    // checker, outer squares too, on the blank strip.
+    int projector_views = 0;
+    for (const auto& v : report->views) {
+      projector_views += v.projector;
+      if (!v.projector)
+        std::printf("%s: %s left out: %s\n", toString(b.method), v.name.c_str(), v.note.c_str());
+    }
+    EXPECT_EQ(projector_views, options.views) << toString(b.method);
     EXPECT_FALSE(anyContains(report->warnings, "gamma"))
         << "a linear projector raised the gamma warning";
 

@@ -575,16 +575,6 @@ pid_t startPreviewDemo(const std::string& out) {
   return child;
 }
 
-std::string shell(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return out;
-  char buffer[256];
-  while (std::size_t n = fread(buffer, 1, sizeof(buffer), pipe)) out.append(buffer, n);
-  pclose(pipe);
-  return out;
-}
-
 nlohmann::json summaryOf(const std::string& dir) {
   return nlohmann::json::parse(std::ifstream(dir + "/summary.json"), nullptr, false);
 }
@@ -595,11 +585,11 @@ TEST_F(Preview, TheDemoStopsCleanlyWhenItsWindowIsClosedOrInterrupted) {
   const std::string out = dir.file("closed");
   pid_t child = startPreviewDemo(out);
   ASSERT_GT(child, 0);
-  std::string window = shell("timeout 30 xdotool search --sync --name 'Fringe preview' | head -1");
-  while (!window.empty() && (window.back() == '\n' || window.back() == ' ')) window.pop_back();
+  const std::string window =
+      test::shellOutput("timeout 30 xdotool search --sync --name 'Fringe preview' | head -1");
   ASSERT_FALSE(window.empty()) << "the preview window never appeared (is xdotool installed?)";
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
-  shell("xdotool windowfocus --sync " + window + " key q");
+  test::shellOutput("xdotool windowfocus --sync " + window + " key q");
   auto t0 = std::chrono::steady_clock::now();
   int status = 0;
   // Wait at most 5 s (then stop it: the assertions below report the failure).
@@ -626,7 +616,9 @@ TEST_F(Preview, TheDemoStopsCleanlyWhenItsWindowIsClosedOrInterrupted) {
   // SIGINT with the window open.
   const std::string out2 = dir.file("interrupted");
   child = startPreviewDemo(out2);
-  ASSERT_FALSE(shell("timeout 30 xdotool search --sync --name 'Fringe preview' | head -1").empty());
+  ASSERT_FALSE(
+      test::shellOutput("timeout 30 xdotool search --sync --name 'Fringe preview' | head -1")
+          .empty());
   std::this_thread::sleep_for(std::chrono::milliseconds(800));
   t0 = std::chrono::steady_clock::now();
   kill(child, SIGINT);

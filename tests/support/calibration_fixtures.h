@@ -46,20 +46,21 @@ inline bool anyContains(const std::vector<std::string>& lines, const std::string
 
 inline void expectLensNear(const char* what, const decode::LensModel& got,
                            const decode::LensModel& truth, double focal_fraction, double centre_px,
-                           double k1, double k2) {
+                           double k1, double k2, double tangential = 0.001) {
   std::printf(
       "%s: fx %.2f (true %.2f) fy %.2f (%.2f) cx %.2f (%.2f) cy %.2f (%.2f) k1 %.5f (%.5f) k2 %.5f "
-      "(%.5f)\n",
+      "(%.5f) p1 %.5f (%.5f) p2 %.5f (%.5f)\n",
       what, got.fx, truth.fx, got.fy, truth.fy, got.cx, truth.cx, got.cy, truth.cy,
-      got.distortion[0], truth.distortion[0], got.distortion[1], truth.distortion[1]);
+      got.distortion[0], truth.distortion[0], got.distortion[1], truth.distortion[1],
+      got.distortion[2], truth.distortion[2], got.distortion[3], truth.distortion[3]);
   EXPECT_NEAR(got.fx, truth.fx, focal_fraction * truth.fx) << what;
   EXPECT_NEAR(got.fy, truth.fy, focal_fraction * truth.fy) << what;
   EXPECT_NEAR(got.cx, truth.cx, centre_px) << what;
   EXPECT_NEAR(got.cy, truth.cy, centre_px) << what;
   EXPECT_NEAR(got.distortion[0], truth.distortion[0], k1) << what;
   EXPECT_NEAR(got.distortion[1], truth.distortion[1], k2) << what;
-  EXPECT_NEAR(got.distortion[2], truth.distortion[2], 0.001) << what;
-  EXPECT_NEAR(got.distortion[3], truth.distortion[3], 0.001) << what;
+  EXPECT_NEAR(got.distortion[2], truth.distortion[2], tangential) << what;
+  EXPECT_NEAR(got.distortion[3], truth.distortion[3], tangential) << what;
 }
 
 }  // namespace fringe::calibration::fixtures

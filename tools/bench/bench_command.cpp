@@ -32,6 +32,7 @@
 #include "fringe/decode/metric_decoder.h"
 #include "fringe/decode/simd.h"
 #include "fringe/io/depth_recorder.h"
+#include "fringe/io/opencv_codecs.h"
 #include "fringe/render/preview_window.h"
 #include "pipeline.h"
 
@@ -636,7 +637,9 @@ int benchCapture(int argc, char** argv) {
         for (int y = 0; y < h; ++y)
           for (int x = 0; x < w; ++x)
             picture.at<cv::Vec3b>(y, x) = cv::Vec3b::all(uint8_t(127.5 + 100 * std::sin(x * 0.3)));
-        cv::imencode(".jpg", picture, buffer, {cv::IMWRITE_JPEG_QUALITY, 90});
+        auto encoded =
+            io::codecs::imencode(".jpg", picture, buffer, {cv::IMWRITE_JPEG_QUALITY, 90});
+        if (!encoded) return reportFailure("bench", encoded.status());
         bytes = buffer.size();
       }
       const int pitch =
@@ -652,7 +655,9 @@ int benchCapture(int argc, char** argv) {
       if (f.opencv_code == -2) {
         const cv::Mat encoded(1, int(bytes), CV_8UC1, buffer.data());
         cv::Mat colour;
-        const double cv_ms = median([&] { colour = cv::imdecode(encoded, cv::IMREAD_COLOR); });
+        // Through the codecs plugin: one indirect call more than cv::imdecode itself.
+        const double cv_ms =
+            median([&] { (void)io::codecs::imdecode(encoded, cv::IMREAD_COLOR, colour); });
         char b[96];
         std::snprintf(b, sizeof(b), "OpenCV imdecode to colour %7.3f ms", cv_ms);
         baseline = b;
@@ -695,14 +700,13 @@ int runBench(int argc, char** argv) {
   if (argc < 1 || std::string(argv[0]) != "decode") {
     if (argc >= 1 && (std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h")) {
       std::puts(
-          "Usage: fringe bench decode|pipeline|record|preview|capture|sync|calibrate [options]   (fringe bench "
+          "Usage: fringe bench decode|pipeline|record|preview|capture|sync|calibrate [options]   "
+          "(fringe bench "
           "decode --help)");
       return 0;
     }
-    return reportFailure(
-        "bench",
-        invalidArgument(
-            "expected a benchmark name: decode, pipeline, record, preview, capture, sync or calibrate"));
+    return reportFailure("bench", invalidArgument("expected a benchmark name: decode, pipeline, "
+                                                  "record, preview, capture, sync or calibrate"));
   }
   ArgParser p(
       "bench decode", "[options]",

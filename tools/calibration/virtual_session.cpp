@@ -185,21 +185,39 @@ Result<BoardPose> randomBoardPose(const VirtualSessionOptions& options, uint64_t
     if (ok && with_checker) {
       ProjectedChecker placed = checker;
       placed.origin = origin;
-      for (const auto& pc : placed.corners()) {
-        const Eigen::Vector2d n = rig.projector.pixelToNormalised(Eigen::Vector2d(pc.x, pc.y));
+      // Where a projector pixel's ray meets the board plane (board millimetres), and whether
+      // it is in front of the projector.
+      const auto onBoard = [&](double px, double py, Eigen::Vector3d& X, Eigen::Vector3d& b) {
+        const Eigen::Vector2d n = rig.projector.pixelToNormalised(Eigen::Vector2d(px, py));
         const Eigen::Vector3d d = rig.R.transpose() * Eigen::Vector3d(n.x(), n.y(), 1.0);
         // Ray from the projector meets the board plane: normal . (X - t) = 0.
         const double s = normal.dot(pose.t - projector_centre) / normal.dot(d);
-        const Eigen::Vector3d X = projector_centre + s * d;
-        const Eigen::Vector3d b = pose.R.transpose() * (X - pose.t);
-        const double strip_left = board.patternWidthMm() + 4.0,
-                     strip_right = board.patternWidthMm() + board.blank_mm - 4.0;
-        if (!(s > 0 && b.x() > strip_left && b.x() < strip_right && b.y() > 4.0 &&
-              b.y() < board.patternHeightMm() - 4.0) ||
-            !inside(rig.camera.project(X), rig.camera.width, rig.camera.height, 12.0)) {
+        X = projector_centre + s * d;
+        b = pose.R.transpose() * (X - pose.t);
+        return s > 0;
+      };
+      const double strip_left = board.patternWidthMm(),
+                   strip_right = board.patternWidthMm() + board.blank_mm;
+      // The whole projected checker, its outer squares included, on the blank strip with 2 mm
+      // to spare (its image of a rectangle is convex, so its four outer corners decide): an
+      // outer square over the print makes the detector see a different grid.
+      const double left = origin.x - 0.5, top = origin.y - 0.5;
+      const double right = left + placed.widthPx(), bottom = top + placed.heightPx();
+      for (const auto& [px, py] :
+           {std::pair{left, top}, {right, top}, {left, bottom}, {right, bottom}}) {
+        Eigen::Vector3d X, b;
+        if (!onBoard(px, py, X, b) || !(b.x() > strip_left + 2.0 && b.x() < strip_right - 2.0 &&
+                                        b.y() > 2.0 && b.y() < ph - 2.0)) {
           ok = false;
           break;
         }
+      }
+      for (const auto& pc : placed.corners()) {
+        if (!ok) break;
+        Eigen::Vector3d X, b;
+        if (!onBoard(pc.x, pc.y, X, b) ||
+            !inside(rig.camera.project(X), rig.camera.width, rig.camera.height, 12.0))
+          ok = false;
       }
     }
     if (!ok) continue;

@@ -323,12 +323,14 @@ class Controller {
     start(&Controller::commandLoop);
     start(&Controller::writerLoop);
     start(&Controller::edgeLoop);
+    start(&Controller::triggerLoop);
     if (strobe_ != nullptr) start(&Controller::strobeLoop);
   }
 
   void stop() {
     g_stop.store(true);
     queue_cv_.notify_all();
+    pulse_cv_.notify_all();
     // Blocking endpoint reads and writes return EINTR on a signal without SA_RESTART; keep
     // signalling until every loop has seen the stop flag (one may be between checks).
     for (int round = 0; round < 250 && alive_.load() > 0; ++round) {
@@ -537,18 +539,43 @@ class Controller {
     }
     push(FRINGE_SYNC_EVENT_VSYNC, sequence, clock_.fromMonotonic(edge_ns), 0);
     if (!fire) return;
-    const int64_t start = edge_ns + int64_t(delay_us) * 1000;
-    sleepUntil(start);
-    if (trigger_ != nullptr) gpiod_line_set_value(trigger_, active_low ? 0 : 1);
-    const int64_t actual = monotonicNs();
-    uint32_t trigger_sequence;
+    // The pulse is the trigger thread's: the edge loop never waits on it, so a long delay
+    // (up to the next frame and beyond) or a late wake-up does not cost the next edge.
     {
-      std::lock_guard<std::mutex> lock(config_mutex_);
-      trigger_sequence = trigger_sequence_++;
+      std::lock_guard<std::mutex> lock(pulse_mutex_);
+      if (pulses_.size() >= kMaxPendingPulses) pulses_.pop_front();  // drop-oldest: see below
+      pulses_.push_back({edge_ns + int64_t(delay_us) * 1000, width_us, active_low, sequence});
     }
-    push(FRINGE_SYNC_EVENT_TRIGGER, trigger_sequence, clock_.fromMonotonic(actual), sequence);
-    sleepUntil(actual + int64_t(width_us) * 1000);
-    if (trigger_ != nullptr) gpiod_line_set_value(trigger_, active_low ? 1 : 0);
+    pulse_cv_.notify_one();
+  }
+
+  // The trigger pulses, in edge order: each starts `delay` after its edge and lasts `width`.
+  void triggerLoop() {
+    while (!g_stop.load()) {
+      Pulse pulse;
+      {
+        std::unique_lock<std::mutex> lock(pulse_mutex_);
+        pulse_cv_.wait_for(lock, std::chrono::milliseconds(100),
+                           [this] { return !pulses_.empty() || g_stop.load(); });
+        if (pulses_.empty()) continue;
+        pulse = pulses_.front();
+        pulses_.pop_front();
+      }
+      sleepUntil(pulse.start_ns);
+      if (g_stop.load()) break;
+      if (!running_.load()) continue;  // the host stopped the stream since the edge
+      if (trigger_ != nullptr) gpiod_line_set_value(trigger_, pulse.active_low ? 0 : 1);
+      const int64_t actual = monotonicNs();
+      uint32_t trigger_sequence;
+      {
+        std::lock_guard<std::mutex> lock(config_mutex_);
+        trigger_sequence = trigger_sequence_++;
+      }
+      push(FRINGE_SYNC_EVENT_TRIGGER, trigger_sequence, clock_.fromMonotonic(actual),
+           pulse.edge_sequence);
+      sleepUntil(actual + int64_t(pulse.width_us) * 1000);
+      if (trigger_ != nullptr) gpiod_line_set_value(trigger_, pulse.active_low ? 1 : 0);
+    }
   }
 
   static void sleepUntil(int64_t ns) {
@@ -625,6 +652,21 @@ class Controller {
   std::mutex config_mutex_;
   uint32_t delay_us_ = 1000, width_us_ = 100, divider_ = 1, flags_ = 0, divider_count_ = 0;
   uint32_t vsync_sequence_ = 0, trigger_sequence_ = 0, strobe_sequence_ = 0;
+
+  // Pulses the edge loop scheduled and the trigger thread has not fired. Bounded, drop-oldest:
+  // pulses pile up only when the delay spans more than kMaxPendingPulses frames, and then the
+  // camera could not keep up anyway; a dropped pulse is simply not fired (the host sees its
+  // trigger numbers continue from the next).
+  struct Pulse {
+    int64_t start_ns = 0;
+    uint32_t width_us = 0;
+    bool active_low = false;
+    uint32_t edge_sequence = 0;
+  };
+  static constexpr std::size_t kMaxPendingPulses = 16;
+  std::mutex pulse_mutex_;
+  std::condition_variable pulse_cv_;
+  std::deque<Pulse> pulses_;
 
   std::mutex queue_mutex_;
   std::condition_variable queue_cv_;

@@ -8,7 +8,7 @@ done
 # The chroot sees /host/sys, a bind of /sys without its submounts: configfs goes there.
 mount -t configfs none /host/sys/kernel/config || { echo "configfs did not mount"; exit 1; }
 ls /host/sys/class/udc
-run() { chroot /host /usr/bin/env -i PATH=/usr/bin:/bin HOME=/tmp FRINGE_VM=1 "$@"; }
+run() { in-host "$@"; }
 rc=0
 run "$FRINGE_VM_BUILD/tests/test_vm_sync" --gtest_color=no || rc=1
 umount /host/sys/kernel/config

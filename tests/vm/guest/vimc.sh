@@ -3,7 +3,7 @@
 # libcamera (its vimc pipeline handler does the set-up itself; it needs a udev database, faked
 # here the way udev would mark each device initialised).
 modprobe vimc || { echo "vimc did not load"; exit 1; }
-run() { chroot /host /usr/bin/env -i PATH=/usr/bin:/bin HOME=/tmp FRINGE_VM=1 "$@"; }
+run() { in-host "$@"; }
 mkdir -p /host/run/udev/data
 for d in /sys/class/video4linux/* /sys/bus/media/devices/*; do
   [ -f "$d/dev" ] && echo "I:$(date +%s)000000" > "/host/run/udev/data/c$(cat "$d/dev")"

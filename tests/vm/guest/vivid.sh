@@ -3,7 +3,7 @@
 # requests, permissions, an unplug (the vivid "disconnect" control: it removes the node), and a
 # replug (vivid reloaded while `fringe run --camera-reconnect` waits for it).
 load() { modprobe vivid n_devs=1 node_types=0x101 || { echo "vivid did not load"; exit 1; }; }
-run() { chroot /host /usr/bin/env -i PATH=/usr/bin:/bin HOME=/tmp FRINGE_VM=1 "$@"; }
+run() { in-host "$@"; }
 tests="$FRINGE_VM_BUILD/tests/test_vm_capture --gtest_color=no"
 load
 rc=0

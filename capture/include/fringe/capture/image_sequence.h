@@ -14,8 +14,8 @@
 
 #include "fringe/capture/frame_source.h"
 
-namespace cv {
-class VideoCapture;
+namespace fringe::io::codecs {
+class VideoReader;
 }
 
 namespace fringe::capture {
@@ -48,8 +48,8 @@ class ImageSequenceSource : public FrameSource {
 
   std::string path_;
   ImageSequenceOptions options_;
-  std::vector<std::string> files_;           // folder mode
-  std::unique_ptr<cv::VideoCapture> video_;  // video mode
+  std::vector<std::string> files_;                  // folder mode
+  std::unique_ptr<io::codecs::VideoReader> video_;  // video mode
   SourceFormat format_;
   int next_file_frame_ = 0;
   uint64_t next_sequence_ = 0;

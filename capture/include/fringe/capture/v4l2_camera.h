@@ -193,7 +193,9 @@ class V4l2Camera : public FrameSource {
   std::vector<FrameHandle> held_;  // by driver buffer index: the pooled frame queued there
   std::unique_ptr<internal::BackgroundJpegDecoder> jpeg_;  // MJPEG: decodes off the capture thread
   FramePool* pool_ = nullptr;  // borrowed in prime(), for priming again after a reconnect
-  bool lost_ = false;          // a requeue found the device gone: reconnect before the next
+  // A requeue or the stream's start found the device gone (with reconnect_s set): the next
+  // dequeue reconnects.
+  bool lost_ = false;
   bool streaming_ = false;
   uint32_t fourcc_ = 0;
   int bytesperline_ = 0;

@@ -1,7 +1,6 @@
 // The fringe binary as a user runs it: outputs, help, and one clear line plus the right exit
 // code for each kind of bad input, with nothing half-written.
 #include <gtest/gtest.h>
-
 #include <sys/wait.h>
 
 #include <filesystem>
@@ -49,7 +48,8 @@ class Cli : public ::testing::Test {
     ASSERT_TRUE(cap);
     for (int k = 0; k < 3; ++k) {
       ASSERT_TRUE(io::writePng8(dir_->file("p" + std::to_string(k + 1) + ".png"),
-                                cap->frames8[std::size_t(k)].cview(), o.width, 1).isOk());
+                                cap->frames8[std::size_t(k)].cview(), o.width, 1)
+                      .isOk());
     }
     Image<uint8_t> dark(320, 240);
     dark.fill(4);
@@ -65,7 +65,9 @@ class Cli : public ::testing::Test {
     dir_ = nullptr;
   }
   static std::string in(const std::string& name) { return dir_->file(name); }
-  static std::vector<std::string> goodFrames() { return {in("p1.png"), in("p2.png"), in("p3.png")}; }
+  static std::vector<std::string> goodFrames() {
+    return {in("p1.png"), in("p2.png"), in("p3.png")};
+  }
 
   // Runs `fringe decode FRAMES -o OUT EXTRA...`.
   static test::CommandResult decode(const std::vector<std::string>& frames, const std::string& out,
@@ -79,7 +81,8 @@ class Cli : public ::testing::Test {
   }
 
   // One line on stderr, starting "fringe decode: ", containing `needle`.
-  static void expectOneLineError(const test::CommandResult& r, int code, const std::string& needle) {
+  static void expectOneLineError(const test::CommandResult& r, int code,
+                                 const std::string& needle) {
     EXPECT_EQ(r.exit_code, code) << r.err;
     EXPECT_EQ(r.err.rfind("fringe ", 0), 0u) << r.err;
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
@@ -94,8 +97,8 @@ TEST_F(Cli, DecodeWritesEveryOutputAndAReport) {
   test::TempDir out;
   const auto r = decode(goodFrames(), out.path());
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* name : {"cloud.ply", "mesh.obj", "depth.exr", "phase.exr", "depth.png", "texture.png",
-                           "depth-preview.png", "report.json"}) {
+  for (const char* name : {"cloud.ply", "mesh.obj", "depth.exr", "phase.exr", "depth.png",
+                           "texture.png", "depth-preview.png", "report.json"}) {
     EXPECT_TRUE(fs::exists(out.file(name))) << name;
   }
   EXPECT_EQ(countEntries(out.path()), 8u) << "no temporary files may remain";
@@ -105,18 +108,21 @@ TEST_F(Cli, DecodeWritesEveryOutputAndAReport) {
   EXPECT_GT(report["valid_fraction"].get<double>(), 0.99);
   EXPECT_LT(report["unwrap_inconsistency"].get<double>(), 1e-4);
   EXPECT_EQ(report["orientation"]["value"], "vertical");
-  for (const char* stage : {"wrap", "quality", "unwrap", "depth_and_cloud", "decode_total", "write"}) {
+  for (const char* stage :
+       {"wrap", "quality", "unwrap", "depth_and_cloud", "decode_total", "write"}) {
     EXPECT_TRUE(report["timings_ms"].contains(stage)) << stage;
   }
   const std::string ply = slurp(out.file("cloud.ply"));
-  const std::string expected = "element vertex " + std::to_string(report["pixels"]["valid"].get<uint64_t>());
+  const std::string expected =
+      "element vertex " + std::to_string(report["pixels"]["valid"].get<uint64_t>());
   EXPECT_NE(ply.find(expected), std::string::npos);
   EXPECT_NE(r.out.find("decoded 320x240"), std::string::npos) << r.out;
 }
 
 TEST_F(Cli, FormatsAndAsciiSelectOutputs) {
   test::TempDir out;
-  const auto r = decode(goodFrames(), out.path(), {"--formats", "ply", "--ascii", "--unwrap", "fast"});
+  const auto r =
+      decode(goodFrames(), out.path(), {"--formats", "ply", "--ascii", "--unwrap", "fast"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(countEntries(out.path()), 2u);  // cloud.ply + report.json
   EXPECT_NE(slurp(out.file("cloud.ply")).find("format ascii 1.0"), std::string::npos);
@@ -125,7 +131,8 @@ TEST_F(Cli, FormatsAndAsciiSelectOutputs) {
 TEST_F(Cli, HelpDocumentsEveryOption) {
   const auto top = test::runFringe({"--help"});
   EXPECT_EQ(top.exit_code, 0);
-  for (const char* c : {"demo", "decode", "patterns", "bench"}) EXPECT_NE(top.out.find(c), std::string::npos);
+  for (const char* c : {"demo", "decode", "patterns", "bench"})
+    EXPECT_NE(top.out.find(c), std::string::npos);
   const auto help = test::runFringe({"decode", "--help"});
   EXPECT_EQ(help.exit_code, 0);
   for (const char* o : {"--noise-threshold", "--zscale", "--zskew", "--orientation", "--unwrap",
@@ -151,6 +158,33 @@ TEST_F(Cli, CorruptImage) {
   EXPECT_FALSE(fs::exists(out.file("o")));
 }
 
+// OpenCV's image codecs and video reader bring ~200 libraries; they are a plugin the first
+// image read opens, so a fringe start loads none of them (it took 0.42 s with them, 0.05 s
+// without). If a change links them into the program again, this says so.
+TEST_F(Cli, StartsWithoutOpenCvsImageAndVideoLibraries) {
+  const std::string needed = test::shellOutput("ldd " + std::string(FRINGE_BINARY));
+  ASSERT_NE(needed.find("libopencv_core"), std::string::npos) << needed;
+  EXPECT_EQ(needed.find("libopencv_imgcodecs"), std::string::npos) << needed;
+  EXPECT_EQ(needed.find("libopencv_videoio"), std::string::npos) << needed;
+}
+
+TEST_F(Cli, AMissingCodecsPluginIsOneClearLine) {
+  test::TempDir out;
+  const std::string command = "FRINGE_CODECS_PLUGIN=/nonexistent/libfringe_opencv_codecs.so " +
+                              std::string(FRINGE_BINARY) + " decode " + in("p1.png") + " " +
+                              in("p2.png") + " " + in("p3.png") + " -o " + out.file("o") +
+                              " 2>&1 >/dev/null; echo rc=$?";
+  const std::string said = test::shellOutput(command);
+  EXPECT_NE(said.find("fringe decode: OpenCV's image codecs cannot be loaded: no usable "
+                      "libfringe_opencv_codecs.so (tried /nonexistent/libfringe_opencv_codecs.so "
+                      "(missing); set FRINGE_CODECS_PLUGIN to its path)"),
+            std::string::npos)
+      << said;
+  EXPECT_EQ(std::count(said.begin(), said.end(), '\n'), 1) << said;
+  EXPECT_NE(said.find("rc=1"), std::string::npos) << said;
+  EXPECT_FALSE(fs::exists(out.file("o")));
+}
+
 TEST_F(Cli, ImagesOfDifferentSizes) {
   test::TempDir out;
   const auto r = decode({in("p1.png"), in("p2.png"), in("small.png")}, out.file("o"));
@@ -160,9 +194,11 @@ TEST_F(Cli, ImagesOfDifferentSizes) {
 
 TEST_F(Cli, WrongNumberOfFrames) {
   test::TempDir out;
-  expectOneLineError(decode({in("p1.png"), in("p2.png")}, out.file("o")), 2, "expected exactly 3 images, got 2");
-  expectOneLineError(decode({in("p1.png"), in("p2.png"), in("p3.png"), in("p1.png")}, out.file("o")), 2,
-                     "expected exactly 3 images, got 4");
+  expectOneLineError(decode({in("p1.png"), in("p2.png")}, out.file("o")), 2,
+                     "expected exactly 3 images, got 2");
+  expectOneLineError(
+      decode({in("p1.png"), in("p2.png"), in("p3.png"), in("p1.png")}, out.file("o")), 2,
+      "expected exactly 3 images, got 4");
 }
 
 TEST_F(Cli, AllDarkFrames) {
@@ -174,23 +210,29 @@ TEST_F(Cli, AllDarkFrames) {
 
 TEST_F(Cli, BadOptionValues) {
   test::TempDir out;
-  expectOneLineError(decode(goodFrames(), out.file("o"), {"--zscale", "big"}), 2, "--zscale must be a number");
+  expectOneLineError(decode(goodFrames(), out.file("o"), {"--zscale", "big"}), 2,
+                     "--zscale must be a number");
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--noise-threshold", "300"}), 2,
                      "--noise-threshold must be between 0 and 255");
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--unwrap", "magic"}), 2,
                      "--unwrap must be one of quality, fast");
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--levels", "3.5"}), 2, "whole number");
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--frobnicate"}), 2, "unknown option");
-  expectOneLineError(decode(goodFrames(), out.file("o"), {"--formats", "ply,stl"}), 2, "unknown format 'stl'");
-  expectOneLineError(test::runFringe({"decode", in("p1.png"), in("p2.png"), in("p3.png")}), 2, "missing -o DIR");
+  expectOneLineError(decode(goodFrames(), out.file("o"), {"--formats", "ply,stl"}), 2,
+                     "unknown format 'stl'");
+  expectOneLineError(test::runFringe({"decode", in("p1.png"), in("p2.png"), in("p3.png")}), 2,
+                     "missing -o DIR");
   EXPECT_FALSE(fs::exists(out.file("o")));
 }
 
 TEST_F(Cli, StrayArgumentsAreRejectedNotIgnored) {
-  expectOneLineError(test::runFringe({"bench", "decode", "stray"}), 2, "unexpected argument 'stray'");
-  expectOneLineError(test::runFringe({"demo", "--still", "extra"}), 2, "unexpected argument 'extra'");
+  expectOneLineError(test::runFringe({"bench", "decode", "stray"}), 2,
+                     "unexpected argument 'stray'");
+  expectOneLineError(test::runFringe({"demo", "--still", "extra"}), 2,
+                     "unexpected argument 'extra'");
   expectOneLineError(test::runFringe({"demo", "extra"}), 2, "unexpected argument 'extra'");
-  expectOneLineError(test::runFringe({"patterns", "-o", "x", "more"}), 2, "unexpected argument 'more'");
+  expectOneLineError(test::runFringe({"patterns", "-o", "x", "more"}), 2,
+                     "unexpected argument 'more'");
   expectOneLineError(test::runFringe({"bench", "decode", "--sizes", "10"}), 2, "WIDTHxHEIGHT");
 }
 
@@ -203,8 +245,9 @@ TEST_F(Cli, FullDiskLeavesNoPartialFiles) {
   // A file-size limit makes writes fail the way a full disk does (EFBIG instead of ENOSPC).
   test::TempDir out;
   const std::string command = "ulimit -f 64; '" + std::string(FRINGE_BINARY) + "' decode '" +
-                              in("p1.png") + "' '" + in("p2.png") + "' '" + in("p3.png") + "' -o '" +
-                              out.path() + "' >'" + out.file("stdout") + "' 2>'" + out.file("stderr") + "'";
+                              in("p1.png") + "' '" + in("p2.png") + "' '" + in("p3.png") +
+                              "' -o '" + out.path() + "' >'" + out.file("stdout") + "' 2>'" +
+                              out.file("stderr") + "'";
   const int status = std::system(("sh -c \"" + command + "\"").c_str());
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 1);
@@ -224,8 +267,9 @@ TEST_F(Cli, FullDiskLeavesNoPartialFiles) {
 
 TEST_F(Cli, PatternsWritesThreeImages) {
   test::TempDir out;
-  const auto r = test::runFringe({"patterns", "--width", "200", "--height", "100", "--period", "20",
-                                  "--orientation", "horizontal", "--gamma", "2.2", "-o", out.path()});
+  const auto r =
+      test::runFringe({"patterns", "--width", "200", "--height", "100", "--period", "20",
+                       "--orientation", "horizontal", "--gamma", "2.2", "-o", out.path()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* name : {"i1.png", "i2.png", "i3.png"}) EXPECT_TRUE(fs::exists(out.file(name)));
   const auto bad = test::runFringe({"patterns", "--period", "1", "-o", out.path()});

@@ -44,6 +44,7 @@ add_library(fringe_cli STATIC
   bench/bench_command.cpp
   bench/bench_sync.cpp
   bench/bench_calibration.cpp
+  bench/bench_startup.cpp
 )
 target_include_directories(fringe_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/fringe)
 target_link_libraries(fringe_cli

@@ -8,6 +8,10 @@
 
 namespace fringe::capture::internal {
 
+Status prepareJpegDecoding() {
+  return io::codecs::load();
+}
+
 BackgroundJpegDecoder::BackgroundJpegDecoder(int width, int height, std::size_t max_jpeg_bytes)
     : width_(width), height_(height) {
   for (Slot& s : slots_) {

@@ -190,6 +190,7 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::open(const LibcameraOp
     return ioError(name + " would not take the configuration " + sc.toString());
   cam->stream_ = sc.stream();
   cam->fourcc_ = v4l2For(sc.pixelFormat);
+  if (cam->fourcc_ == V4L2_PIX_FMT_MJPEG) FRINGE_RETURN_IF_ERROR(internal::prepareJpegDecoding());
   cam->pixel_format_ = sc.pixelFormat.toString();
   cam->stride_ = int(sc.stride);
   cam->format_.width = int(sc.size.width);

@@ -483,6 +483,7 @@ Status V4l2Camera::connect() {
   if (fmt.fmt.pix.field != V4L2_FIELD_NONE && fmt.fmt.pix.field != V4L2_FIELD_ANY)
     return badInput(path + " delivers interlaced fields; Fringe needs progressive frames");
   fourcc_ = fmt.fmt.pix.pixelformat;
+  if (fourcc_ == V4L2_PIX_FMT_MJPEG) FRINGE_RETURN_IF_ERROR(internal::prepareJpegDecoding());
   bytesperline_ = int(fmt.fmt.pix.bytesperline);
   if (bytesperline_ == 0)
     bytesperline_ =

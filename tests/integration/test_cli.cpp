@@ -234,6 +234,10 @@ TEST_F(Cli, StrayArgumentsAreRejectedNotIgnored) {
   expectOneLineError(test::runFringe({"patterns", "-o", "x", "more"}), 2,
                      "unexpected argument 'more'");
   expectOneLineError(test::runFringe({"bench", "decode", "--sizes", "10"}), 2, "WIDTHxHEIGHT");
+  expectOneLineError(test::runFringe({"bench", "startup", "--runs", "0"}), 2,
+                     "--runs must be between 1 and 1000, got 0");
+  expectOneLineError(test::runFringe({"bench", "nonesuch"}), 2,
+                     "decode, pipeline, record, preview, capture, sync, calibrate or startup");
 }
 
 TEST_F(Cli, UnwritableOutputFolder) {

@@ -697,16 +697,19 @@ int runBench(int argc, char** argv) {
   if (argc >= 1 && std::string(argv[0]) == "capture") return benchCapture(argc - 1, argv + 1);
   if (argc >= 1 && std::string(argv[0]) == "sync") return benchSync(argc - 1, argv + 1);
   if (argc >= 1 && std::string(argv[0]) == "calibrate") return benchCalibration(argc - 1, argv + 1);
+  if (argc >= 1 && std::string(argv[0]) == "startup") return benchStartup(argc - 1, argv + 1);
   if (argc < 1 || std::string(argv[0]) != "decode") {
     if (argc >= 1 && (std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h")) {
       std::puts(
-          "Usage: fringe bench decode|pipeline|record|preview|capture|sync|calibrate [options]   "
+          "Usage: fringe bench decode|pipeline|record|preview|capture|sync|calibrate|startup "
+          "[options]   "
           "(fringe bench "
           "decode --help)");
       return 0;
     }
-    return reportFailure("bench", invalidArgument("expected a benchmark name: decode, pipeline, "
-                                                  "record, preview, capture, sync or calibrate"));
+    return reportFailure("bench",
+                         invalidArgument("expected a benchmark name: decode, pipeline, record, "
+                                         "preview, capture, sync, calibrate or startup"));
   }
   ArgParser p(
       "bench decode", "[options]",

@@ -36,6 +36,7 @@ int runSync(int argc, char** argv);
 int runLatency(int argc, char** argv);
 int benchSync(int argc, char** argv);
 int benchCalibration(int argc, char** argv);
+int benchStartup(int argc, char** argv);
 
 // Prints "fringe <command>: <message>" and returns the exit code for the status.
 int reportFailure(const std::string& command, const Status& status);

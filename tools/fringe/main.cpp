@@ -36,11 +36,12 @@ constexpr const char* kUsage =
     "             print a board, calibrate the lenses and the pose, check a scan)\n"
     "  bench      benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`,\n"
     "             `fringe bench record`, `fringe bench preview`, `fringe bench capture`,\n"
-    "             `fringe bench sync`, `fringe bench calibrate`\n"
+    "             `fringe bench sync`, `fringe bench calibrate`, `fringe bench startup`\n"
     "\n"
     "Environment:\n"
     "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
     "  FRINGE_SIMD=avx2              restrict the SIMD kernels to one target (see fringe bench)\n"
+    "  FRINGE_CODECS_PLUGIN=FILE     OpenCV's image codecs plugin, when not where the build put it\n"
     "\n"
     "Exit codes: 0 success, 2 usage or bad input, 1 runtime failure.\n";
 

@@ -22,6 +22,11 @@
 
 namespace fringe::capture::internal {
 
+// Opens OpenCV's codecs plugin (io/opencv_codecs.h) now: cameras call it when they negotiate
+// MJPEG, so the first frame does not wait for it (0.4 s natively, seconds under emulation: the
+// camera's first frames would be lost to it).
+Status prepareJpegDecoding();
+
 class BackgroundJpegDecoder {
  public:
   BackgroundJpegDecoder(int width, int height, std::size_t max_jpeg_bytes);

@@ -23,6 +23,7 @@
 #include "../fringe/commands.h"
 #include "allocation_counter.h"
 #include "baselines.h"
+#include "bench_stats.h"
 #include "fringe/capture/synthetic_fringes.h"
 #include "fringe/capture/v4l2_camera.h"
 #include "fringe/capture/virtual_camera.h"
@@ -38,13 +39,6 @@
 
 namespace fringe::tools {
 namespace {
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const std::size_t m = v.size() / 2;
-  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-}
 
 struct Row {
   std::string size, method;

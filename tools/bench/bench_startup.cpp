@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "args.h"
+#include "bench_stats.h"
 #include "commands.h"
 #include "fringe/core/clock.h"
 #include "fringe/io/opencv_codecs.h"
@@ -42,11 +43,6 @@ double timedRun(const std::vector<std::string>& args) {
   if (waitpid(child, &status, 0) != child) return -1;
   const double ms = sw.elapsedMs();
   return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? ms : -1;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "../fringe/args.h"
 #include "../fringe/commands.h"
 #include "allocation_counter.h"
+#include "bench_stats.h"
 #include "fringe/core/clock.h"
 #include "fringe/core/frame.h"
 #include "fringe/decode/decoder.h"
@@ -45,11 +46,6 @@ std::vector<Frame> threePhaseFrames(int w, int h, int count) {
     frames.push_back(std::move(f));
   }
   return frames;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
 }  // namespace

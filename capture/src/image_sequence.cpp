@@ -8,18 +8,11 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>  // the CAP_ constants only
 
+#include "fringe/io/image_io.h"
 #include "fringe/io/opencv_codecs.h"
 
 namespace fringe::capture {
 namespace {
-
-bool isImageFile(const std::filesystem::path& p) {
-  std::string ext = p.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(),
-                 [](unsigned char c) { return char(std::tolower(c)); });
-  return ext == ".png" || ext == ".jpg" || ext == ".jpeg" || ext == ".tif" || ext == ".tiff" ||
-         ext == ".bmp" || ext == ".pgm";
-}
 
 // To one channel of 8 or 16 bits.
 Status toGrey(const cv::Mat& in, cv::Mat& out, const std::string& what) {
@@ -60,7 +53,7 @@ Result<std::unique_ptr<ImageSequenceSource>> ImageSequenceSource::open(
   cv::Mat first;
   if (std::filesystem::is_directory(path, ec)) {
     for (const auto& entry : std::filesystem::directory_iterator(path, ec)) {
-      if (entry.is_regular_file() && isImageFile(entry.path()))
+      if (entry.is_regular_file() && io::isImageFileName(entry.path().filename().string()))
         source->files_.push_back(entry.path().string());
     }
     if (ec) return notFound("cannot read folder " + path + ": " + ec.message());

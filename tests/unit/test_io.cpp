@@ -90,6 +90,13 @@ std::vector<decode::CloudPoint> parsePly(const std::string& data, bool* ascii) {
   return points;
 }
 
+TEST(ImageFileName, TakesTheReadableExtensionsInAnyCase) {
+  for (const char* name : {"a.png", "b.JPG", "c.jpeg", "d.Tif", "e.tiff", "f.bmp", "g.PGM"})
+    EXPECT_TRUE(io::isImageFileName(name)) << name;
+  for (const char* name : {"session.json", "png", "a.png.txt", "a.exr", "noext", ".png.bak"})
+    EXPECT_FALSE(io::isImageFileName(name)) << name;
+}
+
 TEST(Ply, BinaryAndAsciiRoundTrip) {
   test::TempDir dir;
   const auto points = samplePoints();
@@ -128,7 +135,8 @@ TEST(Exr, ChannelsRoundTripThroughOpenExrItself) {
   EXPECT_EQ(file.header().channels().findChannel("Z")->type, Imf::FLOAT);
   std::vector<float> back(37 * 21);
   Imf::FrameBuffer fb;
-  fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(back.data()), sizeof(float), 37 * sizeof(float)));
+  fb.insert("Z", Imf::Slice(Imf::FLOAT, reinterpret_cast<char*>(back.data()), sizeof(float),
+                            37 * sizeof(float)));
   file.setFrameBuffer(fb);
   file.readPixels(window.min.y, window.max.y);
   for (int i = 0; i < 37 * 21; ++i) {
@@ -147,7 +155,8 @@ TEST(DepthPng, SixteenBitCodesAndTheEncodingInTextChunks) {
   test::TempDir dir;
   Image<float> depth(20, 10);
   for (int y = 0; y < 10; ++y)
-    for (int x = 0; x < 20; ++x) depth.at(x, y) = x == 0 ? std::nanf("") : float(-50.0 + x * 3.0 + y);
+    for (int x = 0; x < 20; ++x)
+      depth.at(x, y) = x == 0 ? std::nanf("") : float(-50.0 + x * 3.0 + y);
   const std::string path = dir.file("depth.png");
   auto enc = writeDepthPng16(path, depth.cview(), "mm");
   ASSERT_TRUE(enc);

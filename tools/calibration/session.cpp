@@ -7,7 +7,6 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
-#include <regex>
 #include <set>
 
 #include "fringe/decode/metric_decoder.h"
@@ -206,12 +205,10 @@ Result<std::vector<NamedImage>> loadBoardImages(const std::filesystem::path& dir
   std::error_code ec;
   if (!std::filesystem::is_directory(dir, ec)) return notFound("no folder " + dir.string());
   std::vector<std::pair<std::string, std::filesystem::path>> files;
-  const std::regex image_name(".*\\.(png|jpg|jpeg|tif|tiff|bmp|pgm)", std::regex::icase);
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
     if (entry.is_directory() && std::filesystem::exists(entry.path() / "board.png")) {
       files.emplace_back(entry.path().filename().string(), entry.path() / "board.png");
-    } else if (entry.is_regular_file() &&
-               std::regex_match(entry.path().filename().string(), image_name)) {
+    } else if (entry.is_regular_file() && io::isImageFileName(entry.path().filename().string())) {
       files.emplace_back(entry.path().stem().string(), entry.path());
     }
   }

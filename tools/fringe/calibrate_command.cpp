@@ -1,19 +1,19 @@
 // `fringe calibrate`: measurements that go into the rig calibration file: the projector
 // response (here), the latency (latency_command.cpp) and the geometry (geometry_calibration.cpp).
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <regex>
 
 #include "args.h"
 #include "commands.h"
-#include "geometry_calibration.h"
 #include "fringe/capture/virtual_rig.h"
 #include "fringe/decode/response.h"
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
+#include "geometry_calibration.h"
 
 namespace fringe::tools {
 namespace {
@@ -46,11 +46,14 @@ Status readCaptures(const std::string& dir, std::vector<double>& levels,
                     std::vector<io::LoadedImage>& images) {
   std::error_code ec;
   std::vector<std::pair<int, std::filesystem::path>> found;
-  const std::regex name("level-([0-9]{3})\\.png");
   for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
-    std::smatch m;
     const std::string file = entry.path().filename().string();
-    if (std::regex_match(file, m, name)) found.emplace_back(std::stoi(m[1].str()), entry.path());
+    // level-NNN.png exactly: three digits.
+    if (file.size() == 13 && file.rfind("level-", 0) == 0 && file.compare(9, 4, ".png") == 0 &&
+        std::isdigit(static_cast<unsigned char>(file[6])) &&
+        std::isdigit(static_cast<unsigned char>(file[7])) &&
+        std::isdigit(static_cast<unsigned char>(file[8])))
+      found.emplace_back(std::stoi(file.substr(6, 3)), entry.path());
   }
   if (ec) return notFound("cannot read capture folder " + dir + ": " + ec.message());
   std::sort(found.begin(), found.end());

@@ -198,7 +198,18 @@ struct Bvh {
   }
 };
 
+// The hierarchy points into the mesh beside it, so the pair is built in place and never moved.
+struct MeshHierarchy {
+  TriangleMesh mesh;
+  Bvh bvh;
+};
+
 }  // namespace
+
+// One entry per spec object, null for the analytic shapes.
+struct SceneMeshes {
+  std::vector<std::shared_ptr<const MeshHierarchy>> objects;
+};
 
 struct Scene::Posed {
   SceneObject spec;
@@ -214,8 +225,7 @@ struct Scene::Posed {
   }
   Eigen::Matrix3d rotation;  // object -> camera
   Eigen::Vector3d position;
-  TriangleMesh mesh;
-  Bvh bvh;
+  std::shared_ptr<const MeshHierarchy> mesh;  // mesh and head objects: shared by every frame
   std::vector<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes;  // box and steps, object frame
 
   bool intersectLocal(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
@@ -267,7 +277,7 @@ struct Scene::Posed {
       }
       case ShapeKind::kMesh:
       case ShapeKind::kHead:
-        return bvh.intersect(o, d, t_min, t_max, t_hit, n);
+        return mesh->bvh.intersect(o, d, t_min, t_max, t_hit, n);
     }
     return false;
   }
@@ -276,7 +286,34 @@ struct Scene::Posed {
 Scene::Scene() = default;
 Scene::~Scene() = default;
 
+Result<std::shared_ptr<const SceneMeshes>> Scene::loadMeshes(const SceneSpec& spec) {
+  auto meshes = std::make_shared<SceneMeshes>();
+  meshes->objects.resize(spec.objects.size());
+  for (std::size_t i = 0; i < spec.objects.size(); ++i) {
+    const SceneObject& o = spec.objects[i];
+    if (o.kind != ShapeKind::kMesh && o.kind != ShapeKind::kHead) continue;
+    auto built = std::make_shared<MeshHierarchy>();
+    if (o.kind == ShapeKind::kMesh) {
+      auto mesh = readTriangleMesh(o.mesh_file);
+      if (!mesh.isOk()) return mesh.status();
+      built->mesh = std::move(mesh).value();
+    } else {
+      built->mesh = headMesh();
+    }
+    for (auto& v : built->mesh.vertices) v *= float(o.mesh_scale);
+    built->bvh.build(built->mesh);
+    meshes->objects[i] = std::move(built);
+  }
+  return std::shared_ptr<const SceneMeshes>(std::move(meshes));
+}
+
 Result<std::unique_ptr<Scene>> Scene::build(const SceneSpec& spec, int frame) {
+  auto meshes = loadMeshes(spec);
+  if (!meshes.isOk()) return meshes.status();
+  return pose(spec, *meshes.value(), frame);
+}
+
+std::unique_ptr<Scene> Scene::pose(const SceneSpec& spec, const SceneMeshes& meshes, int frame) {
   std::unique_ptr<Scene> scene(new Scene());
   for (std::size_t i = 0; i < spec.objects.size(); ++i) {
     auto posed = std::make_unique<Posed>();
@@ -299,16 +336,8 @@ Result<std::unique_ptr<Scene>> Scene::build(const SceneSpec& spec, int frame) {
         posed->boxes.push_back({Eigen::Vector3d(x0, -half.y(), half.z() - depth),
                                 Eigen::Vector3d(x1, half.y(), half.z())});
       }
-    } else if (o.kind == ShapeKind::kMesh) {
-      auto mesh = readTriangleMesh(o.mesh_file);
-      if (!mesh.isOk()) return mesh.status();
-      posed->mesh = std::move(mesh).value();
-      for (auto& v : posed->mesh.vertices) v *= float(o.mesh_scale);
-      posed->bvh.build(posed->mesh);
-    } else if (o.kind == ShapeKind::kHead) {
-      posed->mesh = headMesh();
-      for (auto& v : posed->mesh.vertices) v *= float(o.mesh_scale);
-      posed->bvh.build(posed->mesh);
+    } else if (o.kind == ShapeKind::kMesh || o.kind == ShapeKind::kHead) {
+      posed->mesh = meshes.objects.at(i);
     }
     scene->objects_.push_back(std::move(posed));
   }

@@ -64,6 +64,9 @@ Result<std::unique_ptr<VirtualRig>> VirtualRig::create(const decode::RigCalibrat
   std::unique_ptr<VirtualRig> rig(new VirtualRig());
   rig->calibration_ = calibration;
   rig->scene_spec_ = scene;
+  auto meshes = Scene::loadMeshes(scene);
+  if (!meshes.isOk()) return meshes.status();
+  rig->scene_meshes_ = std::move(meshes).value();
   rig->photometric_ = photometric;
   rig->rng_.seed(photometric.seed);
   for (const auto& o : scene.objects) {
@@ -100,18 +103,22 @@ Result<const GroundTruth*> VirtualRig::truth(int frame) {
 // light over its area, which is what puts a board corner at a sub-pixel position. Sub-pixel
 // rays interpolate the neighbouring pixel centres' undistorted rays (the distortion is smooth
 // at this scale); a pixel whose corners and centre agree is taken as uniform.
-double VirtualRig::footprintAlbedo(const Scene& scene, int object, int x, int y, double centre) const {
+double VirtualRig::footprintAlbedo(const Scene& scene, int object, int x, int y,
+                                   double centre) const {
   const int w = camera_rays_.width() / 2, h = camera_rays_.height();
   auto ray = [&](int px, int py) {
     const float* r = camera_rays_.row(std::clamp(py, 0, h - 1)) + 2 * std::clamp(px, 0, w - 1);
     return Eigen::Vector2d(r[0], r[1]);
   };
   const Eigen::Vector2d c = ray(x, y);
-  const Eigen::Vector2d gx = 0.5 * (ray(x + 1, y) - ray(x - 1, y)) * (x > 0 && x < w - 1 ? 1.0 : 2.0);
-  const Eigen::Vector2d gy = 0.5 * (ray(x, y + 1) - ray(x, y - 1)) * (y > 0 && y < h - 1 ? 1.0 : 2.0);
+  const Eigen::Vector2d gx =
+      0.5 * (ray(x + 1, y) - ray(x - 1, y)) * (x > 0 && x < w - 1 ? 1.0 : 2.0);
+  const Eigen::Vector2d gy =
+      0.5 * (ray(x, y + 1) - ray(x, y - 1)) * (y > 0 && y < h - 1 ? 1.0 : 2.0);
   auto sample = [&](double sx, double sy) {
     const Eigen::Vector2d n = c + sx * gx + sy * gy;
-    return scene.albedoAlong(object, {Eigen::Vector3d::Zero(), Eigen::Vector3d(n.x(), n.y(), 1.0).normalized()});
+    return scene.albedoAlong(
+        object, {Eigen::Vector3d::Zero(), Eigen::Vector3d(n.x(), n.y(), 1.0).normalized()});
   };
   bool uniform = true;
   for (const auto& [sx, sy] : {std::pair{-0.5, -0.5}, {0.5, -0.5}, {-0.5, 0.5}, {0.5, 0.5}}) {
@@ -134,9 +141,8 @@ double VirtualRig::footprintAlbedo(const Scene& scene, int object, int x, int y,
 }
 
 Status VirtualRig::computeTruth(int frame) {
-  auto built = Scene::build(scene_spec_, frame);
-  if (!built.isOk()) return built.status();
-  const Scene& scene = *built.value();
+  const std::unique_ptr<Scene> posed = Scene::pose(scene_spec_, *scene_meshes_, frame);
+  const Scene& scene = *posed;
   const auto& cam = calibration_.camera;
   const auto& proj = calibration_.projector;
   const int w = cam.width, h = cam.height;
@@ -164,7 +170,8 @@ Status VirtualRig::computeTruth(int frame) {
       t.depth.at(x, y) = float(p.z());
       t.x.at(x, y) = float(p.x());
       t.y.at(x, y) = float(p.y());
-      if (scene.textured(hit.object)) hit.albedo = footprintAlbedo(scene, hit.object, x, y, hit.albedo);
+      if (scene.textured(hit.object))
+        hit.albedo = footprintAlbedo(scene, hit.object, x, y, hit.albedo);
       t.albedo.at(x, y) = float(hit.albedo);
       t.visibility.at(x, y) = GroundTruth::kUnlit;
       // Lit: faces the projector, nothing in between, and inside the pattern.

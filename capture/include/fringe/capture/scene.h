@@ -88,12 +88,21 @@ Result<SceneSpec> parseSceneSpec(std::string_view text);
 // The built-in scene: a wall at 1.3 m, a sphere, a set of steps, all between 0.5 and 1.5 m.
 SceneSpec defaultScene();
 
+// What of a spec does not move from frame to frame: its meshes read and scaled, their
+// hierarchies built. Immutable, so shared by every Scene posed from it, from any thread.
+struct SceneMeshes;
+
 // A scene posed at one frame time, ready for ray queries. Immutable after construction, so
 // one Scene may be queried from several threads.
 class Scene {
  public:
-  // Loads meshes and builds their hierarchies; poses every object at `frame` (motion applied
-  // `frame` times).
+  // Reads the spec's mesh files and builds their hierarchies (the slow part of a scene: a
+  // moving scene loads them once and poses them per frame).
+  static Result<std::shared_ptr<const SceneMeshes>> loadMeshes(const SceneSpec& spec);
+  // Poses every object of `spec` at `frame` (motion applied `frame` times); `meshes` must come
+  // from loadMeshes(spec), and the scene keeps a share of what it uses.
+  static std::unique_ptr<Scene> pose(const SceneSpec& spec, const SceneMeshes& meshes, int frame);
+  // loadMeshes + pose.
   static Result<std::unique_ptr<Scene>> build(const SceneSpec& spec, int frame);
   ~Scene();
 

@@ -87,6 +87,7 @@ class VirtualRig {
 
   decode::RigCalibration calibration_;
   SceneSpec scene_spec_;
+  std::shared_ptr<const SceneMeshes> scene_meshes_;  // loaded once: only the poses move
   PhotometricOptions photometric_;
   bool moves_ = false;
   int truth_frame_ = -1;

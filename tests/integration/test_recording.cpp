@@ -245,6 +245,13 @@ std::string readFor(int fd, std::chrono::steady_clock::time_point until,
   return text;
 }
 
+// Frames the pipeline lost before the recorder saw them (a summary.json's "dropped" counts).
+uint64_t upstreamLosses(const nlohmann::json& summary) {
+  uint64_t losses = 0;
+  for (const auto& [reason, count] : summary["dropped"].items()) losses += count.get<uint64_t>();
+  return losses;
+}
+
 uint64_t lastDurable(const std::string& text) {
   static const std::regex durable("durable ([0-9]+)");
   uint64_t last = 0;
@@ -382,8 +389,15 @@ TEST(Recording, ASlowDiskDropsFramesWithCountsAndEventsExactly) {
       EXPECT_TRUE(in_drop_events.insert(q).second) << "sequence " << q << " dropped twice";
   }
   EXPECT_EQ(in_drop_events.size(), dropped);
-  for (uint64_t q = 2; q < 2 + delivered; ++q)
-    EXPECT_NE(in_file.count(q), in_drop_events.count(q)) << "camera frame " << q;
+  for (uint64_t q : in_file) EXPECT_EQ(in_drop_events.count(q), 0u) << "camera frame " << q;
+  // With the counts above (file + drop events = delivered, disjoint) every delivered frame is
+  // accounted for once. When the pipeline lost nothing upstream of the recorder (a loaded
+  // machine, e.g. a sanitizer build beside other tests, may drop at the ring, with counts),
+  // the delivered frames are exactly camera frames 2..N: check them one by one.
+  if (upstreamLosses(summary) == 0) {
+    for (uint64_t q = 2; q < 2 + delivered; ++q)
+      EXPECT_NE(in_file.count(q), in_drop_events.count(q)) << "camera frame " << q;
+  }
   std::printf(
       "slow disk (60 ms/frame): %llu depth frames, %llu recorded, %llu dropped and recorded as "
       "events\n",
@@ -408,11 +422,14 @@ TEST(Recording, AFullDiskStopsTheRecordingCleanlyAndThePipelineCarriesOn) {
   EXPECT_NE(r.err.find("recording stopped: disk full"), std::string::npos) << r.err << r.out;
   ASSERT_FALSE(summary.is_discarded());
   EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
-  EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 88u) << "the pipeline carried on";
+  EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 90u) << "the pipeline carried on";
+  const uint64_t delivered = summary["depth_frames_out"].get<uint64_t>();
+  // 88 unless the machine was loaded enough to drop frames before the recorder (counted).
+  if (upstreamLosses(summary) == 0) EXPECT_EQ(delivered, 88u);
   const uint64_t recorded = summary["recorder"]["recorded"].get<uint64_t>();
   const uint64_t lost = summary["recorder"]["not_recorded_after_error"].get<uint64_t>();
   EXPECT_GT(recorded, 0u);
-  EXPECT_EQ(recorded + lost + summary["recorder"]["dropped_queue_full"].get<uint64_t>(), 88u);
+  EXPECT_EQ(recorded + lost + summary["recorder"]["dropped_queue_full"].get<uint64_t>(), delivered);
   // Readable as it is, and recoverable to a clean file elsewhere.
   auto contents = io::mcap::read(file);
   ASSERT_TRUE(contents.isOk());
@@ -428,9 +445,9 @@ TEST(Recording, AFullDiskStopsTheRecordingCleanlyAndThePipelineCarriesOn) {
   EXPECT_EQ(recovered.exit_code, 0) << recovered.err;
   std::printf(
       "disk full (2 MB tmpfs): %llu depth frames recorded, %llu in the closed file, %llu not "
-      "recorded after the error, pipeline delivered all 88\n",
+      "recorded after the error, pipeline delivered %llu\n",
       static_cast<unsigned long long>(recorded), static_cast<unsigned long long>(depth),
-      static_cast<unsigned long long>(lost));
+      static_cast<unsigned long long>(lost), static_cast<unsigned long long>(delivered));
   umount2(mnt.c_str(), MNT_DETACH);
 }
 

@@ -425,7 +425,9 @@ TEST(Recording, AFullDiskStopsTheRecordingCleanlyAndThePipelineCarriesOn) {
   EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 90u) << "the pipeline carried on";
   const uint64_t delivered = summary["depth_frames_out"].get<uint64_t>();
   // 88 unless the machine was loaded enough to drop frames before the recorder (counted).
-  if (upstreamLosses(summary) == 0) EXPECT_EQ(delivered, 88u);
+  if (upstreamLosses(summary) == 0) {
+    EXPECT_EQ(delivered, 88u);
+  }
   const uint64_t recorded = summary["recorder"]["recorded"].get<uint64_t>();
   const uint64_t lost = summary["recorder"]["not_recorded_after_error"].get<uint64_t>();
   EXPECT_GT(recorded, 0u);
@@ -598,7 +600,12 @@ TEST(Recording, BadInputGetsOneClearLine) {
       {{"record"}, 2, "Usage"},
   };
   for (const Case& c : cases) {
+    const auto t0 = std::chrono::steady_clock::now();
     const auto r = test::runFringe(c.args);
+    // A bad option is refused before any work (the rig renders for seconds, minutes under
+    // ASan, before the first frame).
+    EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 10.0)
+        << "refused at once: " << c.args.front();
     std::string joined;
     for (const auto& a : c.args) joined += a + " ";
     EXPECT_EQ(r.exit_code, c.code) << joined << "\n" << r.err;

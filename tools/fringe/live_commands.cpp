@@ -29,10 +29,10 @@
 #include "fringe/sync/flip_timeline.h"
 #include "fringe/sync/pattern_sequence.h"
 #include "fringe/sync/usb_link.h"
+#include "hardware_flips.h"
 #include "pipeline.h"
 #include "preview_options.h"
 #include "recording_source.h"
-#include "hardware_flips.h"
 #include "sync_options.h"
 #include "timeline_assigner.h"
 
@@ -600,6 +600,9 @@ int runDemo(int argc, char** argv) {
        {&seconds.status(), &fps.status(), &loop.status(), &noise.status(), &method.status()}) {
     if (!s->isOk()) return reportFailure("demo", *s);
   }
+  // Before the rig renders its frames (seconds at 640x480): a mistyped option fails at once.
+  pipeline::PipelineOptions options;
+  if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
   decode::RigCalibration rig;
   if (p.has("calib")) {
     auto read = io::readCalibration(*p.get("calib"));
@@ -719,12 +722,10 @@ int runDemo(int argc, char** argv) {
     source = std::move(camera.value());
   }
 
-  pipeline::PipelineOptions options;
   if (assigner) options.assign_patterns = [assigner](Frame& f) { assigner->assign(f); };
   options.decode.patterns = spec;
   options.decode.z_min = z_min;
   options.decode.z_max = z_max;
-  if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
   if (!options.recording.path.empty()) {
     auto yaml = calibrationYaml(rig);
     if (!yaml) return reportFailure("demo", yaml.status());
@@ -1045,10 +1046,11 @@ int runRun(int argc, char** argv) {
     if (!window) return reportFailure("run", window.status());
     projector = std::move(window.value());
     const double refresh = 60.0;  // refined by the window's own measurement as it runs
-    printExposureAdvice("run", {refresh, *hold, source->format().frames_per_second > 0
-                                                    ? source->format().frames_per_second
-                                                    : refresh / *hold,
-                                match->exposure_s, match->timing_sigma_s, *sync_mode != "usb"});
+    printExposureAdvice("run",
+                        {refresh, *hold,
+                         source->format().frames_per_second > 0 ? source->format().frames_per_second
+                                                                : refresh / *hold,
+                         match->exposure_s, match->timing_sigma_s, *sync_mode != "usb"});
     const sync::FlipTimeline* matched = &software_flips;
     if (*sync_mode == "usb") {
       auto usb = syncUsbOptions(p);
@@ -1130,17 +1132,20 @@ int runRun(int argc, char** argv) {
   if (fuser) {
     const auto fs = fuser->stats();
     const auto lc = link && *link ? (**link)->counters() : sync::UsbLinkCounters{};
-    std::printf("run: sync controller: %llu VSYNC edges, %llu paired with the projector's flips, "
-                "%llu the projector missed; %llu lost on the controller, %llu disconnects, %.2f s "
-                "without sync\n",
-                static_cast<unsigned long long>(fs.edges),
-                static_cast<unsigned long long>(fs.paired),
-                static_cast<unsigned long long>(fs.held),
-                static_cast<unsigned long long>(lc.lost_on_device),
-                static_cast<unsigned long long>(lc.disconnects), lc.sync_lost_s);
-    summary["sync_controller"] = {{"edges", fs.edges},          {"paired", fs.paired},
-                                  {"held", fs.held},            {"lost_on_device", lc.lost_on_device},
-                                  {"disconnects", lc.disconnects}, {"sync_lost_s", lc.sync_lost_s}};
+    std::printf(
+        "run: sync controller: %llu VSYNC edges, %llu paired with the projector's flips, "
+        "%llu the projector missed; %llu lost on the controller, %llu disconnects, %.2f s "
+        "without sync\n",
+        static_cast<unsigned long long>(fs.edges), static_cast<unsigned long long>(fs.paired),
+        static_cast<unsigned long long>(fs.held),
+        static_cast<unsigned long long>(lc.lost_on_device),
+        static_cast<unsigned long long>(lc.disconnects), lc.sync_lost_s);
+    summary["sync_controller"] = {{"edges", fs.edges},
+                                  {"paired", fs.paired},
+                                  {"held", fs.held},
+                                  {"lost_on_device", lc.lost_on_device},
+                                  {"disconnects", lc.disconnects},
+                                  {"sync_lost_s", lc.sync_lost_s}};
   }
   summary["command"] = "run";
   summary["source"] = source_spec ? *source_spec : path;

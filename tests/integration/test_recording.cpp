@@ -60,8 +60,9 @@ TEST(Recording, DemoRecordingOpensInTheOfficialMcapReaderWithTheSameCounts) {
   const std::string file = dir.file("take.mcap");
   const auto r =
       test::runFringe({"demo", "-o", dir.file("d"), "--seconds", "1", "--size", "320x240", "--loop",
-                       "12", "--no-write", "--record", file, "--quiet"});
+                       "12", "--no-write", "--ring", "64", "--record", file, "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
+  // 58: the ring holds all 60 camera frames, so a loaded machine cannot drop one upstream.
   const auto ours = info(file);
   EXPECT_TRUE(ours["closed_cleanly"].get<bool>());
   const uint64_t depth = ours["messages_per_topic"]["/fringe/depth"].get<uint64_t>();
@@ -457,10 +458,12 @@ TEST(Recording, RawFramesSixteenBitDepthAndSegmentsOpenInTheOfficialReaderAndDec
   ASSERT_TRUE(fs::exists(testPython()))
       << "run scripts/test-tools (the official MCAP reader for the tests)";
   test::TempDir dir;
-  // A take with its raw fringe frames, through `fringe record`.
+  // A take with its raw fringe frames, through `fringe record`. The ring holds all 60 frames:
+  // on a loaded machine (a sanitizer build beside other tests) the decoder may fall behind,
+  // and this test is about what the recorder keeps, not about drops (counted elsewhere).
   const std::string take = dir.file("take.mcap");
   auto r = test::runFringe({"record", take, "--seconds", "1", "--size", "320x240", "--loop", "12",
-                            "--record-raw", "--quiet"});
+                            "--record-raw", "--ring", "64", "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   auto original = io::mcap::read(take);
   ASSERT_TRUE(original.isOk());
@@ -478,7 +481,7 @@ TEST(Recording, RawFramesSixteenBitDepthAndSegmentsOpenInTheOfficialReaderAndDec
   // the same depth, bit for bit.
   const std::string again = dir.file("again.mcap");
   r = test::runFringe({"run", "--source", "recording:" + take, "-o", dir.file("run"), "--no-write",
-                       "--record", again, "--quiet"});
+                       "--ring", "64", "--record", again, "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   auto redecoded = io::mcap::read(again);
   ASSERT_TRUE(redecoded.isOk());

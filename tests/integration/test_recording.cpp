@@ -533,7 +533,7 @@ TEST(Recording, RawFramesSixteenBitDepthAndSegmentsOpenInTheOfficialReaderAndDec
   const std::string segmented = dir.file("seg.mcap");
   r = test::runFringe({"record", segmented, "--seconds", "1", "--size", "320x240", "--loop", "12",
                        "--record-raw", "--record-depth", "u16", "--record-segment-mb", "1",
-                       "--quiet"});
+                       "--ring", "64", "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   std::vector<std::string> segments;
   for (int k = 0; fs::exists(dir.file("seg_" + std::to_string(k) + ".mcap")); ++k)

@@ -2,6 +2,7 @@
 // projection it inverts, YAML round trip, and every malformed-file case with its message.
 #include <gtest/gtest.h>
 
+#include <filesystem>
 #include <fstream>
 
 #include "fringe/capture/scene.h"
@@ -101,17 +102,27 @@ TEST(CalibrationFile, EveryMalformedFileIsNamed) {
     const char* message;
   };
   const std::vector<Bad> cases = {
-      {"missing key", [](std::string& t) { replaceOnce(t, "projector_width", "projector_wide"); }, "missing key projector_width"},
-      {"NaN", [](std::string& t) { replaceOnce(t, "data: [ 1600.", "data: [ .nan"); }, "camera matrix fx is not finite"},
-      {"negative focal", [](std::string& t) { replaceOnce(t, "data: [ 1600.", "data: [ -1600."); }, "focal length fx -1600 must be positive"},
-      {"R not orthonormal", [](std::string& t) {
+      {"missing key", [](std::string& t) { replaceOnce(t, "projector_width", "projector_wide"); },
+       "missing key projector_width"},
+      {"NaN", [](std::string& t) { replaceOnce(t, "data: [ 1600.", "data: [ .nan"); },
+       "camera matrix fx is not finite"},
+      {"negative focal", [](std::string& t) { replaceOnce(t, "data: [ 1600.", "data: [ -1600."); },
+       "focal length fx -1600 must be positive"},
+      {"R not orthonormal",
+       [](std::string& t) {
          const auto data = t.find("data: [ ", t.find("\nR: "));
          ASSERT_NE(data, std::string::npos);
          const auto begin = data + 8;
          t.replace(begin, t.find(',', begin) - begin, "2.5");
-       }, "R is not orthonormal"},
+       },
+       "R is not orthonormal"},
       {"truncated", [](std::string& t) { t.resize(t.size() / 3); }, "calibration file"},
-      {"wrong shape", [](std::string& t) { replaceOnce(t, "camera_distortion: !!opencv-matrix\n   rows: 1\n   cols: 5", "camera_distortion: !!opencv-matrix\n   rows: 1\n   cols: 4"); }, "calibration file"},
+      {"wrong shape",
+       [](std::string& t) {
+         replaceOnce(t, "camera_distortion: !!opencv-matrix\n   rows: 1\n   cols: 5",
+                     "camera_distortion: !!opencv-matrix\n   rows: 1\n   cols: 4");
+       },
+       "calibration file"},
   };
   for (const Bad& b : cases) {
     SCOPED_TRACE(b.what);
@@ -123,11 +134,42 @@ TEST(CalibrationFile, EveryMalformedFileIsNamed) {
   EXPECT_EQ(io::readCalibration("/nonexistent/calib.yml").status().code(), ErrorCode::kNotFound);
   const auto sizes = decode::defaultVirtualRig().checkImageSize(640, 480);
   ASSERT_FALSE(sizes.empty());
-  EXPECT_NE(sizes.back().find("calibration is for a 1280x1024 camera but the images are 640x480"), std::string::npos);
+  EXPECT_NE(sizes.back().find("calibration is for a 1280x1024 camera but the images are 640x480"),
+            std::string::npos);
+}
+
+TEST(SceneMeshes, AMeshFileIsReadOnceAndPosedForEveryFrame) {
+  // A 200 mm square of two triangles in its own plane z = 0, placed 1 m out and moving 10 mm
+  // per frame towards the camera.
+  test::TempDir dir;
+  const std::string obj = dir.file("square.obj");
+  std::ofstream(obj)
+      << "v -100 -100 0\nv 100 -100 0\nv 100 100 0\nv -100 100 0\nf 1 2 3\nf 1 3 4\n";
+  auto spec = capture::parseSceneSpec("mesh file=" + obj + " at=0,0,1000 vel=0,0,-10");
+  ASSERT_TRUE(spec.isOk()) << spec.status().message();
+  auto meshes = capture::Scene::loadMeshes(*spec);
+  ASSERT_TRUE(meshes.isOk()) << meshes.status().message();
+  // Posing never goes back to the file: frames after it is gone still hit the mesh.
+  std::filesystem::remove(obj);
+  for (int frame : {0, 3, 7}) {
+    SCOPED_TRACE(frame);
+    const auto scene = capture::Scene::pose(*spec, *meshes.value(), frame);
+    capture::Hit hit;
+    ASSERT_TRUE(
+        scene->intersect({Eigen::Vector3d::Zero(), Eigen::Vector3d::UnitZ()}, 0.0, 1e9, &hit));
+    EXPECT_NEAR(hit.t, 1000.0 - 10.0 * frame, 1e-6);
+  }
+  // A file that cannot be read fails the load, naming it.
+  auto missing = capture::Scene::loadMeshes(*spec);
+  ASSERT_FALSE(missing.isOk());
+  EXPECT_NE(missing.status().message().find("square.obj"), std::string::npos)
+      << missing.status().message();
 }
 
 TEST(SceneSpec, ParsesShapesAndNamesEveryMistake) {
-  auto ok = capture::parseSceneSpec("plane at=0,0,1300 # wall\nsphere r=150 at=-150,-20,950 albedo=0.9; steps size=1,2,3 count=4 vel=1,0,0 spin=0,1,0");
+  auto ok = capture::parseSceneSpec(
+      "plane at=0,0,1300 # wall\nsphere r=150 at=-150,-20,950 albedo=0.9; steps size=1,2,3 count=4 "
+      "vel=1,0,0 spin=0,1,0");
   ASSERT_TRUE(ok.isOk()) << ok.status().message();
   EXPECT_EQ(ok->objects.size(), 3u);
   EXPECT_EQ(ok->objects[2].step_count, 4);
@@ -142,7 +184,8 @@ TEST(SceneSpec, ParsesShapesAndNamesEveryMistake) {
            {"", "no objects"}}) {
     const auto parsed = capture::parseSceneSpec(spec);
     ASSERT_FALSE(parsed.isOk()) << spec;
-    EXPECT_NE(parsed.status().message().find(message), std::string::npos) << parsed.status().message();
+    EXPECT_NE(parsed.status().message().find(message), std::string::npos)
+        << parsed.status().message();
   }
 }
 

@@ -1,31 +1,13 @@
 # fringe::decode — patterns, wrapped phase (scalar reference + SIMD), unwrapping, depth.
 # Depends on fringe::core alone; never on a device or an image library.
-add_library(fringe_decode
-  src/types.cpp
-  src/calibration.cpp
-  src/triangulation.cpp
-  src/pattern_set.cpp
-  src/response.cpp
-  src/metric_decoder.cpp
-  src/sliding_window.cpp
-  src/pattern_check.cpp
-  src/geometric_depth.cpp
-  src/geometric_simd.cpp
-  src/patterns.cpp
-  src/wrapped_phase_reference.cpp
-  src/wrapped_phase_simd.cpp
-  src/quality.cpp
-  src/stages_simd.cpp
-  src/unwrap.cpp
-  src/unwrap_simd.cpp
-  src/depth.cpp
-  src/decoder.cpp
-)
-add_library(fringe::decode ALIAS fringe_decode)
-target_include_directories(fringe_decode
-  PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(fringe_decode PUBLIC fringe::core Eigen3::Eigen PRIVATE hwy::hwy)
+fringe_library(decode
+  SOURCES src/types.cpp src/calibration.cpp src/triangulation.cpp src/pattern_set.cpp
+    src/response.cpp src/metric_decoder.cpp src/sliding_window.cpp src/pattern_check.cpp
+    src/geometric_depth.cpp src/geometric_simd.cpp src/patterns.cpp src/wrapped_phase_reference.cpp
+    src/wrapped_phase_simd.cpp src/quality.cpp src/stages_simd.cpp src/unwrap.cpp
+    src/unwrap_simd.cpp src/depth.cpp src/decoder.cpp
+  PUBLIC fringe::core Eigen3::Eigen
+  PRIVATE hwy::hwy)
 # Highway compiles the kernel once per target with its own target attributes; it needs no
 # global -march. Its headers trip -Wold-style-cast and -Wconversion, so those stay off there.
 set_source_files_properties(src/wrapped_phase_simd.cpp src/stages_simd.cpp src/unwrap_simd.cpp src/geometric_simd.cpp

@@ -1,9 +1,17 @@
-# firmware/: the sync controller protocol (one header, shared with the host link and the gadget
-# controller) and the ATmega32U4 firmware, cross-compiled with Debian's gcc-avr + avr-libc.
+# firmware/: what runs on the sync controller boards. The protocol (one header, shared with the
+# host link), the ATmega32U4 firmware (cross-compiled with Debian's gcc-avr + avr-libc) and the
+# Linux USB-gadget controller program (gadget/: FunctionFS + GPIO lines through libgpiod).
 add_library(fringe_sync_protocol INTERFACE)
 add_library(fringe::sync_protocol ALIAS fringe_sync_protocol)
 target_include_directories(fringe_sync_protocol INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+
+# The gadget controller: a program of its own, it runs on the controller board, not beside fringe.
+if(FRINGE_HAVE_GPIOD)
+  add_executable(fringe-sync-gadget gadget/fringe_sync_gadget.cpp)
+  target_link_libraries(fringe-sync-gadget PRIVATE fringe::sync_protocol PkgConfig::GPIOD
+    Threads::Threads fringe::build_settings)
+endif()
 
 option(FRINGE_FIRMWARE "Build the ATmega32U4 sync controller firmware (needs gcc-avr, avr-libc)" ON)
 if(NOT FRINGE_FIRMWARE)
@@ -13,9 +21,9 @@ find_program(FRINGE_AVR_GCC avr-gcc)
 find_program(FRINGE_AVR_OBJCOPY avr-objcopy)
 find_program(FRINGE_AVR_SIZE avr-size)
 if(NOT FRINGE_AVR_GCC OR NOT FRINGE_AVR_OBJCOPY OR NOT FRINGE_AVR_SIZE)
-  message(FATAL_ERROR "firmware: avr-gcc/avr-objcopy/avr-size not found; run scripts/setup "
-                      "(it installs gcc-avr, binutils-avr and avr-libc), or configure with "
-                      "-DFRINGE_FIRMWARE=OFF")
+  message(STATUS "avr-gcc not found: the ATmega32U4 firmware and its simavr tests left out "
+                 "(scripts/setup installs gcc-avr, binutils-avr and avr-libc)")
+  return()
 endif()
 
 set(firmware_sources ${CMAKE_CURRENT_SOURCE_DIR}/avr/sync_controller.c)

@@ -1,14 +1,7 @@
-# fringe::render — OpenGL 3.3 core (libepoxy), GLFW windows, FreeType glyphs: the live preview
-# (and the projector output). Above core, decode and io; below tools.
-add_library(fringe_render
-  src/glfw_session.cpp
-  src/view_math.cpp
-  src/preview_window.cpp
-  src/projector_window.cpp
-  src/image_window.cpp
-)
-add_library(fringe::render ALIAS fringe_render)
-target_include_directories(fringe_render PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(fringe_render
+# fringe::render — OpenGL 3.3 core (libepoxy), GLFW windows, FreeType glyphs: the live preview,
+# the projector output and the calibration's capture window. Above core, decode and sync.
+fringe_library(render
+  SOURCES src/glfw_session.cpp src/view_math.cpp src/preview_window.cpp
+    src/projector_window.cpp src/image_window.cpp
   PUBLIC fringe::core fringe::decode fringe::sync Eigen3::Eigen
-  PRIVATE fringe::io fringe::build_settings PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::FREETYPE)
+  PRIVATE fringe::io PkgConfig::GLFW PkgConfig::EPOXY PkgConfig::FREETYPE)

@@ -1,5 +1,5 @@
-// See internal/jpeg_decoder.h.
-#include "fringe/capture/internal/jpeg_decoder.h"
+// See jpeg_decoder.h.
+#include "jpeg_decoder.h"
 
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags only; the codecs are io::codecs

@@ -8,11 +8,14 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 
-#include "fringe/capture/internal/jpeg_decoder.h"
+#include "driver_sequence.h"
 #include "fringe/capture/v4l2_camera.h"
+#include "jpeg_decoder.h"
 
 namespace fringe::capture {
 namespace {
@@ -80,19 +83,6 @@ std::shared_ptr<lc::Camera> findCamera(lc::CameraManager& manager, const std::st
 
 }  // namespace
 
-std::vector<std::string> LibcameraOptions::check() const {
-  std::vector<std::string> problems;
-  if (camera.empty()) problems.push_back("no libcamera camera given (an id, or 1 for the first)");
-  if (width < 0 || height < 0 || (width == 0) != (height == 0))
-    problems.push_back("the camera size must be WxH, both positive");
-  if (buffers < 2 || buffers > 32) problems.push_back("the camera needs 2 to 32 buffers");
-  if (!(fps >= 0 && fps <= 10000)) problems.push_back("the camera rate must be 0 to 10000 fps");
-  if (exposure_us < 0) problems.push_back("the exposure must be positive (microseconds)");
-  if (!(gain >= 0)) problems.push_back("the gain must be positive");
-  if (frames_per_pattern < 1 || first_phase_frame < 0 || pattern_count < 1)
-    problems.push_back("bad pattern cycle (frames per pattern >= 1, first phase >= 0)");
-  return problems;
-}
 
 Result<std::vector<LibcameraInfo>> listLibcameraCameras() {
   Status error;
@@ -130,10 +120,64 @@ Result<std::vector<LibcameraInfo>> listLibcameraCameras() {
   return out;
 }
 
+// The camera behind LibcameraCamera: the process's camera manager, one acquired camera, its
+// requests and mapped buffers.
+class LibcameraDevice final : public LibcameraCamera {
+ public:
+  LibcameraDevice() = default;
+  ~LibcameraDevice() override;
+
+  SourceFormat format() const override { return format_; }
+  Result<ReadOutcome> read(Frame& frame) override;
+  Result<ReadOutcome> skip() override;
+  void stop() override;
+  std::string describe() const override;
+  std::vector<std::pair<std::string, double>> counters() const override;
+  const LibcameraStats& stats() const override { return stats_; }
+  const std::string& pixelFormat() const override { return pixel_format_; }
+
+ private:
+  friend class LibcameraCamera;  // open() sets the camera up
+  struct Mapped {
+    const uint8_t* data = nullptr;  // the first plane
+    std::size_t length = 0;
+    void* map = nullptr;  // what munmap takes
+    std::size_t map_length = 0;
+  };
+  void onRequestCompleted(libcamera::Request* request);  // libcamera's thread
+  void onDisconnected();                                 // libcamera's thread
+  Result<libcamera::Request*> next();                    // the capture thread
+  Status requeue(libcamera::Request* request);
+
+  LibcameraOptions options_;
+  std::unique_ptr<libcamera::CameraManager> manager_;
+  std::shared_ptr<libcamera::Camera> camera_;
+  std::unique_ptr<libcamera::CameraConfiguration> config_;
+  std::unique_ptr<libcamera::FrameBufferAllocator> allocator_;
+  libcamera::Stream* stream_ = nullptr;
+  std::vector<std::unique_ptr<libcamera::Request>> requests_;
+  std::vector<Mapped> mapped_;                             // by request cookie
+  std::unique_ptr<internal::BackgroundJpegDecoder> jpeg_;  // MJPEG: decodes off the capture thread
+  bool acquired_ = false, started_ = false;
+  uint32_t fourcc_ = 0;  // the V4L2 code the conversion uses
+  int stride_ = 0;
+  std::string pixel_format_;
+  SourceFormat format_;
+
+  std::mutex mutex_;
+  std::condition_variable completed_cv_;
+  std::vector<libcamera::Request*> completed_;  // a ring of capacity requests_.size()
+  std::size_t completed_head_ = 0, completed_count_ = 0;
+  bool stopped_ = false, disconnected_ = false;
+
+  internal::DriverSequence sequence_;
+  LibcameraStats stats_;
+};
+
 Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::open(const LibcameraOptions& options) {
   if (const auto problems = options.check(); !problems.empty())
     return invalidArgument(problems.front());
-  std::unique_ptr<LibcameraCamera> cam(new LibcameraCamera());
+  std::unique_ptr<LibcameraDevice> cam(new LibcameraDevice());
   cam->options_ = options;
   Status error;
   cam->manager_ = startManager(&error);
@@ -236,7 +280,7 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::open(const LibcameraOp
     if (!request || request->addBuffer(cam->stream_, buffers[i].get()) != 0)
       return ioError(name + ": cannot create its requests");
     const lc::FrameBuffer::Plane& plane = buffers[i]->planes()[0];
-    Mapped m;
+    LibcameraDevice::Mapped m;
     m.map_length = std::size_t(plane.offset) + plane.length;
     m.map = ::mmap(nullptr, m.map_length, PROT_READ, MAP_SHARED, plane.fd.get(), 0);
     if (m.map == MAP_FAILED)
@@ -247,17 +291,17 @@ Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::open(const LibcameraOp
     cam->requests_.push_back(std::move(request));
   }
   cam->completed_.assign(cam->requests_.size(), nullptr);
-  cam->camera_->requestCompleted.connect(cam.get(), &LibcameraCamera::onRequestCompleted);
-  cam->camera_->disconnected.connect(cam.get(), &LibcameraCamera::onDisconnected);
+  cam->camera_->requestCompleted.connect(cam.get(), &LibcameraDevice::onRequestCompleted);
+  cam->camera_->disconnected.connect(cam.get(), &LibcameraDevice::onDisconnected);
   if (cam->camera_->start(&controls) != 0) return ioError(name + " would not start streaming");
   cam->started_ = true;
   for (auto& r : cam->requests_)
     if (cam->camera_->queueRequest(r.get()) != 0)
       return ioError(name + ": cannot queue its requests");
-  return cam;
+  return std::unique_ptr<LibcameraCamera>(std::move(cam));
 }
 
-LibcameraCamera::~LibcameraCamera() {
+LibcameraDevice::~LibcameraDevice() {
   if (camera_) {
     if (started_) camera_->stop();  // completes every request (cancelled) before returning
     camera_->requestCompleted.disconnect(this);
@@ -273,7 +317,7 @@ LibcameraCamera::~LibcameraCamera() {
   if (manager_) manager_->stop();
 }
 
-void LibcameraCamera::onRequestCompleted(lc::Request* request) {
+void LibcameraDevice::onRequestCompleted(lc::Request* request) {
   if (request->status() == lc::Request::RequestCancelled) return;
   std::lock_guard<std::mutex> lock(mutex_);
   // At most one entry per request: the ring never overflows.
@@ -282,19 +326,19 @@ void LibcameraCamera::onRequestCompleted(lc::Request* request) {
   completed_cv_.notify_one();
 }
 
-void LibcameraCamera::onDisconnected() {
+void LibcameraDevice::onDisconnected() {
   std::lock_guard<std::mutex> lock(mutex_);
   disconnected_ = true;
   completed_cv_.notify_all();
 }
 
-void LibcameraCamera::stop() {
+void LibcameraDevice::stop() {
   std::lock_guard<std::mutex> lock(mutex_);
   stopped_ = true;
   completed_cv_.notify_all();
 }
 
-Result<lc::Request*> LibcameraCamera::next() {
+Result<lc::Request*> LibcameraDevice::next() {
   std::unique_lock<std::mutex> lock(mutex_);
   auto ready = [&] { return stopped_ || disconnected_ || completed_count_ > 0; };
   if (options_.stall_timeout_s > 0) {
@@ -313,14 +357,14 @@ Result<lc::Request*> LibcameraCamera::next() {
   return r;
 }
 
-Status LibcameraCamera::requeue(lc::Request* request) {
+Status LibcameraDevice::requeue(lc::Request* request) {
   request->reuse(lc::Request::ReuseBuffers);
   if (camera_->queueRequest(request) != 0)
     return ioError("camera '" + camera_->id() + "' would not take a request back (disconnected?)");
   return Status::ok();
 }
 
-Result<ReadOutcome> LibcameraCamera::read(Frame& frame) {
+Result<ReadOutcome> LibcameraDevice::read(Frame& frame) {
   for (;;) {
     auto got = next();
     if (!got) return got.status();
@@ -334,7 +378,7 @@ Result<ReadOutcome> LibcameraCamera::read(Frame& frame) {
       FRINGE_RETURN_IF_ERROR(requeue(request));
       continue;
     }
-    const uint64_t sequence = sequence_.next(meta.sequence, &stats_.gaps, &stats_.missing);
+    const uint64_t sequence = sequence_.next(meta.sequence, &stats_);
     FrameInfo info;
     info.sequence = sequence;
     if (auto sensor = request->metadata().get(lc::controls::SensorTimestamp)) {
@@ -379,7 +423,7 @@ Result<ReadOutcome> LibcameraCamera::read(Frame& frame) {
   }
 }
 
-Result<ReadOutcome> LibcameraCamera::skip() {
+Result<ReadOutcome> LibcameraDevice::skip() {
   auto got = next();
   if (!got) return got.status();
   if (!*got) return ReadOutcome::kStopped;
@@ -387,17 +431,18 @@ Result<ReadOutcome> LibcameraCamera::skip() {
   return ReadOutcome::kFrame;
 }
 
-std::string LibcameraCamera::describe() const {
+std::string LibcameraDevice::describe() const {
   char b[256];
   std::snprintf(b, sizeof(b), "libcamera '%s': %s %dx%d, %zu buffers", camera_->id().c_str(),
                 pixel_format_.c_str(), format_.width, format_.height, requests_.size());
   return b;
 }
 
-std::vector<std::pair<std::string, double>> LibcameraCamera::counters() const {
+std::vector<std::pair<std::string, double>> LibcameraDevice::counters() const {
   return {{"frames", double(stats_.frames)},
           {"gaps", double(stats_.gaps)},
           {"missing", double(stats_.missing)},
+          {"repeated", double(stats_.repeated)},
           {"failed", double(stats_.failed)},
           {"sensor_timestamps", double(stats_.sensor_timestamps)},
           {"copy_ms_per_frame",

@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <cerrno>
 #include <chrono>
@@ -20,10 +21,10 @@
 #include <numeric>
 #include <opencv2/imgcodecs.hpp>  // the IMREAD_ flags only; the codecs are io::codecs
 
-#include "fringe/capture/internal/driver_sequence.h"
-#include "fringe/capture/internal/jpeg_decoder.h"
+#include "driver_sequence.h"
 #include "fringe/core/log.h"
 #include "fringe/io/opencv_codecs.h"
+#include "jpeg_decoder.h"
 
 namespace fringe::capture {
 namespace {
@@ -392,20 +393,85 @@ std::vector<std::string> V4l2Options::check() const {
   return problems;
 }
 
+// The camera behind V4l2Camera: one open device node, its buffers and the MJPEG decoder.
+class V4l2Device final : public V4l2Camera {
+ public:
+  V4l2Device() = default;
+  ~V4l2Device() override;
+
+  SourceFormat format() const override { return format_; }
+  Result<ReadOutcome> read(Frame& frame) override;
+  Result<ReadOutcome> skip() override;
+  void stop() override;
+  std::size_t buffersHeld() const override { return userptr_ ? std::size_t(buffer_count_) : 0; }
+  Status prime(FramePool& pool) override;
+  Result<ReadOutcome> exchange(FrameHandle& handle) override;
+  void release() override;
+  std::string describe() const override;
+  std::vector<std::pair<std::string, double>> counters() const override;
+  bool zeroCopy() const override { return userptr_; }
+  uint32_t fourcc() const override { return fourcc_; }
+  TimestampSource timestampSource() const override { return timestamp_source_; }
+  const V4l2Stats& stats() const override { return stats_; }
+
+ private:
+  friend class V4l2Camera;  // open() sets the device up
+  struct Buffer {
+    void* data = nullptr;
+    std::size_t length = 0;
+  };
+  // Waits for and dequeues one buffer; kStopped when stopped. `index`/`bytes`/info filled.
+  Result<ReadOutcome> dequeue(uint32_t* index, std::size_t* bytes, FrameInfo* info);
+  Status requeue(uint32_t index);
+  Status startMmap();  // requests, maps and queues the driver's buffers, starts streaming
+  Status streamOn();
+  Status connect();   // opens and negotiates (open(), and again after an unplug)
+  void dropDevice();  // closes the device and lets go of its buffers
+  // After `loss` (an unplug): reconnects within reconnect_s, or returns why not.
+  Status reconnect(const Status& loss);
+  Status queueUserptr(uint32_t index);      // queues held_[index]'s pixels
+  Status queueBuffer(v4l2_buffer& buffer);  // QBUF; an unplug is noted for reconnect()
+
+  V4l2Options options_;
+  int fd_ = -1, wake_fd_ = -1;
+  std::vector<Buffer> buffers_;  // memory-mapped mode
+  bool userptr_ = false, primed_ = false;
+  std::string copy_reason_;  // why frames are copied, when they are
+  int buffer_count_ = 0;
+  // Zero-copy mode. own_pool_ (for read() without a pipeline) is declared before held_ so the
+  // handles go back before the pool does.
+  std::unique_ptr<FramePool> own_pool_;
+  std::vector<FrameHandle> held_;  // by driver buffer index: the pooled frame queued there
+  std::unique_ptr<internal::BackgroundJpegDecoder> jpeg_;  // MJPEG: decodes off the capture thread
+  FramePool* pool_ = nullptr;  // borrowed in prime(), for priming again after a reconnect
+  // A requeue or the stream's start found the device gone (with reconnect_s set): the next
+  // dequeue reconnects.
+  bool lost_ = false;
+  bool streaming_ = false;
+  uint32_t fourcc_ = 0;
+  int bytesperline_ = 0;
+  SourceFormat format_;
+  TimestampSource timestamp_source_ = TimestampSource::kUnknown;
+  std::string card_;
+  std::atomic<bool> stopped_{false};
+  internal::DriverSequence sequence_;
+  V4l2Stats stats_;
+};
+
 Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options) {
   if (const auto problems = options.check(); !problems.empty())
     return invalidArgument(problems.front());
-  std::unique_ptr<V4l2Camera> cam(new V4l2Camera());
+  std::unique_ptr<V4l2Device> cam(new V4l2Device());
   cam->options_ = options;
   cam->wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
   if (cam->wake_fd_ < 0) return ioError(std::string("eventfd: ") + errnoText(errno));
   FRINGE_RETURN_IF_ERROR(cam->connect());
-  return cam;
+  return std::unique_ptr<V4l2Camera>(std::move(cam));
 }
 
 // Opens the device and negotiates everything the options ask for; streaming starts here
 // (memory-mapped) or in prime() (zero copy). Also used to reopen after an unplug.
-Status V4l2Camera::connect() {
+Status V4l2Device::connect() {
   auto described = describeV4l2Device(options_.device);
   if (!described) return described.status();
   const V4l2DeviceInfo& info = *described;
@@ -583,7 +649,7 @@ Status V4l2Camera::connect() {
   return startMmap();
 }
 
-Status V4l2Camera::startMmap() {
+Status V4l2Device::startMmap() {
   const std::string& path = options_.device;
   v4l2_requestbuffers req{};
   req.count = uint32_t(options_.buffers);
@@ -614,7 +680,7 @@ Status V4l2Camera::startMmap() {
   return streamOn();
 }
 
-Status V4l2Camera::streamOn() {
+Status V4l2Device::streamOn() {
   const std::string& path = options_.device;
   v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
   if (xioctl(fd_, VIDIOC_STREAMON, &type) != 0) {
@@ -635,7 +701,7 @@ Status V4l2Camera::streamOn() {
   return Status::ok();
 }
 
-Status V4l2Camera::queueUserptr(uint32_t index) {
+Status V4l2Device::queueUserptr(uint32_t index) {
   Frame& f = *held_[index];
   if (f.width() != format_.width || f.height() != format_.height ||
       f.info.bit_depth != format_.bit_depth)
@@ -652,7 +718,7 @@ Status V4l2Camera::queueUserptr(uint32_t index) {
   return queueBuffer(b);
 }
 
-Status V4l2Camera::queueBuffer(v4l2_buffer& b) {
+Status V4l2Device::queueBuffer(v4l2_buffer& b) {
   if (xioctl(fd_, VIDIOC_QBUF, &b) == 0) return Status::ok();
   if (errno == ENODEV && options_.reconnect_s > 0) {
     lost_ = true;  // the next dequeue reconnects
@@ -662,7 +728,7 @@ Status V4l2Camera::queueBuffer(v4l2_buffer& b) {
   return ioError("cannot give a buffer back to " + options_.device + ": " + errnoText(errno));
 }
 
-Status V4l2Camera::prime(FramePool& pool) {
+Status V4l2Device::prime(FramePool& pool) {
   pool_ = &pool;
   if (!userptr_ || primed_) return Status::ok();
   held_.clear();
@@ -692,7 +758,7 @@ Status V4l2Camera::prime(FramePool& pool) {
   return Status::ok();
 }
 
-void V4l2Camera::release() {
+void V4l2Device::release() {
   if (!userptr_) return;
   if (streaming_) {
     v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -703,7 +769,7 @@ void V4l2Camera::release() {
   primed_ = false;
 }
 
-V4l2Camera::~V4l2Camera() {
+V4l2Device::~V4l2Device() {
   if (fd_ >= 0 && streaming_) {
     v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     xioctl(fd_, VIDIOC_STREAMOFF, &type);
@@ -714,7 +780,7 @@ V4l2Camera::~V4l2Camera() {
   if (wake_fd_ >= 0) ::close(wake_fd_);
 }
 
-void V4l2Camera::dropDevice() {
+void V4l2Device::dropDevice() {
   if (fd_ >= 0 && streaming_) {
     v4l2_buf_type type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     xioctl(fd_, VIDIOC_STREAMOFF, &type);  // fails on a vanished device; closing is what counts
@@ -729,7 +795,7 @@ void V4l2Camera::dropDevice() {
   copy_reason_.clear();
 }
 
-Status V4l2Camera::reconnect(const Status& loss) {
+Status V4l2Device::reconnect(const Status& loss) {
   if (!(options_.reconnect_s > 0)) return loss;
   const auto lost_at = std::chrono::steady_clock::now();
   dropDevice();
@@ -766,7 +832,7 @@ Status V4l2Camera::reconnect(const Status& loss) {
   }
 }
 
-void V4l2Camera::stop() {
+void V4l2Device::stop() {
   stopped_.store(true);
   if (wake_fd_ >= 0) {
     const uint64_t one = 1;
@@ -774,7 +840,7 @@ void V4l2Camera::stop() {
   }
 }
 
-Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, FrameInfo* info) {
+Result<ReadOutcome> V4l2Device::dequeue(uint32_t* index, std::size_t* bytes, FrameInfo* info) {
   const std::string& path = options_.device;
   for (;;) {
     if (stopped_.load()) return ReadOutcome::kStopped;
@@ -816,7 +882,7 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
     if (b.index >= (userptr_ ? held_.size() : buffers_.size()))
       return ioError(path + " returned a buffer it never had");
     ++stats_.frames;
-    const uint64_t sequence = sequence_.next(b.sequence, &stats_.gaps, &stats_.missing);
+    const uint64_t sequence = sequence_.next(b.sequence, &stats_);
     info->sequence = sequence;
     if ((b.flags & V4L2_BUF_FLAG_TIMESTAMP_MASK) == V4L2_BUF_FLAG_TIMESTAMP_MONOTONIC) {
       info->timestamp = MonotonicTime(std::chrono::seconds(b.timestamp.tv_sec) +
@@ -840,7 +906,7 @@ Result<ReadOutcome> V4l2Camera::dequeue(uint32_t* index, std::size_t* bytes, Fra
   }
 }
 
-Status V4l2Camera::requeue(uint32_t index) {
+Status V4l2Device::requeue(uint32_t index) {
   if (userptr_) return queueUserptr(index);
   v4l2_buffer b{};
   b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -849,7 +915,7 @@ Status V4l2Camera::requeue(uint32_t index) {
   return queueBuffer(b);
 }
 
-Result<ReadOutcome> V4l2Camera::exchange(FrameHandle& handle) {
+Result<ReadOutcome> V4l2Device::exchange(FrameHandle& handle) {
   if (!userptr_) return read(*handle);
   if (!primed_) return internalError("a zero-copy camera must be primed with the pool first");
   for (;;) {
@@ -878,7 +944,7 @@ Result<ReadOutcome> V4l2Camera::exchange(FrameHandle& handle) {
   }
 }
 
-Result<ReadOutcome> V4l2Camera::read(Frame& frame) {
+Result<ReadOutcome> V4l2Device::read(Frame& frame) {
   if (userptr_) {
     // Without a pipeline: the camera's own pool, and a copy out of it.
     if (!primed_) {
@@ -971,7 +1037,7 @@ Result<ReadOutcome> V4l2Camera::read(Frame& frame) {
   }
 }
 
-Result<ReadOutcome> V4l2Camera::skip() {
+Result<ReadOutcome> V4l2Device::skip() {
   if (userptr_ && !primed_)
     return internalError("a zero-copy camera must be primed with the pool first");
   uint32_t index = 0;
@@ -983,10 +1049,11 @@ Result<ReadOutcome> V4l2Camera::skip() {
   return ReadOutcome::kFrame;
 }
 
-std::vector<std::pair<std::string, double>> V4l2Camera::counters() const {
+std::vector<std::pair<std::string, double>> V4l2Device::counters() const {
   return {{"frames", double(stats_.frames)},
           {"gaps", double(stats_.gaps)},
           {"missing", double(stats_.missing)},
+          {"repeated", double(stats_.repeated)},
           {"late_timestamps", double(stats_.late_timestamps)},
           {"corrupt", double(stats_.corrupt)},
           {"zero_copy_frames", double(stats_.zero_copy_frames)},
@@ -996,7 +1063,7 @@ std::vector<std::pair<std::string, double>> V4l2Camera::counters() const {
            stats_.frames ? 1000.0 * stats_.convert_seconds / double(stats_.frames) : 0.0}};
 }
 
-std::string V4l2Camera::describe() const {
+std::string V4l2Device::describe() const {
   const char* ts = timestamp_source_ == TimestampSource::kStartOfExposure ? "start of exposure"
                    : timestamp_source_ == TimestampSource::kEndOfFrame    ? "end of frame"
                    : timestamp_source_ == TimestampSource::kHostArrival   ? "host arrival"

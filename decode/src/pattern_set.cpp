@@ -155,4 +155,19 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
   return frames;
 }
 
+Image<uint8_t> quantizePattern(const Image<float>& pattern) {
+  Image<uint8_t> out(pattern.width(), pattern.height());
+  for (std::size_t i = 0; i < pattern.pixelCount(); ++i) {
+    out.data()[i] = uint8_t(std::lround(std::clamp(pattern.data()[i], 0.0f, 1.0f) * 255.0f));
+  }
+  return out;
+}
+
+std::vector<Image<uint8_t>> quantizePatterns(const std::vector<Image<float>>& patterns) {
+  std::vector<Image<uint8_t>> out;
+  out.reserve(patterns.size());
+  for (const auto& p : patterns) out.push_back(quantizePattern(p));
+  return out;
+}
+
 }  // namespace fringe::decode

@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "board.h"
+#include "fringe/calibrate/board.h"
 #include "fringe/decode/calibration.h"
-#include "virtual_session.h"
+#include "fringe/calibrate/virtual_session.h"
 
-namespace fringe::calibration::fixtures {
+namespace fringe::calibrate::fixtures {
 
 inline VirtualSessionOptions standardOptions() {
   VirtualSessionOptions o;
@@ -63,4 +63,4 @@ inline void expectLensNear(const char* what, const decode::LensModel& got,
   EXPECT_NEAR(got.distortion[3], truth.distortion[3], tangential) << what;
 }
 
-}  // namespace fringe::calibration::fixtures
+}  // namespace fringe::calibrate::fixtures

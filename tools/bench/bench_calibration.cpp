@@ -11,8 +11,8 @@
 #include "args.h"
 #include "commands.h"
 #include "fringe/core/clock.h"
-#include "session.h"
-#include "virtual_session.h"
+#include "fringe/calibrate/session.h"
+#include "fringe/calibrate/virtual_session.h"
 
 namespace fringe::tools {
 namespace {
@@ -59,9 +59,9 @@ int benchCalibration(int argc, char** argv) {
     }
   } cleanup{dir};
 
-  calibration::VirtualSessionOptions o;
-  o.truth = calibration::calibrationTestRig();
-  o.board = *calibration::parseBoardSpec("checker:9x7:25:blank=200");
+  calibrate::VirtualSessionOptions o;
+  o.truth = calibrate::calibrationTestRig();
+  o.board = *calibrate::parseBoardSpec("checker:9x7:25:blank=200");
   o.photometric.exposure = 0.42;
   o.photometric.camera_blur_pixels = 0.6;
   o.camera_only = true;
@@ -71,9 +71,9 @@ int benchCalibration(int argc, char** argv) {
   o.checker.squares_x = 8;
   o.checker.squares_y = 6;
   o.checker.square_px = 40;
-  auto session = calibration::renderVirtualSession(o, dir / "camera");
+  auto session = calibrate::renderVirtualSession(o, dir / "camera");
   if (!session) return reportFailure("bench calibrate", session.status());
-  auto images = calibration::loadBoardImages(dir / "camera");
+  auto images = calibrate::loadBoardImages(dir / "camera");
   if (!images) return reportFailure("bench calibrate", images.status());
 
   Errors ours, opencv;
@@ -89,7 +89,7 @@ int benchCalibration(int argc, char** argv) {
     }
     const auto& image = (*images)[v].pixels;
     Stopwatch sw;
-    auto found = calibration::detectBoard(o.board, image.cview());
+    auto found = calibrate::detectBoard(o.board, image.cview());
     ours_ms += sw.lapMs();
     if (found) {
       ++ours_found;
@@ -97,7 +97,7 @@ int benchCalibration(int argc, char** argv) {
     }
     std::vector<cv::Point2f> corners;
     sw.lapMs();
-    const bool ok = cv::findChessboardCornersSB(calibration::asMat(image.cview()), cv::Size(8, 6),
+    const bool ok = cv::findChessboardCornersSB(calibrate::asMat(image.cview()), cv::Size(8, 6),
                                                 corners, cv::CALIB_CB_ACCURACY);
     opencv_ms += sw.lapMs();
     if (ok) {
@@ -116,7 +116,7 @@ int benchCalibration(int argc, char** argv) {
       opencv_ms / n, opencv_found, images->size(), opencv.rms());
 
   Stopwatch fit_watch;
-  auto fit = calibration::calibrateCamera(o.board, *images, calibration::CalibrationOptions{});
+  auto fit = calibrate::calibrateCamera(o.board, *images, calibrate::CalibrationOptions{});
   const double fit_ms = fit_watch.elapsedMs();
   if (!fit) return reportFailure("bench calibrate", fit.status());
   std::printf(
@@ -124,17 +124,17 @@ int benchCalibration(int argc, char** argv) {
       "truth)\n",
       images->size(), fit_ms, fit->camera.rms_px, fit->rig.camera.fx - o.truth.camera.fx);
 
-  calibration::VirtualSessionOptions po = o;
+  calibrate::VirtualSessionOptions po = o;
   po.camera_only = false;
   po.views = 3;
   po.max_tilt_degrees = 35;
-  auto projector_session = calibration::renderVirtualSession(po, dir / "projector");
+  auto projector_session = calibrate::renderVirtualSession(po, dir / "projector");
   if (!projector_session) return reportFailure("bench calibrate", projector_session.status());
-  calibration::CalibrationOptions co;
+  calibrate::CalibrationOptions co;
   co.projector_fit.min_views = 3;
   co.projector_fit.recommended_views = 3;
   Stopwatch projector_watch;
-  auto report = calibration::calibrateSession(dir / "projector", projector_session->spec,
+  auto report = calibrate::calibrateSession(dir / "projector", projector_session->spec,
                                               &o.truth.camera, co);
   const double projector_ms = projector_watch.elapsedMs();
   if (!report) return reportFailure("bench calibrate", report.status());

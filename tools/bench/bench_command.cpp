@@ -35,7 +35,7 @@
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/opencv_codecs.h"
 #include "fringe/render/preview_window.h"
-#include "pipeline.h"
+#include "fringe/pipeline/pipeline.h"
 
 namespace fringe::tools {
 namespace {

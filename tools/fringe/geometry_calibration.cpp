@@ -10,21 +10,21 @@
 #include <sstream>
 
 #include "args.h"
-#include "board.h"
+#include "fringe/calibrate/board.h"
 #include "commands.h"
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
-#include "plane_check.h"
-#include "session.h"
-#include "virtual_session.h"
+#include "fringe/calibrate/plane_check.h"
+#include "fringe/calibrate/session.h"
+#include "fringe/calibrate/virtual_session.h"
 
 namespace fringe::tools {
 namespace {
 
-using calibration::BoardSpec;
-using calibration::CalibrationOptions;
-using calibration::CalibrationReport;
+using calibrate::BoardSpec;
+using calibrate::CalibrationOptions;
+using calibrate::CalibrationReport;
 
 constexpr const char* kVirtualBoard = "checker:9x7:25:blank=200";
 
@@ -99,10 +99,10 @@ void addVirtualOptions(ArgParser& p) {
 
 Result<BoardSpec> boardFrom(const ArgParser& p) {
   if (!p.has("board")) {
-    if (p.has("virtual")) return calibration::parseBoardSpec(kVirtualBoard);
+    if (p.has("virtual")) return calibrate::parseBoardSpec(kVirtualBoard);
     return invalidArgument("missing --board SPEC (the printed board, e.g. checker:9x7:25)");
   }
-  return calibration::parseBoardSpec(*p.get("board"));
+  return calibrate::parseBoardSpec(*p.get("board"));
 }
 
 Result<CalibrationOptions> fitOptionsFrom(const ArgParser& p) {
@@ -118,17 +118,17 @@ Result<CalibrationOptions> fitOptionsFrom(const ArgParser& p) {
   if (p.has("method")) {
     auto method = p.getChoice("method", "homography", {"homography", "inverse-camera"});
     if (!method) return method.status();
-    o.method = *method == "homography" ? calibration::ProjectorMethod::kHomography
-                                       : calibration::ProjectorMethod::kInverseCamera;
+    o.method = *method == "homography" ? calibrate::ProjectorMethod::kHomography
+                                       : calibrate::ProjectorMethod::kInverseCamera;
   }
   return o;
 }
 
-Result<calibration::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p,
+Result<calibrate::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p,
                                                               const BoardSpec& board,
                                                               bool camera_only) {
-  calibration::VirtualSessionOptions o;
-  o.truth = calibration::calibrationTestRig();
+  calibrate::VirtualSessionOptions o;
+  o.truth = calibrate::calibrationTestRig();
   o.board = board;
   o.camera_only = camera_only;
   o.views = camera_only ? 24 : 12;
@@ -178,7 +178,7 @@ int runCalibrateBoard(int argc, char** argv) {
   const double mm_per_pixel = board->square_mm / square_px;
   BoardSpec rounded = *board;
   rounded.blank_mm = std::round(board->blank_mm / mm_per_pixel) * mm_per_pixel;
-  auto sheet = calibration::drawSheet(rounded, mm_per_pixel,
+  auto sheet = calibrate::drawSheet(rounded, mm_per_pixel,
                                       std::round(*margin / mm_per_pixel) * mm_per_pixel);
   if (!sheet) return reportFailure(command, sheet.status());
   const Status written =
@@ -247,7 +247,7 @@ int runCalibrateCamera(int argc, char** argv) {
     if (!vo) return reportFailure(command, vo.status());
     images_dir =
         p.has("save-session") ? std::filesystem::path(*p.get("save-session")) : scratch.path();
-    auto session = calibration::renderVirtualSession(*vo, images_dir);
+    auto session = calibrate::renderVirtualSession(*vo, images_dir);
     if (!session) return reportFailure(command, session.status());
     truth = vo->truth;
     std::printf("calibrate camera: rendered %d views of %s with the virtual rig into %s\n",
@@ -258,9 +258,9 @@ int runCalibrateCamera(int argc, char** argv) {
     const Status captured = captureCameraViews(p, *board, options->screen, images_dir);
     if (!captured.isOk()) return reportFailure(command, captured);
   }
-  auto images = calibration::loadBoardImages(images_dir);
+  auto images = calibrate::loadBoardImages(images_dir);
   if (!images) return reportFailure(command, images.status());
-  auto report = calibration::calibrateCamera(*board, *images, *options);
+  auto report = calibrate::calibrateCamera(*board, *images, *options);
   if (!report) return reportFailure(command, report.status());
   printReport("camera", *report);
   if (truth) {
@@ -360,7 +360,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   ScratchDir scratch;
   std::filesystem::path session_dir;
   std::optional<decode::RigCalibration> truth;
-  std::optional<calibration::SessionSpec> spec;
+  std::optional<calibrate::SessionSpec> spec;
   std::optional<decode::LensModel> camera;
   if (base && !system) camera = base->camera;
   if (p.has("session")) {
@@ -370,13 +370,13 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
     if (!board) return reportFailure(command, board.status());
     auto vo = virtualOptionsFrom(p, *board, false);
     if (!vo) return reportFailure(command, vo.status());
-    if (options->method == calibration::ProjectorMethod::kInverseCamera && board->blank_mm <= 0)
+    if (options->method == calibrate::ProjectorMethod::kInverseCamera && board->blank_mm <= 0)
       return reportFailure(
           command, invalidArgument("the inverse-camera method needs a board with a blank strip "
                                    "(--board ...:blank=MM)"));
     session_dir =
         p.has("save-session") ? std::filesystem::path(*p.get("save-session")) : scratch.path();
-    auto session = calibration::renderVirtualSession(*vo, session_dir);
+    auto session = calibrate::renderVirtualSession(*vo, session_dir);
     if (!session) return reportFailure(command, session.status());
     truth = vo->truth;
     std::printf("%s: rendered %d views of %s with the virtual rig into %s\n", command.c_str(),
@@ -387,7 +387,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
       if (!co) return reportFailure(command, co.status());
       co->seed += 1000;
       const auto camera_dir = session_dir / "camera";
-      auto rendered = calibration::renderVirtualSession(*co, camera_dir);
+      auto rendered = calibrate::renderVirtualSession(*co, camera_dir);
       if (!rendered) return reportFailure(command, rendered.status());
       p.set("camera-images", camera_dir.string());
       std::printf("%s: and %d camera-only views into %s\n", command.c_str(), co->views,
@@ -401,7 +401,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
     const Status captured = captureProjectorSession(p, *board, options->method, session_dir);
     if (!captured.isOk()) return reportFailure(command, captured);
   }
-  auto read_spec = calibration::readSessionSpec(session_dir);
+  auto read_spec = calibrate::readSessionSpec(session_dir);
   if (!read_spec) return reportFailure(command, read_spec.status());
   spec = std::move(read_spec.value());
   if (p.has("board")) {
@@ -415,9 +415,9 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   CalibrationReport camera_report;
   bool camera_fitted = false;
   if (system && p.has("camera-images")) {
-    auto images = calibration::loadBoardImages(*p.get("camera-images"));
+    auto images = calibrate::loadBoardImages(*p.get("camera-images"));
     if (!images) return reportFailure(command, images.status());
-    auto fitted = calibration::calibrateCamera(spec->board, *images, *options);
+    auto fitted = calibrate::calibrateCamera(spec->board, *images, *options);
     if (!fitted) return reportFailure(command, fitted.status());
     camera_report = std::move(fitted.value());
     camera = camera_report.rig.camera;
@@ -425,7 +425,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
     printReport("system", camera_report);
   }
   auto report =
-      calibration::calibrateSession(session_dir, *spec, camera ? &*camera : nullptr, *options);
+      calibrate::calibrateSession(session_dir, *spec, camera ? &*camera : nullptr, *options);
   if (!report) return reportFailure(command, report.status());
   printReport(system ? "system" : "projector", *report);
   if (camera_fitted) {  // printed above with its own views; the JSON report holds it too
@@ -494,7 +494,7 @@ int runCalibrateCheck(int argc, char** argv) {
   if (!board) return reportFailure(command, board.status());
   if (int(p.has("view")) + int(p.has("virtual")) != 1)
     return reportFailure(command, invalidArgument("give one source: --view DIR or --virtual"));
-  calibration::SessionSpec spec;
+  calibrate::SessionSpec spec;
   spec.board = *board;
   spec.projector_width = rig->projector.width;
   spec.projector_height = rig->projector.height;
@@ -505,7 +505,7 @@ int runCalibrateCheck(int argc, char** argv) {
     const std::filesystem::path session =
         p.has("session") ? std::filesystem::path(*p.get("session")) : view_dir.parent_path();
     if (std::filesystem::exists(session / "session.json")) {
-      auto read = calibration::readSessionSpec(session);
+      auto read = calibrate::readSessionSpec(session);
       if (!read) return reportFailure(command, read.status());
       spec.period = read->period;
     }
@@ -523,17 +523,17 @@ int runCalibrateCheck(int argc, char** argv) {
     vo->parallel_views = true;
     // A fixed, tilted pose: turned about the vertical axis, centred on the camera's axis.
     const auto& b = vo->board;
-    calibration::BoardPose pose;
+    calibrate::BoardPose pose;
     pose.R = Eigen::AngleAxisd(*tilt * 3.14159265358979323846 / 180.0, Eigen::Vector3d::UnitY())
                  .toRotationMatrix();
     pose.t = Eigen::Vector3d(0, 0, *distance) -
              pose.R * Eigen::Vector3d(0.5 * b.patternWidthMm(), 0.5 * b.patternHeightMm(), 0);
-    auto written = calibration::renderCheckView(*vo, pose, scratch.path());
+    auto written = calibrate::renderCheckView(*vo, pose, scratch.path());
     if (!written) return reportFailure(command, written.status());
     view_dir = scratch.path();
     spec.period = vo->period;
   }
-  auto check = calibration::checkPlane(*rig, spec, view_dir, 6.0f);
+  auto check = calibrate::checkPlane(*rig, spec, view_dir, 6.0f);
   if (!check) return reportFailure(command, check.status());
   std::printf(
       "calibrate check: %d points on the board at %.1f mm, tilted %.1f degrees: flatness %.3f mm "

@@ -4,10 +4,10 @@
 #include <filesystem>
 
 #include "args.h"
-#include "board.h"
+#include "fringe/calibrate/board.h"
 #include "fringe/core/result.h"
-#include "session.h"
-#include "virtual_session.h"
+#include "fringe/calibrate/session.h"
+#include "fringe/calibrate/virtual_session.h"
 
 namespace fringe::tools {
 
@@ -18,10 +18,10 @@ int runCalibrateSystem(int argc, char** argv);
 int runCalibrateCheck(int argc, char** argv);
 
 void addBoardOptions(ArgParser& p);
-Result<calibration::BoardSpec> boardFrom(const ArgParser& p);
+Result<calibrate::BoardSpec> boardFrom(const ArgParser& p);
 // The virtual rig's session options from --views --seed --virtual-gamma --noise.
-Result<calibration::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p,
-                                                              const calibration::BoardSpec& board,
+Result<calibrate::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p,
+                                                              const calibrate::BoardSpec& board,
                                                               bool camera_only);
 
 // Live capture (interactive_calibration.cpp): --camera DEV (and its options), --monitor,
@@ -29,14 +29,14 @@ Result<calibration::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p
 void addInteractiveOptions(ArgParser& p);
 // The camera window: SPACE (or C) captures a view, which is screened at once (found, sharp,
 // new) and written to `dir`/view-NN.png when kept; Q or Enter finishes; Escape aborts.
-Status captureCameraViews(ArgParser& p, const calibration::BoardSpec& board,
-                          const calibration::ViewScreenOptions& screen,
+Status captureCameraViews(ArgParser& p, const calibrate::BoardSpec& board,
+                          const calibrate::ViewScreenOptions& screen,
                           const std::filesystem::path& dir);
 // The same with the projector: each capture shows the method's patterns one after another
 // and writes a session view (board.png, ...); session.json is rewritten after every view, so
 // a session cut short stays readable.
-Status captureProjectorSession(ArgParser& p, const calibration::BoardSpec& board,
-                               calibration::ProjectorMethod method,
+Status captureProjectorSession(ArgParser& p, const calibrate::BoardSpec& board,
+                               calibrate::ProjectorMethod method,
                                const std::filesystem::path& dir);
 
 }  // namespace fringe::tools

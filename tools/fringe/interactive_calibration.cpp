@@ -20,7 +20,7 @@
 namespace fringe::tools {
 namespace {
 
-using calibration::BoardSpec;
+using calibrate::BoardSpec;
 
 // Where live frames come from. `pattern` (projector-sized, 0..1), when not null, is what the
 // projector shows for the frame: a real projector window is driven by the caller.
@@ -64,7 +64,7 @@ class CameraLiveSource : public LiveSource {
 
 class VirtualLiveSource : public LiveSource {
  public:
-  VirtualLiveSource(calibration::VirtualSessionOptions options,
+  VirtualLiveSource(calibrate::VirtualSessionOptions options,
                     std::shared_ptr<const std::vector<Image<float>>> patterns)
       : options_(std::move(options)), patterns_(std::move(patterns)) {
     move();
@@ -75,12 +75,12 @@ class VirtualLiveSource : public LiveSource {
     // A render takes most of a second: the same pose under the same pattern is not redone.
     if (cached_pose_ != index_ || cached_pattern_ != pattern) {
       if (!rig_ || rig_pose_ != index_) {
-        auto rig = calibration::boardRig(options_, pose_, ++frame_);
+        auto rig = calibrate::boardRig(options_, pose_, ++frame_);
         if (!rig) return rig.status();
         rig_ = std::move(rig.value());
         rig_pose_ = index_;
       }
-      auto frame = calibration::renderBoardView(
+      auto frame = calibrate::renderBoardView(
           options_, *rig_, pattern >= 0 ? &(*patterns_)[std::size_t(pattern)] : nullptr);
       if (!frame) return frame.status();
       cached_ = std::move(frame.value());
@@ -95,12 +95,12 @@ class VirtualLiveSource : public LiveSource {
 
  private:
   void move() {
-    auto pose = calibration::randomBoardPose(options_, options_.seed, index_++, &origin_);
+    auto pose = calibrate::randomBoardPose(options_, options_.seed, index_++, &origin_);
     if (pose) pose_ = *pose;
   }
-  calibration::VirtualSessionOptions options_;
+  calibrate::VirtualSessionOptions options_;
   std::shared_ptr<const std::vector<Image<float>>> patterns_;  // shared with the session
-  calibration::BoardPose pose_;
+  calibrate::BoardPose pose_;
   cv::Point2i origin_;
   int index_ = 0, frame_ = 0;
   Image<uint8_t> cached_;
@@ -110,12 +110,12 @@ class VirtualLiveSource : public LiveSource {
 };
 
 // The camera image in grey with the corners, the accepted views' coverage and the HUD.
-Image<uint8_t> overlay(const Image<uint8_t>& grey, const Result<calibration::BoardDetection>& found,
-                       const calibration::CoverageMap& coverage,
+Image<uint8_t> overlay(const Image<uint8_t>& grey, const Result<calibrate::BoardDetection>& found,
+                       const calibrate::CoverageMap& coverage,
                        const std::vector<std::string>& hud) {
   Image<uint8_t> rgb(3 * grey.width(), grey.height());
   cv::Mat out(grey.height(), grey.width(), CV_8UC3, rgb.data());
-  cv::cvtColor(calibration::asMat(grey.cview()), out, cv::COLOR_GRAY2RGB);
+  cv::cvtColor(calibrate::asMat(grey.cview()), out, cv::COLOR_GRAY2RGB);
   const double cw = double(grey.width()) / coverage.cols,
                ch = double(grey.height()) / coverage.rows;
   for (int r = 0; r < coverage.rows; ++r) {
@@ -183,15 +183,7 @@ Result<Session> openSession(ArgParser& p, const BoardSpec& board,
     if (!s.patterns->empty()) {
       auto monitor = p.getInt("monitor", 0, 0, 16);
       if (!monitor) return monitor.status();
-      std::vector<Image<uint8_t>> images;
-      for (const auto& pattern : *s.patterns) {
-        Image<uint8_t> image(pattern.width(), pattern.height());
-        for (int y = 0; y < pattern.height(); ++y)
-          for (int x = 0; x < pattern.width(); ++x)
-            image.at(x, y) =
-                uint8_t(std::lround(std::clamp(pattern.at(x, y), 0.0f, 1.0f) * 255.0f));
-        images.push_back(std::move(image));
-      }
+      std::vector<Image<uint8_t>> images = decode::quantizePatterns(*s.patterns);
       render::ProjectorOptions po;
       po.monitor = *monitor;
       po.fullscreen = !p.has("windowed");
@@ -218,7 +210,7 @@ Status show(Session& s, int pattern) {
 // The shared loop: preview until a key; `capture` handles SPACE with the current frame and says
 // what happened. Returns when Q/Enter (ok) or Escape/close (aborted).
 Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& title,
-                       int preview_pattern, const calibration::CoverageMap* coverage,
+                       int preview_pattern, const calibrate::CoverageMap* coverage,
                        const std::function<Result<std::string>(const Image<uint8_t>&)>& capture,
                        const std::function<std::string()>& progress) {
   auto window = render::ImageWindow::open(s.source->width(), s.source->height(), title);
@@ -231,8 +223,8 @@ Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& ti
   for (;;) {
     auto frame = s.source->next(preview_pattern);
     if (!frame) return frame.status();
-    calibration::BoardSpec quick = board;
-    auto found = calibration::detectBoard(quick, frame->cview(), /*thorough=*/false);
+    calibrate::BoardSpec quick = board;
+    auto found = calibrate::detectBoard(quick, frame->cview(), /*thorough=*/false);
     std::vector<std::string> hud = {progress(), message,
                                     found ? std::to_string(found->image.size()) + " corners in view"
                                           : std::string("board not found")};
@@ -275,17 +267,17 @@ void addInteractiveOptions(ArgParser& p) {
 }
 
 Status captureCameraViews(ArgParser& p, const BoardSpec& board,
-                          const calibration::ViewScreenOptions& screen,
+                          const calibrate::ViewScreenOptions& screen,
                           const std::filesystem::path& dir) {
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
   auto session = openSession(p, board, {}, true);
   if (!session) return session.status();
-  calibration::ViewScreener screener(session->source->width(), session->source->height(), screen);
+  calibrate::ViewScreener screener(session->source->width(), session->source->height(), screen);
   int attempts = 0;
   auto capture = [&](const Image<uint8_t>& frame) -> Result<std::string> {
     char name[32];
     std::snprintf(name, sizeof(name), "view-%02d", ++attempts);
-    auto found = calibration::detectBoard(board, frame.cview());
+    auto found = calibrate::detectBoard(board, frame.cview());
     if (!found) return std::string(name) + " not kept: " + found.status().message();
     const std::string verdict = screener.offer(name, *found);
     if (!verdict.empty()) return std::string(name) + " not kept: " + verdict;
@@ -303,13 +295,13 @@ Status captureCameraViews(ArgParser& p, const BoardSpec& board,
 }
 
 Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
-                               calibration::ProjectorMethod method,
+                               calibrate::ProjectorMethod method,
                                const std::filesystem::path& dir) {
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
-  calibration::SessionSpec spec;
+  calibrate::SessionSpec spec;
   spec.board = board;
   // The projector's size: the virtual rig's, or the monitor's.
-  calibration::VirtualSessionOptions virtual_options;
+  calibrate::VirtualSessionOptions virtual_options;
   if (p.has("camera")) {
     auto monitors = render::listMonitors();
     if (!monitors) return monitors.status();
@@ -339,11 +331,11 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
   black.fill(0.0f);
   patterns.push_back(std::move(white));
   patterns.push_back(std::move(black));
-  calibration::ProjectedChecker checker = spec.checker;
+  calibrate::ProjectedChecker checker = spec.checker;
   checker.origin = origin;
   patterns.push_back(
-      calibration::drawProjectedChecker(checker, spec.projector_width, spec.projector_height));
-  const bool homography = method == calibration::ProjectorMethod::kHomography;
+      calibrate::drawProjectedChecker(checker, spec.projector_width, spec.projector_height));
+  const bool homography = method == calibrate::ProjectorMethod::kHomography;
   const auto columns = spec.columnSet(), rows = spec.rowSet();
   if (homography) {
     for (auto* set : {&columns, &rows}) {
@@ -354,12 +346,12 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
   }
   auto session = openSession(p, board, std::move(patterns), false);
   if (!session) return session.status();
-  calibration::CoverageMap coverage(session->source->width(), session->source->height());
+  calibrate::CoverageMap coverage(session->source->width(), session->source->height());
   int views = 0;
   auto capture = [&](const Image<uint8_t>& frame) -> Result<std::string> {
     char name[32];
     std::snprintf(name, sizeof(name), "view-%02d", views + 1);
-    auto found = calibration::detectBoard(board, frame.cview());
+    auto found = calibrate::detectBoard(board, frame.cview());
     if (!found) return std::string(name) + " not kept: " + found.status().message();
     const auto view_dir = dir / name;
     FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(view_dir.string()));
@@ -376,19 +368,19 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
     } else {
       int index = 3;
       for (int k = 0; k < columns.frameCount(); ++k)
-        FRINGE_RETURN_IF_ERROR(shoot(index++, calibration::structuredLightFile(columns, true, k)));
+        FRINGE_RETURN_IF_ERROR(shoot(index++, calibrate::structuredLightFile(columns, true, k)));
       for (int k = 0; k < rows.frameCount(); ++k)
-        FRINGE_RETURN_IF_ERROR(shoot(index++, calibration::structuredLightFile(rows, false, k)));
+        FRINGE_RETURN_IF_ERROR(shoot(index++, calibrate::structuredLightFile(rows, false, k)));
     }
     spec.views.push_back({name, origin});
-    FRINGE_RETURN_IF_ERROR(calibration::writeSessionSpec(dir, spec));
+    FRINGE_RETURN_IF_ERROR(calibrate::writeSessionSpec(dir, spec));
     coverage.add(found->image);
     ++views;
     return std::string(name) + " captured (" + std::to_string(found->image.size()) + " corners)";
   };
   auto progress = [&] {
     return std::to_string(views) + " views captured (10-15 recommended), " +
-           calibration::toString(method);
+           calibrate::toString(method);
   };
   FRINGE_RETURN_IF_ERROR(interactiveLoop(*session, board, "Fringe calibration: projector", 0,
                                          &coverage, capture, progress));

@@ -18,7 +18,9 @@
 #include "commands.h"
 #include "fringe/capture/free_run_rig.h"
 #include "fringe/capture/image_sequence.h"
+#include "fringe/capture/truth_comparison.h"
 #include "fringe/capture/virtual_camera.h"
+#include "fringe/core/stop_signal.h"
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/recording.h"
@@ -29,20 +31,15 @@
 #include "fringe/sync/flip_timeline.h"
 #include "fringe/sync/pattern_sequence.h"
 #include "fringe/sync/usb_link.h"
-#include "hardware_flips.h"
-#include "pipeline.h"
+#include "fringe/sync/hardware_flips.h"
+#include "fringe/pipeline/pipeline.h"
 #include "preview_options.h"
-#include "recording_source.h"
+#include "fringe/capture/recording_source.h"
 #include "sync_options.h"
-#include "timeline_assigner.h"
+#include "fringe/pipeline/timeline_assigner.h"
 
 namespace fringe::tools {
 namespace {
-
-std::atomic<int> g_signal{0};
-extern "C" void onStopSignal(int signal) {
-  g_signal.store(signal);
-}
 
 constexpr const char* kDefaultLiveScene = "head at=0,0,800 sway=4,12,0 period=60";
 
@@ -258,9 +255,7 @@ pipeline::PipelineTotals runToEnd(pipeline::Pipeline& pipe, bool quiet, double s
                                   render::PreviewWindow* preview = nullptr,
                                   const std::string& record_path = "",
                                   const std::function<bool(std::string&)>& tick = {}) {
-  g_signal.store(0);
-  auto old_int = std::signal(SIGINT, onStopSignal);
-  auto old_term = std::signal(SIGTERM, onStopSignal);
+  StopSignals signals;
   pipe.start();
   Stopwatch clock;
   pipeline::PipelineTotals before = pipe.snapshot();
@@ -295,8 +290,8 @@ pipeline::PipelineTotals runToEnd(pipeline::Pipeline& pipe, bool quiet, double s
         asked = true;
       }
     }
-    if (!asked && g_signal.load() != 0) {
-      pipe.requestStop(g_signal.load() == SIGINT ? "interrupted (SIGINT)" : "terminated (SIGTERM)");
+    if (!asked && signals.stopRequested()) {
+      pipe.requestStop(signals.reason());
       asked = true;
     }
     if (!asked && seconds_limit > 0 && clock.elapsedMs() > seconds_limit * 1000.0) {
@@ -315,10 +310,7 @@ pipeline::PipelineTotals runToEnd(pipeline::Pipeline& pipe, bool quiet, double s
       if (auto latest = pipe.latest()) *last_frame = latest;
     }
   }
-  auto totals = pipe.stop();
-  std::signal(SIGINT, old_int);
-  std::signal(SIGTERM, old_term);
-  return totals;
+  return pipe.stop();
 }
 
 nlohmann::json totalsJson(const pipeline::PipelineTotals& t) {
@@ -555,10 +547,11 @@ int runDemo(int argc, char** argv) {
       "The virtual projector-camera rig as a live camera: a head turning and nodding before a\n"
       "wall, the projector cycling the three geometric-method patterns one per frame, the\n"
       "camera at --fps paced by a virtual vsync. Every camera frame plus the two before it\n"
-      "becomes a metric depth frame (sliding window), written to DIR/ as depth-N.exr (Z mm,\n"
-      "confidence; sequence and timestamp in the header) and texture-N.png. Prints the\n"
-      "statistics each second and a summary (also DIR/summary.json), with the last depth\n"
-      "frame's error against the rig's ground truth. Ctrl-C stops it cleanly.\n"
+      "becomes a metric depth frame (sliding window), recorded to DIR/take.mcap (depth,\n"
+      "confidence, texture; --record FILE elsewhere; --export-frames also writes depth-N.exr\n"
+      "and texture-N.png; --no-write nothing). Prints the statistics each second and a\n"
+      "summary (also DIR/summary.json), with the last depth frame's error against the rig's\n"
+      "ground truth, and how to open the take. Ctrl-C stops it cleanly.\n"
       "`fringe demo --still` is the single-capture uncalibrated demo.");
   p.option("output", "DIR", "output folder", "fringe-demo");
   p.alias('o', "output");
@@ -584,6 +577,9 @@ int runDemo(int argc, char** argv) {
   p.option("flip-jitter-ms", "MS", "software sync: scatter of the recorded flip times", "0.2");
   p.option("missed-vsync-every", "N", "software sync: the projector misses a vsync every N flips",
            "0 (never)");
+  p.flag("export-frames",
+         "also write every depth frame as DIR/depth-N.exr and texture-N.png (about 2.5 MB a\n"
+         "640x480 frame: a disk that falls behind drops frames, counted)");
   addSoftwareSyncOptions(p);
   addPipelineOptions(p);
   if (const auto code = parseCommandLine(p, "demo", argc, argv, false)) return *code;
@@ -603,6 +599,17 @@ int runDemo(int argc, char** argv) {
   // Before the rig renders its frames (seconds at 640x480): a mistyped option fails at once.
   pipeline::PipelineOptions options;
   if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
+  // The take goes to one MCAP file (compressed: it keeps up with 1080p60 on an ordinary disk);
+  // the per-frame EXR export (10 MB a frame at 1280x1024, more than most disks take at 60 fps)
+  // only when asked for.
+  if (!p.has("export-frames")) options.output_dir.clear();
+  if (!p.has("no-write") && options.recording.path.empty())
+    options.recording.path = (std::filesystem::path(out) / "take.mcap").string();
+  if (!options.recording.path.empty()) {
+    std::error_code made;
+    std::filesystem::create_directories(out, made);
+    if (made) return reportFailure("demo", ioError("cannot create " + out + ": " + made.message()));
+  }
   decode::RigCalibration rig;
   if (p.has("calib")) {
     auto read = io::readCalibration(*p.get("calib"));
@@ -640,11 +647,10 @@ int runDemo(int argc, char** argv) {
     for (int f = 0; f < *loop; f += std::max(1, *loop / 12)) {
       auto truth = (*probe_rig)->truth(f);
       if (!truth) return reportFailure("demo", truth.status());
-      const capture::GroundTruth& t = **truth;
-      for (std::size_t i = 0; i < t.depth.pixelCount(); ++i) {
-        if (t.visibility.data()[i] != capture::GroundTruth::kLit) continue;
-        lo = std::min(lo, double(t.depth.data()[i]));
-        hi = std::max(hi, double(t.depth.data()[i]));
+      const auto [near, far] = capture::litDepthRange(**truth);
+      if (far > 0) {
+        lo = std::min(lo, near);
+        hi = std::max(hi, far);
       }
     }
     if (hi <= 0)
@@ -767,34 +773,16 @@ int runDemo(int argc, char** argv) {
   if (last) {
     auto truth = truth_of(last->sequence);
     if (truth) {
-      const capture::GroundTruth& t = **truth;
-      uint64_t lit = 0, good = 0, outliers = 0;
-      double sum2 = 0;
-      for (std::size_t i = 0; i < t.depth.pixelCount(); ++i) {
-        const float z = last->depth.data()[i];
-        const bool is_lit = t.visibility.data()[i] == capture::GroundTruth::kLit;
-        lit += is_lit;
-        if (!std::isfinite(z)) continue;
-        const double e =
-            std::isfinite(t.depth.data()[i]) ? double(z) - double(t.depth.data()[i]) : 1e9;
-        if (std::fabs(e) > 5.0) {
-          ++outliers;
-        } else if (is_lit) {
-          ++good;
-          sum2 += e * e;
-        }
-      }
+      const capture::DepthError e = capture::compareWithTruth(last->depth.cview(), **truth);
       accuracy = {{"sequence", last->sequence},
-                  {"rmse_mm", good ? std::sqrt(sum2 / double(good)) : 0.0},
-                  {"coverage_of_lit", lit ? double(good) / double(lit) : 0.0},
-                  {"outliers_over_5mm", outliers}};
+                  {"rmse_mm", e.rmse_mm},
+                  {"coverage_of_lit", e.coverageOfLit()},
+                  {"outliers_over_5mm", e.outliers}};
       std::printf(
           "demo: last depth frame (camera frame %llu) against the truth: RMSE %.3f mm, %.1f%% of "
-          "lit pixels, "
-          "%llu outliers\n",
-          static_cast<unsigned long long>(last->sequence), accuracy["rmse_mm"].get<double>(),
-          100.0 * accuracy["coverage_of_lit"].get<double>(),
-          static_cast<unsigned long long>(outliers));
+          "lit pixels, %llu outliers\n",
+          static_cast<unsigned long long>(last->sequence), e.rmse_mm, 100.0 * e.coverageOfLit(),
+          static_cast<unsigned long long>(e.outliers));
     }
   }
   last.reset();
@@ -818,6 +806,14 @@ int runDemo(int argc, char** argv) {
   const Status written = io::writeFileAtomically(
       (std::filesystem::path(out) / "summary.json").string(), summary.dump(2) + "\n");
   if (!written.isOk()) return reportFailure("demo", written);
+  if (!options.recording.path.empty() && totals.recorder.recorded > 0) {
+    const std::string& take = options.recording.path;
+    std::printf(
+        "demo: watch the take: fringe view %s\n"
+        "demo: depth frames as EXR, PNG or PLY files: fringe export %s -o frames/\n"
+        "demo: what it holds: fringe info %s\n",
+        take.c_str(), take.c_str(), take.c_str());
+  }
   return exitCodeFor(totals);
 }
 
@@ -908,10 +904,10 @@ int runRun(int argc, char** argv) {
         "run", invalidArgument("--source must be images:DIR, video:FILE or recording:FILE"));
   // A recording brings its own calibration and the settings it was decoded with live; the
   // command line overrides them.
-  std::unique_ptr<pipeline::RecordingSource> recording;
+  std::unique_ptr<capture::RecordingSource> recording;
   nlohmann::json recorded_settings = nlohmann::json::object();
   if (from_recording) {
-    auto opened = pipeline::RecordingSource::open(path);
+    auto opened = capture::RecordingSource::open(path);
     if (!opened) return reportFailure("run", opened.status());
     recording = std::move(opened.value());
     for (const auto& [name, data] : recording->contents().attachments) {
@@ -1004,17 +1000,7 @@ int runRun(int argc, char** argv) {
   uint64_t projector_frame = 0;
   std::shared_ptr<pipeline::TimelineAssigner> assigner;
   std::optional<Result<std::unique_ptr<sync::UsbSyncLink>>> link;
-  std::unique_ptr<pipeline::HardwareFlipFuser> fuser;
-  std::thread fuser_thread;
-  std::atomic<bool> stop_fuser{false};
-  struct JoinOnExit {  // every return path stops the edge thread before the link goes
-    std::atomic<bool>& stop;
-    std::thread& thread;
-    ~JoinOnExit() {
-      stop.store(true);
-      if (thread.joinable()) thread.join();
-    }
-  } join_fuser{stop_fuser, fuser_thread};
+  std::unique_ptr<sync::HardwareFlipPump> fuser;  // declared after the link: stops first
   if (timeline_sync) {
     auto monitor = p.getInt("projector-monitor", 0, 0, 64);
     auto hold = p.getInt("hold", 1, 1, 64);
@@ -1027,14 +1013,7 @@ int runRun(int argc, char** argv) {
     sequence = *made_sequence;
     auto set = decode::generatePatternSet(options.decode.patterns);
     if (!set) return reportFailure("run", set.status());
-    std::vector<Image<uint8_t>> screens;
-    for (const auto& pattern : *set) {
-      Image<uint8_t> g(pattern.width(), pattern.height());
-      for (std::size_t i = 0; i < pattern.pixelCount(); ++i) {
-        g.data()[i] = uint8_t(std::lround(std::clamp(pattern.data()[i], 0.0f, 1.0f) * 255.0f));
-      }
-      screens.push_back(std::move(g));
-    }
+    std::vector<Image<uint8_t>> screens = decode::quantizePatterns(*set);
     auto patch = p.getInt("sync-patch", 0, 0, 4096);
     if (!patch) return reportFailure("run", patch.status());
     render::ProjectorOptions po;
@@ -1061,27 +1040,8 @@ int runRun(int argc, char** argv) {
       if (!*link) return reportFailure("run", link->status());
       if (Status st = (**link)->configure(*trigger); !st) return reportFailure("run", st);
       if (Status st = (**link)->start(); !st) return reportFailure("run", st);
-      fuser = std::make_unique<pipeline::HardwareFlipFuser>(software_flips, hardware_flips,
-                                                            1.0 / refresh);
-      // Edges are paired once their software flip has surely been published: 2/3 of a period.
-      fuser_thread = std::thread([&] {
-        std::vector<sync::SyncEvent> events;
-        std::vector<sync::SyncEvent> waiting;
-        events.reserve(256);
-        while (!stop_fuser.load()) {
-          (**link)->readEvents(events, 256, std::chrono::milliseconds(5));
-          for (const auto& e : events) {
-            if (e.kind == sync::SyncEventKind::kVsync) waiting.push_back(e);
-          }
-          const auto ripe = monotonicNow() - std::chrono::microseconds(int64_t(0.67e6 / refresh));
-          std::size_t n = 0;
-          while (n < waiting.size() && waiting[n].host_time <= ripe) {
-            fuser->onEdge(waiting[n].sequence, waiting[n].host_time);
-            ++n;
-          }
-          waiting.erase(waiting.begin(), waiting.begin() + std::ptrdiff_t(n));
-        }
-      });
+      fuser = std::make_unique<sync::HardwareFlipPump>(***link, software_flips, hardware_flips,
+                                                       1.0 / refresh);
       matched = &hardware_flips;
     }
     auto matcher = sync::FrameMatcher::create(*match);
@@ -1113,8 +1073,7 @@ int runRun(int argc, char** argv) {
   }
   const auto totals = runToEnd(**pipe, p.has("quiet"), *seconds, nullptr, preview->get(),
                                options.recording.path, tick);
-  stop_fuser.store(true);
-  if (fuser_thread.joinable()) fuser_thread.join();
+  if (fuser) fuser->stop();
   if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("run", s);
   preview->reset();
   printSummary("run", totals, *output);

@@ -35,13 +35,6 @@ Result<std::vector<double>> parsePeriods(const std::string& text) {
   return out;
 }
 
-void quantiseTo8(const Image<float>& unit, Image<uint8_t>& out) {
-  out.reset(unit.width(), unit.height());
-  for (std::size_t i = 0; i < unit.pixelCount(); ++i) {
-    out.data()[i] = uint8_t(std::lround(std::clamp(unit.data()[i], 0.0f, 1.0f) * 255.0f));
-  }
-}
-
 }  // namespace
 
 void addPatternSetOptions(ArgParser& p, bool with_period_and_orientation) {
@@ -91,8 +84,7 @@ Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& di
     const std::string path = (std::filesystem::path(dir) / name).string();
     const Image<float>& unit = (*frames)[std::size_t(i)];
     if (bit_depth == 8) {
-      Image<uint8_t> q;
-      quantiseTo8(unit, q);
+      const Image<uint8_t> q = decode::quantizePattern(unit);
       FRINGE_RETURN_IF_ERROR(io::writePng8(path, q.cview(), q.width(), 1));
     } else {
       Image<uint16_t> q(unit.width(), unit.height());

@@ -14,6 +14,7 @@
 #include "args.h"
 #include "commands.h"
 #include "fringe/core/clock.h"
+#include "fringe/core/stop_signal.h"
 #include "fringe/decode/depth_frame.h"
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/depth_sequence_writer.h"
@@ -27,10 +28,6 @@
 namespace fringe::tools {
 namespace {
 
-std::atomic<int> g_play_signal{0};
-extern "C" void onPlaySignal(int signal) {
-  g_play_signal.store(signal);
-}
 
 struct FrameMessages {
   const io::mcap::Message* depth = nullptr;
@@ -169,16 +166,14 @@ int runPlay(int argc, char** argv) {
   }
   decode::SharedDepthFrame newest;
   std::vector<std::string> hud;
+  StopSignals signals;  // Ctrl-C ends the playback cleanly; so does closing the window
   auto refresh = [&] {
     if (!preview) return;
     preview->show(newest, hud);
-    if (preview->closeRequested()) g_play_signal.store(-1);
+    if (preview->closeRequested()) signals.requestStop();
   };
   decode::DepthFramePool pool(8,
                               [&](std::size_t) { return decode::makeDepthFrame(width, height); });
-  g_play_signal.store(0);
-  auto old_int = std::signal(SIGINT, onPlaySignal);
-  auto old_term = std::signal(SIGTERM, onPlaySignal);
   const auto wall_start = std::chrono::steady_clock::now();
   const uint64_t t0 = frames[order.front()].depth->log_time;
   uint64_t played = 0, gaps = 0, gap_frames = 0, last_sequence = 0, second_played = 0;
@@ -187,10 +182,8 @@ int runPlay(int argc, char** argv) {
   uint64_t pass_offset = 0;  // added to sequence numbers on each --loop pass (no false gaps)
   auto wall_pass = wall_start;
   for (std::size_t k = 0; k < order.size(); ++k) {
-    if (g_play_signal.load() != 0) {
-      stop = g_play_signal.load() == SIGINT    ? "interrupted (SIGINT)"
-             : g_play_signal.load() == SIGTERM ? "terminated (SIGTERM)"
-                                               : "preview window closed";
+    if (signals.stopRequested()) {
+      stop = signals.caught() == StopSignals::kOtherStop ? "preview window closed" : signals.reason();
       break;
     }
     const FrameMessages& fm = frames[order[k]];
@@ -199,7 +192,7 @@ int runPlay(int argc, char** argv) {
       const double due_s = double(fm.depth->log_time - t0) * 1e-9 / *speed;
       const auto due = wall_pass + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                        std::chrono::duration<double>(due_s));
-      while (std::chrono::steady_clock::now() < due && g_play_signal.load() == 0) {
+      while (std::chrono::steady_clock::now() < due && !signals.stopRequested()) {
         refresh();
         std::this_thread::sleep_for(std::min<std::chrono::steady_clock::duration>(
             due - std::chrono::steady_clock::now(), std::chrono::milliseconds(preview ? 8 : 20)));
@@ -255,7 +248,7 @@ int runPlay(int argc, char** argv) {
     refresh();
     shared.reset();
     ++played;
-    if (p.has("loop") && k + 1 == order.size() && g_play_signal.load() == 0) {
+    if (p.has("loop") && k + 1 == order.size() && !signals.stopRequested()) {
       pass_offset += order.back() - order.front() + 1;  // the next pass continues the numbering
       k = std::size_t(-1);                              // the loop's ++k starts the next pass at 0
       wall_pass = std::chrono::steady_clock::now();
@@ -276,8 +269,6 @@ int runPlay(int argc, char** argv) {
       last_print = t;
     }
   }
-  std::signal(SIGINT, old_int);
-  std::signal(SIGTERM, old_term);
   newest.reset();
   int code = 0;
   if (Status s = saveScreenshot(p, preview.get()); !s.isOk()) {
@@ -372,23 +363,20 @@ int runViewModel(int argc, char** argv) {
   std::printf("view: %s\n", line);
   if (!model->note.empty()) std::printf("view: %s\n", model->note.c_str());
   (*preview)->showModel(std::make_shared<const io::Model>(std::move(model.value())), framing);
+  int caught = 0;
   if (p.has("preview") || !p.has("screenshot")) {
-    g_play_signal.store(0);
-    auto old_int = std::signal(SIGINT, onPlaySignal);
-    auto old_term = std::signal(SIGTERM, onPlaySignal);
-    while (g_play_signal.load() == 0 && !(*preview)->closeRequested()) {
+    StopSignals signals;
+    while (!signals.stopRequested() && !(*preview)->closeRequested()) {
       (*preview)->show(decode::SharedDepthFrame(), hud);
       std::this_thread::sleep_for(std::chrono::milliseconds(16));
     }
-    std::signal(SIGINT, old_int);
-    std::signal(SIGTERM, old_term);
+    caught = signals.caught();
   } else {
     (*preview)->show(decode::SharedDepthFrame(), hud);
   }
   if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("view", s);
   if (p.has("screenshot")) std::printf("view: screenshot %s\n", p.get("screenshot")->c_str());
-  const int signal = g_play_signal.load();
-  return signal > 0 ? 128 + signal : 0;
+  return caught > 0 ? 128 + caught : 0;
 }
 
 }  // namespace

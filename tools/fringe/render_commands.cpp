@@ -12,18 +12,11 @@
 
 #include "args.h"
 #include "commands.h"
+#include "fringe/core/stop_signal.h"
 #include "fringe/io/image_io.h"
 #include "fringe/render/projector_window.h"
 
 namespace fringe::tools {
-namespace {
-
-std::atomic<int> g_project_signal{0};
-extern "C" void onProjectSignal(int signal) {
-  g_project_signal.store(signal);
-}
-
-}  // namespace
 
 int runMonitors(int argc, char** argv) {
   ArgParser p("monitors", "",
@@ -136,8 +129,7 @@ int runProject(int argc, char** argv) {
   std::printf("project: %zu pattern%s at %dx%d, each for %d vsync%s (%.0f Hz)\n", patterns.size(),
               patterns.size() == 1 ? "" : "s", (*projector)->width(), (*projector)->height(), *hold,
               *hold == 1 ? "" : "s", (*projector)->stats().refresh_hz);
-  g_project_signal.store(0);
-  auto old_int = std::signal(SIGINT, onProjectSignal);
+  StopSignals signals;  // Ctrl-C stops the projector after its current flip
   std::vector<double> intervals;
   intervals.reserve(1 << 16);
   MonotonicTime last{};
@@ -151,9 +143,8 @@ int runProject(int argc, char** argv) {
       std::fprintf(flip_log, "%llu,%d,%lld,%d\n", static_cast<unsigned long long>(f.frame),
                    f.pattern, static_cast<long long>(f.time.time_since_epoch().count()),
                    f.missed ? 1 : 0);
-    if (g_project_signal.load() != 0) (*projector)->stop();
+    if (signals.stopRequested()) (*projector)->stop();
   });
-  std::signal(SIGINT, old_int);
   if (flip_log && std::fclose(flip_log) != 0)
     return reportFailure(
         "project", ioError("cannot finish " + *p.get("flip-log") + ": " + std::strerror(errno)));
@@ -171,7 +162,7 @@ int runProject(int argc, char** argv) {
       static_cast<unsigned long long>(st.early_flips),
       st.early_flips * 2 > st.flips ? " (this display does not wait for vsync: no real sync here)"
                                     : "");
-  return g_project_signal.load() != 0 ? 130 : 0;
+  return signals.stopRequested() ? 130 : 0;
 }
 
 }  // namespace fringe::tools

@@ -9,7 +9,7 @@
 //
 // Formats, best first when none is asked for: R8 (mono), R12, R10, YUYV, UYVY, NV12, NV21,
 // YUV420, YVU420, BGR888, RGB888, MJPEG (the same conversions as the V4L2 source).
-// Sequence numbers are the buffers' (a jump is a dropped frame); the timestamp is the request's
+// Sequence numbers are the buffers' (a jump is a dropped frame; a repeat is renumbered and counted); the timestamp is the request's
 // SensorTimestamp (start of exposure, CLOCK_MONOTONIC) when the pipeline handler reports it,
 // else the buffer's.
 //
@@ -21,25 +21,13 @@
 // while listLibcameraCameras() runs.
 #pragma once
 
-#include <condition_variable>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <string>
 #include <vector>
 
 #include "fringe/capture/frame_source.h"
-#include "fringe/capture/internal/driver_sequence.h"
-#include "fringe/capture/internal/jpeg_decoder.h"
-
-namespace libcamera {
-class Camera;
-class CameraManager;
-class CameraConfiguration;
-class FrameBufferAllocator;
-class Request;
-class Stream;
-}  // namespace libcamera
+#include "fringe/capture/sequence_counts.h"
 
 namespace fringe::capture {
 
@@ -74,65 +62,27 @@ struct LibcameraOptions {
   std::vector<std::string> check() const;
 };
 
-struct LibcameraStats {
-  uint64_t frames = 0, gaps = 0, missing = 0, failed = 0;
+// gaps, missing, repeated: SequenceCounts (sequence_counts.h).
+struct LibcameraStats : SequenceCounts {
+  uint64_t frames = 0, failed = 0;
   uint64_t sensor_timestamps = 0;  // frames stamped with SensorTimestamp
   double convert_seconds = 0;
 };
 
+// Opened by LibcameraCamera::open(); the implementation (the camera manager, the requests and
+// their buffers, the MJPEG decoder thread) is private to capture/.
 class LibcameraCamera : public FrameSource {
  public:
   static Result<std::unique_ptr<LibcameraCamera>> open(const LibcameraOptions& options);
-  ~LibcameraCamera() override;
   LibcameraCamera(const LibcameraCamera&) = delete;
   LibcameraCamera& operator=(const LibcameraCamera&) = delete;
 
-  SourceFormat format() const override { return format_; }
   bool live() const override { return true; }
-  Result<ReadOutcome> read(Frame& frame) override;
-  Result<ReadOutcome> skip() override;
-  void stop() override;
-  std::string describe() const override;
-  std::vector<std::pair<std::string, double>> counters() const override;
-  const LibcameraStats& stats() const { return stats_; }
-  const std::string& pixelFormat() const { return pixel_format_; }
+  virtual const LibcameraStats& stats() const = 0;
+  virtual const std::string& pixelFormat() const = 0;
 
- private:
-  struct Mapped {
-    const uint8_t* data = nullptr;  // the first plane
-    std::size_t length = 0;
-    void* map = nullptr;  // what munmap takes
-    std::size_t map_length = 0;
-  };
+ protected:
   LibcameraCamera() = default;
-  void onRequestCompleted(libcamera::Request* request);  // libcamera's thread
-  void onDisconnected();                                 // libcamera's thread
-  Result<libcamera::Request*> next();                    // the capture thread
-  Status requeue(libcamera::Request* request);
-
-  LibcameraOptions options_;
-  std::unique_ptr<libcamera::CameraManager> manager_;
-  std::shared_ptr<libcamera::Camera> camera_;
-  std::unique_ptr<libcamera::CameraConfiguration> config_;
-  std::unique_ptr<libcamera::FrameBufferAllocator> allocator_;
-  libcamera::Stream* stream_ = nullptr;
-  std::vector<std::unique_ptr<libcamera::Request>> requests_;
-  std::vector<Mapped> mapped_;                             // by request cookie
-  std::unique_ptr<internal::BackgroundJpegDecoder> jpeg_;  // MJPEG: decodes off the capture thread
-  bool acquired_ = false, started_ = false;
-  uint32_t fourcc_ = 0;  // the V4L2 code the conversion uses
-  int stride_ = 0;
-  std::string pixel_format_;
-  SourceFormat format_;
-
-  std::mutex mutex_;
-  std::condition_variable completed_cv_;
-  std::vector<libcamera::Request*> completed_;  // a ring of capacity requests_.size()
-  std::size_t completed_head_ = 0, completed_count_ = 0;
-  bool stopped_ = false, disconnected_ = false;
-
-  internal::DriverSequence sequence_;
-  LibcameraStats stats_;
 };
 
 }  // namespace fringe::capture

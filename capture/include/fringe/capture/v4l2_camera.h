@@ -19,8 +19,9 @@
 // Colour formats are reduced to luma: the decoder reads one plane.
 //
 // Sequence numbers are the driver's (32-bit, extended to 64 across wraps); a jump is a dropped
-// frame. Timestamps are the driver's when it says they are CLOCK_MONOTONIC (with the start-of-
-// exposure / end-of-frame flag carried into the frame), else the dequeue time. A driver's
+// frame; a number the driver repeats is renumbered (strictly increasing) and counted.
+// Timestamps are the driver's when it says they are CLOCK_MONOTONIC (with the start-of-exposure /
+// end-of-frame flag carried into the frame), else the dequeue time. A driver's
 // end-of-frame stamp may be later than the dequeue (vivid does this): counted, never clamped.
 //
 // Errors: the device vanishing (ENODEV, EIO) ends read() with a one-line error that names the
@@ -38,10 +39,7 @@
 #include <vector>
 
 #include "fringe/capture/frame_source.h"
-#include "fringe/capture/internal/driver_sequence.h"
-#include "fringe/capture/internal/jpeg_decoder.h"
-
-struct v4l2_buffer;
+#include "fringe/capture/sequence_counts.h"
 
 namespace fringe::capture {
 
@@ -124,10 +122,9 @@ struct V4l2Options {
   std::vector<std::string> check() const;
 };
 
-struct V4l2Stats {
+// gaps, missing, repeated: SequenceCounts (sequence_counts.h).
+struct V4l2Stats : SequenceCounts {
   uint64_t frames = 0;           // dequeued
-  uint64_t gaps = 0;             // sequence jumps
-  uint64_t missing = 0;          // sequence numbers skipped in them
   uint64_t late_timestamps = 0;  // device timestamp after the dequeue time
   uint64_t corrupt = 0;          // buffers the driver flagged, or that did not decode: dropped
   uint64_t bytes_converted = 0;  // luma bytes written into pool frames
@@ -136,75 +133,26 @@ struct V4l2Stats {
   double convert_seconds = 0;  // time spent writing them (the per-frame capture overhead)
 };
 
+// Opened by V4l2Camera::open(); the implementation (the device, its buffers, the MJPEG decoder
+// thread) is private to capture/.
 class V4l2Camera : public FrameSource {
  public:
   static Result<std::unique_ptr<V4l2Camera>> open(const V4l2Options& options);
-  ~V4l2Camera() override;
   V4l2Camera(const V4l2Camera&) = delete;
   V4l2Camera& operator=(const V4l2Camera&) = delete;
 
-  SourceFormat format() const override { return format_; }
   bool live() const override { return true; }
-  // Copies the frame into `frame` (zero-copy mode: from a frame of the camera's own pool).
-  Result<ReadOutcome> read(Frame& frame) override;
-  Result<ReadOutcome> skip() override;
-  void stop() override;
-  std::size_t buffersHeld() const override { return userptr_ ? std::size_t(buffer_count_) : 0; }
-  Status prime(FramePool& pool) override;
-  Result<ReadOutcome> exchange(FrameHandle& handle) override;
-  void release() override;
-  bool zeroCopy() const { return userptr_; }
-  std::string describe() const override;
-  // frames, gaps, missing, late_timestamps, corrupt, zero_copy_frames, copy_ms_per_frame.
-  std::vector<std::pair<std::string, double>> counters() const override;
-
-  uint32_t fourcc() const { return fourcc_; }
-  TimestampSource timestampSource() const { return timestamp_source_; }
+  // read() copies the frame into `frame` (zero-copy mode: from a frame of the camera's own pool).
+  // counters(): frames, gaps, missing, repeated, late_timestamps, corrupt, zero_copy_frames,
+  // copy_ms_per_frame.
+  virtual bool zeroCopy() const = 0;
+  virtual uint32_t fourcc() const = 0;
+  virtual TimestampSource timestampSource() const = 0;
   // Counters; read them on the capture thread or after it has stopped.
-  const V4l2Stats& stats() const { return stats_; }
+  virtual const V4l2Stats& stats() const = 0;
 
- private:
-  struct Buffer {
-    void* data = nullptr;
-    std::size_t length = 0;
-  };
+ protected:
   V4l2Camera() = default;
-  // Waits for and dequeues one buffer; kStopped when stopped. `index`/`bytes`/info filled.
-  Result<ReadOutcome> dequeue(uint32_t* index, std::size_t* bytes, FrameInfo* info);
-  Status requeue(uint32_t index);
-  Status startMmap();  // requests, maps and queues the driver's buffers, starts streaming
-  Status streamOn();
-  Status connect();   // opens and negotiates (open(), and again after an unplug)
-  void dropDevice();  // closes the device and lets go of its buffers
-  // After `loss` (an unplug): reconnects within reconnect_s, or returns why not.
-  Status reconnect(const Status& loss);
-  Status queueUserptr(uint32_t index);      // queues held_[index]'s pixels
-  Status queueBuffer(v4l2_buffer& buffer);  // QBUF; an unplug is noted for reconnect()
-
-  V4l2Options options_;
-  int fd_ = -1, wake_fd_ = -1;
-  std::vector<Buffer> buffers_;  // memory-mapped mode
-  bool userptr_ = false, primed_ = false;
-  std::string copy_reason_;  // why frames are copied, when they are
-  int buffer_count_ = 0;
-  // Zero-copy mode. own_pool_ (for read() without a pipeline) is declared before held_ so the
-  // handles go back before the pool does.
-  std::unique_ptr<FramePool> own_pool_;
-  std::vector<FrameHandle> held_;  // by driver buffer index: the pooled frame queued there
-  std::unique_ptr<internal::BackgroundJpegDecoder> jpeg_;  // MJPEG: decodes off the capture thread
-  FramePool* pool_ = nullptr;  // borrowed in prime(), for priming again after a reconnect
-  // A requeue or the stream's start found the device gone (with reconnect_s set): the next
-  // dequeue reconnects.
-  bool lost_ = false;
-  bool streaming_ = false;
-  uint32_t fourcc_ = 0;
-  int bytesperline_ = 0;
-  SourceFormat format_;
-  TimestampSource timestamp_source_ = TimestampSource::kUnknown;
-  std::string card_;
-  std::atomic<bool> stopped_{false};
-  internal::DriverSequence sequence_;
-  V4l2Stats stats_;
 };
 
 }  // namespace fringe::capture

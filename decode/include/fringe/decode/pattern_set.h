@@ -68,6 +68,12 @@ std::vector<double> defaultPeriods(int extent, double period);
 // Every frame of the set as values 0..1 at projector resolution.
 Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec);
 
+// A pattern of intensities in [0, 1] as the 8-bit image a projector shows: clamped, then
+// rounded to the nearest of 0..255 (the one quantisation every projector output and pattern
+// file uses).
+Image<uint8_t> quantizePattern(const Image<float>& pattern);
+std::vector<Image<uint8_t>> quantizePatterns(const std::vector<Image<float>>& patterns);
+
 // Pattern value for one sinusoid frame (step 0..2) of period `period` at coordinate u,
 // pre-compensated for `precompensation`.
 double sinusoidValue(double u, double period, int step, const ResponseModel& precompensation);

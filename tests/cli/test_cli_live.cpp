@@ -1,0 +1,283 @@
+// `fringe demo` and `fringe run` through the built binary: headless, bounded in time, every
+// frame accounted for in summary.json; SIGINT stops it cleanly with the files complete.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+#include <thread>
+
+#include "fringe/io/writers.h"
+#include "test_support.h"
+
+namespace fringe {
+namespace {
+
+namespace fs = std::filesystem;
+
+nlohmann::json readJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+TEST(CliLive, DemoRunsHeadlessAndAccountsForEveryFrame) {
+  test::TempDir dir;
+  const std::string out = dir.file("demo");
+  const auto r =
+      test::runFringe({"demo", "-o", out, "--seconds", "1", "--size", "320x240", "--loop", "12",
+                       "--export-frames"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto summary = readJson(out + "/summary.json");
+  EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
+  EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 60u);
+  const uint64_t depth = summary["depth_frames_out"].get<uint64_t>();
+  EXPECT_GE(depth, 50u) << "a 320x240 geometric decode keeps up with 60 fps with room to spare";
+  EXPECT_EQ(summary["writer"]["written"].get<uint64_t>() +
+                summary["writer"]["dropped_queue_full"].get<uint64_t>(),
+            depth);
+  EXPECT_LT(summary["last_frame_accuracy"]["rmse_mm"].get<double>(), 5.0);
+  // The written frames: header attributes and channels.
+  std::string first;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("depth-", 0) == 0 && (first.empty() || name < first)) first = name;
+  }
+  ASSERT_FALSE(first.empty());
+  auto exr = io::readExr(out + "/" + first);
+  ASSERT_TRUE(exr.isOk()) << exr.status().message();
+  bool has_sequence = false;
+  for (const auto& [k, v] : exr->attributes) {
+    if (k == "fringe_sequence") has_sequence = v == std::to_string(std::stoull(first.substr(6, 8)));
+  }
+  EXPECT_TRUE(has_sequence);
+  EXPECT_EQ(exr->channels.size(), 2u);
+  EXPECT_NE(r.out.find("camera"), std::string::npos) << "statistics lines";
+}
+
+// The main job loses nothing by default: the take goes to one compact MCAP file (no per-frame
+// EXR export that a disk cannot keep up with), and the last lines say how to open it.
+TEST(CliLive, DemoRecordsTheTakeByDefaultAndSaysHowToOpenIt) {
+  test::TempDir dir;
+  const std::string out = dir.file("demo");
+  const auto r = test::runFringe(
+      {"demo", "-o", out, "--seconds", "1", "--size", "320x240", "--loop", "12", "--ring", "64"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const std::string take = out + "/take.mcap";
+  ASSERT_TRUE(fs::exists(take)) << r.out;
+  for (const auto& e : fs::directory_iterator(out)) {
+    EXPECT_NE(e.path().filename().string().rfind("depth-", 0), 0u) << "no per-frame export";
+  }
+  const auto summary = readJson(out + "/summary.json");
+  const uint64_t depth = summary["depth_frames_out"].get<uint64_t>();
+  EXPECT_GE(depth, 50u);
+  EXPECT_EQ(summary["recorder"]["recorded"].get<uint64_t>(), depth) << "nothing dropped";
+  EXPECT_EQ(r.out.find("fell behind"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("fringe view " + take), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("fringe export " + take), std::string::npos) << r.out;
+  const auto info = test::runFringe({"info", take, "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  const auto j = nlohmann::json::parse(info.out);
+  EXPECT_TRUE(j["closed_cleanly"].get<bool>());
+  EXPECT_EQ(j["messages_per_topic"]["/fringe/depth"].get<uint64_t>(), depth);
+}
+
+TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
+  test::TempDir dir;
+  const std::string sim = dir.file("sim"), out = dir.file("run");
+  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames",
+                             "15", "--scene", "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
+                .exit_code,
+            0);
+  const auto r = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
+                                  "--period", "120", "--z-min", "900", "--z-max", "1100", "-o", out,
+                                  "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto summary = readJson(out + "/summary.json");
+  EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
+  EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 15u);
+  EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 13u);
+  EXPECT_EQ(summary["writer"]["written"].get<uint64_t>(), 13u)
+      << "offline: the writer is waited for";
+  EXPECT_TRUE(fs::exists(out + "/depth-00000014.exr"));
+  // Camera rate and offset: each pattern held for 2 frames, cycle starting at frame 1.
+  const std::string doubled = dir.file("doubled");
+  fs::create_directories(doubled);
+  std::vector<std::string> frames;
+  for (const auto& e : fs::directory_iterator(sim)) {
+    if (e.path().extension() == ".png") frames.push_back(e.path().string());
+  }
+  std::sort(frames.begin(), frames.end());
+  int n = 0;
+  fs::copy_file(frames[2], doubled + "/f000.png");  // a stray frame before the cycle
+  for (const auto& f : frames) {
+    for (int k = 0; k < 2; ++k) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "/f%03d.png", ++n);
+      fs::copy_file(f, doubled + name);
+    }
+  }
+  const auto r2 = test::runFringe({"run", "--source", "images:" + doubled, "--calib",
+                                   sim + "/calib.yml", "--period", "120", "--z-min", "900",
+                                   "--z-max", "1100", "--frames-per-pattern", "2", "--first-phase",
+                                   "1", "-o", dir.file("run2"), "--quiet", "--no-write"});
+  ASSERT_EQ(r2.exit_code, 0) << r2.err;
+  const auto s2 = readJson(dir.file("run2") + "/summary.json");
+  EXPECT_EQ(s2["frames_in"].get<uint64_t>(), 15u);
+  EXPECT_EQ(s2["depth_frames_out"].get<uint64_t>(), 13u);
+  // Bad sources: one line each, exit 2.
+  const auto missing = test::runFringe({"run", "--source", "images:" + dir.file("nowhere"),
+                                        "--calib", sim + "/calib.yml", "-o", out});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("no such folder"), std::string::npos) << missing.err;
+  const auto kind =
+      test::runFringe({"run", "--source", "camera0", "--calib", sim + "/calib.yml", "-o", out});
+  EXPECT_EQ(kind.exit_code, 2);
+  EXPECT_NE(kind.err.find("images:DIR, video:FILE or recording:FILE"), std::string::npos)
+      << kind.err;
+}
+
+TEST(CliLive, RunDecodesAVideoFile) {
+  // Recorded fringe video: the simulated frames in a lossless FFV1 video (OpenCV's FFmpeg
+  // writer), decoded through the pipeline like the image folder.
+  test::TempDir dir;
+  const std::string sim = dir.file("sim"), video = dir.file("take.mkv");
+  ASSERT_EQ(test::runFringe({"simulate", "--method", "geometric", "--period", "120", "--frames",
+                             "12", "--scene", "plane at=0,0,1000 rot=5,-8,0", "-o", sim})
+                .exit_code,
+            0);
+  std::vector<std::string> frames;
+  for (const auto& e : fs::directory_iterator(sim)) {
+    if (e.path().extension() == ".png") frames.push_back(e.path().string());
+  }
+  std::sort(frames.begin(), frames.end());
+  {
+    cv::VideoWriter writer(video, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('F', 'F', 'V', '1'), 60.0,
+                           cv::Size(1280, 1024), false);
+    ASSERT_TRUE(writer.isOpened())
+        << "OpenCV's FFmpeg writer with FFV1 (libopencv-videoio, FFmpeg)";
+    for (const auto& f : frames) writer.write(cv::imread(f, cv::IMREAD_GRAYSCALE));
+  }
+  const auto r = test::runFringe(
+      {"run", "--source", "video:" + video, "--calib", sim + "/calib.yml", "--period", "120",
+       "--z-min", "900", "--z-max", "1100", "-o", dir.file("out"), "--quiet", "--no-write"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto summary = readJson(dir.file("out") + "/summary.json");
+  EXPECT_EQ(summary["frames_in"].get<uint64_t>(), 12u);
+  EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 10u);
+  EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
+  const auto bad = test::runFringe({"run", "--source", "video:" + sim + "/calib.yml", "--calib",
+                                    sim + "/calib.yml", "-o", dir.file("bad")});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("not a readable video"), std::string::npos) << bad.err;
+}
+
+TEST(CliLive, CameraOptionsAndTheirConfigFileSayWhatIsWrong) {
+  // No camera on this machine: every case fails before streaming, with one line naming the
+  // problem (the VM suite runs the cameras themselves).
+  test::TempDir dir;
+  auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir.file(name)) << text;
+    return dir.file(name);
+  };
+  ASSERT_EQ(
+      test::runFringe({"simulate", "--method", "geometric", "--frames", "3", "-o", dir.file("sim")})
+          .exit_code,
+      0);
+  const struct {
+    std::vector<std::string> args;
+    std::string expected;
+  } cases[] = {
+      {{"--camera", "usb:0"}, "--camera takes v4l2:PATH"},
+      {{"--camera", "v4l2:/dev/fringe-no-camera"}, "no such camera device: /dev/fringe-no-camera"},
+      {{"--camera", "v4l2:/dev/null"}, "/dev/null is not a V4L2 device"},
+      {{"--camera", "v4l2:/dev/null", "--source", "images:x"},
+       "give --source or --camera, not both"},
+      {{"--camera", "v4l2:/dev/null", "--camera-control", "exposure"},
+       "--camera-control takes NAME=VALUE"},
+      {{"--camera", "v4l2:/dev/null", "--camera-buffers", "1"}, "camera-buffers"},
+      {{"--camera", "v4l2:/dev/null", "--camera-format", "BA81"}, "unknown camera format 'BA81'"},
+      {{"--camera-config", dir.file("missing.json")}, "cannot open camera config"},
+      {{"--camera-config", write("a.json", "[1, 2]")}, "is not a JSON object"},
+      {{"--camera-config", write("b.json", "{\"exposure\": 3}")},
+       "unknown key \"exposure\" (known: camera, format"},
+      {{"--camera-config", write("c.json", "{\"controls\": {\"gain\": \"high\"}}")},
+       "control \"gain\" must be an integer"},
+      {{"--camera-config", write("d.json", "{\"fps\": \"fast\", \"camera\": \"v4l2:/dev/null\"}")},
+       "--camera-fps"},
+      {{"--camera-config",
+        write("e.json", "{\"camera\": \"v4l2:/dev/fringe-from-config\", \"fps\": 30}")},
+       "no such camera device: /dev/fringe-from-config"},
+      // The command line wins over the file.
+      {{"--camera-config", dir.file("e.json"), "--camera", "v4l2:/dev/fringe-from-command-line"},
+       "no such camera device: /dev/fringe-from-command-line"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args = {"run", "--calib",       dir.file("sim") + "/calib.yml",
+                                     "-o",  dir.file("out"), "--no-preview"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const auto r = test::runFringe(args);
+    EXPECT_NE(r.exit_code, 0) << c.expected;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos)
+        << "wanted '" << c.expected << "' in: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+}
+
+TEST(CliLive, SigintStopsTheDemoCleanlyWithinTwoSeconds) {
+  test::TempDir dir;
+  const std::string out = dir.file("demo");
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    execl(FRINGE_BINARY, "fringe", "demo", "-o", out.c_str(), "--seconds", "60", "--size",
+          "320x240", "--loop", "12", "--export-frames", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until depth frames are being written, then interrupt.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  bool writing = false;
+  while (!writing && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out, ec)) {
+      if (e.path().filename().string().rfind("depth-", 0) == 0) writing = true;
+    }
+  }
+  ASSERT_TRUE(writing);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const auto interrupted = std::chrono::steady_clock::now();
+  kill(child, SIGINT);
+  int status = 0;
+  waitpid(child, &status, 0);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - interrupted).count();
+  EXPECT_LT(seconds, 2.0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  const auto summary = readJson(out + "/summary.json");
+  EXPECT_EQ(summary["stop_reason"], "interrupted (SIGINT)");
+  EXPECT_TRUE(summary["accounts_for_every_frame"].get<bool>());
+  // Every depth file under its real name is complete (temporary names are never left).
+  uint64_t files = 0;
+  for (const auto& e : fs::directory_iterator(out)) {
+    const std::string name = e.path().filename().string();
+    EXPECT_EQ(name.find(".tmp"), std::string::npos) << name;
+    if (name.rfind("depth-", 0) != 0) continue;
+    ++files;
+    EXPECT_TRUE(io::readExr(e.path().string()).isOk()) << name;
+  }
+  EXPECT_EQ(files, summary["writer"]["written"].get<uint64_t>());
+}
+
+}  // namespace
+}  // namespace fringe

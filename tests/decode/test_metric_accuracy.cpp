@@ -1,0 +1,381 @@
+// Metric reconstruction against ground truth: the virtual rig renders each pattern set on
+// scenes at 0.5-1.5 m (1280x1024 camera, 1280x800 projector, 8-bit, read noise sigma 1 DN),
+// the real MetricDecoder decodes the frames, and depth is compared pixel by pixel with the
+// rig's truth: RMSE (mm), coverage of the lit pixels, outliers (> 5 mm).
+#include <gtest/gtest.h>
+
+#include <Eigen/Dense>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <numbers>
+
+#include "fringe/capture/truth_comparison.h"
+#include "fringe/capture/virtual_rig.h"
+#include "fringe/decode/metric_decoder.h"
+#include "fringe/decode/response.h"
+#include "test_support.h"
+
+namespace fringe {
+namespace {
+
+using capture::GroundTruth;
+using decode::AbsoluteMethod;
+
+struct Accuracy {
+  double rmse_mm = 0;       // over decoded lit pixels that are not outliers
+  double coverage = 0;      // decoded / lit
+  double outliers = 0;      // fraction of decoded pixels more than 5 mm off
+  uint64_t lit = 0;
+};
+
+Accuracy measure(const GroundTruth& truth, const decode::MetricResult& r) {
+  const capture::DepthError e = capture::compareWithTruth(r.depth.cview(), truth);
+  Accuracy a;
+  a.lit = e.lit;
+  a.rmse_mm = e.inliers ? e.rmse_mm : 1e9;
+  a.coverage = e.coverageOfLit();
+  a.outliers = e.decoded ? e.outlierFraction() : 1;
+  return a;
+}
+
+struct Run {
+  decode::MetricResult result;
+  Accuracy accuracy;
+};
+
+// The depth extent of the lit part of a scene, from the rig's own truth.
+std::pair<double, double> litDepthRange(const capture::SceneSpec& scene) {
+  auto made = capture::VirtualRig::create(decode::defaultVirtualRig(), scene, capture::PhotometricOptions{});
+  auto truth = made.value()->truth(0);
+  return capture::litDepthRange(*truth.value());
+}
+
+struct CaseResult {
+  Accuracy accuracy;
+  double z_far = 0;
+  double period = 0;
+  int marker_regions = 0, marker_regions_resolved = 0;
+  uint64_t rejected_no_marker = 0;
+};
+
+// Renders `method`'s pattern set on the scene and decodes it. The working range is the lit
+// depth extent +-30 mm; exposure is set so the nearest surface does not saturate, as an
+// operator would; period 0 picks the finest period the geometric method allows.
+struct ResponseCase {
+  double projector_gamma = 1.0;           // what the rig's projector does
+  decode::ResponseModel calibrated;       // what the decoder's calibration says it does
+  decode::ResponseModel precompensation;  // what the patterns were made for
+  double read_noise = 1.0;                // DN, 8-bit
+  int bit_depth = 8;
+};
+
+// RMS distance of the decoded points from their least-squares plane Z = aX + bY + c, mm.
+double planeResidualRms(const decode::MetricResult& r) {
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {
+    const double z = r.depth.data()[i];
+    if (!std::isfinite(z)) continue;
+    const Eigen::Vector3d row(r.x.data()[i], r.y.data()[i], 1.0);
+    normal += row * row.transpose();
+    rhs += row * z;
+  }
+  const Eigen::Vector3d plane = normal.ldlt().solve(rhs);
+  double sum2 = 0;
+  uint64_t n = 0;
+  for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {
+    const double z = r.depth.data()[i];
+    if (!std::isfinite(z)) continue;
+    const double e = z - plane.dot(Eigen::Vector3d(r.x.data()[i], r.y.data()[i], 1.0));
+    sum2 += e * e;
+    ++n;
+  }
+  // Vertical distance -> distance along the normal.
+  return std::sqrt(sum2 / double(std::max<uint64_t>(n, 1))) / std::sqrt(1.0 + plane.head<2>().squaredNorm());
+}
+
+CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double period,
+                   const ResponseCase& response = {}, double* plane_rms = nullptr) {
+  CaseResult out;
+  auto scene = capture::parseSceneSpec(scene_text);
+  EXPECT_TRUE(scene.isOk()) << scene.status().message();
+  const auto [z_near, z_far] = litDepthRange(scene.value());
+  out.z_far = z_far;
+  const double z_min = z_near - 30.0, z_max = z_far + 30.0;
+  capture::PhotometricOptions photometric;
+  photometric.projector_response.gamma = response.projector_gamma;
+  photometric.read_noise = response.read_noise;
+  photometric.bit_depth = response.bit_depth;
+  photometric.exposure = 0.8 * (z_near / 1000.0) * (z_near / 1000.0);
+  decode::RigCalibration rig = decode::defaultVirtualRig();
+  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
+  rig.response = response.calibrated;
+  EXPECT_TRUE(made.isOk()) << made.status().message();
+  auto& virtual_rig = *made.value();
+  if (period == 0.0) {
+    period = std::ceil(1.1 * decode::geometricPeriodFor(rig, decode::FringeOrientation::kVertical, z_min, z_max));
+  }
+  out.period = period;
+  decode::MetricDecodeOptions options;
+  options.patterns.method = method;
+  options.patterns.period = period;
+  options.patterns.precompensation = response.precompensation;
+  options.z_min = z_min;
+  options.z_max = z_max;
+  decode::MetricDecoder decoder;
+  const Status prepared = decoder.prepare(rig, options);
+  EXPECT_TRUE(prepared.isOk()) << prepared.message();
+  if (method == AbsoluteMethod::kGeometric) {
+    EXPECT_GE(decoder.geometricMaxDepth(), z_max) << "the period is too fine for this depth window";
+  }
+  auto patterns = decode::generatePatternSet(decoder.options().patterns);
+  EXPECT_TRUE(patterns.isOk());
+  std::vector<Image<uint8_t>> frames;
+  std::vector<Image<uint16_t>> frames16;
+  for (const auto& p : patterns.value()) {
+    Status s;
+    if (response.bit_depth == 8) {
+      frames.emplace_back(rig.camera.width, rig.camera.height);
+      s = virtual_rig.render(0, p.cview(), frames.back().view());
+    } else {
+      frames16.emplace_back(rig.camera.width, rig.camera.height);
+      s = virtual_rig.render(0, p.cview(), frames16.back().view());
+    }
+    EXPECT_TRUE(s.isOk()) << s.message();
+  }
+  std::vector<ImageView<const uint8_t>> views;
+  for (const auto& f : frames) views.push_back(f.cview());
+  std::vector<ImageView<const uint16_t>> views16;
+  for (const auto& f : frames16) views16.push_back(f.cview());
+  const Status decoded = response.bit_depth == 8 ? decoder.decode(views) : decoder.decode(views16, response.bit_depth);
+  EXPECT_TRUE(decoded.isOk()) << decoded.message();
+  auto truth = virtual_rig.truth(0);
+  const Accuracy a = measure(*truth.value(), decoder.result());
+  out.accuracy = a;
+  out.marker_regions = decoder.result().marker_regions;
+  out.marker_regions_resolved = decoder.result().marker_regions_resolved;
+  out.rejected_no_marker = decoder.result().rejected_no_marker;
+  if (plane_rms) *plane_rms = planeResidualRms(decoder.result());
+  std::printf("accuracy %-15s %-40s period %5.1f  rmse %.3f mm  coverage %.4f  outliers %.5f  (lit %llu)\n",
+              decode::toString(method), scene_text.substr(0, 40).c_str(), period, a.rmse_mm, a.coverage,
+              a.outliers, static_cast<unsigned long long>(a.lit));
+  return out;
+}
+
+// A smooth wavy height field, 400 x 400 mm, 60 mm of relief, as an OBJ mesh.
+std::string writeWavyMesh(const test::TempDir& dir) {
+  const std::string path = dir.file("wavy.obj");
+  std::ofstream out(path);
+  const int n = 80;
+  for (int j = 0; j <= n; ++j) {
+    for (int i = 0; i <= n; ++i) {
+      const double x = -200.0 + 400.0 * i / n, y = -200.0 + 400.0 * j / n;
+      const double z = -30.0 * std::cos(x / 200.0 * std::numbers::pi) * std::cos(y / 200.0 * std::numbers::pi);
+      out << "v " << x << " " << y << " " << z << "\n";
+    }
+  }
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const int a = j * (n + 1) + i + 1, b = a + 1, c = a + n + 1, d = c + 1;
+      out << "f " << a << " " << b << " " << d << "\nf " << a << " " << d << " " << c << "\n";
+    }
+  }
+  return path;
+}
+
+struct Case {
+  const char* name;
+  std::string scene;
+  double min_coverage;  // of lit pixels
+  double max_outliers = 0.002;
+};
+
+std::vector<Case> cases(const std::string& mesh) {
+  return {
+      {"plane 0.5 m", "plane at=0,0,500 rot=10,-20,0", 0.995},
+      {"plane 1.0 m", "plane at=0,0,1000 rot=10,-20,0", 0.995},
+      {"plane 1.5 m", "plane at=0,0,1500 rot=10,-20,0", 0.995},
+      {"sphere 1.0 m", "sphere r=150 at=0,0,1000 albedo=0.9; plane at=0,0,1250", 0.99},
+      {"steps 1.0 m", "steps size=400,400,200 count=4 at=0,0,1000; plane at=0,0,1250", 0.99},
+      {"mesh 1.0 m", "mesh file=" + mesh + " at=0,0,1000; plane at=0,0,1200", 0.99},
+  };
+}
+
+// Expected depth noise for this rig and exposure: sigma_phase = sqrt(2/3) sigma_I / B with
+// B ~ 86 DN and sigma_I = 1 DN (+ quantisation) gives about 0.1 mm at 1 m for a 20 px period,
+// growing with period and depth squared (disparity fB/Z, fB = 3e5 px mm). Bounds are 3x that
+// at the scene's far depth plus 0.1 mm for slanted and curved surfaces.
+double rmseBound(double period, double z_far) {
+  return 3.0 * 0.1 * (period / 20.0) * (z_far / 1000.0) * (z_far / 1000.0) + 0.1;
+}
+
+TEST(MetricAccuracy, GrayCodeAndMultiFrequencyOnEveryScene) {
+  test::TempDir dir;
+  for (const Case& c : cases(writeWavyMesh(dir))) {
+    for (AbsoluteMethod method : {AbsoluteMethod::kGrayCode, AbsoluteMethod::kMultiFrequency}) {
+      SCOPED_TRACE(std::string(c.name) + " " + decode::toString(method));
+      const CaseResult r = runCase(c.scene, method, 20.0);
+      const Accuracy& a = r.accuracy;
+      EXPECT_LE(a.rmse_mm, rmseBound(20.0, r.z_far));
+      EXPECT_GE(a.coverage, c.min_coverage);
+      EXPECT_LE(a.outliers, 0.002);
+    }
+  }
+}
+
+TEST(MetricAccuracy, GeometricConstraintOnEveryScene) {
+  // Pixel-wise fringe orders need the whole depth window to fit in one fringe period of
+  // disparity (P >= fB (1/z_min - 1/z_max) for baseline B), so the period grows with the
+  // window and depth noise with the period. The method's use is a subject of limited depth
+  // (a face, a body, an object on a turntable): these scenes span 70-200 mm at 0.5-1.5 m;
+  // the period is the finest that covers the lit depth extent +-30 mm.
+  test::TempDir dir;
+  const std::string mesh = writeWavyMesh(dir);
+  const std::vector<Case> geometric_cases = {
+      {"plane 0.5 m", "plane at=0,0,500 rot=5,-8,0", 0.995},
+      {"plane 1.0 m", "plane at=0,0,1000 rot=5,-8,0", 0.995},
+      {"plane 1.5 m", "plane at=0,0,1500 rot=5,-8,0", 0.995},
+      // A lone sphere is mostly rim: at grazing incidence the fringe amplitude falls below the
+      // noise threshold (coverage) or to a few grey levels, where the coarse period's phase
+      // noise reaches 5 mm (outliers).
+      {"sphere 1.0 m", "sphere r=120 at=0,0,1000 albedo=0.9", 0.97, 0.005},
+      {"steps 1.0 m", "steps size=400,400,100 count=4 at=0,0,1000", 0.99},
+      {"mesh 1.0 m", "mesh file=" + mesh + " at=0,0,1000", 0.99},
+  };
+  for (const Case& c : geometric_cases) {
+    SCOPED_TRACE(c.name);
+    const CaseResult r = runCase(c.scene, AbsoluteMethod::kGeometric, 0.0);
+    const Accuracy& a = r.accuracy;
+    EXPECT_LE(a.rmse_mm, rmseBound(r.period, r.z_far));
+    EXPECT_GE(a.coverage, c.min_coverage);
+    EXPECT_LE(a.outliers, c.max_outliers);
+  }
+}
+
+TEST(MetricAccuracy, EmbeddedMarkerOnConnectedScenes) {
+  // Spatial unwrapping + the marker stripe: absolute depth from three frames at the fine
+  // period, for any scene whose surface is one connected, smooth region containing the marker
+  // (a wall, a face, a body). Depth steps are what spatial unwrapping cannot cross, so the
+  // scenes here have none.
+  test::TempDir dir;
+  const std::string mesh = writeWavyMesh(dir);
+  const std::vector<Case> marker_cases = {
+      {"plane 0.5 m", "plane at=0,0,500 rot=10,-20,0", 0.99},
+      {"plane 1.0 m", "plane at=0,0,1000 rot=10,-20,0", 0.99},
+      {"plane 1.5 m", "plane at=0,0,1500 rot=10,-20,0", 0.99},
+      {"sphere 1.0 m", "sphere r=150 at=0,0,1000 albedo=0.9", 0.97},
+      {"mesh 1.0 m", "mesh file=" + mesh + " at=0,0,1000", 0.99},
+  };
+  for (const Case& c : marker_cases) {
+    SCOPED_TRACE(c.name);
+    const CaseResult r = runCase(c.scene, AbsoluteMethod::kMarker, 20.0);
+    const Accuracy& a = r.accuracy;
+    EXPECT_LE(a.rmse_mm, rmseBound(20.0, r.z_far));
+    EXPECT_GE(a.coverage, c.min_coverage);
+    EXPECT_LE(a.outliers, 0.002);
+  }
+}
+
+TEST(MetricAccuracy, MarkerMethodDropsRegionsThatDoNotSeeTheMarker) {
+  // Two separate objects: the one in the middle carries the marker stripe, the one at the
+  // left edge of the view does not. Its fringe order is unknown, so it must get no depth at
+  // all rather than a depth off by whole fringes.
+  const CaseResult r =
+      runCase("plane size=300,300 at=0,0,1000; plane size=150,300 at=-330,0,1000", AbsoluteMethod::kMarker, 20.0);
+  EXPECT_GE(r.marker_regions, 2);
+  EXPECT_GE(r.marker_regions_resolved, 1);
+  EXPECT_LT(r.marker_regions_resolved, r.marker_regions);
+  EXPECT_GT(r.rejected_no_marker, 20000u) << "the left plane";
+  EXPECT_LE(r.accuracy.outliers, 0.0005);
+  EXPECT_GT(r.accuracy.coverage, 0.5);
+}
+
+// Measures the rig projector's response the way `fringe calibrate response` does: uniform
+// levels on the scene, captured, fitted.
+decode::ResponseFit measureResponse(const std::string& scene_text, double projector_gamma) {
+  auto scene = capture::parseSceneSpec(scene_text);
+  capture::PhotometricOptions photometric;
+  photometric.projector_response.gamma = projector_gamma;
+  photometric.exposure = 0.8;
+  const decode::RigCalibration rig = decode::defaultVirtualRig();
+  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
+  const auto levels = decode::responseLevels(17);
+  std::vector<Image<uint8_t>> frames;
+  Image<float> pattern(rig.projector.width, rig.projector.height);
+  for (double level : levels) {
+    pattern.fill(float(level));
+    Image<uint8_t> frame(rig.camera.width, rig.camera.height);
+    EXPECT_TRUE(made.value()->render(0, pattern.cview(), frame.view()).isOk());
+    frames.push_back(std::move(frame));
+  }
+  std::vector<ImageView<const uint8_t>> views;
+  for (const auto& f : frames) views.push_back(f.cview());
+  auto fit = decode::fitResponse(levels, views);
+  EXPECT_TRUE(fit.isOk()) << fit.status().message();
+  return fit.value();
+}
+
+TEST(MetricAccuracy, ProjectorGammaRipplesAPlaneUntilCorrected) {
+  // A projector of gamma 2.2 shown linear sinusoids: three-phase decoding sees a phase error
+  // at three times the fringe frequency, a ripple on a flat wall. Measured response (17
+  // uniform levels on the rig, fitted), then either the decoder's phase table or patterns
+  // pre-compensated for it.
+  const std::string plane = "plane at=0,0,1000 rot=5,-15,0";
+  const decode::ResponseFit fit = measureResponse(plane, 2.2);
+  std::printf("response fit: gamma %.3f  rms %.4f  pixels %llu\n", fit.model.gamma, fit.gamma_rms,
+              static_cast<unsigned long long>(fit.pixels));
+  EXPECT_NEAR(fit.model.gamma, 2.2, 0.05);
+  for (AbsoluteMethod method : {AbsoluteMethod::kGrayCode, AbsoluteMethod::kGeometric}) {
+    SCOPED_TRACE(decode::toString(method));
+    const double period = method == AbsoluteMethod::kGeometric ? 0.0 : 20.0;
+    ResponseCase linear, raw, table, pre;
+    raw.projector_gamma = table.projector_gamma = pre.projector_gamma = 2.2;
+    table.calibrated = pre.calibrated = pre.precompensation = fit.model;
+    struct Flatness {
+      double linear = 0, raw = 0, table = 0, pre = 0;
+      CaseResult corrected;
+    };
+    auto measureAll = [&](double noise, int bits) {
+      Flatness f;
+      for (ResponseCase* c : {&linear, &raw, &table, &pre}) {
+        c->read_noise = noise;
+        c->bit_depth = bits;
+      }
+      runCase(plane, method, period, linear, &f.linear);
+      runCase(plane, method, period, raw, &f.raw);
+      f.corrected = runCase(plane, method, period, table, &f.table);
+      runCase(plane, method, period, pre, &f.pre);
+      std::printf("gamma ripple %-10s %2d-bit noise %.0f DN  plane flatness rms: linear projector %.3f mm, gamma "
+                  "2.2 uncorrected %.3f mm, phase table %.3f mm, pre-compensated patterns %.3f mm\n",
+                  decode::toString(method), bits, noise, f.linear, f.raw, f.table, f.pre);
+      return f;
+    };
+    // Without camera noise, 16-bit: what is left is the systematic error, the ripple, and its
+    // cure. The table assumes the fringe's harmonics reach the camera intact; the projector's
+    // pixel grid (and any defocus) attenuates them at short periods, so at 20 px it removes
+    // 96% of the ripple and at the geometric method's long period all of it (to the linear
+    // projector's floor). Pre-compensated patterns leave no harmonics to attenuate.
+    const Flatness exact = measureAll(0.0, 16);
+    EXPECT_GT(exact.raw, 20.0 * exact.linear);
+    EXPECT_LE(exact.table, 0.05 * exact.raw);
+    if (method == AbsoluteMethod::kGeometric) {
+      EXPECT_LE(exact.table, 1.25 * exact.linear + 0.02);
+    }
+    EXPECT_LE(exact.pre, 1.25 * exact.linear + 0.02);
+    // 8-bit with 1 DN of read noise (the camera): the table removes the ripple but cannot restore the signal the
+    // gamma curve compressed (the dark half of each fringe is nearly flat, so the phase there
+    // rests on fewer grey levels): its noise stays up to 1.8x the linear projector's, which is
+    // why pre-compensated patterns are the recommended cure and the table the one for
+    // captures already taken. Coverage falls where that noise crosses the 5 mm outlier line
+    // at the geometric method's coarse period.
+    const Flatness noisy = measureAll(1.0, 8);
+    EXPECT_GT(noisy.raw, 3.0 * noisy.table);
+    EXPECT_LE(noisy.table, 1.8 * noisy.linear + 0.02);
+    EXPECT_LE(noisy.pre, 1.25 * noisy.linear + 0.02);
+    EXPECT_GE(noisy.corrected.accuracy.coverage, method == AbsoluteMethod::kGeometric ? 0.98 : 0.99);
+  }
+}
+
+}  // namespace
+}  // namespace fringe

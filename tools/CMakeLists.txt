@@ -10,24 +10,35 @@ target_link_libraries(fringe_bench
   PRIVATE fringe::build_settings opencv_core
     $<$<BOOL:${FRINGE_HAVE_OPENCV_CONTRIB}>:opencv_structured_light opencv_phase_unwrapping>)
 
+# The commands, one file each (fringe/NAME_command.cpp; calibrate's subcommands calibrate_*.cpp),
+# the option helpers several commands share (*_options.cpp), and the benchmarks (bench/).
 add_library(fringe_cli STATIC
   fringe/args.cpp
+  fringe/preview_options.cpp
+  fringe/camera_options.cpp
+  fringe/sync_options.cpp
+  fringe/live_options.cpp
+  fringe/metric_options.cpp
+  fringe/recording_summary.cpp
   fringe/decode_command.cpp
   fringe/patterns_command.cpp
+  fringe/simulate_command.cpp
   fringe/demo_command.cpp
-  fringe/metric_commands.cpp
-  fringe/calibrate_command.cpp
-  fringe/live_commands.cpp
-  fringe/recording_commands.cpp
+  fringe/run_command.cpp
+  fringe/record_command.cpp
   fringe/play_command.cpp
-  fringe/preview_options.cpp
-  fringe/camera_commands.cpp
-  fringe/render_commands.cpp
-  fringe/sync_commands.cpp
-  fringe/sync_options.cpp
-  fringe/latency_command.cpp
-  fringe/geometry_calibration.cpp
-  fringe/interactive_calibration.cpp
+  fringe/view_command.cpp
+  fringe/info_command.cpp
+  fringe/export_command.cpp
+  fringe/recover_command.cpp
+  fringe/cameras_command.cpp
+  fringe/monitors_command.cpp
+  fringe/project_command.cpp
+  fringe/sync_command.cpp
+  fringe/calibrate_command.cpp
+  fringe/calibrate_latency.cpp
+  fringe/calibrate_geometry.cpp
+  fringe/calibrate_interactive.cpp
   bench/bench_command.cpp
   bench/bench_sync.cpp
   bench/bench_calibration.cpp

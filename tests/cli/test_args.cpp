@@ -63,6 +63,16 @@ TEST(Args, HelpListsEveryOptionWithDefaults) {
   EXPECT_NE(help.find("-o, --output DIR"), std::string::npos);
 }
 
+TEST(Args, HelpContinuationLinesAreIndentedUnderTheirOption) {
+  ArgParser p("x", "", "");
+  p.option("sync", "MODE", "locked: paced by the vsync;\nsoftware: matched by timestamps", "locked");
+  const std::string help = p.help();
+  EXPECT_NE(help.find("locked: paced by the vsync;\n" + std::string(30, ' ') +
+                      "software: matched by timestamps [default: locked]"),
+            std::string::npos)
+      << help;
+}
+
 TEST(Args, ParsesSizes) {
   EXPECT_EQ(*parseSize("1920x1080"), std::make_pair(1920, 1080));
   EXPECT_FALSE(parseSize("1920"));

@@ -154,7 +154,11 @@ std::string ArgParser::help() const {
     } else {
       out << "\n" << std::string(30, ' ');
     }
-    out << s.help;
+    // A help text's own line breaks continue under its first line, not at column 0.
+    for (const char ch : s.help) {
+      out << ch;
+      if (ch == '\n') out << std::string(30, ' ');
+    }
     if (!s.default_text.empty()) out << " [default: " << s.default_text << "]";
     out << "\n";
   }

@@ -13,7 +13,7 @@
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
-#include "geometry_calibration.h"
+#include "calibrate_geometry.h"
 
 namespace fringe::tools {
 namespace {

@@ -15,6 +15,9 @@
 
 namespace fringe::tools {
 
+// A command: the arguments after its name in, the process exit code out.
+using CommandFunction = int (*)(int argc, char** argv);
+
 int runDecode(int argc, char** argv);
 int runPatterns(int argc, char** argv);
 int runDemo(int argc, char** argv);

@@ -1,49 +1,115 @@
-// The fringe command line: dispatches to the subcommands.
+// The fringe command line: one table of commands, which both dispatches and writes
+// `fringe --help`.
 #include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <string>
+#include <string_view>
 
 #include "commands.h"
 
 namespace {
 
-constexpr const char* kUsage =
-    "Fringe — real-time structured-light 3D capture.\n"
-    "\n"
-    "Usage: fringe <command> [options]     (fringe <command> --help for its options)\n"
-    "\n"
-    "Commands:\n"
-    "  demo       the virtual rig as a live 60 fps camera -> real-time depth video -> disk\n"
-    "  run        recorded fringe frames (images, video, a recording) through the same pipeline\n"
-    "  record     depth video into an MCAP recording (the virtual rig, or --source)\n"
-    "  play       a recording's depth video through the sinks again, at its own pace\n"
-    "  view       a recording (looping), a PLY cloud or an OBJ mesh in the preview window\n"
-    "  info       what a recording (MCAP) holds: frames, gaps, drops, stop reason\n"
-    "  project    the projector loop alone: patterns (or a test screen) fullscreen, one per vsync\n"
-    "  monitors   the monitors a projector window can use\n"
-    "  cameras    the V4L2 cameras: formats, sizes, frame rates, controls\n"
-    "  sync       the USB sync controller: `fringe sync status`, `fringe sync test`\n"
-    "  recover    rebuild a recording that was not closed (crash, kill, full disk)\n"
-    "  export     a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files\n"
-    "  decode     fringe images -> point cloud, mesh, depth and phase maps, report\n"
-    "             (uncalibrated seed model, or metric with --calib)\n"
-    "  patterns   write the fringe patterns to project (three-phase, or an absolute set)\n"
-    "  simulate   render pattern captures on the virtual rig, with ground truth\n"
-    "  calibrate  measure the rig: `fringe calibrate response` (projector gamma),\n"
-    "             `fringe calibrate latency` (display-to-camera latency for software sync),\n"
-    "             `fringe calibrate board|camera|projector|system|check` (the geometry:\n"
-    "             print a board, calibrate the lenses and the pose, check a scan)\n"
-    "  bench      benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`,\n"
-    "             `fringe bench record`, `fringe bench preview`, `fringe bench capture`,\n"
-    "             `fringe bench sync`, `fringe bench calibrate`, `fringe bench startup`\n"
-    "\n"
-    "Environment:\n"
-    "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
-    "  FRINGE_SIMD=avx2              restrict the SIMD kernels to one target (see fringe bench)\n"
-    "  FRINGE_CODECS_PLUGIN=FILE     OpenCV's image codecs plugin, when not where the build put it\n"
-    "\n"
-    "Exit codes: 0 success, 2 usage or bad input, 1 runtime failure.\n";
+using fringe::tools::CommandFunction;
+
+struct Command {
+  const char* name;
+  const char* summary;  // wrapped to the terminal width in the help, continuation lines indented
+  CommandFunction run;
+};
+
+const Command kCommands[] = {
+    {"demo", "the virtual rig as a live 60 fps camera -> real-time depth video -> an MCAP take",
+     fringe::tools::runDemo},
+    {"run", "recorded fringe frames (images, video, a recording) through the same pipeline",
+     fringe::tools::runRun},
+    {"record", "depth video into an MCAP recording (the virtual rig, or --source)",
+     fringe::tools::runRecord},
+    {"play", "a recording's depth video through the sinks again, at its own pace",
+     fringe::tools::runPlay},
+    {"view", "a recording (looping), a PLY cloud or an OBJ mesh in the preview window",
+     fringe::tools::runView},
+    {"info", "what a recording (MCAP) holds: frames, gaps, drops, stop reason",
+     fringe::tools::runInfo},
+    {"project", "the projector loop alone: patterns (or a test screen) fullscreen, one per vsync",
+     fringe::tools::runProject},
+    {"monitors", "the monitors a projector window can use", fringe::tools::runMonitors},
+    {"cameras", "the V4L2 cameras: formats, sizes, frame rates, controls",
+     fringe::tools::runCameras},
+    {"sync", "the USB sync controller: `fringe sync status`, `fringe sync test`",
+     fringe::tools::runSync},
+    {"recover", "rebuild a recording that was not closed (crash, kill, full disk)",
+     fringe::tools::runRecover},
+    {"export", "a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files",
+     fringe::tools::runExport},
+    {"decode",
+     "fringe images -> point cloud, mesh, depth and phase maps, report (uncalibrated seed model, "
+     "or metric with --calib)",
+     fringe::tools::runDecode},
+    {"patterns", "write the fringe patterns to project (three-phase, or an absolute set)",
+     fringe::tools::runPatterns},
+    {"simulate", "render pattern captures on the virtual rig, with ground truth",
+     fringe::tools::runSimulate},
+    {"calibrate",
+     "measure the rig: `fringe calibrate response` (projector gamma), `fringe calibrate latency` "
+     "(display-to-camera latency for software sync), `fringe calibrate "
+     "board|camera|projector|system|check` (the geometry: print a board, calibrate the lenses "
+     "and the pose, check a scan)",
+     fringe::tools::runCalibrate},
+    {"bench",
+     "benchmarks: `fringe bench decode [--calib]`, `fringe bench pipeline`, `fringe bench "
+     "record`, `fringe bench preview`, `fringe bench capture`, `fringe bench sync`, `fringe "
+     "bench calibrate`, `fringe bench startup`",
+     fringe::tools::runBench},
+};
+
+constexpr int kNameColumn = 2, kSummaryColumn = 13, kWidth = 96;
+
+// `text` wrapped at word boundaries to kWidth columns, every line after the first indented to
+// `indent`.
+std::string wrapped(std::string_view text, int indent) {
+  std::string out;
+  int column = indent;
+  while (!text.empty()) {
+    const std::size_t space = text.find(' ');
+    const std::string_view word = text.substr(0, space);
+    if (column > indent && column + 1 + int(word.size()) > kWidth) {
+      out += "\n" + std::string(std::size_t(indent), ' ');
+      column = indent;
+    } else if (column > indent) {
+      out += ' ';
+      ++column;
+    }
+    out += word;
+    column += int(word.size());
+    text = space == std::string_view::npos ? std::string_view() : text.substr(space + 1);
+  }
+  return out;
+}
+
+std::string usage() {
+  std::string u =
+      "Fringe — real-time structured-light 3D capture.\n"
+      "\n"
+      "Usage: fringe <command> [options]     (fringe <command> --help for its options)\n"
+      "\n"
+      "Commands:\n";
+  for (const Command& c : kCommands) {
+    std::string line(std::size_t(kNameColumn), ' ');
+    line += c.name;
+    line.resize(std::size_t(kSummaryColumn), ' ');
+    u += line + wrapped(c.summary, kSummaryColumn) + "\n";
+  }
+  u +=
+      "\n"
+      "Environment:\n"
+      "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
+      "  FRINGE_SIMD=avx2              restrict the SIMD kernels to one target (see fringe bench)\n"
+      "  FRINGE_CODECS_PLUGIN=FILE     OpenCV's image codecs plugin, when not where the build put it\n"
+      "\n"
+      "Exit codes: 0 success, 2 usage or bad input, 1 runtime failure.\n";
+  return u;
+}
 
 }  // namespace
 
@@ -52,35 +118,21 @@ int main(int argc, char** argv) {
   // than kill the process mid-file.
   std::signal(SIGXFSZ, SIG_IGN);
   if (argc < 2) {
-    std::fputs(kUsage, stderr);
+    std::fputs(usage().c_str(), stderr);
     return 2;
   }
   const std::string command = argv[1];
   if (command == "--help" || command == "-h" || command == "help") {
-    std::fputs(kUsage, stdout);
+    std::fputs(usage().c_str(), stdout);
     return 0;
   }
   if (command == "--version") {
     std::puts("fringe 0.1.0");
     return 0;
   }
-  if (command == "decode") return fringe::tools::runDecode(argc - 2, argv + 2);
-  if (command == "patterns") return fringe::tools::runPatterns(argc - 2, argv + 2);
-  if (command == "demo") return fringe::tools::runDemo(argc - 2, argv + 2);
-  if (command == "run") return fringe::tools::runRun(argc - 2, argv + 2);
-  if (command == "info") return fringe::tools::runInfo(argc - 2, argv + 2);
-  if (command == "recover") return fringe::tools::runRecover(argc - 2, argv + 2);
-  if (command == "export") return fringe::tools::runExport(argc - 2, argv + 2);
-  if (command == "play") return fringe::tools::runPlay(argc - 2, argv + 2);
-  if (command == "view") return fringe::tools::runView(argc - 2, argv + 2);
-  if (command == "record") return fringe::tools::runRecord(argc - 2, argv + 2);
-  if (command == "cameras") return fringe::tools::runCameras(argc - 2, argv + 2);
-  if (command == "monitors") return fringe::tools::runMonitors(argc - 2, argv + 2);
-  if (command == "project") return fringe::tools::runProject(argc - 2, argv + 2);
-  if (command == "simulate") return fringe::tools::runSimulate(argc - 2, argv + 2);
-  if (command == "calibrate") return fringe::tools::runCalibrate(argc - 2, argv + 2);
-  if (command == "sync") return fringe::tools::runSync(argc - 2, argv + 2);
-  if (command == "bench") return fringe::tools::runBench(argc - 2, argv + 2);
+  for (const Command& c : kCommands) {
+    if (command == c.name) return c.run(argc - 2, argv + 2);
+  }
   std::fprintf(stderr, "fringe: unknown command '%s' (see fringe --help)\n", command.c_str());
   return 2;
 }

@@ -1,5 +1,4 @@
-// `fringe play` (a recording's depth video through the sinks again, at its own pace) and
-// `fringe record` (the live pipeline with the recorder as its sink).
+// `fringe play`: a recording's depth video through the sinks again, at its own pace.
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -26,6 +25,7 @@
 #include "preview_options.h"
 
 namespace fringe::tools {
+
 namespace {
 
 
@@ -309,134 +309,6 @@ int runPlay(int argc, char** argv) {
   std::printf("; stopped: %s\n", stop.c_str());
   if (stop != "end of recording" && stop != "preview window closed" && code == 0) code = 130;
   return code;
-}
-
-namespace {
-
-// MCAP files start with these eight bytes (the spec's magic); anything else is a model file.
-bool startsLikeMcap(const std::string& path) {
-  std::FILE* f = std::fopen(path.c_str(), "rb");
-  if (!f) return false;
-  char magic[8] = {};
-  const bool mcap = std::fread(magic, 1, 8, f) == 8 && std::memcmp(magic, "\x89MCAP0\r\n", 8) == 0;
-  std::fclose(f);
-  return mcap;
-}
-
-// `fringe view FILE.ply|obj`: the model in the preview until the window closes or Ctrl-C;
-// --screenshot alone renders it once off-screen and exits.
-int runViewModel(int argc, char** argv) {
-  ArgParser p("view", "FILE.ply|FILE.obj [options]",
-              "Shows a point cloud or mesh (PLY: ascii or binary; OBJ, with its texture) in the "
-              "preview window.\nFringe's own clouds are in camera coordinates and first appear as "
-              "the camera saw them;\nother models are centred in view. Units are the file's.");
-  addPreviewOptions(p);
-  p.option("size", "WxH", "window size", "1280x800");
-  if (const auto code = parseCommandLine(p, "view", argc, argv, true)) return *code;
-  if (p.positionals().size() != 1) return reportFailure("view", invalidArgument("give one file"));
-  int width = 1280, height = 800;
-  if (p.has("size")) {
-    char extra = 0;
-    if (std::sscanf(p.get("size")->c_str(), "%dx%d%c", &width, &height, &extra) != 2 ||
-        width < 16 || height < 16 || width > 8192 || height > 8192)
-      return reportFailure("view", invalidArgument("--size takes WxH, 16 to 8192 each (got \"" +
-                                                   *p.get("size") + "\")"));
-  }
-  const std::string path = p.positionals()[0];
-  auto model = io::readModel(path);
-  if (!model) return reportFailure("view", model.status());
-  const render::ModelFraming framing = render::frameModel(model->positions, width, height);
-  if (p.has("no-preview"))
-    return reportFailure("view",
-                         invalidArgument("fringe view needs its window (drop --no-preview)"));
-  auto preview = openPreview(p, framing.lens, framing.z_min, framing.z_max, "Fringe view: " + path);
-  if (!preview) return reportFailure("view", preview.status());
-  if (!*preview)
-    return reportFailure("view", ioError("no display to open the window on (set DISPLAY, or "
-                                         "give --screenshot PNG to render off-screen)"));
-  char line[256];
-  std::snprintf(line, sizeof(line), "%s: %zu points, %zu triangles%s", path.c_str(),
-                model->positions.size(), model->triangles.size(),
-                model->colours.empty() ? ", no colours" : "");
-  std::vector<std::string> hud = {line};
-  if (!model->note.empty()) hud.push_back(model->note);
-  std::printf("view: %s\n", line);
-  if (!model->note.empty()) std::printf("view: %s\n", model->note.c_str());
-  (*preview)->showModel(std::make_shared<const io::Model>(std::move(model.value())), framing);
-  int caught = 0;
-  if (p.has("preview") || !p.has("screenshot")) {
-    StopSignals signals;
-    while (!signals.stopRequested() && !(*preview)->closeRequested()) {
-      (*preview)->show(decode::SharedDepthFrame(), hud);
-      std::this_thread::sleep_for(std::chrono::milliseconds(16));
-    }
-    caught = signals.caught();
-  } else {
-    (*preview)->show(decode::SharedDepthFrame(), hud);
-  }
-  if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("view", s);
-  if (p.has("screenshot")) std::printf("view: screenshot %s\n", p.get("screenshot")->c_str());
-  return caught > 0 ? 128 + caught : 0;
-}
-
-}  // namespace
-
-int runView(int argc, char** argv) {
-  if (argc < 1 || (argv[0][0] == '-' && std::strcmp(argv[0], "--help") != 0 &&
-                   std::strcmp(argv[0], "-h") != 0)) {
-    std::fprintf(stderr, "Usage: fringe view FILE.mcap|FILE.ply|FILE.obj [options]\n");
-    return 2;
-  }
-  if (std::strcmp(argv[0], "--help") == 0 || std::strcmp(argv[0], "-h") == 0) {
-    std::printf(
-        "Usage: fringe view FILE.mcap|FILE.ply|FILE.obj [options]\n\n"
-        "A recording: its depth video in the preview window, looping until the window is "
-        "closed\n(fringe play --preview --loop; play's options apply).\n"
-        "A PLY or OBJ file: the cloud or mesh in the preview (fringe view FILE.ply --help).\n");
-    return 0;
-  }
-  if (!startsLikeMcap(argv[0])) return runViewModel(argc, argv);
-  std::vector<std::string> args(argv, argv + argc);
-  args.insert(args.end(), {"--preview", "--loop", "--quiet"});
-  std::vector<char*> forwarded;
-  for (std::string& a : args) forwarded.push_back(a.data());
-  return runPlay(int(forwarded.size()), forwarded.data());
-}
-
-int runRecord(int argc, char** argv) {
-  if (argc < 1 || argv[0][0] == '-') {
-    const bool help =
-        argc >= 1 && (std::strcmp(argv[0], "--help") == 0 || std::strcmp(argv[0], "-h") == 0);
-    std::fprintf(
-        help ? stdout : stderr,
-        "Usage: fringe record FILE [--source images:DIR|video:FILE|recording:FILE --calib F] "
-        "[options]\n"
-        "\n"
-        "Records depth video into FILE (MCAP): the live pipeline with the recorder as its sink.\n"
-        "Without --source it records the virtual rig (fringe demo); with one, fringe run. Every\n"
-        "option of those commands applies, including --record-raw, --record-points, "
-        "--record-depth,\n"
-        "--record-compression, --record-segment-mb/-s and --record-memory-mb; summary.json goes\n"
-        "next to FILE (or into -o DIR). See fringe demo --help and fringe run --help.\n");
-    return help ? 0 : 2;
-  }
-  const std::string file = argv[0];
-  bool has_source = false, has_output = false;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    has_source = has_source || a == "--source" || a.rfind("--source=", 0) == 0;
-    has_output = has_output || a == "-o" || a == "--output" || a.rfind("--output=", 0) == 0;
-  }
-  std::vector<std::string> args(argv + 1, argv + argc);
-  args.insert(args.end(), {"--record", file, "--no-write"});
-  if (!has_output) {
-    const std::filesystem::path parent = std::filesystem::path(file).parent_path();
-    args.insert(args.end(), {"-o", parent.empty() ? std::string(".") : parent.string()});
-  }
-  std::vector<char*> forwarded;
-  for (std::string& a : args) forwarded.push_back(a.data());
-  return has_source ? runRun(int(forwarded.size()), forwarded.data())
-                    : runDemo(int(forwarded.size()), forwarded.data());
 }
 
 }  // namespace fringe::tools

@@ -2,7 +2,7 @@
 // (tools/calibration/). Offline from folders, rendered by the virtual rig (--virtual), or
 // captured live (--camera, interactive_calibration.cpp). Every run prints the per-view errors,
 // the coverage maps and warnings that say what to do, and can write them as JSON (--report).
-#include "geometry_calibration.h"
+#include "calibrate_geometry.h"
 
 #include <cstdio>
 #include <filesystem>

@@ -15,7 +15,7 @@
 #include "fringe/io/writers.h"
 #include "fringe/render/image_window.h"
 #include "fringe/render/projector_window.h"
-#include "geometry_calibration.h"
+#include "calibrate_geometry.h"
 
 namespace fringe::tools {
 namespace {

@@ -1,5 +1,5 @@
-// `fringe monitors` (the displays a projector window can use) and `fringe project` (the
-// projector loop on its own: patterns from a folder or a test screen, one per vsync).
+// `fringe project`: the projector loop on its own: patterns from a folder or a test screen,
+// one per vsync.
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
@@ -17,20 +17,6 @@
 #include "fringe/render/projector_window.h"
 
 namespace fringe::tools {
-
-int runMonitors(int argc, char** argv) {
-  ArgParser p("monitors", "",
-              "Lists the monitors a projector window can open on (--projector-monitor N).");
-  if (const auto code = parseCommandLine(p, "monitors", argc, argv, false)) return *code;
-  auto monitors = render::listMonitors();
-  if (!monitors) return reportFailure("monitors", monitors.status());
-  if (monitors->empty()) return reportFailure("monitors", notFound("no monitors connected"));
-  for (const auto& m : *monitors) {
-    std::printf("%d  %-20s %dx%d @ %d Hz at (%d, %d)%s\n", m.index, m.name.c_str(), m.width,
-                m.height, m.refresh_hz, m.x, m.y, m.primary ? "  primary" : "");
-  }
-  return 0;
-}
 
 int runProject(int argc, char** argv) {
   ArgParser p(

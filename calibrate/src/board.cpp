@@ -267,7 +267,7 @@ Result<BoardSpec> parseBoardSpec(std::string_view text) {
   board.squares_y = int(cy);
   if (!parseNumber(parts[2], &board.square_mm)) return invalidArgument(usage);
   if (auto problems = board.check(); !problems.empty())
-    return invalidArgument("board \"" + std::string(text) + "\": " + problems.front());
+    return invalidArgument("board \"" + std::string(text) + "\": " + joinProblems(problems));
   return board;
 }
 

@@ -217,7 +217,7 @@ Result<PoseDiagnostics> diagnosePoses(const std::string& device,
 
 Result<LensFit> fitLens(const std::string& device, const std::vector<ViewPoints>& views, int width,
                         int height, const LensFitOptions& options) {
-  if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (auto problems = options.check(); !problems.empty()) return invalidArgument(joinProblems(problems));
   auto diagnostics = diagnosePoses(device, views, width, height, options);
   if (!diagnostics) return diagnostics.status();
   LensFit fit;

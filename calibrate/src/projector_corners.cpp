@@ -27,7 +27,7 @@ Result<StereoView> projectorCornersByHomography(const std::string& name,
                                                 double period,
                                                 const LocalHomographyOptions& options,
                                                 ProjectorCornerStats* stats) {
-  if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (auto problems = options.check(); !problems.empty()) return invalidArgument(joinProblems(problems));
   StereoView view;
   view.name = name;
   ProjectorCornerStats s;

@@ -184,7 +184,7 @@ Result<SessionSpec> readSessionSpec(const std::filesystem::path& dir) {
     return badInput(path.string() + ": " + e.what());
   }
   if (auto problems = spec.check(); !problems.empty())
-    return badInput(path.string() + ": " + problems.front());
+    return badInput(path.string() + ": " + joinProblems(problems));
   return spec;
 }
 
@@ -335,7 +335,7 @@ void addWarnings(std::vector<std::string>& to, const std::vector<std::string>& f
 Result<CalibrationReport> calibrateCamera(const BoardSpec& board,
                                           const std::vector<NamedImage>& images,
                                           const CalibrationOptions& options) {
-  if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (auto problems = options.check(); !problems.empty()) return invalidArgument(joinProblems(problems));
   if (images.empty()) return badInput("no images");
   CalibrationReport report;
   const int width = images[0].pixels.width(), height = images[0].pixels.height();
@@ -352,8 +352,8 @@ Result<CalibrationReport> calibrateCamera(const BoardSpec& board,
 Result<CalibrationReport> calibrateSession(const std::filesystem::path& dir,
                                            const SessionSpec& spec, const decode::LensModel* camera,
                                            const CalibrationOptions& options) {
-  if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
-  if (auto problems = spec.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (auto problems = options.check(); !problems.empty()) return invalidArgument(joinProblems(problems));
+  if (auto problems = spec.check(); !problems.empty()) return invalidArgument(joinProblems(problems));
   if (spec.views.empty()) return badInput(dir.string() + ": the session lists no views");
   std::vector<NamedImage> boards;
   for (const auto& v : spec.views) {

@@ -264,7 +264,7 @@ Result<Image<uint8_t>> renderBoardView(const VirtualSessionOptions& options, con
 
 Result<VirtualSession> renderVirtualSession(const VirtualSessionOptions& options,
                                             const std::filesystem::path& dir) {
-  if (auto problems = options.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (auto problems = options.check(); !problems.empty()) return invalidArgument(joinProblems(problems));
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
   VirtualSession session;
   SessionSpec& spec = session.spec;

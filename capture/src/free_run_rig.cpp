@@ -41,7 +41,7 @@ Result<std::unique_ptr<FreeRunRig>> FreeRunRig::create(const decode::RigCalibrat
                                                        const FreeRunOptions& options,
                                                        FlipCallback on_flip) {
   if (const auto problems = options.check(); !problems.empty()) {
-    return invalidArgument("free-running rig: " + problems.front());
+    return invalidArgument("free-running rig: " + joinProblems(problems));
   }
   if (patterns.empty()) return invalidArgument("free-running rig: no patterns");
   for (int p : options.program) {

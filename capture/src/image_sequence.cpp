@@ -45,7 +45,7 @@ ImageSequenceSource::~ImageSequenceSource() = default;
 Result<std::unique_ptr<ImageSequenceSource>> ImageSequenceSource::open(
     const std::string& path, const ImageSequenceOptions& options) {
   if (const auto problems = options.check(); !problems.empty())
-    return invalidArgument(problems.front());
+    return invalidArgument(joinProblems(problems));
   std::unique_ptr<ImageSequenceSource> source(new ImageSequenceSource());
   source->path_ = path;
   source->options_ = options;

@@ -17,7 +17,7 @@ Result<std::vector<LibcameraInfo>> listLibcameraCameras() { return absent(); }
 
 Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::open(const LibcameraOptions& options) {
   if (const auto problems = options.check(); !problems.empty())
-    return invalidArgument(problems.front());
+    return invalidArgument(joinProblems(problems));
   return absent();
 }
 

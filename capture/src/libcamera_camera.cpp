@@ -176,7 +176,7 @@ class LibcameraDevice final : public LibcameraCamera {
 
 Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::open(const LibcameraOptions& options) {
   if (const auto problems = options.check(); !problems.empty())
-    return invalidArgument(problems.front());
+    return invalidArgument(joinProblems(problems));
   std::unique_ptr<LibcameraDevice> cam(new LibcameraDevice());
   cam->options_ = options;
   Status error;

@@ -89,7 +89,7 @@ Surface surfaceAt(const SyntheticOptions& o, double x, double y) {
 
 Result<SyntheticCapture> renderSyntheticFringes(const SyntheticOptions& o) {
   const auto problems = o.check();
-  if (!problems.empty()) return invalidArgument("synthetic scene: " + problems.front());
+  if (!problems.empty()) return invalidArgument("synthetic scene: " + joinProblems(problems));
   SyntheticCapture capture;
   capture.true_phase.reset(o.width, o.height);
   capture.region.reset(o.width, o.height);

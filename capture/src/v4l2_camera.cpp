@@ -460,7 +460,7 @@ class V4l2Device final : public V4l2Camera {
 
 Result<std::unique_ptr<V4l2Camera>> V4l2Camera::open(const V4l2Options& options) {
   if (const auto problems = options.check(); !problems.empty())
-    return invalidArgument(problems.front());
+    return invalidArgument(joinProblems(problems));
   std::unique_ptr<V4l2Device> cam(new V4l2Device());
   cam->options_ = options;
   cam->wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);

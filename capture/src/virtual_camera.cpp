@@ -22,7 +22,7 @@ Result<std::unique_ptr<VirtualCamera>> VirtualCamera::create(const decode::RigCa
                                                              std::vector<Image<float>> patterns,
                                                              const VirtualCameraOptions& options) {
   if (const auto problems = options.check(); !problems.empty())
-    return invalidArgument(problems.front());
+    return invalidArgument(joinProblems(problems));
   if (patterns.empty()) return invalidArgument("the virtual camera needs at least one pattern");
   auto made = VirtualRig::create(rig, scene, photometric);
   if (!made) return made.status();

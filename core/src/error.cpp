@@ -27,4 +27,14 @@ int exitCodeFor(ErrorCode code) {
   return 1;
 }
 
+std::string joinProblems(const std::vector<std::string>& problems) {
+  std::string out;
+  for (const auto& p : problems) {
+    if (p.empty()) continue;
+    if (!out.empty()) out += "; ";
+    out += p;
+  }
+  return out;
+}
+
 }  // namespace fringe

@@ -56,7 +56,7 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   options_ = options;
   options_.patterns.projector_width = rig.projector.width;
   options_.patterns.projector_height = rig.projector.height;
-  if (auto problems = options_.check(); !problems.empty()) return invalidArgument(problems.front());
+  if (auto problems = options_.check(); !problems.empty()) return invalidArgument(joinProblems(problems));
   rig_ = rig;
   prepared_ = false;
   if (!options_.coordinates_only) FRINGE_RETURN_IF_ERROR(triangulator_.prepare(rig, options_.patterns.orientation));

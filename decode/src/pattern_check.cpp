@@ -49,7 +49,7 @@ PatternSelfCheck::PatternSelfCheck(int width, int height, const PatternCheckOpti
 Result<PatternSelfCheck> PatternSelfCheck::create(int width, int height,
                                                   const PatternCheckOptions& options) {
   const auto errors = options.check();
-  if (!errors.empty()) return invalidArgument("pattern self-check: " + errors.front());
+  if (!errors.empty()) return invalidArgument("pattern self-check: " + joinProblems(errors));
   if (width < 1 || height < 1) return invalidArgument("pattern self-check: empty frames");
   return PatternSelfCheck(width, height, options);
 }

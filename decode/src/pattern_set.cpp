@@ -105,7 +105,7 @@ double sinusoidValue(double u, double period, int step, const ResponseModel& pre
 
 Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec) {
   if (const auto problems = spec.check(); !problems.empty()) {
-    return invalidArgument("pattern set: " + problems.front());
+    return invalidArgument("pattern set: " + joinProblems(problems));
   }
   const bool vertical = spec.orientation == FringeOrientation::kVertical;
   const int extent = spec.extent();

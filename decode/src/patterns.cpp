@@ -37,7 +37,7 @@ namespace {
 template <typename T>
 Result<std::array<Image<T>, 3>> generate(const PatternOptions& options, double max_value) {
   const auto problems = options.check();
-  if (!problems.empty()) return invalidArgument("pattern options: " + problems.front());
+  if (!problems.empty()) return invalidArgument("pattern options: " + joinProblems(problems));
   std::array<Image<T>, 3> patterns;
   for (int step = 0; step < 3; ++step) {
     Image<T>& image = patterns[std::size_t(step)];

@@ -75,7 +75,7 @@ Result<ResponseFit> fit(const std::vector<double>& levels,
                         const std::vector<ImageView<const T>>& frames, double to_8bit,
                         double saturation, const ResponseFitOptions& options) {
   if (const auto problems = options.check(); !problems.empty())
-    return invalidArgument(problems.front());
+    return invalidArgument(joinProblems(problems));
   FRINGE_RETURN_IF_ERROR(checkLevels(levels, frames.size()));
   const int w = frames.front().width(), h = frames.front().height();
   if (w <= 0 || h <= 0) return badInput("the response captures are empty");
@@ -177,7 +177,7 @@ Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response,
                                                const ResponseModel& precompensation) {
   for (const ResponseModel* m : {&response, &precompensation}) {
     if (const auto problems = m->check(); !problems.empty())
-      return invalidArgument(problems.front());
+      return invalidArgument(joinProblems(problems));
   }
   PhaseCorrection table;
   table.delta_.assign(kBins + 1, 0.0f);

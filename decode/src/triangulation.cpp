@@ -13,7 +13,7 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 Status Triangulator::prepare(const RigCalibration& rig, FringeOrientation coded_axis) {
   if (const auto problems = rig.check(); !problems.empty()) {
-    return invalidArgument("calibration: " + problems.front());
+    return invalidArgument("calibration: " + joinProblems(problems));
   }
   rig_ = rig;
   axis_ = coded_axis;

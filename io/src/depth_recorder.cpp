@@ -241,7 +241,7 @@ DepthRecorder::~DepthRecorder() {
 
 Result<std::unique_ptr<DepthRecorder>> DepthRecorder::start(const RecorderOptions& options) {
   const auto problems = options.check();
-  if (!problems.empty()) return invalidArgument("recording: " + problems.front());
+  if (!problems.empty()) return invalidArgument("recording: " + joinProblems(problems));
   std::unique_ptr<DepthRecorder> r(new DepthRecorder(options, queueFrames(options)));
   FRINGE_RETURN_IF_ERROR(r->openSegment());
   r->thread_ = std::thread([p = r.get()] { p->run(); });

@@ -114,7 +114,7 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
                                                    const decode::RigCalibration& rig,
                                                    const PipelineOptions& options) {
   if (const auto problems = options.check(); !problems.empty())
-    return invalidArgument(problems.front());
+    return invalidArgument(joinProblems(problems));
   if (!source) return invalidArgument("the pipeline needs a frame source");
   const capture::SourceFormat format = source->format();
   if (const auto problems = rig.checkImageSize(format.width, format.height); !problems.empty()) {

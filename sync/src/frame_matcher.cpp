@@ -51,7 +51,7 @@ double marginConfidence(double margin_s, double sigma_s) {
 
 Result<FrameMatcher> FrameMatcher::create(const MatchOptions& options) {
   const auto errors = options.check();
-  if (!errors.empty()) return invalidArgument("frame matching: " + errors.front());
+  if (!errors.empty()) return invalidArgument("frame matching: " + joinProblems(errors));
   return FrameMatcher(options);
 }
 

@@ -74,7 +74,7 @@ std::vector<std::string> LatencyOptions::check() const {
 Result<LatencyEstimate> estimateLatency(const std::vector<FlashFrame>& frames,
                                         const std::vector<FlashFlip>& flips,
                                         const LatencyOptions& options) {
-  if (const auto e = options.check(); !e.empty()) return invalidArgument("latency: " + e.front());
+  if (const auto e = options.check(); !e.empty()) return invalidArgument("latency: " + joinProblems(e));
   if (frames.size() < 10) return badInput("latency: fewer than 10 camera frames to measure with");
   if (flips.size() < 4) return badInput("latency: fewer than 4 flash flips");
   LatencyEstimate est;

@@ -104,7 +104,7 @@ UsbSyncLink::UsbSyncLink(const UsbLinkOptions& options)
 
 Result<std::unique_ptr<UsbSyncLink>> UsbSyncLink::open(const UsbLinkOptions& options) {
   const auto errors = options.check();
-  if (!errors.empty()) return invalidArgument("sync controller: " + errors.front());
+  if (!errors.empty()) return invalidArgument("sync controller: " + joinProblems(errors));
   std::unique_ptr<UsbSyncLink> link(new UsbSyncLink(options));
   {
     std::unique_lock<std::shared_mutex> lock(link->handle_mutex_);

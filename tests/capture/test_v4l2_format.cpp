@@ -161,6 +161,12 @@ TEST(V4l2Format, FourccNamesAndOptionChecks) {
   EXPECT_NE(problems[0].find("WxH"), std::string::npos);
   EXPECT_NE(problems[1].find("2 to 32 driver buffers"), std::string::npos);
   EXPECT_NE(problems[2].find("unknown camera format 'BA81'"), std::string::npos);
+  // open() reports all three in one line, not the first alone.
+  auto cam = V4l2Camera::open(o);
+  ASSERT_FALSE(cam);
+  const std::string message = cam.status().message();
+  EXPECT_EQ(message, problems[0] + "; " + problems[1] + "; " + problems[2]);
+  EXPECT_EQ(message.find('\n'), std::string::npos);
 }
 
 TEST(V4l2Camera, BadDevicePathsAreOneLineErrors) {

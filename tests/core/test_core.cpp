@@ -47,6 +47,12 @@ TEST(Result, CarriesValueOrStatus) {
   EXPECT_EQ(bad.status().withContext("reading a.png").message(), "reading a.png: broken");
 }
 
+TEST(Result, EveryProblemGoesIntoOneLine) {
+  EXPECT_EQ(joinProblems({}), "");
+  EXPECT_EQ(joinProblems({"the ring needs 2 frames"}), "the ring needs 2 frames");
+  EXPECT_EQ(joinProblems({"a", "", "b", "c"}), "a; b; c");
+}
+
 TEST(Result, ExitCodesSeparateBadInputFromRuntimeFailures) {
   EXPECT_EQ(exitCodeFor(ErrorCode::kInvalidArgument), 2);
   EXPECT_EQ(exitCodeFor(ErrorCode::kBadInput), 2);

@@ -1,5 +1,5 @@
 // `fringe calibrate`: measurements that go into the rig calibration file: the projector
-// response (here), the latency (latency_command.cpp) and the geometry (geometry_calibration.cpp).
+// response (here), the latency (calibrate_latency.cpp) and the geometry (calibrate_geometry.cpp).
 #include <algorithm>
 #include <cctype>
 #include <cmath>

@@ -1,6 +1,6 @@
 // `fringe calibrate board|camera|projector|system|check`: the rig's geometry from board views
-// (tools/calibration/). Offline from folders, rendered by the virtual rig (--virtual), or
-// captured live (--camera, interactive_calibration.cpp). Every run prints the per-view errors,
+// (calibrate/). Offline from folders, rendered by the virtual rig (--virtual), or
+// captured live (--camera, calibrate_interactive.cpp). Every run prints the per-view errors,
 // the coverage maps and warnings that say what to do, and can write them as JSON (--report).
 #include "calibrate_geometry.h"
 
@@ -451,7 +451,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   }
   if (auto problems = out.check(); !problems.empty())
     return reportFailure(command,
-                         badInput("the fitted calibration is not usable: " + problems.front()));
+                         badInput("the fitted calibration is not usable: " + joinProblems(problems)));
   if (Status s = io::writeCalibration(*p.get("output"), out); !s.isOk())
     return reportFailure(command, s);
   if (Status s = writeReport(p, *report); !s.isOk()) return reportFailure(command, s);

@@ -24,7 +24,7 @@ Result<calibrate::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p,
                                                               const calibrate::BoardSpec& board,
                                                               bool camera_only);
 
-// Live capture (interactive_calibration.cpp): --camera DEV (and its options), --monitor,
+// Live capture (calibrate_interactive.cpp): --camera DEV (and its options), --monitor,
 // --windowed, --settle-ms, --interactive (with --virtual: the window on the virtual rig).
 void addInteractiveOptions(ArgParser& p);
 // The camera window: SPACE (or C) captures a view, which is screened at once (found, sharp,

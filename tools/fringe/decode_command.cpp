@@ -91,7 +91,7 @@ Result<decode::DecodeOptions> decodeOptionsFrom(const ArgParser& p) {
     o.saturation_level = float(*saturation);
   }
   const auto problems = o.check();
-  if (!problems.empty()) return invalidArgument(problems.front());
+  if (!problems.empty()) return invalidArgument(joinProblems(problems));
   return o;
 }
 

@@ -71,7 +71,7 @@ int runStillDemo(int argc, char** argv) {
   auto mode = p.getChoice("unwrap", "quality", {"quality", "fast"});
   if (!mode) return reportFailure("demo", mode.status());
   const auto problems = scene.check();
-  if (!problems.empty()) return reportFailure("demo", invalidArgument(problems.front()));
+  if (!problems.empty()) return reportFailure("demo", invalidArgument(joinProblems(problems)));
 
   auto capture = capture::renderSyntheticFringes(scene);
   if (!capture) return reportFailure("demo", capture.status());

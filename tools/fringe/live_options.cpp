@@ -177,7 +177,7 @@ Result<sync::MatchOptions> matchOptionsFrom(const ArgParser& p, double default_l
   m.exposure_s = *exposure * 1e-3;
   m.latency_s = *latency * 1e-3;
   m.timing_sigma_s = *sigma * 1e-3;
-  if (const auto errors = m.check(); !errors.empty()) return invalidArgument(errors.front());
+  if (const auto errors = m.check(); !errors.empty()) return invalidArgument(joinProblems(errors));
   return m;
 }
 

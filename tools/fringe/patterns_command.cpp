@@ -50,7 +50,7 @@ int runPatterns(int argc, char** argv) {
   o.gamma = *gamma;
   o.bit_depth = *depth == "8" ? 8 : 16;
   const auto problems = o.check();
-  if (!problems.empty()) return reportFailure("patterns", invalidArgument(problems.front()));
+  if (!problems.empty()) return reportFailure("patterns", invalidArgument(joinProblems(problems)));
   if (!(p.has("method") || p.has("periods")) && (p.has("calib") || p.has("precompensate"))) {
     return reportFailure("patterns", invalidArgument("--calib and --precompensate apply to absolute sets: add --method"));
   }

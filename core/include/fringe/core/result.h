@@ -7,6 +7,7 @@
 #include <string>
 #include <utility>
 #include <variant>
+#include <vector>
 
 namespace fringe {
 
@@ -48,6 +49,9 @@ class [[nodiscard]] Status {
 
 inline Status invalidArgument(std::string m) { return {ErrorCode::kInvalidArgument, std::move(m)}; }
 inline Status badInput(std::string m) { return {ErrorCode::kBadInput, std::move(m)}; }
+// Every problem an options struct's check() found, in one line ("a; b; c"): a user fixes them
+// all at once instead of one per run.
+std::string joinProblems(const std::vector<std::string>& problems);
 inline Status notFound(std::string m) { return {ErrorCode::kNotFound, std::move(m)}; }
 inline Status ioError(std::string m) { return {ErrorCode::kIo, std::move(m)}; }
 inline Status internalError(std::string m) { return {ErrorCode::kInternal, std::move(m)}; }

@@ -174,9 +174,14 @@ std::vector<std::string> RecorderOptions::check() const {
     problems.push_back("the 16-bit depth scale must be > 0 mm");
   if (raw_bit_depth != 8 && (raw_bit_depth < 9 || raw_bit_depth > 16))
     problems.push_back("raw frames are 8 or 9-16 bits");
-  if (segment_seconds < 0) problems.push_back("the segment duration must be >= 0");
+  if (!(segment_seconds == 0 || segment_seconds >= 0.1))
+    problems.push_back("a segment must last at least 0.1 s (or 0: no duration limit)");
   if (segment_bytes != 0 && segment_bytes < 1000000)
     problems.push_back("segments must be at least 1 MB");
+  if (throttle_ms < 0 || throttle_ms > 10000)
+    problems.push_back("the recorder's test throttle must be 0..10000 ms");
+  if (depth_encoding == DepthEncoding::kUint16 && depth_scale_mm > 1000)
+    problems.push_back("the 16-bit depth scale must be at most 1000 mm a count");
   return problems;
 }
 

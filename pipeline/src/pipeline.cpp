@@ -22,6 +22,12 @@ std::vector<std::string> PipelineOptions::check() const {
   if (!threeFrame(decode.patterns.method)) {
     problems.push_back("the live pipeline decodes three-frame sets: method geometric or marker");
   }
+  for (auto& p : checkStages()) problems.push_back(std::move(p));
+  return problems;
+}
+
+std::vector<std::string> PipelineOptions::checkStages() const {
+  std::vector<std::string> problems;
   if (workers < 1 || workers > 16) problems.push_back("decode workers must be 1..16");
   if (ring_frames < 2 || ring_frames > 1024)
     problems.push_back("the camera ring needs 2..1024 frames");

@@ -73,6 +73,64 @@ TEST(Args, HelpContinuationLinesAreIndentedUnderTheirOption) {
       << help;
 }
 
+TEST(Args, BoundOptionsAreDeclaredOnceAndWriteTheirFields) {
+  struct Settings {
+    int workers = 1;
+    double gate_mm = 4.0;
+    std::size_t ring = 8;
+    std::string file;
+    bool motion = true, raw = false;
+    uint64_t segment_bytes = 0;
+    double alpha = 0.0;
+  } s;
+  auto declare = [&](ArgParser& p) {
+    p.bind("workers", s.workers, "N", "decode workers");
+    p.bind("gate", s.gate_mm, "MM", "gate");
+    p.bind("ring", s.ring, "FRAMES", "ring");
+    p.bind("record", s.file, "FILE", "record here");
+    p.bindFlag("no-motion", s.motion, "keep moving pixels", false);
+    p.bindFlag("raw", s.raw, "raw frames too");
+    p.bindScaled("segment-mb", s.segment_bytes, 1e6, "MB", "segment size");
+    p.bindScaled("filter", s.alpha, 1.0, "ALPHA", "temporal filter");
+  };
+  {
+    ArgParser p("x", "", "");
+    declare(p);
+    const std::string help = p.help();
+    for (const char* d : {"decode workers [default: 1]", "gate [default: 4]", "ring [default: 8]",
+                          "segment size [default: off]", "temporal filter [default: off]"}) {
+      EXPECT_NE(help.find(d), std::string::npos) << d << " in " << help;
+    }
+    std::vector<std::string> args = {"--workers", "3", "--gate=2.5", "--ring", "64",
+                                     "--record", "a.mcap", "--no-motion", "--raw",
+                                     "--segment-mb", "1.5", "--filter", "0.25"};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    ASSERT_TRUE(p.parse(int(argv.size()), argv.data()).isOk());
+  }
+  EXPECT_EQ(s.workers, 3);
+  EXPECT_DOUBLE_EQ(s.gate_mm, 2.5);
+  EXPECT_EQ(s.ring, 64u);
+  EXPECT_EQ(s.file, "a.mcap");
+  EXPECT_FALSE(s.motion);
+  EXPECT_TRUE(s.raw);
+  EXPECT_EQ(s.segment_bytes, 1500000u);
+  EXPECT_DOUBLE_EQ(s.alpha, 0.25);
+  // Malformed values are errors naming the option; the field keeps its value.
+  ArgParser q("x", "", "");
+  declare(q);
+  std::string bad[] = {"--workers", "2.5"};
+  char* bad_argv[] = {bad[0].data(), bad[1].data()};
+  const Status st = q.parse(2, bad_argv);
+  ASSERT_FALSE(st.isOk());
+  EXPECT_EQ(st.message(), "--workers must be a whole number, got '2.5'");
+  EXPECT_EQ(s.workers, 3);
+  // set() writes a bound field like a typed value; "off" clears a scaled one.
+  ASSERT_TRUE(q.set("segment-mb", "off").isOk());
+  EXPECT_EQ(s.segment_bytes, 0u);
+  EXPECT_FALSE(q.set("gate", "wide").isOk());
+}
+
 TEST(Args, ParsesSizes) {
   EXPECT_EQ(*parseSize("1920x1080"), std::make_pair(1920, 1080));
   EXPECT_FALSE(parseSize("1920"));

@@ -89,6 +89,32 @@ TEST(CliLive, DemoRecordsTheTakeByDefaultAndSaysHowToOpenIt) {
   EXPECT_EQ(j["messages_per_topic"]["/fringe/depth"].get<uint64_t>(), depth);
 }
 
+// The live options are bound to the pipeline's and the recorder's fields and checked by their
+// own check(): every problem in one line, before the rig renders anything.
+TEST(CliLive, EveryBadLiveOptionIsReportedAtOnceBeforeRendering) {
+  test::TempDir dir;
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = test::runFringe({"demo", "-o", dir.file("d"), "--workers", "0", "--ring", "1",
+                                  "--record-segment-mb", "0.5", "--temporal-filter", "2"});
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  for (const char* expected : {"decode workers must be 1..16", "the camera ring needs 2..1024",
+                               "alpha must be 0..1", "segments must be at least 1 MB"}) {
+    EXPECT_NE(r.err.find(expected), std::string::npos) << expected << " in: " << r.err;
+  }
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_LT(seconds, 10.0) << "refused before the virtual rig rendered its frames";
+  const auto typo = test::runFringe({"demo", "--workers", "two"});
+  EXPECT_EQ(typo.exit_code, 2);
+  EXPECT_NE(typo.err.find("--workers must be a whole number, got 'two'"), std::string::npos)
+      << typo.err;
+  const auto help = test::runFringe({"demo", "--help"});
+  EXPECT_NE(help.out.find("--ring FRAMES"), std::string::npos);
+  EXPECT_NE(help.out.find("camera ring buffer size [default: 8]"), std::string::npos) << help.out;
+  EXPECT_NE(help.out.find("[default: off]"), std::string::npos) << "--temporal-filter off";
+}
+
 TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
   test::TempDir dir;
   const std::string sim = dir.file("sim"), out = dir.file("run");

@@ -599,7 +599,7 @@ TEST(Recording, BadInputGetsOneClearLine) {
         "brotli"},
        2,
        "--record-compression"},
-      {{"record", take, "--record-segment-mb", "0.1"}, 2, "--record-segment-mb"},
+      {{"record", take, "--record-segment-mb", "0.1"}, 2, "segments must be at least 1 MB"},
       {{"record"}, 2, "Usage"},
   };
   for (const Case& c : cases) {

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <sstream>
+#include <type_traits>
 
 namespace fringe::tools {
 
@@ -12,12 +13,113 @@ ArgParser::ArgParser(std::string command, std::string synopsis, std::string desc
       description_(std::move(description)) {}
 
 void ArgParser::flag(const std::string& name, const std::string& help) {
-  specs_.push_back({name, "", help, "", false});
+  specs_.push_back({name, "", help, "", false, {}});
 }
 
 void ArgParser::option(const std::string& name, const std::string& value_name,
                        const std::string& help, const std::string& default_text) {
-  specs_.push_back({name, value_name, help, default_text, true});
+  specs_.push_back({name, value_name, help, default_text, true, {}});
+}
+
+void ArgParser::bound(const std::string& name, const std::string& value_name,
+                      const std::string& help, std::string default_text,
+                      std::function<Status(const std::string&)> assign) {
+  specs_.push_back({name, value_name, help, std::move(default_text), !value_name.empty(),
+                    std::move(assign)});
+}
+
+namespace {
+
+// A whole, finite number of type T from all of `text`, or nullopt.
+template <typename T>
+std::optional<T> parseWhole(const std::string& text) {
+  T value{};
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, value);
+  if (text.empty() || r.ec != std::errc() || r.ptr != end) return std::nullopt;
+  if constexpr (std::is_floating_point_v<T>) {
+    if (!std::isfinite(value)) return std::nullopt;
+  }
+  return value;
+}
+
+std::string numberText(double v) {
+  std::ostringstream o;
+  o << v;
+  return o.str();
+}
+
+}  // namespace
+
+void ArgParser::bind(const std::string& name, int& field, const std::string& value_name,
+                     const std::string& help) {
+  bound(name, value_name, help, std::to_string(field), [&field, name](const std::string& text) {
+    const auto v = parseWhole<int>(text);
+    if (!v) return invalidArgument("--" + name + " must be a whole number, got '" + text + "'");
+    field = *v;
+    return Status::ok();
+  });
+}
+
+void ArgParser::bind(const std::string& name, double& field, const std::string& value_name,
+                     const std::string& help) {
+  bound(name, value_name, help, numberText(field), [&field, name](const std::string& text) {
+    const auto v = parseWhole<double>(text);
+    if (!v) return invalidArgument("--" + name + " must be a number, got '" + text + "'");
+    field = *v;
+    return Status::ok();
+  });
+}
+
+void ArgParser::bind(const std::string& name, std::size_t& field, const std::string& value_name,
+                     const std::string& help) {
+  bound(name, value_name, help, std::to_string(field), [&field, name](const std::string& text) {
+    const auto v = parseWhole<std::size_t>(text);
+    if (!v) return invalidArgument("--" + name + " must be a whole number, got '" + text + "'");
+    field = *v;
+    return Status::ok();
+  });
+}
+
+void ArgParser::bind(const std::string& name, std::string& field, const std::string& value_name,
+                     const std::string& help) {
+  bound(name, value_name, help, field, [&field](const std::string& text) {
+    field = text;
+    return Status::ok();
+  });
+}
+
+void ArgParser::bindFlag(const std::string& name, bool& field, const std::string& help,
+                         bool when_given) {
+  bound(name, "", help, "", [&field, when_given](const std::string&) {
+    field = when_given;
+    return Status::ok();
+  });
+}
+
+void ArgParser::bindScaledValue(const std::string& name, double shown, double scale,
+                                const std::string& value_name, const std::string& help,
+                                std::function<void(double)> store) {
+  bound(name, value_name, help, shown == 0 ? std::string("off") : numberText(shown),
+        [name, scale, store = std::move(store)](const std::string& text) {
+          if (text == "off") {
+            store(0.0);
+            return Status::ok();
+          }
+          const auto v = parseWhole<double>(text);
+          if (!v || *v < 0) {
+            return invalidArgument("--" + name + " must be a number >= 0 (or off), got '" + text +
+                                   "'");
+          }
+          store(*v * scale);
+          return Status::ok();
+        });
+}
+
+Status ArgParser::set(const std::string& name, const std::string& value) {
+  values_[name] = value;
+  const Spec* spec = find(name);
+  return spec && spec->assign ? spec->assign(value) : Status::ok();
 }
 
 void ArgParser::alias(char short_name, const std::string& name) { aliases_[short_name] = name; }
@@ -71,14 +173,14 @@ Status ArgParser::parse(int argc, char** argv) {
     if (!spec) return invalidArgument("unknown option '--" + name + "'");
     if (!spec->takes_value) {
       if (inline_value) return invalidArgument("option --" + name + " takes no value");
-      values_[name] = "1";
+      FRINGE_RETURN_IF_ERROR(set(name, "1"));
       continue;
     }
     if (inline_value) {
-      values_[name] = *inline_value;
+      FRINGE_RETURN_IF_ERROR(set(name, *inline_value));
     } else {
       if (i + 1 >= argc) return invalidArgument("option --" + name + " needs a value (" + spec->value_name + ")");
-      values_[name] = argv[++i];
+      FRINGE_RETURN_IF_ERROR(set(name, argv[++i]));
     }
   }
   return Status::ok();

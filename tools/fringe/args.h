@@ -3,6 +3,8 @@
 // values are errors (never ignored), and numbers must parse whole and be finite.
 #pragma once
 
+#include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -21,6 +23,31 @@ class ArgParser {
   // An option with a value; `default_text` is shown in --help ("" for none/required).
   void option(const std::string& name, const std::string& value_name, const std::string& help,
               const std::string& default_text = "");
+
+  // Options bound to a field, each declared once: the field's value when bound is the default
+  // --help shows, parse() (and set()) write the typed value into the field, and a value that
+  // does not parse is an error naming the option. Ranges are not here: they belong to the
+  // options struct's check(), which reports every problem at once.
+  void bind(const std::string& name, int& field, const std::string& value_name,
+            const std::string& help);
+  void bind(const std::string& name, double& field, const std::string& value_name,
+            const std::string& help);
+  void bind(const std::string& name, std::size_t& field, const std::string& value_name,
+            const std::string& help);
+  void bind(const std::string& name, std::string& field, const std::string& value_name,
+            const std::string& help);
+  // A flag that sets the field to `when_given` (--no-motion-rule: motion_rule = false).
+  void bindFlag(const std::string& name, bool& field, const std::string& help,
+                bool when_given = true);
+  // A quantity typed in other units: the field gets value * scale (--record-segment-mb into
+  // bytes). 0 in the field is "off" in the help, and "off" typed leaves 0.
+  template <typename T>
+  void bindScaled(const std::string& name, T& field, double scale, const std::string& value_name,
+                  const std::string& help) {
+    bindScaledValue(name, double(field) / scale, scale, value_name, help,
+                    [&field](double value) { field = T(value); });
+  }
+
   // Short alias, e.g. alias('o', "output").
   void alias(char short_name, const std::string& name);
 
@@ -34,7 +61,7 @@ class ArgParser {
   const std::vector<std::string>& positionals() const { return positionals_; }
   // Gives an option a value as if it had been typed (defaults that come from a file, such as
   // a recording's settings); checked like typed values when read.
-  void set(const std::string& name, const std::string& value) { values_[name] = value; }
+  Status set(const std::string& name, const std::string& value);
 
   // Typed access with range checks; the error names the option and the accepted range.
   Result<double> getDouble(const std::string& name, double fallback, double lo, double hi) const;
@@ -47,7 +74,13 @@ class ArgParser {
   struct Spec {
     std::string name, value_name, help, default_text;
     bool takes_value;
+    std::function<Status(const std::string&)> assign;  // bound options: writes the field
   };
+  void bound(const std::string& name, const std::string& value_name, const std::string& help,
+             std::string default_text, std::function<Status(const std::string&)> assign);
+  void bindScaledValue(const std::string& name, double shown, double scale,
+                       const std::string& value_name, const std::string& help,
+                       std::function<void(double)> store);
   const Spec* find(const std::string& name) const;
 
   std::string command_, synopsis_, description_;

@@ -389,7 +389,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
       const auto camera_dir = session_dir / "camera";
       auto rendered = calibrate::renderVirtualSession(*co, camera_dir);
       if (!rendered) return reportFailure(command, rendered.status());
-      p.set("camera-images", camera_dir.string());
+      (void)p.set("camera-images", camera_dir.string());  // an unbound option: cannot fail
       std::printf("%s: and %d camera-only views into %s\n", command.c_str(), co->views,
                   camera_dir.string().c_str());
     }

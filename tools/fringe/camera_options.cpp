@@ -84,14 +84,14 @@ Status applyCameraConfig(ArgParser& p) {
       }
       // The command line's controls come after, so they win over the file's.
       if (p.has(option)) list += (list.empty() ? "" : ",") + *p.get(option);
-      if (!list.empty()) p.set(option, list);
+      if (!list.empty()) FRINGE_RETURN_IF_ERROR(p.set(option, list));
       continue;
     }
     if (p.has(option)) continue;
     if (value.is_string()) {
-      p.set(option, value.get<std::string>());
+      FRINGE_RETURN_IF_ERROR(p.set(option, value.get<std::string>()));
     } else if (value.is_number() && key != "camera" && key != "format" && key != "size") {
-      p.set(option, value.dump());
+      FRINGE_RETURN_IF_ERROR(p.set(option, value.dump()));
     } else {
       return badInput("camera config " + path + ": \"" + key + "\" has the wrong type");
     }

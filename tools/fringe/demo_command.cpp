@@ -144,6 +144,7 @@ int runDemo(int argc, char** argv) {
       return runStillDemo(int(rest.size()), rest.data());
     }
   }
+  pipeline::PipelineOptions options;  // the pipeline options below are bound to its fields
   ArgParser p(
       "demo", "[-o DIR] [options]",
       "The virtual projector-camera rig as a live camera: a head turning and nodding before a\n"
@@ -183,7 +184,7 @@ int runDemo(int argc, char** argv) {
          "also write every depth frame as DIR/depth-N.exr and texture-N.png (about 2.5 MB a\n"
          "640x480 frame: a disk that falls behind drops frames, counted)");
   addSoftwareSyncOptions(p);
-  addPipelineOptions(p);
+  addPipelineOptions(p, options);
   if (const auto code = parseCommandLine(p, "demo", argc, argv, false)) return *code;
   auto sync_mode = p.getChoice("sync", "locked", {"locked", "software"});
   if (!sync_mode) return reportFailure("demo", sync_mode.status());
@@ -199,7 +200,6 @@ int runDemo(int argc, char** argv) {
     if (!s->isOk()) return reportFailure("demo", *s);
   }
   // Before the rig renders its frames (seconds at 640x480): a mistyped option fails at once.
-  pipeline::PipelineOptions options;
   if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
   // The take goes to one MCAP file (compressed: it keeps up with 1080p60 on an ordinary disk);
   // the per-frame EXR export (10 MB a frame at 1280x1024, more than most disks take at 60 fps)

@@ -42,57 +42,54 @@
 
 namespace fringe::tools {
 
-void addPipelineOptions(ArgParser& p) {
-  p.option("workers", "N", "decode worker threads", "1");
-  p.option("ring", "FRAMES", "camera ring buffer size", "8");
+void addPipelineOptions(ArgParser& p, pipeline::PipelineOptions& o) {
+  io::RecorderOptions& r = o.recording;
+  p.bind("workers", o.workers, "N", "decode worker threads");
+  p.bind("ring", o.ring_frames, "FRAMES", "camera ring buffer size");
   p.flag("no-write", "decode only: do not write the depth sequence");
-  p.option("record", "FILE",
-           "also record the depth video into an MCAP file (see fringe info, fringe recover)");
-  p.flag("record-raw",
-         "with --record: also record the raw camera fringe frames (re-decode later: run --source "
-         "recording:FILE)");
-  p.flag("record-points",
-         "with --record: also record the point cloud (sensor_msgs/PointCloud2, ~10x larger)");
+  p.bind("record", r.path, "FILE",
+         "also record the depth video into an MCAP file (see fringe info, fringe recover)");
+  p.bindFlag("record-raw", r.raw_frames,
+             "with --record: also record the raw camera fringe frames (re-decode later: run "
+             "--source recording:FILE)");
+  p.bindFlag("record-points", r.point_cloud,
+             "with --record: also record the point cloud (sensor_msgs/PointCloud2, ~10x larger)");
   p.option("record-depth", "f32|u16",
            "depth as float32 metres (32FC1) or 16-bit counts (16UC1) of --record-depth-scale",
            "f32");
-  p.option("record-depth-scale", "MM",
-           "with --record-depth u16: millimetres per count (1 = what ROS assumes)", "1");
+  p.bind("record-depth-scale", r.depth_scale_mm, "MM",
+         "with --record-depth u16: millimetres per count (1 = what ROS assumes)");
   p.option("record-compression", "DEPTH,IMAGES",
            "chunk compression (zstd|lz4|none) for depth+confidence and for texture+raw",
            "zstd,lz4");
-  p.option("record-segment-mb", "MB",
-           "start a new file (NAME_0.mcap, NAME_1.mcap, ...) at this size", "off");
-  p.option("record-segment-s", "SECONDS", "start a new file after this much recorded time", "off");
-  p.option("record-memory-mb", "MB", "cap on the memory the recorder's queue may hold", "off");
-  p.option("record-throttle-ms", "MS", "testing aid: make the recorder's disk this slow per frame",
-           "0");
-  p.flag("ply", "also write a point cloud per frame (large: about 1.5 GB/s at 1080p 60 fps)");
-  p.flag("no-motion-rule", "keep pixels that moved within the window");
-  p.option("temporal-filter", "ALPHA",
-           "smooth depth over time, 0 < ALPHA <= 1 (changes beyond --temporal-gate pass through)",
-           "off");
-  p.option("temporal-gate", "MM", "largest depth change the temporal filter smooths", "4");
-  p.flag("self-check",
-         "check each frame's pattern from its content: exclude contradicted frames,\n"
-         "realign the sequence after a slip (a repeated or vanished frame)");
+  p.bindScaled("record-segment-mb", r.segment_bytes, 1e6, "MB",
+               "start a new file (NAME_0.mcap, NAME_1.mcap, ...) at this size");
+  p.bindScaled("record-segment-s", r.segment_seconds, 1.0, "SECONDS",
+               "start a new file after this much recorded time");
+  p.bindScaled("record-memory-mb", r.memory_cap_bytes, 1e6, "MB",
+               "cap on the memory the recorder's queue may hold");
+  p.bind("record-throttle-ms", r.throttle_ms, "MS",
+         "testing aid: make the recorder's disk this slow per frame");
+  p.bindFlag("ply", o.write_ply,
+             "also write a point cloud per frame (large: about 1.5 GB/s at 1080p 60 fps)");
+  p.bindFlag("no-motion-rule", o.motion_rule, "keep pixels that moved within the window", false);
+  p.bindScaled("temporal-filter", o.temporal_alpha, 1.0, "ALPHA",
+               "smooth depth over time, 0 < ALPHA <= 1 (changes beyond --temporal-gate pass "
+               "through)");
+  p.bind("temporal-gate", o.temporal_gate_mm, "MM", "largest depth change the temporal filter smooths");
+  p.bindFlag("self-check", o.self_check,
+             "check each frame's pattern from its content: exclude contradicted frames,\n"
+             "realign the sequence after a slip (a repeated or vanished frame)");
   p.flag("quiet", "no statistics line each second");
   addPreviewOptions(p);
 }
 
-Status recorderOptionsFrom(const ArgParser& p, io::RecorderOptions& r) {
-  if (p.has("record")) r.path = *p.get("record");
-  auto throttle = p.getInt("record-throttle-ms", 0, 0, 10000);
-  FRINGE_RETURN_IF_ERROR(throttle.status());
-  r.throttle_ms = *throttle;
-  r.point_cloud = p.has("record-points");
-  r.raw_frames = p.has("record-raw");
+Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
+                           const std::string& output) {
+  io::RecorderOptions& r = o.recording;
   auto depth = p.getChoice("record-depth", "f32", {"f32", "u16"});
   FRINGE_RETURN_IF_ERROR(depth.status());
   r.depth_encoding = *depth == "u16" ? io::DepthEncoding::kUint16 : io::DepthEncoding::kFloatMetres;
-  auto scale = p.getDouble("record-depth-scale", 1.0, 1e-4, 1000.0);
-  FRINGE_RETURN_IF_ERROR(scale.status());
-  r.depth_scale_mm = *scale;
   const std::string compression = p.get("record-compression").value_or("zstd,lz4");
   const std::size_t comma = compression.find(',');
   const std::string depth_name = compression.substr(0, comma);
@@ -103,45 +100,15 @@ Status recorderOptionsFrom(const ArgParser& p, io::RecorderOptions& r) {
     return invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none (got \"" +
                            compression + "\")");
   }
-  if (p.has("record-segment-mb")) {
-    auto mb = p.getDouble("record-segment-mb", 0.0, 1.0, 1e7);
-    FRINGE_RETURN_IF_ERROR(mb.status());
-    r.segment_bytes = uint64_t(*mb * 1e6);
-  }
-  if (p.has("record-segment-s")) {
-    auto seconds = p.getDouble("record-segment-s", 0.0, 0.1, 1e7);
-    FRINGE_RETURN_IF_ERROR(seconds.status());
-    r.segment_seconds = *seconds;
-  }
-  if (p.has("record-memory-mb")) {
-    auto mb = p.getDouble("record-memory-mb", 0.0, 1.0, 1e6);
-    FRINGE_RETURN_IF_ERROR(mb.status());
-    r.memory_cap_bytes = std::size_t(*mb * 1e6);
-  }
-  return Status::ok();
-}
-
-Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
-                           const std::string& output) {
-  auto workers = p.getInt("workers", 1, 1, 16);
-  auto ring = p.getInt("ring", 8, 2, 1024);
-  FRINGE_RETURN_IF_ERROR(workers.status());
-  FRINGE_RETURN_IF_ERROR(ring.status());
-  o.workers = *workers;
-  o.ring_frames = std::size_t(*ring);
   o.output_dir = p.has("no-write") ? "" : output;
-  FRINGE_RETURN_IF_ERROR(recorderOptionsFrom(p, o.recording));
-  o.write_ply = p.has("ply");
-  o.motion_rule = !p.has("no-motion-rule");
-  if (p.has("temporal-filter")) {
-    auto alpha = p.getDouble("temporal-filter", 0.0, 0.01, 1.0);
-    FRINGE_RETURN_IF_ERROR(alpha.status());
-    o.temporal_alpha = *alpha;
-  }
-  auto gate = p.getDouble("temporal-gate", 4.0, 0.01, 1000.0);
-  FRINGE_RETURN_IF_ERROR(gate.status());
-  o.temporal_gate_mm = *gate;
-  o.self_check = p.has("self-check");
+  // Every range is the options' own check(), run here, before anything renders or opens: the
+  // pipeline's stages, and the recorder's settings (its file and frame size come later).
+  std::vector<std::string> problems = o.checkStages();
+  io::RecorderOptions settings = r;
+  if (settings.path.empty()) settings.path = "-";
+  settings.width = settings.height = 1;
+  for (auto& problem : settings.check()) problems.push_back(std::move(problem));
+  if (!problems.empty()) return invalidArgument(joinProblems(problems));
   return Status::ok();
 }
 

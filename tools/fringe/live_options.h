@@ -19,10 +19,12 @@ class ArgParser;
 inline constexpr const char* kDefaultLiveScene = "head at=0,0,800 sway=4,12,0 period=60";
 
 // --workers, --ring, --no-write, --record*, --ply, --no-motion-rule, --temporal-*,
-// --self-check, --quiet and the preview's options.
-void addPipelineOptions(ArgParser& p);
-Status recorderOptionsFrom(const ArgParser& p, io::RecorderOptions& r);
-// `output`: the folder the per-frame export goes to (empty with --no-write).
+// --self-check, --quiet and the preview's options, bound to `o`'s fields (their defaults are
+// the struct's; parsing writes them).
+void addPipelineOptions(ArgParser& p, pipeline::PipelineOptions& o);
+// After parsing: the options that are not a field of their own (--record-depth,
+// --record-compression, --no-write; `output` is the folder of the per-frame export), then the
+// pipeline's and the recorder's check(), every problem in one line.
 Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
                            const std::string& output);
 // The calibration as the YAML text of its file (for the recording's attachment).

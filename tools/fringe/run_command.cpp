@@ -43,6 +43,7 @@
 namespace fringe::tools {
 
 int runRun(int argc, char** argv) {
+  pipeline::PipelineOptions options;  // the pipeline options below are bound to its fields
   ArgParser p(
       "run",
       "--source images:DIR|video:FILE|recording:FILE | --camera v4l2:PATH  --calib FILE -o DIR "
@@ -88,7 +89,7 @@ int runRun(int argc, char** argv) {
   addSyncUsbOptions(p);
   addTriggerOptions(p);
   addCameraOptions(p);
-  addPipelineOptions(p);
+  addPipelineOptions(p, options);
   if (const auto code = parseCommandLine(p, "run", argc, argv, false)) return *code;
   auto sync_mode = p.getChoice("sync", "count", {"count", "software", "usb"});
   if (!sync_mode) return reportFailure("run", sync_mode.status());
@@ -150,7 +151,8 @@ int runRun(int argc, char** argv) {
   auto setting = [&](const char* option, const char* key) {
     if (!p.has(option) && recorded_settings.contains(key)) {
       const auto& v = recorded_settings[key];
-      p.set(option, v.is_string() ? v.get<std::string>() : v.dump());
+      // Unbound options only: read, and range-checked, like typed values later.
+      (void)p.set(option, v.is_string() ? v.get<std::string>() : v.dump());
     }
   };
   setting("method", "method");
@@ -192,7 +194,6 @@ int runRun(int argc, char** argv) {
     if (!opened) return reportFailure("run", opened.status());
     source = std::move(opened.value());
   }
-  pipeline::PipelineOptions options;
   options.decode.patterns.method =
       *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
   options.decode.patterns.period = *period;

@@ -76,6 +76,9 @@ struct PipelineOptions {
   // quick: the fan-out waits for it.
   std::function<void(const decode::SharedDepthFrame&)> on_depth;
   std::vector<std::string> check() const;
+  // The part of check() about the pipeline's own stages (workers, ring, writer queue, temporal
+  // filter), without the decode settings: what a command line can check before it renders.
+  std::vector<std::string> checkStages() const;
 };
 
 // Fixed-bucket histogram of milliseconds (0.05 ms buckets to 1 s, then one overflow bucket):

@@ -69,7 +69,7 @@ function(fringe_test name)
   if(ARG_SLOW_CASES)
     gtest_discover_tests(${name} TEST_FILTER "-${ARG_SLOW_CASES}" DISCOVERY_TIMEOUT 60
       PROPERTIES LABELS ${ARG_LABEL} ${props})
-    if(NOT FRINGE_TEST_SET STREQUAL "sanitize")
+    if(FRINGE_TEST_SET STREQUAL "all")  # the sanitizer sets leave the slow tier out
       gtest_discover_tests(${name} TEST_FILTER "${ARG_SLOW_CASES}" DISCOVERY_TIMEOUT 60
         PROPERTIES LABELS slow ${props})
     endif()

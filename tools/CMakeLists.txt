@@ -14,6 +14,7 @@ target_link_libraries(fringe_bench
 # the option helpers several commands share (*_options.cpp), and the benchmarks (bench/).
 add_library(fringe_cli STATIC
   fringe/args.cpp
+  fringe/command_table.cpp
   fringe/preview_options.cpp
   fringe/camera_options.cpp
   fringe/sync_options.cpp
@@ -39,7 +40,11 @@ add_library(fringe_cli STATIC
   fringe/calibrate_latency.cpp
   fringe/calibrate_geometry.cpp
   fringe/calibrate_interactive.cpp
-  bench/bench_command.cpp
+  bench/bench_support.cpp
+  bench/bench_decode.cpp
+  bench/bench_pipeline.cpp
+  bench/bench_preview.cpp
+  bench/bench_capture.cpp
   bench/bench_sync.cpp
   bench/bench_calibration.cpp
   bench/bench_startup.cpp

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "args.h"
+#include "command_table.h"
 #include "commands.h"
 #include "fringe/capture/virtual_rig.h"
 #include "fringe/decode/response.h"
@@ -17,25 +18,6 @@
 
 namespace fringe::tools {
 namespace {
-
-constexpr const char* kCalibrateUsage =
-    "Usage: fringe calibrate <measurement> [options]\n"
-    "\n"
-    "Measurements:\n"
-    "  response   the projector-camera response (gamma): uniform grey levels, fitted, stored in\n"
-    "             the calibration file for fringe decode --calib and fringe patterns "
-    "--precompensate\n"
-    "  latency    the display-to-camera latency for software sync (--sync-latency-ms), from\n"
-    "             black/white flashes seen by a free-running camera\n"
-    "  board      the calibration board to print (checkerboard or ChArUco)\n"
-    "  camera     the camera's lens from board views (a folder, the virtual rig, or live)\n"
-    "  projector  the projector's lens and pose: local homographies of Gray-code + phase\n"
-    "             coordinates (Moreno & Taubin) or the inverse camera (the seed's method)\n"
-    "  system     camera, projector and pose at once, refined together\n"
-    "  check      scan the flat board with a calibration: flatness and scale error\n"
-    "\n"
-    "Order on a new rig: response (gamma) first, then system (or camera, then projector),\n"
-    "then check. See the README's \"Calibrating a rig\".\n";
 
 void levelName(char* buffer, std::size_t size, int code) {
   std::snprintf(buffer, size, "level-%03d.png", code);
@@ -221,21 +203,32 @@ int runResponse(int argc, char** argv) {
 }  // namespace
 
 int runCalibrate(int argc, char** argv) {
-  if (argc < 1 || std::string(argv[0]) == "--help" || std::string(argv[0]) == "-h") {
-    std::fputs(kCalibrateUsage, argc < 1 ? stderr : stdout);
-    return argc < 1 ? 2 : 0;
-  }
-  const std::string what = argv[0];
-  if (what == "response") return runResponse(argc - 1, argv + 1);
-  if (what == "latency") return runLatency(argc - 1, argv + 1);
-  if (what == "board") return runCalibrateBoard(argc - 1, argv + 1);
-  if (what == "camera") return runCalibrateCamera(argc - 1, argv + 1);
-  if (what == "projector") return runCalibrateProjector(argc - 1, argv + 1);
-  if (what == "system") return runCalibrateSystem(argc - 1, argv + 1);
-  if (what == "check") return runCalibrateCheck(argc - 1, argv + 1);
-  std::fprintf(stderr, "fringe calibrate: unknown measurement '%s' (see fringe calibrate --help)\n",
-               what.c_str());
-  return 2;
+  static const Command kMeasurements[] = {
+      {"response",
+       "the projector-camera response (gamma): uniform grey levels, fitted, stored in the "
+       "calibration file for fringe decode --calib and fringe patterns --precompensate",
+       runResponse},
+      {"latency",
+       "the display-to-camera latency for software sync (--sync-latency-ms), from black/white "
+       "flashes seen by a free-running camera",
+       runLatency},
+      {"board", "the calibration board to print (checkerboard or ChArUco)", runCalibrateBoard},
+      {"camera", "the camera's lens from board views (a folder, the virtual rig, or live)",
+       runCalibrateCamera},
+      {"projector",
+       "the projector's lens and pose: local homographies of Gray-code + phase coordinates "
+       "(Moreno & Taubin) or the inverse camera (the seed's method)",
+       runCalibrateProjector},
+      {"system", "camera, projector and pose at once, refined together", runCalibrateSystem},
+      {"check", "scan the flat board with a calibration: flatness and scale error",
+       runCalibrateCheck},
+  };
+  const CommandTable table{
+      "fringe calibrate", "Usage: fringe calibrate <measurement> [options]\n\nMeasurements:\n",
+      "\nOrder on a new rig: response (gamma) first, then system (or camera, then projector),\n"
+      "then check. See the README's \"Calibrating a rig\".\n",
+      "measurement", kMeasurements};
+  return dispatch(table, argc, argv);
 }
 
 }  // namespace fringe::tools

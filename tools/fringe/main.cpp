@@ -3,20 +3,12 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
-#include <string>
-#include <string_view>
 
-#include "commands.h"
+#include "command_table.h"
 
 namespace {
 
-using fringe::tools::CommandFunction;
-
-struct Command {
-  const char* name;
-  const char* summary;  // wrapped to the terminal width in the help, continuation lines indented
-  CommandFunction run;
-};
+using fringe::tools::Command;
 
 const Command kCommands[] = {
     {"demo", "the virtual rig as a live 60 fps camera -> real-time depth video -> an MCAP take",
@@ -63,53 +55,20 @@ const Command kCommands[] = {
      fringe::tools::runBench},
 };
 
-constexpr int kNameColumn = 2, kSummaryColumn = 13, kWidth = 96;
-
-// `text` wrapped at word boundaries to kWidth columns, every line after the first indented to
-// `indent`.
-std::string wrapped(std::string_view text, int indent) {
-  std::string out;
-  int column = indent;
-  while (!text.empty()) {
-    const std::size_t space = text.find(' ');
-    const std::string_view word = text.substr(0, space);
-    if (column > indent && column + 1 + int(word.size()) > kWidth) {
-      out += "\n" + std::string(std::size_t(indent), ' ');
-      column = indent;
-    } else if (column > indent) {
-      out += ' ';
-      ++column;
-    }
-    out += word;
-    column += int(word.size());
-    text = space == std::string_view::npos ? std::string_view() : text.substr(space + 1);
-  }
-  return out;
-}
-
-std::string usage() {
-  std::string u =
-      "Fringe — real-time structured-light 3D capture.\n"
-      "\n"
-      "Usage: fringe <command> [options]     (fringe <command> --help for its options)\n"
-      "\n"
-      "Commands:\n";
-  for (const Command& c : kCommands) {
-    std::string line(std::size_t(kNameColumn), ' ');
-    line += c.name;
-    line.resize(std::size_t(kSummaryColumn), ' ');
-    u += line + wrapped(c.summary, kSummaryColumn) + "\n";
-  }
-  u +=
-      "\n"
-      "Environment:\n"
-      "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
-      "  FRINGE_SIMD=avx2              restrict the SIMD kernels to one target (see fringe bench)\n"
-      "  FRINGE_CODECS_PLUGIN=FILE     OpenCV's image codecs plugin, when not where the build put it\n"
-      "\n"
-      "Exit codes: 0 success, 2 usage or bad input, 1 runtime failure.\n";
-  return u;
-}
+constexpr const char* kHeader =
+    "Fringe — real-time structured-light 3D capture.\n"
+    "\n"
+    "Usage: fringe <command> [options]     (fringe <command> --help for its options)\n"
+    "\n"
+    "Commands:\n";
+constexpr const char* kFooter =
+    "\n"
+    "Environment:\n"
+    "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
+    "  FRINGE_SIMD=avx2              restrict the SIMD kernels to one target (see fringe bench)\n"
+    "  FRINGE_CODECS_PLUGIN=FILE     OpenCV's image codecs plugin, when not where the build put it\n"
+    "\n"
+    "Exit codes: 0 success, 2 usage or bad input, 1 runtime failure.\n";
 
 }  // namespace
 
@@ -117,22 +76,10 @@ int main(int argc, char** argv) {
   // Past a file-size limit, write() should fail with EFBIG (reported like a full disk) rather
   // than kill the process mid-file.
   std::signal(SIGXFSZ, SIG_IGN);
-  if (argc < 2) {
-    std::fputs(usage().c_str(), stderr);
-    return 2;
-  }
-  const std::string command = argv[1];
-  if (command == "--help" || command == "-h" || command == "help") {
-    std::fputs(usage().c_str(), stdout);
-    return 0;
-  }
-  if (command == "--version") {
+  if (argc >= 2 && std::strcmp(argv[1], "--version") == 0) {
     std::puts("fringe 0.1.0");
     return 0;
   }
-  for (const Command& c : kCommands) {
-    if (command == c.name) return c.run(argc - 2, argv + 2);
-  }
-  std::fprintf(stderr, "fringe: unknown command '%s' (see fringe --help)\n", command.c_str());
-  return 2;
+  const fringe::tools::CommandTable table{"fringe", kHeader, kFooter, "command", kCommands};
+  return fringe::tools::dispatch(table, argc - 1, argv + 1);
 }

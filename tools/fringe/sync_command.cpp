@@ -8,6 +8,7 @@
 #include <thread>
 
 #include "args.h"
+#include "command_table.h"
 #include "commands.h"
 #include "fringe/sync/usb_link.h"
 #include "fringe/sync_protocol.h"
@@ -197,23 +198,16 @@ int runSyncTest(int argc, char** argv) {
 }
 
 int runSync(int argc, char** argv) {
-  const std::string usage =
-      "usage: fringe sync status|test [options]   (fringe sync <command> --help)\n"
-      "  status   the sync controllers attached, what they are, their clock\n"
-      "  test     VSYNC edges and trigger pulses for a few seconds: rate, jitter, gaps, delay\n";
-  if (argc < 1) {
-    std::fputs(usage.c_str(), stderr);
-    return 2;
-  }
-  const std::string sub = argv[0];
-  if (sub == "status") return runSyncStatus(argc - 1, argv + 1);
-  if (sub == "test") return runSyncTest(argc - 1, argv + 1);
-  if (sub == "--help" || sub == "-h") {
-    std::fputs(usage.c_str(), stdout);
-    return 0;
-  }
-  std::fprintf(stderr, "fringe sync: unknown command '%s' (status or test)\n", sub.c_str());
-  return 2;
+  static const Command kSyncCommands[] = {
+      {"status", "the sync controllers attached, what they are, their clock", runSyncStatus},
+      {"test", "VSYNC edges and trigger pulses for a few seconds: rate, jitter, gaps, delay",
+       runSyncTest},
+  };
+  const CommandTable table{"fringe sync",
+                           "Usage: fringe sync status|test [options]   (fringe sync <command> "
+                           "--help)\n\nCommands:\n",
+                           "", "command", kSyncCommands};
+  return dispatch(table, argc, argv);
 }
 
 }  // namespace fringe::tools

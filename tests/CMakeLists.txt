@@ -29,8 +29,12 @@ if(TARGET fringe_capture)  # every configuration but FRINGE_DECODE_ONLY: the ren
 endif()
 target_compile_definitions(fringe_test_support PUBLIC
   FRINGE_SHARED_DIR="${FRINGE_SHARED_DIR}"
-  FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  FRINGE_BINARY="$<IF:$<TARGET_EXISTS:fringe>,$<TARGET_FILE:fringe>,>")
+  FRINGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET fringe)  # every configuration but FRINGE_DECODE_ONLY
+  target_compile_definitions(fringe_test_support PUBLIC FRINGE_BINARY="$<TARGET_FILE:fringe>")
+else()
+  target_compile_definitions(fringe_test_support PUBLIC FRINGE_BINARY="")
+endif()
 
 # `fringe_tests` builds every test this configuration registers (and what they run): the
 # sanitizer presets build that target.

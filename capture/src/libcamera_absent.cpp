@@ -13,7 +13,9 @@ Status absent() {
 
 }  // namespace
 
-Result<std::vector<LibcameraInfo>> listLibcameraCameras() { return absent(); }
+Result<std::vector<LibcameraInfo>> listLibcameraCameras() {
+  return absent();
+}
 
 Result<std::unique_ptr<LibcameraCamera>> LibcameraCamera::open(const LibcameraOptions& options) {
   if (const auto problems = options.check(); !problems.empty())

@@ -10,7 +10,9 @@ namespace {
 std::atomic<int> g_caught{0};
 static_assert(std::atomic<int>::is_always_lock_free, "written from a signal handler");
 
-extern "C" void onStopSignal(int signal) { g_caught.store(signal); }
+extern "C" void onStopSignal(int signal) {
+  g_caught.store(signal);
+}
 
 }  // namespace
 
@@ -25,15 +27,22 @@ StopSignals::~StopSignals() {
   std::signal(SIGTERM, old_term_ == SIG_ERR ? SIG_DFL : old_term_);
 }
 
-int StopSignals::caught() const { return g_caught.load(); }
+int StopSignals::caught() const {
+  return g_caught.load();
+}
 
-void StopSignals::requestStop() { g_caught.store(kOtherStop); }
+void StopSignals::requestStop() {
+  g_caught.store(kOtherStop);
+}
 
 const char* StopSignals::reason() const {
   switch (g_caught.load()) {
-    case SIGINT: return "interrupted (SIGINT)";
-    case SIGTERM: return "terminated (SIGTERM)";
-    default: return "";
+    case SIGINT:
+      return "interrupted (SIGINT)";
+    case SIGTERM:
+      return "terminated (SIGTERM)";
+    default:
+      return "";
   }
 }
 

@@ -15,8 +15,7 @@ namespace fringe::pipeline {
 namespace {
 
 // The preview's heads-up lines: rates, drops by reason, latency, the recorder and its disk.
-std::vector<std::string> hudLines(const Pipeline& pipe,
-                                  const PipelineTotals& now,
+std::vector<std::string> hudLines(const Pipeline& pipe, const PipelineTotals& now,
                                   const PipelineTotals& before, double dt,
                                   const render::PreviewWindow& preview,
                                   const std::string& record_path) {
@@ -223,8 +222,7 @@ nlohmann::json summaryJson(const PipelineTotals& t) {
   return j;
 }
 
-void printSummary(const char* command, const PipelineTotals& t,
-                  const std::string& output) {
+void printSummary(const char* command, const PipelineTotals& t, const std::string& output) {
   const auto& w = t.window;
   std::printf(
       "%s: %llu camera frames in %.1f s -> %llu depth frames (%.1f fps); dropped: %llu ring full, "

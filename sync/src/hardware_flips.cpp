@@ -7,8 +7,8 @@
 
 namespace fringe::sync {
 
-HardwareFlipFuser::HardwareFlipFuser(const FlipTimeline& software,
-                                     FlipTimeline& hardware, double display_period_s)
+HardwareFlipFuser::HardwareFlipFuser(const FlipTimeline& software, FlipTimeline& hardware,
+                                     double display_period_s)
     : software_(software),
       hardware_(hardware),
       half_period_(int64_t(std::llround(display_period_s * 0.5e9))) {
@@ -60,7 +60,9 @@ HardwareFlipPump::HardwareFlipPump(UsbSyncLink& link, const FlipTimeline& softwa
       ripe_after_(int64_t(std::llround(display_period_s * 0.67e9))),
       thread_([this] { run(); }) {}
 
-HardwareFlipPump::~HardwareFlipPump() { stop(); }
+HardwareFlipPump::~HardwareFlipPump() {
+  stop();
+}
 
 void HardwareFlipPump::stop() {
   stop_.store(true);

@@ -1,10 +1,10 @@
 // The camera layer's sequence numbers from a driver's 32-bit counter (capture/src/
 // driver_sequence.h): strictly increasing, jumps counted as lost frames, repeats renumbered.
-#include "driver_sequence.h"
-
 #include <gtest/gtest.h>
 
 #include <vector>
+
+#include "driver_sequence.h"
 
 namespace fringe::capture::internal {
 namespace {
@@ -70,8 +70,8 @@ TEST(DriverSequence, TheCounterWrapsInto64Bits) {
   DriverSequence s;
   SequenceCounts counts;
   const auto out = feed(s, {0xfffffffeu, 0xffffffffu, 0u, 1u}, counts);
-  EXPECT_EQ(out, (std::vector<uint64_t>{0xfffffffeull, 0xffffffffull, 0x100000000ull,
-                                        0x100000001ull}));
+  EXPECT_EQ(out,
+            (std::vector<uint64_t>{0xfffffffeull, 0xffffffffull, 0x100000000ull, 0x100000001ull}));
   EXPECT_EQ(counts.repeated, 0u);
   EXPECT_EQ(counts.gaps, 0u);
 }

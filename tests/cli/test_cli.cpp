@@ -213,7 +213,7 @@ TEST_F(Cli, BadOptionValues) {
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--zscale", "big"}), 2,
                      "--zscale must be a number");
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--noise-threshold", "300"}), 2,
-                     "--noise-threshold must be between 0 and 255");
+                     "noise threshold must be 0..255 grey levels");
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--unwrap", "magic"}), 2,
                      "--unwrap must be one of quality, fast");
   expectOneLineError(decode(goodFrames(), out.file("o"), {"--levels", "3.5"}), 2, "whole number");

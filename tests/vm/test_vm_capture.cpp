@@ -170,10 +170,10 @@ TEST_F(Vivid, CapturesAt60FpsWithTheDriversSequenceAndTimestamps) {
   EXPECT_TRUE((*cam)->zeroCopy()) << "vivid takes user-pointer buffers for GREY";
   std::printf(
       "vivid GREY 320x180 at 60 fps: %d frames, %.2f fps by the driver's timestamps, %.2f by the "
-      "wall clock, %llu gaps (%llu missing), %llu of %d timestamps later than the dequeue, "
-      "luma copy %.4f ms/frame\n",
+      "wall clock, %llu gaps (%llu missing), %llu repeated numbers renumbered, %llu of %d "
+      "timestamps later than the dequeue, luma copy %.4f ms/frame\n",
       kFrames, rate, double(kFrames - 1) / wall, static_cast<unsigned long long>(st.gaps),
-      static_cast<unsigned long long>(st.missing),
+      static_cast<unsigned long long>(st.missing), static_cast<unsigned long long>(st.repeated),
       static_cast<unsigned long long>(st.late_timestamps), kFrames,
       1000.0 * st.convert_seconds / double(st.frames));
 }
@@ -267,9 +267,11 @@ TEST_F(Vivid, DroppedBuffersShowAsGapsInTheSequence) {
   EXPECT_GE(st.missing, 8u);
   EXPECT_LE(st.missing, 50u);
   EXPECT_GE(st.gaps, 5u);
-  std::printf("vivid dropping 20%%: 100 frames, %llu gaps, %llu sequence numbers missing\n",
-              static_cast<unsigned long long>(st.gaps),
-              static_cast<unsigned long long>(st.missing));
+  std::printf(
+      "vivid dropping 20%%: 100 frames, %llu gaps, %llu sequence numbers missing, %llu repeated "
+      "numbers renumbered\n",
+      static_cast<unsigned long long>(st.gaps), static_cast<unsigned long long>(st.missing),
+      static_cast<unsigned long long>(st.repeated));
   // Back to normal for the tests after this one.
   cam->reset();
   EXPECT_TRUE(setControlById(device_, "percentage_of_dropped_buffers", 0));

@@ -36,8 +36,8 @@
 #include "fringe/decode/simd.h"
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/opencv_codecs.h"
-#include "fringe/render/preview_window.h"
 #include "fringe/pipeline/pipeline.h"
+#include "fringe/render/preview_window.h"
 
 namespace fringe::tools {
 namespace {
@@ -201,8 +201,7 @@ int benchDecode(int argc, char** argv) {
   p.flag("calib",
          "also time calibrated (metric) decoding of each absolute method on the virtual rig");
   p.flag("calib-only", "time only the calibrated decoding (implies --calib)");
-  if (const auto code = parseCommandLine(p, "bench decode", argc, argv, false))
-    return *code;
+  if (const auto code = parseCommandLine(p, "bench decode", argc, argv, false)) return *code;
   auto repeat = p.getInt("repeat", 21, 1, 10000);
   if (!repeat) return reportFailure("bench", repeat.status());
   auto parsed_sizes = parseSizes(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));

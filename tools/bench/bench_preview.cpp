@@ -34,8 +34,8 @@
 #include "fringe/decode/simd.h"
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/opencv_codecs.h"
-#include "fringe/render/preview_window.h"
 #include "fringe/pipeline/pipeline.h"
+#include "fringe/render/preview_window.h"
 
 namespace fringe::tools {
 

@@ -1,4 +1,6 @@
 // See bench_support.h.
+#include "bench_support.h"
+
 #include <sched.h>
 
 #include <algorithm>
@@ -23,7 +25,6 @@
 #include "allocation_counter.h"
 #include "baselines.h"
 #include "bench_stats.h"
-#include "bench_support.h"
 #include "fringe/capture/synthetic_fringes.h"
 #include "fringe/capture/v4l2_camera.h"
 #include "fringe/capture/virtual_camera.h"
@@ -34,8 +35,8 @@
 #include "fringe/decode/simd.h"
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/opencv_codecs.h"
-#include "fringe/render/preview_window.h"
 #include "fringe/pipeline/pipeline.h"
+#include "fringe/render/preview_window.h"
 
 namespace fringe::tools {
 

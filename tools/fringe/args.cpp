@@ -71,6 +71,16 @@ void ArgParser::bind(const std::string& name, double& field, const std::string& 
   });
 }
 
+void ArgParser::bind(const std::string& name, float& field, const std::string& value_name,
+                     const std::string& help) {
+  bound(name, value_name, help, numberText(field), [&field, name](const std::string& text) {
+    const auto v = parseWhole<double>(text);
+    if (!v) return invalidArgument("--" + name + " must be a number, got '" + text + "'");
+    field = float(*v);
+    return Status::ok();
+  });
+}
+
 void ArgParser::bind(const std::string& name, std::size_t& field, const std::string& value_name,
                      const std::string& help) {
   bound(name, value_name, help, std::to_string(field), [&field, name](const std::string& text) {

@@ -32,6 +32,8 @@ class ArgParser {
             const std::string& help);
   void bind(const std::string& name, double& field, const std::string& value_name,
             const std::string& help);
+  void bind(const std::string& name, float& field, const std::string& value_name,
+            const std::string& help);
   void bind(const std::string& name, std::size_t& field, const std::string& value_name,
             const std::string& help);
   void bind(const std::string& name, std::string& field, const std::string& value_name,
@@ -41,6 +43,36 @@ class ArgParser {
                 bool when_given = true);
   // A quantity typed in other units: the field gets value * scale (--record-segment-mb into
   // bytes). 0 in the field is "off" in the help, and "off" typed leaves 0.
+  // One of `choices` (text, value): the help lists them and shows the field's as the default.
+  template <typename T>
+  void bindChoice(const std::string& name, T& field,
+                  std::vector<std::pair<std::string, T>> choices, const std::string& help) {
+    std::string names, default_text;
+    for (const auto& [text, value] : choices) {
+      names += (names.empty() ? "" : "|") + text;
+      if (value == field && default_text.empty()) default_text = text;
+    }
+    bound(name, names, help, default_text,
+          [&field, name, choices = std::move(choices)](const std::string& text) {
+            std::string list;
+            for (const auto& [choice, value] : choices) {
+              if (choice == text) {
+                field = value;
+                return Status::ok();
+              }
+              list += (list.empty() ? "" : ", ") + choice;
+            }
+            return invalidArgument("--" + name + " must be one of " + list + ", got '" + text +
+                                   "'");
+          });
+  }
+  // Anything else: `assign` turns the typed text into the field (or says why it cannot).
+  void bindWith(const std::string& name, const std::string& value_name, const std::string& help,
+                const std::string& default_text,
+                std::function<Status(const std::string&)> assign) {
+    bound(name, value_name, help, default_text, std::move(assign));
+  }
+
   template <typename T>
   void bindScaled(const std::string& name, T& field, double scale, const std::string& value_name,
                   const std::string& help) {

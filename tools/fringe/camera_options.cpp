@@ -1,4 +1,6 @@
 // The camera options `fringe run --camera` takes (see camera_options.h).
+#include "camera_options.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cinttypes>
@@ -9,7 +11,6 @@
 #include <sstream>
 
 #include "args.h"
-#include "camera_options.h"
 #include "commands.h"
 #include "fringe/capture/libcamera_camera.h"
 #include "fringe/capture/v4l2_camera.h"

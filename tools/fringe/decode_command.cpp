@@ -19,7 +19,9 @@
 namespace fringe::tools {
 namespace {
 
-ArgParser makeDecodeParser() {
+// The uncalibrated decoder's options are bound to `o` (their defaults are DecodeOptions'; the
+// ranges are DecodeOptions::check()'s); the rest are read by the paths that use them.
+ArgParser makeDecodeParser(decode::DecodeOptions& o) {
   ArgParser p("decode", "IMG1 IMG2 IMG3 -o DIR [options]",
               "Decodes three phase-shifted fringe images (shifts of 2pi/3, in either direction and any\n"
               "rotation of the three) into a point cloud, mesh, depth map and phase map. Colour\n"
@@ -28,16 +30,39 @@ ArgParser makeDecodeParser() {
               "plane_phase = 0.5 - (c - N/2) / zskew along the fringe axis.");
   p.option("output", "DIR", "output folder (created if missing)");
   p.alias('o', "output");
-  p.option("noise-threshold", "N", "minimum fringe amplitude, 8-bit grey levels (0-255); darker pixels are masked", "8");
-  p.option("zscale", "S", "depth units per fringe period of phase (seed model)", "130");
-  p.option("zskew", "K", "reference plane skew, pixels per period; 0 disables it (seed model)", "24");
-  p.option("orientation", "auto|vertical|horizontal", "fringe orientation: vertical stripes vary along x", "auto");
-  p.option("shift", "auto|forward|reverse", "phase-shift direction of the three frames", "auto");
-  p.option("unwrap", "quality|fast", "spatial unwrapping: quality-guided, or scan-line span fill", "quality");
-  p.option("levels", "N", "quality bands for quality-guided unwrapping (2-16)", "6");
-  p.option("min-region", "PIXELS", "drop connected regions smaller than this (1 keeps all)", "64");
-  p.option("erode", "PIXELS", "erode ragged mask edges by this radius (0-16)", "0");
-  p.option("saturation", "LEVEL", "sample level (native units) counted as saturated", "255, or the 16-bit maximum");
+  p.bind("noise-threshold", o.noise_threshold, "N",
+         "minimum fringe amplitude, 8-bit grey levels (0-255); darker pixels are masked");
+  p.bind("zscale", o.zscale, "S", "depth units per fringe period of phase (seed model)");
+  p.bind("zskew", o.zskew, "K", "reference plane skew, pixels per period; 0 disables it (seed model)");
+  p.bindChoice<std::optional<decode::FringeOrientation>>(
+      "orientation", o.orientation,
+      {{"auto", std::nullopt},
+       {"vertical", decode::FringeOrientation::kVertical},
+       {"horizontal", decode::FringeOrientation::kHorizontal}},
+      "fringe orientation: vertical stripes vary along x");
+  p.bindChoice<std::optional<decode::ShiftDirection>>(
+      "shift", o.direction,
+      {{"auto", std::nullopt},
+       {"forward", decode::ShiftDirection::kForward},
+       {"reverse", decode::ShiftDirection::kReverse}},
+      "phase-shift direction of the three frames");
+  p.bindChoice<decode::UnwrapMode>(
+      "unwrap", o.unwrap.mode,
+      {{"quality", decode::UnwrapMode::kQuality}, {"fast", decode::UnwrapMode::kFast}},
+      "spatial unwrapping: quality-guided, or scan-line span fill");
+  p.bind("levels", o.unwrap.levels, "N", "quality bands for quality-guided unwrapping (2-16)");
+  p.bind("min-region", o.unwrap.min_region_pixels, "PIXELS",
+         "drop connected regions smaller than this (1 keeps all)");
+  p.bind("erode", o.erode_pixels, "PIXELS", "erode ragged mask edges by this radius (0-16)");
+  p.bindWith("saturation", "LEVEL", "sample level (native units) counted as saturated",
+             "255, or the 16-bit maximum", [&o](const std::string& text) {
+               char* end = nullptr;
+               const double v = std::strtod(text.c_str(), &end);
+               if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
+                 return invalidArgument("--saturation must be a number, got '" + text + "'");
+               o.saturation_level = float(v);
+               return Status::ok();
+             });
   p.option("formats", "LIST", "outputs: any of ply,obj,exr,png (report.json is always written)", "ply,obj,exr,png");
   p.option("mesh-max-step", "D", "largest depth step a mesh triangle may span, depth units", "zscale/4");
   p.flag("ascii", "write cloud.ply as ASCII instead of binary little-endian");
@@ -52,47 +77,6 @@ ArgParser makeDecodeParser() {
            "phase-error table; or the frames show patterns pre-compensated for it (fringe patterns\n"
            "--precompensate); or ignore it", "table");
   return p;
-}
-
-// Fills DecodeOptions from parsed arguments; every problem is reported with its option name.
-Result<decode::DecodeOptions> decodeOptionsFrom(const ArgParser& p) {
-  decode::DecodeOptions o;
-  auto noise = p.getDouble("noise-threshold", 8.0, 0.0, 255.0);
-  if (!noise) return noise.status();
-  o.noise_threshold = float(*noise);
-  auto zscale = p.getDouble("zscale", 130.0, -1e9, 1e9);
-  if (!zscale) return zscale.status();
-  if (*zscale == 0.0) return invalidArgument("--zscale must not be 0");
-  o.zscale = *zscale;
-  auto zskew = p.getDouble("zskew", 24.0, -1e9, 1e9);
-  if (!zskew) return zskew.status();
-  o.zskew = *zskew;
-  auto orientation = p.getChoice("orientation", "auto", {"auto", "vertical", "horizontal"});
-  if (!orientation) return orientation.status();
-  if (*orientation != "auto") o.orientation = decode::parseOrientation(*orientation);
-  auto shift = p.getChoice("shift", "auto", {"auto", "forward", "reverse"});
-  if (!shift) return shift.status();
-  if (*shift != "auto") o.direction = decode::parseShiftDirection(*shift);
-  auto unwrap = p.getChoice("unwrap", "quality", {"quality", "fast"});
-  if (!unwrap) return unwrap.status();
-  o.unwrap.mode = *unwrap == "quality" ? decode::UnwrapMode::kQuality : decode::UnwrapMode::kFast;
-  auto levels = p.getInt("levels", 6, 2, 16);
-  if (!levels) return levels.status();
-  o.unwrap.levels = *levels;
-  auto min_region = p.getInt("min-region", 64, 1, 1 << 30);
-  if (!min_region) return min_region.status();
-  o.unwrap.min_region_pixels = *min_region;
-  auto erode = p.getInt("erode", 0, 0, 16);
-  if (!erode) return erode.status();
-  o.erode_pixels = *erode;
-  if (p.has("saturation")) {
-    auto saturation = p.getDouble("saturation", 0.0, 1.0, 65535.0);
-    if (!saturation) return saturation.status();
-    o.saturation_level = float(*saturation);
-  }
-  const auto problems = o.check();
-  if (!problems.empty()) return invalidArgument(joinProblems(problems));
-  return o;
 }
 
 // --formats, --ascii and --mesh-max-step, shared by the uncalibrated and calibrated paths.
@@ -332,7 +316,8 @@ Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>
 }
 
 int runDecode(int argc, char** argv) {
-  ArgParser parser = makeDecodeParser();
+  decode::DecodeOptions decode_options;  // the parser writes the uncalibrated options here
+  ArgParser parser = makeDecodeParser(decode_options);
   if (const auto code = parseCommandLine(parser, "decode", argc, argv, true)) return *code;
   const auto& files = parser.positionals();
   if (parser.has("calib")) {
@@ -354,15 +339,15 @@ int runDecode(int argc, char** argv) {
   if (!output || output->empty()) {
     return reportFailure("decode", invalidArgument("missing -o DIR (the output folder)"));
   }
-  auto options = decodeOptionsFrom(parser);
-  if (!options) return reportFailure("decode", options.status());
+  if (const auto problems = decode_options.check(); !problems.empty())
+    return reportFailure("decode", invalidArgument(joinProblems(problems)));
   auto formats = outputSelectionFrom(parser);
   if (!formats) return reportFailure("decode", formats.status());
 
   DecodeJob job;
   job.inputs = files;
   job.output_dir = *output;
-  job.options = *options;
+  job.options = decode_options;
   job.outputs = *formats;
   Stopwatch load_timer;
   std::array<io::LoadedImage, 3> frames;

@@ -1,28 +1,19 @@
 // `fringe demo`: the virtual rig as a live 60 fps camera through the real-time pipeline,
 // recorded to one MCAP take; `fringe demo --still`: one synthetic capture decoded with the
 // uncalibrated decoder and compared with the truth.
-#include <sys/statvfs.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
-#include <thread>
 
 #include "args.h"
-#include "live_options.h"
 #include "camera_options.h"
 #include "commands.h"
-#include "preview_options.h"
-#include "sync_options.h"
 #include "fringe/capture/free_run_rig.h"
 #include "fringe/capture/image_sequence.h"
 #include "fringe/capture/recording_source.h"
+#include "fringe/capture/synthetic_fringes.h"
 #include "fringe/capture/truth_comparison.h"
 #include "fringe/capture/virtual_camera.h"
 #include "fringe/core/stop_signal.h"
@@ -40,15 +31,18 @@
 #include "fringe/sync/hardware_flips.h"
 #include "fringe/sync/pattern_sequence.h"
 #include "fringe/sync/usb_link.h"
-#include "fringe/capture/synthetic_fringes.h"
+#include "live_options.h"
+#include "preview_options.h"
+#include "sync_options.h"
 
 namespace fringe::tools {
 
 int runStillDemo(int argc, char** argv) {
-  ArgParser p("demo --still", "[-o DIR] [options]",
-              "Renders three fringe images of a synthetic scene (a sphere on a plane, sensor noise\n"
-              "included), writes them to DIR/capture/, decodes them into DIR/ exactly as `fringe\n"
-              "decode` would, and compares the unwrapped phase with the scene's true phase.");
+  ArgParser p(
+      "demo --still", "[-o DIR] [options]",
+      "Renders three fringe images of a synthetic scene (a sphere on a plane, sensor noise\n"
+      "included), writes them to DIR/capture/, decodes them into DIR/ exactly as `fringe\n"
+      "decode` would, and compares the unwrapped phase with the scene's true phase.");
   p.option("output", "DIR", "output folder", "fringe-demo-still");
   p.alias('o', "output");
   p.option("scene", "NAME", "plane, sphere, steps or two-objects", "sphere");
@@ -82,10 +76,12 @@ int runStillDemo(int argc, char** argv) {
 
   DecodeJob job;
   job.output_dir = out;
-  job.options.unwrap.mode = *mode == "quality" ? decode::UnwrapMode::kQuality : decode::UnwrapMode::kFast;
+  job.options.unwrap.mode =
+      *mode == "quality" ? decode::UnwrapMode::kQuality : decode::UnwrapMode::kFast;
   std::array<io::LoadedImage, 3> frames;
   for (int k = 0; k < 3; ++k) {
-    const std::string name = (std::filesystem::path(capture_dir) / ("phase" + std::to_string(k + 1) + ".png")).string();
+    const std::string name =
+        (std::filesystem::path(capture_dir) / ("phase" + std::to_string(k + 1) + ".png")).string();
     status = io::writePng8(name, capture->frames8[std::size_t(k)].cview(), scene.width, 1);
     if (!status.isOk()) return reportFailure("demo", status);
     job.inputs.push_back(name);
@@ -94,9 +90,10 @@ int runStillDemo(int argc, char** argv) {
     f.height = scene.height;
     f.luma8 = std::move(capture->frames8[std::size_t(k)]);
   }
-  std::printf("rendered %s scene %dx%d (noise %.1f grey levels) -> %s/phase1.png phase2.png phase3.png\n",
-              capture::toString(scene.shape), scene.width, scene.height, scene.noise_sigma,
-              capture_dir.c_str());
+  std::printf(
+      "rendered %s scene %dx%d (noise %.1f grey levels) -> %s/phase1.png phase2.png phase3.png\n",
+      capture::toString(scene.shape), scene.width, scene.height, scene.noise_sigma,
+      capture_dir.c_str());
   status = decodeAndWrite(job, frames);
   if (!status.isOk()) return reportFailure("demo", status);
 
@@ -123,14 +120,16 @@ int runStillDemo(int argc, char** argv) {
       if (std::fabs(e) > M_PI) ++wrong;
       sq += e * e;
     }
-    std::printf("against the truth: %.1f%% of lit pixels decoded, phase RMS error %.4f rad, "
-                "%llu pixel%s off by a fringe\n",
-                lit ? 100.0 * double(n) / double(lit) : 0.0, n ? std::sqrt(sq / double(n)) : 0.0,
-                static_cast<unsigned long long>(wrong), wrong == 1 ? "" : "s");
+    std::printf(
+        "against the truth: %.1f%% of lit pixels decoded, phase RMS error %.4f rad, "
+        "%llu pixel%s off by a fringe\n",
+        lit ? 100.0 * double(n) / double(lit) : 0.0, n ? std::sqrt(sq / double(n)) : 0.0,
+        static_cast<unsigned long long>(wrong), wrong == 1 ? "" : "s");
   }
-  std::printf("outputs: %s/cloud.ply mesh.obj depth.exr phase.exr depth.png texture.png "
-              "depth-preview.png report.json\n",
-              out.c_str());
+  std::printf(
+      "outputs: %s/cloud.ply mesh.obj depth.exr phase.exr depth.png texture.png "
+      "depth-preview.png report.json\n",
+      out.c_str());
   return 0;
 }
 
@@ -339,14 +338,15 @@ int runDemo(int argc, char** argv) {
     if (!yaml) return reportFailure("demo", yaml.status());
     options.recording.calibration_yaml = *yaml;
     options.recording.configuration_json =
-        pipeline::withPipelineSettings(nlohmann::json{{"command", "demo"},
-                                            {"method", decode::toString(spec.method)},
-                                            {"period", spec.period},
-                                            {"z_min_mm", z_min},
-                                            {"z_max_mm", z_max},
-                                            {"fps", *fps},
-                                            {"scene", p.get("scene").value_or(kDefaultLiveScene)}},
-                             options)
+        pipeline::withPipelineSettings(
+            nlohmann::json{{"command", "demo"},
+                           {"method", decode::toString(spec.method)},
+                           {"period", spec.period},
+                           {"z_min_mm", z_min},
+                           {"z_max_mm", z_max},
+                           {"fps", *fps},
+                           {"scene", p.get("scene").value_or(kDefaultLiveScene)}},
+            options)
             .dump();
   }
   auto pipe = pipeline::Pipeline::create(std::move(source), rig, options);

@@ -1,37 +1,42 @@
 // `fringe export`: a recording's depth frames as EXR, 16-bit PNG, PLY or OBJ files.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <set>
-#include <unistd.h>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "args.h"
 #include "commands.h"
+#include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/mcap.h"
 #include "fringe/io/recording.h"
-#include "fringe/io/atomic_file.h"
 #include "fringe/io/writers.h"
 
 namespace fringe::tools {
 
 int runExport(int argc, char** argv) {
-  ArgParser p("export", "FILE --to exr|png16|ply|obj -o DIR [--range FIRST:LAST]",
-              "Writes the depth frames of a recording as files other tools read: exr (Z in mm and\n"
-              "confidence: Blender, Houdini, TouchDesigner, Nuke), png16 (depth in mm as 16-bit PNG with its\n"
-              "scale in a text chunk), ply (point cloud in mm: MeshLab, CloudCompare, Open3D) or obj (grid\n"
-              "mesh in mm). ply and obj use the calibration stored in the recording. Files are named by\n"
-              "camera frame number; --range keeps camera frames FIRST..LAST.");
+  ArgParser p(
+      "export", "FILE --to exr|png16|ply|obj -o DIR [--range FIRST:LAST]",
+      "Writes the depth frames of a recording as files other tools read: exr (Z in mm and\n"
+      "confidence: Blender, Houdini, TouchDesigner, Nuke), png16 (depth in mm as 16-bit PNG with "
+      "its\n"
+      "scale in a text chunk), ply (point cloud in mm: MeshLab, CloudCompare, Open3D) or obj "
+      "(grid\n"
+      "mesh in mm). ply and obj use the calibration stored in the recording. Files are named by\n"
+      "camera frame number; --range keeps camera frames FIRST..LAST.");
   p.option("to", "exr|png16|ply|obj", "output format", "exr");
   p.option("output", "DIR", "output folder");
   p.alias('o', "output");
   p.option("range", "FIRST:LAST", "camera frame numbers to export (inclusive)", "all");
   if (const auto code = parseCommandLine(p, "export", argc, argv, true)) return *code;
-  if (p.positionals().size() != 1) return reportFailure("export", invalidArgument("give one recording file"));
+  if (p.positionals().size() != 1)
+    return reportFailure("export", invalidArgument("give one recording file"));
   const auto output = p.get("output");
   if (!output || output->empty()) return reportFailure("export", invalidArgument("missing -o DIR"));
   auto format = p.getChoice("to", "exr", {"exr", "png16", "ply", "obj"});
@@ -41,10 +46,12 @@ int runExport(int argc, char** argv) {
     const std::string r = *p.get("range");
     const auto colon = r.find(':');
     char* end = nullptr;
-    if (colon == std::string::npos) return reportFailure("export", invalidArgument("--range must be FIRST:LAST"));
+    if (colon == std::string::npos)
+      return reportFailure("export", invalidArgument("--range must be FIRST:LAST"));
     first = std::strtoull(r.substr(0, colon).c_str(), &end, 10);
     last = std::strtoull(r.substr(colon + 1).c_str(), &end, 10);
-    if (last < first) return reportFailure("export", invalidArgument("--range: LAST is before FIRST"));
+    if (last < first)
+      return reportFailure("export", invalidArgument("--range: LAST is before FIRST"));
   }
   auto contents = io::mcap::read(p.positionals()[0]);
   if (!contents) return reportFailure("export", contents.status());
@@ -54,7 +61,9 @@ int runExport(int argc, char** argv) {
   Image<float> ray_x, ray_y;
   if (*format == "ply" || *format == "obj") {
     auto rig = io::recordingCalibration(*contents);
-    if (!rig) return reportFailure("export", badInput(rig.status().message() + "; export it as exr or png16"));
+    if (!rig)
+      return reportFailure("export",
+                           badInput(rig.status().message() + "; export it as exr or png16"));
     ray_x.reset(rig->camera.width, rig->camera.height);
     ray_y.reset(rig->camera.width, rig->camera.height);
     for (int y = 0; y < rig->camera.height; ++y) {
@@ -73,9 +82,11 @@ int runExport(int argc, char** argv) {
     if (topic[m.channel] != "/fringe/depth" || m.sequence < first || m.sequence > last) continue;
     io::ImageMessage image;
     if (!io::parseImage(m.data, image))
-      return reportFailure("export", badInput("depth message of frame " + std::to_string(m.sequence) + " is not an Image"));
+      return reportFailure("export", badInput("depth message of frame " +
+                                              std::to_string(m.sequence) + " is not an Image"));
     if (Status s = io::depthMillimetres(image, contents->channels.at(m.channel), depth); !s.isOk())
-      return reportFailure("export", badInput("frame " + std::to_string(m.sequence) + ": " + s.message()));
+      return reportFailure("export",
+                           badInput("frame " + std::to_string(m.sequence) + ": " + s.message()));
     const int w = depth.width(), h = depth.height();
     char name[64];
     const std::filesystem::path dir(*output);
@@ -89,8 +100,9 @@ int runExport(int argc, char** argv) {
       status = enc ? Status::ok() : enc.status();
     } else {
       if (ray_x.width() != w || ray_x.height() != h) {
-        return reportFailure("export", badInput("the recording's calibration does not match its " + std::to_string(w) + "x" +
-                                                    std::to_string(h) + " depth frames"));
+        return reportFailure(
+            "export", badInput("the recording's calibration does not match its " +
+                               std::to_string(w) + "x" + std::to_string(h) + " depth frames"));
       }
       x_mm.reset(w, h);
       y_mm.reset(w, h);
@@ -99,23 +111,26 @@ int runExport(int argc, char** argv) {
         const float z = depth.data()[i];
         x_mm.data()[i] = z * ray_x.data()[i];
         y_mm.data()[i] = z * ray_y.data()[i];
-        if (std::isfinite(z)) cloud.push_back({x_mm.data()[i], y_mm.data()[i], z, 200, 200, 200, 0});
+        if (std::isfinite(z))
+          cloud.push_back({x_mm.data()[i], y_mm.data()[i], z, 200, 200, 200, 0});
       }
       if (*format == "ply") {
         std::snprintf(name, sizeof(name), "cloud-%08u.ply", m.sequence);
         status = io::writePly((dir / name).string(), cloud.data(), cloud.size(), false);
       } else {
         std::snprintf(name, sizeof(name), "mesh-%08u.obj", m.sequence);
-        auto mesh = io::writeObjGridMesh((dir / name).string(), depth.cview(), x_mm.cview(), y_mm.cview(), 10.0f);
+        auto mesh = io::writeObjGridMesh((dir / name).string(), depth.cview(), x_mm.cview(),
+                                         y_mm.cview(), 10.0f);
         status = mesh ? Status::ok() : mesh.status();
       }
     }
     if (!status.isOk()) return reportFailure("export", status);
     ++written;
   }
-  if (written == 0) return reportFailure("export", badInput("no depth frames in the recording (or in --range)"));
-  std::printf("exported %llu depth frames as %s to %s\n", static_cast<unsigned long long>(written), format->c_str(),
-              output->c_str());
+  if (written == 0)
+    return reportFailure("export", badInput("no depth frames in the recording (or in --range)"));
+  std::printf("exported %llu depth frames as %s to %s\n", static_cast<unsigned long long>(written),
+              format->c_str(), output->c_str());
   return 0;
 }
 

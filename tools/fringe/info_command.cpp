@@ -1,20 +1,21 @@
 // `fringe info`: what a recording holds: frames per channel, gaps, drops by reason, stop reason.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <set>
-#include <unistd.h>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "args.h"
 #include "commands.h"
+#include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/mcap.h"
 #include "fringe/io/recording.h"
-#include "fringe/io/atomic_file.h"
 #include "fringe/io/writers.h"
 #include "recording_summary.h"
 
@@ -55,8 +56,16 @@ int runInfo(int argc, char** argv) {
       {"bytes", c.report.bytes_total}};
   if (!s.totals.is_null()) j["pipeline_totals"] = s.totals;
   if (auto rig = io::recordingCalibration(c)) {
-    j["calibration"] = {{"camera", {{"width", rig->camera.width}, {"height", rig->camera.height}, {"fx", rig->camera.fx}, {"fy", rig->camera.fy}}},
-                        {"projector", {{"width", rig->projector.width}, {"height", rig->projector.height}, {"fx", rig->projector.fx}, {"fy", rig->projector.fy}}},
+    j["calibration"] = {{"camera",
+                         {{"width", rig->camera.width},
+                          {"height", rig->camera.height},
+                          {"fx", rig->camera.fx},
+                          {"fy", rig->camera.fy}}},
+                        {"projector",
+                         {{"width", rig->projector.width},
+                          {"height", rig->projector.height},
+                          {"fx", rig->projector.fx},
+                          {"fy", rig->projector.fy}}},
                         {"baseline_mm", rig->T.norm()}};
   }
   nlohmann::json attachments = nlohmann::json::array();
@@ -97,9 +106,10 @@ int runInfo(int argc, char** argv) {
     }
   }
   if (auto rig = io::recordingCalibration(c)) {
-    std::printf("  calibration: camera %dx%d f %.1f px, projector %dx%d f %.1f px, baseline %.1f mm\n",
-                rig->camera.width, rig->camera.height, rig->camera.fx, rig->projector.width,
-                rig->projector.height, rig->projector.fx, rig->T.norm());
+    std::printf(
+        "  calibration: camera %dx%d f %.1f px, projector %dx%d f %.1f px, baseline %.1f mm\n",
+        rig->camera.width, rig->camera.height, rig->camera.fx, rig->projector.width,
+        rig->projector.height, rig->projector.fx, rig->T.norm());
   }
   for (const auto& [name, data] : c.attachments)
     std::printf("  attachment %s (%zu bytes)\n", name.c_str(), data.size());

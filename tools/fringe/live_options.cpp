@@ -1,24 +1,18 @@
 // The options `fringe demo`, `run` and `record` share (see live_options.h).
-#include <sys/statvfs.h>
+#include "live_options.h"
+
 #include <unistd.h>
 
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
-#include <thread>
-
-#include "live_options.h"
 
 #include "args.h"
 #include "camera_options.h"
 #include "commands.h"
-#include "preview_options.h"
-#include "sync_options.h"
 #include "fringe/capture/free_run_rig.h"
 #include "fringe/capture/image_sequence.h"
 #include "fringe/capture/recording_source.h"
@@ -39,6 +33,8 @@
 #include "fringe/sync/hardware_flips.h"
 #include "fringe/sync/pattern_sequence.h"
 #include "fringe/sync/usb_link.h"
+#include "preview_options.h"
+#include "sync_options.h"
 
 namespace fringe::tools {
 
@@ -76,7 +72,8 @@ void addPipelineOptions(ArgParser& p, pipeline::PipelineOptions& o) {
   p.bindScaled("temporal-filter", o.temporal_alpha, 1.0, "ALPHA",
                "smooth depth over time, 0 < ALPHA <= 1 (changes beyond --temporal-gate pass "
                "through)");
-  p.bind("temporal-gate", o.temporal_gate_mm, "MM", "largest depth change the temporal filter smooths");
+  p.bind("temporal-gate", o.temporal_gate_mm, "MM",
+         "largest depth change the temporal filter smooths");
   p.bindFlag("self-check", o.self_check,
              "check each frame's pattern from its content: exclude contradicted frames,\n"
              "realign the sequence after a slip (a repeated or vanished frame)");

@@ -64,9 +64,11 @@ constexpr const char* kHeader =
 constexpr const char* kFooter =
     "\n"
     "Environment:\n"
-    "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render tool)\n"
+    "  FRINGE_LOG=decode=debug,...   log levels per category (core capture sync decode io render "
+    "tool)\n"
     "  FRINGE_SIMD=avx2              restrict the SIMD kernels to one target (see fringe bench)\n"
-    "  FRINGE_CODECS_PLUGIN=FILE     OpenCV's image codecs plugin, when not where the build put it\n"
+    "  FRINGE_CODECS_PLUGIN=FILE     OpenCV's image codecs plugin, when not where the build put "
+    "it\n"
     "\n"
     "Exit codes: 0 success, 2 usage or bad input, 1 runtime failure.\n";
 

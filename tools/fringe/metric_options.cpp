@@ -39,21 +39,27 @@ Result<std::vector<double>> parsePeriods(const std::string& text) {
 }  // namespace
 
 void addPatternSetOptions(ArgParser& p, bool with_period_and_orientation) {
-  p.option("method", "geometric|graycode|multifrequency|marker",
-           "absolute phase: geometric constraint (3 frames), phase + complementary Gray code,\n"
-           "hierarchical multi-frequency, or spatial unwrapping + an embedded marker stripe (3 frames)", "graycode");
+  p.option(
+      "method", "geometric|graycode|multifrequency|marker",
+      "absolute phase: geometric constraint (3 frames), phase + complementary Gray code,\n"
+      "hierarchical multi-frequency, or spatial unwrapping + an embedded marker stripe (3 frames)",
+      "graycode");
   if (with_period_and_orientation) {
     p.option("period", "PIXELS", "finest fringe period, projector pixels", "20");
-    p.option("orientation", "vertical|horizontal", "fringe orientation (vertical stripes code columns)", "vertical");
+    p.option("orientation", "vertical|horizontal",
+             "fringe orientation (vertical stripes code columns)", "vertical");
   }
-  p.option("periods", "P1,P2,...", "multi-frequency periods, coarsest first (the first >= the pattern extent)",
+  p.option("periods", "P1,P2,...",
+           "multi-frequency periods, coarsest first (the first >= the pattern extent)",
            "1.1 x extent, geometric mean, --period");
-  p.flag("no-gray-inverse", "Gray code without inverse frames (thresholded at the phase frames' mean)");
+  p.flag("no-gray-inverse",
+         "Gray code without inverse frames (thresholded at the phase frames' mean)");
 }
 
 Result<decode::PatternSetSpec> patternSetFrom(const ArgParser& p) {
   decode::PatternSetSpec spec;
-  auto method = p.getChoice("method", "graycode", {"geometric", "graycode", "multifrequency", "marker"});
+  auto method =
+      p.getChoice("method", "graycode", {"geometric", "graycode", "multifrequency", "marker"});
   if (!method) return method.status();
   spec.method = *decode::parseAbsoluteMethod(*method);
   auto period = p.getDouble("period", 20.0, 3.0, 65536.0);
@@ -98,13 +104,18 @@ Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& di
   std::string precompensation;
   if (!spec.precompensation.isLinear()) {
     char text[96];
-    if (spec.precompensation.levels.empty()) std::snprintf(text, sizeof(text), ", pre-compensated for gamma %g", spec.precompensation.gamma);
-    else std::snprintf(text, sizeof(text), ", pre-compensated for the measured response (gamma %.3f)", spec.precompensation.gamma);
+    if (spec.precompensation.levels.empty())
+      std::snprintf(text, sizeof(text), ", pre-compensated for gamma %g",
+                    spec.precompensation.gamma);
+    else
+      std::snprintf(text, sizeof(text), ", pre-compensated for the measured response (gamma %.3f)",
+                    spec.precompensation.gamma);
     precompensation = text;
   }
-  std::printf("wrote %d %s patterns (%dx%d, period %g px, %s fringes%s) to %s\n", int(frames->size()),
-              decode::toString(spec.method), spec.projector_width, spec.projector_height, spec.period,
-              decode::toString(spec.orientation), precompensation.c_str(), dir.c_str());
+  std::printf("wrote %d %s patterns (%dx%d, period %g px, %s fringes%s) to %s\n",
+              int(frames->size()), decode::toString(spec.method), spec.projector_width,
+              spec.projector_height, spec.period, decode::toString(spec.orientation),
+              precompensation.c_str(), dir.c_str());
   return Status::ok();
 }
 

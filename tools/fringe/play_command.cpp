@@ -28,7 +28,6 @@ namespace fringe::tools {
 
 namespace {
 
-
 struct FrameMessages {
   const io::mcap::Message* depth = nullptr;
   const io::mcap::Message* confidence = nullptr;
@@ -183,7 +182,8 @@ int runPlay(int argc, char** argv) {
   auto wall_pass = wall_start;
   for (std::size_t k = 0; k < order.size(); ++k) {
     if (signals.stopRequested()) {
-      stop = signals.caught() == StopSignals::kOtherStop ? "preview window closed" : signals.reason();
+      stop =
+          signals.caught() == StopSignals::kOtherStop ? "preview window closed" : signals.reason();
       break;
     }
     const FrameMessages& fm = frames[order[k]];

@@ -1,21 +1,22 @@
 // `fringe recover`: rebuild a recording that was not closed (crash, kill, full disk) from its
 // chunks.
+#include <unistd.h>
+
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <set>
-#include <unistd.h>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "args.h"
 #include "commands.h"
+#include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/mcap.h"
 #include "fringe/io/recording.h"
-#include "fringe/io/atomic_file.h"
 #include "fringe/io/writers.h"
 #include "recording_summary.h"
 

@@ -1,24 +1,14 @@
 // `fringe run`: recorded fringe frames (images, a video, a recording's raw frames) or a live
 // camera through the real-time pipeline; with --sync software|usb Fringe drives the projector.
-#include <sys/statvfs.h>
-#include <unistd.h>
 
-#include <atomic>
 #include <cmath>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
-#include <thread>
 
 #include "args.h"
-#include "live_options.h"
 #include "camera_options.h"
 #include "commands.h"
-#include "preview_options.h"
-#include "sync_options.h"
 #include "fringe/capture/free_run_rig.h"
 #include "fringe/capture/image_sequence.h"
 #include "fringe/capture/recording_source.h"
@@ -39,6 +29,9 @@
 #include "fringe/sync/hardware_flips.h"
 #include "fringe/sync/pattern_sequence.h"
 #include "fringe/sync/usb_link.h"
+#include "live_options.h"
+#include "preview_options.h"
+#include "sync_options.h"
 
 namespace fringe::tools {
 
@@ -209,12 +202,12 @@ int runRun(int argc, char** argv) {
     options.recording.calibration_yaml = *yaml;
     options.recording.configuration_json =
         pipeline::withPipelineSettings(nlohmann::json{{"command", "run"},
-                                            {"source", source_spec ? *source_spec : path},
-                                            {"method", *method},
-                                            {"period", *period},
-                                            {"z_min_mm", *z_min},
-                                            {"z_max_mm", *z_max}},
-                             options)
+                                                      {"source", source_spec ? *source_spec : path},
+                                                      {"method", *method},
+                                                      {"period", *period},
+                                                      {"z_min_mm", *z_min},
+                                                      {"z_max_mm", *z_max}},
+                                       options)
             .dump();
   }
   const std::string described = source->describe();

@@ -19,33 +19,40 @@
 namespace fringe::tools {
 
 int runSimulate(int argc, char** argv) {
-  ArgParser p("simulate", "-o DIR [options]",
-              "Renders what the virtual rig's camera sees while its projector shows each pattern of a\n"
-              "set, on a ray-cast scene, and writes the camera frames (DIR/NN-name.png, in projection\n"
-              "order), the ground truth (DIR/truth.exr: Z, X, Y in mm, projector_u, projector_v,\n"
-              "visibility 0 nothing / 1 seen but unlit / 2 lit) and the calibration used\n"
-              "(DIR/calib.yml). With no options: the built-in rig, scene and Gray-code set.\n"
-              "Scene spec: objects separated by ';' (or a file with one per line), e.g.\n"
-              "  \"plane at=0,0,1300; sphere r=150 at=-150,-20,950; steps size=300,360,150 at=220,20,1100\"\n"
-              "Shapes plane [size=W,H], sphere r=R, box size=W,H,D, steps size=W,H,D count=N,\n"
-              "mesh file=PATH [scale=S]; on all: at=X,Y,Z rot=RX,RY,RZ (deg) albedo=A vel=... spin=...");
+  ArgParser p(
+      "simulate", "-o DIR [options]",
+      "Renders what the virtual rig's camera sees while its projector shows each pattern of a\n"
+      "set, on a ray-cast scene, and writes the camera frames (DIR/NN-name.png, in projection\n"
+      "order), the ground truth (DIR/truth.exr: Z, X, Y in mm, projector_u, projector_v,\n"
+      "visibility 0 nothing / 1 seen but unlit / 2 lit) and the calibration used\n"
+      "(DIR/calib.yml). With no options: the built-in rig, scene and Gray-code set.\n"
+      "Scene spec: objects separated by ';' (or a file with one per line), e.g.\n"
+      "  \"plane at=0,0,1300; sphere r=150 at=-150,-20,950; steps size=300,360,150 "
+      "at=220,20,1100\"\n"
+      "Shapes plane [size=W,H], sphere r=R, box size=W,H,D, steps size=W,H,D count=N,\n"
+      "mesh file=PATH [scale=S]; on all: at=X,Y,Z rot=RX,RY,RZ (deg) albedo=A vel=... spin=...");
   p.option("output", "DIR", "output folder (created if missing)");
   p.alias('o', "output");
   p.option("scene", "SPEC|FILE", "scene spec, or a file holding one", "built-in scene");
-  p.option("calib", "FILE", "rig calibration (OpenCV YAML)", "built-in 1280x1024 camera + 1280x800 projector");
+  p.option("calib", "FILE", "rig calibration (OpenCV YAML)",
+           "built-in 1280x1024 camera + 1280x800 projector");
   p.option("patterns", "DIR", "project these PNGs (sorted by name) instead of generating a set");
   addPatternSetOptions(p, true);
   p.option("gamma", "G", "projector gamma (its response p^G)", "1");
   p.option("noise", "SIGMA", "camera read noise, 8-bit grey levels", "1");
-  p.option("exposure", "E", "signal for albedo 1 under projector white at 1 m, fraction of full scale", "0.85");
+  p.option("exposure", "E",
+           "signal for albedo 1 under projector white at 1 m, fraction of full scale", "0.85");
   p.option("ambient", "A", "ambient light, relative to the projector's white", "0.05");
   p.option("blur", "SIGMA", "camera defocus, pixels", "0");
   p.option("bit-depth", "8|10|12|16", "camera bit depth (above 8: 16-bit PNG, MSB-aligned)", "8");
-  p.option("frames", "N", "frames to capture, cycling through the patterns (motion advances per frame)", "one per pattern");
+  p.option("frames", "N",
+           "frames to capture, cycling through the patterns (motion advances per frame)",
+           "one per pattern");
   p.option("seed", "N", "noise seed", "1");
   if (const auto code = parseCommandLine(p, "simulate", argc, argv, false)) return *code;
   const auto output = p.get("output");
-  if (!output || output->empty()) return reportFailure("simulate", invalidArgument("missing -o DIR"));
+  if (!output || output->empty())
+    return reportFailure("simulate", invalidArgument("missing -o DIR"));
 
   auto calibration = calibrationFrom(p);
   if (!calibration) return reportFailure("simulate", calibration.status());
@@ -82,21 +89,27 @@ int runSimulate(int argc, char** argv) {
     for (const auto& entry : std::filesystem::directory_iterator(*p.get("patterns"), ec)) {
       if (entry.path().extension() == ".png") files.push_back(entry.path());
     }
-    if (ec) return reportFailure("simulate", notFound("cannot read pattern folder " + *p.get("patterns") + ": " + ec.message()));
-    if (files.empty()) return reportFailure("simulate", badInput("no .png patterns in " + *p.get("patterns")));
+    if (ec)
+      return reportFailure("simulate", notFound("cannot read pattern folder " + *p.get("patterns") +
+                                                ": " + ec.message()));
+    if (files.empty())
+      return reportFailure("simulate", badInput("no .png patterns in " + *p.get("patterns")));
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
       auto image = io::loadImage(f.string());
       if (!image) return reportFailure("simulate", image.status());
       if (image->width != rig.projector.width || image->height != rig.projector.height) {
-        return reportFailure("simulate", badInput("pattern " + f.string() + " is " + std::to_string(image->width) + "x" +
-                                                      std::to_string(image->height) + " but the projector is " +
-                                                      std::to_string(rig.projector.width) + "x" +
-                                                      std::to_string(rig.projector.height)));
+        return reportFailure(
+            "simulate", badInput("pattern " + f.string() + " is " + std::to_string(image->width) +
+                                 "x" + std::to_string(image->height) + " but the projector is " +
+                                 std::to_string(rig.projector.width) + "x" +
+                                 std::to_string(rig.projector.height)));
       }
       Image<float> unit(image->width, image->height);
-      if (image->bit_depth == 8) capture::patternToUnit(image->luma8.cview(), unit.view());
-      else capture::patternToUnit(image->luma16.cview(), unit.view());
+      if (image->bit_depth == 8)
+        capture::patternToUnit(image->luma8.cview(), unit.view());
+      else
+        capture::patternToUnit(image->luma16.cview(), unit.view());
       patterns.push_back(std::move(unit));
       names.push_back(f.stem().string());
     }
@@ -130,8 +143,10 @@ int runSimulate(int argc, char** argv) {
   for (int f = 0; f < *frame_count; ++f) {
     const std::size_t k = std::size_t(f) % patterns.size();
     char name[128];
-    if (cycling) std::snprintf(name, sizeof(name), "frame-%05d-%s.png", f, names[k].c_str());
-    else std::snprintf(name, sizeof(name), "%s.png", names[k].c_str());
+    if (cycling)
+      std::snprintf(name, sizeof(name), "frame-%05d-%s.png", f, names[k].c_str());
+    else
+      std::snprintf(name, sizeof(name), "%s.png", names[k].c_str());
     const std::string path = (dir / name).string();
     if (ph.bit_depth == 8) {
       status = virtual_rig.render(f, patterns[k].cview(), frame8.view());
@@ -146,24 +161,31 @@ int runSimulate(int argc, char** argv) {
       if (!truth) return reportFailure("simulate", truth.status());
       const capture::GroundTruth& t = **truth;
       Image<float> visibility(t.visibility.width(), t.visibility.height());
-      for (std::size_t i = 0; i < visibility.pixelCount(); ++i) visibility.data()[i] = float(t.visibility.data()[i]);
+      for (std::size_t i = 0; i < visibility.pixelCount(); ++i)
+        visibility.data()[i] = float(t.visibility.data()[i]);
       char truth_name[64];
-      if (virtual_rig.sceneMoves()) std::snprintf(truth_name, sizeof(truth_name), "truth-%05d.exr", f);
-      else std::snprintf(truth_name, sizeof(truth_name), "truth.exr");
-      status = io::writeExr((dir / truth_name).string(),
-                            {{"Z", t.depth.cview()}, {"X", t.x.cview()}, {"Y", t.y.cview()},
-                             {"projector_u", t.projector_u.cview()}, {"projector_v", t.projector_v.cview()},
-                             {"visibility", visibility.cview()}});
+      if (virtual_rig.sceneMoves())
+        std::snprintf(truth_name, sizeof(truth_name), "truth-%05d.exr", f);
+      else
+        std::snprintf(truth_name, sizeof(truth_name), "truth.exr");
+      status = io::writeExr((dir / truth_name).string(), {{"Z", t.depth.cview()},
+                                                          {"X", t.x.cview()},
+                                                          {"Y", t.y.cview()},
+                                                          {"projector_u", t.projector_u.cview()},
+                                                          {"projector_v", t.projector_v.cview()},
+                                                          {"visibility", visibility.cview()}});
       if (!status.isOk()) return reportFailure("simulate", status);
     }
   }
   status = io::writeCalibration(dir / "calib.yml", rig);
   if (!status.isOk()) return reportFailure("simulate", status);
   auto truth = virtual_rig.truth(0);
-  std::printf("simulated %d frame%s of %zu objects on a %dx%d camera (%d-bit), %llu lit pixels, %.0f ms -> %s\n",
-              *frame_count, *frame_count == 1 ? "" : "s", scene.objects.size(), rig.camera.width,
-              rig.camera.height, ph.bit_depth, static_cast<unsigned long long>((*truth)->lit_pixels),
-              timer.elapsedMs(), output->c_str());
+  std::printf(
+      "simulated %d frame%s of %zu objects on a %dx%d camera (%d-bit), %llu lit pixels, %.0f ms -> "
+      "%s\n",
+      *frame_count, *frame_count == 1 ? "" : "s", scene.objects.size(), rig.camera.width,
+      rig.camera.height, ph.bit_depth, static_cast<unsigned long long>((*truth)->lit_pixels),
+      timer.elapsedMs(), output->c_str());
   return 0;
 }
 
@@ -178,7 +200,8 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
   auto noise = p.getDouble("noise-threshold", 8.0, 0.0, 255.0);
   auto z_min = p.getDouble("z-min", 400.0, 1e-3, 1e7);
   auto z_max = p.getDouble("z-max", 2000.0, 1e-3, 1e7);
-  for (const Status* s : {&noise.status(), &z_min.status(), &z_max.status()}) FRINGE_RETURN_IF_ERROR(*s);
+  for (const Status* s : {&noise.status(), &z_min.status(), &z_max.status()})
+    FRINGE_RETURN_IF_ERROR(*s);
   options.noise_threshold = float(*noise);
   options.z_min = *z_min;
   options.z_max = *z_max;
@@ -189,10 +212,11 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
   options.correct_response = *response != "none";
   if (*response == "precompensated") options.patterns.precompensation = rig->response;
   if (int(files.size()) != options.patterns.frameCount()) {
-    return invalidArgument(std::string("the ") + decode::toString(options.patterns.method) + " set (period " +
-                           std::to_string(int(options.patterns.period)) + " px, " +
-                           std::to_string(rig->projector.width) + "x" + std::to_string(rig->projector.height) +
-                           " projector) has " + std::to_string(options.patterns.frameCount()) + " frames but " +
+    return invalidArgument(std::string("the ") + decode::toString(options.patterns.method) +
+                           " set (period " + std::to_string(int(options.patterns.period)) +
+                           " px, " + std::to_string(rig->projector.width) + "x" +
+                           std::to_string(rig->projector.height) + " projector) has " +
+                           std::to_string(options.patterns.frameCount()) + " frames but " +
                            std::to_string(files.size()) + " images were given");
   }
   Stopwatch load_timer;
@@ -201,23 +225,27 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
     auto image = io::loadImage(f);
     if (!image) return image.status();
     if (!images.empty() && image->bit_depth != images[0].bit_depth) {
-      return badInput("image " + f + " is " + std::to_string(image->bit_depth) + "-bit but the first is " +
-                      std::to_string(images[0].bit_depth) + "-bit");
+      return badInput("image " + f + " is " + std::to_string(image->bit_depth) +
+                      "-bit but the first is " + std::to_string(images[0].bit_depth) + "-bit");
     }
     images.push_back(std::move(image.value()));
   }
   const double load_ms = load_timer.elapsedMs();
-  if (const auto problems = rig->checkImageSize(images[0].width, images[0].height); !problems.empty()) {
+  if (const auto problems = rig->checkImageSize(images[0].width, images[0].height);
+      !problems.empty()) {
     return badInput(problems.back());
   }
   decode::MetricDecoder decoder;
   FRINGE_RETURN_IF_ERROR(decoder.prepare(*rig, options));
-  if (options.patterns.method == decode::AbsoluteMethod::kGeometric && decoder.geometricMaxDepth() < options.z_max) {
+  if (options.patterns.method == decode::AbsoluteMethod::kGeometric &&
+      decoder.geometricMaxDepth() < options.z_max) {
     std::fprintf(stderr,
-                 "fringe decode: warning: at period %g px the geometric method resolves depths %.0f-%.0f mm only; "
+                 "fringe decode: warning: at period %g px the geometric method resolves depths "
+                 "%.0f-%.0f mm only; "
                  "beyond that fringe orders repeat (use a period >= %.0f px for --z-max %.0f)\n",
                  options.patterns.period, options.z_min, decoder.geometricMaxDepth(),
-                 std::ceil(decode::geometricPeriodFor(*rig, options.patterns.orientation, options.z_min, options.z_max)),
+                 std::ceil(decode::geometricPeriodFor(*rig, options.patterns.orientation,
+                                                      options.z_min, options.z_max)),
                  options.z_max);
   }
   Status status;
@@ -239,33 +267,44 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
   nlohmann::json written = nlohmann::json::object();
   Stopwatch write_timer;
   if (outputs.ply) {
-    FRINGE_RETURN_IF_ERROR(io::writePly(path("cloud.ply"), r.cloud_storage.data(), r.cloud_size, outputs.ascii_ply));
-    written["cloud.ply"] = {{"points", r.cloud_size}, {"unit", "mm"}, {"frame", "camera: x right, y down, z forward"}};
+    FRINGE_RETURN_IF_ERROR(
+        io::writePly(path("cloud.ply"), r.cloud_storage.data(), r.cloud_size, outputs.ascii_ply));
+    written["cloud.ply"] = {
+        {"points", r.cloud_size}, {"unit", "mm"}, {"frame", "camera: x right, y down, z forward"}};
   }
   if (outputs.obj) {
     const double step = outputs.mesh_max_step >= 0.0 ? outputs.mesh_max_step : 10.0;
-    auto mesh = io::writeObjGridMesh(path("mesh.obj"), r.depth.cview(), r.x.cview(), r.y.cview(), float(step),
-                                     outputs.png ? "texture.png" : "");
+    auto mesh = io::writeObjGridMesh(path("mesh.obj"), r.depth.cview(), r.x.cview(), r.y.cview(),
+                                     float(step), outputs.png ? "texture.png" : "");
     if (!mesh) return mesh.status();
-    written["mesh.obj"] = {{"vertices", mesh->vertices}, {"triangles", mesh->triangles}, {"max_depth_step_mm", step}};
+    written["mesh.obj"] = {
+        {"vertices", mesh->vertices}, {"triangles", mesh->triangles}, {"max_depth_step_mm", step}};
   }
   if (outputs.exr) {
     Image<float> luminance(r.width, r.height), phase(r.width, r.height);
     const double period = options.patterns.levels().back();
     for (std::size_t i = 0; i < luminance.pixelCount(); ++i) {
       luminance.data()[i] = float(r.texture.data()[i]) / 255.0f;
-      phase.data()[i] = float(-2.0 * 3.14159265358979323846 * double(r.coordinate.data()[i]) / period);
+      phase.data()[i] =
+          float(-2.0 * 3.14159265358979323846 * double(r.coordinate.data()[i]) / period);
     }
-    FRINGE_RETURN_IF_ERROR(io::writeExr(path("depth.exr"), {{"Z", r.depth.cview()}, {"confidence", r.confidence.cview()},
-                                                            {"Y", luminance.cview()}}));
-    FRINGE_RETURN_IF_ERROR(io::writeExr(path("phase.exr"), {{"phase", phase.cview()}, {"projector_coordinate", r.coordinate.cview()}}));
-    written["depth.exr"] = {{"channels", {"Z", "confidence", "Y"}}, {"unit", "mm"}, {"no_data", "NaN"}};
-    written["phase.exr"] = {{"channels", {"phase", "projector_coordinate"}}, {"phase", "absolute, radians, -2 pi u / period"}};
+    FRINGE_RETURN_IF_ERROR(io::writeExr(
+        path("depth.exr"),
+        {{"Z", r.depth.cview()}, {"confidence", r.confidence.cview()}, {"Y", luminance.cview()}}));
+    FRINGE_RETURN_IF_ERROR(
+        io::writeExr(path("phase.exr"),
+                     {{"phase", phase.cview()}, {"projector_coordinate", r.coordinate.cview()}}));
+    written["depth.exr"] = {
+        {"channels", {"Z", "confidence", "Y"}}, {"unit", "mm"}, {"no_data", "NaN"}};
+    written["phase.exr"] = {{"channels", {"phase", "projector_coordinate"}},
+                            {"phase", "absolute, radians, -2 pi u / period"}};
   }
   if (outputs.png) {
     auto enc = io::writeDepthPng16(path("depth.png"), r.depth.cview(), "mm");
     if (!enc) return enc.status();
-    written["depth.png"] = {{"offset", enc->offset}, {"scale", enc->scale}, {"unit", enc->unit},
+    written["depth.png"] = {{"offset", enc->offset},
+                            {"scale", enc->scale},
+                            {"unit", enc->unit},
                             {"formula", "depth = offset + (code - 1) / scale; code 0 = no data"}};
     FRINGE_RETURN_IF_ERROR(io::writePng8(path("texture.png"), r.texture.cview(), r.width, 1));
     written["texture.png"] = {{"channels", 1}};
@@ -290,13 +329,18 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
         {"response_gamma", rig->response.gamma},
         {"response_curve_levels", rig->response.levels.size()}}},
       {"response_correction_max_rad", decoder.phaseCorrection().maxError()},
-      {"pixels", {{"total", total}, {"valid", r.cloud_size}, {"rejected_outside_range", r.rejected_range}}},
+      {"pixels",
+       {{"total", total}, {"valid", r.cloud_size}, {"rejected_outside_range", r.rejected_range}}},
       {"valid_fraction", double(r.cloud_size) / double(total)},
       {"depth_unit", "mm"},
       {"timings_ms",
-       {{"load", load_ms}, {"wrap", r.timings.wrap_ms}, {"fringe_order", r.timings.order_ms},
-        {"triangulate", r.timings.triangulate_ms}, {"cloud", r.timings.cloud_ms},
-        {"decode_total", r.timings.total_ms}, {"write", write_timer.elapsedMs()}}},
+       {{"load", load_ms},
+        {"wrap", r.timings.wrap_ms},
+        {"fringe_order", r.timings.order_ms},
+        {"triangulate", r.timings.triangulate_ms},
+        {"cloud", r.timings.cloud_ms},
+        {"decode_total", r.timings.total_ms},
+        {"write", write_timer.elapsedMs()}}},
       {"outputs", written}};
   if (options.patterns.method == decode::AbsoluteMethod::kGeometric) {
     report["geometric_max_depth_mm"] = decoder.geometricMaxDepth();
@@ -307,7 +351,8 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
                         {"pixels_rejected_no_marker", r.rejected_no_marker}};
     if (r.rejected_no_marker > 0) {
       std::fprintf(stderr,
-                   "fringe decode: warning: %d of %d regions did not show the marker stripe; their %llu pixels "
+                   "fringe decode: warning: %d of %d regions did not show the marker stripe; their "
+                   "%llu pixels "
                    "have no depth\n",
                    r.marker_regions - r.marker_regions_resolved, r.marker_regions,
                    static_cast<unsigned long long>(r.rejected_no_marker));
@@ -317,13 +362,16 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
   std::string correction;
   if (!decoder.phaseCorrection().isIdentity()) {
     char text[96];
-    std::snprintf(text, sizeof(text), ", projector response corrected (up to %.3f rad)", decoder.phaseCorrection().maxError());
+    std::snprintf(text, sizeof(text), ", projector response corrected (up to %.3f rad)",
+                  decoder.phaseCorrection().maxError());
     correction = text;
   }
-  std::printf("decoded %dx%d (%s, calibrated): %zu points (%.1f%%) in %.0f-%.0f mm%s, decode %.2f ms -> %s\n", r.width,
-              r.height, decode::toString(options.patterns.method), r.cloud_size,
-              100.0 * double(r.cloud_size) / double(total), options.z_min, options.z_max, correction.c_str(),
-              r.timings.total_ms, output_dir.c_str());
+  std::printf(
+      "decoded %dx%d (%s, calibrated): %zu points (%.1f%%) in %.0f-%.0f mm%s, decode %.2f ms -> "
+      "%s\n",
+      r.width, r.height, decode::toString(options.patterns.method), r.cloud_size,
+      100.0 * double(r.cloud_size) / double(total), options.z_min, options.z_max,
+      correction.c_str(), r.timings.total_ms, output_dir.c_str());
   return Status::ok();
 }
 

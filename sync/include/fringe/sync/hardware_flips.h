@@ -26,8 +26,7 @@ namespace fringe::sync {
 
 class HardwareFlipFuser {
  public:
-  HardwareFlipFuser(const FlipTimeline& software, FlipTimeline& hardware,
-                    double display_period_s);
+  HardwareFlipFuser(const FlipTimeline& software, FlipTimeline& hardware, double display_period_s);
   // One VSYNC edge (in edge order). Call once the software flip for it has had time to be
   // published: half a display period (and a little) after the edge.
   void onEdge(uint64_t sequence, MonotonicTime edge);

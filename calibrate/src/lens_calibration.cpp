@@ -114,7 +114,8 @@ std::vector<std::string> CoverageMap::ascii() const {
 
 std::vector<std::string> LensFitOptions::check() const {
   std::vector<std::string> problems;
-  if (min_views < 1) problems.push_back("at least one view is needed");
+  if (min_views < 2 || min_views > 1000)
+    problems.push_back("the fewest views a lens fit takes must be 2..1000");
   if (!(min_coverage >= 0 && min_coverage <= 1)) problems.push_back("coverage is a fraction 0..1");
   if (!(outlier_factor > 1)) problems.push_back("the outlier factor must be above 1");
   return problems;

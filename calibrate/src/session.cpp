@@ -265,9 +265,12 @@ std::string ViewScreener::offer(const std::string& name, const BoardDetection& d
 
 std::vector<std::string> CalibrationOptions::check() const {
   std::vector<std::string> problems = camera_fit.check();
-  for (auto& p : projector_fit.check()) problems.push_back(p);
+  // Both fits usually share their settings: a problem they share is said once.
+  for (auto& p : projector_fit.check())
+    if (std::find(problems.begin(), problems.end(), p) == problems.end()) problems.push_back(p);
   for (auto& p : homography.check()) problems.push_back(p);
-  if (!(screen.max_blur_px > 0)) problems.push_back("the blur limit must be positive");
+  if (!(screen.max_blur_px >= 0.1 && screen.max_blur_px <= 50))
+    problems.push_back("the blur limit must be 0.1..50 pixels");
   if (!(noise_threshold >= 0 && noise_threshold < 255))
     problems.push_back("noise threshold must be 0-255");
   for (auto& p : response.check()) problems.push_back("response: " + p);

@@ -38,7 +38,8 @@ std::vector<std::string> SyntheticOptions::check() const {
     problems.push_back("size must be 8..16384 pixels each way");
   }
   if (!(period_pixels >= 3.0)) problems.push_back("fringe period must be at least 3 pixels");
-  if (!(noise_sigma >= 0.0)) problems.push_back("noise sigma must be >= 0");
+  if (!(noise_sigma >= 0.0 && noise_sigma <= 100.0))
+    problems.push_back("noise sigma must be 0..100 grey levels");
   if (bit_depth != 8 && bit_depth != 16) problems.push_back("bit depth must be 8 or 16");
   if (!(amplitude >= 0.0) || !(offset >= 0.0) || !(ambient >= 0.0)) {
     problems.push_back("light levels must be >= 0");

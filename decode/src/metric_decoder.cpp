@@ -32,8 +32,12 @@ std::vector<std::string> MetricDecodeOptions::check() const {
   if (!std::isfinite(noise_threshold) || noise_threshold < 0.0f || noise_threshold > 255.0f) {
     problems.push_back("noise threshold must be 0..255 grey levels");
   }
-  if (!(std::isfinite(z_min) && z_min > 0.0)) problems.push_back("z-min must be a positive depth in mm");
-  if (!(std::isfinite(z_max) && z_max > z_min)) problems.push_back("z-max must be greater than z-min");
+  if (!(std::isfinite(z_min) && z_min >= 1e-3 && z_min <= 1e7))
+    problems.push_back("z-min must be a depth of 0.001..1e7 mm");
+  if (!(std::isfinite(z_max) && z_max <= 1e7))
+    problems.push_back("z-max must be a depth of at most 1e7 mm");
+  else if (!(z_max > z_min))
+    problems.push_back("z-max must be greater than z-min");
   if (coordinates_only && patterns.method == AbsoluteMethod::kGeometric)
     problems.push_back("the geometric method has no projector coordinate without depth: use gray or multi");
   return problems;

@@ -35,7 +35,8 @@ std::vector<std::string> PatternSetSpec::check() const {
   if (projector_width < 8 || projector_width > 16384 || projector_height < 8 || projector_height > 16384) {
     problems.push_back("projector size must be 8..16384 pixels each way");
   }
-  if (!std::isfinite(period) || period < 3.0) problems.push_back("period must be at least 3 projector pixels");
+  if (!std::isfinite(period) || period < 3.0 || period > 65536.0)
+    problems.push_back("period must be 3..65536 projector pixels");
   for (const auto& p : precompensation.check()) problems.push_back("pre-compensation: " + p);
   if (method == AbsoluteMethod::kMarker && std::isfinite(period) && period * 5.0 > extent()) {
     problems.push_back("the marker method needs at least 5 fringes across the pattern (period <= " +

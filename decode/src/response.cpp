@@ -143,8 +143,8 @@ Result<ResponseFit> fit(const std::vector<double>& levels,
 
 std::vector<std::string> ResponseFitOptions::check() const {
   std::vector<std::string> problems;
-  if (!(min_contrast > 0.0 && min_contrast < 255.0))
-    problems.push_back("minimum contrast must be 0..255 grey levels");
+  if (!(min_contrast >= 0.5 && min_contrast <= 254.0))
+    problems.push_back("minimum contrast must be 0.5..254 grey levels");
   if (stride < 1 || stride > 64) problems.push_back("pixel stride must be 1..64");
   return problems;
 }

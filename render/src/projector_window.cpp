@@ -83,6 +83,21 @@ Image<uint8_t> testScreen(TestScreen screen, int width, int height) {
   return img;
 }
 
+std::vector<std::string> ProjectorOptions::check() const {
+  std::vector<std::string> problems;
+  if (monitor < 0 || monitor > 64)
+    problems.push_back("the projector's monitor must be 0..64 (got " + std::to_string(monitor) +
+                       ")");
+  if (hold < 1 || hold > 64)
+    problems.push_back("each pattern is held for 1 to 64 vsyncs (got " + std::to_string(hold) +
+                       ")");
+  if (sync_patch < 0 || sync_patch > 4096)
+    problems.push_back("the sync patch must be 0..4096 pixels (got " + std::to_string(sync_patch) +
+                       ")");
+  if (width < 0 || height < 0) problems.push_back("the projector window's size must be >= 0");
+  return problems;
+}
+
 Result<std::unique_ptr<ProjectorWindow>> ProjectorWindow::open(
     const std::vector<Image<uint8_t>>& patterns, const ProjectorOptions& options) {
   if (patterns.empty()) return invalidArgument("the projector needs at least one pattern");
@@ -90,9 +105,8 @@ Result<std::unique_ptr<ProjectorWindow>> ProjectorWindow::open(
     if (p.width() != patterns[0].width() || p.height() != patterns[0].height())
       return badInput("the patterns are not all the same size");
   }
-  if (options.hold < 1 || options.hold > 64)
-    return invalidArgument("each pattern is held for 1 to 64 vsyncs (got " +
-                           std::to_string(options.hold) + ")");
+  if (const auto problems = options.check(); !problems.empty())
+    return invalidArgument(joinProblems(problems));
   FRINGE_RETURN_IF_ERROR(internal::acquireGlfw());
   std::unique_ptr<ProjectorWindow> w(new ProjectorWindow());
   w->pattern_width_ = patterns[0].width();

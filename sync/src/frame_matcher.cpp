@@ -15,11 +15,14 @@ std::vector<std::string> MatchOptions::check() const {
   if (!std::isfinite(latency_s) || std::fabs(latency_s) > 1.0) {
     errors.push_back("the display-to-camera latency must be within +-1 s");
   }
-  if (!std::isfinite(exposure_s) || exposure_s < 0 || exposure_s > 1.0) {
-    errors.push_back("the exposure must be 0 to 1 s");
+  // A nonzero exposure under 10 us, or an uncertainty under 1 us, is a value scaled wrongly,
+  // not a camera's or a clock's.
+  if (!std::isfinite(exposure_s) || exposure_s < 0 || exposure_s > 1.0 ||
+      (exposure_s > 0 && exposure_s < 10e-6)) {
+    errors.push_back("the exposure must be 0 (an instant) or 10 us to 1 s");
   }
-  if (!std::isfinite(timing_sigma_s) || timing_sigma_s <= 0 || timing_sigma_s > 0.1) {
-    errors.push_back("the timing uncertainty must be above 0 and at most 100 ms");
+  if (!std::isfinite(timing_sigma_s) || timing_sigma_s < 1e-6 || timing_sigma_s > 0.1) {
+    errors.push_back("the timing uncertainty must be 1 us to 100 ms");
   }
   if (!(min_confidence > 0.5 && min_confidence < 1.0)) {
     errors.push_back("the minimum confidence must be between 0.5 and 1 (exclusive)");

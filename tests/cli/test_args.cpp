@@ -12,9 +12,15 @@ Status parse(ArgParser& p, std::vector<std::string> args) {
   return p.parse(int(argv.size()), argv.data());
 }
 
-ArgParser makeParser() {
+struct TestOptions {
+  double zscale = 130;
+  int count = 0;
+};
+
+ArgParser makeParser(TestOptions& o) {
   ArgParser p("test", "[options]", "A parser for tests.");
-  p.option("zscale", "S", "depth scale", "130");
+  p.bind("zscale", o.zscale, "S", "depth scale");
+  p.bind("count", o.count, "N", "a whole number");
   p.option("output", "DIR", "output");
   p.alias('o', "output");
   p.flag("ascii", "ascii output");
@@ -22,41 +28,45 @@ ArgParser makeParser() {
 }
 
 TEST(Args, ParsesOptionsAliasesAndPositionals) {
-  ArgParser p = makeParser();
+  TestOptions o;
+  ArgParser p = makeParser(o);
   ASSERT_TRUE(parse(p, {"a.png", "--zscale", "-12.5", "-o", "out", "--ascii", "b.png"}).isOk());
   EXPECT_EQ(p.positionals(), (std::vector<std::string>{"a.png", "b.png"}));
   EXPECT_EQ(*p.get("output"), "out");
   EXPECT_TRUE(p.has("ascii"));
-  EXPECT_DOUBLE_EQ(*p.getDouble("zscale", 0, -1e9, 1e9), -12.5);
+  EXPECT_DOUBLE_EQ(o.zscale, -12.5);
 }
 
-TEST(Args, RejectsMalformedNumbersAndRanges) {
-  ArgParser p = makeParser();
-  ASSERT_TRUE(parse(p, {"--zscale=12abc"}).isOk());
-  auto v = p.getDouble("zscale", 0, -1e9, 1e9);
-  ASSERT_FALSE(v);
-  EXPECT_NE(v.status().message().find("must be a number"), std::string::npos);
-  ArgParser q = makeParser();
-  ASSERT_TRUE(parse(q, {"--zscale", "nan"}).isOk());
-  EXPECT_FALSE(q.getDouble("zscale", 0, -1e9, 1e9));
-  ArgParser r = makeParser();
-  ASSERT_TRUE(parse(r, {"--zscale", "5"}).isOk());
-  auto out_of_range = r.getInt("zscale", 0, 10, 20);
-  ASSERT_FALSE(out_of_range);
-  EXPECT_NE(out_of_range.status().message().find("between 10 and 20"), std::string::npos);
+TEST(Args, RejectsMalformedNumbersNamingTheOption) {
+  TestOptions o;
+  ArgParser p = makeParser(o);
+  const Status bad = parse(p, {"--zscale=12abc"});
+  ASSERT_FALSE(bad.isOk());
+  EXPECT_NE(bad.message().find("--zscale must be a number"), std::string::npos) << bad.message();
+  EXPECT_DOUBLE_EQ(o.zscale, 130);  // untouched
+  TestOptions o2;
+  ArgParser q = makeParser(o2);
+  EXPECT_FALSE(parse(q, {"--zscale", "nan"}).isOk());
+  TestOptions o3;
+  ArgParser r = makeParser(o3);
+  const Status fraction = parse(r, {"--count", "2.5"});
+  ASSERT_FALSE(fraction.isOk());
+  EXPECT_NE(fraction.message().find("--count must be a whole number"), std::string::npos);
 }
 
 TEST(Args, RejectsUnknownOptionsAndMissingValues) {
-  ArgParser p = makeParser();
+  TestOptions o;
+  ArgParser p = makeParser(o);
   EXPECT_FALSE(parse(p, {"--zsclae", "3"}).isOk());
-  ArgParser q = makeParser();
+  ArgParser q = makeParser(o);
   EXPECT_FALSE(parse(q, {"--zscale"}).isOk());
-  ArgParser r = makeParser();
+  ArgParser r = makeParser(o);
   EXPECT_FALSE(parse(r, {"--ascii=1"}).isOk());
 }
 
 TEST(Args, HelpListsEveryOptionWithDefaults) {
-  ArgParser p = makeParser();
+  TestOptions o;
+  ArgParser p = makeParser(o);
   const std::string help = p.help();
   EXPECT_NE(help.find("--zscale S"), std::string::npos);
   EXPECT_NE(help.find("[default: 130]"), std::string::npos);

@@ -278,7 +278,7 @@ TEST_F(Cli, PatternsWritesThreeImages) {
   for (const char* name : {"i1.png", "i2.png", "i3.png"}) EXPECT_TRUE(fs::exists(out.file(name)));
   const auto bad = test::runFringe({"patterns", "--period", "1", "-o", out.path()});
   EXPECT_EQ(bad.exit_code, 2);
-  EXPECT_NE(bad.err.find("--period must be between 3"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("period must be at least 3"), std::string::npos) << bad.err;
 }
 
 TEST_F(Cli, DemoDecodesItsOwnSceneExactly) {

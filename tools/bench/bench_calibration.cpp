@@ -10,9 +10,10 @@
 
 #include "args.h"
 #include "commands.h"
-#include "fringe/core/clock.h"
 #include "fringe/calibrate/session.h"
 #include "fringe/calibrate/virtual_session.h"
+#include "fringe/core/clock.h"
+#include "option_checks.h"
 
 namespace fringe::tools {
 namespace {
@@ -34,6 +35,16 @@ void accumulate(Errors& e, const std::vector<cv::Point2f>& found,
   }
 }
 
+// What `fringe bench calibrate` renders; ranges in check().
+struct CalibrationBenchOptions {
+  int views = 12;  // camera views of the board
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "views", views, 3, 200);
+    return problems;
+  }
+};
+
 }  // namespace
 
 int benchCalibration(int argc, char** argv) {
@@ -44,10 +55,11 @@ int benchCalibration(int argc, char** argv) {
       "with the corner error against the rendered truth; the local-homography projector\n"
       "corners per view; the camera lens fit. Views: the virtual rig, the board tilted up to\n"
       "45 degrees, 960x768.");
-  p.option("views", "N", "camera views to render", "12");
+  CalibrationBenchOptions options;
+  p.bind("views", options.views, "N", "camera views to render");
   if (const auto code = parseCommandLine(p, "bench calibrate", argc, argv, false)) return *code;
-  auto count = p.getInt("views", 12, 3, 200);
-  if (!count) return reportFailure("bench calibrate", count.status());
+  if (auto problems = options.check(); !problems.empty())
+    return reportFailure("bench calibrate", invalidArgument(joinProblems(problems)));
   std::random_device seed;
   const auto dir =
       std::filesystem::temp_directory_path() / ("fringe-bench-calibrate-" + std::to_string(seed()));
@@ -67,7 +79,7 @@ int benchCalibration(int argc, char** argv) {
   o.camera_only = true;
   o.room_light = 1.6;
   o.max_tilt_degrees = 45;
-  o.views = *count;
+  o.views = options.views;
   o.checker.squares_x = 8;
   o.checker.squares_y = 6;
   o.checker.square_px = 40;

@@ -20,6 +20,7 @@
 
 #include "../fringe/args.h"
 #include "../fringe/commands.h"
+#include "../fringe/option_checks.h"
 #include "allocation_counter.h"
 #include "baselines.h"
 #include "bench_stats.h"
@@ -38,6 +39,20 @@
 #include "fringe/render/preview_window.h"
 
 namespace fringe::tools {
+namespace {
+
+// What `fringe bench capture` measures; ranges in check().
+struct CaptureBenchOptions {
+  std::vector<std::pair<int, int>> sizes = {{640, 480}, {1280, 1024}, {1920, 1080}};
+  int repeat = 101;  // timed runs per measurement (the median is printed)
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "repeat", repeat, 3, 100000);
+    return problems;
+  }
+};
+
+}  // namespace
 
 // The capture path's per-frame cost on the host, per format: what the camera backends do to a
 // driver buffer before the pipeline has the frame. Zero-copy formats (packed GREY, Y16 with
@@ -50,13 +65,12 @@ int benchCapture(int argc, char** argv) {
       "layout (the baseline) in the same run, and the memcpy a copying backend would do for\n"
       "mono formats (which Fringe streams zero-copy instead). Medians of --repeat runs, one\n"
       "thread.");
-  p.option("sizes", "LIST", "comma-separated WxH sizes", "640x480,1280x1024,1920x1080");
-  p.option("repeat", "N", "timed runs per measurement", "101");
+  CaptureBenchOptions o;
+  bindSizes(p, o.sizes);
+  p.bind("repeat", o.repeat, "N", "timed runs per measurement");
   if (const auto code = parseCommandLine(p, "bench capture", argc, argv, false)) return *code;
-  auto repeat = p.getInt("repeat", 101, 3, 100000);
-  if (!repeat) return reportFailure("bench", repeat.status());
-  auto parsed_sizes = parseSizes(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));
-  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("bench", invalidArgument(joinProblems(problems)));
   struct Format {
     const char* name;
     uint32_t fourcc;
@@ -74,7 +88,7 @@ int benchCapture(int argc, char** argv) {
   };
   auto median = [&](auto&& fn) {
     std::vector<double> t;
-    for (int i = 0; i < *repeat; ++i) {
+    for (int i = 0; i < o.repeat; ++i) {
       const auto start = std::chrono::steady_clock::now();
       fn();
       t.push_back(
@@ -84,7 +98,7 @@ int benchCapture(int argc, char** argv) {
     std::sort(t.begin(), t.end());
     return t[t.size() / 2];
   };
-  for (const auto& [w, h] : *parsed_sizes) {
+  for (const auto& [w, h] : o.sizes) {
     for (const Format& f : formats) {
       const int depth = capture::v4l2BitDepth(f.fourcc);
       std::size_t bytes = std::size_t(w) * std::size_t(h) * std::size_t(f.bytes_per_pixel_x2) / 2;

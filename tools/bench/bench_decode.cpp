@@ -22,6 +22,7 @@
 #include "../fringe/args.h"
 #include "../fringe/command_table.h"
 #include "../fringe/commands.h"
+#include "../fringe/option_checks.h"
 #include "allocation_counter.h"
 #include "baselines.h"
 #include "bench_stats.h"
@@ -181,6 +182,20 @@ Status benchMetric(const std::string& size, int w, int h, int repeats, bool json
   return Status::ok();
 }
 
+// What `fringe bench decode` measures; ranges in check().
+struct DecodeBenchOptions {
+  std::vector<std::pair<int, int>> sizes = {{640, 480}, {1280, 1024}, {1920, 1080}};
+  int repeat = 21;  // timed runs per Fringe measurement
+  bool json = false;
+  bool no_opencv = false, no_seed = false, no_pin = false;
+  bool calib = false, calib_only = false;
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "repeat", repeat, 1, 10000);
+    return problems;
+  }
+};
+
 }  // namespace
 
 int benchDecode(int argc, char** argv) {
@@ -192,23 +207,23 @@ int benchDecode(int argc, char** argv) {
       "contrib's structured_light in the same run. Medians of --repeat runs. Also times the\n"
       "wrapped-phase kernel on every SIMD target against the double-precision reference.\n"
       "Benchmarks print figures; the tests check correctness.");
-  p.option("sizes", "LIST", "comma-separated WxH sizes", "640x480,1280x1024,1920x1080");
-  p.option("repeat", "N", "timed runs per Fringe measurement (baselines run fewer)", "21");
-  p.flag("json", "one JSON object per line instead of the table");
-  p.flag("no-opencv", "skip the OpenCV contrib baseline");
-  p.flag("no-seed", "skip the seed-algorithm baseline");
-  p.flag("no-pin", "do not pin the process to one CPU core");
-  p.flag("calib",
-         "also time calibrated (metric) decoding of each absolute method on the virtual rig");
-  p.flag("calib-only", "time only the calibrated decoding (implies --calib)");
+  DecodeBenchOptions o;
+  bindSizes(p, o.sizes);
+  p.bind("repeat", o.repeat, "N", "timed runs per Fringe measurement (baselines run fewer)");
+  p.bindFlag("json", o.json, "one JSON object per line instead of the table");
+  p.bindFlag("no-opencv", o.no_opencv, "skip the OpenCV contrib baseline");
+  p.bindFlag("no-seed", o.no_seed, "skip the seed-algorithm baseline");
+  p.bindFlag("no-pin", o.no_pin, "do not pin the process to one CPU core");
+  p.bindFlag("calib", o.calib,
+             "also time calibrated (metric) decoding of each absolute method on the virtual rig");
+  p.bindFlag("calib-only", o.calib_only, "time only the calibrated decoding (implies --calib)");
   if (const auto code = parseCommandLine(p, "bench decode", argc, argv, false)) return *code;
-  auto repeat = p.getInt("repeat", 21, 1, 10000);
-  if (!repeat) return reportFailure("bench", repeat.status());
-  auto parsed_sizes = parseSizes(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));
-  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
-  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
-  const bool json = p.has("json");
-  if (!p.has("no-pin")) {
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("bench", invalidArgument(joinProblems(problems)));
+  const std::vector<std::pair<int, int>>& sizes = o.sizes;
+  const bool json = o.json;
+  const int repeat = o.repeat;
+  if (!o.no_pin) {
     cpu_set_t set;
     CPU_ZERO(&set);
     CPU_SET(sched_getcpu() >= 0 ? sched_getcpu() : 0, &set);
@@ -220,7 +235,7 @@ int benchDecode(int argc, char** argv) {
     std::printf(
         "fringe bench decode: one thread%s, SIMD target %s, synthetic sphere, period 24 px, "
         "noise 1 DN, medians of %d\n",
-        p.has("no-pin") ? "" : " pinned to one core", best_target.c_str(), *repeat);
+        o.no_pin ? "" : " pinned to one core", best_target.c_str(), repeat);
   }
 
   for (const auto& [w, h] : sizes) {
@@ -230,23 +245,23 @@ int benchDecode(int argc, char** argv) {
     scene.height = h;
     scene.period_pixels = 24.0;
     scene.shape = capture::SyntheticShape::kSphere;
-    if (p.has("calib") || p.has("calib-only")) {
-      const Status status = benchMetric(size, w, h, *repeat, json);
+    if (o.calib || o.calib_only) {
+      const Status status = benchMetric(size, w, h, repeat, json);
       if (!status.isOk()) return reportFailure("bench", status);
-      if (p.has("calib-only")) continue;
+      if (o.calib_only) continue;
     }
     auto cap = capture::renderSyntheticFringes(scene);
     if (!cap) return reportFailure("bench", cap.status());
 
     const Row quality =
-        timeFringe(size, "fringe-quality", *cap, decode::UnwrapMode::kQuality, *repeat);
+        timeFringe(size, "fringe-quality", *cap, decode::UnwrapMode::kQuality, repeat);
     printRow(quality, json);
-    const Row fast = timeFringe(size, "fringe-fast", *cap, decode::UnwrapMode::kFast, *repeat);
+    const Row fast = timeFringe(size, "fringe-fast", *cap, decode::UnwrapMode::kFast, repeat);
     printRow(fast, json);
 
-    const int baseline_repeats = std::max(1, std::min(*repeat, w * h > 1000000 ? 3 : 5));
+    const int baseline_repeats = std::max(1, std::min(repeat, w * h > 1000000 ? 3 : 5));
     Row seed{size, "seed-baseline", {}, 0.0, ""};
-    if (!p.has("no-seed")) {
+    if (!o.no_seed) {
       std::vector<double> wrap, unwrap, depth, total;
       std::size_t points = 0;
       for (int i = 0; i < baseline_repeats; ++i) {
@@ -265,7 +280,7 @@ int benchDecode(int argc, char** argv) {
       printRow(seed, json);
     }
     Row opencv{size, "opencv-contrib", {}, 0.0, ""};
-    if (!p.has("no-opencv")) {
+    if (!o.no_opencv) {
       std::vector<double> phase, unwrap, total;
       for (int i = 0; i < std::min(baseline_repeats, 3); ++i) {
         const auto t = bench::runOpenCvBaseline(cap->frames8[0].data(), cap->frames8[1].data(),
@@ -317,7 +332,7 @@ int benchDecode(int argc, char** argv) {
     for (const std::string& target : decode::availableSimdTargets()) {
       if (!decode::selectSimdTarget(target).isOk()) continue;
       std::vector<double> t;
-      for (int i = 0; i < *repeat; ++i) {
+      for (int i = 0; i < repeat; ++i) {
         Stopwatch sw;
         (void)decode::wrapPhase(frames, params, out);
         t.push_back(sw.elapsedMs());

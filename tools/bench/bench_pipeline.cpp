@@ -21,6 +21,7 @@
 
 #include "../fringe/args.h"
 #include "../fringe/commands.h"
+#include "../fringe/option_checks.h"
 #include "allocation_counter.h"
 #include "baselines.h"
 #include "bench_stats.h"
@@ -39,6 +40,67 @@
 #include "fringe/render/preview_window.h"
 
 namespace fringe::tools {
+namespace {
+
+// What `fringe bench pipeline` runs; ranges in check().
+struct PipelineBenchOptions {
+  std::vector<std::pair<int, int>> sizes = {{1280, 1024}, {1920, 1080}};
+  int frames = 600;       // camera frames per size
+  double fps = 60.0;      // camera frame rate
+  int workers = 1;        // decode worker threads
+  std::string write_dir;  // with --write: the depth sequence goes to write_dir/WxH/
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "frames", frames, 30, 1000000);
+    checkRange(problems, "fps", fps, 1.0, 100000.0);
+    checkRange(problems, "workers", workers, 1, 16);
+    return problems;
+  }
+};
+
+// The compression pairs of `fringe bench record --compressions`: "DEPTH,IMAGES/DEPTH,IMAGES...".
+struct RecordConfig {
+  std::string name;
+  io::mcap::Compression depth, images;
+  bool u16 = false;
+};
+
+Result<std::vector<RecordConfig>> parseRecordConfigs(const std::string& list) {
+  std::vector<RecordConfig> configs;
+  std::stringstream in(list);
+  std::string item;
+  while (std::getline(in, item, '/')) {
+    RecordConfig c;
+    c.name = item;
+    const std::size_t comma = item.find(',');
+    if (comma == std::string::npos || !io::mcap::parseCompression(item.substr(0, comma), c.depth) ||
+        !io::mcap::parseCompression(item.substr(comma + 1), c.images))
+      return invalidArgument("--compressions: '" + item + "' is not DEPTH,IMAGES");
+    configs.push_back(c);
+  }
+  return configs;
+}
+
+// What `fringe bench record` feeds the recorder; ranges in check().
+struct RecordBenchOptions {
+  std::vector<std::pair<int, int>> sizes = {{1280, 1024}, {1920, 1080}};
+  int frames = 600;   // frames recorded per configuration
+  double fps = 60.0;  // frame rate fed to the recorder
+  std::string compressions = "zstd,lz4/lz4,lz4/zstd,zstd/none,none";  // the first: the default
+  bool u16 = false;
+  std::string dir = "./fringe-bench-record";
+  bool keep = false;
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "frames", frames, 30, 1000000);
+    checkRange(problems, "fps", fps, 1.0, 10000.0);
+    if (auto configs = parseRecordConfigs(compressions); !configs)
+      problems.push_back(configs.status().message());
+    return problems;
+  }
+};
+
+}  // namespace
 
 // `fringe bench pipeline`: the live pipeline on the virtual rig at camera rate.
 int benchPipeline(int argc, char** argv) {
@@ -49,37 +111,30 @@ int benchPipeline(int argc, char** argv) {
       "drops by reason, decode time and camera-to-depth latency (p50/p99), and the heap\n"
       "allocations per frame after warm-up (every thread, counted by the fringe binary's\n"
       "operator new). The disk writer is off unless --write DIR (it measures the disk).");
-  p.option("sizes", "LIST", "comma-separated WxH sizes", "1280x1024,1920x1080");
-  p.option("frames", "N", "camera frames per size", "600");
-  p.option("fps", "RATE", "camera frame rate", "60");
-  p.option("workers", "N", "decode worker threads", "1");
-  p.option("write", "DIR", "also write the depth sequence to DIR/WxH/");
+  PipelineBenchOptions o;
+  bindSizes(p, o.sizes);
+  p.bind("frames", o.frames, "N", "camera frames per size");
+  p.bind("fps", o.fps, "RATE", "camera frame rate");
+  p.bind("workers", o.workers, "N", "decode worker threads");
+  p.bind("write", o.write_dir, "DIR", "also write the depth sequence to DIR/WxH/");
   if (const auto code = parseCommandLine(p, "bench pipeline", argc, argv, false)) return *code;
-  auto frames = p.getInt("frames", 600, 30, 1000000);
-  auto fps = p.getDouble("fps", 60.0, 1.0, 100000.0);
-  auto workers = p.getInt("workers", 1, 1, 16);
-  for (const Status* s : {&frames.status(), &fps.status(), &workers.status()}) {
-    if (!s->isOk()) return reportFailure("bench", *s);
-  }
-  auto parsed_sizes = parseSizes(p.get("sizes").value_or("1280x1024,1920x1080"));
-  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
-  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("bench", invalidArgument(joinProblems(problems)));
+  const bool write = p.has("write");
   std::printf(
       "fringe bench pipeline: virtual rig camera at %.0f fps, %d frames per size, %d decode "
       "worker%s, %u cores, "
       "SIMD %s%s\n",
-      *fps, *frames, *workers, *workers == 1 ? "" : "s", std::thread::hardware_concurrency(),
-      decode::activeSimdTarget().c_str(),
-      p.has("write") ? ", writing to disk" : ", no disk writer");
-  for (const auto& [w, h] : sizes) {
+      o.fps, o.frames, o.workers, o.workers == 1 ? "" : "s", std::thread::hardware_concurrency(),
+      decode::activeSimdTarget().c_str(), write ? ", writing to disk" : ", no disk writer");
+  for (const auto& [w, h] : o.sizes) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
-    auto bench = benchCamera(w, h, *fps, 30, uint64_t(*frames));
+    auto bench = benchCamera(w, h, o.fps, 30, uint64_t(o.frames));
     if (!bench) return reportFailure("bench", bench.status());
     const decode::RigCalibration& rig = bench->rig;
     pipeline::PipelineOptions options = bench->options;
-    options.workers = *workers;
-    if (p.has("write"))
-      options.output_dir = (std::filesystem::path(*p.get("write")) / size).string();
+    options.workers = o.workers;
+    if (write) options.output_dir = (std::filesystem::path(o.write_dir) / size).string();
     // Heap allocations in steady state: counted from the 60th depth frame to the last.
     std::atomic<uint64_t> depth_seen{0}, allocations_at_warm{0}, allocations_at_end{0},
         frames_counted{0};
@@ -136,48 +191,22 @@ int benchRecord(int argc, char** argv) {
       "writer thread's CPU per frame and as a share of one core, and frames dropped because the\n"
       "disk fell behind. Files go to --dir (removed afterwards unless --keep). Compression pairs\n"
       "are DEPTH,IMAGES (zstd|lz4|none); the first is the default the recorder uses.");
-  p.option("sizes", "LIST", "comma-separated WxH sizes", "1280x1024,1920x1080");
-  p.option("frames", "N", "frames recorded per configuration", "600");
-  p.option("fps", "RATE", "frame rate fed to the recorder", "60");
-  p.option("compressions", "LIST", "DEPTH,IMAGES pairs separated by '/'",
-           "zstd,lz4/lz4,lz4/zstd,zstd/none,none");
-  p.flag("u16", "also time 16-bit depth (16UC1, 0.1 mm) with the default compression");
-  p.option("dir", "DIR", "where the recordings are written", "./fringe-bench-record");
-  p.flag("keep", "keep the recordings");
+  RecordBenchOptions o;
+  bindSizes(p, o.sizes);
+  p.bind("frames", o.frames, "N", "frames recorded per configuration");
+  p.bind("fps", o.fps, "RATE", "frame rate fed to the recorder");
+  p.bind("compressions", o.compressions, "LIST", "DEPTH,IMAGES pairs separated by '/'");
+  p.bindFlag("u16", o.u16, "also time 16-bit depth (16UC1, 0.1 mm) with the default compression");
+  p.bind("dir", o.dir, "DIR", "where the recordings are written");
+  p.bindFlag("keep", o.keep, "keep the recordings");
   if (const auto code = parseCommandLine(p, "bench record", argc, argv, false)) return *code;
-  auto frames = p.getInt("frames", 600, 30, 1000000);
-  auto fps = p.getDouble("fps", 60.0, 1.0, 10000.0);
-  for (const Status* s : {&frames.status(), &fps.status()}) {
-    if (!s->isOk()) return reportFailure("bench", *s);
-  }
-  auto parsed_sizes = parseSizes(p.get("sizes").value_or("1280x1024,1920x1080"));
-  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
-  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
-  struct Config {
-    std::string name;
-    io::mcap::Compression depth, images;
-    bool u16 = false;
-  };
-  std::vector<Config> configs;
-  {
-    std::stringstream in(p.get("compressions").value_or("zstd,lz4/lz4,lz4/zstd,zstd/none,none"));
-    std::string item;
-    while (std::getline(in, item, '/')) {
-      Config c;
-      c.name = item;
-      const std::size_t comma = item.find(',');
-      if (comma == std::string::npos ||
-          !io::mcap::parseCompression(item.substr(0, comma), c.depth) ||
-          !io::mcap::parseCompression(item.substr(comma + 1), c.images))
-        return reportFailure("bench",
-                             invalidArgument("--compressions: '" + item + "' is not DEPTH,IMAGES"));
-      configs.push_back(c);
-    }
-    if (p.has("u16") && !configs.empty())
-      configs.push_back(
-          {configs.front().name + " u16", configs.front().depth, configs.front().images, true});
-  }
-  const std::filesystem::path dir(p.get("dir").value_or("./fringe-bench-record"));
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("bench", invalidArgument(joinProblems(problems)));
+  std::vector<RecordConfig> configs = *parseRecordConfigs(o.compressions);  // check()ed
+  if (o.u16 && !configs.empty())
+    configs.push_back(
+        {configs.front().name + " u16", configs.front().depth, configs.front().images, true});
+  const std::filesystem::path dir(o.dir);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec)
@@ -187,13 +216,13 @@ int benchRecord(int argc, char** argv) {
       "(32FC1) + "
       "texture (mono8) + camera info, one frame per chunk pair, fdatasync every 15 frames, to %s, "
       "%u cores\n",
-      *frames, *fps, dir.string().c_str(), std::thread::hardware_concurrency());
-  for (const auto& [w, h] : sizes) {
+      o.frames, o.fps, dir.string().c_str(), std::thread::hardware_concurrency());
+  for (const auto& [w, h] : o.sizes) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     auto source = renderedDepthFrames(w, h, 30);
     if (!source) return reportFailure("bench", source.status());
     const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
-    for (const Config& config : configs) {
+    for (const RecordConfig& config : configs) {
       io::RecorderOptions r;
       r.path = (dir / ("bench-" + size + ".mcap")).string();
       r.width = w;
@@ -213,10 +242,10 @@ int benchRecord(int argc, char** argv) {
       decode::DepthFramePool pool(r.queue_frames + 4,
                                   [&](std::size_t) { return decode::makeDepthFrame(w, h); });
       const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-          std::chrono::duration<double>(1.0 / *fps));
+          std::chrono::duration<double>(1.0 / o.fps));
       const auto start = std::chrono::steady_clock::now();
       uint64_t no_buffer = 0;
-      for (int i = 0; i < *frames; ++i) {
+      for (int i = 0; i < o.frames; ++i) {
         std::this_thread::sleep_until(start + i * period);
         auto handle = pool.acquire();
         if (!handle) {  // every buffer is queued or being written: the frame is lost here
@@ -245,14 +274,14 @@ int benchRecord(int argc, char** argv) {
           size.c_str(), config.name.c_str(), double(st.bytes) / 1e6 / seconds,
           double(st.bytes) / 1e6 / recorded, 1000.0 * st.writer_cpu_seconds / recorded,
           100.0 * st.writer_cpu_seconds / seconds, static_cast<unsigned long long>(st.recorded),
-          *frames, static_cast<unsigned long long>(st.dropped_queue_full),
+          o.frames, static_cast<unsigned long long>(st.dropped_queue_full),
           static_cast<unsigned long long>(no_buffer), st.closed_cleanly ? "" : "  NOT CLOSED",
           st.error.empty() ? "" : ("  error: " + st.error).c_str());
       std::fflush(stdout);
-      if (!p.has("keep")) std::filesystem::remove(r.path, ec);
+      if (!o.keep) std::filesystem::remove(r.path, ec);
     }
   }
-  if (!p.has("keep")) std::filesystem::remove(dir, ec);  // only when empty
+  if (!o.keep) std::filesystem::remove(dir, ec);  // only when empty
   return 0;
 }
 

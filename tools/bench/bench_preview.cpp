@@ -20,6 +20,7 @@
 
 #include "../fringe/args.h"
 #include "../fringe/commands.h"
+#include "../fringe/option_checks.h"
 #include "allocation_counter.h"
 #include "baselines.h"
 #include "bench_stats.h"
@@ -38,6 +39,22 @@
 #include "fringe/render/preview_window.h"
 
 namespace fringe::tools {
+namespace {
+
+// What `fringe bench preview` times; ranges in check().
+struct PreviewBenchOptions {
+  std::vector<std::pair<int, int>> sizes = {{640, 480}, {1280, 1024}, {1920, 1080}};
+  int frames = 120;           // preview frames timed per size
+  int pipeline_frames = 300;  // camera frames per pipeline run
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "frames", frames, 10, 100000);
+    checkRange(problems, "pipeline-frames", pipeline_frames, 30, 100000);
+    return problems;
+  }
+};
+
+}  // namespace
 
 // `fringe bench preview`: the preview's frame time on this machine's OpenGL (llvmpipe here),
 // and what it costs the pipeline: the demo's depth rate with and without it, same process.
@@ -49,23 +66,18 @@ int benchPreview(int argc, char** argv) {
       "window of the size the preview would open; then runs the virtual rig through the pipeline\n"
       "at 60 fps with the preview drawing on the main thread and without it, and prints the depth\n"
       "rate and drops of both. Needs a display (xvfb-run works: Mesa llvmpipe).");
-  p.option("sizes", "LIST", "comma-separated WxH sizes", "640x480,1280x1024,1920x1080");
-  p.option("frames", "N", "preview frames timed per size", "120");
-  p.option("pipeline-frames", "N", "camera frames per pipeline run", "300");
+  PreviewBenchOptions o;
+  bindSizes(p, o.sizes);
+  p.bind("frames", o.frames, "N", "preview frames timed per size");
+  p.bind("pipeline-frames", o.pipeline_frames, "N", "camera frames per pipeline run");
   if (const auto code = parseCommandLine(p, "bench preview", argc, argv, false)) return *code;
-  auto frames = p.getInt("frames", 120, 10, 100000);
-  auto pipeline_frames = p.getInt("pipeline-frames", 300, 30, 100000);
-  for (const Status* s : {&frames.status(), &pipeline_frames.status()}) {
-    if (!s->isOk()) return reportFailure("bench", *s);
-  }
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("bench", invalidArgument(joinProblems(problems)));
   if (!render::displayAvailable())
     return reportFailure("bench", ioError("no display: run it under xvfb-run or on a desktop"));
-  auto parsed_sizes = parseSizes(p.get("sizes").value_or("640x480,1280x1024,1920x1080"));
-  if (!parsed_sizes) return reportFailure("bench", parsed_sizes.status());
-  const std::vector<std::pair<int, int>> sizes = *parsed_sizes;
   std::printf("fringe bench preview: %d preview frames per size, default decimation, %u cores\n",
-              *frames, std::thread::hardware_concurrency());
-  for (const auto& [w, h] : sizes) {
+              o.frames, std::thread::hardware_concurrency());
+  for (const auto& [w, h] : o.sizes) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
     const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
     auto source = renderedDepthFrames(w, h, 30);
@@ -78,7 +90,7 @@ int benchPreview(int argc, char** argv) {
     if (!window) return reportFailure("bench", window.status());
     decode::DepthFramePool pool(4, [&](std::size_t) { return decode::makeDepthFrame(w, h); });
     std::vector<double> ms;
-    for (int i = 0; i < *frames; ++i) {
+    for (int i = 0; i < o.frames; ++i) {
       auto handle = pool.acquire();
       decode::DepthFrame& f = **handle;
       const decode::DepthFrame& from = (*source)[std::size_t(i) % source->size()];
@@ -99,7 +111,7 @@ int benchPreview(int argc, char** argv) {
     window->reset();
     // The pipeline's cost: the same camera run with and without the preview on the main thread.
     for (const bool with_preview : {false, true}) {
-      auto bench = benchCamera(w, h, 60.0, 30, uint64_t(*pipeline_frames));
+      auto bench = benchCamera(w, h, 60.0, 30, uint64_t(o.pipeline_frames));
       if (!bench) return reportFailure("bench", bench.status());
       auto pipe = pipeline::Pipeline::create(std::move(bench->camera), rig, bench->options);
       if (!pipe) return reportFailure("bench", pipe.status());

@@ -15,6 +15,7 @@
 #include "commands.h"
 #include "fringe/core/clock.h"
 #include "fringe/io/opencv_codecs.h"
+#include "option_checks.h"
 
 extern char** environ;
 
@@ -45,6 +46,17 @@ double timedRun(const std::vector<std::string>& args) {
   return WIFEXITED(status) && WEXITSTATUS(status) == 0 ? ms : -1;
 }
 
+// How `fringe bench startup` runs; ranges in check().
+struct StartupBenchOptions {
+  int runs = 11;             // starts of each kind
+  bool open_codecs = false;  // this process is the timed child
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "runs", runs, 1, 1000);
+    return problems;
+  }
+};
+
 }  // namespace
 
 int benchStartup(int argc, char** argv) {
@@ -52,17 +64,18 @@ int benchStartup(int argc, char** argv) {
               "Starts `fringe --help` --runs times, and as often a fringe that also opens\n"
               "OpenCV's image codecs and video reader (the plugin the first image or video read\n"
               "opens; before it was a plugin, every start paid for it). Medians of wall time.");
-  p.option("runs", "N", "starts of each kind", "11");
-  p.flag("open-codecs", "(the timed child: open the codecs plugin and exit)");
+  StartupBenchOptions o;
+  p.bind("runs", o.runs, "N", "starts of each kind");
+  p.bindFlag("open-codecs", o.open_codecs, "(the timed child: open the codecs plugin and exit)");
   if (const auto code = parseCommandLine(p, "bench startup", argc, argv, false)) return *code;
-  if (p.has("open-codecs")) {
+  if (o.open_codecs) {
     const Status loaded = io::codecs::load();
     return loaded.isOk() ? 0 : reportFailure("bench startup", loaded);
   }
-  auto runs = p.getInt("runs", 11, 1, 1000);
-  if (!runs) return reportFailure("bench startup", runs.status());
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("bench startup", invalidArgument(joinProblems(problems)));
   std::vector<double> bare, with_codecs;
-  for (int i = 0; i < *runs; ++i) {
+  for (int i = 0; i < o.runs; ++i) {
     bare.push_back(timedRun({"--help"}));
     with_codecs.push_back(timedRun({"bench", "startup", "--open-codecs"}));
   }
@@ -70,7 +83,7 @@ int benchStartup(int argc, char** argv) {
       *std::min_element(with_codecs.begin(), with_codecs.end()) < 0)
     return reportFailure("bench startup", ioError("a timed fringe run failed"));
   std::printf("startup  fringe --help                           %7.1f ms  (median of %d)\n",
-              median(bare), *runs);
+              median(bare), o.runs);
   std::printf(
       "startup  fringe + opening OpenCV's codecs plugin  %7.1f ms  (every start before the "
       "plugin)\n",

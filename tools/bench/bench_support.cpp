@@ -52,6 +52,19 @@ Result<std::vector<std::pair<int, int>>> parseSizes(const std::string& list) {
   return sizes;
 }
 
+void bindSizes(ArgParser& p, std::vector<std::pair<int, int>>& sizes) {
+  std::string shown;
+  for (const auto& [w, h] : sizes)
+    shown += (shown.empty() ? "" : ",") + std::to_string(w) + "x" + std::to_string(h);
+  p.bindWith("sizes", "LIST", "comma-separated WxH sizes", shown,
+             [&sizes](const std::string& text) {
+               auto parsed = parseSizes(text);
+               if (!parsed) return invalidArgument("--sizes: " + parsed.status().message());
+               sizes = std::move(parsed.value());
+               return Status::ok();
+             });
+}
+
 Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint64_t frame_limit) {
   BenchCamera b;
   b.rig = decode::defaultVirtualRig(w, h);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -14,8 +15,13 @@
 
 namespace fringe::tools {
 
+class ArgParser;
+
 // "WxH,WxH,...".
 Result<std::vector<std::pair<int, int>>> parseSizes(const std::string& list);
+
+// --sizes bound to `sizes` (LIST of WxH): the field's sizes are the default --help shows.
+void bindSizes(ArgParser& p, std::vector<std::pair<int, int>>& sizes);
 
 // The benchmarks' camera: the virtual rig's head turning and nodding at 800 mm in front of a
 // w x h camera, paced at `fps`, showing the geometric three-frame set decoded in 680..920 mm.

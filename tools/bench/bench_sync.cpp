@@ -11,6 +11,7 @@
 
 #include "../fringe/args.h"
 #include "../fringe/commands.h"
+#include "../fringe/option_checks.h"
 #include "allocation_counter.h"
 #include "bench_stats.h"
 #include "fringe/core/clock.h"
@@ -48,6 +49,16 @@ std::vector<Frame> threePhaseFrames(int w, int h, int count) {
   return frames;
 }
 
+// What `fringe bench sync` measures; ranges in check().
+struct SyncBenchOptions {
+  int frames = 60;  // camera frames per measurement
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "frames", frames, 6, 100000);
+    return problems;
+  }
+};
+
 }  // namespace
 
 int benchSync(int argc, char** argv) {
@@ -55,18 +66,19 @@ int benchSync(int argc, char** argv) {
               "Per-frame cost of the image self-check and of frame<->pattern matching on the\n"
               "framer thread, next to a full three-phase decode of the same frames; per-message\n"
               "cost of the sync controller's protocol decoder; heap allocations per call.");
-  p.option("frames", "N", "frames per measurement", "60");
+  SyncBenchOptions o;
+  p.bind("frames", o.frames, "N", "frames per measurement");
   if (const auto code = parseCommandLine(p, "bench sync", argc, argv, false)) return *code;
-  auto count = p.getInt("frames", 60, 6, 100000);
-  if (!count) return reportFailure("bench sync", count.status());
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("bench sync", invalidArgument(joinProblems(problems)));
   for (const auto& [w, h] : std::vector<std::pair<int, int>>{{640, 480}, {1280, 1024}}) {
     std::vector<Frame> frames = threePhaseFrames(w, h, 6);
     auto check = decode::PatternSelfCheck::create(w, h, decode::PatternCheckOptions{});
     if (!check) return reportFailure("bench sync", check.status());
     std::vector<double> check_ms;
-    check_ms.reserve(std::size_t(*count));
+    check_ms.reserve(std::size_t(o.frames));
     const uint64_t allocations_before = bench::heapAllocations();
-    for (int i = 0; i < *count; ++i) {
+    for (int i = 0; i < o.frames; ++i) {
       Frame& f = frames[std::size_t(i % 6)];
       f.info.pattern_index = i % 3;
       Stopwatch sw;
@@ -74,7 +86,7 @@ int benchSync(int argc, char** argv) {
       check_ms.push_back(sw.elapsedMs());
     }
     const double allocations =
-        double(bench::heapAllocations() - allocations_before) / double(*count);
+        double(bench::heapAllocations() - allocations_before) / double(o.frames);
     decode::DecodeOptions options;
     options.orientation = decode::FringeOrientation::kVertical;
     options.direction = decode::ShiftDirection::kForward;
@@ -82,7 +94,7 @@ int benchSync(int argc, char** argv) {
     const decode::FrameTriplet<uint8_t> triplet = {
         frames[0].pixels8.cview(), frames[1].pixels8.cview(), frames[2].pixels8.cview()};
     std::vector<double> decode_ms;
-    for (int i = 0; i < std::max(6, *count / 6); ++i) {
+    for (int i = 0; i < std::max(6, o.frames / 6); ++i) {
       Stopwatch sw;
       const Status s = decoder.decode(triplet);
       decode_ms.push_back(sw.elapsedMs());
@@ -92,8 +104,8 @@ int benchSync(int argc, char** argv) {
     std::printf(
         "%4dx%-4d  self-check %7.3f ms/frame (%llu confirmed of %d, %.1f allocations/frame)"
         "   Fringe three-phase decode %7.3f ms/frame   (the check costs %.1f%% of a decode)\n",
-        w, h, c, static_cast<unsigned long long>(check->stats().confirmed), *count, allocations, d,
-        d > 0 ? 100.0 * c / d : 0.0);
+        w, h, c, static_cast<unsigned long long>(check->stats().confirmed), o.frames, allocations,
+        d, d > 0 ? 100.0 * c / d : 0.0);
     std::fflush(stdout);
   }
   // The matcher against a full timeline: one lookup per camera frame.

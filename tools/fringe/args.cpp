@@ -1,6 +1,7 @@
 // Strict option parsing for the fringe command line.
 #include "args.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -202,53 +203,54 @@ std::optional<std::string> ArgParser::get(const std::string& name) const {
   return it->second;
 }
 
-Result<double> ArgParser::getDouble(const std::string& name, double fallback, double lo,
-                                    double hi) const {
-  const auto text = get(name);
-  if (!text) return fallback;
-  double value = 0.0;
-  const char* begin = text->data();
-  const char* end = begin + text->size();
-  const auto r = std::from_chars(begin, end, value);
-  if (text->empty() || r.ec != std::errc() || r.ptr != end || !std::isfinite(value)) {
-    return invalidArgument("--" + name + " must be a number, got '" + *text + "'");
+namespace {
+
+constexpr std::size_t kHelpIndent = 30, kHelpWidth = 100;
+
+// A line break in a help text is kept where the next line starts a labelled case
+// ("software: ..."); elsewhere it is the author's wrap for an old width, and the text reflows.
+std::string softenLineBreaks(const std::string& text) {
+  std::string out = text;
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (out[i] != '\n') continue;
+    std::size_t j = i + 1;
+    while (j < out.size() && (std::isalnum(static_cast<unsigned char>(out[j])) || out[j] == '-' ||
+                              out[j] == '_' || out[j] == '+'))
+      ++j;
+    const bool labelled = j > i + 1 && j < out.size() && out[j] == ':';
+    if (!labelled) out[i] = ' ';
   }
-  if (value < lo || value > hi) {
-    std::ostringstream m;
-    m << "--" << name << " must be between " << lo << " and " << hi << ", got " << *text;
-    return invalidArgument(m.str());
-  }
-  return value;
+  return out;
 }
 
-Result<int> ArgParser::getInt(const std::string& name, int fallback, int lo, int hi) const {
-  const auto text = get(name);
-  if (!text) return fallback;
-  int value = 0;
-  const char* begin = text->data();
-  const char* end = begin + text->size();
-  const auto r = std::from_chars(begin, end, value);
-  if (text->empty() || r.ec != std::errc() || r.ptr != end) {
-    return invalidArgument("--" + name + " must be a whole number, got '" + *text + "'");
+// `text` broken into lines of at most `width - indent` characters at spaces (a longer word
+// stays whole), each line after the first indented by `indent`; '\n' in `text` always breaks.
+std::string wrapHelp(const std::string& raw, std::size_t indent, std::size_t width) {
+  const std::string text = softenLineBreaks(raw);
+  const std::size_t room = width - indent;
+  std::string out;
+  std::size_t line_start = 0;
+  while (line_start <= text.size()) {
+    std::size_t line_end = text.find('\n', line_start);
+    if (line_end == std::string::npos) line_end = text.size();
+    std::size_t at = line_start;
+    do {
+      std::size_t cut = line_end;
+      if (line_end - at > room) {
+        const std::size_t space = text.rfind(' ', at + room);
+        cut = space != std::string::npos && space > at ? space : text.find(' ', at + room);
+        if (cut == std::string::npos || cut > line_end) cut = line_end;
+      }
+      if (!out.empty()) out += "\n" + std::string(indent, ' ');
+      out += text.substr(at, cut - at);
+      at = cut < line_end ? cut + 1 : line_end;
+    } while (at < line_end);
+    line_start = line_end + 1;
   }
-  if (value < lo || value > hi) {
-    return invalidArgument("--" + name + " must be between " + std::to_string(lo) + " and " +
-                           std::to_string(hi) + ", got " + *text);
-  }
-  return value;
+  return out;
 }
 
-Result<std::string> ArgParser::getChoice(const std::string& name, const std::string& fallback,
-                                         const std::vector<std::string>& choices) const {
-  const auto text = get(name);
-  if (!text) return fallback;
-  for (const auto& c : choices) {
-    if (c == *text) return *text;
-  }
-  std::string list;
-  for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
-  return invalidArgument("--" + name + " must be one of " + list + ", got '" + *text + "'");
-}
+}  // namespace
 
 std::string ArgParser::help() const {
   std::ostringstream out;
@@ -266,13 +268,11 @@ std::string ArgParser::help() const {
     } else {
       out << "\n" << std::string(30, ' ');
     }
-    // A help text's own line breaks continue under its first line, not at column 0.
-    for (const char ch : s.help) {
-      out << ch;
-      if (ch == '\n') out << std::string(30, ' ');
-    }
-    if (!s.default_text.empty()) out << " [default: " << s.default_text << "]";
-    out << "\n";
+    // Wrapped at kHelpWidth; continuation lines (the text's own line breaks and the wraps)
+    // start under its first line, not at column 0.
+    std::string text = s.help;
+    if (!s.default_text.empty()) text += " [default: " + s.default_text + "]";
+    out << wrapHelp(text, kHelpIndent, kHelpWidth) << "\n";
   }
   out << "  -h, --help                  show this help\n";
   return out.str();

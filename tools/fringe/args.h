@@ -95,13 +95,6 @@ class ArgParser {
   // a recording's settings); checked like typed values when read.
   Status set(const std::string& name, const std::string& value);
 
-  // Typed access with range checks; the error names the option and the accepted range.
-  Result<double> getDouble(const std::string& name, double fallback, double lo, double hi) const;
-  Result<int> getInt(const std::string& name, int fallback, int lo, int hi) const;
-  // One of `choices`.
-  Result<std::string> getChoice(const std::string& name, const std::string& fallback,
-                                const std::vector<std::string>& choices) const;
-
  private:
   struct Spec {
     std::string name, value_name, help, default_text;

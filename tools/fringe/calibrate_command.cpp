@@ -62,6 +62,42 @@ Status readCaptures(const std::string& dir, std::vector<double>& levels,
   return Status::ok();
 }
 
+// What `fringe calibrate response` is told besides --calib and --scene. The virtual rig's
+// ranges are the command line's (tighter than PhotometricOptions::check()'s, which the rig
+// applies too); the fit's are ResponseFitOptions::check()'s.
+struct ResponseOptions {
+  std::string output;
+  std::string captures;        // measure from these captures; "": the virtual rig
+  std::string write_patterns;  // write the level patterns here and stop
+  int levels = 17;
+  decode::ResponseFitOptions fit;
+  capture::PhotometricOptions photometric = virtualRigPhotometric();
+  int seed = 1;  // into photometric.seed
+
+  static capture::PhotometricOptions virtualRigPhotometric() {
+    capture::PhotometricOptions ph;
+    ph.projector_response.gamma = 2.2;  // a typical projector's, for the fit to find
+    ph.exposure = 0.8;
+    return ph;
+  }
+  // What the chosen source uses: the level patterns only their count, captures the fit too.
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    if (levels < 2 || levels > 256) problems.push_back("levels must be 2..256");
+    if (!write_patterns.empty()) return problems;
+    for (auto& p : fit.check()) problems.push_back(p);
+    if (!captures.empty()) return problems;
+    const double gamma = photometric.projector_response.gamma;
+    if (!(gamma >= 0.1 && gamma <= 10.0)) problems.push_back("gamma must be 0.1..10");
+    if (!(photometric.read_noise >= 0.0 && photometric.read_noise <= 100.0))
+      problems.push_back("noise must be 0..100 grey levels");
+    if (!(photometric.exposure >= 1e-3 && photometric.exposure <= 100.0))
+      problems.push_back("exposure must be 0.001..100 (fraction of full scale)");
+    if (seed < 0 || seed > (1 << 30)) problems.push_back("the seed must be 0..2^30");
+    return problems;
+  }
+};
+
 int runResponse(int argc, char** argv) {
   ArgParser p(
       "calibrate response", "-o FILE [options]",
@@ -72,30 +108,35 @@ int runResponse(int argc, char** argv) {
       "  --captures DIR   level-NNN.png captures (NNN = grey level shown, 000 and 255 required);\n"
       "                   --write-patterns DIR writes the projector images to show for them\n"
       "  (neither)        the virtual rig, whose projector has gamma --gamma, on --scene");
-  p.option("output", "FILE", "calibration file to write (the input calibration plus the response)");
+  ResponseOptions o;
+  capture::PhotometricOptions& ph = o.photometric;
+  p.bind("output", o.output, "FILE",
+         "calibration file to write (the input calibration plus the response)");
   p.alias('o', "output");
   p.option("calib", "FILE", "rig calibration to add the response to", "built-in virtual rig");
-  p.option("captures", "DIR", "measure from these captures instead of the virtual rig");
-  p.option("write-patterns", "DIR", "write the uniform level patterns (projector-sized) and stop");
-  p.option("levels", "N", "uniform levels from black to white (2-256)", "17");
-  p.option("min-contrast", "N", "white minus black a pixel needs to count, 8-bit grey levels",
-           "20");
+  p.bind("captures", o.captures, "DIR", "measure from these captures instead of the virtual rig");
+  p.bind("write-patterns", o.write_patterns, "DIR",
+         "write the uniform level patterns (projector-sized) and stop");
+  p.bind("levels", o.levels, "N", "uniform levels from black to white (2-256)");
+  p.bind("min-contrast", o.fit.min_contrast, "N",
+         "white minus black a pixel needs to count, 8-bit grey levels");
   p.option("scene", "SPEC|FILE", "virtual rig: the scene (see fringe simulate)", "built-in scene");
-  p.option("gamma", "G", "virtual rig: its projector's gamma", "2.2");
-  p.option("noise", "SIGMA", "virtual rig: camera read noise, 8-bit grey levels", "1");
-  p.option("exposure", "E",
-           "virtual rig: signal for albedo 1 under white at 1 m, fraction of full scale", "0.8");
-  p.option("seed", "N", "virtual rig: noise seed", "1");
+  p.bind("gamma", ph.projector_response.gamma, "G", "virtual rig: its projector's gamma");
+  p.bind("noise", ph.read_noise, "SIGMA", "virtual rig: camera read noise, 8-bit grey levels");
+  p.bind("exposure", ph.exposure, "E",
+         "virtual rig: signal for albedo 1 under white at 1 m, fraction of full scale");
+  p.bind("seed", o.seed, "N", "virtual rig: noise seed");
   if (const auto code = parseCommandLine(p, "calibrate response", argc, argv, false)) return *code;
   const char* command = "calibrate response";
+  if (const auto problems = o.check(); !problems.empty())
+    return reportFailure(command, invalidArgument(joinProblems(problems)));
+  ph.seed = uint32_t(o.seed);
   auto rig = calibrationFrom(p);
   if (!rig) return reportFailure(command, rig.status());
-  auto level_count = p.getInt("levels", 17, 2, 256);
-  if (!level_count) return reportFailure(command, level_count.status());
-  const std::vector<double> levels = decode::responseLevels(*level_count);
+  const std::vector<double> levels = decode::responseLevels(o.levels);
 
-  if (p.has("write-patterns")) {
-    const std::string dir = *p.get("write-patterns");
+  if (!o.write_patterns.empty()) {
+    const std::string& dir = o.write_patterns;
     Status status = io::prepareOutputDirectory(dir);
     if (!status.isOk()) return reportFailure(command, status);
     Image<uint8_t> pattern(rig->projector.width, rig->projector.height);
@@ -115,19 +156,14 @@ int runResponse(int argc, char** argv) {
         levels.size(), rig->projector.width, rig->projector.height, dir.c_str());
     return 0;
   }
-  const auto output = p.get("output");
-  if (!output || output->empty()) return reportFailure(command, invalidArgument("missing -o FILE"));
-  decode::ResponseFitOptions fit_options;
-  auto contrast = p.getDouble("min-contrast", 20.0, 0.5, 254.0);
-  if (!contrast) return reportFailure(command, contrast.status());
-  fit_options.min_contrast = *contrast;
+  if (o.output.empty()) return reportFailure(command, invalidArgument("missing -o FILE"));
 
   Result<decode::ResponseFit> fit = invalidArgument("no measurement");
   std::string source;
-  if (p.has("captures")) {
+  if (!o.captures.empty()) {
     std::vector<double> captured_levels;
     std::vector<io::LoadedImage> images;
-    const Status status = readCaptures(*p.get("captures"), captured_levels, images);
+    const Status status = readCaptures(o.captures, captured_levels, images);
     if (!status.isOk()) return reportFailure(command, status);
     if (const auto problems = rig->checkImageSize(images[0].width, images[0].height);
         !problems.empty()) {
@@ -136,28 +172,16 @@ int runResponse(int argc, char** argv) {
     if (images[0].bit_depth == 8) {
       std::vector<ImageView<const uint8_t>> views;
       for (const auto& im : images) views.push_back(im.luma8.cview());
-      fit = decode::fitResponse(captured_levels, views, fit_options);
+      fit = decode::fitResponse(captured_levels, views, o.fit);
     } else {
       std::vector<ImageView<const uint16_t>> views;
       for (const auto& im : images) views.push_back(im.luma16.cview());
-      fit = decode::fitResponse(captured_levels, views, 16, fit_options);
+      fit = decode::fitResponse(captured_levels, views, 16, o.fit);
     }
-    source = std::to_string(images.size()) + " captures in " + *p.get("captures");
+    source = std::to_string(images.size()) + " captures in " + o.captures;
   } else {
     auto scene = sceneFrom(p);
     if (!scene) return reportFailure(command, scene.status());
-    capture::PhotometricOptions ph;
-    auto gamma = p.getDouble("gamma", 2.2, 0.1, 10.0);
-    auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
-    auto exposure = p.getDouble("exposure", 0.8, 1e-3, 100.0);
-    auto seed = p.getInt("seed", 1, 0, 1 << 30);
-    for (const Status* s : {&gamma.status(), &noise.status(), &exposure.status(), &seed.status()}) {
-      if (!s->isOk()) return reportFailure(command, *s);
-    }
-    ph.projector_response.gamma = *gamma;
-    ph.read_noise = *noise;
-    ph.exposure = *exposure;
-    ph.seed = uint32_t(*seed);
     auto made = capture::VirtualRig::create(*rig, *scene, ph);
     if (!made) return reportFailure(command, made.status());
     std::vector<Image<uint8_t>> frames;
@@ -170,15 +194,16 @@ int runResponse(int argc, char** argv) {
     }
     std::vector<ImageView<const uint8_t>> views;
     for (const auto& f : frames) views.push_back(f.cview());
-    fit = decode::fitResponse(levels, views, fit_options);
+    fit = decode::fitResponse(levels, views, o.fit);
     char text[96];
-    std::snprintf(text, sizeof(text), "the virtual rig (projector gamma %g)", *gamma);
+    std::snprintf(text, sizeof(text), "the virtual rig (projector gamma %g)",
+                  ph.projector_response.gamma);
     source = text;
   }
   if (!fit) return reportFailure(command, fit.status());
   decode::RigCalibration out = *rig;
   out.response = fit->model;
-  const Status written = io::writeCalibration(*output, out);
+  const Status written = io::writeCalibration(o.output, out);
   if (!written.isOk()) return reportFailure(command, written);
   auto table = decode::PhaseCorrection::build(out.response, decode::ResponseModel{});
   std::printf(
@@ -192,11 +217,11 @@ int runResponse(int argc, char** argv) {
         "uncorrected, it shifts the decoded phase by up to %.3f rad (%.2f px at a 20 px period); "
         "fringe decode --calib %s corrects it\n",
         table->maxError(), table->maxError() / (2.0 * 3.14159265358979323846) * 20.0,
-        output->c_str());
+        o.output.c_str());
   } else {
     std::printf("warning: %s\n", table.status().message().c_str());
   }
-  std::printf("wrote %s\n", output->c_str());
+  std::printf("wrote %s\n", o.output.c_str());
   return 0;
 }
 

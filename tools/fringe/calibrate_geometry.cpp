@@ -4,20 +4,24 @@
 // the coverage maps and warnings that say what to do, and can write them as JSON (--report).
 #include "calibrate_geometry.h"
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <optional>
 #include <random>
 #include <sstream>
+#include <type_traits>
 
 #include "args.h"
-#include "fringe/calibrate/board.h"
 #include "commands.h"
-#include "fringe/io/atomic_file.h"
-#include "fringe/io/calibration_file.h"
-#include "fringe/io/writers.h"
+#include "fringe/calibrate/board.h"
 #include "fringe/calibrate/plane_check.h"
 #include "fringe/calibrate/session.h"
 #include "fringe/calibrate/virtual_session.h"
+#include "fringe/io/atomic_file.h"
+#include "fringe/io/calibration_file.h"
+#include "fringe/io/writers.h"
 
 namespace fringe::tools {
 namespace {
@@ -54,14 +58,172 @@ std::vector<std::string> splitList(const std::string& text) {
   return items;
 }
 
+// All of `text` as a T (whole, or finite), for the options bound to a std::optional.
+template <typename T>
+Status parseInto(const std::string& name, const std::string& text, std::optional<T>& field) {
+  T value{};
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, value);
+  if (text.empty() || r.ec != std::errc() || r.ptr != end || !std::isfinite(double(value))) {
+    return invalidArgument(
+        "--" + name + (std::is_integral_v<T> ? " must be a whole number" : " must be a number") +
+        ", got '" + text + "'");
+  }
+  field = value;
+  return Status::ok();
+}
+
 void printReport(const char* command, const CalibrationReport& report) {
   for (const auto& line : report.summary())
     std::printf("calibrate %s: %s\n", command, line.c_str());
 }
 
-Status writeReport(const ArgParser& p, const CalibrationReport& report) {
-  if (!p.has("report")) return Status::ok();
-  return io::writeFileAtomically(*p.get("report"), report.json());
+// What every fit is told (--report, --exclude, --fit-k3, --max-blur, --min-views; the
+// projector's --method and --window too), bound to `calibration` with its ranges in
+// CalibrationOptions::check(). --fit-k3 and --min-views are bound to the camera's fit and
+// hold for both: resolved() copies them to the projector's.
+struct FitOptions {
+  CalibrationOptions calibration;
+  std::string report;  // also write the report as JSON here; "": not
+
+  CalibrationOptions resolved() const {
+    CalibrationOptions o = calibration;
+    o.projector_fit.fit_k3 = o.camera_fit.fit_k3;
+    o.projector_fit.min_views = o.camera_fit.min_views;
+    return o;
+  }
+};
+
+Status writeReport(const FitOptions& fit, const CalibrationReport& report) {
+  if (fit.report.empty()) return Status::ok();
+  return io::writeFileAtomically(fit.report, report.json());
+}
+
+// --views, --seed, --virtual-gamma and --noise: the options the rendered session is made from.
+void bindVirtualSessionOptions(ArgParser& p, VirtualRigOptions& o) {
+  p.bindWith("views", "N", "virtual: board poses to render", "24 camera, 12 projector",
+             [&o](const std::string& text) { return parseInto("views", text, o.views); });
+  p.bind("seed", o.seed, "N", "virtual: pose and noise seed");
+  p.bind("virtual-gamma", o.gamma, "G", "virtual: the projector's gamma (1 = linear)");
+  p.bind("noise", o.noise, "SIGMA", "virtual: camera read noise, 8-bit grey levels");
+}
+
+std::filesystem::path sessionFolder(const VirtualRigOptions& o, const ScratchDir& scratch) {
+  return o.save_session.empty() ? scratch.path() : std::filesystem::path(o.save_session);
+}
+
+}  // namespace
+
+Result<calibrate::VirtualSessionOptions> virtualSessionFrom(const VirtualRigOptions& v,
+                                                            const BoardSpec& board,
+                                                            bool camera_only) {
+  if (const auto problems = v.check(); !problems.empty())
+    return invalidArgument(joinProblems(problems));
+  calibrate::VirtualSessionOptions o;
+  o.truth = calibrate::calibrationTestRig();
+  o.board = board;
+  o.camera_only = camera_only;
+  o.views = v.views.value_or(camera_only ? 24 : 12);
+  o.max_tilt_degrees = camera_only ? 45 : 35;
+  o.room_light = 1.6;
+  o.photometric.exposure = 0.42;
+  o.photometric.camera_blur_pixels = 0.6;  // optics; also what keeps projected edges from aliasing
+  o.checker.squares_x = 8;
+  o.checker.squares_y = 6;
+  o.checker.square_px = 40;
+  o.seed = uint32_t(v.seed);
+  o.photometric.projector_response.gamma = v.gamma;
+  o.photometric.read_noise = v.noise;
+  o.projected_checker = board.blank_mm > 0;
+  return o;
+}
+
+namespace {
+
+// `fringe calibrate board`'s sheet.
+struct SheetOptions {
+  std::string output;
+  double dpi = 300;
+  double margin_mm = 15;  // white border round the pattern
+
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    if (!(dpi >= 50 && dpi <= 2400))
+      problems.push_back("the printer resolution must be 50..2400 dpi");
+    if (!(margin_mm >= 0 && margin_mm <= 200)) problems.push_back("the margin must be 0..200 mm");
+    return problems;
+  }
+};
+
+// What `fringe calibrate camera|projector|system` are told; --board, --calib and the live
+// capture's options (calibrate_interactive.cpp) are read from the parser.
+struct GeometryOptions {
+  std::string output;
+  std::string images;         // camera: board images
+  std::string session;        // projector, system: a session folder
+  std::string camera_images;  // system: board images for the camera's lens
+  FitOptions fit;
+  VirtualRigOptions virtual_rig;
+
+  // The virtual rig's options count only with --virtual.
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems = fit.resolved().check();
+    if (virtual_rig.enabled)
+      for (auto& p : virtual_rig.check()) problems.push_back(p);
+    return problems;
+  }
+};
+
+// What `fringe calibrate check` is told besides --board.
+struct CheckOptions {
+  std::string calib;
+  std::string view;            // a view folder
+  std::string session;         // the view's session; "": the view's parent folder
+  bool virtual_board = false;  // --virtual
+  double distance_mm = 800;    // virtual: the board's
+  double tilt_degrees = 20;    // virtual: about the vertical axis
+  std::optional<double> max_flatness_mm, max_scale_error_percent;  // exit 3 beyond these
+
+  // The board's pose counts only with --virtual.
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    if (virtual_board && !(distance_mm >= 200 && distance_mm <= 5000))
+      problems.push_back("the board's distance must be 200..5000 mm");
+    if (virtual_board && !(tilt_degrees >= -60 && tilt_degrees <= 60))
+      problems.push_back("the board's tilt must be -60..60 degrees");
+    if (max_flatness_mm && !(*max_flatness_mm >= 0 && *max_flatness_mm <= 1000))
+      problems.push_back("the flatness limit must be 0..1000 mm");
+    if (max_scale_error_percent &&
+        !(*max_scale_error_percent >= 0 && *max_scale_error_percent <= 100))
+      problems.push_back("the scale error limit must be 0..100%");
+    return problems;
+  }
+};
+
+void addFitOptions(ArgParser& p, FitOptions& o) {
+  CalibrationOptions& c = o.calibration;
+  p.bind("report", o.report, "FILE",
+         "also write the report (per-view errors, coverage, warnings) as JSON");
+  p.bindWith("exclude", "VIEW,...", "leave these views out (names as the report gives them)", "",
+             [&c](const std::string& text) {
+               c.exclude = splitList(text);
+               return Status::ok();
+             });
+  p.bindFlag(
+      "fit-k3", c.camera_fit.fit_k3,
+      "fit the sixth-order radial term k3 too (wide-angle lenses with views reaching the corners)");
+  p.bind("max-blur", c.screen.max_blur_px, "PX",
+         "reject views whose board edges are blurred wider than this (Gaussian sigma)");
+  p.bind("min-views", c.camera_fit.min_views, "N", "refuse to fit a lens with fewer views");
+}
+
+void addVirtualOptions(ArgParser& p, VirtualRigOptions& o) {
+  p.bindFlag("virtual", o.enabled,
+             "render the views with the virtual rig (a known camera and projector) instead of "
+             "reading them");
+  bindVirtualSessionOptions(p, o);
+  p.bind("save-session", o.save_session, "DIR",
+         "virtual: keep the rendered views in DIR (otherwise a temporary folder)");
 }
 
 }  // namespace
@@ -74,29 +236,6 @@ void addBoardOptions(ArgParser& p) {
            std::string(kVirtualBoard) + " with --virtual");
 }
 
-void addFitOptions(ArgParser& p) {
-  p.option("report", "FILE", "also write the report (per-view errors, coverage, warnings) as JSON");
-  p.option("exclude", "VIEW,...", "leave these views out (names as the report gives them)");
-  p.flag(
-      "fit-k3",
-      "fit the sixth-order radial term k3 too (wide-angle lenses with views reaching the corners)");
-  p.option("max-blur", "PX",
-           "reject views whose board edges are blurred wider than this (Gaussian sigma)", "2");
-  p.option("min-views", "N", "refuse to fit a lens with fewer views", "3");
-}
-
-void addVirtualOptions(ArgParser& p) {
-  p.flag("virtual",
-         "render the views with the virtual rig (a known camera and projector) instead of reading "
-         "them");
-  p.option("views", "N", "virtual: board poses to render", "24 camera, 12 projector");
-  p.option("seed", "N", "virtual: pose and noise seed", "7");
-  p.option("virtual-gamma", "G", "virtual: the projector's gamma (1 = linear)", "1");
-  p.option("noise", "SIGMA", "virtual: camera read noise, 8-bit grey levels", "1");
-  p.option("save-session", "DIR",
-           "virtual: keep the rendered views in DIR (otherwise a temporary folder)");
-}
-
 Result<BoardSpec> boardFrom(const ArgParser& p) {
   if (!p.has("board")) {
     if (p.has("virtual")) return calibrate::parseBoardSpec(kVirtualBoard);
@@ -105,89 +244,40 @@ Result<BoardSpec> boardFrom(const ArgParser& p) {
   return calibrate::parseBoardSpec(*p.get("board"));
 }
 
-Result<CalibrationOptions> fitOptionsFrom(const ArgParser& p) {
-  CalibrationOptions o;
-  if (p.has("exclude")) o.exclude = splitList(*p.get("exclude"));
-  o.camera_fit.fit_k3 = o.projector_fit.fit_k3 = p.has("fit-k3");
-  auto blur = p.getDouble("max-blur", 2.0, 0.1, 50.0);
-  if (!blur) return blur.status();
-  o.screen.max_blur_px = *blur;
-  auto min_views = p.getInt("min-views", 3, 2, 1000);
-  if (!min_views) return min_views.status();
-  o.camera_fit.min_views = o.projector_fit.min_views = *min_views;
-  if (p.has("method")) {
-    auto method = p.getChoice("method", "homography", {"homography", "inverse-camera"});
-    if (!method) return method.status();
-    o.method = *method == "homography" ? calibrate::ProjectorMethod::kHomography
-                                       : calibrate::ProjectorMethod::kInverseCamera;
-  }
-  return o;
-}
-
-Result<calibrate::VirtualSessionOptions> virtualOptionsFrom(const ArgParser& p,
-                                                              const BoardSpec& board,
-                                                              bool camera_only) {
-  calibrate::VirtualSessionOptions o;
-  o.truth = calibrate::calibrationTestRig();
-  o.board = board;
-  o.camera_only = camera_only;
-  o.views = camera_only ? 24 : 12;
-  o.max_tilt_degrees = camera_only ? 45 : 35;
-  o.room_light = 1.6;
-  o.photometric.exposure = 0.42;
-  o.photometric.camera_blur_pixels = 0.6;  // optics; also what keeps projected edges from aliasing
-  o.checker.squares_x = 8;
-  o.checker.squares_y = 6;
-  o.checker.square_px = 40;
-  auto views = p.getInt("views", o.views, 1, 500);
-  auto seed = p.getInt("seed", 7, 0, 1 << 30);
-  auto gamma = p.getDouble("virtual-gamma", 1.0, 0.2, 5.0);
-  auto noise = p.getDouble("noise", 1.0, 0.0, 50.0);
-  for (const Status* s : {&views.status(), &seed.status(), &gamma.status(), &noise.status()})
-    if (!s->isOk()) return *s;
-  o.views = *views;
-  o.seed = uint32_t(*seed);
-  o.photometric.projector_response.gamma = *gamma;
-  o.photometric.read_noise = *noise;
-  o.projected_checker = board.blank_mm > 0;
-  return o;
-}
-
 int runCalibrateBoard(int argc, char** argv) {
   ArgParser p(
       "calibrate board", "--board SPEC -o FILE.png [--dpi N]",
       "Writes the board to print: the pattern, the blank strip if the spec has one, and a white\n"
       "border. Print it at 100% scale on a flat, rigid backing, then measure a square with a\n"
       "ruler and give that size in --board: the calibration's scale is the square size.");
+  SheetOptions o;
   addBoardOptions(p);
-  p.option("output", "FILE", "PNG to write");
+  p.bind("output", o.output, "FILE", "PNG to write");
   p.alias('o', "output");
-  p.option("dpi", "N", "printer resolution", "300");
-  p.option("margin-mm", "MM", "white border round the pattern", "15");
+  p.bind("dpi", o.dpi, "N", "printer resolution");
+  p.bind("margin-mm", o.margin_mm, "MM", "white border round the pattern");
   if (const auto code = parseCommandLine(p, "calibrate board", argc, argv, false)) return *code;
   const char* command = "calibrate board";
   auto board = boardFrom(p);
   if (!board) return reportFailure(command, board.status());
-  auto dpi = p.getDouble("dpi", 300, 50, 2400);
-  auto margin = p.getDouble("margin-mm", 15, 0, 200);
-  if (!dpi) return reportFailure(command, dpi.status());
-  if (!margin) return reportFailure(command, margin.status());
-  if (!p.has("output")) return reportFailure(command, invalidArgument("missing -o FILE.png"));
+  if (const auto problems = o.check(); !problems.empty())
+    return reportFailure(command, invalidArgument(joinProblems(problems)));
+  if (o.output.empty()) return reportFailure(command, invalidArgument("missing -o FILE.png"));
+  const double dpi = o.dpi, margin = o.margin_mm;
   // Whole pixels per square, so the printed squares are all alike; margins and strip rounded.
-  const double square_px = std::max(1.0, std::round(board->square_mm * *dpi / 25.4));
+  const double square_px = std::max(1.0, std::round(board->square_mm * dpi / 25.4));
   const double mm_per_pixel = board->square_mm / square_px;
   BoardSpec rounded = *board;
   rounded.blank_mm = std::round(board->blank_mm / mm_per_pixel) * mm_per_pixel;
-  auto sheet = calibrate::drawSheet(rounded, mm_per_pixel,
-                                      std::round(*margin / mm_per_pixel) * mm_per_pixel);
+  auto sheet =
+      calibrate::drawSheet(rounded, mm_per_pixel, std::round(margin / mm_per_pixel) * mm_per_pixel);
   if (!sheet) return reportFailure(command, sheet.status());
-  const Status written =
-      io::writePng8(*p.get("output"), sheet->pixels.cview(), sheet->pixels.width(), 1);
+  const Status written = io::writePng8(o.output, sheet->pixels.cview(), sheet->pixels.width(), 1);
   if (!written.isOk()) return reportFailure(command, written);
   std::printf(
       "calibrate board: wrote %s: %dx%d pixels, %.1f x %.1f mm at %.2f dpi (%g mm squares of %.0f "
       "px)\n",
-      p.get("output")->c_str(), sheet->pixels.width(), sheet->pixels.height(),
+      o.output.c_str(), sheet->pixels.width(), sheet->pixels.height(),
       sheet->pixels.width() * mm_per_pixel, sheet->pixels.height() * mm_per_pixel,
       25.4 / mm_per_pixel, board->square_mm, square_px);
   std::printf(
@@ -211,26 +301,29 @@ int runCalibrateCamera(int argc, char** argv) {
       "  --virtual      the virtual rig: a known camera, the board at random poses\n"
       "  --camera DEV   live: a window shows the camera with the board's corners and the\n"
       "                 coverage so far; SPACE captures a view, Q or ESC ends (then fits)");
+  GeometryOptions o;
   addBoardOptions(p);
-  p.option("images", "DIR", "read board images from DIR");
-  p.option("output", "FILE", "calibration file to write");
+  p.bind("images", o.images, "DIR", "read board images from DIR");
+  p.bind("output", o.output, "FILE", "calibration file to write");
   p.alias('o', "output");
   p.option("calib", "FILE", "calibration to start from (its projector, pose and response are kept)",
            "built-in virtual rig");
-  addFitOptions(p);
-  addVirtualOptions(p);
-  addInteractiveOptions(p);
+  addFitOptions(p, o.fit);
+  addVirtualOptions(p, o.virtual_rig);
+  LiveCaptureOptions live;
+  addInteractiveOptions(p, live);
   if (const auto code = parseCommandLine(p, "calibrate camera", argc, argv, false)) return *code;
   const char* command = "calibrate camera";
   auto board = boardFrom(p);
   if (!board) return reportFailure(command, board.status());
-  auto options = fitOptionsFrom(p);
-  if (!options) return reportFailure(command, options.status());
-  if (!p.has("output")) return reportFailure(command, invalidArgument("missing -o FILE"));
-  if (int(p.has("images")) + int(p.has("virtual")) + int(p.has("camera")) != 1)
+  if (const auto problems = o.check(); !problems.empty())
+    return reportFailure(command, invalidArgument(joinProblems(problems)));
+  const CalibrationOptions options = o.fit.resolved();
+  if (o.output.empty()) return reportFailure(command, invalidArgument("missing -o FILE"));
+  if (int(!o.images.empty()) + int(o.virtual_rig.enabled) + int(p.has("camera")) != 1)
     return reportFailure(
         command, invalidArgument("give one source: --images DIR, --virtual or --camera DEV"));
-  if (p.has("interactive") && !p.has("virtual"))
+  if (p.has("interactive") && !o.virtual_rig.enabled)
     return reportFailure(
         command,
         invalidArgument("--interactive goes with --virtual (--camera is always interactive)"));
@@ -240,27 +333,26 @@ int runCalibrateCamera(int argc, char** argv) {
   ScratchDir scratch;
   std::filesystem::path images_dir;
   std::optional<decode::RigCalibration> truth;
-  if (p.has("images")) {
-    images_dir = *p.get("images");
-  } else if (p.has("virtual") && !p.has("interactive")) {
-    auto vo = virtualOptionsFrom(p, *board, true);
+  if (!o.images.empty()) {
+    images_dir = o.images;
+  } else if (o.virtual_rig.enabled && !p.has("interactive")) {
+    auto vo = virtualSessionFrom(o.virtual_rig, *board, true);
     if (!vo) return reportFailure(command, vo.status());
-    images_dir =
-        p.has("save-session") ? std::filesystem::path(*p.get("save-session")) : scratch.path();
+    images_dir = sessionFolder(o.virtual_rig, scratch);
     auto session = calibrate::renderVirtualSession(*vo, images_dir);
     if (!session) return reportFailure(command, session.status());
     truth = vo->truth;
     std::printf("calibrate camera: rendered %d views of %s with the virtual rig into %s\n",
                 vo->views, board->toString().c_str(), images_dir.string().c_str());
   } else {
-    images_dir =
-        p.has("save-session") ? std::filesystem::path(*p.get("save-session")) : scratch.path();
-    const Status captured = captureCameraViews(p, *board, options->screen, images_dir);
+    images_dir = sessionFolder(o.virtual_rig, scratch);
+    const Status captured =
+        captureCameraViews(p, live, o.virtual_rig, *board, options.screen, images_dir);
     if (!captured.isOk()) return reportFailure(command, captured);
   }
   auto images = calibrate::loadBoardImages(images_dir);
   if (!images) return reportFailure(command, images.status());
-  auto report = calibrate::calibrateCamera(*board, *images, *options);
+  auto report = calibrate::calibrateCamera(*board, *images, options);
   if (!report) return reportFailure(command, report.status());
   printReport("camera", *report);
   if (truth) {
@@ -280,12 +372,11 @@ int runCalibrateCamera(int argc, char** argv) {
         "calibrate camera: no --calib given: the projector and pose in %s are the built-in "
         "placeholders; "
         "calibrate them with fringe calibrate projector --calib %s\n",
-        p.get("output")->c_str(), p.get("output")->c_str());
+        o.output.c_str(), o.output.c_str());
   }
-  if (Status s = io::writeCalibration(*p.get("output"), out); !s.isOk())
-    return reportFailure(command, s);
-  if (Status s = writeReport(p, *report); !s.isOk()) return reportFailure(command, s);
-  std::printf("calibrate camera: wrote %s\n", p.get("output")->c_str());
+  if (Status s = io::writeCalibration(o.output, out); !s.isOk()) return reportFailure(command, s);
+  if (Status s = writeReport(o.fit, *report); !s.isOk()) return reportFailure(command, s);
+  std::printf("calibrate camera: wrote %s\n", o.output.c_str());
   return 0;
 }
 
@@ -314,34 +405,42 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
             "  inverse-camera   the seed's method: the printed corners give the board's plane; a\n"
             "                   projected checkerboard on the board's blank strip is found by the\n"
             "                   camera and its corners put on that plane");
+  GeometryOptions o;
+  CalibrationOptions& fit = o.fit.calibration;
   addBoardOptions(p);
-  p.option("session", "DIR", "a session folder (session.json and VIEW/ folders; see the README)");
+  p.bind("session", o.session, "DIR",
+         "a session folder (session.json and VIEW/ folders; see the README)");
   if (system)
-    p.option("camera-images", "DIR",
-             "board images for the camera's lens (else the session's views)");
-  p.option("method", "NAME", "homography or inverse-camera", "homography");
-  p.option("output", "FILE", "calibration file to write");
+    p.bind("camera-images", o.camera_images, "DIR",
+           "board images for the camera's lens (else the session's views)");
+  p.bindChoice<calibrate::ProjectorMethod>(
+      "method", fit.method,
+      {{"homography", calibrate::ProjectorMethod::kHomography},
+       {"inverse-camera", calibrate::ProjectorMethod::kInverseCamera}},
+      "how the projector's points are found: local homographies (Moreno & Taubin) or the\n"
+      "inverse camera (the seed's method); see fringe calibrate projector --help");
+  p.bind("output", o.output, "FILE", "calibration file to write");
   p.alias('o', "output");
   p.option("calib", "FILE",
            system ? "calibration whose response (gamma) corrects the decoded phase and is kept in "
                     "the output"
                   : "the calibration with the camera's lens (fringe calibrate camera); its "
                     "response is used and kept");
-  p.option("window", "PX", "homography: half-width of the window round each corner", "24");
-  addFitOptions(p);
-  addVirtualOptions(p);
-  addInteractiveOptions(p);
+  p.bind("window", fit.homography.half_window, "PX",
+         "homography: half-width of the window round each corner");
+  addFitOptions(p, o.fit);
+  addVirtualOptions(p, o.virtual_rig);
+  LiveCaptureOptions live;
+  addInteractiveOptions(p, live);
   if (const auto code = parseCommandLine(p, command, argc, argv, false)) return *code;
-  auto options = fitOptionsFrom(p);
-  if (!options) return reportFailure(command, options.status());
-  auto window = p.getInt("window", 24, 3, 200);
-  if (!window) return reportFailure(command, window.status());
-  options->homography.half_window = *window;
-  if (!p.has("output")) return reportFailure(command, invalidArgument("missing -o FILE"));
-  if (int(p.has("session")) + int(p.has("virtual")) + int(p.has("camera")) != 1)
+  if (const auto problems = o.check(); !problems.empty())
+    return reportFailure(command, invalidArgument(joinProblems(problems)));
+  CalibrationOptions options = o.fit.resolved();
+  if (o.output.empty()) return reportFailure(command, invalidArgument("missing -o FILE"));
+  if (int(!o.session.empty()) + int(o.virtual_rig.enabled) + int(p.has("camera")) != 1)
     return reportFailure(
         command, invalidArgument("give one source: --session DIR, --virtual or --camera DEV"));
-  if (p.has("interactive") && !p.has("virtual"))
+  if (p.has("interactive") && !o.virtual_rig.enabled)
     return reportFailure(
         command,
         invalidArgument("--interactive goes with --virtual (--camera is always interactive)"));
@@ -354,7 +453,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
     auto read = io::readCalibration(*p.get("calib"));
     if (!read) return reportFailure(command, read.status());
     base = std::move(read.value());
-    options->response = base->response;
+    options.response = base->response;
   }
 
   ScratchDir scratch;
@@ -363,42 +462,41 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   std::optional<calibrate::SessionSpec> spec;
   std::optional<decode::LensModel> camera;
   if (base && !system) camera = base->camera;
-  if (p.has("session")) {
-    session_dir = *p.get("session");
-  } else if (p.has("virtual") && !p.has("interactive")) {
+  if (!o.session.empty()) {
+    session_dir = o.session;
+  } else if (o.virtual_rig.enabled && !p.has("interactive")) {
     auto board = boardFrom(p);
     if (!board) return reportFailure(command, board.status());
-    auto vo = virtualOptionsFrom(p, *board, false);
+    auto vo = virtualSessionFrom(o.virtual_rig, *board, false);
     if (!vo) return reportFailure(command, vo.status());
-    if (options->method == calibrate::ProjectorMethod::kInverseCamera && board->blank_mm <= 0)
+    if (options.method == calibrate::ProjectorMethod::kInverseCamera && board->blank_mm <= 0)
       return reportFailure(
           command, invalidArgument("the inverse-camera method needs a board with a blank strip "
                                    "(--board ...:blank=MM)"));
-    session_dir =
-        p.has("save-session") ? std::filesystem::path(*p.get("save-session")) : scratch.path();
+    session_dir = sessionFolder(o.virtual_rig, scratch);
     auto session = calibrate::renderVirtualSession(*vo, session_dir);
     if (!session) return reportFailure(command, session.status());
     truth = vo->truth;
     std::printf("%s: rendered %d views of %s with the virtual rig into %s\n", command.c_str(),
                 vo->views, board->toString().c_str(), session_dir.string().c_str());
-    if (system && !p.has("camera-images")) {
+    if (system && o.camera_images.empty()) {
       // The camera's own views first, the board anywhere in the image (room light).
-      auto co = virtualOptionsFrom(p, *board, true);
+      auto co = virtualSessionFrom(o.virtual_rig, *board, true);
       if (!co) return reportFailure(command, co.status());
       co->seed += 1000;
       const auto camera_dir = session_dir / "camera";
       auto rendered = calibrate::renderVirtualSession(*co, camera_dir);
       if (!rendered) return reportFailure(command, rendered.status());
-      (void)p.set("camera-images", camera_dir.string());  // an unbound option: cannot fail
+      o.camera_images = camera_dir.string();
       std::printf("%s: and %d camera-only views into %s\n", command.c_str(), co->views,
                   camera_dir.string().c_str());
     }
   } else {
     auto board = boardFrom(p);
     if (!board) return reportFailure(command, board.status());
-    session_dir =
-        p.has("save-session") ? std::filesystem::path(*p.get("save-session")) : scratch.path();
-    const Status captured = captureProjectorSession(p, *board, options->method, session_dir);
+    session_dir = sessionFolder(o.virtual_rig, scratch);
+    const Status captured =
+        captureProjectorSession(p, live, o.virtual_rig, *board, options.method, session_dir);
     if (!captured.isOk()) return reportFailure(command, captured);
   }
   auto read_spec = calibrate::readSessionSpec(session_dir);
@@ -414,10 +512,10 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   }
   CalibrationReport camera_report;
   bool camera_fitted = false;
-  if (system && p.has("camera-images")) {
-    auto images = calibrate::loadBoardImages(*p.get("camera-images"));
+  if (system && !o.camera_images.empty()) {
+    auto images = calibrate::loadBoardImages(o.camera_images);
     if (!images) return reportFailure(command, images.status());
-    auto fitted = calibrate::calibrateCamera(spec->board, *images, *options);
+    auto fitted = calibrate::calibrateCamera(spec->board, *images, options);
     if (!fitted) return reportFailure(command, fitted.status());
     camera_report = std::move(fitted.value());
     camera = camera_report.rig.camera;
@@ -425,7 +523,7 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
     printReport("system", camera_report);
   }
   auto report =
-      calibrate::calibrateSession(session_dir, *spec, camera ? &*camera : nullptr, *options);
+      calibrate::calibrateSession(session_dir, *spec, camera ? &*camera : nullptr, options);
   if (!report) return reportFailure(command, report.status());
   printReport(system ? "system" : "projector", *report);
   if (camera_fitted) {  // printed above with its own views; the JSON report holds it too
@@ -452,10 +550,9 @@ int runProjectorOrSystem(int argc, char** argv, bool system) {
   if (auto problems = out.check(); !problems.empty())
     return reportFailure(command,
                          badInput("the fitted calibration is not usable: " + joinProblems(problems)));
-  if (Status s = io::writeCalibration(*p.get("output"), out); !s.isOk())
-    return reportFailure(command, s);
-  if (Status s = writeReport(p, *report); !s.isOk()) return reportFailure(command, s);
-  std::printf("%s: wrote %s%s\n", command.c_str(), p.get("output")->c_str(),
+  if (Status s = io::writeCalibration(o.output, out); !s.isOk()) return reportFailure(command, s);
+  if (Status s = writeReport(o.fit, *report); !s.isOk()) return reportFailure(command, s);
+  std::printf("%s: wrote %s%s\n", command.c_str(), o.output.c_str(),
               base && !base->response.isLinear() ? " (with the response of --calib)" : "");
   return 0;
 }
@@ -475,24 +572,35 @@ int runCalibrateCheck(int argc, char** argv) {
       "on that surface (their spacing against the square size). A good calibration gives a\n"
       "flatness near the depth noise and a scale error under 0.1%. --view DIR holds board.png\n"
       "and the column Gray-code + phase set (a session view, or fringe calibrate patterns).");
-  p.option("calib", "FILE", "the calibration to check");
+  CheckOptions o;
+  p.bind("calib", o.calib, "FILE", "the calibration to check");
   addBoardOptions(p);
-  p.option("view", "DIR", "a view folder: board.png and col-*.png");
-  p.option("session", "DIR", "the session the view belongs to (its session.json gives the period)");
-  p.flag("virtual",
-         "render the board in front of the virtual rig (whose truth the calibration should match)");
-  p.option("distance", "MM", "virtual: the board's distance", "800");
-  p.option("tilt", "DEG", "virtual: the board's tilt about the vertical axis", "20");
-  p.option("max-flatness-mm", "MM", "exit 3 when the flatness rms is worse", "");
-  p.option("max-scale-error", "PERCENT", "exit 3 when the scale error is worse", "");
+  p.bind("view", o.view, "DIR", "a view folder: board.png and col-*.png");
+  p.bind("session", o.session, "DIR",
+         "the session the view belongs to (its session.json gives the period)");
+  p.bindFlag(
+      "virtual", o.virtual_board,
+      "render the board in front of the virtual rig (whose truth the calibration should match)");
+  p.bind("distance", o.distance_mm, "MM", "virtual: the board's distance");
+  p.bind("tilt", o.tilt_degrees, "DEG", "virtual: the board's tilt about the vertical axis");
+  p.bindWith("max-flatness-mm", "MM", "exit 3 when the flatness rms is worse", "",
+             [&o](const std::string& text) {
+               return parseInto("max-flatness-mm", text, o.max_flatness_mm);
+             });
+  p.bindWith("max-scale-error", "PERCENT", "exit 3 when the scale error is worse", "",
+             [&o](const std::string& text) {
+               return parseInto("max-scale-error", text, o.max_scale_error_percent);
+             });
   if (const auto code = parseCommandLine(p, "calibrate check", argc, argv, false)) return *code;
   const char* command = "calibrate check";
-  if (!p.has("calib")) return reportFailure(command, invalidArgument("missing --calib FILE"));
-  auto rig = io::readCalibration(*p.get("calib"));
+  if (o.calib.empty()) return reportFailure(command, invalidArgument("missing --calib FILE"));
+  if (const auto problems = o.check(); !problems.empty())
+    return reportFailure(command, invalidArgument(joinProblems(problems)));
+  auto rig = io::readCalibration(o.calib);
   if (!rig) return reportFailure(command, rig.status());
   auto board = boardFrom(p);
   if (!board) return reportFailure(command, board.status());
-  if (int(p.has("view")) + int(p.has("virtual")) != 1)
+  if (int(!o.view.empty()) + int(o.virtual_board) != 1)
     return reportFailure(command, invalidArgument("give one source: --view DIR or --virtual"));
   calibrate::SessionSpec spec;
   spec.board = *board;
@@ -500,33 +608,30 @@ int runCalibrateCheck(int argc, char** argv) {
   spec.projector_height = rig->projector.height;
   ScratchDir scratch;
   std::filesystem::path view_dir;
-  if (p.has("view")) {
-    view_dir = *p.get("view");
+  if (!o.view.empty()) {
+    view_dir = o.view;
     const std::filesystem::path session =
-        p.has("session") ? std::filesystem::path(*p.get("session")) : view_dir.parent_path();
+        o.session.empty() ? view_dir.parent_path() : std::filesystem::path(o.session);
     if (std::filesystem::exists(session / "session.json")) {
       auto read = calibrate::readSessionSpec(session);
       if (!read) return reportFailure(command, read.status());
       spec.period = read->period;
     }
   } else {
-    auto distance = p.getDouble("distance", 800, 200, 5000);
-    auto tilt = p.getDouble("tilt", 20, -60, 60);
-    if (!distance) return reportFailure(command, distance.status());
-    if (!tilt) return reportFailure(command, tilt.status());
-    auto vo = virtualOptionsFrom(p, *board, false);
+    auto vo = virtualSessionFrom(VirtualRigOptions{}, *board, false);
     if (!vo) return reportFailure(command, vo.status());
     vo->views = 1;
     vo->projected_checker = false;
-    vo->distance_min = vo->distance_max = *distance;
+    vo->distance_min = vo->distance_max = o.distance_mm;
     vo->max_tilt_degrees = 0;
     vo->parallel_views = true;
     // A fixed, tilted pose: turned about the vertical axis, centred on the camera's axis.
     const auto& b = vo->board;
     calibrate::BoardPose pose;
-    pose.R = Eigen::AngleAxisd(*tilt * 3.14159265358979323846 / 180.0, Eigen::Vector3d::UnitY())
-                 .toRotationMatrix();
-    pose.t = Eigen::Vector3d(0, 0, *distance) -
+    pose.R =
+        Eigen::AngleAxisd(o.tilt_degrees * 3.14159265358979323846 / 180.0, Eigen::Vector3d::UnitY())
+            .toRotationMatrix();
+    pose.t = Eigen::Vector3d(0, 0, o.distance_mm) -
              pose.R * Eigen::Vector3d(0.5 * b.patternWidthMm(), 0.5 * b.patternHeightMm(), 0);
     auto written = calibrate::renderCheckView(*vo, pose, scratch.path());
     if (!written) return reportFailure(command, written.status());
@@ -547,23 +652,16 @@ int runCalibrateCheck(int argc, char** argv) {
       "the printed grid\n",
       check->corners, check->scale_error_percent, check->corner_rms_mm);
   int code = 0;
-  if (p.has("max-flatness-mm")) {
-    auto limit = p.getDouble("max-flatness-mm", 1, 0, 1000);
-    if (!limit) return reportFailure(command, limit.status());
-    if (check->flatness_rms_mm > *limit) {
-      std::printf("calibrate check: FAILED: flatness %.3f mm rms is over %.3f mm\n",
-                  check->flatness_rms_mm, *limit);
-      code = 3;
-    }
+  if (o.max_flatness_mm && check->flatness_rms_mm > *o.max_flatness_mm) {
+    std::printf("calibrate check: FAILED: flatness %.3f mm rms is over %.3f mm\n",
+                check->flatness_rms_mm, *o.max_flatness_mm);
+    code = 3;
   }
-  if (p.has("max-scale-error")) {
-    auto limit = p.getDouble("max-scale-error", 1, 0, 100);
-    if (!limit) return reportFailure(command, limit.status());
-    if (std::fabs(check->scale_error_percent) > *limit) {
-      std::printf("calibrate check: FAILED: scale error %+.3f%% is over %.3f%%\n",
-                  check->scale_error_percent, *limit);
-      code = 3;
-    }
+  if (o.max_scale_error_percent &&
+      std::fabs(check->scale_error_percent) > *o.max_scale_error_percent) {
+    std::printf("calibrate check: FAILED: scale error %+.3f%% is over %.3f%%\n",
+                check->scale_error_percent, *o.max_scale_error_percent);
+    code = 3;
   }
   return code;
 }

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 #include <thread>
 
+#include "calibrate_geometry.h"
 #include "camera_options.h"
 #include "commands.h"
 #include "fringe/decode/pattern_set.h"
@@ -15,7 +16,7 @@
 #include "fringe/io/writers.h"
 #include "fringe/render/image_window.h"
 #include "fringe/render/projector_window.h"
-#include "calibrate_geometry.h"
+#include "option_checks.h"
 
 namespace fringe::tools {
 namespace {
@@ -162,37 +163,37 @@ struct Session {
   std::unique_ptr<render::ProjectorWindow> projector;
   // What the projector can show; shared with a virtual source, which renders them.
   std::shared_ptr<const std::vector<Image<float>>> patterns;
-  int settle_ms = 300;
+  int settle_ms = 0;  // LiveCaptureOptions'
   bool real = false;
 };
 
 // Opens the camera (or the virtual rig) and, when `patterns` is not empty, the projector.
-Result<Session> openSession(ArgParser& p, const BoardSpec& board,
+Result<Session> openSession(ArgParser& p, const LiveCaptureOptions& live,
+                            const VirtualRigOptions& virtual_rig, const BoardSpec& board,
                             std::vector<Image<float>> patterns, bool camera_only) {
   Session s;
   s.patterns = std::make_shared<const std::vector<Image<float>>>(std::move(patterns));
-  auto settle = p.getInt("settle-ms", 300, 0, 10000);
-  if (!settle) return settle.status();
-  s.settle_ms = *settle;
-  if (p.has("camera")) {
-    if (Status st = applyCameraConfig(p); !st.isOk()) return st;
-    auto camera = openCameraFrom(p, 1, 0);
+  const bool real = !live.camera.camera.empty();
+  if (real) FRINGE_RETURN_IF_ERROR(applyCameraConfig(p));  // into `live`, through the parser
+  if (auto problems = live.check(); !problems.empty())
+    return invalidArgument(joinProblems(problems));
+  s.settle_ms = live.settle_ms;
+  if (real) {
+    auto camera = openCamera(live.camera, 1, 0);
     if (!camera) return camera.status();
     s.source = std::make_unique<CameraLiveSource>(std::move(camera.value()));
     s.real = true;
     if (!s.patterns->empty()) {
-      auto monitor = p.getInt("monitor", 0, 0, 16);
-      if (!monitor) return monitor.status();
       std::vector<Image<uint8_t>> images = decode::quantizePatterns(*s.patterns);
       render::ProjectorOptions po;
-      po.monitor = *monitor;
-      po.fullscreen = !p.has("windowed");
+      po.monitor = live.monitor;
+      po.fullscreen = !live.windowed;
       auto window = render::ProjectorWindow::open(images, po);
       if (!window) return window.status();
       s.projector = std::move(window.value());
     }
   } else {
-    auto vo = virtualOptionsFrom(p, board, camera_only);
+    auto vo = virtualSessionFrom(virtual_rig, board, camera_only);
     if (!vo) return vo.status();
     s.source = std::make_unique<VirtualLiveSource>(*vo, s.patterns);
   }
@@ -256,21 +257,32 @@ Status interactiveLoop(Session& s, const BoardSpec& board, const std::string& ti
 
 }  // namespace
 
-void addInteractiveOptions(ArgParser& p) {
-  addCameraOptions(p);
+std::vector<std::string> LiveCaptureOptions::check() const {
+  std::vector<std::string> problems;
+  checkRange(problems, "settle-ms", settle_ms, 0, 10000);
+  checkRange(problems, "monitor", monitor, 0, 16);
+  if (!camera.camera.empty())
+    for (auto& problem : camera.check()) problems.push_back(std::move(problem));
+  return problems;
+}
+
+void addInteractiveOptions(ArgParser& p, LiveCaptureOptions& o) {
+  addCameraOptions(p, o.camera);
   p.flag(
       "interactive",
       "with --virtual: the live window on the virtual rig (try the capture flow without hardware)");
-  p.option("monitor", "N", "live: the projector's monitor (fringe monitors)", "0");
-  p.flag("windowed", "live: the projector in a window instead of fullscreen");
-  p.option("settle-ms", "MS", "live: wait after each pattern change before taking a frame", "300");
+  p.bind("monitor", o.monitor, "N", "live: the projector's monitor (fringe monitors)");
+  p.bindFlag("windowed", o.windowed, "live: the projector in a window instead of fullscreen");
+  p.bind("settle-ms", o.settle_ms, "MS",
+         "live: wait after each pattern change before taking a frame");
 }
 
-Status captureCameraViews(ArgParser& p, const BoardSpec& board,
+Status captureCameraViews(ArgParser& p, const LiveCaptureOptions& live,
+                          const VirtualRigOptions& virtual_rig, const BoardSpec& board,
                           const calibrate::ViewScreenOptions& screen,
                           const std::filesystem::path& dir) {
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
-  auto session = openSession(p, board, {}, true);
+  auto session = openSession(p, live, virtual_rig, board, {}, true);
   if (!session) return session.status();
   calibrate::ViewScreener screener(session->source->width(), session->source->height(), screen);
   int attempts = 0;
@@ -294,7 +306,8 @@ Status captureCameraViews(ArgParser& p, const BoardSpec& board,
                          capture, progress);
 }
 
-Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
+Status captureProjectorSession(ArgParser& p, const LiveCaptureOptions& live,
+                               const VirtualRigOptions& virtual_rig, const BoardSpec& board,
                                calibrate::ProjectorMethod method,
                                const std::filesystem::path& dir) {
   FRINGE_RETURN_IF_ERROR(io::prepareOutputDirectory(dir.string()));
@@ -302,18 +315,18 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
   spec.board = board;
   // The projector's size: the virtual rig's, or the monitor's.
   calibrate::VirtualSessionOptions virtual_options;
-  if (p.has("camera")) {
+  if (!live.camera.camera.empty()) {
     auto monitors = render::listMonitors();
     if (!monitors) return monitors.status();
-    auto monitor = p.getInt("monitor", 0, 0, 16);
-    if (!monitor) return monitor.status();
-    if (*monitor >= int(monitors->size()))
-      return invalidArgument("there is no monitor " + std::to_string(*monitor) +
+    if (auto problems = live.check(); !problems.empty())
+      return invalidArgument(joinProblems(problems));
+    if (live.monitor >= int(monitors->size()))
+      return invalidArgument("there is no monitor " + std::to_string(live.monitor) +
                              " (fringe monitors lists them)");
-    spec.projector_width = (*monitors)[std::size_t(*monitor)].width;
-    spec.projector_height = (*monitors)[std::size_t(*monitor)].height;
+    spec.projector_width = (*monitors)[std::size_t(live.monitor)].width;
+    spec.projector_height = (*monitors)[std::size_t(live.monitor)].height;
   } else {
-    auto vo = virtualOptionsFrom(p, board, false);
+    auto vo = virtualSessionFrom(virtual_rig, board, false);
     if (!vo) return vo.status();
     spec.projector_width = vo->truth.projector.width;
     spec.projector_height = vo->truth.projector.height;
@@ -344,7 +357,7 @@ Status captureProjectorSession(ArgParser& p, const BoardSpec& board,
       for (auto& f : *frames) patterns.push_back(std::move(f));
     }
   }
-  auto session = openSession(p, board, std::move(patterns), false);
+  auto session = openSession(p, live, virtual_rig, board, std::move(patterns), false);
   if (!session) return session.status();
   calibrate::CoverageMap coverage(session->source->width(), session->source->height());
   int views = 0;

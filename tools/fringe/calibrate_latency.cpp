@@ -16,6 +16,7 @@
 #include "fringe/render/projector_window.h"
 #include "fringe/sync/exposure_guidance.h"
 #include "fringe/sync/latency.h"
+#include "option_checks.h"
 
 namespace fringe::tools {
 namespace {
@@ -53,34 +54,63 @@ void report(const sync::LatencyEstimate& e, const sync::ExposurePlan& plan) {
   for (const auto& w : advice.warnings) std::printf("calibrate latency: WARNING: %s\n", w.c_str());
 }
 
+// `fringe calibrate latency`'s options. The virtual rig's (latency_ms, fps, display_hz) are
+// checked only with --virtual, the projector's monitor only without.
+struct LatencyCommandOptions {
+  bool virtual_rig = false;
+  int monitor = 0;
+  bool windowed = false;
+  double exposure_ms = 4.0;  // the camera's; set it on the camera too
+  double seconds = 6.0;      // how long to flash
+  int flash_flips = 10;      // vsyncs each black and each white screen lasts
+  double latency_ms = 30.0;  // the virtual rig's true latency
+  double fps = 59.0;         // the virtual camera's: a little off the display's
+  double display_hz = 60.0;
+  CameraOptions camera;
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "exposure-ms", exposure_ms, 0.01, 1000.0);
+    checkRange(problems, "seconds", seconds, 0.5, 600.0);
+    checkRange(problems, "flash-flips", flash_flips, 2, 600);
+    if (virtual_rig) {
+      checkRange(problems, "latency-ms", latency_ms, 0.0, 240.0);
+      checkRange(problems, "fps", fps, 1.0, 1000.0);
+      checkRange(problems, "display-hz", display_hz, 1.0, 1000.0);
+    } else {
+      checkRange(problems, "monitor", monitor, 0, 64);
+      if (!camera.camera.empty())
+        for (auto& problem : camera.check()) problems.push_back(std::move(problem));
+    }
+    return problems;
+  }
+};
+
 }  // namespace
 
 int runLatency(int argc, char** argv) {
+  LatencyCommandOptions o;
   ArgParser p("calibrate latency", "--virtual [options] | --camera v4l2:PATH --monitor N [options]",
               "Measures the display-to-camera latency for software sync: the projector flashes\n"
               "black and white (--flash-flips vsyncs each) while the camera runs free; every\n"
               "frame's brightness against the flash timeline gives the delay between a flip and\n"
               "the camera seeing it, on the camera's own timestamps. Run the camera at a rate a\n"
               "little off the display's so that some exposures straddle each flash edge.");
-  p.flag("virtual", "measure the free-running virtual rig instead of real hardware");
-  p.option("monitor", "N", "the projector's monitor (fringe monitors)", "0");
-  p.flag("windowed", "a window instead of fullscreen (set-up on a desktop)");
-  p.option("exposure-ms", "MS", "the camera's exposure (set it on the camera too)", "4");
-  p.option("seconds", "S", "how long to flash", "6");
-  p.option("flash-flips", "N", "vsyncs each black and each white screen lasts", "10");
-  p.option("latency-ms", "MS", "virtual: the rig's true latency", "30");
-  p.option("fps", "RATE", "virtual: camera frame rate", "59");
-  p.option("display-hz", "HZ", "virtual: projector refresh", "60");
-  addCameraOptions(p);
+  p.bindFlag("virtual", o.virtual_rig,
+             "measure the free-running virtual rig instead of real hardware");
+  p.bind("monitor", o.monitor, "N", "the projector's monitor (fringe monitors)");
+  p.bindFlag("windowed", o.windowed, "a window instead of fullscreen (set-up on a desktop)");
+  p.bind("exposure-ms", o.exposure_ms, "MS", "the camera's exposure (set it on the camera too)");
+  p.bind("seconds", o.seconds, "S", "how long to flash");
+  p.bind("flash-flips", o.flash_flips, "N", "vsyncs each black and each white screen lasts");
+  p.bind("latency-ms", o.latency_ms, "MS", "virtual: the rig's true latency");
+  p.bind("fps", o.fps, "RATE", "virtual: camera frame rate");
+  p.bind("display-hz", o.display_hz, "HZ", "virtual: projector refresh");
+  addCameraOptions(p, o.camera);
   if (const auto code = parseCommandLine(p, "calibrate latency", argc, argv, false)) return *code;
   if (Status s = applyCameraConfig(p); !s.isOk()) return reportFailure("calibrate latency", s);
-  auto exposure = p.getDouble("exposure-ms", 4.0, 0.01, 1000.0);
-  auto seconds = p.getDouble("seconds", 6.0, 0.5, 600.0);
-  auto flash = p.getInt("flash-flips", 10, 2, 600);
-  for (const Status* s : {&exposure.status(), &seconds.status(), &flash.status()}) {
-    if (!s->isOk()) return reportFailure("calibrate latency", *s);
-  }
-  if (p.has("virtual") == p.has("camera")) {
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("calibrate latency", invalidArgument(joinProblems(problems)));
+  if (o.virtual_rig == !o.camera.camera.empty()) {
     return reportFailure(
         "calibrate latency",
         invalidArgument("give --virtual, or --camera with the projector's --monitor"));
@@ -88,16 +118,10 @@ int runLatency(int argc, char** argv) {
   std::vector<sync::FlashFrame> frames;
   std::vector<sync::FlashFlip> flips;
   sync::LatencyOptions lo;
-  lo.exposure_s = *exposure * 1e-3;
+  lo.exposure_s = o.exposure_ms * 1e-3;
   sync::ExposurePlan plan;
   plan.exposure_s = lo.exposure_s;
-  if (p.has("virtual")) {
-    auto latency = p.getDouble("latency-ms", 30.0, 0.0, 240.0);
-    auto fps = p.getDouble("fps", 59.0, 1.0, 1000.0);
-    auto display = p.getDouble("display-hz", 60.0, 1.0, 1000.0);
-    for (const Status* s : {&latency.status(), &fps.status(), &display.status()}) {
-      if (!s->isOk()) return reportFailure("calibrate latency", *s);
-    }
+  if (o.virtual_rig) {
     const decode::RigCalibration rig = decode::defaultVirtualRig(320, 240);
     std::vector<Image<float>> screens;
     screens.emplace_back(rig.projector.width, rig.projector.height);
@@ -105,16 +129,16 @@ int runLatency(int argc, char** argv) {
     screens[0].fill(0.0f);
     screens[1].fill(1.0f);
     capture::FreeRunOptions fr;
-    fr.display_hz = *display;
-    fr.camera_fps = *fps;
+    fr.display_hz = o.display_hz;
+    fr.camera_fps = o.fps;
     fr.exposure_s = lo.exposure_s;
-    fr.latency_s = *latency * 1e-3;
+    fr.latency_s = o.latency_ms * 1e-3;
     fr.camera_phase_s = 0.0;
     fr.loop_frames = 1;
     fr.paced = false;
-    fr.frame_limit = uint64_t(*seconds * *fps);
-    for (int i = 0; i < *flash; ++i) fr.program.push_back(0);
-    for (int i = 0; i < *flash; ++i) fr.program.push_back(1);
+    fr.frame_limit = uint64_t(o.seconds * o.fps);
+    for (int i = 0; i < o.flash_flips; ++i) fr.program.push_back(0);
+    for (int i = 0; i < o.flash_flips; ++i) fr.program.push_back(1);
     capture::PhotometricOptions ph;
     ph.exposure = 0.6;
     auto made = capture::FreeRunRig::create(rig, capture::parseSceneSpec(kLatencyScene).value(), ph,
@@ -130,34 +154,32 @@ int runLatency(int argc, char** argv) {
       if (*got != capture::ReadOutcome::kFrame) break;
       frames.push_back({frame.info.timestamp, brightness(frame)});
     }
-    plan.display_hz = *display;
-    plan.camera_fps = *fps;
+    plan.display_hz = o.display_hz;
+    plan.camera_fps = o.fps;
     auto estimate = sync::estimateLatency(frames, flips, lo);
     if (!estimate) return reportFailure("calibrate latency", estimate.status());
     report(*estimate, plan);
     std::printf(
         "calibrate latency: the virtual rig's true latency is %.2f ms: measured %+.3f ms off\n",
-        *latency, (estimate->latency_s - *latency * 1e-3) * 1e3);
+        o.latency_ms, (estimate->latency_s - o.latency_ms * 1e-3) * 1e3);
     return 0;
   }
 
   // Real hardware: the flashes on the projector's monitor, the camera in a thread of its own.
-  auto monitor = p.getInt("monitor", 0, 0, 64);
-  if (!monitor) return reportFailure("calibrate latency", monitor.status());
-  auto camera = openCameraFrom(p, 1, 0);
+  auto camera = openCamera(o.camera, 1, 0);
   if (!camera) return reportFailure("calibrate latency", camera.status());
   auto monitors = render::listMonitors();
   if (!monitors) return reportFailure("calibrate latency", monitors.status());
-  if (*monitor >= int(monitors->size())) {
+  if (o.monitor >= int(monitors->size())) {
     return reportFailure("calibrate latency",
-                         invalidArgument("there is no monitor " + std::to_string(*monitor) +
+                         invalidArgument("there is no monitor " + std::to_string(o.monitor) +
                                          " (fringe monitors lists them)"));
   }
-  const auto& m = (*monitors)[std::size_t(*monitor)];
+  const auto& m = (*monitors)[std::size_t(o.monitor)];
   render::ProjectorOptions po;
-  po.monitor = *monitor;
-  po.fullscreen = !p.has("windowed");
-  po.hold = *flash;
+  po.monitor = o.monitor;
+  po.fullscreen = !o.windowed;
+  po.hold = o.flash_flips;
   std::vector<Image<uint8_t>> screens;
   screens.push_back(render::testScreen(render::TestScreen::kBlack, m.width, m.height));
   screens.push_back(render::testScreen(render::TestScreen::kWhite, m.width, m.height));
@@ -179,7 +201,7 @@ int runLatency(int argc, char** argv) {
     }
   });
   const double refresh = m.refresh_hz > 0 ? m.refresh_hz : 60.0;
-  const Status shown = (*window)->run(uint64_t(*seconds * refresh), [&](const render::Flip& f) {
+  const Status shown = (*window)->run(uint64_t(o.seconds * refresh), [&](const render::Flip& f) {
     flips.push_back({f.time, f.pattern == 1});
   });
   done.store(true);

@@ -14,35 +14,54 @@
 #include "commands.h"
 #include "fringe/capture/libcamera_camera.h"
 #include "fringe/capture/v4l2_camera.h"
+#include "option_checks.h"
 
 namespace fringe::tools {
 
-void addCameraOptions(ArgParser& p) {
-  p.option("camera", "v4l2:PATH|libcamera:ID",
-           "a live camera: a V4L2 device, or a libcamera camera by id or number (fringe cameras "
-           "lists both)");
-  p.option("camera-format", "FOURCC",
-           "V4L2: GREY, Y16, Y12, Y10, YUYV, UYVY, NV12, NV21, YU12, YV12, RGB3, BGR3, MJPG; "
-           "libcamera: its names "
-           "(R8, YUYV, NV12, BGR888, ...) (default: the best offered)");
-  p.option("camera-size", "WxH", "frame size (default: the camera's current)");
-  p.option("camera-fps", "FPS", "frame rate (default: the camera's current)");
-  p.option("camera-buffers", "N", "driver buffers", "4");
-  p.option(
-      "camera-control", "NAME=V,...",
-      "controls set before streaming: V4L2 names (auto_exposure=1,exposure_time_absolute=100) or "
-      "libcamera's ExposureTime=US,AnalogueGain=G");
-  p.option("camera-stall-s", "S",
-           "stop with an error after S seconds without a frame (0: wait for ever)", "5");
-  p.option("camera-config", "JSON",
-           "camera settings from a file: {\"camera\": \"v4l2:/dev/video0\", \"format\": \"GREY\", "
-           "\"size\": "
-           "\"640x480\", \"fps\": 60, \"controls\": {\"exposure_time_absolute\": 100}} (options "
-           "given here win)");
-  p.option("camera-reconnect", "S",
-           "V4L2: when the camera is unplugged, wait up to S seconds for it to come back and go on "
-           "(0: stop)",
-           "0");
+std::vector<std::string> CameraOptions::check() const {
+  std::vector<std::string> problems;
+  if (!camera.empty() && camera.rfind("v4l2:", 0) != 0 && camera.rfind("libcamera:", 0) != 0)
+    problems.push_back(
+        "--camera takes v4l2:PATH (e.g. v4l2:/dev/video0) or libcamera:ID (e.g. libcamera:1), "
+        "got \"" +
+        camera + "\"");
+  checkRange(problems, "camera-fps", settings.fps, 0.0, 10000.0);
+  checkRange(problems, "camera-buffers", settings.buffers, 2, 32);
+  checkRange(problems, "camera-stall-s", settings.stall_timeout_s, 0.0, 86400.0);
+  checkRange(problems, "camera-reconnect", settings.reconnect_s, 0.0, 86400.0);
+  return problems;
+}
+
+void addCameraOptions(ArgParser& p, CameraOptions& o) {
+  capture::V4l2Options& s = o.settings;
+  p.bind("camera", o.camera, "v4l2:PATH|libcamera:ID",
+         "a live camera: a V4L2 device, or a libcamera camera by id or number (fringe cameras "
+         "lists both)");
+  p.bind("camera-format", s.format, "FOURCC",
+         "V4L2: GREY, Y16, Y12, Y10, YUYV, UYVY, NV12, NV21, YU12, YV12, RGB3, BGR3, MJPG; "
+         "libcamera: its names (R8, YUYV, NV12, BGR888, ...) (default: the best offered)");
+  p.bindWith("camera-size", "WxH", "frame size (default: the camera's current)", "",
+             [&s](const std::string& text) {
+               auto size = parseSize(text);
+               if (!size) return invalidArgument("--camera-size: " + size.status().message());
+               s.width = size->first;
+               s.height = size->second;
+               return Status::ok();
+             });
+  p.bind("camera-fps", s.fps, "FPS", "frame rate (0: the camera's current)");
+  p.bind("camera-buffers", s.buffers, "N", "driver buffers");
+  p.bind("camera-control", o.controls, "NAME=V,...",
+         "controls set before streaming: V4L2 names (auto_exposure=1,exposure_time_absolute=100) "
+         "or libcamera's ExposureTime=US,AnalogueGain=G");
+  p.bind("camera-stall-s", s.stall_timeout_s, "S",
+         "stop with an error after S seconds without a frame (0: wait for ever)");
+  p.bind("camera-config", o.config, "JSON",
+         "camera settings from a file: {\"camera\": \"v4l2:/dev/video0\", \"format\": \"GREY\", "
+         "\"size\": \"640x480\", \"fps\": 60, \"controls\": {\"exposure_time_absolute\": 100}} "
+         "(options given here win)");
+  p.bind("camera-reconnect", s.reconnect_s, "S",
+         "V4L2: when the camera is unplugged, wait up to S seconds for it to come back and go on "
+         "(0: stop)");
 }
 
 Status applyCameraConfig(ArgParser& p) {
@@ -100,80 +119,56 @@ Status applyCameraConfig(ArgParser& p) {
   return Status::ok();
 }
 
-Result<std::unique_ptr<capture::FrameSource>> openCameraFrom(const ArgParser& p,
-                                                             int frames_per_pattern,
-                                                             int first_phase_frame) {
-  const std::string spec = *p.get("camera");
-  const bool v4l2 = spec.rfind("v4l2:", 0) == 0, libcamera = spec.rfind("libcamera:", 0) == 0;
-  if (!v4l2 && !libcamera)
-    return invalidArgument(
-        "--camera takes v4l2:PATH (e.g. v4l2:/dev/video0) or libcamera:ID (e.g. libcamera:1), got "
-        "\"" +
-        spec + "\"");
-  int width = 0, height = 0;
-  if (p.has("camera-size")) {
-    auto size = parseSize(*p.get("camera-size"));
-    if (!size) return size.status();
-    width = size->first;
-    height = size->second;
-  }
-  auto fps = p.getDouble("camera-fps", 0.0, 0.0, 10000.0);
-  auto buffers = p.getInt("camera-buffers", 4, 2, 32);
-  auto stall = p.getDouble("camera-stall-s", 5.0, 0.0, 86400.0);
-  auto reconnect = p.getDouble("camera-reconnect", 0.0, 0.0, 86400.0);
-  for (const Status* s : {&fps.status(), &buffers.status(), &stall.status(), &reconnect.status()})
-    if (!s->isOk()) return *s;
+Result<std::unique_ptr<capture::FrameSource>> openCamera(const CameraOptions& o,
+                                                         int frames_per_pattern,
+                                                         int first_phase_frame) {
+  if (const auto problems = o.check(); !problems.empty())
+    return invalidArgument(joinProblems(problems));
+  if (o.camera.empty()) return invalidArgument("no --camera given");
   std::vector<std::pair<std::string, long long>> controls;
-  if (p.has("camera-control")) {
-    std::stringstream list(*p.get("camera-control"));
-    std::string item;
-    while (std::getline(list, item, ',')) {
-      const auto eq = item.find('=');
-      char* end = nullptr;
-      const long long value =
-          eq == std::string::npos ? 0 : std::strtoll(item.c_str() + eq + 1, &end, 0);
-      if (eq == std::string::npos || eq == 0 || !end || *end != '\0' ||
-          end == item.c_str() + eq + 1)
-        return invalidArgument("--camera-control takes NAME=VALUE,... (got \"" + item + "\")");
-      controls.emplace_back(item.substr(0, eq), value);
-    }
+  std::stringstream list(o.controls);
+  std::string item;
+  while (std::getline(list, item, ',')) {
+    const auto eq = item.find('=');
+    char* end = nullptr;
+    const long long value =
+        eq == std::string::npos ? 0 : std::strtoll(item.c_str() + eq + 1, &end, 0);
+    if (eq == std::string::npos || eq == 0 || !end || *end != '\0' || end == item.c_str() + eq + 1)
+      return invalidArgument("--camera-control takes NAME=VALUE,... (got \"" + item + "\")");
+    controls.emplace_back(item.substr(0, eq), value);
   }
-  // What both backends take alike.
-  auto common = [&](auto& o) {
-    if (p.has("camera-format")) o.format = *p.get("camera-format");
-    o.width = width;
-    o.height = height;
-    o.fps = *fps;
-    o.buffers = *buffers;
-    o.stall_timeout_s = *stall;
-    o.frames_per_pattern = frames_per_pattern;
-    o.first_phase_frame = first_phase_frame;
-  };
-  if (libcamera) {
-    capture::LibcameraOptions o;
-    o.camera = spec.substr(10);
-    common(o);
+  if (o.camera.rfind("libcamera:", 0) == 0) {
+    capture::LibcameraOptions lc;
+    lc.camera = o.camera.substr(10);
+    lc.format = o.settings.format;
+    lc.width = o.settings.width;
+    lc.height = o.settings.height;
+    lc.fps = o.settings.fps;
+    lc.buffers = o.settings.buffers;
+    lc.stall_timeout_s = o.settings.stall_timeout_s;
+    lc.frames_per_pattern = frames_per_pattern;
+    lc.first_phase_frame = first_phase_frame;
     for (const auto& [name, value] : controls) {
       if (name == "ExposureTime") {
-        o.exposure_us = value;
+        lc.exposure_us = value;
       } else if (name == "AnalogueGain") {
-        o.gain = double(value);
+        lc.gain = double(value);
       } else {
         return invalidArgument(
             "a libcamera camera takes --camera-control ExposureTime=US and AnalogueGain=G (got \"" +
             name + "\")");
       }
     }
-    auto cam = capture::LibcameraCamera::open(o);
+    auto cam = capture::LibcameraCamera::open(lc);
     if (!cam) return cam.status();
     return std::unique_ptr<capture::FrameSource>(std::move(cam.value()));
   }
-  capture::V4l2Options o;
-  o.device = spec.substr(5);
-  common(o);
-  o.reconnect_s = *reconnect;
-  for (const auto& [name, value] : controls) o.controls.emplace_back(name, int64_t(value));
-  auto cam = capture::V4l2Camera::open(o);
+  capture::V4l2Options v4l2 = o.settings;
+  v4l2.device = o.camera.substr(5);
+  v4l2.frames_per_pattern = frames_per_pattern;
+  v4l2.first_phase_frame = first_phase_frame;
+  for (const auto& [name, value] : controls) v4l2.controls.emplace_back(name, int64_t(value));
+  auto cam = capture::V4l2Camera::open(v4l2);
   if (!cam) return cam.status();
   return std::unique_ptr<capture::FrameSource>(std::move(cam.value()));
 }

@@ -88,16 +88,18 @@ int runCameras(int argc, char** argv) {
       "Lists the V4L2 capture devices (/dev/video*): driver, formats with their sizes and\n"
       "frame rates, and controls with their ranges and values; then the cameras libcamera\n"
       "finds, with their stream formats and controls. Formats Fringe cannot read are marked.");
-  p.option("device", "PATH", "describe this V4L2 device only");
-  p.flag("json", "print JSON");
+  std::string device;  // empty: every device
+  bool json = false;
+  p.bind("device", device, "PATH", "describe this V4L2 device only");
+  p.bindFlag("json", json, "print JSON");
   if (const auto code = parseCommandLine(p, "cameras", argc, argv, false)) return *code;
   std::vector<capture::V4l2DeviceInfo> devices;
-  if (p.has("device")) {
-    auto d = capture::describeV4l2Device(*p.get("device"));
+  if (!device.empty()) {
+    auto d = capture::describeV4l2Device(device);
     if (!d) return reportFailure("cameras", d.status());
     if (!d->capture)
-      return reportFailure("cameras", badInput(*p.get("device") + " (" + d->card +
-                                               ") is not a video capture device"));
+      return reportFailure("cameras",
+                           badInput(device + " (" + d->card + ") is not a video capture device"));
     devices.push_back(std::move(d.value()));
   } else {
     devices = capture::listV4l2Cameras();
@@ -105,7 +107,7 @@ int runCameras(int argc, char** argv) {
   // libcamera's cameras too, unless one V4L2 device was asked for.
   std::vector<capture::LibcameraInfo> lc_cameras;
   std::string lc_error;
-  if (!p.has("device")) {
+  if (device.empty()) {
     auto listed = capture::listLibcameraCameras();
     if (listed) {
       lc_cameras = std::move(listed.value());
@@ -113,7 +115,7 @@ int runCameras(int argc, char** argv) {
       lc_error = listed.status().message();
     }
   }
-  if (p.has("json")) {
+  if (json) {
     nlohmann::json out = nlohmann::json::array();
     for (const auto& d : devices) out.push_back(deviceJson(d));
     for (const auto& c : lc_cameras) {
@@ -139,7 +141,7 @@ int runCameras(int argc, char** argv) {
         "(ls "
         "/dev/video*, dmesg)\n");
   for (const auto& d : devices) printDevice(d);
-  if (p.has("device")) return 0;
+  if (!device.empty()) return 0;
   if (!lc_error.empty()) std::printf("libcamera: %s\n", lc_error.c_str());
   if (lc_cameras.empty() && lc_error.empty()) std::printf("libcamera: no cameras\n");
   for (const auto& c : lc_cameras) {

@@ -10,6 +10,7 @@
 #include "fringe/core/result.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/decode/decoder.h"
+#include "fringe/decode/metric_decoder.h"
 #include "fringe/decode/pattern_set.h"
 #include "fringe/io/image_io.h"
 
@@ -77,13 +78,22 @@ struct DecodeJob {
 Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>& frames);
 
 // Calibrated decoding (`fringe decode --calib`): the pattern-set options, reading every frame.
-void addPatternSetOptions(ArgParser& parser, bool with_period_and_orientation);
-Result<decode::PatternSetSpec> patternSetFrom(const ArgParser& parser);
+// --method (whose default is set here: Gray code), --periods, --no-gray-inverse and, when asked,
+// --period and --orientation, bound to `spec`; its ranges are PatternSetSpec::check()'s.
+void addPatternSetOptions(ArgParser& parser, decode::PatternSetSpec& spec,
+                          bool with_period_and_orientation);
+// The set the parsed options describe: `bound` with --periods' multi-frequency choice applied.
+decode::PatternSetSpec patternSetFrom(const ArgParser& parser, decode::PatternSetSpec bound);
 // --calib FILE, or the built-in virtual rig; --scene SPEC|FILE, or the built-in scene.
 Result<decode::RigCalibration> calibrationFrom(const ArgParser& parser);
 Result<capture::SceneSpec> sceneFrom(const ArgParser& parser);
 Status writePatternSet(const decode::PatternSetSpec& spec, const std::string& dir, int bit_depth);
-Status metricDecodeAndWrite(const ArgParser& parser, const std::vector<std::string>& files,
-                            const std::string& output_dir, const OutputSelection& outputs);
+// Decodes `files`, the frames of options.patterns, with `rig` (read from `calib_path`) and
+// writes DIR/cloud.ply, ... and report.json. `options` must pass check(); `response` names
+// the handling of the projector response for the report (table, precompensated or none).
+Status metricDecodeAndWrite(const std::string& calib_path, const decode::RigCalibration& rig,
+                            const decode::MetricDecodeOptions& options, const std::string& response,
+                            const std::vector<std::string>& files, const std::string& output_dir,
+                            const OutputSelection& outputs);
 
 }  // namespace fringe::tools

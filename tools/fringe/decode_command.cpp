@@ -1,6 +1,7 @@
 // `fringe decode`: three fringe images in, point cloud, mesh, depth and phase maps out.
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,21 +15,52 @@
 #include "fringe/core/clock.h"
 #include "fringe/decode/simd.h"
 #include "fringe/io/atomic_file.h"
+#include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
 
 namespace fringe::tools {
 namespace {
 
-// The uncalibrated decoder's options are bound to `o` (their defaults are DecodeOptions'; the
-// ranges are DecodeOptions::check()'s); the rest are read by the paths that use them.
-ArgParser makeDecodeParser(decode::DecodeOptions& o) {
+// Everything `fringe decode` is told. The uncalibrated decoder's options are bound to
+// `uncalibrated` (their ranges are DecodeOptions::check()'s), the calibrated ones to
+// `calibrated` (MetricDecodeOptions::check()'s), which takes its noise threshold and
+// orientation from `uncalibrated`.
+struct DecodeCommandOptions {
+  std::string output;
+  std::string formats = "ply,obj,exr,png";
+  bool ascii = false;
+  std::optional<double> mesh_max_step;  // depth units; unset: zscale/4, or 10 mm calibrated
+  decode::DecodeOptions uncalibrated;
+  decode::MetricDecodeOptions calibrated;
+  std::string response = "table";  // table|precompensated|none
+
+  // The outputs' problems; each decoder's own are its options' check().
+  std::vector<std::string> checkOutputs() const {
+    std::vector<std::string> problems;
+    if (mesh_max_step && !(*mesh_max_step >= 0.0 && *mesh_max_step <= 1e12))
+      problems.push_back("the mesh's largest depth step must be 0..1e12 depth units");
+    return problems;
+  }
+};
+
+// A number for bindWith: all of `text`, finite (as the bound numbers are read).
+Status parseNumber(const std::string& name, const std::string& text, double& value) {
+  const char* end = text.data() + text.size();
+  const auto r = std::from_chars(text.data(), end, value);
+  if (text.empty() || r.ec != std::errc() || r.ptr != end || !std::isfinite(value))
+    return invalidArgument("--" + name + " must be a number, got '" + text + "'");
+  return Status::ok();
+}
+
+ArgParser makeDecodeParser(DecodeCommandOptions& c) {
   ArgParser p("decode", "IMG1 IMG2 IMG3 -o DIR [options]",
               "Decodes three phase-shifted fringe images (shifts of 2pi/3, in either direction and any\n"
               "rotation of the three) into a point cloud, mesh, depth map and phase map. Colour\n"
               "images are converted to luma; 16-bit images keep their precision. Uncalibrated depth\n"
               "uses the seed's model: depth = (phase_cycles - plane_phase) * zscale, with\n"
               "plane_phase = 0.5 - (c - N/2) / zskew along the fringe axis.");
-  p.option("output", "DIR", "output folder (created if missing)");
+  decode::DecodeOptions& o = c.uncalibrated;
+  p.bind("output", c.output, "DIR", "output folder (created if missing)");
   p.alias('o', "output");
   p.bind("noise-threshold", o.noise_threshold, "N",
          "minimum fringe amplitude, 8-bit grey levels (0-255); darker pixels are masked");
@@ -56,39 +88,45 @@ ArgParser makeDecodeParser(decode::DecodeOptions& o) {
   p.bind("erode", o.erode_pixels, "PIXELS", "erode ragged mask edges by this radius (0-16)");
   p.bindWith("saturation", "LEVEL", "sample level (native units) counted as saturated",
              "255, or the 16-bit maximum", [&o](const std::string& text) {
-               char* end = nullptr;
-               const double v = std::strtod(text.c_str(), &end);
-               if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v))
-                 return invalidArgument("--saturation must be a number, got '" + text + "'");
-               o.saturation_level = float(v);
+               double level = 0.0;
+               FRINGE_RETURN_IF_ERROR(parseNumber("saturation", text, level));
+               o.saturation_level = float(level);
                return Status::ok();
              });
-  p.option("formats", "LIST", "outputs: any of ply,obj,exr,png (report.json is always written)", "ply,obj,exr,png");
-  p.option("mesh-max-step", "D", "largest depth step a mesh triangle may span, depth units", "zscale/4");
-  p.flag("ascii", "write cloud.ply as ASCII instead of binary little-endian");
+  p.bind("formats", c.formats, "LIST",
+         "outputs: any of ply,obj,exr,png (report.json is always written)");
+  p.bindWith("mesh-max-step", "D", "largest depth step a mesh triangle may span, depth units",
+             "zscale/4", [&c](const std::string& text) {
+               double step = 0.0;
+               FRINGE_RETURN_IF_ERROR(parseNumber("mesh-max-step", text, step));
+               c.mesh_max_step = step;
+               return Status::ok();
+             });
+  p.bindFlag("ascii", c.ascii, "write cloud.ply as ASCII instead of binary little-endian");
   p.option("calib", "FILE", "rig calibration (OpenCV YAML): metric decoding of a whole pattern set; the\n"
            "images are the set's frames in projection order (see fringe patterns --method)");
-  addPatternSetOptions(p, false);
-  p.option("period", "PIXELS", "with --calib: finest fringe period, projector pixels", "20");
-  p.option("z-min", "MM", "with --calib: nearest depth kept (and the geometric method's reference)", "400");
-  p.option("z-max", "MM", "with --calib: farthest depth kept", "2000");
-  p.option("response", "table|precompensated|none",
-           "with --calib: undo the calibration's projector response (fringe calibrate response) with a\n"
-           "phase-error table; or the frames show patterns pre-compensated for it (fringe patterns\n"
-           "--precompensate); or ignore it", "table");
+  decode::MetricDecodeOptions& m = c.calibrated;
+  addPatternSetOptions(p, m.patterns, false);
+  p.bind("period", m.patterns.period, "PIXELS",
+         "with --calib: finest fringe period, projector pixels");
+  p.bind("z-min", m.z_min, "MM",
+         "with --calib: nearest depth kept (and the geometric method's reference)");
+  p.bind("z-max", m.z_max, "MM", "with --calib: farthest depth kept");
+  p.bindChoice<std::string>(
+      "response", c.response,
+      {{"table", "table"}, {"precompensated", "precompensated"}, {"none", "none"}},
+      "with --calib: undo the calibration's projector response (fringe calibrate response) with a\n"
+      "phase-error table; or the frames show patterns pre-compensated for it (fringe patterns\n"
+      "--precompensate); or ignore it");
   return p;
 }
 
 // --formats, --ascii and --mesh-max-step, shared by the uncalibrated and calibrated paths.
-Result<OutputSelection> outputSelectionFrom(const ArgParser& p) {
-  auto selection = parseFormats(p.get("formats").value_or("ply,obj,exr,png"));
+Result<OutputSelection> outputSelectionFrom(const DecodeCommandOptions& c) {
+  auto selection = parseFormats(c.formats);
   if (!selection) return selection.status();
-  selection->ascii_ply = p.has("ascii");
-  if (p.has("mesh-max-step")) {
-    auto step = p.getDouble("mesh-max-step", 0.0, 0.0, 1e12);
-    if (!step) return step.status();
-    selection->mesh_max_step = *step;
-  }
+  selection->ascii_ply = c.ascii;
+  if (c.mesh_max_step) selection->mesh_max_step = *c.mesh_max_step;
   return selection;
 }
 
@@ -316,17 +354,33 @@ Status decodeAndWrite(const DecodeJob& job, const std::array<io::LoadedImage, 3>
 }
 
 int runDecode(int argc, char** argv) {
-  decode::DecodeOptions decode_options;  // the parser writes the uncalibrated options here
-  ArgParser parser = makeDecodeParser(decode_options);
+  DecodeCommandOptions options;  // the parser writes every option here
+  ArgParser parser = makeDecodeParser(options);
   if (const auto code = parseCommandLine(parser, "decode", argc, argv, true)) return *code;
   const auto& files = parser.positionals();
   if (parser.has("calib")) {
-    const auto out = parser.get("output");
-    if (!out || out->empty()) return reportFailure("decode", invalidArgument("missing -o DIR (the output folder)"));
+    if (options.output.empty())
+      return reportFailure("decode", invalidArgument("missing -o DIR (the output folder)"));
     if (files.empty()) return reportFailure("decode", invalidArgument("no images given (see fringe decode --help)"));
-    auto selection = outputSelectionFrom(parser);
+    auto selection = outputSelectionFrom(options);
     if (!selection) return reportFailure("decode", selection.status());
-    const Status status = metricDecodeAndWrite(parser, files, *out, *selection);
+    const std::string calib = *parser.get("calib");
+    auto rig = io::readCalibration(calib);
+    if (!rig) return reportFailure("decode", rig.status());
+    decode::MetricDecodeOptions metric = options.calibrated;
+    metric.patterns = patternSetFrom(parser, metric.patterns);
+    metric.patterns.orientation =
+        options.uncalibrated.orientation.value_or(decode::FringeOrientation::kVertical);
+    metric.patterns.projector_width = rig->projector.width;
+    metric.patterns.projector_height = rig->projector.height;
+    metric.noise_threshold = options.uncalibrated.noise_threshold;
+    metric.correct_response = options.response != "none";
+    if (options.response == "precompensated") metric.patterns.precompensation = rig->response;
+    auto problems = metric.check();
+    for (auto& p : options.checkOutputs()) problems.push_back(p);
+    if (!problems.empty()) return reportFailure("decode", invalidArgument(joinProblems(problems)));
+    const Status status = metricDecodeAndWrite(calib, *rig, metric, options.response, files,
+                                               options.output, *selection);
     if (!status.isOk()) return reportFailure("decode", status);
     return 0;
   }
@@ -335,19 +389,19 @@ int runDecode(int argc, char** argv) {
                                                    std::to_string(files.size()) +
                                                    " (see fringe decode --help)"));
   }
-  const auto output = parser.get("output");
-  if (!output || output->empty()) {
+  if (options.output.empty()) {
     return reportFailure("decode", invalidArgument("missing -o DIR (the output folder)"));
   }
-  if (const auto problems = decode_options.check(); !problems.empty())
-    return reportFailure("decode", invalidArgument(joinProblems(problems)));
-  auto formats = outputSelectionFrom(parser);
+  auto problems = options.uncalibrated.check();
+  for (auto& p : options.checkOutputs()) problems.push_back(p);
+  if (!problems.empty()) return reportFailure("decode", invalidArgument(joinProblems(problems)));
+  auto formats = outputSelectionFrom(options);
   if (!formats) return reportFailure("decode", formats.status());
 
   DecodeJob job;
   job.inputs = files;
-  job.output_dir = *output;
-  job.options = decode_options;
+  job.output_dir = options.output;
+  job.options = options.uncalibrated;
   job.outputs = *formats;
   Stopwatch load_timer;
   std::array<io::LoadedImage, 3> frames;

@@ -4,8 +4,10 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "args.h"
 #include "camera_options.h"
@@ -32,52 +34,122 @@
 #include "fringe/sync/pattern_sequence.h"
 #include "fringe/sync/usb_link.h"
 #include "live_options.h"
+#include "option_checks.h"
 #include "preview_options.h"
 #include "sync_options.h"
 
 namespace fringe::tools {
+namespace {
+
+// --NAME WxH into `width` and `height` (the default --help shows is theirs).
+void bindSize(ArgParser& p, const std::string& name, int& width, int& height,
+              const std::string& help) {
+  p.bindWith(name, "WxH", help, std::to_string(width) + "x" + std::to_string(height),
+             [&width, &height, name](const std::string& text) {
+               auto size = parseSize(text);
+               if (!size) return invalidArgument("--" + name + ": " + size.status().message());
+               width = size->first;
+               height = size->second;
+               return Status::ok();
+             });
+}
+
+// `fringe demo`'s options, bound to these fields: the pipeline's (live_options.h), the virtual
+// camera's, and with --sync software the free-running rig's and the frame matcher's.
+struct DemoOptions {
+  LiveOptions live;
+  std::string output = "fringe-demo";
+  double seconds = 3.0;  // how long the camera runs
+  double fps = 60.0;
+  int width = 640, height = 480;  // the built-in rig scaled to this (no --calib)
+  std::string scene = kDefaultLiveScene;
+  std::string calib;
+  int loop = 60;  // frames rendered ahead and replayed
+  decode::AbsoluteMethod method = decode::AbsoluteMethod::kGeometric;
+  capture::PhotometricOptions photometric;  // --noise: its read noise
+  bool software_sync = false;
+  bool export_frames = false;
+  // Software sync: the virtual projector (display_hz, latency_s, flip_jitter_s,
+  // missed_vsync_every; the rest comes from the options above, see freeRun()), the matcher
+  // (its latency: the rig's unless --sync-latency-ms), and the camera's phase (unset: the
+  // phase that centres each exposure in a pattern, as a lucky free-running camera would be).
+  capture::FreeRunOptions free_run;
+  sync::MatchOptions match = defaultMatchOptions();
+  std::optional<double> camera_phase_s;
+
+  uint64_t frameLimit() const { return uint64_t(std::llround(seconds * fps)); }
+  capture::FreeRunOptions freeRun() const;
+  std::vector<std::string> check() const;
+};
+
+capture::FreeRunOptions DemoOptions::freeRun() const {
+  capture::FreeRunOptions fr = free_run;
+  fr.camera_fps = fps;
+  fr.exposure_s = match.exposure_s;
+  fr.loop_frames = loop;
+  fr.frame_limit = frameLimit();
+  // Centred: (exposure start - latency) half the spare time after a flip.
+  const double period_s = 1.0 / fr.display_hz;
+  fr.camera_phase_s =
+      camera_phase_s.value_or(std::fmod((period_s - fr.exposure_s) / 2 + fr.latency_s, period_s));
+  return fr;
+}
+
+std::vector<std::string> DemoOptions::check() const {
+  std::vector<std::string> problems = photometric.check();
+  auto add = [&problems](std::vector<std::string> more) {
+    for (auto& problem : more) problems.push_back(std::move(problem));
+  };
+  checkRange(problems, "seconds", seconds, 0.05, 86400.0);
+  checkRange(problems, "fps", fps, 1.0, 1000.0);
+  checkRange(problems, "loop", loop, 3, 10000);
+  if (software_sync) {
+    add(freeRun().check());
+    add(match.check());
+  }
+  return problems;
+}
+
+}  // namespace
 
 int runStillDemo(int argc, char** argv) {
+  // Bound below: the scene's options are SyntheticOptions' (its defaults, its check()), the
+  // unwrapping mode the decode job's.
+  capture::SyntheticOptions scene;
+  DecodeJob job;
+  std::string out = "fringe-demo-still";
   ArgParser p(
       "demo --still", "[-o DIR] [options]",
       "Renders three fringe images of a synthetic scene (a sphere on a plane, sensor noise\n"
       "included), writes them to DIR/capture/, decodes them into DIR/ exactly as `fringe\n"
       "decode` would, and compares the unwrapped phase with the scene's true phase.");
-  p.option("output", "DIR", "output folder", "fringe-demo-still");
+  p.bind("output", out, "DIR", "output folder");
   p.alias('o', "output");
-  p.option("scene", "NAME", "plane, sphere, steps or two-objects", "sphere");
-  p.option("size", "WxH", "camera resolution", "640x480");
-  p.option("noise", "SIGMA", "sensor noise, grey levels", "1");
-  p.option("unwrap", "quality|fast", "spatial unwrapping mode", "quality");
+  p.bindWith("scene", "NAME", "plane, sphere, steps or two-objects", capture::toString(scene.shape),
+             [&scene](const std::string& text) {
+               auto shape = capture::parseSyntheticShape(text);
+               if (!shape) return shape.status();
+               scene.shape = *shape;
+               return Status::ok();
+             });
+  bindSize(p, "size", scene.width, scene.height, "camera resolution");
+  p.bind("noise", scene.noise_sigma, "SIGMA", "sensor noise, grey levels");
+  p.bindChoice<decode::UnwrapMode>(
+      "unwrap", job.options.unwrap.mode,
+      {{"quality", decode::UnwrapMode::kQuality}, {"fast", decode::UnwrapMode::kFast}},
+      "spatial unwrapping mode");
   if (const auto code = parseCommandLine(p, "demo --still", argc, argv, false)) return *code;
   Status status;
-  capture::SyntheticOptions scene;
-  auto shape = capture::parseSyntheticShape(p.get("scene").value_or("sphere"));
-  if (!shape) return reportFailure("demo", shape.status());
-  scene.shape = *shape;
-  auto size = parseSize(p.get("size").value_or("640x480"));
-  if (!size) return reportFailure("demo", size.status());
-  scene.width = size->first;
-  scene.height = size->second;
-  auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
-  if (!noise) return reportFailure("demo", noise.status());
-  scene.noise_sigma = *noise;
-  auto mode = p.getChoice("unwrap", "quality", {"quality", "fast"});
-  if (!mode) return reportFailure("demo", mode.status());
   const auto problems = scene.check();
   if (!problems.empty()) return reportFailure("demo", invalidArgument(joinProblems(problems)));
 
   auto capture = capture::renderSyntheticFringes(scene);
   if (!capture) return reportFailure("demo", capture.status());
-  const std::string out = p.get("output").value_or("fringe-demo-still");
   const std::string capture_dir = (std::filesystem::path(out) / "capture").string();
   status = io::prepareOutputDirectory(capture_dir);
   if (!status.isOk()) return reportFailure("demo", status);
 
-  DecodeJob job;
   job.output_dir = out;
-  job.options.unwrap.mode =
-      *mode == "quality" ? decode::UnwrapMode::kQuality : decode::UnwrapMode::kFast;
   std::array<io::LoadedImage, 3> frames;
   for (int k = 0; k < 3; ++k) {
     const std::string name =
@@ -143,7 +215,9 @@ int runDemo(int argc, char** argv) {
       return runStillDemo(int(rest.size()), rest.data());
     }
   }
-  pipeline::PipelineOptions options;  // the pipeline options below are bound to its fields
+  DemoOptions o;
+  pipeline::PipelineOptions& options = o.live.pipeline;
+  o.photometric.exposure = 0.6;
   ArgParser p(
       "demo", "[-o DIR] [options]",
       "The virtual projector-camera rig as a live camera: a head turning and nodding before a\n"
@@ -155,56 +229,61 @@ int runDemo(int argc, char** argv) {
       "summary (also DIR/summary.json), with the last depth frame's error against the rig's\n"
       "ground truth, and how to open the take. Ctrl-C stops it cleanly.\n"
       "`fringe demo --still` is the single-capture uncalibrated demo.");
-  p.option("output", "DIR", "output folder", "fringe-demo");
+  p.bind("output", o.output, "DIR", "output folder");
   p.alias('o', "output");
-  p.option("seconds", "S", "how long the camera runs", "3");
-  p.option("fps", "RATE", "camera frame rate", "60");
-  p.option("size", "WxH", "camera resolution (the built-in rig scaled to it)", "640x480");
-  p.option("scene", "SPEC|FILE", "scene (see fringe simulate --help)", kDefaultLiveScene);
-  p.option("loop", "FRAMES", "frames rendered ahead and replayed (the scene's motion period)",
-           "60");
-  p.option("calib", "FILE", "rig calibration instead of the built-in rig");
-  p.option("method", "geometric|marker", "three-frame absolute method", "geometric");
-  p.option("noise", "SIGMA", "camera read noise, 8-bit grey levels", "1");
-  p.option("sync", "locked|software",
-           "locked: the camera paced by the projector's vsync, each frame one pattern;\n"
-           "software: a free-running camera beside the projector, every frame matched to the\n"
-           "pattern on screen by its timestamp (mixed and duplicate frames excluded)",
-           "locked");
-  p.option("display-hz", "HZ", "software sync: the virtual projector's refresh rate", "60");
-  p.option("latency-ms", "MS", "software sync: the virtual rig's display-to-camera latency", "30");
-  p.option("camera-phase-ms", "MS",
-           "software sync: first exposure start after the first flip (default: the phase that\n"
-           "centres each exposure in a pattern, as a lucky free-running camera would be)");
-  p.option("flip-jitter-ms", "MS", "software sync: scatter of the recorded flip times", "0.2");
-  p.option("missed-vsync-every", "N", "software sync: the projector misses a vsync every N flips",
-           "0 (never)");
-  p.flag("export-frames",
-         "also write every depth frame as DIR/depth-N.exr and texture-N.png (about 2.5 MB a\n"
-         "640x480 frame: a disk that falls behind drops frames, counted)");
-  addSoftwareSyncOptions(p);
-  addPipelineOptions(p, options);
+  p.bind("seconds", o.seconds, "S", "how long the camera runs");
+  p.bind("fps", o.fps, "RATE", "camera frame rate");
+  bindSize(p, "size", o.width, o.height, "camera resolution (the built-in rig scaled to it)");
+  p.bind("scene", o.scene, "SPEC|FILE", "scene (see fringe simulate --help)");
+  p.bind("loop", o.loop, "FRAMES",
+         "frames rendered ahead and replayed (the scene's motion period)");
+  p.bind("calib", o.calib, "FILE", "rig calibration instead of the built-in rig");
+  p.bindChoice<decode::AbsoluteMethod>("method", o.method,
+                                       {{"geometric", decode::AbsoluteMethod::kGeometric},
+                                        {"marker", decode::AbsoluteMethod::kMarker}},
+                                       "three-frame absolute method");
+  p.bind("noise", o.photometric.read_noise, "SIGMA", "camera read noise, 8-bit grey levels");
+  p.bindChoice<bool>(
+      "sync", o.software_sync, {{"locked", false}, {"software", true}},
+      "locked: the camera paced by the projector's vsync, each frame one pattern;\n"
+      "software: a free-running camera beside the projector, every frame matched to the\n"
+      "pattern on screen by its timestamp (mixed and duplicate frames excluded)");
+  p.bind("display-hz", o.free_run.display_hz, "HZ",
+         "software sync: the virtual projector's refresh rate");
+  p.bindScaled("latency-ms", o.free_run.latency_s, 1e-3, "MS",
+               "software sync: the virtual rig's display-to-camera latency");
+  p.bindWith("camera-phase-ms", "MS",
+             "software sync: first exposure start after the first flip (default: the phase that\n"
+             "centres each exposure in a pattern, as a lucky free-running camera would be)",
+             "", [&o](const std::string& text) {
+               char* end = nullptr;
+               const double ms = std::strtod(text.c_str(), &end);
+               if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(ms))
+                 return invalidArgument("--camera-phase-ms must be a number, got '" + text + "'");
+               o.camera_phase_s = ms * 1e-3;
+               return Status::ok();
+             });
+  p.bindScaled("flip-jitter-ms", o.free_run.flip_jitter_s, 1e-3, "MS",
+               "software sync: scatter of the recorded flip times");
+  p.bind("missed-vsync-every", o.free_run.missed_vsync_every, "N",
+         "software sync: the projector misses a vsync every N flips (0: never)");
+  p.bindFlag("export-frames", o.export_frames,
+             "also write every depth frame as DIR/depth-N.exr and texture-N.png (about 2.5 MB a\n"
+             "640x480 frame: a disk that falls behind drops frames, counted)");
+  addSoftwareSyncOptions(p, o.match, "the rig's --latency-ms");
+  addPipelineOptions(p, o.live);
   if (const auto code = parseCommandLine(p, "demo", argc, argv, false)) return *code;
-  auto sync_mode = p.getChoice("sync", "locked", {"locked", "software"});
-  if (!sync_mode) return reportFailure("demo", sync_mode.status());
-  const bool software_sync = *sync_mode == "software";
-  const std::string out = p.get("output").value_or("fringe-demo");
-  auto seconds = p.getDouble("seconds", 3.0, 0.05, 86400.0);
-  auto fps = p.getDouble("fps", 60.0, 1.0, 1000.0);
-  auto loop = p.getInt("loop", 60, 3, 10000);
-  auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
-  auto method = p.getChoice("method", "geometric", {"geometric", "marker"});
-  for (const Status* s :
-       {&seconds.status(), &fps.status(), &loop.status(), &noise.status(), &method.status()}) {
-    if (!s->isOk()) return reportFailure("demo", *s);
-  }
-  // Before the rig renders its frames (seconds at 640x480): a mistyped option fails at once.
-  if (Status s = pipelineOptionsFrom(p, options, out); !s.isOk()) return reportFailure("demo", s);
+  if (!p.has("sync-latency-ms")) o.match.latency_s = o.free_run.latency_s;
+  const std::string& out = o.output;
+  // Before the rig renders its frames (seconds at 640x480): every mistyped option at once.
+  std::vector<std::string> problems = o.check();
+  if (Status s = pipelineOptionsFrom(o.live, out); !s.isOk()) problems.push_back(s.message());
+  if (!problems.empty()) return reportFailure("demo", invalidArgument(joinProblems(problems)));
   // The take goes to one MCAP file (compressed: it keeps up with 1080p60 on an ordinary disk);
   // the per-frame EXR export (10 MB a frame at 1280x1024, more than most disks take at 60 fps)
   // only when asked for.
-  if (!p.has("export-frames")) options.output_dir.clear();
-  if (!p.has("no-write") && options.recording.path.empty())
+  if (!o.export_frames) options.output_dir.clear();
+  if (!o.live.no_write && options.recording.path.empty())
     options.recording.path = (std::filesystem::path(out) / "take.mcap").string();
   if (!options.recording.path.empty()) {
     std::error_code made;
@@ -212,31 +291,26 @@ int runDemo(int argc, char** argv) {
     if (made) return reportFailure("demo", ioError("cannot create " + out + ": " + made.message()));
   }
   decode::RigCalibration rig;
-  if (p.has("calib")) {
-    auto read = io::readCalibration(*p.get("calib"));
+  if (!o.calib.empty()) {
+    auto read = io::readCalibration(o.calib);
     if (!read) return reportFailure("demo", read.status());
     rig = *read;
   } else {
-    auto size = parseSize(p.get("size").value_or("640x480"));
-    if (!size) return reportFailure("demo", size.status());
-    rig = decode::defaultVirtualRig(size->first, size->second);
+    rig = decode::defaultVirtualRig(o.width, o.height);
   }
-  auto scene = p.has("scene") ? sceneFrom(p) : capture::parseSceneSpec(kDefaultLiveScene);
+  auto scene = p.has("scene") ? sceneFrom(p) : capture::parseSceneSpec(o.scene);
   if (!scene) return reportFailure("demo", scene.status());
-  capture::PhotometricOptions photometric;
-  photometric.read_noise = *noise;
-  photometric.exposure = 0.6;
+  const capture::PhotometricOptions& photometric = o.photometric;
 
   // The working window comes from the scene (as an operator would set it for a subject):
   // its lit depth extent +-30 mm, and the finest geometric period that resolves it.
   Stopwatch prepare;
   capture::VirtualCameraOptions camera_options;
-  camera_options.fps = *fps;
-  camera_options.loop_frames = *loop;
-  camera_options.frame_limit = uint64_t(std::llround(*seconds * *fps));
+  camera_options.fps = o.fps;
+  camera_options.loop_frames = o.loop;
+  camera_options.frame_limit = o.frameLimit();
   decode::PatternSetSpec spec;
-  spec.method =
-      *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
+  spec.method = o.method;
   spec.projector_width = rig.projector.width;
   spec.projector_height = rig.projector.height;
   // A first camera with placeholder patterns gives the truth, hence the window and period.
@@ -245,7 +319,7 @@ int runDemo(int argc, char** argv) {
     auto probe_rig = capture::VirtualRig::create(rig, *scene, photometric);
     if (!probe_rig) return reportFailure("demo", probe_rig.status());
     double lo = 1e18, hi = 0;
-    for (int f = 0; f < *loop; f += std::max(1, *loop / 12)) {
+    for (int f = 0; f < o.loop; f += std::max(1, o.loop / 12)) {
       auto truth = (*probe_rig)->truth(f);
       if (!truth) return reportFailure("demo", truth.status());
       const auto [near, far] = capture::litDepthRange(**truth);
@@ -269,8 +343,8 @@ int runDemo(int argc, char** argv) {
   std::printf(
       "demo: rendering %d frames of the virtual rig (%dx%d, %s patterns, period %g px, %.0f-%.0f "
       "mm)...\n",
-      *loop, rig.camera.width, rig.camera.height, decode::toString(spec.method), spec.period, z_min,
-      z_max);
+      o.loop, rig.camera.width, rig.camera.height, decode::toString(spec.method), spec.period,
+      z_min, z_max);
   std::fflush(stdout);
   // Software sync: the projector's flips go onto this timeline as the virtual projector
   // "shows" them; the matcher reads it on the framer thread. It outlives the pipeline.
@@ -278,36 +352,10 @@ int runDemo(int argc, char** argv) {
   std::shared_ptr<pipeline::TimelineAssigner> assigner;
   std::unique_ptr<capture::FrameSource> source;
   std::function<Result<const capture::GroundTruth*>(uint64_t)> truth_of;
-  if (software_sync) {
-    capture::FreeRunOptions fr;
-    auto display = p.getDouble("display-hz", 60.0, 1.0, 1000.0);
-    auto latency = p.getDouble("latency-ms", 30.0, 0.0, 1000.0);
-    // Centred: (exposure start - latency) half the spare time after a flip.
-    auto exposure_ms = p.getDouble("exposure-ms", 4.0, 0.01, 1000.0);
-    const double period_ms = 1000.0 / (display ? *display : 60.0);
-    const double centred = std::fmod(
-        (period_ms - (exposure_ms ? *exposure_ms : 4.0)) / 2 + (latency ? *latency : 30.0),
-        period_ms);
-    auto phase = p.getDouble("camera-phase-ms", centred, 0.0, 1000.0);
-    auto jitter = p.getDouble("flip-jitter-ms", 0.2, 0.0, 10.0);
-    auto missed = p.getInt("missed-vsync-every", 0, 0, 1 << 30);
-    for (const Status* st : {&display.status(), &latency.status(), &phase.status(),
-                             &jitter.status(), &missed.status()}) {
-      if (!st->isOk()) return reportFailure("demo", *st);
-    }
-    auto match = matchOptionsFrom(p, *latency);
-    if (!match) return reportFailure("demo", match.status());
-    fr.display_hz = *display;
-    fr.camera_fps = *fps;
-    fr.exposure_s = match->exposure_s;
-    fr.latency_s = *latency * 1e-3;
-    fr.camera_phase_s = *phase * 1e-3;
-    fr.flip_jitter_s = *jitter * 1e-3;
-    fr.missed_vsync_every = *missed;
-    fr.loop_frames = *loop;
-    fr.frame_limit = camera_options.frame_limit;
+  if (o.software_sync) {
+    const capture::FreeRunOptions fr = o.freeRun();
     printExposureAdvice(
-        "demo", {fr.display_hz, 1, fr.camera_fps, fr.exposure_s, match->timing_sigma_s, true});
+        "demo", {fr.display_hz, 1, fr.camera_fps, fr.exposure_s, o.match.timing_sigma_s, true});
     auto made = capture::FreeRunRig::create(
         rig, *scene, photometric, std::move(patterns.value()), fr,
         [&timeline](uint64_t flip, int pattern, MonotonicTime recorded, bool missed_vsync) {
@@ -316,7 +364,7 @@ int runDemo(int argc, char** argv) {
     if (!made) return reportFailure("demo", made.status());
     capture::FreeRunRig* rig_ptr = made->get();
     truth_of = [rig_ptr](uint64_t s) { return rig_ptr->truth(s); };
-    auto matcher = sync::FrameMatcher::create(*match);
+    auto matcher = sync::FrameMatcher::create(o.match);
     if (!matcher) return reportFailure("demo", matcher.status());
     assigner = std::make_shared<pipeline::TimelineAssigner>(timeline, std::move(matcher.value()));
     source = std::move(made.value());
@@ -338,15 +386,14 @@ int runDemo(int argc, char** argv) {
     if (!yaml) return reportFailure("demo", yaml.status());
     options.recording.calibration_yaml = *yaml;
     options.recording.configuration_json =
-        pipeline::withPipelineSettings(
-            nlohmann::json{{"command", "demo"},
-                           {"method", decode::toString(spec.method)},
-                           {"period", spec.period},
-                           {"z_min_mm", z_min},
-                           {"z_max_mm", z_max},
-                           {"fps", *fps},
-                           {"scene", p.get("scene").value_or(kDefaultLiveScene)}},
-            options)
+        pipeline::withPipelineSettings(nlohmann::json{{"command", "demo"},
+                                                      {"method", decode::toString(spec.method)},
+                                                      {"period", spec.period},
+                                                      {"z_min_mm", z_min},
+                                                      {"z_max_mm", z_max},
+                                                      {"fps", o.fps},
+                                                      {"scene", o.scene}},
+                                       options)
             .dump();
   }
   auto pipe = pipeline::Pipeline::create(std::move(source), rig, options);
@@ -356,16 +403,17 @@ int runDemo(int argc, char** argv) {
       (*pipe)->source().describe().c_str(), options.workers, options.workers == 1 ? "" : "s",
       options.output_dir.empty() ? "no disk output" : out.c_str(), prepare.elapsedMs() / 1000.0);
   std::fflush(stdout);
-  auto preview = openPreview(p, rig.camera, float(z_min), float(z_max));
+  auto preview = openPreview(o.live.preview, rig.camera, float(z_min), float(z_max));
   if (!preview) return reportFailure("demo", preview.status());
   decode::SharedDepthFrame last;
   pipeline::RunLoopOptions loop_options;
-  loop_options.quiet = p.has("quiet");
+  loop_options.quiet = o.live.quiet;
   loop_options.last_frame = &last;
   loop_options.preview = preview->get();
   loop_options.record_path = options.recording.path;
   const auto totals = pipeline::runToEnd(**pipe, loop_options);
-  if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("demo", s);
+  if (Status s = saveScreenshot(o.live.preview, preview->get()); !s.isOk())
+    return reportFailure("demo", s);
   if (*preview) {
     std::printf(
         "demo: preview drew %llu depth frames, skipped %llu (the pipeline never waited for it)\n",
@@ -396,11 +444,12 @@ int runDemo(int argc, char** argv) {
   nlohmann::json summary = pipeline::summaryJson(totals);
   if (assigner) pipeline::printSyncSummary("demo", assigner->stats(), summary);
   summary["command"] = "demo";
-  summary["source"] = {{"kind", software_sync ? "virtual rig, free-running camera" : "virtual rig"},
-                       {"width", rig.camera.width},
-                       {"height", rig.camera.height},
-                       {"fps", *fps},
-                       {"loop_frames", *loop}};
+  summary["source"] = {
+      {"kind", o.software_sync ? "virtual rig, free-running camera" : "virtual rig"},
+      {"width", rig.camera.width},
+      {"height", rig.camera.height},
+      {"fps", o.fps},
+      {"loop_frames", o.loop}};
   summary["decode"] = {{"method", decode::toString(spec.method)},
                        {"period", spec.period},
                        {"z_min_mm", z_min},

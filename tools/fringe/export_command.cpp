@@ -3,12 +3,16 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "args.h"
 #include "commands.h"
@@ -19,6 +23,41 @@
 #include "fringe/io/writers.h"
 
 namespace fringe::tools {
+namespace {
+
+enum class ExportFormat { kExr, kPng16, kPly, kObj };
+
+const std::vector<std::pair<std::string, ExportFormat>>& exportFormats() {
+  static const std::vector<std::pair<std::string, ExportFormat>> formats = {
+      {"exr", ExportFormat::kExr},
+      {"png16", ExportFormat::kPng16},
+      {"ply", ExportFormat::kPly},
+      {"obj", ExportFormat::kObj}};
+  return formats;
+}
+
+std::string formatName(ExportFormat format) {
+  for (const auto& [name, value] : exportFormats()) {
+    if (value == format) return name;
+  }
+  return "?";
+}
+
+// What `fringe export` writes, and where; check() says what is missing or inconsistent.
+struct ExportOptions {
+  ExportFormat format = ExportFormat::kExr;
+  std::string output;  // the output folder (required)
+  // Camera frame numbers kept, inclusive (--range FIRST:LAST; all of them without it).
+  uint64_t first = 0, last = UINT64_MAX;
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    if (output.empty()) problems.push_back("missing -o DIR");
+    if (last < first) problems.push_back("--range: LAST is before FIRST");
+    return problems;
+  }
+};
+
+}  // namespace
 
 int runExport(int argc, char** argv) {
   ArgParser p(
@@ -30,36 +69,34 @@ int runExport(int argc, char** argv) {
       "(grid\n"
       "mesh in mm). ply and obj use the calibration stored in the recording. Files are named by\n"
       "camera frame number; --range keeps camera frames FIRST..LAST.");
-  p.option("to", "exr|png16|ply|obj", "output format", "exr");
-  p.option("output", "DIR", "output folder");
+  ExportOptions o;
+  p.bindChoice("to", o.format, exportFormats(), "output format");
+  p.bind("output", o.output, "DIR", "output folder");
   p.alias('o', "output");
-  p.option("range", "FIRST:LAST", "camera frame numbers to export (inclusive)", "all");
+  p.bindWith("range", "FIRST:LAST", "camera frame numbers to export (inclusive)", "all",
+             [&o](const std::string& text) {
+               const auto colon = text.find(':');
+               if (colon == std::string::npos) return invalidArgument("--range must be FIRST:LAST");
+               char* end = nullptr;
+               o.first = std::strtoull(text.substr(0, colon).c_str(), &end, 10);
+               o.last = std::strtoull(text.substr(colon + 1).c_str(), &end, 10);
+               return Status::ok();
+             });
   if (const auto code = parseCommandLine(p, "export", argc, argv, true)) return *code;
   if (p.positionals().size() != 1)
     return reportFailure("export", invalidArgument("give one recording file"));
-  const auto output = p.get("output");
-  if (!output || output->empty()) return reportFailure("export", invalidArgument("missing -o DIR"));
-  auto format = p.getChoice("to", "exr", {"exr", "png16", "ply", "obj"});
-  if (!format) return reportFailure("export", format.status());
-  uint64_t first = 0, last = UINT64_MAX;
-  if (p.has("range")) {
-    const std::string r = *p.get("range");
-    const auto colon = r.find(':');
-    char* end = nullptr;
-    if (colon == std::string::npos)
-      return reportFailure("export", invalidArgument("--range must be FIRST:LAST"));
-    first = std::strtoull(r.substr(0, colon).c_str(), &end, 10);
-    last = std::strtoull(r.substr(colon + 1).c_str(), &end, 10);
-    if (last < first)
-      return reportFailure("export", invalidArgument("--range: LAST is before FIRST"));
-  }
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("export", invalidArgument(joinProblems(problems)));
+  const uint64_t first = o.first, last = o.last;
+  const std::string& output = o.output;
+  const ExportFormat format = o.format;
   auto contents = io::mcap::read(p.positionals()[0]);
   if (!contents) return reportFailure("export", contents.status());
   std::map<uint16_t, std::string> topic;
   for (const auto& [id, ch] : contents->channels) topic[id] = ch.topic;
   // Geometry for ply/obj: the recording's own calibration.
   Image<float> ray_x, ray_y;
-  if (*format == "ply" || *format == "obj") {
+  if (format == ExportFormat::kPly || format == ExportFormat::kObj) {
     auto rig = io::recordingCalibration(*contents);
     if (!rig)
       return reportFailure("export",
@@ -74,7 +111,7 @@ int runExport(int argc, char** argv) {
       }
     }
   }
-  if (Status s = io::prepareOutputDirectory(*output); !s.isOk()) return reportFailure("export", s);
+  if (Status s = io::prepareOutputDirectory(output); !s.isOk()) return reportFailure("export", s);
   uint64_t written = 0;
   Image<float> depth, confidence, x_mm, y_mm;
   std::vector<decode::CloudPoint> cloud;
@@ -89,12 +126,12 @@ int runExport(int argc, char** argv) {
                            badInput("frame " + std::to_string(m.sequence) + ": " + s.message()));
     const int w = depth.width(), h = depth.height();
     char name[64];
-    const std::filesystem::path dir(*output);
+    const std::filesystem::path dir(output);
     Status status;
-    if (*format == "exr") {
+    if (format == ExportFormat::kExr) {
       std::snprintf(name, sizeof(name), "depth-%08u.exr", m.sequence);
       status = io::writeExr((dir / name).string(), {{"Z", depth.cview()}});
-    } else if (*format == "png16") {
+    } else if (format == ExportFormat::kPng16) {
       std::snprintf(name, sizeof(name), "depth-%08u.png", m.sequence);
       auto enc = io::writeDepthPng16((dir / name).string(), depth.cview(), "mm");
       status = enc ? Status::ok() : enc.status();
@@ -114,7 +151,7 @@ int runExport(int argc, char** argv) {
         if (std::isfinite(z))
           cloud.push_back({x_mm.data()[i], y_mm.data()[i], z, 200, 200, 200, 0});
       }
-      if (*format == "ply") {
+      if (format == ExportFormat::kPly) {
         std::snprintf(name, sizeof(name), "cloud-%08u.ply", m.sequence);
         status = io::writePly((dir / name).string(), cloud.data(), cloud.size(), false);
       } else {
@@ -130,7 +167,7 @@ int runExport(int argc, char** argv) {
   if (written == 0)
     return reportFailure("export", badInput("no depth frames in the recording (or in --range)"));
   std::printf("exported %llu depth frames as %s to %s\n", static_cast<unsigned long long>(written),
-              format->c_str(), output->c_str());
+              formatName(format).c_str(), output.c_str());
   return 0;
 }
 

@@ -27,7 +27,8 @@ int runInfo(int argc, char** argv) {
       "What a Fringe recording (MCAP) holds: whether it was closed cleanly, duration, frames per\n"
       "channel, gaps and drops by reason, the stop reason, attachments and metadata. Reads the\n"
       "index when the file has one, else scans it (and says so).");
-  p.flag("json", "print one JSON object");
+  bool json = false;
+  p.bindFlag("json", json, "print one JSON object");
   if (const auto code = parseCommandLine(p, "info", argc, argv, true)) return *code;
   if (p.positionals().size() != 1)
     return reportFailure("info", invalidArgument("give one recording file"));
@@ -75,7 +76,7 @@ int runInfo(int argc, char** argv) {
   for (const auto& [name, values] : c.metadata) j["metadata"][name] = values;
   if (!c.report.stopped_because.empty() && !c.report.used_index)
     j["scan_stopped"] = c.report.stopped_because;
-  if (p.has("json")) {
+  if (json) {
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
   }

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -38,11 +39,38 @@
 
 namespace fringe::tools {
 
-void addPipelineOptions(ArgParser& p, pipeline::PipelineOptions& o) {
+void addRecordingFormatOptions(ArgParser& p, io::RecorderOptions& r) {
+  p.bindChoice<io::DepthEncoding>(
+      "record-depth", r.depth_encoding,
+      {{"f32", io::DepthEncoding::kFloatMetres}, {"u16", io::DepthEncoding::kUint16}},
+      "depth as float32 metres (32FC1) or 16-bit counts (16UC1) of --record-depth-scale");
+  p.bind("record-depth-scale", r.depth_scale_mm, "MM",
+         "with --record-depth u16: millimetres per count (1 = what ROS assumes)");
+  auto name = [](io::mcap::Compression c) {
+    return c == io::mcap::Compression::kNone ? std::string("none") : io::mcap::toString(c);
+  };
+  p.bindWith("record-compression", "DEPTH,IMAGES",
+             "chunk compression (zstd|lz4|none) for depth+confidence and for texture+raw (one "
+             "name: both)",
+             name(r.depth_compression) + "," + name(r.image_compression),
+             [&r](const std::string& text) {
+               const std::size_t comma = text.find(',');
+               const std::string image = comma == std::string::npos ? text : text.substr(comma + 1);
+               if (!io::mcap::parseCompression(text.substr(0, comma), r.depth_compression) ||
+                   !io::mcap::parseCompression(image, r.image_compression))
+                 return invalidArgument(
+                     "--record-compression takes DEPTH,IMAGES from zstd, lz4, none (got \"" + text +
+                     "\")");
+               return Status::ok();
+             });
+}
+
+void addPipelineOptions(ArgParser& p, LiveOptions& live) {
+  pipeline::PipelineOptions& o = live.pipeline;
   io::RecorderOptions& r = o.recording;
   p.bind("workers", o.workers, "N", "decode worker threads");
   p.bind("ring", o.ring_frames, "FRAMES", "camera ring buffer size");
-  p.flag("no-write", "decode only: do not write the depth sequence");
+  p.bindFlag("no-write", live.no_write, "decode only: do not write the depth sequence");
   p.bind("record", r.path, "FILE",
          "also record the depth video into an MCAP file (see fringe info, fringe recover)");
   p.bindFlag("record-raw", r.raw_frames,
@@ -50,14 +78,7 @@ void addPipelineOptions(ArgParser& p, pipeline::PipelineOptions& o) {
              "--source recording:FILE)");
   p.bindFlag("record-points", r.point_cloud,
              "with --record: also record the point cloud (sensor_msgs/PointCloud2, ~10x larger)");
-  p.option("record-depth", "f32|u16",
-           "depth as float32 metres (32FC1) or 16-bit counts (16UC1) of --record-depth-scale",
-           "f32");
-  p.bind("record-depth-scale", r.depth_scale_mm, "MM",
-         "with --record-depth u16: millimetres per count (1 = what ROS assumes)");
-  p.option("record-compression", "DEPTH,IMAGES",
-           "chunk compression (zstd|lz4|none) for depth+confidence and for texture+raw",
-           "zstd,lz4");
+  addRecordingFormatOptions(p, r);
   p.bindScaled("record-segment-mb", r.segment_bytes, 1e6, "MB",
                "start a new file (NAME_0.mcap, NAME_1.mcap, ...) at this size");
   p.bindScaled("record-segment-s", r.segment_seconds, 1.0, "SECONDS",
@@ -77,31 +98,17 @@ void addPipelineOptions(ArgParser& p, pipeline::PipelineOptions& o) {
   p.bindFlag("self-check", o.self_check,
              "check each frame's pattern from its content: exclude contradicted frames,\n"
              "realign the sequence after a slip (a repeated or vanished frame)");
-  p.flag("quiet", "no statistics line each second");
-  addPreviewOptions(p);
+  p.bindFlag("quiet", live.quiet, "no statistics line each second");
+  addPreviewOptions(p, live.preview);
 }
 
-Status pipelineOptionsFrom(const ArgParser& p, pipeline::PipelineOptions& o,
-                           const std::string& output) {
-  io::RecorderOptions& r = o.recording;
-  auto depth = p.getChoice("record-depth", "f32", {"f32", "u16"});
-  FRINGE_RETURN_IF_ERROR(depth.status());
-  r.depth_encoding = *depth == "u16" ? io::DepthEncoding::kUint16 : io::DepthEncoding::kFloatMetres;
-  const std::string compression = p.get("record-compression").value_or("zstd,lz4");
-  const std::size_t comma = compression.find(',');
-  const std::string depth_name = compression.substr(0, comma);
-  const std::string image_name =
-      comma == std::string::npos ? depth_name : compression.substr(comma + 1);
-  if (!io::mcap::parseCompression(depth_name, r.depth_compression) ||
-      !io::mcap::parseCompression(image_name, r.image_compression)) {
-    return invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none (got \"" +
-                           compression + "\")");
-  }
-  o.output_dir = p.has("no-write") ? "" : output;
+Status pipelineOptionsFrom(LiveOptions& live, const std::string& output) {
+  pipeline::PipelineOptions& o = live.pipeline;
+  o.output_dir = live.no_write ? "" : output;
   // Every range is the options' own check(), run here, before anything renders or opens: the
   // pipeline's stages, and the recorder's settings (its file and frame size come later).
   std::vector<std::string> problems = o.checkStages();
-  io::RecorderOptions settings = r;
+  io::RecorderOptions settings = o.recording;
   if (settings.path.empty()) settings.path = "-";
   settings.width = settings.height = 1;
   for (auto& problem : settings.check()) problems.push_back(std::move(problem));
@@ -123,26 +130,29 @@ Result<std::string> calibrationYaml(const decode::RigCalibration& rig) {
   return text.str();
 }
 
-void addSoftwareSyncOptions(ArgParser& p) {
-  p.option("exposure-ms", "MS", "software sync: the camera's exposure", "4");
-  p.option("sync-latency-ms", "MS",
-           "software sync: display-to-camera latency (fringe calibrate latency measures it)");
-  p.option("timing-sigma-ms", "MS", "software sync: flip and camera time uncertainty", "0.5");
+sync::MatchOptions defaultMatchOptions() {
+  sync::MatchOptions m;
+  m.exposure_s = 4e-3;
+  return m;
 }
 
-Result<sync::MatchOptions> matchOptionsFrom(const ArgParser& p, double default_latency_ms) {
-  sync::MatchOptions m;
-  auto exposure = p.getDouble("exposure-ms", 4.0, 0.01, 1000.0);
-  auto latency = p.getDouble("sync-latency-ms", default_latency_ms, -1000.0, 1000.0);
-  auto sigma = p.getDouble("timing-sigma-ms", 0.5, 0.001, 100.0);
-  for (const Status* s : {&exposure.status(), &latency.status(), &sigma.status()}) {
-    if (!s->isOk()) return *s;
-  }
-  m.exposure_s = *exposure * 1e-3;
-  m.latency_s = *latency * 1e-3;
-  m.timing_sigma_s = *sigma * 1e-3;
-  if (const auto errors = m.check(); !errors.empty()) return invalidArgument(joinProblems(errors));
-  return m;
+void addSoftwareSyncOptions(ArgParser& p, sync::MatchOptions& m,
+                            const std::string& latency_default) {
+  p.bindScaled("exposure-ms", m.exposure_s, 1e-3, "MS", "software sync: the camera's exposure");
+  // Not bindScaled, which takes no negative value: a flip recorded late (after the camera
+  // already sees its pattern) makes the latency negative.
+  p.bindWith("sync-latency-ms", "MS",
+             "software sync: display-to-camera latency (fringe calibrate latency measures it)",
+             latency_default, [&m](const std::string& text) {
+               char* end = nullptr;
+               const double ms = std::strtod(text.c_str(), &end);
+               if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(ms))
+                 return invalidArgument("--sync-latency-ms must be a number, got '" + text + "'");
+               m.latency_s = ms * 1e-3;
+               return Status::ok();
+             });
+  p.bindScaled("timing-sigma-ms", m.timing_sigma_s, 1e-3, "MS",
+               "software sync: flip and camera time uncertainty");
 }
 
 void printExposureAdvice(const char* command, const sync::ExposurePlan& plan) {

@@ -38,46 +38,45 @@ Result<std::vector<double>> parsePeriods(const std::string& text) {
 
 }  // namespace
 
-void addPatternSetOptions(ArgParser& p, bool with_period_and_orientation) {
-  p.option(
-      "method", "geometric|graycode|multifrequency|marker",
+void addPatternSetOptions(ArgParser& p, decode::PatternSetSpec& spec,
+                          bool with_period_and_orientation) {
+  // The command line's set is Gray code unless told otherwise (the library's is geometric).
+  spec.method = decode::AbsoluteMethod::kGrayCode;
+  p.bindChoice<decode::AbsoluteMethod>(
+      "method", spec.method,
+      {{"geometric", decode::AbsoluteMethod::kGeometric},
+       {"graycode", decode::AbsoluteMethod::kGrayCode},
+       {"multifrequency", decode::AbsoluteMethod::kMultiFrequency},
+       {"marker", decode::AbsoluteMethod::kMarker}},
       "absolute phase: geometric constraint (3 frames), phase + complementary Gray code,\n"
-      "hierarchical multi-frequency, or spatial unwrapping + an embedded marker stripe (3 frames)",
-      "graycode");
+      "hierarchical multi-frequency, or spatial unwrapping + an embedded marker stripe (3 frames)");
   if (with_period_and_orientation) {
-    p.option("period", "PIXELS", "finest fringe period, projector pixels", "20");
-    p.option("orientation", "vertical|horizontal",
-             "fringe orientation (vertical stripes code columns)", "vertical");
+    p.bind("period", spec.period, "PIXELS", "finest fringe period, projector pixels");
+    p.bindChoice<decode::FringeOrientation>(
+        "orientation", spec.orientation,
+        {{"vertical", decode::FringeOrientation::kVertical},
+         {"horizontal", decode::FringeOrientation::kHorizontal}},
+        "fringe orientation (vertical stripes code columns)");
   }
-  p.option("periods", "P1,P2,...",
-           "multi-frequency periods, coarsest first (the first >= the pattern extent)",
-           "1.1 x extent, geometric mean, --period");
-  p.flag("no-gray-inverse",
-         "Gray code without inverse frames (thresholded at the phase frames' mean)");
+  p.bindWith("periods", "P1,P2,...",
+             "multi-frequency periods, coarsest first (the first >= the pattern extent)",
+             "1.1 x extent, geometric mean, --period", [&spec](const std::string& text) {
+               auto periods = parsePeriods(text);
+               if (!periods) return periods.status();
+               spec.periods = *periods;
+               return Status::ok();
+             });
+  p.bindFlag("no-gray-inverse", spec.gray_inverse,
+             "Gray code without inverse frames (thresholded at the phase frames' mean)", false);
 }
 
-Result<decode::PatternSetSpec> patternSetFrom(const ArgParser& p) {
-  decode::PatternSetSpec spec;
-  auto method =
-      p.getChoice("method", "graycode", {"geometric", "graycode", "multifrequency", "marker"});
-  if (!method) return method.status();
-  spec.method = *decode::parseAbsoluteMethod(*method);
-  auto period = p.getDouble("period", 20.0, 3.0, 65536.0);
-  if (!period) return period.status();
-  spec.period = *period;
-  // `fringe decode` also offers "auto", which for a calibrated set means vertical.
-  auto orientation = p.getChoice("orientation", "vertical", {"auto", "vertical", "horizontal"});
-  if (!orientation) return orientation.status();
-  spec.orientation = *orientation == "horizontal" ? decode::FringeOrientation::kHorizontal
-                                                  : decode::FringeOrientation::kVertical;
+decode::PatternSetSpec patternSetFrom(const ArgParser& p, decode::PatternSetSpec spec) {
+  // --periods makes the set multi-frequency whatever --method says, in any order, and its
+  // last period is the finest.
   if (p.has("periods")) {
-    auto periods = parsePeriods(*p.get("periods"));
-    if (!periods) return periods.status();
-    spec.periods = *periods;
     spec.method = decode::AbsoluteMethod::kMultiFrequency;
     if (!spec.periods.empty()) spec.period = spec.periods.back();
   }
-  spec.gray_inverse = !p.has("no-gray-inverse");
   return spec;
 }
 

@@ -16,39 +16,29 @@ int runPatterns(int argc, char** argv) {
               "Writes the three phase-shifted sinusoidal fringe patterns as DIR/i1.png, i2.png,\n"
               "i3.png, in the seed's (ThreePhase's) order and sign. Project them in that order and decode the\n"
               "captures with `fringe decode`.");
-  p.option("output", "DIR", "output folder (created if missing)");
+  // The patterns' options, ranges in PatternOptions::check(); with --method the absolute set's
+  // in `absolute` (its period, orientation and gamma are these).
+  decode::PatternOptions o;
+  decode::PatternSetSpec absolute;
+  std::string output;
+  p.bind("output", output, "DIR", "output folder (created if missing)");
   p.alias('o', "output");
-  p.option("width", "PIXELS", "projector width", "1024");
-  p.option("height", "PIXELS", "projector height", "768");
-  p.option("period", "PIXELS", "fringe period, projector pixels (>= 3)", "32");
-  p.option("orientation", "vertical|horizontal", "vertical stripes vary along x", "vertical");
-  p.option("gamma", "G", "projector gamma to pre-compensate (1 = linear patterns)", "1");
-  p.option("bit-depth", "8|16", "bits per pattern sample", "8");
-  addPatternSetOptions(p, false);
+  p.bind("width", o.width, "PIXELS", "projector width");
+  p.bind("height", o.height, "PIXELS", "projector height");
+  p.bind("period", o.period, "PIXELS", "fringe period, projector pixels (>= 3)");
+  p.bindChoice<decode::FringeOrientation>("orientation", o.orientation,
+                                          {{"vertical", decode::FringeOrientation::kVertical},
+                                           {"horizontal", decode::FringeOrientation::kHorizontal}},
+                                          "vertical stripes vary along x");
+  p.bind("gamma", o.gamma, "G", "projector gamma to pre-compensate (1 = linear patterns)");
+  p.bindChoice<int>("bit-depth", o.bit_depth, {{"8", 8}, {"16", 16}}, "bits per pattern sample");
+  addPatternSetOptions(p, absolute, false);
   p.option("calib", "FILE", "with --method: the projector size comes from this rig calibration");
   p.flag("precompensate", "with --method and --calib: pre-compensate the sinusoids for the calibration's\n"
          "measured projector response (fringe calibrate response); decode with --response precompensated");
   if (const auto code = parseCommandLine(p, "patterns", argc, argv, false)) return *code;
   Status status;
-  const auto output = p.get("output");
-  if (!output || output->empty()) return reportFailure("patterns", invalidArgument("missing -o DIR"));
-  decode::PatternOptions o;
-  auto width = p.getInt("width", 1024, 1, 16384);
-  auto height = p.getInt("height", 768, 1, 16384);
-  auto period = p.getDouble("period", 32.0, 3.0, 65536.0);
-  auto orientation = p.getChoice("orientation", "vertical", {"vertical", "horizontal"});
-  auto gamma = p.getDouble("gamma", 1.0, 0.1, 10.0);
-  auto depth = p.getChoice("bit-depth", "8", {"8", "16"});
-  for (const Status* s : {&width.status(), &height.status(), &period.status(), &orientation.status(),
-                          &gamma.status(), &depth.status()}) {
-    if (!s->isOk()) return reportFailure("patterns", *s);
-  }
-  o.width = *width;
-  o.height = *height;
-  o.period = *period;
-  o.orientation = *decode::parseOrientation(*orientation);
-  o.gamma = *gamma;
-  o.bit_depth = *depth == "8" ? 8 : 16;
+  if (output.empty()) return reportFailure("patterns", invalidArgument("missing -o DIR"));
   const auto problems = o.check();
   if (!problems.empty()) return reportFailure("patterns", invalidArgument(joinProblems(problems)));
   if (!(p.has("method") || p.has("periods")) && (p.has("calib") || p.has("precompensate"))) {
@@ -56,38 +46,37 @@ int runPatterns(int argc, char** argv) {
   }
   if (p.has("method") || p.has("periods")) {
     // An absolute set for calibrated decoding: NN-name.png in projection order.
-    auto spec = patternSetFrom(p);
-    if (!spec) return reportFailure("patterns", spec.status());
-    spec->projector_width = o.width;
-    spec->projector_height = o.height;
-    spec->precompensation.gamma = o.gamma;
+    decode::PatternSetSpec spec = patternSetFrom(p, absolute);
+    spec.projector_width = o.width;
+    spec.projector_height = o.height;
+    spec.precompensation.gamma = o.gamma;
     if (p.has("calib")) {
       auto rig = io::readCalibration(*p.get("calib"));
       if (!rig) return reportFailure("patterns", rig.status());
-      spec->projector_width = rig->projector.width;
-      spec->projector_height = rig->projector.height;
+      spec.projector_width = rig->projector.width;
+      spec.projector_height = rig->projector.height;
       if (p.has("precompensate")) {
         if (p.has("gamma")) return reportFailure("patterns", invalidArgument("--precompensate and --gamma both pre-compensate; give one"));
         if (rig->response.isLinear()) {
           return reportFailure("patterns", badInput("--precompensate: " + *p.get("calib") +
                                                         " has no projector response (measure one with fringe calibrate response)"));
         }
-        spec->precompensation = rig->response;
+        spec.precompensation = rig->response;
       }
     } else if (p.has("precompensate")) {
       return reportFailure("patterns", invalidArgument("--precompensate needs --calib FILE with a measured response"));
     }
     // One period and orientation for both kinds of set: this command's own options.
-    if (spec->periods.empty()) spec->period = o.period;
-    spec->orientation = o.orientation;
-    status = writePatternSet(*spec, *output, o.bit_depth);
+    if (spec.periods.empty()) spec.period = o.period;
+    spec.orientation = o.orientation;
+    status = writePatternSet(spec, output, o.bit_depth);
     if (!status.isOk()) return reportFailure("patterns", status);
     return 0;
   }
 
-  status = io::prepareOutputDirectory(*output);
+  status = io::prepareOutputDirectory(output);
   if (!status.isOk()) return reportFailure("patterns", status);
-  const std::filesystem::path dir(*output);
+  const std::filesystem::path dir(output);
   if (o.bit_depth == 8) {
     auto patterns = decode::generateThreePhasePatterns8(o);
     if (!patterns) return reportFailure("patterns", patterns.status());
@@ -106,7 +95,8 @@ int runPatterns(int argc, char** argv) {
     }
   }
   std::printf("wrote %s/i1.png i2.png i3.png: %dx%d, period %g px, %s fringes, gamma %g\n",
-              output->c_str(), o.width, o.height, o.period, decode::toString(o.orientation), o.gamma);
+              output.c_str(), o.width, o.height, o.period, decode::toString(o.orientation),
+              o.gamma);
   return 0;
 }
 

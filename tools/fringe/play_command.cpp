@@ -22,6 +22,8 @@
 #include "fringe/io/recording.h"
 #include "fringe/render/preview_window.h"
 #include "fringe/render/view_math.h"
+#include "live_options.h"
+#include "option_checks.h"
 #include "preview_options.h"
 
 namespace fringe::tools {
@@ -34,9 +36,34 @@ struct FrameMessages {
   const io::mcap::Message* texture = nullptr;
 };
 
+// `fringe play`'s options. The new recording's are RecorderOptions' fields (its defaults, its
+// check()); the frame size and what the played file carries are filled in later.
+struct PlayOptions {
+  double speed = 1.0;  // 1: as recorded
+  bool fast = false;   // no pacing
+  std::string output;  // also write the depth sequence here
+  io::RecorderOptions recording;
+  bool quiet = false;
+  bool loop = false;
+  PreviewChoice preview;
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    checkRange(problems, "speed", speed, 0.01, 1000.0);
+    if (!recording.path.empty()) {
+      io::RecorderOptions settings = recording;
+      settings.width = settings.height = 1;  // the recording's, once it is read
+      for (auto& problem : settings.check()) problems.push_back(std::move(problem));
+    }
+    return problems;
+  }
+};
+
 }  // namespace
 
 int runPlay(int argc, char** argv) {
+  PlayOptions o;
+  io::RecorderOptions& r = o.recording;
+  r.policy = QueuePolicy::kBlock;  // offline: the recorder waits, nothing played is lost
   ArgParser p(
       "play", "FILE [--speed X | --fast] [-o DIR] [--record OUT] [--quiet]",
       "Plays a recording's depth video through the pipeline's sinks at its recorded pace:\n"
@@ -44,24 +71,21 @@ int runPlay(int argc, char** argv) {
       "sequence writer (-o DIR: EXR + texture PNG per frame) and the recorder (--record OUT:\n"
       "a new recording, e.g. with other compression or 16-bit depth). The live preview\n"
       "window joins these sinks with the OpenGL preview. Ctrl-C stops cleanly.");
-  p.option("speed", "X", "playback speed, 1 = as recorded", "1");
-  p.flag("fast", "as fast as the sinks take the frames (no pacing)");
-  p.option("output", "DIR", "also write the depth sequence (EXR, texture PNG) here");
+  p.bind("speed", o.speed, "X", "playback speed, 1 = as recorded");
+  p.bindFlag("fast", o.fast, "as fast as the sinks take the frames (no pacing)");
+  p.bind("output", o.output, "DIR", "also write the depth sequence (EXR, texture PNG) here");
   p.alias('o', "output");
-  p.option("record", "OUT", "also record the played frames into a new MCAP file");
-  p.option("record-depth", "f32|u16", "with --record: depth as 32FC1 metres or 16UC1 counts",
-           "f32");
-  p.option("record-depth-scale", "MM", "with --record-depth u16: millimetres per count", "1");
-  p.option("record-compression", "DEPTH,IMAGES", "with --record: zstd|lz4|none for each",
-           "zstd,lz4");
-  p.flag("quiet", "no statistics line each second");
-  addPreviewOptions(p);
-  p.flag("loop", "play again from the start until stopped (or the preview window closes)");
+  p.bind("record", r.path, "OUT", "also record the played frames into a new MCAP file");
+  addRecordingFormatOptions(p, r);
+  p.bindFlag("quiet", o.quiet, "no statistics line each second");
+  addPreviewOptions(p, o.preview);
+  p.bindFlag("loop", o.loop,
+             "play again from the start until stopped (or the preview window closes)");
   if (const auto code = parseCommandLine(p, "play", argc, argv, true)) return *code;
   if (p.positionals().size() != 1)
     return reportFailure("play", invalidArgument("give one recording file"));
-  auto speed = p.getDouble("speed", 1.0, 0.01, 1000.0);
-  if (!speed) return reportFailure("play", speed.status());
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("play", invalidArgument(joinProblems(problems)));
   const std::string path = p.positionals()[0];
   auto contents = io::mcap::read(path);
   if (!contents) return reportFailure("play", contents.status());
@@ -99,36 +123,18 @@ int runPlay(int argc, char** argv) {
 
   // The sinks, offline: they block rather than drop, so nothing played is lost.
   std::unique_ptr<io::DepthSequenceWriter> writer;
-  if (p.has("output")) {
+  if (!o.output.empty()) {
     io::DepthSequenceOptions w;
-    w.directory = *p.get("output");
+    w.directory = o.output;
     w.policy = QueuePolicy::kBlock;
     auto started = io::DepthSequenceWriter::start(w);
     if (!started) return reportFailure("play", started.status());
     writer = std::move(started.value());
   }
   std::unique_ptr<io::DepthRecorder> recorder;
-  if (p.has("record")) {
-    io::RecorderOptions r;
-    r.path = *p.get("record");
+  if (!r.path.empty()) {
     r.width = width;
     r.height = height;
-    r.policy = QueuePolicy::kBlock;
-    auto depth = p.getChoice("record-depth", "f32", {"f32", "u16"});
-    auto scale = p.getDouble("record-depth-scale", 1.0, 1e-4, 1000.0);
-    if (!depth) return reportFailure("play", depth.status());
-    if (!scale) return reportFailure("play", scale.status());
-    r.depth_encoding =
-        *depth == "u16" ? io::DepthEncoding::kUint16 : io::DepthEncoding::kFloatMetres;
-    r.depth_scale_mm = *scale;
-    const std::string compression = p.get("record-compression").value_or("zstd,lz4");
-    const std::size_t comma = compression.find(',');
-    const std::string image_name =
-        comma == std::string::npos ? compression : compression.substr(comma + 1);
-    if (!io::mcap::parseCompression(compression.substr(0, comma), r.depth_compression) ||
-        !io::mcap::parseCompression(image_name, r.image_compression))
-      return reportFailure(
-          "play", invalidArgument("--record-compression takes DEPTH,IMAGES from zstd, lz4, none"));
     for (const auto& [name, data] : c.attachments) {
       if (name == "calibration.yml") r.calibration_yaml = data;
       if (name == "configuration.json") r.configuration_json = data;
@@ -159,7 +165,7 @@ int runPlay(int argc, char** argv) {
       lens.cx = 0.5 * (width - 1);
       lens.cy = 0.5 * (height - 1);
     }
-    auto opened = openPreview(p, lens, 0, 0, "Fringe preview: " + path);
+    auto opened = openPreview(o.preview, lens, 0, 0, "Fringe preview: " + path);
     if (!opened) return reportFailure("play", opened.status());
     preview = std::move(opened.value());
   }
@@ -188,8 +194,8 @@ int runPlay(int argc, char** argv) {
     }
     const FrameMessages& fm = frames[order[k]];
     if (!fm.depth) continue;
-    if (!p.has("fast")) {
-      const double due_s = double(fm.depth->log_time - t0) * 1e-9 / *speed;
+    if (!o.fast) {
+      const double due_s = double(fm.depth->log_time - t0) * 1e-9 / o.speed;
       const auto due = wall_pass + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                        std::chrono::duration<double>(due_s));
       while (std::chrono::steady_clock::now() < due && !signals.stopRequested()) {
@@ -248,7 +254,7 @@ int runPlay(int argc, char** argv) {
     refresh();
     shared.reset();
     ++played;
-    if (p.has("loop") && k + 1 == order.size() && !signals.stopRequested()) {
+    if (o.loop && k + 1 == order.size() && !signals.stopRequested()) {
       pass_offset += order.back() - order.front() + 1;  // the next pass continues the numbering
       k = std::size_t(-1);                              // the loop's ++k starts the next pass at 0
       wall_pass = std::chrono::steady_clock::now();
@@ -257,7 +263,7 @@ int runPlay(int argc, char** argv) {
     ++second_played;
     const double t =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
-    if (!p.has("quiet") && t - last_print >= 1.0) {
+    if (!o.quiet && t - last_print >= 1.0) {
       std::printf(
           "%6.1f s  frame %llu  depth %5.1f fps  played %llu of %zu  gaps %llu (%llu camera "
           "frames)\n",
@@ -271,7 +277,7 @@ int runPlay(int argc, char** argv) {
   }
   newest.reset();
   int code = 0;
-  if (Status s = saveScreenshot(p, preview.get()); !s.isOk()) {
+  if (Status s = saveScreenshot(o.preview, preview.get()); !s.isOk()) {
     std::fprintf(stderr, "fringe play: %s\n", s.message().c_str());
     code = 1;
   }
@@ -286,7 +292,7 @@ int runPlay(int argc, char** argv) {
   if (recorder) {
     const auto rs = recorder->finish(stop, "{}");
     std::printf("play: recorded %llu depth frames into %s%s\n",
-                static_cast<unsigned long long>(rs.recorded), p.get("record")->c_str(),
+                static_cast<unsigned long long>(rs.recorded), r.path.c_str(),
                 rs.closed_cleanly ? " (closed cleanly)" : "");
     if (!rs.error.empty()) {
       std::fprintf(stderr, "fringe play: recording stopped: %s\n", rs.error.c_str());

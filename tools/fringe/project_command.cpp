@@ -8,6 +8,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "args.h"
@@ -15,8 +18,39 @@
 #include "fringe/core/stop_signal.h"
 #include "fringe/io/image_io.h"
 #include "fringe/render/projector_window.h"
+#include "option_checks.h"
 
 namespace fringe::tools {
+namespace {
+
+// What `fringe project` shows and how; ranges in check().
+struct ProjectOptions {
+  render::ProjectorOptions projector;  // monitor, window, hold and sync patch
+  std::optional<std::string> patterns_dir;
+  std::optional<render::TestScreen> test_screen;  // shown instead of the patterns
+  int flips = 0;                                  // stop after this many; 0: until stopped
+  std::optional<std::string> flip_log;            // CSV of every flip
+  std::vector<std::string> check() const;
+};
+
+std::vector<std::string> ProjectOptions::check() const {
+  std::vector<std::string> problems;
+  checkRange(problems, "projector-monitor", projector.monitor, 0, 64);
+  checkRange(problems, "flips", flips, 0, 1 << 30);
+  checkRange(problems, "hold", projector.hold, 1, 64);
+  checkRange(problems, "sync-patch", projector.sync_patch, 0, 4096);
+  return problems;
+}
+
+// An option whose absence means something: the typed text, whatever it is, goes to `field`.
+std::function<Status(const std::string&)> storeText(std::optional<std::string>& field) {
+  return [&field](const std::string& text) {
+    field = text;
+    return Status::ok();
+  };
+}
+
+}  // namespace
 
 int runProject(int argc, char** argv) {
   ArgParser p(
@@ -27,65 +61,58 @@ int runProject(int argc, char** argv) {
       "statistics (interval p50/p99, missed vsyncs, flips faster than the refresh: a display that\n"
       "does not throttle swaps). Test screens: white, black, a 16-band grey ramp (response\n"
       "calibration), a focus chart. Ctrl-C or Esc stops.");
-  p.option("patterns", "DIR", "folder of pattern images (8-bit; all the same size)");
-  p.option("test-screen", "white|black|ramp|focus", "show a test screen instead");
-  p.option("projector-monitor", "N", "monitor index (fringe monitors)", "0");
-  p.option("windowed", "WxH", "a window of this size instead of fullscreen");
-  p.option("flips", "N", "stop after N flips (0: until stopped)", "0");
-  p.option("hold", "N", "show each pattern for N vsyncs (2: a camera at half the display rate)",
-           "1");
-  p.option("flip-log", "CSV", "write every flip: frame, pattern, time (ns, monotonic), missed");
-  p.option("sync-patch", "PX",
-           "a square of this side in the top-left corner, white on even flips and black on odd\n"
-           "ones, for a photodiode on a sync controller's input (HDMI projectors)",
-           "0 (none)");
+  ProjectOptions o;
+  render::ProjectorOptions& options = o.projector;
+  p.bindWith("patterns", "DIR", "folder of pattern images (8-bit; all the same size)", "",
+             storeText(o.patterns_dir));
+  p.bindChoice<std::optional<render::TestScreen>>("test-screen", o.test_screen,
+                                                  {{"white", render::TestScreen::kWhite},
+                                                   {"black", render::TestScreen::kBlack},
+                                                   {"ramp", render::TestScreen::kGreyRamp},
+                                                   {"focus", render::TestScreen::kFocusChart}},
+                                                  "show a test screen instead");
+  p.bind("projector-monitor", options.monitor, "N", "monitor index (fringe monitors)");
+  p.bindWith("windowed", "WxH", "a window of this size instead of fullscreen", "",
+             [&options](const std::string& text) {
+               auto size = parseSize(text);
+               if (!size) return invalidArgument("--windowed: " + size.status().message());
+               options.fullscreen = false;
+               options.width = size->first;
+               options.height = size->second;
+               return Status::ok();
+             });
+  p.bind("flips", o.flips, "N", "stop after N flips (0: until stopped)");
+  p.bind("hold", options.hold, "N",
+         "show each pattern for N vsyncs (2: a camera at half the display rate)");
+  p.bindWith("flip-log", "CSV", "write every flip: frame, pattern, time (ns, monotonic), missed",
+             "", storeText(o.flip_log));
+  p.bind("sync-patch", options.sync_patch, "PX",
+         "a square of this side (0: none) in the top-left corner, white on even flips and black\n"
+         "on odd ones, for a photodiode on a sync controller's input (HDMI projectors)");
   if (const auto code = parseCommandLine(p, "project", argc, argv, false)) return *code;
-  auto monitor = p.getInt("projector-monitor", 0, 0, 64);
-  auto flips = p.getInt("flips", 0, 0, 1 << 30);
-  auto hold = p.getInt("hold", 1, 1, 64);
-  auto patch = p.getInt("sync-patch", 0, 0, 4096);
-  for (const Status* s : {&monitor.status(), &flips.status(), &hold.status(), &patch.status()}) {
-    if (!s->isOk()) return reportFailure("project", *s);
-  }
-  render::ProjectorOptions options;
-  options.monitor = *monitor;
-  options.hold = *hold;
-  options.sync_patch = *patch;
-  if (p.has("windowed")) {
-    auto size = parseSize(*p.get("windowed"));
-    if (!size) return reportFailure("project", size.status());
-    options.fullscreen = false;
-    options.width = size->first;
-    options.height = size->second;
-  }
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("project", invalidArgument(joinProblems(problems)));
   std::vector<Image<uint8_t>> patterns;
-  if (p.has("test-screen")) {
-    auto kind = p.getChoice("test-screen", "white", {"white", "black", "ramp", "focus"});
-    if (!kind) return reportFailure("project", kind.status());
+  if (o.test_screen) {
     int w = options.width, h = options.height;
     if (options.fullscreen) {
       auto monitors = render::listMonitors();
       if (!monitors) return reportFailure("project", monitors.status());
-      if (*monitor >= int(monitors->size()))
-        return reportFailure("project",
-                             invalidArgument("there is no monitor " + std::to_string(*monitor) +
-                                             " (see fringe monitors)"));
-      w = (*monitors)[std::size_t(*monitor)].width;
-      h = (*monitors)[std::size_t(*monitor)].height;
+      if (options.monitor >= int(monitors->size()))
+        return reportFailure(
+            "project", invalidArgument("there is no monitor " + std::to_string(options.monitor) +
+                                       " (see fringe monitors)"));
+      w = (*monitors)[std::size_t(options.monitor)].width;
+      h = (*monitors)[std::size_t(options.monitor)].height;
     }
-    const render::TestScreen screen = *kind == "white"   ? render::TestScreen::kWhite
-                                      : *kind == "black" ? render::TestScreen::kBlack
-                                      : *kind == "ramp"  ? render::TestScreen::kGreyRamp
-                                                         : render::TestScreen::kFocusChart;
-    patterns.push_back(render::testScreen(screen, w, h));
-  } else if (p.has("patterns")) {
+    patterns.push_back(render::testScreen(*o.test_screen, w, h));
+  } else if (o.patterns_dir) {
+    const std::string& dir = *o.patterns_dir;
     std::vector<std::string> files;
     std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(*p.get("patterns"), ec))
+    for (const auto& e : std::filesystem::directory_iterator(dir, ec))
       if (e.is_regular_file()) files.push_back(e.path().string());
-    if (ec)
-      return reportFailure("project",
-                           notFound("cannot read " + *p.get("patterns") + ": " + ec.message()));
+    if (ec) return reportFailure("project", notFound("cannot read " + dir + ": " + ec.message()));
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
       auto img = io::loadImage(f);
@@ -94,17 +121,16 @@ int runProject(int argc, char** argv) {
         return reportFailure("project", badInput(f + " is not an 8-bit image"));
       patterns.push_back(std::move(img->luma8));
     }
-    if (patterns.empty())
-      return reportFailure("project", badInput(*p.get("patterns") + " holds no images"));
+    if (patterns.empty()) return reportFailure("project", badInput(dir + " holds no images"));
   } else {
     return reportFailure("project", invalidArgument("give --patterns DIR or --test-screen"));
   }
   std::FILE* flip_log = nullptr;
-  if (p.has("flip-log")) {
-    flip_log = std::fopen(p.get("flip-log")->c_str(), "w");
+  if (o.flip_log) {
+    flip_log = std::fopen(o.flip_log->c_str(), "w");
     if (!flip_log)
-      return reportFailure(
-          "project", ioError("cannot write " + *p.get("flip-log") + ": " + std::strerror(errno)));
+      return reportFailure("project",
+                           ioError("cannot write " + *o.flip_log + ": " + std::strerror(errno)));
     std::fputs("frame,pattern,time_ns,missed\n", flip_log);
   }
   auto projector = render::ProjectorWindow::open(patterns, options);
@@ -113,14 +139,14 @@ int runProject(int argc, char** argv) {
     return reportFailure("project", projector.status());
   }
   std::printf("project: %zu pattern%s at %dx%d, each for %d vsync%s (%.0f Hz)\n", patterns.size(),
-              patterns.size() == 1 ? "" : "s", (*projector)->width(), (*projector)->height(), *hold,
-              *hold == 1 ? "" : "s", (*projector)->stats().refresh_hz);
+              patterns.size() == 1 ? "" : "s", (*projector)->width(), (*projector)->height(),
+              options.hold, options.hold == 1 ? "" : "s", (*projector)->stats().refresh_hz);
   StopSignals signals;  // Ctrl-C stops the projector after its current flip
   std::vector<double> intervals;
   intervals.reserve(1 << 16);
   MonotonicTime last{};
   bool any = false;
-  const Status s = (*projector)->run(uint64_t(*flips), [&](const render::Flip& f) {
+  const Status s = (*projector)->run(uint64_t(o.flips), [&](const render::Flip& f) {
     if (any && intervals.size() < intervals.capacity())
       intervals.push_back(std::chrono::duration<double, std::milli>(f.time - last).count());
     last = f.time;
@@ -132,8 +158,8 @@ int runProject(int argc, char** argv) {
     if (signals.stopRequested()) (*projector)->stop();
   });
   if (flip_log && std::fclose(flip_log) != 0)
-    return reportFailure(
-        "project", ioError("cannot finish " + *p.get("flip-log") + ": " + std::strerror(errno)));
+    return reportFailure("project",
+                         ioError("cannot finish " + *o.flip_log + ": " + std::strerror(errno)));
   if (!s.isOk()) return reportFailure("project", s);
   const auto& st = (*projector)->stats();
   std::sort(intervals.begin(), intervals.end());

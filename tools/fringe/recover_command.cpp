@@ -28,13 +28,18 @@ int runRecover(int argc, char** argv) {
       "Rebuilds a recording that was not closed (crash, kill -9, power loss, full disk): scans it\n"
       "from the start, keeps every chunk whose CRC checks, and writes OUT with a fresh index and\n"
       "summary. Reports what was kept and what was lost. The input is never modified.");
-  p.option("output", "OUT", "the rebuilt file", "FILE with .recovered.mcap");
+  // The default depends on FILE: "" (or no -o) is FILE with .recovered.mcap.
+  std::string out;
+  p.bindWith("output", "OUT", "the rebuilt file", "FILE with .recovered.mcap",
+             [&out](const std::string& text) {
+               out = text;
+               return Status::ok();
+             });
   p.alias('o', "output");
   if (const auto code = parseCommandLine(p, "recover", argc, argv, true)) return *code;
   if (p.positionals().size() != 1)
     return reportFailure("recover", invalidArgument("give one recording file"));
   const std::string path = p.positionals()[0];
-  std::string out = p.get("output").value_or("");
   if (out.empty()) out = std::filesystem::path(path).replace_extension(".recovered.mcap").string();
   auto contents = io::mcap::read(path, io::mcap::ReadMode::kLinear);
   if (!contents) return reportFailure("recover", contents.status());

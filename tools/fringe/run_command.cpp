@@ -30,13 +30,65 @@
 #include "fringe/sync/pattern_sequence.h"
 #include "fringe/sync/usb_link.h"
 #include "live_options.h"
+#include "option_checks.h"
 #include "preview_options.h"
 #include "sync_options.h"
 
 namespace fringe::tools {
+namespace {
+
+enum class SyncMode { kCount, kSoftware, kUsb };
+
+// `fringe run`'s options, bound to these fields: the pipeline's (live_options.h), the decode
+// settings in live.pipeline.decode (their command-line bounds are checked here), the
+// camera's, the projector's and the sync's.
+struct RunOptions {
+  LiveOptions live;
+  std::string source;  // images:DIR, video:FILE or recording:FILE; empty: --camera
+  std::string output;
+  std::string calib;                       // empty: a recording's own
+  capture::ImageSequenceOptions sequence;  // the camera rate and offset
+  double seconds = 0;                      // a live camera: stop after this long; 0: Ctrl-C
+  SyncMode sync = SyncMode::kCount;
+  render::ProjectorOptions projector;  // --sync software|usb: Fringe drives it
+  sync::MatchOptions match = defaultMatchOptions();
+  sync::UsbLinkOptions usb;
+  TriggerOptions trigger;
+  CameraOptions camera;
+
+  bool timelineSync() const { return sync != SyncMode::kCount; }
+  const char* syncName() const { return sync == SyncMode::kUsb ? "usb" : "software"; }
+  // The ranges of what this run uses (the projector's and the sync's only with --sync
+  // software|usb, the camera's only with --camera), every problem at once.
+  std::vector<std::string> check() const;
+};
+
+std::vector<std::string> RunOptions::check() const {
+  std::vector<std::string> problems = sequence.check();
+  auto add = [&problems](std::vector<std::string> more) {
+    for (auto& problem : more) problems.push_back(std::move(problem));
+  };
+  checkRange(problems, "period", live.pipeline.decode.patterns.period, 3.0, 65536.0);
+  checkRange(problems, "z-min", live.pipeline.decode.z_min, 1e-3, 1e7);
+  checkRange(problems, "z-max", live.pipeline.decode.z_max, 1e-3, 1e7);
+  checkRange(problems, "seconds", seconds, 0.0, 1e9);
+  if (!camera.camera.empty()) add(camera.check());
+  if (timelineSync()) {
+    add(projector.check());
+    add(match.check());
+  }
+  if (sync == SyncMode::kUsb) {
+    add(usb.check());
+    add(trigger.check());
+  }
+  return problems;
+}
+
+}  // namespace
 
 int runRun(int argc, char** argv) {
-  pipeline::PipelineOptions options;  // the pipeline options below are bound to its fields
+  RunOptions o;
+  pipeline::PipelineOptions& options = o.live.pipeline;
   ArgParser p(
       "run",
       "--source images:DIR|video:FILE|recording:FILE | --camera v4l2:PATH  --calib FILE -o DIR "
@@ -48,76 +100,80 @@ int runRun(int argc, char** argv) {
       "The frames show the three-frame set of --method, cycling; --frames-per-pattern and\n"
       "--first-phase are the seed decode app's camera rate and offset (for a camera: its\n"
       "driver's sequence numbers). Writes DIR/depth-N.exr, texture-N.png and summary.json.");
-  p.option("source", "images:DIR|video:FILE|recording:FILE",
-           "the frames: a folder of images, a video, or a Fringe recording made with --record-raw\n"
-           "(its calibration and settings are the defaults)");
-  p.option("output", "DIR", "output folder");
+  p.bind("source", o.source, "images:DIR|video:FILE|recording:FILE",
+         "the frames: a folder of images, a video, or a Fringe recording made with --record-raw\n"
+         "(its calibration and settings are the defaults)");
+  p.bind("output", o.output, "DIR", "output folder");
   p.alias('o', "output");
-  p.option("calib", "FILE", "rig calibration (OpenCV YAML)");
-  p.option("method", "geometric|marker", "the three-frame set the frames show", "geometric");
-  p.option("period", "PIXELS", "fringe period of the set, projector pixels", "20");
-  p.option("z-min", "MM", "nearest depth (and the geometric method's reference)", "400");
-  p.option("z-max", "MM", "farthest depth", "2000");
-  p.option("frames-per-pattern", "N", "camera frames per projected pattern", "1");
-  p.option("first-phase", "K", "file frame index where the cycle's first pattern starts", "0");
-  p.option("seconds", "S", "a live camera: stop after S seconds (0: until Ctrl-C)", "0");
-  p.option("sync", "count|software|usb",
-           "a live camera: how each frame's pattern is known. count: the driver's sequence\n"
-           "numbers (--frames-per-pattern, --first-phase; a camera locked to the projector);\n"
-           "software: Fringe drives the projector (--projector-monitor) and matches each frame\n"
-           "to the pattern on screen by its timestamp (--sync-latency-ms from fringe calibrate\n"
-           "latency); usb: the same, with the flips timed by a USB sync controller's VSYNC\n"
-           "input, which can also trigger the camera (--trigger-*); its --sync-latency-ms\n"
-           "counts from the VSYNC edge (a triggered camera: the trigger delay plus the\n"
-           "camera's own trigger-to-exposure delay)",
-           "count");
-  p.option("projector-monitor", "N", "--sync software|usb: the projector's monitor", "0");
-  p.flag("projector-windowed", "--sync software|usb: a projector window, not fullscreen");
-  p.option("hold", "N", "--sync software|usb: vsyncs each pattern is shown", "1");
-  p.option("sync-patch", "PX",
-           "--sync usb: a toggling square of this side in the projector's top-left corner, for a\n"
-           "photodiode on the controller's input (HDMI projectors; with --sync-both-edges)",
-           "0 (none)");
-  addSoftwareSyncOptions(p);
-  addSyncUsbOptions(p);
-  addTriggerOptions(p);
-  addCameraOptions(p);
-  addPipelineOptions(p, options);
+  p.bind("calib", o.calib, "FILE", "rig calibration (OpenCV YAML)");
+  p.bindChoice<decode::AbsoluteMethod>("method", options.decode.patterns.method,
+                                       {{"geometric", decode::AbsoluteMethod::kGeometric},
+                                        {"marker", decode::AbsoluteMethod::kMarker}},
+                                       "the three-frame set the frames show");
+  p.bind("period", options.decode.patterns.period, "PIXELS",
+         "fringe period of the set, projector pixels");
+  p.bind("z-min", options.decode.z_min, "MM",
+         "nearest depth (and the geometric method's reference)");
+  p.bind("z-max", options.decode.z_max, "MM", "farthest depth");
+  p.bind("frames-per-pattern", o.sequence.frames_per_pattern, "N",
+         "camera frames per projected pattern");
+  p.bind("first-phase", o.sequence.first_phase_frame, "K",
+         "file frame index where the cycle's first pattern starts");
+  p.bind("seconds", o.seconds, "S", "a live camera: stop after S seconds (0: until Ctrl-C)");
+  p.bindChoice<SyncMode>(
+      "sync", o.sync,
+      {{"count", SyncMode::kCount}, {"software", SyncMode::kSoftware}, {"usb", SyncMode::kUsb}},
+      "a live camera: how each frame's pattern is known. count: the driver's sequence\n"
+      "numbers (--frames-per-pattern, --first-phase; a camera locked to the projector);\n"
+      "software: Fringe drives the projector (--projector-monitor) and matches each frame\n"
+      "to the pattern on screen by its timestamp (--sync-latency-ms from fringe calibrate\n"
+      "latency); usb: the same, with the flips timed by a USB sync controller's VSYNC\n"
+      "input, which can also trigger the camera (--trigger-*); its --sync-latency-ms\n"
+      "counts from the VSYNC edge (a triggered camera: the trigger delay plus the\n"
+      "camera's own trigger-to-exposure delay)");
+  p.bind("projector-monitor", o.projector.monitor, "N",
+         "--sync software|usb: the projector's monitor");
+  p.bindFlag("projector-windowed", o.projector.fullscreen,
+             "--sync software|usb: a projector window, not fullscreen", false);
+  p.bind("hold", o.projector.hold, "N", "--sync software|usb: vsyncs each pattern is shown");
+  p.bind("sync-patch", o.projector.sync_patch, "PX",
+         "--sync usb: a toggling square of this side in the projector's top-left corner, for a\n"
+         "photodiode on the controller's input (HDMI projectors; with --sync-both-edges; 0: none)");
+  addSoftwareSyncOptions(p, o.match, "");  // required with --sync software|usb
+  addSyncUsbOptions(p, o.usb);
+  addTriggerOptions(p, o.trigger);
+  addCameraOptions(p, o.camera);
+  addPipelineOptions(p, o.live);
   if (const auto code = parseCommandLine(p, "run", argc, argv, false)) return *code;
-  auto sync_mode = p.getChoice("sync", "count", {"count", "software", "usb"});
-  if (!sync_mode) return reportFailure("run", sync_mode.status());
-  const bool timeline_sync = *sync_mode != "count";
-  if (timeline_sync && !p.has("camera")) {
-    return reportFailure("run", invalidArgument("--sync " + *sync_mode +
+  if (o.timelineSync() && o.camera.camera.empty()) {
+    return reportFailure("run", invalidArgument(std::string("--sync ") + o.syncName() +
                                                 " needs a live --camera (recorded frames have no "
                                                 "projector running beside them)"));
   }
-  if (timeline_sync && !p.has("sync-latency-ms")) {
-    return reportFailure("run", invalidArgument("--sync " + *sync_mode +
+  if (o.timelineSync() && !p.has("sync-latency-ms")) {
+    return reportFailure("run", invalidArgument(std::string("--sync ") + o.syncName() +
                                                 " needs --sync-latency-ms: measure it with "
                                                 "`fringe calibrate latency --camera ...`"));
   }
   if (Status s = applyCameraConfig(p); !s.isOk()) return reportFailure("run", s);
-  const auto source_spec = p.get("source");
-  const auto output = p.get("output");
-  const bool from_camera = p.has("camera");
-  if (!source_spec && !from_camera)
+  const bool from_camera = !o.camera.camera.empty();
+  if (o.source.empty() && !from_camera)
     return reportFailure(
         "run", invalidArgument(
                    "missing --source images:DIR|video:FILE|recording:FILE or --camera v4l2:PATH"));
-  if (source_spec && from_camera)
+  if (!o.source.empty() && from_camera)
     return reportFailure("run", invalidArgument("give --source or --camera, not both"));
-  if (!output || output->empty()) return reportFailure("run", invalidArgument("missing -o DIR"));
+  if (o.output.empty()) return reportFailure("run", invalidArgument("missing -o DIR"));
   std::string path;
-  const bool from_recording = source_spec && source_spec->rfind("recording:", 0) == 0;
+  const bool from_recording = o.source.rfind("recording:", 0) == 0;
   if (from_camera)
-    path = *p.get("camera");
-  else if (source_spec->rfind("images:", 0) == 0)
-    path = source_spec->substr(7);
-  else if (source_spec->rfind("video:", 0) == 0)
-    path = source_spec->substr(6);
+    path = o.camera.camera;
+  else if (o.source.rfind("images:", 0) == 0)
+    path = o.source.substr(7);
+  else if (o.source.rfind("video:", 0) == 0)
+    path = o.source.substr(6);
   else if (from_recording)
-    path = source_spec->substr(10);
+    path = o.source.substr(10);
   else
     return reportFailure(
         "run", invalidArgument("--source must be images:DIR, video:FILE or recording:FILE"));
@@ -135,43 +191,32 @@ int runRun(int argc, char** argv) {
       if (!recorded_settings.is_object()) recorded_settings = nlohmann::json::object();
     }
   }
-  if (!p.has("calib") && !recording)
+  if (o.calib.empty() && !recording)
     return reportFailure(
         "run", invalidArgument("missing --calib FILE (metric decoding needs the rig calibration)"));
-  auto rig = p.has("calib") ? io::readCalibration(*p.get("calib"))
-                            : io::recordingCalibration(recording->contents());
+  auto rig = !o.calib.empty() ? io::readCalibration(o.calib)
+                              : io::recordingCalibration(recording->contents());
   if (!rig) return reportFailure("run", rig.status());
-  auto setting = [&](const char* option, const char* key) {
-    if (!p.has(option) && recorded_settings.contains(key)) {
-      const auto& v = recorded_settings[key];
-      // Unbound options only: read, and range-checked, like typed values later.
-      (void)p.set(option, v.is_string() ? v.get<std::string>() : v.dump());
-    }
-  };
-  setting("method", "method");
-  setting("period", "period");
-  setting("z-min", "z_min_mm");
-  setting("z-max", "z_max_mm");
-  capture::ImageSequenceOptions seq;
-  auto rate = p.getInt("frames-per-pattern", 1, 1, 1000);
-  auto first = p.getInt("first-phase", 0, 0, 1 << 30);
-  auto method = p.getChoice("method", "geometric", {"geometric", "marker"});
-  auto period = p.getDouble("period", 20.0, 3.0, 65536.0);
-  auto z_min = p.getDouble("z-min", 400.0, 1e-3, 1e7);
-  auto z_max = p.getDouble("z-max", 2000.0, 1e-3, 1e7);
-  for (const Status* s : {&rate.status(), &first.status(), &method.status(), &period.status(),
-                          &z_min.status(), &z_max.status()}) {
-    if (!s->isOk()) return reportFailure("run", *s);
+  // Through the parser, as if typed: a recorded value is parsed and checked like a typed one.
+  for (const auto& [option, key] :
+       {std::pair{"method", "method"}, std::pair{"period", "period"},
+        std::pair{"z-min", "z_min_mm"}, std::pair{"z-max", "z_max_mm"}}) {
+    if (p.has(option) || !recorded_settings.contains(key)) continue;
+    const auto& v = recorded_settings[key];
+    if (Status s = p.set(option, v.is_string() ? v.get<std::string>() : v.dump()); !s.isOk())
+      return reportFailure("run", badInput(path + ": its recorded settings: " + s.message()));
   }
-  seq.frames_per_pattern = *rate;
-  seq.first_phase_frame = *first;
-  auto seconds = p.getDouble("seconds", 0.0, 0.0, 1e9);
-  if (!seconds) return reportFailure("run", seconds.status());
+  options.decode.patterns.projector_width = rig->projector.width;
+  options.decode.patterns.projector_height = rig->projector.height;
+  // Every range at once, before a camera, a projector or a controller opens.
+  std::vector<std::string> problems = o.check();
+  if (Status s = pipelineOptionsFrom(o.live, o.output); !s.isOk()) problems.push_back(s.message());
+  if (!problems.empty()) return reportFailure("run", invalidArgument(joinProblems(problems)));
   std::unique_ptr<capture::FrameSource> source;
   if (recording) {
     source = std::move(recording);
   } else if (from_camera) {
-    auto opened = openCameraFrom(p, *rate, *first);
+    auto opened = openCamera(o.camera, o.sequence.frames_per_pattern, o.sequence.first_phase_frame);
     if (!opened) return reportFailure("run", opened.status());
     if (opened.value()->format().width != rig->camera.width ||
         opened.value()->format().height != rig->camera.height)
@@ -183,31 +228,23 @@ int runRun(int argc, char** argv) {
                           std::to_string(rig->camera.height) + " (set --camera-size)"));
     source = std::move(opened.value());
   } else {
-    auto opened = capture::ImageSequenceSource::open(path, seq);
+    auto opened = capture::ImageSequenceSource::open(path, o.sequence);
     if (!opened) return reportFailure("run", opened.status());
     source = std::move(opened.value());
   }
-  options.decode.patterns.method =
-      *method == "marker" ? decode::AbsoluteMethod::kMarker : decode::AbsoluteMethod::kGeometric;
-  options.decode.patterns.period = *period;
-  options.decode.patterns.projector_width = rig->projector.width;
-  options.decode.patterns.projector_height = rig->projector.height;
-  options.decode.z_min = *z_min;
-  options.decode.z_max = *z_max;
-  if (Status s = pipelineOptionsFrom(p, options, *output); !s.isOk())
-    return reportFailure("run", s);
   if (!options.recording.path.empty()) {
     auto yaml = calibrationYaml(*rig);
     if (!yaml) return reportFailure("run", yaml.status());
     options.recording.calibration_yaml = *yaml;
     options.recording.configuration_json =
-        pipeline::withPipelineSettings(nlohmann::json{{"command", "run"},
-                                                      {"source", source_spec ? *source_spec : path},
-                                                      {"method", *method},
-                                                      {"period", *period},
-                                                      {"z_min_mm", *z_min},
-                                                      {"z_max_mm", *z_max}},
-                                       options)
+        pipeline::withPipelineSettings(
+            nlohmann::json{{"command", "run"},
+                           {"source", !o.source.empty() ? o.source : path},
+                           {"method", decode::toString(options.decode.patterns.method)},
+                           {"period", options.decode.patterns.period},
+                           {"z_min_mm", options.decode.z_min},
+                           {"z_max_mm", options.decode.z_max}},
+            options)
             .dump();
   }
   const std::string described = source->describe();
@@ -220,50 +257,36 @@ int runRun(int argc, char** argv) {
   std::shared_ptr<pipeline::TimelineAssigner> assigner;
   std::optional<Result<std::unique_ptr<sync::UsbSyncLink>>> link;
   std::unique_ptr<sync::HardwareFlipPump> fuser;  // declared after the link: stops first
-  if (timeline_sync) {
-    auto monitor = p.getInt("projector-monitor", 0, 0, 64);
-    auto hold = p.getInt("hold", 1, 1, 64);
-    if (!monitor) return reportFailure("run", monitor.status());
-    if (!hold) return reportFailure("run", hold.status());
-    auto match = matchOptionsFrom(p, 0.0);
-    if (!match) return reportFailure("run", match.status());
-    auto made_sequence = sync::PatternSequence::create(3, *hold);
+  if (o.timelineSync()) {
+    const int hold = o.projector.hold;
+    auto made_sequence = sync::PatternSequence::create(3, hold);
     if (!made_sequence) return reportFailure("run", made_sequence.status());
     sequence = *made_sequence;
     auto set = decode::generatePatternSet(options.decode.patterns);
     if (!set) return reportFailure("run", set.status());
     std::vector<Image<uint8_t>> screens = decode::quantizePatterns(*set);
-    auto patch = p.getInt("sync-patch", 0, 0, 4096);
-    if (!patch) return reportFailure("run", patch.status());
-    render::ProjectorOptions po;
-    po.monitor = *monitor;
-    po.fullscreen = !p.has("projector-windowed");
+    render::ProjectorOptions po = o.projector;
     po.timeline = &software_flips;
-    po.sync_patch = *patch;
     auto window = render::ProjectorWindow::open(screens, po);
     if (!window) return reportFailure("run", window.status());
     projector = std::move(window.value());
     const double refresh = 60.0;  // refined by the window's own measurement as it runs
     printExposureAdvice("run",
-                        {refresh, *hold,
+                        {refresh, hold,
                          source->format().frames_per_second > 0 ? source->format().frames_per_second
-                                                                : refresh / *hold,
-                         match->exposure_s, match->timing_sigma_s, *sync_mode != "usb"});
+                                                                : refresh / hold,
+                         o.match.exposure_s, o.match.timing_sigma_s, o.sync != SyncMode::kUsb});
     const sync::FlipTimeline* matched = &software_flips;
-    if (*sync_mode == "usb") {
-      auto usb = syncUsbOptions(p);
-      if (!usb) return reportFailure("run", usb.status());
-      auto trigger = triggerConfig(p);
-      if (!trigger) return reportFailure("run", trigger.status());
-      link.emplace(sync::UsbSyncLink::open(*usb));
+    if (o.sync == SyncMode::kUsb) {
+      link.emplace(sync::UsbSyncLink::open(o.usb));
       if (!*link) return reportFailure("run", link->status());
-      if (Status st = (**link)->configure(*trigger); !st) return reportFailure("run", st);
+      if (Status st = (**link)->configure(o.trigger.config); !st) return reportFailure("run", st);
       if (Status st = (**link)->start(); !st) return reportFailure("run", st);
       fuser = std::make_unique<sync::HardwareFlipPump>(***link, software_flips, hardware_flips,
                                                        1.0 / refresh);
       matched = &hardware_flips;
     }
-    auto matcher = sync::FrameMatcher::create(*match);
+    auto matcher = sync::FrameMatcher::create(o.match);
     if (!matcher) return reportFailure("run", matcher.status());
     assigner = std::make_shared<pipeline::TimelineAssigner>(*matched, std::move(matcher.value()));
     options.assign_patterns = [assigner](Frame& f) { assigner->assign(f); };
@@ -271,9 +294,10 @@ int runRun(int argc, char** argv) {
   auto pipe = pipeline::Pipeline::create(std::move(source), *rig, options);
   if (!pipe) return reportFailure("run", pipe.status());
   std::printf("run: %s -> %s\n", described.c_str(),
-              options.output_dir.empty() ? "no disk output" : output->c_str());
+              options.output_dir.empty() ? "no disk output" : o.output.c_str());
   std::fflush(stdout);  // a log that follows the run sees it start
-  auto preview = openPreview(p, rig->camera, float(*z_min), float(*z_max));
+  auto preview = openPreview(o.live.preview, rig->camera, float(options.decode.z_min),
+                             float(options.decode.z_max));
   if (!preview) return reportFailure("run", preview.status());
   std::function<bool(std::string&)> tick;
   if (projector) {
@@ -291,16 +315,17 @@ int runRun(int argc, char** argv) {
     };
   }
   pipeline::RunLoopOptions loop_options;
-  loop_options.quiet = p.has("quiet");
-  loop_options.seconds_limit = *seconds;
+  loop_options.quiet = o.live.quiet;
+  loop_options.seconds_limit = o.seconds;
   loop_options.preview = preview->get();
   loop_options.record_path = options.recording.path;
   loop_options.tick = tick;
   const auto totals = pipeline::runToEnd(**pipe, loop_options);
   if (fuser) fuser->stop();
-  if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("run", s);
+  if (Status s = saveScreenshot(o.live.preview, preview->get()); !s.isOk())
+    return reportFailure("run", s);
   preview->reset();
-  pipeline::printSummary("run", totals, *output);
+  pipeline::printSummary("run", totals, o.output);
   if (!totals.source_error.empty())
     std::fprintf(stderr, "fringe run: %s\n", totals.source_error.c_str());
   nlohmann::json summary = pipeline::summaryJson(totals);
@@ -331,7 +356,7 @@ int runRun(int argc, char** argv) {
                                   {"sync_lost_s", lc.sync_lost_s}};
   }
   summary["command"] = "run";
-  summary["source"] = source_spec ? *source_spec : path;
+  summary["source"] = !o.source.empty() ? o.source : path;
   if (const auto counters = (*pipe)->source().counters(); !counters.empty()) {
     nlohmann::json camera = nlohmann::json::object();
     for (const auto& [name, value] : counters) camera[name] = value;
@@ -339,9 +364,9 @@ int runRun(int argc, char** argv) {
     std::printf("run: camera %s\n", camera.dump().c_str());
   }
   std::error_code ec;
-  std::filesystem::create_directories(*output, ec);
+  std::filesystem::create_directories(o.output, ec);
   const Status written = io::writeFileAtomically(
-      (std::filesystem::path(*output) / "summary.json").string(), summary.dump(2) + "\n");
+      (std::filesystem::path(o.output) / "summary.json").string(), summary.dump(2) + "\n");
   if (!written.isOk()) return reportFailure("run", written);
   return pipeline::exitCodeFor(totals);
 }

@@ -1,10 +1,12 @@
 // `fringe simulate`: render pattern captures on the virtual rig, with ground truth.
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 #include "args.h"
@@ -17,6 +19,42 @@
 #include "fringe/io/writers.h"
 
 namespace fringe::tools {
+
+namespace {
+
+// What `fringe simulate` is told besides the scene and calibration (--scene, --calib). The
+// photometric ranges are the command line's (tighter than PhotometricOptions::check()'s, which
+// the rig applies too); the pattern set's are PatternSetSpec::check()'s.
+struct SimulateOptions {
+  std::string output;
+  std::string patterns_dir;  // project these PNGs; "": generate `pattern_set`
+  decode::PatternSetSpec pattern_set;
+  capture::PhotometricOptions photometric;
+  int seed = 1;               // into photometric.seed
+  std::optional<int> frames;  // unset: one per pattern
+
+  // The pattern set's problems too, so its projector size must be set first.
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems;
+    const double gamma = photometric.projector_response.gamma;
+    if (!(gamma >= 0.1 && gamma <= 10.0)) problems.push_back("gamma must be 0.1..10");
+    if (!(photometric.read_noise >= 0.0 && photometric.read_noise <= 100.0))
+      problems.push_back("noise must be 0..100 grey levels");
+    if (!(photometric.exposure >= 1e-3 && photometric.exposure <= 100.0))
+      problems.push_back("exposure must be 0.001..100 (fraction of full scale)");
+    if (!(photometric.ambient >= 0.0 && photometric.ambient <= 10.0))
+      problems.push_back("ambient light must be 0..10 (relative to the projector's white)");
+    if (!(photometric.camera_blur_pixels >= 0.0 && photometric.camera_blur_pixels <= 50.0))
+      problems.push_back("blur must be 0..50 pixels");
+    if (seed < 0 || seed > (1 << 30)) problems.push_back("the seed must be 0..2^30");
+    if (frames && (*frames < 1 || *frames > 100000)) problems.push_back("frames must be 1..100000");
+    if (patterns_dir.empty())
+      for (auto& p : pattern_set.check()) problems.push_back(p);
+    return problems;
+  }
+};
+
+}  // namespace
 
 int runSimulate(int argc, char** argv) {
   ArgParser p(
@@ -31,28 +69,38 @@ int runSimulate(int argc, char** argv) {
       "at=220,20,1100\"\n"
       "Shapes plane [size=W,H], sphere r=R, box size=W,H,D, steps size=W,H,D count=N,\n"
       "mesh file=PATH [scale=S]; on all: at=X,Y,Z rot=RX,RY,RZ (deg) albedo=A vel=... spin=...");
-  p.option("output", "DIR", "output folder (created if missing)");
+  SimulateOptions o;
+  capture::PhotometricOptions& ph = o.photometric;
+  p.bind("output", o.output, "DIR", "output folder (created if missing)");
   p.alias('o', "output");
   p.option("scene", "SPEC|FILE", "scene spec, or a file holding one", "built-in scene");
   p.option("calib", "FILE", "rig calibration (OpenCV YAML)",
            "built-in 1280x1024 camera + 1280x800 projector");
-  p.option("patterns", "DIR", "project these PNGs (sorted by name) instead of generating a set");
-  addPatternSetOptions(p, true);
-  p.option("gamma", "G", "projector gamma (its response p^G)", "1");
-  p.option("noise", "SIGMA", "camera read noise, 8-bit grey levels", "1");
-  p.option("exposure", "E",
-           "signal for albedo 1 under projector white at 1 m, fraction of full scale", "0.85");
-  p.option("ambient", "A", "ambient light, relative to the projector's white", "0.05");
-  p.option("blur", "SIGMA", "camera defocus, pixels", "0");
-  p.option("bit-depth", "8|10|12|16", "camera bit depth (above 8: 16-bit PNG, MSB-aligned)", "8");
-  p.option("frames", "N",
-           "frames to capture, cycling through the patterns (motion advances per frame)",
-           "one per pattern");
-  p.option("seed", "N", "noise seed", "1");
+  p.bind("patterns", o.patterns_dir, "DIR",
+         "project these PNGs (sorted by name) instead of generating a set");
+  addPatternSetOptions(p, o.pattern_set, true);
+  p.bind("gamma", ph.projector_response.gamma, "G", "projector gamma (its response p^G)");
+  p.bind("noise", ph.read_noise, "SIGMA", "camera read noise, 8-bit grey levels");
+  p.bind("exposure", ph.exposure, "E",
+         "signal for albedo 1 under projector white at 1 m, fraction of full scale");
+  p.bind("ambient", ph.ambient, "A", "ambient light, relative to the projector's white");
+  p.bind("blur", ph.camera_blur_pixels, "SIGMA", "camera defocus, pixels");
+  p.bindChoice<int>("bit-depth", ph.bit_depth, {{"8", 8}, {"10", 10}, {"12", 12}, {"16", 16}},
+                    "camera bit depth (above 8: 16-bit PNG, MSB-aligned)");
+  p.bindWith("frames", "N",
+             "frames to capture, cycling through the patterns (motion advances per frame)",
+             "one per pattern", [&o](const std::string& text) {
+               int count = 0;
+               const char* end = text.data() + text.size();
+               const auto r = std::from_chars(text.data(), end, count);
+               if (text.empty() || r.ec != std::errc() || r.ptr != end)
+                 return invalidArgument("--frames must be a whole number, got '" + text + "'");
+               o.frames = count;
+               return Status::ok();
+             });
+  p.bind("seed", o.seed, "N", "noise seed");
   if (const auto code = parseCommandLine(p, "simulate", argc, argv, false)) return *code;
-  const auto output = p.get("output");
-  if (!output || output->empty())
-    return reportFailure("simulate", invalidArgument("missing -o DIR"));
+  if (o.output.empty()) return reportFailure("simulate", invalidArgument("missing -o DIR"));
 
   auto calibration = calibrationFrom(p);
   if (!calibration) return reportFailure("simulate", calibration.status());
@@ -60,40 +108,27 @@ int runSimulate(int argc, char** argv) {
   auto scene_read = sceneFrom(p);
   if (!scene_read) return reportFailure("simulate", scene_read.status());
   const capture::SceneSpec scene = *scene_read;
-  capture::PhotometricOptions ph;
-  auto gamma = p.getDouble("gamma", 1.0, 0.1, 10.0);
-  auto noise = p.getDouble("noise", 1.0, 0.0, 100.0);
-  auto exposure = p.getDouble("exposure", 0.85, 1e-3, 100.0);
-  auto ambient = p.getDouble("ambient", 0.05, 0.0, 10.0);
-  auto blur = p.getDouble("blur", 0.0, 0.0, 50.0);
-  auto bits = p.getChoice("bit-depth", "8", {"8", "10", "12", "16"});
-  auto seed = p.getInt("seed", 1, 0, 1 << 30);
-  for (const Status* s : {&gamma.status(), &noise.status(), &exposure.status(), &ambient.status(),
-                          &blur.status(), &bits.status(), &seed.status()}) {
-    if (!s->isOk()) return reportFailure("simulate", *s);
-  }
-  ph.projector_response.gamma = *gamma;
-  ph.read_noise = *noise;
-  ph.exposure = *exposure;
-  ph.ambient = *ambient;
-  ph.camera_blur_pixels = *blur;
-  ph.bit_depth = std::stoi(*bits);
-  ph.seed = uint32_t(*seed);
+  o.pattern_set = patternSetFrom(p, o.pattern_set);
+  o.pattern_set.projector_width = rig.projector.width;
+  o.pattern_set.projector_height = rig.projector.height;
+  if (const auto problems = o.check(); !problems.empty())
+    return reportFailure("simulate", invalidArgument(joinProblems(problems)));
+  ph.seed = uint32_t(o.seed);
 
   // The patterns: a folder of PNGs, or a generated set.
   std::vector<Image<float>> patterns;
   std::vector<std::string> names;
-  if (p.has("patterns")) {
+  if (!o.patterns_dir.empty()) {
     std::vector<std::filesystem::path> files;
     std::error_code ec;
-    for (const auto& entry : std::filesystem::directory_iterator(*p.get("patterns"), ec)) {
+    for (const auto& entry : std::filesystem::directory_iterator(o.patterns_dir, ec)) {
       if (entry.path().extension() == ".png") files.push_back(entry.path());
     }
     if (ec)
-      return reportFailure("simulate", notFound("cannot read pattern folder " + *p.get("patterns") +
+      return reportFailure("simulate", notFound("cannot read pattern folder " + o.patterns_dir +
                                                 ": " + ec.message()));
     if (files.empty())
-      return reportFailure("simulate", badInput("no .png patterns in " + *p.get("patterns")));
+      return reportFailure("simulate", badInput("no .png patterns in " + o.patterns_dir));
     std::sort(files.begin(), files.end());
     for (const auto& f : files) {
       auto image = io::loadImage(f.string());
@@ -114,33 +149,29 @@ int runSimulate(int argc, char** argv) {
       names.push_back(f.stem().string());
     }
   } else {
-    auto spec = patternSetFrom(p);
-    if (!spec) return reportFailure("simulate", spec.status());
-    spec->projector_width = rig.projector.width;
-    spec->projector_height = rig.projector.height;
-    auto set = decode::generatePatternSet(*spec);
+    const decode::PatternSetSpec& spec = o.pattern_set;
+    auto set = decode::generatePatternSet(spec);
     if (!set) return reportFailure("simulate", set.status());
     patterns = std::move(set.value());
     for (int i = 0; i < int(patterns.size()); ++i) {
       char name[96];
-      std::snprintf(name, sizeof(name), "%02d-%s", i + 1, spec->frameName(i).c_str());
+      std::snprintf(name, sizeof(name), "%02d-%s", i + 1, spec.frameName(i).c_str());
       names.push_back(name);
     }
   }
-  auto frame_count = p.getInt("frames", int(patterns.size()), 1, 100000);
-  if (!frame_count) return reportFailure("simulate", frame_count.status());
+  const int frame_count = o.frames.value_or(int(patterns.size()));
 
   auto made = capture::VirtualRig::create(rig, scene, ph);
   if (!made) return reportFailure("simulate", made.status());
   capture::VirtualRig& virtual_rig = **made;
-  Status status = io::prepareOutputDirectory(*output);
+  Status status = io::prepareOutputDirectory(o.output);
   if (!status.isOk()) return reportFailure("simulate", status);
-  const std::filesystem::path dir(*output);
+  const std::filesystem::path dir(o.output);
   Stopwatch timer;
   Image<uint8_t> frame8(rig.camera.width, rig.camera.height);
   Image<uint16_t> frame16(rig.camera.width, rig.camera.height);
-  const bool cycling = p.has("frames");
-  for (int f = 0; f < *frame_count; ++f) {
+  const bool cycling = o.frames.has_value();
+  for (int f = 0; f < frame_count; ++f) {
     const std::size_t k = std::size_t(f) % patterns.size();
     char name[128];
     if (cycling)
@@ -183,39 +214,21 @@ int runSimulate(int argc, char** argv) {
   std::printf(
       "simulated %d frame%s of %zu objects on a %dx%d camera (%d-bit), %llu lit pixels, %.0f ms -> "
       "%s\n",
-      *frame_count, *frame_count == 1 ? "" : "s", scene.objects.size(), rig.camera.width,
+      frame_count, frame_count == 1 ? "" : "s", scene.objects.size(), rig.camera.width,
       rig.camera.height, ph.bit_depth, static_cast<unsigned long long>((*truth)->lit_pixels),
-      timer.elapsedMs(), output->c_str());
+      timer.elapsedMs(), o.output.c_str());
   return 0;
 }
 
-Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& files,
-                            const std::string& output_dir, const OutputSelection& outputs) {
-  auto rig = io::readCalibration(*p.get("calib"));
-  if (!rig) return rig.status();
-  decode::MetricDecodeOptions options;
-  auto spec = patternSetFrom(p);
-  if (!spec) return spec.status();
-  options.patterns = *spec;
-  auto noise = p.getDouble("noise-threshold", 8.0, 0.0, 255.0);
-  auto z_min = p.getDouble("z-min", 400.0, 1e-3, 1e7);
-  auto z_max = p.getDouble("z-max", 2000.0, 1e-3, 1e7);
-  for (const Status* s : {&noise.status(), &z_min.status(), &z_max.status()})
-    FRINGE_RETURN_IF_ERROR(*s);
-  options.noise_threshold = float(*noise);
-  options.z_min = *z_min;
-  options.z_max = *z_max;
-  options.patterns.projector_width = rig->projector.width;
-  options.patterns.projector_height = rig->projector.height;
-  auto response = p.getChoice("response", "table", {"table", "precompensated", "none"});
-  if (!response) return response.status();
-  options.correct_response = *response != "none";
-  if (*response == "precompensated") options.patterns.precompensation = rig->response;
+Status metricDecodeAndWrite(const std::string& calib_path, const decode::RigCalibration& rig,
+                            const decode::MetricDecodeOptions& options, const std::string& response,
+                            const std::vector<std::string>& files, const std::string& output_dir,
+                            const OutputSelection& outputs) {
   if (int(files.size()) != options.patterns.frameCount()) {
     return invalidArgument(std::string("the ") + decode::toString(options.patterns.method) +
                            " set (period " + std::to_string(int(options.patterns.period)) +
-                           " px, " + std::to_string(rig->projector.width) + "x" +
-                           std::to_string(rig->projector.height) + " projector) has " +
+                           " px, " + std::to_string(rig.projector.width) + "x" +
+                           std::to_string(rig.projector.height) + " projector) has " +
                            std::to_string(options.patterns.frameCount()) + " frames but " +
                            std::to_string(files.size()) + " images were given");
   }
@@ -231,12 +244,12 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
     images.push_back(std::move(image.value()));
   }
   const double load_ms = load_timer.elapsedMs();
-  if (const auto problems = rig->checkImageSize(images[0].width, images[0].height);
+  if (const auto problems = rig.checkImageSize(images[0].width, images[0].height);
       !problems.empty()) {
     return badInput(problems.back());
   }
   decode::MetricDecoder decoder;
-  FRINGE_RETURN_IF_ERROR(decoder.prepare(*rig, options));
+  FRINGE_RETURN_IF_ERROR(decoder.prepare(rig, options));
   if (options.patterns.method == decode::AbsoluteMethod::kGeometric &&
       decoder.geometricMaxDepth() < options.z_max) {
     std::fprintf(stderr,
@@ -244,7 +257,7 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
                  "%.0f-%.0f mm only; "
                  "beyond that fringe orders repeat (use a period >= %.0f px for --z-max %.0f)\n",
                  options.patterns.period, options.z_min, decoder.geometricMaxDepth(),
-                 std::ceil(decode::geometricPeriodFor(*rig, options.patterns.orientation,
+                 std::ceil(decode::geometricPeriodFor(rig, options.patterns.orientation,
                                                       options.z_min, options.z_max)),
                  options.z_max);
   }
@@ -314,7 +327,7 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
       {"fringe_version", "0.1.0"},
       {"command", "decode"},
       {"calibrated", true},
-      {"calibration", *p.get("calib")},
+      {"calibration", calib_path},
       {"inputs", files},
       {"image", {{"width", r.width}, {"height", r.height}, {"bit_depth", images[0].bit_depth}}},
       {"parameters",
@@ -325,9 +338,9 @@ Status metricDecodeAndWrite(const ArgParser& p, const std::vector<std::string>& 
         {"noise_threshold", options.noise_threshold},
         {"z_min_mm", options.z_min},
         {"z_max_mm", options.z_max},
-        {"response", *response},
-        {"response_gamma", rig->response.gamma},
-        {"response_curve_levels", rig->response.levels.size()}}},
+        {"response", response},
+        {"response_gamma", rig.response.gamma},
+        {"response_curve_levels", rig.response.levels.size()}}},
       {"response_correction_max_rad", decoder.phaseCorrection().maxError()},
       {"pixels",
        {{"total", total}, {"valid", r.cloud_size}, {"rejected_outside_range", r.rejected_range}}},

@@ -12,6 +12,7 @@
 #include "commands.h"
 #include "fringe/sync/usb_link.h"
 #include "fringe/sync_protocol.h"
+#include "option_checks.h"
 #include "sync_options.h"
 
 namespace fringe::tools {
@@ -46,40 +47,61 @@ void printClock(const sync::ClockEstimate& c) {
       c.residual_rms_s * 1e3, c.best_half_rtt_s * 1e3, c.samples);
 }
 
+struct StatusOptions {
+  sync::UsbLinkOptions link;
+  int pings = 20;  // for the clock estimate
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems = link.check();
+    checkRange(problems, "pings", pings, 1, 10000);
+    return problems;
+  }
+};
+
+struct TestOptions {
+  sync::UsbLinkOptions link;
+  TriggerOptions trigger;
+  double seconds = 5.0;  // how long to watch
+  std::vector<std::string> check() const {
+    std::vector<std::string> problems = link.check();
+    for (auto& p : trigger.check()) problems.push_back(std::move(p));
+    checkRange(problems, "seconds", seconds, 0.5, 3600.0);
+    return problems;
+  }
+};
+
 }  // namespace
 
 int runSyncStatus(int argc, char** argv) {
+  StatusOptions o;
   ArgParser p("sync status", "[--sync-usb VID:PID] [--sync-serial TEXT] [--pings N]",
               "Lists the USB sync controllers attached (Fringe's ATmega32U4 firmware or\n"
               "fringe-sync-gadget), opens one, says what it is, and pings it to relate its\n"
               "clock to this host's. It does not start triggering.");
-  addSyncUsbOptions(p);
-  p.option("pings", "N", "pings for the clock estimate", "20");
+  addSyncUsbOptions(p, o.link);
+  p.bind("pings", o.pings, "N", "pings for the clock estimate");
   if (const auto code = parseCommandLine(p, "sync status", argc, argv, false)) return *code;
-  auto options = syncUsbOptions(p);
-  if (!options) return reportFailure("sync status", options.status());
-  auto pings = p.getInt("pings", 20, 1, 10000);
-  if (!pings) return reportFailure("sync status", pings.status());
-  auto devices = sync::listUsbSyncDevices(options->vendor, options->product);
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("sync status", invalidArgument(joinProblems(problems)));
+  auto devices = sync::listUsbSyncDevices(o.link.vendor, o.link.product);
   if (!devices) return reportFailure("sync status", devices.status());
   char id[16];
-  std::snprintf(id, sizeof id, "%04x:%04x", options->vendor, options->product);
+  std::snprintf(id, sizeof id, "%04x:%04x", o.link.vendor, o.link.product);
   std::printf("sync controllers %s: %zu\n", id, devices->size());
   for (const auto& d : *devices) {
     std::printf("  bus %d device %d: %s %s, serial %s, %s speed, protocol %d\n", d.bus, d.address,
                 d.manufacturer.c_str(), d.product.c_str(), d.serial.c_str(), d.speed.c_str(),
                 d.protocol_version);
   }
-  options->ping_interval_s = 0;  // the pings below, and no others
-  options->reconnect = false;
-  auto link = sync::UsbSyncLink::open(*options);
+  o.link.ping_interval_s = 0;  // the pings below, and no others
+  o.link.reconnect = false;
+  auto link = sync::UsbSyncLink::open(o.link);
   if (!link) return reportFailure("sync status", link.status());
   const auto info = (*link)->info();
   std::printf("opened %s %s (serial %s): firmware build %u, protocol %d; %s\n",
               info.manufacturer.c_str(), info.product.c_str(), info.serial.c_str(),
               info.firmware_build, info.protocol_version, capabilities(info.capabilities).c_str());
   std::vector<double> rtt_ms;
-  for (int i = 0; i < *pings; ++i) {
+  for (int i = 0; i < o.pings; ++i) {
     auto sample = (*link)->ping();
     if (!sample) return reportFailure("sync status", sample.status());
     rtt_ms.push_back(double((sample->host_received - sample->host_sent).count()) * 1e-6);
@@ -92,33 +114,31 @@ int runSyncStatus(int argc, char** argv) {
 }
 
 int runSyncTest(int argc, char** argv) {
+  TestOptions o;
   ArgParser p("sync test", "[--seconds S] [trigger options] [--sync-usb VID:PID]",
               "Starts the sync controller and watches it for a while: the projector's VSYNC\n"
               "edges (rate, period jitter, missing edges), the camera trigger pulses (count,\n"
               "delay), the camera's strobe if wired, event latency and the clock estimate.\n"
               "Exit 1 when no VSYNC edge arrives (the wiring or the edge polarity).");
-  addSyncUsbOptions(p);
-  addTriggerOptions(p);
-  p.option("seconds", "S", "how long to watch", "5");
+  addSyncUsbOptions(p, o.link);
+  addTriggerOptions(p, o.trigger);
+  p.bind("seconds", o.seconds, "S", "how long to watch");
   if (const auto code = parseCommandLine(p, "sync test", argc, argv, false)) return *code;
-  auto options = syncUsbOptions(p);
-  if (!options) return reportFailure("sync test", options.status());
-  auto trigger = triggerConfig(p);
-  if (!trigger) return reportFailure("sync test", trigger.status());
-  auto seconds = p.getDouble("seconds", 5.0, 0.5, 3600.0);
-  if (!seconds) return reportFailure("sync test", seconds.status());
-  auto link = sync::UsbSyncLink::open(*options);
+  if (auto problems = o.check(); !problems.empty())
+    return reportFailure("sync test", invalidArgument(joinProblems(problems)));
+  const sync::TriggerConfig& trigger = o.trigger.config;
+  auto link = sync::UsbSyncLink::open(o.link);
   if (!link) return reportFailure("sync test", link.status());
-  if (Status s = (*link)->configure(*trigger); !s) return reportFailure("sync test", s);
+  if (Status s = (*link)->configure(trigger); !s) return reportFailure("sync test", s);
   if (Status s = (*link)->start(); !s) return reportFailure("sync test", s);
   const auto info = (*link)->info();
   std::printf(
       "watching %s (serial %s) for %.1f s: trigger %u us after each %s VSYNC edge%s, "
       "%u us wide\n",
-      info.product.c_str(), info.serial.c_str(), *seconds, trigger->delay_us,
-      trigger->vsync_falling ? "falling" : "rising",
-      trigger->divider > 1 ? (" (every " + std::to_string(trigger->divider) + ")").c_str() : "",
-      trigger->width_us);
+      info.product.c_str(), info.serial.c_str(), o.seconds, trigger.delay_us,
+      trigger.vsync_falling ? "falling" : "rising",
+      trigger.divider > 1 ? (" (every " + std::to_string(trigger.divider) + ")").c_str() : "",
+      trigger.width_us);
   std::vector<sync::SyncEvent> batch;
   batch.reserve(1024);
   std::vector<uint64_t> vsync_us;
@@ -126,7 +146,7 @@ int runSyncTest(int argc, char** argv) {
   uint64_t expected_vsync = 0, missing = 0, triggers = 0, strobes = 0;
   uint64_t last_trigger_us = 0;
   const auto end = monotonicNow() + std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                        std::chrono::duration<double>(*seconds));
+                                        std::chrono::duration<double>(o.seconds));
   while (monotonicNow() < end) {
     (*link)->readEvents(batch, batch.capacity(), std::chrono::milliseconds(100));
     const bool clock_valid = (*link)->clock().valid;
@@ -141,7 +161,7 @@ int runSyncTest(int argc, char** argv) {
         last_trigger_us = e.device_us;
         if (!vsync_us.empty() && e.vsync + 1 == expected_vsync) {
           trigger_error_us.push_back(double(e.device_us) - double(vsync_us.back()) -
-                                     double(trigger->delay_us));
+                                     double(trigger.delay_us));
         }
       } else {
         ++strobes;
@@ -159,7 +179,7 @@ int runSyncTest(int argc, char** argv) {
   if (vsync_us.empty()) {
     return reportFailure(
         "sync test",
-        ioError("no VSYNC edge in " + std::to_string(int(*seconds)) +
+        ioError("no VSYNC edge in " + std::to_string(int(o.seconds)) +
                 " s: check the wiring (VSYNC or the photodiode to the controller's input pin, "
                 "a common ground) and the edge (--vsync-falling for an active-low VSYNC)"));
   }
@@ -182,7 +202,7 @@ int runSyncTest(int argc, char** argv) {
               missing);
   std::printf("  trigger: %" PRIu64 " pulses; delay error p50 %+.1f us, p99 %+.1f us\n", triggers,
               percentile(trigger_error_us, 0.5), percentile(trigger_error_us, 0.99));
-  if (trigger->strobe) {
+  if (trigger.strobe) {
     std::printf("  strobe: %" PRIu64 " edges; %.1f us after the trigger (p50)\n", strobes,
                 percentile(strobe_after_trigger_us, 0.5));
   }

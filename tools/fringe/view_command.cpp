@@ -38,6 +38,16 @@ bool startsLikeMcap(const std::string& path) {
   return mcap;
 }
 
+// `fringe view FILE.ply|obj`'s --size.
+struct WindowSize {
+  int width = 1280, height = 800;
+  std::string text() const { return std::to_string(width) + "x" + std::to_string(height); }
+  std::vector<std::string> check() const {
+    if (width >= 16 && height >= 16 && width <= 8192 && height <= 8192) return {};
+    return {"--size takes WxH, 16 to 8192 each (got \"" + text() + "\")"};
+  }
+};
+
 // `fringe view FILE.ply|obj`: the model in the preview until the window closes or Ctrl-C;
 // --screenshot alone renders it once off-screen and exits.
 int runViewModel(int argc, char** argv) {
@@ -45,26 +55,30 @@ int runViewModel(int argc, char** argv) {
               "Shows a point cloud or mesh (PLY: ascii or binary; OBJ, with its texture) in the "
               "preview window.\nFringe's own clouds are in camera coordinates and first appear as "
               "the camera saw them;\nother models are centred in view. Units are the file's.");
-  addPreviewOptions(p);
-  p.option("size", "WxH", "window size", "1280x800");
+  PreviewChoice preview_choice;
+  addPreviewOptions(p, preview_choice);
+  WindowSize size;
+  p.bindWith("size", "WxH", "window size", size.text(), [&size](const std::string& text) {
+    auto parsed = parseSize(text);
+    if (!parsed) return invalidArgument("--size: " + parsed.status().message());
+    size.width = parsed->first;
+    size.height = parsed->second;
+    return Status::ok();
+  });
   if (const auto code = parseCommandLine(p, "view", argc, argv, true)) return *code;
   if (p.positionals().size() != 1) return reportFailure("view", invalidArgument("give one file"));
-  int width = 1280, height = 800;
-  if (p.has("size")) {
-    char extra = 0;
-    if (std::sscanf(p.get("size")->c_str(), "%dx%d%c", &width, &height, &extra) != 2 ||
-        width < 16 || height < 16 || width > 8192 || height > 8192)
-      return reportFailure("view", invalidArgument("--size takes WxH, 16 to 8192 each (got \"" +
-                                                   *p.get("size") + "\")"));
-  }
+  if (auto problems = size.check(); !problems.empty())
+    return reportFailure("view", invalidArgument(joinProblems(problems)));
+  const int width = size.width, height = size.height;
   const std::string path = p.positionals()[0];
   auto model = io::readModel(path);
   if (!model) return reportFailure("view", model.status());
   const render::ModelFraming framing = render::frameModel(model->positions, width, height);
-  if (p.has("no-preview"))
+  if (preview_choice.off)
     return reportFailure("view",
                          invalidArgument("fringe view needs its window (drop --no-preview)"));
-  auto preview = openPreview(p, framing.lens, framing.z_min, framing.z_max, "Fringe view: " + path);
+  auto preview = openPreview(preview_choice, framing.lens, framing.z_min, framing.z_max,
+                             "Fringe view: " + path);
   if (!preview) return reportFailure("view", preview.status());
   if (!*preview)
     return reportFailure("view", ioError("no display to open the window on (set DISPLAY, or "
@@ -79,7 +93,7 @@ int runViewModel(int argc, char** argv) {
   if (!model->note.empty()) std::printf("view: %s\n", model->note.c_str());
   (*preview)->showModel(std::make_shared<const io::Model>(std::move(model.value())), framing);
   int caught = 0;
-  if (p.has("preview") || !p.has("screenshot")) {
+  if (preview_choice.force || preview_choice.screenshot.empty()) {
     StopSignals signals;
     while (!signals.stopRequested() && !(*preview)->closeRequested()) {
       (*preview)->show(decode::SharedDepthFrame(), hud);
@@ -89,8 +103,10 @@ int runViewModel(int argc, char** argv) {
   } else {
     (*preview)->show(decode::SharedDepthFrame(), hud);
   }
-  if (Status s = saveScreenshot(p, preview->get()); !s.isOk()) return reportFailure("view", s);
-  if (p.has("screenshot")) std::printf("view: screenshot %s\n", p.get("screenshot")->c_str());
+  if (Status s = saveScreenshot(preview_choice, preview->get()); !s.isOk())
+    return reportFailure("view", s);
+  if (!preview_choice.screenshot.empty())
+    std::printf("view: screenshot %s\n", preview_choice.screenshot.c_str());
   return caught > 0 ? 128 + caught : 0;
 }
 

@@ -57,6 +57,9 @@ struct ProjectorOptions {
   // Borrowed, may be null: every flip is published there for frame<->pattern matching. It
   // must outlive the window.
   sync::FlipTimeline* timeline = nullptr;
+  // The ranges (monitor 0..64, hold 1..64, sync patch 0..4096 px, a size >= 0), one message
+  // per problem; open() refuses options that fail them. Whether the monitor exists is open()'s.
+  std::vector<std::string> check() const;
 };
 
 // A flip: the projector frame, its pattern, when it was done, whether a vsync was missed.

@@ -1,0 +1,24 @@
+// Range checks for the commands' options structs: each check() collects one message per
+// problem, naming the option as it is typed, and the command reports them all in one line.
+#pragma once
+
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace fringe::tools {
+
+// Adds "--NAME must be between LO and HI, got VALUE" to `problems` unless LO <= VALUE <= HI
+// (a NaN is outside every range). The wording is the one the parser's range errors had, which
+// scripts and tests look for.
+template <typename T>
+void checkRange(std::vector<std::string>& problems, const std::string& name, T value,
+                std::type_identity_t<T> lo, std::type_identity_t<T> hi) {
+  if (value >= lo && value <= hi) return;
+  std::ostringstream m;
+  m << "--" << name << " must be between " << lo << " and " << hi << ", got " << value;
+  problems.push_back(m.str());
+}
+
+}  // namespace fringe::tools

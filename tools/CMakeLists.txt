@@ -38,6 +38,7 @@ add_library(fringe_cli STATIC
   fringe/sync_command.cpp
   fringe/calibrate_command.cpp
   fringe/calibrate_latency.cpp
+  fringe/calibrate_check.cpp
   fringe/calibrate_geometry.cpp
   fringe/calibrate_interactive.cpp
   bench/bench_support.cpp

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <random>
 #include <optional>
 #include <string>
 #include <vector>
@@ -20,6 +21,23 @@ int runCalibrateCamera(int argc, char** argv);
 int runCalibrateProjector(int argc, char** argv);
 int runCalibrateSystem(int argc, char** argv);
 int runCalibrateCheck(int argc, char** argv);
+
+// A folder for a rendered session that nobody asked to keep: removed when done.
+class ScratchDir {
+ public:
+  ScratchDir() {
+    std::random_device seed;
+    path_ = std::filesystem::temp_directory_path() / ("fringe-calibrate-" + std::to_string(seed()));
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
 
 void addBoardOptions(ArgParser& p);
 Result<calibrate::BoardSpec> boardFrom(const ArgParser& p);

@@ -4,7 +4,7 @@
 # run loop every live command shares (runner.h: signals, statistics, preview and projector
 # ticks, summaries).
 fringe_library(pipeline
-  SOURCES src/pipeline.cpp src/timeline_assigner.cpp src/runner.cpp
+  SOURCES src/pipeline.cpp src/order_chain.cpp src/timeline_assigner.cpp src/runner.cpp
   PUBLIC fringe::core fringe::decode fringe::io fringe::capture fringe::sync Threads::Threads
     nlohmann_json::nlohmann_json
   PRIVATE fringe::render)

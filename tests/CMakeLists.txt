@@ -124,7 +124,7 @@ fringe_test(test_hardware_flips LABEL unit SOURCES sync/test_hardware_flips.cpp 
 
 # --- pipeline: threads end to end on the virtual rig; the moving-scene run only renders more --
 fringe_test(test_pipeline LABEL integration SOURCES pipeline/test_pipeline.cpp LIBS fringe::pipeline
-  THREADS SLOW_CASES "Pipeline.MovingScene*")
+  THREADS SLOW_CASES "Pipeline.MovingScene*:Pipeline.TrackedMethodCarries*")
 
 # --- render: the OpenGL preview and projector windows under Xvfb + Mesa -----------------------
 # Leak checking is off here: Mesa's DRI driver is unloaded (dlclose) before LeakSanitizer runs,

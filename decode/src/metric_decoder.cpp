@@ -7,6 +7,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "atan2_approx.h"
 #include "fringe/core/clock.h"
 #include "fringe/decode/quality.h"
 #include "fringe/decode/types.h"
@@ -72,6 +73,16 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   }
   levels_ = options_.patterns.levels();
   geometric_max_depth_ = std::numeric_limits<double>::infinity();
+  if (options_.patterns.method == AbsoluteMethod::kTracked && !options_.coordinates_only) {
+    // The tracked method's depth from its absolute coordinate: the geometric table for a period
+    // that spans the whole window (one table interval holds every depth of it), so depth costs
+    // a cubic per pixel instead of the exact triangulation.
+    const double span = geometricPeriodFor(rig, options_.patterns.orientation, options_.z_min, options_.z_max);
+    auto table = buildGeometricDepthTable(triangulator_, std::max(3.0, std::ceil(1.05 * span) + 2.0),
+                                          options_.patterns.extent(), options_.z_min, options_.z_max);
+    if (!table) return table.status();
+    geometric_table_ = std::move(table.value());
+  }
   if (options_.patterns.method == AbsoluteMethod::kGeometric) {
     auto table = buildGeometricDepthTable(triangulator_, levels_.back(), options_.patterns.extent(), options_.z_min,
                                           options_.z_max);
@@ -83,20 +94,28 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   return Status::ok();
 }
 
+Status MetricDecoder::finishTracking(Status status) {
+  if (options_.patterns.method == AbsoluteMethod::kTracked && order_track_ != nullptr && !published_)
+    order_track_->publish({});
+  published_ = false;
+  return status;
+}
+
 Status MetricDecoder::decode(const std::vector<ImageView<const uint8_t>>& frames) {
-  return decodeImpl(frames, 255.0f, 255.0f);
+  return finishTracking(decodeImpl(frames, 255.0f, 255.0f));
 }
 
 Status MetricDecoder::decode(const std::vector<ImageView<const uint8_t>>& frames, ImageView<const uint8_t> newest,
                              ImageView<const uint8_t> cycle_before) {
-  return decodeImpl(frames, 255.0f, 255.0f, newest, cycle_before);
+  return finishTracking(decodeImpl(frames, 255.0f, 255.0f, newest, cycle_before));
 }
 
 Status MetricDecoder::decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth,
                              ImageView<const uint16_t> newest, ImageView<const uint16_t> cycle_before) {
-  if (bit_depth < 9 || bit_depth > 16) return invalidArgument("16-bit frames must hold 9..16 significant bits");
+  if (bit_depth < 9 || bit_depth > 16)
+    return finishTracking(invalidArgument("16-bit frames must hold 9..16 significant bits"));
   const float top_code = float(((1u << bit_depth) - 1u) << (16 - bit_depth));
-  return decodeImpl(frames, 65535.0f, top_code, newest, cycle_before);
+  return finishTracking(decodeImpl(frames, 65535.0f, top_code, newest, cycle_before));
 }
 
 void MetricDecoder::swapOutputs(Image<float>& depth, Image<float>& confidence, Image<uint8_t>& texture,
@@ -108,10 +127,11 @@ void MetricDecoder::swapOutputs(Image<float>& depth, Image<float>& confidence, I
 }
 
 Status MetricDecoder::decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth) {
-  if (bit_depth < 9 || bit_depth > 16) return invalidArgument("16-bit frames must hold 9..16 significant bits");
+  if (bit_depth < 9 || bit_depth > 16)
+    return finishTracking(invalidArgument("16-bit frames must hold 9..16 significant bits"));
   // MSB-aligned frames (PNG, the rig): the full 16-bit scale, saturating at the top code.
   const float top_code = float(((1u << bit_depth) - 1u) << (16 - bit_depth));
-  return decodeImpl(frames, 65535.0f, top_code);
+  return finishTracking(decodeImpl(frames, 65535.0f, top_code));
 }
 
 template <typename T>
@@ -142,6 +162,90 @@ void MetricDecoder::grayOrders(const std::vector<ImageView<const T>>& frames) {
   }
 }
 
+// Spatial unwrapping joins every pixel it can reach, so a surface before another one (a face
+// before a wall) that touches it in the image without a shadow between them becomes one region
+// with one fringe order: a marker on the near surface would then place the far one whole
+// fringes off. Where two unwrapped neighbours differ in a way no smooth surface does, the step
+// is cut: a phase step unlike the steps either side of it along the same line (a depth step
+// moves the phase by an arbitrary amount; a smooth surface changes its slope gradually), or an
+// abrupt change in the fringes' brightness (the near surface seen at another angle, under
+// another share of the projector's light). Both pixels of a cut and their 8 neighbours are
+// removed, closing the small gaps a step leaves where its phase jump happens to look smooth;
+// the regions left each need their own marker. Where a step's phase jump is a whole number of
+// fringes along a stretch of it, nothing in the phase shows it, and the two surfaces stay one
+// region: markerCoordinates() then refuses a region that a cut runs through (see
+// kLeakyCutLimit) rather than give one of the surfaces a depth whole fringes off.
+void MetricDecoder::separateDepthSteps() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  constexpr float kSlopeChange = 1.0f;  // radians per pixel beyond the neighbouring steps'
+  constexpr float kLargestStep = 0.5f * float(M_PI);  // a step with no neighbours to compare
+  constexpr float kBrightnessJump = 1.6f;  // ratio of neighbours' mean brightness
+  constexpr float kAmplitudeJump = float(1.25 / kMarkerContrast);  // ... and fringe amplitude
+  step_edge_.reset(w, h);
+  step_edge_.fill(0);
+  cut_edges_.clear();
+  const float* u = unwrapped_.data();
+  const float* b = r.modulation.data();
+  const uint8_t* texture = r.texture.data();
+  const uint8_t* state = r.state.data();
+  auto unwrapped = [&](int i) { return state[i] == pixel_state::kUnwrapped; };
+  // The step from pixel i to i + stride (stride 1: along x, w: along y), inside the image.
+  auto suspect = [&](int i, int stride, bool has_before, bool has_after) {
+    const int n = i + stride;
+    if (!unwrapped(i) || !unwrapped(n)) return false;
+    // The fringes' mean brightness A = texture - B (the marker stripe lowers B, never A).
+    const float ai = float(texture[i]) - b[i], an = float(texture[n]) - b[n];
+    if (std::max(ai, an) > kBrightnessJump * std::max(std::min(ai, an), 1.0f)) return true;
+    // The fringe amplitude B jumps at the marker stripe's edges by 1 / kMarkerContrast; more
+    // than that is the surface.
+    if (std::max(b[i], b[n]) > kAmplitudeJump * std::max(std::min(b[i], b[n]), 0.5f)) return true;
+    const float step = u[n] - u[i];
+    const bool before = has_before && unwrapped(i - stride);
+    const bool after = has_after && unwrapped(n + stride);
+    if (!before && !after) return std::fabs(step) > kLargestStep;
+    float expected = 0.0f;
+    if (before && after)
+      expected = 0.5f * ((u[i] - u[i - stride]) + (u[n + stride] - u[n]));
+    else
+      expected = before ? u[i] - u[i - stride] : u[n + stride] - u[n];
+    return std::fabs(step - expected) > kSlopeChange;
+  };
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int i = y * w + x;
+      if (x + 1 < w && suspect(i, 1, x > 0, x + 2 < w)) {
+        step_edge_.data()[i] = step_edge_.data()[i + 1] = 1;
+        if (x >= 2 && x + 3 < w) cut_edges_.push_back({i, 1});
+      }
+      if (y + 1 < h && suspect(i, w, y > 0, y + 2 < h)) {
+        step_edge_.data()[i] = step_edge_.data()[i + w] = 1;
+        if (y >= 2 && y + 3 < h) cut_edges_.push_back({i, w});
+      }
+    }
+  }
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int i = y * w + x;
+      if (state[i] != pixel_state::kUnwrapped) continue;
+      bool near_step = false;
+      for (int dy = -1; dy <= 1 && !near_step; ++dy) {
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int xx = x + dx, yy = y + dy;
+          if (xx >= 0 && xx < w && yy >= 0 && yy < h && step_edge_.data()[yy * w + xx] == 1) {
+            near_step = true;
+            break;
+          }
+        }
+      }
+      if (near_step) {
+        r.state.data()[i] = pixel_state::kRemoved;
+        ++r.rejected_discontinuity;
+      }
+    }
+  }
+}
+
 void MetricDecoder::markerCoordinates() {
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
@@ -152,6 +256,8 @@ void MetricDecoder::markerCoordinates() {
   unwrapped_.reset(w, h);
   unwrapper_.unwrap(r.wrapped.cview(), r.modulation.cview(), r.state.view(), best, options_.unwrap, unwrapped_.view(),
                     &unwrap_stats_);
+
+  separateDepthSteps();
 
   // Regions: 4-connected components of unwrapped pixels (each was unwrapped from its own seed,
   // so each has its own unknown fringe order).
@@ -217,7 +323,24 @@ void MetricDecoder::markerCoordinates() {
   constexpr double kRival = 0.85;
   region_order_.assign(std::size_t(regions), std::numeric_limits<int64_t>::min());
   const int marker_fringe = spec.markerFringe();
+  // A cut whose two sides (beyond the band removed around it) are still one region: the step
+  // it marks did not separate the surfaces. A few such edges are noise on a smooth surface; a
+  // line of them is a depth step the unwrapping went round, and the region's fringe order
+  // cannot hold on both sides of it.
+  constexpr uint32_t kLeakyCutLimit = 16;
+  leaky_cuts_.assign(std::size_t(regions), 0);
+  for (const auto& [i, stride] : cut_edges_) {
+    const int32_t before = labels_.data()[i - 2 * stride], after = labels_.data()[i + 3 * stride];
+    if (before >= 0 && before == after) ++leaky_cuts_[std::size_t(before)];
+  }
+  constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
+  region_refused_.assign(std::size_t(regions), 0);
   for (int k = 0; k < regions; ++k) {
+    if (leaky_cuts_[std::size_t(k)] >= kLeakyCutLimit) {
+      ++r.marker_regions_refused;
+      region_refused_[std::size_t(k)] = 1;
+      continue;
+    }
     const int32_t first = region_first_bin_[std::size_t(k)], last = region_first_bin_[std::size_t(k) + 1] - 1;
     double best_score = 1e9, second_score = 1e9;
     int32_t best_bin = -1;
@@ -243,6 +366,7 @@ void MetricDecoder::markerCoordinates() {
     }
   }
   r.marker_regions = regions;
+  if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) trackOrders(regions);
 
   for (int i = 0; i < w * h; ++i) {
     uint8_t& state = r.state.data()[i];
@@ -252,7 +376,7 @@ void MetricDecoder::markerCoordinates() {
       continue;
     }
     const int64_t order = region_order_[std::size_t(labels_.data()[i])];
-    if (order == std::numeric_limits<int64_t>::min()) {
+    if (order == kNone) {
       state = pixel_state::kRemoved;
       ++r.rejected_no_marker;
       continue;
@@ -266,7 +390,247 @@ void MetricDecoder::markerCoordinates() {
     state = 0;
     r.coordinate.data()[i] = float(u);
   }
+  // The next window's prior: published before triangulation, so a pipeline's next worker
+  // need not wait for it.
+  if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) {
+    order_track_->publish(r.coordinate.cview());
+    published_ = true;
+  }
 }
+
+void MetricDecoder::trackOrders(int regions) {
+  MetricResult& r = result_;
+  const ImageView<const float> previous = order_track_->previous();
+  if (previous.empty() || previous.width() != r.width || previous.height() != r.height) return;
+  const double period = levels_.back();
+  constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
+  // A vote is the order that puts the pixel nearest its previous coordinate; a pixel that moved
+  // by more than kMaxShift of a fringe since (or whose region's unwrapping disagrees with it by
+  // that much) is no evidence either way.
+  constexpr double kMaxShift = 0.3;
+  constexpr uint32_t kMinVotes = 16;
+  constexpr double kMajority = 0.95;
+  const int n = r.width * r.height;
+  // Pass 1: each region's candidate (Boyer-Moore majority vote); pass 2: its support.
+  vote_candidate_.assign(std::size_t(regions), 0);
+  vote_weight_.assign(std::size_t(regions), 0);
+  vote_total_.assign(std::size_t(regions), 0);
+  vote_support_.assign(std::size_t(regions), 0);
+  auto voteOf = [&](int i, int64_t& order) {
+    const float before = previous.data()[std::ptrdiff_t(i % r.width) + std::ptrdiff_t(i / r.width) * previous.stride()];
+    if (!std::isfinite(before)) return false;
+    const double d = double(before) / period + double(unwrapped_.data()[i]) / kTwoPi;
+    const double nearest = std::nearbyint(d);
+    if (std::fabs(d - nearest) > kMaxShift) return false;
+    order = int64_t(nearest);
+    return true;
+  };
+  for (int i = 0; i < n; ++i) {
+    const int32_t k = labels_.data()[i];
+    int64_t order = 0;
+    if (k < 0 || r.state.data()[i] != pixel_state::kUnwrapped || !voteOf(i, order)) continue;
+    const std::size_t region = std::size_t(k);
+    ++vote_total_[region];
+    if (vote_weight_[region] == 0) {
+      vote_candidate_[region] = order;
+      vote_weight_[region] = 1;
+    } else if (vote_candidate_[region] == order) {
+      ++vote_weight_[region];
+    } else {
+      --vote_weight_[region];
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const int32_t k = labels_.data()[i];
+    int64_t order = 0;
+    if (k < 0 || r.state.data()[i] != pixel_state::kUnwrapped || !voteOf(i, order)) continue;
+    if (order == vote_candidate_[std::size_t(k)]) ++vote_support_[std::size_t(k)];
+  }
+  for (int k = 0; k < regions; ++k) {
+    const std::size_t region = std::size_t(k);
+    if (region_refused_[region] || vote_total_[region] < kMinVotes) continue;
+    int64_t& order = region_order_[region];
+    const bool agreed = double(vote_support_[region]) >= kMajority * double(vote_total_[region]);
+    if (!agreed || (order != kNone && order != vote_candidate_[region])) {
+      // The votes disagree among themselves or with the marker: no order can be trusted.
+      if (order != kNone) --r.marker_regions_resolved;
+      order = kNone;
+      ++r.tracking_refused;
+      continue;
+    }
+    ++r.tracked_regions;
+    order = vote_candidate_[region];
+  }
+}
+
+// Masked box mean of `value` over (2 radius + 1)^2 pixels, counting only pixels whose weight is
+// 1; `out` is NaN where none is. Separable running sums; the scratch images are the decoder's.
+void MetricDecoder::boxMean(ImageView<const float> value, ImageView<const float> weight, int radius,
+                            ImageView<float> out) {
+  const int w = value.width(), h = value.height();
+  box_sum_.reset(w, h);
+  box_weight_.reset(w, h);
+  for (int y = 0; y < h; ++y) {
+    const float* v = value.row(y);
+    const float* m = weight.row(y);
+    float* sum = box_sum_.row(y);
+    float* count = box_weight_.row(y);
+    float running = 0.0f, running_count = 0.0f;
+    for (int x = 0; x < std::min(radius, w); ++x) {
+      running += v[x] * m[x];
+      running_count += m[x];
+    }
+    for (int x = 0; x < w; ++x) {
+      if (x + radius < w) {
+        running += v[x + radius] * m[x + radius];
+        running_count += m[x + radius];
+      }
+      sum[x] = running;
+      count[x] = running_count;
+      if (x - radius >= 0) {
+        running -= v[x - radius] * m[x - radius];
+        running_count -= m[x - radius];
+      }
+    }
+  }
+  column_sum_.assign(std::size_t(w), 0.0f);
+  column_count_.assign(std::size_t(w), 0.0f);
+  for (int y = 0; y < std::min(radius, h); ++y) {
+    for (int x = 0; x < w; ++x) {
+      column_sum_[std::size_t(x)] += box_sum_.at(x, y);
+      column_count_[std::size_t(x)] += box_weight_.at(x, y);
+    }
+  }
+  for (int y = 0; y < h; ++y) {
+    float* o = out.row(y);
+    for (int x = 0; x < w; ++x) {
+      float& sum = column_sum_[std::size_t(x)];
+      float& count = column_count_[std::size_t(x)];
+      if (y + radius < h) {
+        sum += box_sum_.at(x, y + radius);
+        count += box_weight_.at(x, y + radius);
+      }
+      o[x] = count > 0.5f ? sum / count : kNaN;
+      if (y - radius >= 0) {
+        sum -= box_sum_.at(x, y - radius);
+        count -= box_weight_.at(x, y - radius);
+      }
+    }
+  }
+}
+
+// The tracked method's motion: the frames of a window are a frame apart, and a surface that
+// moves shifts its phase between them. With the phase rate omega (radians per frame, from
+// this window's phase against the previous window's, smoothed over a 9x9 neighbourhood so its
+// noise does not enter the phase) each frame's pattern shift is known exactly: delta_k +
+// omega tau_k, tau_k = 0, -1, -2 frames for the newest and the two before. The three-step
+// system is solved with those shifts, which gives the phase at the newest frame's instant:
+// the instant the depth frame represents. A pixel whose own rate departs from its
+// neighbourhood's (an occluding edge sweeping over it), or that moves faster than
+// kMaxPhaseRate (limbs: the linear motion model no longer holds), gets no depth.
+template <typename T>
+void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot) {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  constexpr float kMaxPhaseRate = 1.5f;    // rad per frame: 4.8 px at a 20 px period
+  constexpr float kRateDeparture = 0.25f;  // rad per frame beyond the noise, from the neighbours
+  constexpr float kRateSpread = 0.12f;     // rad per frame: the neighbourhood's rates' spread
+  constexpr float kTwoPiF = float(2.0 * std::numbers::pi), kPiF = float(std::numbers::pi);
+  omega_.reset(w, h);
+  omega_weight_.reset(w, h);
+  for (int y = 0; y < h; ++y) {
+    const float* phase = r.wrapped.row(y);
+    const float* before = previous_phase_.row(y);
+    const uint8_t* state = r.state.row(y);
+    const uint8_t* state_before = scratch_state_.row(y);
+    float* rate = omega_.row(y);
+    float* weight = omega_weight_.row(y);
+    for (int x = 0; x < w; ++x) {
+      float d = phase[x] - before[x];
+      d -= kTwoPiF * std::nearbyint(d / kTwoPiF);
+      const bool usable = state[x] == 0 && state_before[x] == 0 && std::fabs(d) <= kMaxPhaseRate;
+      rate[x] = usable ? d : 0.0f;
+      weight[x] = usable ? 1.0f : 0.0f;
+    }
+  }
+  smoothed_omega_.reset(w, h);
+  boxMean(omega_.cview(), omega_weight_.cview(), 4, smoothed_omega_.view());
+  // Coherence: the rate's spread over the same neighbourhood. A surface moving as one has a
+  // smooth rate field; where the frames of the window saw different surface points (fast
+  // motion, an edge sweeping by), the wrapped differences are scattered and alias: no rate can
+  // be trusted there.
+  for (std::size_t i = 0; i < omega_.pixelCount(); ++i) omega_.data()[i] *= omega_.data()[i];
+  omega_spread_.reset(w, h);
+  boxMean(omega_.cview(), omega_weight_.cview(), 4, omega_spread_.view());
+  compensated_state_.reset(w, h);
+  compensated_state_.fill(pixel_state::kRemoved);
+  const bool correct = !phase_correction_.isIdentity();
+  int tau[3];
+  for (int k = 0; k < 3; ++k) tau[k] = -((newest_slot - k + 3) % 3);
+  const float cos_delta[3] = {-0.5f, 1.0f, -0.5f};
+  const float sin_delta[3] = {-0.8660254f, 0.0f, 0.8660254f};
+  for (int y = 0; y < h; ++y) {
+    const float* phase_before = previous_phase_.row(y);
+    const uint8_t* state_before = scratch_state_.row(y);
+    const float* smooth = smoothed_omega_.row(y);
+    const float* spread_row = omega_spread_.row(y);
+    const float* modulation = r.modulation.row(y);
+    const T* i0 = frames[0].row(y);
+    const T* i1 = frames[1].row(y);
+    const T* i2 = frames[2].row(y);
+    float* phase = r.wrapped.row(y);
+    uint8_t* state = r.state.row(y);
+    uint8_t* solved = compensated_state_.row(y);
+    float* factor = motion_factor_.row(y);
+    for (int x = 0; x < w; ++x) {
+      factor[x] = 0.0f;
+      if (state[x] != 0) continue;
+      if (state_before[x] != 0 || !std::isfinite(smooth[x])) {  // nothing to compare with
+        factor[x] = 1.0f;
+        continue;
+      }
+      float d = phase[x] - phase_before[x];
+      d -= kTwoPiF * std::nearbyint(d / kTwoPiF);
+      const float omega = smooth[x];
+      // 3.5 / B: three standard deviations of a phase difference's noise (one grey level).
+      const float noise = 3.5f / std::max(modulation[x], 1.0f);
+      const float departure = std::fabs(d - omega);
+      const float spread = std::sqrt(std::max(0.0f, spread_row[x] - omega * omega));
+      if (std::fabs(d) > kMaxPhaseRate || departure > kRateDeparture + noise ||
+          spread > kRateSpread + 0.3f * noise) {
+        state[x] = pixel_state::kRemoved;
+        ++r.rejected_motion;
+        continue;
+      }
+      factor[x] = 1.0f - 0.5f * std::min(1.0f, departure / (kRateDeparture + noise)) -
+                  0.5f * std::fabs(omega) / kMaxPhaseRate;
+      // cos and sin of omega tau for tau = -1, -2 (|omega| <= 1.5: Taylor to the 9th/8th order).
+      const float o2 = omega * omega;
+      const float c1 = 1.0f - o2 * (0.5f - o2 * (1.0f / 24 - o2 * (1.0f / 720 - o2 * (1.0f / 40320))));
+      const float s1 = omega * (1.0f - o2 * (1.0f / 6 - o2 * (1.0f / 120 - o2 * (1.0f / 5040 - o2 * (1.0f / 362880)))));
+      const float cos_tau[3] = {1.0f, c1, 2.0f * c1 * c1 - 1.0f};
+      const float sin_tau[3] = {0.0f, -s1, -2.0f * s1 * c1};  // sin(-omega), sin(-2 omega)
+      float ct[3], st[3];
+      for (int k = 0; k < 3; ++k) {
+        const int age = -tau[k];
+        ct[k] = cos_delta[k] * cos_tau[age] - sin_delta[k] * sin_tau[age];
+        st[k] = sin_delta[k] * cos_tau[age] + cos_delta[k] * sin_tau[age];
+      }
+      const float d0 = float(i0[x]) - float(i1[x]), d2 = float(i2[x]) - float(i1[x]);
+      const float a0 = ct[0] - ct[1], b0 = st[0] - st[1], a2 = ct[2] - ct[1], b2 = st[2] - st[1];
+      const float det = b0 * a2 - a0 * b2;
+      if (std::fabs(det) < 1e-3f) continue;  // |omega| far beyond the limit: cannot happen
+      const float cos_part = (b0 * d2 - b2 * d0) / det, sin_part = (a0 * d2 - a2 * d0) / det;
+      phase[x] = detail::atan2Approx(sin_part, cos_part);
+      if (phase[x] > kPiF) phase[x] -= kTwoPiF;
+      solved[x] = 0;
+    }
+  }
+  if (correct) phase_correction_.correct(r.wrapped.view(), compensated_state_.cview());
+}
+
+template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint8_t>>&, int);
+template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint16_t>>&, int);
 
 template <typename T>
 Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value,
@@ -332,6 +696,9 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
               {previous_phase_.view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
     phase_correction_.correct(previous_phase_.view(), scratch_state_.cview());
     motion_factor_.reset(w, h);
+    if (spec.method == AbsoluteMethod::kTracked) {
+      compensateMotion(frames, slot);
+    } else {
     const float reject = float(options_.motion_reject_radians);
     for (int y = 0; y < h; ++y) {
       const float* phase = r.wrapped.row(y);
@@ -360,6 +727,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
         }
       }
     }
+    }
   }
   if (spec.method == AbsoluteMethod::kMultiFrequency) {
     level_phase_.resize(level_count - 1);
@@ -387,6 +755,8 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     r.cloud_size = g.points;
     r.rejected_range = g.rejected;
     r.rejected_no_marker = 0;
+    r.rejected_discontinuity = 0;
+    r.marker_regions_refused = 0;
     r.marker_regions = r.marker_regions_resolved = 0;
     r.timings.order_ms = 0.0;
     if (motion_check) {
@@ -405,9 +775,12 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   const double extent = spec.extent();
   r.rejected_range = 0;
   r.rejected_no_marker = 0;
+  r.rejected_discontinuity = 0;
+  r.marker_regions_refused = 0;
   r.marker_regions = r.marker_regions_resolved = 0;
-  if (spec.method == AbsoluteMethod::kMarker) markerCoordinates();
-  for (int y = 0; y < h && spec.method != AbsoluteMethod::kMarker; ++y) {
+  r.tracked_regions = r.tracking_refused = 0;
+  if (hasMarker(spec.method)) markerCoordinates();
+  for (int y = 0; y < h && !hasMarker(spec.method); ++y) {
     const float* phase = r.wrapped.row(y);
     uint8_t* state = r.state.row(y);
     float* coordinate = r.coordinate.row(y);
@@ -425,7 +798,8 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
           u = frac + n * period;
           break;
         }
-        case AbsoluteMethod::kMarker: break;  // markerCoordinates()
+        case AbsoluteMethod::kMarker:
+        case AbsoluteMethod::kTracked: break;  // markerCoordinates()
         case AbsoluteMethod::kMultiFrequency: {
           const double coarse_period = levels_[0];
           u = fractionalCoordinate(level_phase_[0].at(x, y), coarse_period);
@@ -453,6 +827,30 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     return Status::ok();
   }
 
+  if (spec.method == AbsoluteMethod::kTracked) {
+    const GeometricDepthStats g = depthFromCoordinates(
+        geometric_table_, r.coordinate.cview(), r.modulation.cview(), r.texture.cview(),
+        {r.coordinate.view(), r.depth.view(), r.x.view(), r.y.view(), r.confidence.view(), r.state.view(),
+         r.cloud_storage.data()});
+    r.cloud_size = g.points;
+    r.rejected_range += g.rejected;
+    for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {
+      if (!std::isfinite(r.depth.data()[i])) r.coordinate.data()[i] = kNaN;
+    }
+    if (motion_check) {
+      for (std::size_t i = 0; i < r.confidence.pixelCount(); ++i) r.confidence.data()[i] *= motion_factor_.data()[i];
+    }
+    r.timings.triangulate_ms = lap.lapMs();
+    r.timings.cloud_ms = 0.0;
+    r.timings.total_ms = total.elapsedMs();
+    if (r.marker_regions_resolved + r.tracked_regions == 0) {
+      return badInput("the marker stripe was not found in any of the " + std::to_string(r.marker_regions) +
+                      " unwrapped regions and none was tracked from the previous frame: the tracked method "
+                      "needs a surface that the stripe crosses to start from");
+    }
+    if (g.points == 0) return badInput("no pixel decoded to a depth inside the working range [z-min, z-max]");
+    return Status::ok();
+  }
   triangulator_.triangulate(r.coordinate.cview(), r.depth.view(), r.x.view(), r.y.view());
   r.timings.triangulate_ms = lap.lapMs();
 
@@ -488,9 +886,17 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   r.cloud_size = count;
   r.timings.cloud_ms = lap.lapMs();
   r.timings.total_ms = total.elapsedMs();
-  if (spec.method == AbsoluteMethod::kMarker && r.marker_regions_resolved == 0) {
+  if (hasMarker(spec.method) && r.marker_regions_resolved + r.tracked_regions == 0) {
+    const std::string refused =
+        r.marker_regions_refused > 0
+            ? " (" + std::to_string(r.marker_regions_refused) +
+                  " refused: a depth step runs through them, so one fringe order cannot hold)"
+            : "";
+    const bool tracked = spec.method == AbsoluteMethod::kTracked;
     return badInput("the marker stripe was not found in any of the " + std::to_string(r.marker_regions) +
-                    " unwrapped regions: the marker method needs one smooth surface that the stripe crosses "
+                    " unwrapped regions" + refused + (tracked ? " and none was tracked from the previous frame" : "") +
+                    ": the " + toString(spec.method) +
+                    " method needs one smooth surface that the stripe crosses "
                     "(use graycode for scenes with depth steps)");
   }
   if (count == 0) return badInput("no pixel decoded to a depth inside the working range [z-min, z-max]");

@@ -13,6 +13,7 @@ const char* toString(AbsoluteMethod method) {
     case AbsoluteMethod::kGrayCode: return "graycode";
     case AbsoluteMethod::kMultiFrequency: return "multifrequency";
     case AbsoluteMethod::kMarker: return "marker";
+    case AbsoluteMethod::kTracked: return "tracked";
   }
   return "?";
 }
@@ -22,6 +23,7 @@ std::optional<AbsoluteMethod> parseAbsoluteMethod(std::string_view text) {
   if (text == "graycode") return AbsoluteMethod::kGrayCode;
   if (text == "multifrequency") return AbsoluteMethod::kMultiFrequency;
   if (text == "marker") return AbsoluteMethod::kMarker;
+  if (text == "tracked") return AbsoluteMethod::kTracked;
   return std::nullopt;
 }
 
@@ -38,8 +40,8 @@ std::vector<std::string> PatternSetSpec::check() const {
   if (!std::isfinite(period) || period < 3.0 || period > 65536.0)
     problems.push_back("period must be 3..65536 projector pixels");
   for (const auto& p : precompensation.check()) problems.push_back("pre-compensation: " + p);
-  if (method == AbsoluteMethod::kMarker && std::isfinite(period) && period * 5.0 > extent()) {
-    problems.push_back("the marker method needs at least 5 fringes across the pattern (period <= " +
+  if (hasMarker(method) && std::isfinite(period) && period * 5.0 > extent()) {
+    problems.push_back(std::string("the ") + toString(method) + " method needs at least 5 fringes across the pattern (period <= " +
                        std::to_string(extent() / 5) + " px)");
   }
   if (method == AbsoluteMethod::kMultiFrequency && !periods.empty()) {
@@ -81,6 +83,7 @@ int PatternSetSpec::frameCount() const {
     case AbsoluteMethod::kGrayCode: return 3 + grayBits() * (gray_inverse ? 2 : 1);
     case AbsoluteMethod::kMultiFrequency: return 3 * int(levels().size());
     case AbsoluteMethod::kMarker: return 3;
+    case AbsoluteMethod::kTracked: return 3;
   }
   return 3;
 }
@@ -117,7 +120,7 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
       for (int u = 0; u < extent; ++u) {
         line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.precompensation));
       }
-      if (spec.method == AbsoluteMethod::kMarker) {
+      if (hasMarker(spec.method)) {
         const int begin = int(std::ceil(spec.markerFringe() * period));
         const int end = int(std::ceil((spec.markerFringe() + 1) * period));
         for (int u = std::max(begin, 0); u < std::min(end, extent); ++u) {

@@ -8,11 +8,13 @@
 #include <thread>
 #include <utility>
 
+#include "order_chain.h"
+
 namespace fringe::pipeline {
 namespace {
 
 bool threeFrame(decode::AbsoluteMethod m) {
-  return m == decode::AbsoluteMethod::kGeometric || m == decode::AbsoluteMethod::kMarker;
+  return m == decode::AbsoluteMethod::kGeometric || decode::hasMarker(m);
 }
 
 }  // namespace
@@ -20,7 +22,7 @@ bool threeFrame(decode::AbsoluteMethod m) {
 std::vector<std::string> PipelineOptions::check() const {
   std::vector<std::string> problems = decode.check();
   if (!threeFrame(decode.patterns.method)) {
-    problems.push_back("the live pipeline decodes three-frame sets: method geometric or marker");
+    problems.push_back("the live pipeline decodes three-frame sets: method tracked, geometric or marker");
   }
   for (auto& p : checkStages()) problems.push_back(std::move(p));
   return problems;
@@ -128,9 +130,15 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
   }
   std::unique_ptr<Pipeline> p(
       new Pipeline(std::move(source), options, format.width, format.height, format.bit_depth));
+  if (options.decode.patterns.method == decode::AbsoluteMethod::kTracked)
+    p->order_chain_ = std::make_unique<OrderChain>(format.width, format.height);
   for (int i = 0; i < options.workers; ++i) {
     auto decoder = std::make_unique<decode::MetricDecoder>();
     FRINGE_RETURN_IF_ERROR(decoder->prepare(rig, options.decode));
+    if (p->order_chain_) {
+      p->order_links_.push_back(std::make_unique<OrderChainLink>(*p->order_chain_));
+      decoder->setOrderTrack(p->order_links_.back().get());
+    }
     p->decoders_.push_back(std::move(decoder));
   }
   if (options.self_check) {
@@ -271,14 +279,17 @@ void Pipeline::framerLoop() {
 
 void Pipeline::workerLoop(int worker) {
   decode::MetricDecoder& decoder = *decoders_[std::size_t(worker)];
+  OrderChainLink* link = order_chain_ ? order_links_[std::size_t(worker)].get() : nullptr;
   std::vector<ImageView<const uint8_t>> views8(3);
   std::vector<ImageView<const uint16_t>> views16(3);
   while (auto work = work_.pop()) {
     Done done;
     done.index = work->index;
     const decode::DecodeWindow& w = work->window;
+    if (link) link->begin(work->index, w.sequence);
     auto slot = depth_frames_.acquire();
     if (!slot) {
+      if (link) link->finish();
       done.pool_exhausted = true;
       depth_pool_exhausted_.fetch_add(1, std::memory_order_relaxed);
       done_.push(std::move(done));
@@ -301,6 +312,7 @@ void Pipeline::workerLoop(int worker) {
                                        w.cycle_before->pixels16.cview())
                       : decoder.decode(views16, bits);
     }
+    if (link) link->finish();  // the decoder published (or this window gives nothing)
     if (!status.isOk()) {
       decode_failed_.fetch_add(1, std::memory_order_relaxed);
       done_.push(std::move(done));
@@ -310,6 +322,7 @@ void Pipeline::workerLoop(int worker) {
     decoder.swapOutputs(out.depth, out.confidence, out.texture, out.cloud);
     out.points = decoder.result().cloud_size;
     out.rejected_motion = decoder.result().rejected_motion;
+    out.tracked_regions = decoder.result().tracked_regions;
     out.sequence = w.sequence;
     out.captured = w.timestamp;
     out.decode_ms = timer.elapsedMs();

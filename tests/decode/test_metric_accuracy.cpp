@@ -95,8 +95,10 @@ double planeResidualRms(const decode::MetricResult& r) {
   return std::sqrt(sum2 / double(std::max<uint64_t>(n, 1))) / std::sqrt(1.0 + plane.head<2>().squaredNorm());
 }
 
+// A decode that fails is a test failure unless `decode_status` takes its status.
 CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double period,
-                   const ResponseCase& response = {}, double* plane_rms = nullptr) {
+                   const ResponseCase& response = {}, double* plane_rms = nullptr,
+                   Status* decode_status = nullptr) {
   CaseResult out;
   auto scene = capture::parseSceneSpec(scene_text);
   EXPECT_TRUE(scene.isOk()) << scene.status().message();
@@ -149,7 +151,10 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   std::vector<ImageView<const uint16_t>> views16;
   for (const auto& f : frames16) views16.push_back(f.cview());
   const Status decoded = response.bit_depth == 8 ? decoder.decode(views) : decoder.decode(views16, response.bit_depth);
-  EXPECT_TRUE(decoded.isOk()) << decoded.message();
+  if (decode_status)
+    *decode_status = decoded;
+  else
+    EXPECT_TRUE(decoded.isOk()) << decoded.message();
   auto truth = virtual_rig.truth(0);
   const Accuracy a = measure(*truth.value(), decoder.result());
   out.accuracy = a;
@@ -291,6 +296,39 @@ TEST(MetricAccuracy, MarkerMethodDropsRegionsThatDoNotSeeTheMarker) {
   EXPECT_GT(r.accuracy.coverage, 0.5);
 }
 
+TEST(MetricAccuracy, MarkerMethodNeverGivesASphereAndTheWallBehindItOneOrder) {
+  // A sphere before a wall, the marker stripe on the sphere. Where the two touch in the image
+  // without a shadow between them, spatial unwrapping can run from the sphere onto the wall
+  // across the depth step; the marker then fixes one fringe order for both, and the wall comes
+  // out whole fringes (tens of centimetres) off. The decoder cuts the regions at the step;
+  // where the step's phase jump is a whole number of fringes along a stretch (nothing in the
+  // phase shows it there) the joined region is refused. Either way, no pixel is whole fringes
+  // off; where the step separates cleanly both surfaces keep their depth.
+  struct StepCase {
+    const char* scene;
+    double min_coverage;  // 0: refusing the joined region is the right answer
+  };
+  const StepCase cases[] = {
+      {"plane at=0,0,1150; sphere r=150 at=0,0,850", 0.95},
+      {"plane at=0,0,1150; sphere r=120 at=40,0,900", 0.95},
+      {"plane at=0,0,1100; sphere r=180 at=-30,0,800", 0.0},
+      {"plane at=0,0,1200 rot=0,20,0; sphere r=150 at=20,0,900", 0.95},
+  };
+  for (const StepCase& c : cases) {
+    SCOPED_TRACE(c.scene);
+    Status decoded;
+    const CaseResult r = runCase(c.scene, AbsoluteMethod::kMarker, 20.0, {}, nullptr, &decoded);
+    if (!decoded.isOk()) {
+      EXPECT_EQ(c.min_coverage, 0.0) << decoded.message();
+      EXPECT_NE(decoded.message().find("refused: a depth step runs through"), std::string::npos)
+          << decoded.message();
+      continue;
+    }
+    EXPECT_LE(r.accuracy.outliers, 0.001);
+    EXPECT_GE(r.accuracy.coverage, c.min_coverage);
+  }
+}
+
 // Measures the rig projector's response the way `fringe calibrate response` does: uniform
 // levels on the scene, captured, fitted.
 decode::ResponseFit measureResponse(const std::string& scene_text, double projector_gamma) {
@@ -374,6 +412,116 @@ TEST(MetricAccuracy, ProjectorGammaRipplesAPlaneUntilCorrected) {
     EXPECT_LE(noisy.table, 1.8 * noisy.linear + 0.02);
     EXPECT_LE(noisy.pre, 1.25 * noisy.linear + 0.02);
     EXPECT_GE(noisy.corrected.accuracy.coverage, method == AbsoluteMethod::kGeometric ? 0.98 : 0.99);
+  }
+}
+
+}  // namespace
+}  // namespace fringe
+
+namespace fringe {
+namespace {
+
+TEST(MetricAccuracy, TrackedMethodCarriesOrdersPastTheMarkerAndRefusesAPriorThatDisagrees) {
+  // The tracked method decoded window by window through a SequentialOrderTrack: the first
+  // window's orders come from the marker; a second window whose frames have no stripe at all
+  // (plain sinusoids of the same period) is decoded by tracking alone, and without the track it
+  // cannot be; a prior one fringe off is outvoted by nothing: it disagrees with the marker and
+  // the region is refused, never decoded a period away.
+  const std::string scene_text = "plane at=0,0,1000; sphere r=150 at=0,0,850";
+  auto scene = capture::parseSceneSpec(scene_text);
+  ASSERT_TRUE(scene.isOk());
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.8 * 0.7 * 0.7;
+  decode::RigCalibration rig = decode::defaultVirtualRig();
+  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
+  ASSERT_TRUE(made.isOk());
+  auto render = [&](AbsoluteMethod method) {
+    decode::PatternSetSpec spec;
+    spec.method = method;
+    spec.period = 20.0;
+    spec.projector_width = rig.projector.width;
+    spec.projector_height = rig.projector.height;
+    std::vector<Image<uint8_t>> frames;
+    auto patterns = decode::generatePatternSet(spec);
+    EXPECT_TRUE(patterns.isOk());
+    for (const auto& p : patterns.value()) {
+      frames.emplace_back(rig.camera.width, rig.camera.height);
+      EXPECT_TRUE((*made)->render(0, p.cview(), frames.back().view()).isOk());
+    }
+    return frames;
+  };
+  const auto with_marker = render(AbsoluteMethod::kTracked);
+  const auto without_marker = render(AbsoluteMethod::kGeometric);  // the same sinusoids, no stripe
+  auto views = [](const std::vector<Image<uint8_t>>& frames) {
+    std::vector<ImageView<const uint8_t>> v;
+    for (const auto& f : frames) v.push_back(f.cview());
+    return v;
+  };
+  decode::MetricDecodeOptions options;
+  options.patterns.method = AbsoluteMethod::kTracked;
+  options.patterns.period = 20.0;
+  options.z_min = 650.0;
+  options.z_max = 1030.0;
+  const auto truth = (*made)->truth(0);
+  ASSERT_TRUE(truth.isOk());
+
+  decode::MetricDecoder decoder;
+  ASSERT_TRUE(decoder.prepare(rig, options).isOk());
+  decode::SequentialOrderTrack track;
+  decoder.setOrderTrack(&track);
+  ASSERT_TRUE(decoder.decode(views(with_marker)).isOk());
+  EXPECT_GE(decoder.result().marker_regions_resolved, 1);
+  EXPECT_EQ(decoder.result().tracked_regions, 0) << "nothing to track from in the first window";
+  // The same window again: the marker and the track agree.
+  ASSERT_TRUE(decoder.decode(views(with_marker)).isOk());
+  EXPECT_GE(decoder.result().tracked_regions, 1);
+  EXPECT_EQ(decoder.result().tracking_refused, 0);
+  const Accuracy first = measure(**truth, decoder.result());
+  EXPECT_LE(first.outliers, 0.001);
+  EXPECT_FALSE(track.previous().empty()) << "the window published its coordinates";
+
+  const Status tracked = decoder.decode(views(without_marker));
+  ASSERT_TRUE(tracked.isOk()) << tracked.message();
+  EXPECT_EQ(decoder.result().marker_regions_resolved, 0);
+  EXPECT_GE(decoder.result().tracked_regions, 1);
+  const Accuracy second = measure(**truth, decoder.result());
+  std::printf("tracked: marker window coverage %.4f outliers %.5f rmse %.3f; stripe-less window "
+              "coverage %.4f outliers %.5f rmse %.3f\n",
+              first.coverage, first.outliers, first.rmse_mm, second.coverage, second.outliers,
+              second.rmse_mm);
+  EXPECT_LE(second.outliers, 0.001);
+  EXPECT_GE(second.coverage, 0.95 * first.coverage);
+  EXPECT_LE(second.rmse_mm, 0.3);
+  {
+    // Depth from the window's table (a cubic per pixel) against the exact triangulation the
+    // marker method uses, on the same frames.
+    decode::MetricDecodeOptions marker_options = options;
+    marker_options.patterns.method = AbsoluteMethod::kMarker;
+    decode::MetricDecoder marker;
+    ASSERT_TRUE(marker.prepare(rig, marker_options).isOk());
+    ASSERT_TRUE(marker.decode(views(with_marker)).isOk());
+    const Accuracy exact = measure(**truth, marker.result());
+    EXPECT_NEAR(first.rmse_mm, exact.rmse_mm, 0.01);
+    EXPECT_LE(decoder.geometricTable().max_fit_error_mm, 0.01);
+  }
+
+  decode::MetricDecoder alone;  // the same stripe-less window with nothing to track from
+  ASSERT_TRUE(alone.prepare(rig, options).isOk());
+  EXPECT_FALSE(alone.decode(views(without_marker)).isOk());
+
+  // A prior one fringe off everywhere (as a wrong seed would be): against the marker it loses.
+  decode::SequentialOrderTrack wrong;
+  Image<float> shifted(rig.camera.width, rig.camera.height);
+  for (std::size_t i = 0; i < shifted.pixelCount(); ++i)
+    shifted.data()[i] = decoder.result().coordinate.data()[i] + 20.0f;
+  wrong.publish(shifted.cview());
+  decode::MetricDecoder against;
+  ASSERT_TRUE(against.prepare(rig, options).isOk());
+  against.setOrderTrack(&wrong);
+  const Status refused = against.decode(views(with_marker));
+  EXPECT_GE(against.result().tracking_refused, 1);
+  if (refused.isOk()) {
+    EXPECT_LE(measure(**truth, against.result()).outliers, 0.001);
   }
 }
 

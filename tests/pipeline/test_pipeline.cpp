@@ -506,3 +506,134 @@ TEST(Pipeline, MovingSceneFlagsMotionAndStaysCloseToTheTruth) {
 
 }  // namespace
 }  // namespace fringe
+
+namespace fringe {
+namespace {
+
+struct TrackedCase {
+  const char* scene;
+  double z_min, z_max;
+  int frames;
+};
+
+struct TrackedSummary {
+  double worst_outliers = 0, worst_rmse = 0, lowest_coverage = 1, mean_coverage = 0;
+  uint64_t depth_frames = 0;
+  pipeline::PipelineTotals totals;
+};
+
+// The tracked method at a fine period through the pipeline with two workers (windows linked
+// across threads), every depth frame against the truth of its window's middle frame; the first
+// `settle` frames (orders still being seeded by the marker) count for outliers only.
+TrackedSummary runTracked(const TrackedCase& c, int workers, int settle) {
+  Rig rig;
+  rig.spec.method = decode::AbsoluteMethod::kTracked;
+  rig.spec.period = 20.0;
+  auto camera = rig.camera(c.scene, uint64_t(c.frames), false, 60.0, c.frames);
+  capture::VirtualCamera* truth = camera.get();
+  pipeline::PipelineOptions options = rig.options();
+  options.decode.z_min = c.z_min;
+  options.decode.z_max = c.z_max;
+  options.workers = workers;
+  const PipelineRun run = runPipeline(rig, std::move(camera), truth, options, 0);
+  TrackedSummary s;
+  s.totals = run.totals;
+  s.depth_frames = run.checks.size();
+  double coverage_sum = 0;
+  int counted = 0;
+  for (std::size_t i = 0; i < run.checks.size(); ++i) {
+    const FrameCheck& f = run.checks[i];
+    s.worst_outliers = std::max(s.worst_outliers, f.outliers);
+    if (int(i) < settle) continue;
+    s.worst_rmse = std::max(s.worst_rmse, f.rmse_mm);
+    s.lowest_coverage = std::min(s.lowest_coverage, f.coverage);
+    coverage_sum += f.coverage;
+    ++counted;
+  }
+  s.mean_coverage = counted ? coverage_sum / counted : 0;
+  return s;
+}
+
+TEST(Pipeline, TrackedMethodCarriesFineFringeOrdersThroughMotionAndNeverGuessesOne) {
+  // Period 20 against the geometric method's ~90 here: the head before a wall (the stripe
+  // crosses both), a sphere moving 3 mm/frame sideways and 1 mm/frame towards the camera
+  // before a wall, and an object crossing in front of the head. A wrong fringe order is tens
+  // of millimetres off: the outlier bound (> 5 mm) is what says no order was guessed.
+  const TrackedCase cases[] = {
+      {"plane at=0,0,1000; head at=0,0,800 sway=4,12,0 period=60", 680, 1030, 40},
+      {"plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 700, 1030, 40},
+      {"plane at=0,0,1000; head at=0,0,820; sphere r=50 at=-220,0,700 vel=9,0,0", 620, 1030, 40},
+  };
+  for (std::size_t k = 0; k < std::size(cases); ++k) {
+    const TrackedCase& c = cases[k];
+    const TrackedSummary s = runTracked(c, 2, 6);
+    std::printf(
+        "tracked, %s: %llu depth frames (%llu windows failed); worst outliers %.5f, worst RMSE "
+        "%.3f mm, coverage of lit pixels lowest %.3f mean %.3f\n",
+        c.scene, static_cast<unsigned long long>(s.depth_frames),
+        static_cast<unsigned long long>(s.totals.decode_failed), s.worst_outliers, s.worst_rmse,
+        s.lowest_coverage, s.mean_coverage);
+    EXPECT_TRUE(s.totals.accountsForEveryFrame()) << c.scene;
+    EXPECT_LE(s.worst_outliers, 0.002) << c.scene;
+    if (k == 0) {
+      // The head before the wall: the stripe runs down the face and the wall beside it, but
+      // the surfaces meet without a shadow on one side, and while the marker is not found in
+      // any region the method has no order to start from: those windows fail (counted), they
+      // never guess. What is asked of this case is only that.
+      continue;
+    }
+    EXPECT_EQ(s.depth_frames, uint64_t(c.frames - 2)) << c.scene;
+    EXPECT_GE(s.mean_coverage, 0.8) << c.scene;
+    EXPECT_LE(s.worst_rmse, 0.35) << c.scene;
+  }
+}
+
+TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
+  // Each tracked window's fringe orders come from the window before it, which another worker
+  // may still be decoding: the link between them must hand over exactly that window's
+  // coordinates, so three workers give the same depth, bit for bit, as one.
+  Rig rig;
+  rig.spec.method = decode::AbsoluteMethod::kTracked;
+  rig.spec.period = 20.0;
+  const char* scene = "plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1";
+  std::map<int, int> tracked;  // regions ordered by tracking, per worker count
+  auto depths = [&](int workers) {
+    auto camera = rig.camera(scene, 16, false, 60.0, 16);
+    pipeline::PipelineOptions options = rig.options();
+    options.decode.z_min = 700;
+    options.decode.z_max = 1030;
+    options.workers = workers;
+    std::map<uint64_t, std::vector<float>> out;
+    std::mutex m;
+    options.on_depth = [&](const decode::SharedDepthFrame& f) {
+      std::lock_guard<std::mutex> lock(m);
+      out[f->sequence].assign(f->depth.data(), f->depth.data() + f->depth.pixelCount());
+      tracked[workers] += f->tracked_regions;
+    };
+    auto pipe = pipeline::Pipeline::create(std::move(camera), rig.calibration, options);
+    EXPECT_TRUE(pipe.isOk()) << pipe.status().message();
+    (*pipe)->start();
+    while (!(*pipe)->finished()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_TRUE((*pipe)->stop().accountsForEveryFrame());
+    return out;
+  };
+  const auto one = depths(1), three = depths(3);
+  ASSERT_EQ(one.size(), 14u);
+  ASSERT_EQ(three.size(), 14u);
+  EXPECT_GT(tracked[3], 0) << "no window took its orders from the one before";
+  EXPECT_EQ(tracked[3], tracked[1]);
+  for (const auto& [sequence, depth] : one) {
+    const auto& other = three.at(sequence);
+    uint64_t differ = 0, valid = 0;
+    for (std::size_t i = 0; i < depth.size(); ++i) {
+      valid += std::isfinite(depth[i]);
+      const bool same = std::isnan(depth[i]) ? std::isnan(other[i]) : depth[i] == other[i];
+      differ += !same;
+    }
+    EXPECT_EQ(differ, 0u) << "frame " << sequence;
+    EXPECT_GT(valid, 50000u) << "frame " << sequence;
+  }
+}
+
+}  // namespace
+}  // namespace fringe

@@ -129,7 +129,7 @@ Status benchMetric(const std::string& size, int w, int h, int repeats, bool json
   const double geometric_period = std::ceil(
       1.05 * decode::geometricPeriodFor(rig, decode::FringeOrientation::kVertical, z_min, z_max));
   for (decode::AbsoluteMethod method :
-       {decode::AbsoluteMethod::kGeometric, decode::AbsoluteMethod::kMarker,
+       {decode::AbsoluteMethod::kGeometric, decode::AbsoluteMethod::kTracked, decode::AbsoluteMethod::kMarker,
         decode::AbsoluteMethod::kGrayCode, decode::AbsoluteMethod::kMultiFrequency}) {
     decode::MetricDecodeOptions options;
     options.patterns.method = method;

@@ -239,7 +239,8 @@ int runDemo(int argc, char** argv) {
          "frames rendered ahead and replayed (the scene's motion period)");
   p.bind("calib", o.calib, "FILE", "rig calibration instead of the built-in rig");
   p.bindChoice<decode::AbsoluteMethod>("method", o.method,
-                                       {{"geometric", decode::AbsoluteMethod::kGeometric},
+                                       {{"tracked", decode::AbsoluteMethod::kTracked},
+                                        {"geometric", decode::AbsoluteMethod::kGeometric},
                                         {"marker", decode::AbsoluteMethod::kMarker}},
                                        "three-frame absolute method");
   p.bind("noise", o.photometric.read_noise, "SIGMA", "camera read noise, 8-bit grey levels");

@@ -107,7 +107,8 @@ int runRun(int argc, char** argv) {
   p.alias('o', "output");
   p.bind("calib", o.calib, "FILE", "rig calibration (OpenCV YAML)");
   p.bindChoice<decode::AbsoluteMethod>("method", options.decode.patterns.method,
-                                       {{"geometric", decode::AbsoluteMethod::kGeometric},
+                                       {{"tracked", decode::AbsoluteMethod::kTracked},
+                                        {"geometric", decode::AbsoluteMethod::kGeometric},
                                         {"marker", decode::AbsoluteMethod::kMarker}},
                                        "the three-frame set the frames show");
   p.bind("period", options.decode.patterns.period, "PIXELS",

@@ -361,14 +361,16 @@ Status metricDecodeAndWrite(const std::string& calib_path, const decode::RigCali
   if (options.patterns.method == decode::AbsoluteMethod::kMarker) {
     report["marker"] = {{"regions", r.marker_regions},
                         {"regions_resolved", r.marker_regions_resolved},
-                        {"pixels_rejected_no_marker", r.rejected_no_marker}};
+                        {"regions_refused_depth_step", r.marker_regions_refused},
+                        {"pixels_rejected_no_marker", r.rejected_no_marker},
+                        {"pixels_removed_at_depth_steps", r.rejected_discontinuity}};
     if (r.rejected_no_marker > 0) {
+      const int unresolved = r.marker_regions - r.marker_regions_resolved;
       std::fprintf(stderr,
-                   "fringe decode: warning: %d of %d regions did not show the marker stripe; their "
-                   "%llu pixels "
-                   "have no depth\n",
-                   r.marker_regions - r.marker_regions_resolved, r.marker_regions,
-                   static_cast<unsigned long long>(r.rejected_no_marker));
+                   "fringe decode: warning: %d of %d regions have no depth (%d did not show the "
+                   "marker stripe, %d have a depth step running through them): %llu pixels\n",
+                   unresolved, r.marker_regions, unresolved - r.marker_regions_refused,
+                   r.marker_regions_refused, static_cast<unsigned long long>(r.rejected_no_marker));
     }
   }
   FRINGE_RETURN_IF_ERROR(io::writeFileAtomically(path("report.json"), report.dump(2) + "\n"));

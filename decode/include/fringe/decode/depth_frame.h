@@ -26,6 +26,7 @@ struct DepthFrame {
   std::vector<CloudPoint> cloud;  // camera frame, mm; the first `points` are valid
   std::size_t points = 0;
   uint64_t rejected_motion = 0;  // pixels the motion rule removed
+  int tracked_regions = 0;       // tracked method: regions the previous frame gave or confirmed
 };
 
 using DepthFramePool = ObjectPool<DepthFrame>;

@@ -65,4 +65,15 @@ GeometricDepthStats geometricDepth(const GeometricDepthTable& table, ImageView<c
                                    ImageView<const uint8_t> texture,
                                    const GeometricDepthOutputs& out);
 
+// The same table used from an absolute coordinate (the tracked method's, found without the
+// depth): t = u / P - u_base / P must lie in [0, 1] (the depth window), then 1/Z is the cubic in
+// t. Inputs: coordinate (NaN: none), modulation, texture, state (0: has a coordinate); outputs
+// as geometricDepth() (out.coordinate is not written). A table built for the window's period
+// (geometricPeriodFor, and a little more) covers every depth of it; one pass, no allocation.
+GeometricDepthStats depthFromCoordinates(const GeometricDepthTable& table,
+                                         ImageView<const float> coordinate,
+                                         ImageView<const float> modulation,
+                                         ImageView<const uint8_t> texture,
+                                         const GeometricDepthOutputs& out);
+
 }  // namespace fringe::decode

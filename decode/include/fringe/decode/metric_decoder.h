@@ -14,6 +14,7 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "fringe/core/image.h"
@@ -21,6 +22,7 @@
 #include "fringe/decode/calibration.h"
 #include "fringe/decode/depth.h"
 #include "fringe/decode/geometric_depth.h"
+#include "fringe/decode/order_track.h"
 #include "fringe/decode/pattern_set.h"
 #include "fringe/decode/response.h"
 #include "fringe/decode/triangulation.h"
@@ -71,9 +73,13 @@ struct MetricResult {
   std::size_t cloud_size = 0;
   uint64_t rejected_range = 0;   // outside the pattern or the depth range
   uint64_t rejected_no_marker = 0;  // marker method: in a region where no marker was found
+  uint64_t rejected_discontinuity = 0;  // marker method: on a depth step between regions
   uint64_t rejected_motion = 0;     // the motion rule (decode with a motion reference)
   int marker_regions = 0;           // marker method: regions unwrapped ...
   int marker_regions_resolved = 0;  // ... and those whose marker fixed their fringe order
+  int marker_regions_refused = 0;   // ... and those a depth step runs through (no depth)
+  int tracked_regions = 0;   // tracked method: regions whose order the previous frame gave or confirmed
+  int tracking_refused = 0;  // ... and those refused: votes split, or against the marker
   MetricTimings timings;
 };
 
@@ -103,6 +109,11 @@ class MetricDecoder {
   Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth, ImageView<const uint16_t> newest,
                 ImageView<const uint16_t> cycle_before);
 
+  // Tracked method: the link to the previous and next windows (order_track.h); null (the
+  // default) decodes each window alone, as the marker method. Every decode() publishes to it
+  // exactly once, an empty view when the window gave no coordinates. Not owned.
+  void setOrderTrack(OrderTrackLink* link) { order_track_ = link; }
+
   // Exchanges the depth, confidence and texture images and the point storage with the
   // caller's (same-size buffers: no allocation), so results can go to pooled depth frames
   // without a copy. result() keeps the other fields.
@@ -121,7 +132,13 @@ class MetricDecoder {
                     ImageView<const T> newest = {}, ImageView<const T> cycle_before = {});
   template <typename T>
   void grayOrders(const std::vector<ImageView<const T>>& frames);
+  void separateDepthSteps();
   void markerCoordinates();
+  void trackOrders(int regions);
+  template <typename T>
+  void compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot);
+  void boxMean(ImageView<const float> value, ImageView<const float> weight, int radius, ImageView<float> out);
+  Status finishTracking(Status status);
 
   MetricDecodeOptions options_;
   bool prepared_ = false;
@@ -143,6 +160,19 @@ class MetricDecoder {
   UnwrapStats unwrap_stats_;
   Image<float> unwrapped_;
   Image<int32_t> labels_;
+  Image<uint8_t> step_edge_;  // marker method: pixels on a suspected depth step
+  std::vector<std::pair<int32_t, int32_t>> cut_edges_;  // (pixel, stride to its neighbour)
+  std::vector<uint32_t> leaky_cuts_;                     // per region
+  std::vector<uint8_t> region_refused_;                  // per region: a depth step runs through
+  // Tracked method: the link, whether this decode published, the per-region vote.
+  OrderTrackLink* order_track_ = nullptr;
+  bool published_ = false;
+  std::vector<int64_t> vote_candidate_;
+  std::vector<uint32_t> vote_weight_, vote_total_, vote_support_;
+  // Tracked method's motion compensation: phase rate per pixel, its smoothed field, scratch.
+  Image<float> omega_, omega_weight_, smoothed_omega_, omega_spread_, box_sum_, box_weight_;
+  Image<uint8_t> compensated_state_;
+  std::vector<float> column_sum_, column_count_;
   std::vector<int32_t> label_stack_;
   std::vector<int32_t> region_first_bin_, region_bin_min_, region_bin_max_;
   std::vector<int64_t> region_order_;

@@ -17,7 +17,17 @@
 //                    stripe in each region's contrast profile (B/A, which albedo, shading and
 //                    ambient light leave alone): its place gives the region's fringe order.
 //                    Regions that do not see the marker get no depth. Spatial unwrapping cannot
-//                    cross a depth step that shifts the phase by more than half a fringe.
+//                    cross a depth step that shifts the phase by more than half a fringe, so
+//                    regions are cut where neighbours differ as no smooth surface does (phase
+//                    slope, brightness), and a region a cut runs through without separating it
+//                    (the step's jump a whole number of fringes along a stretch) is refused:
+//                    no depth rather than one fringe order for two surfaces.
+//   kTracked         3 frames: the marker set, decoded as a stream (order_track.h): each
+//                    region's fringe order comes from the previous depth frame's coordinates
+//                    (temporal tracking: a surface moves a small part of a fringe per frame),
+//                    or from the marker where tracking has none yet; a disagreement between
+//                    the two, or among the votes, leaves the region without depth. Decoded one
+//                    window alone it is the marker method.
 // The phase frames follow patterns.h: value 0.5 + 0.5 cos(2 pi u / P - (k - 1) 2 pi / 3), whose
 // decoded phase is -2 pi u / P; u is the projector column (vertical fringes) or row.
 #pragma once
@@ -34,7 +44,12 @@
 
 namespace fringe::decode {
 
-enum class AbsoluteMethod { kGeometric, kGrayCode, kMultiFrequency, kMarker };
+enum class AbsoluteMethod { kGeometric, kGrayCode, kMultiFrequency, kMarker, kTracked };
+
+// Methods whose set carries the marker stripe (kMarker, kTracked).
+constexpr bool hasMarker(AbsoluteMethod method) {
+  return method == AbsoluteMethod::kMarker || method == AbsoluteMethod::kTracked;
+}
 
 // Fringe contrast inside the marker stripe of a kMarker set, relative to the rest.
 constexpr double kMarkerContrast = 0.5;
@@ -56,7 +71,7 @@ struct PatternSetSpec {
   std::vector<std::string> check() const;
   int extent() const { return orientation == FringeOrientation::kVertical ? projector_width : projector_height; }
   int grayBits() const;                 // G + 1
-  int markerFringe() const;             // kMarker: the stripe covers [n P, (n + 1) P), n this
+  int markerFringe() const;             // kMarker, kTracked: the stripe covers [n P, (n + 1) P), n this
   std::vector<double> levels() const;   // periods in use, coarsest first (one entry unless multi)
   int frameCount() const;
   std::string frameName(int index) const;  // e.g. "phase-1", "gray-3", "gray-3-inverse", "p128-2"

@@ -45,8 +45,14 @@
 
 namespace fringe::pipeline {
 
+class OrderChain;
+class OrderChainLink;
+
 struct PipelineOptions {
-  decode::MetricDecodeOptions decode;  // a three-frame method: geometric (video rate) or marker
+  // A three-frame method: tracked, geometric or marker. The tracked method's windows are
+  // linked in order (each one's fringe orders from the one before): the workers still decode
+  // in parallel and wait for each other only between resolving orders and triangulating.
+  decode::MetricDecodeOptions decode;
   bool motion_rule = true;
   int workers = 1;
   std::size_t ring_frames = 8;
@@ -180,6 +186,8 @@ class Pipeline {
   std::mutex preview_mutex_;
   decode::SharedDepthFrame preview_;
   std::vector<std::unique_ptr<decode::MetricDecoder>> decoders_;
+  std::unique_ptr<OrderChain> order_chain_;                  // tracked method only
+  std::vector<std::unique_ptr<OrderChainLink>> order_links_;  // one per worker
   std::unique_ptr<io::DepthSequenceWriter> writer_;
   std::unique_ptr<io::DepthRecorder> recorder_;
   decode::SlidingWindow window_;  // framer thread only

@@ -17,6 +17,10 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+constexpr float kMinusInverseTwoPi = float(-1.0 / (2.0 * std::numbers::pi));  // phase -> fringes
+// Tracked method: the most a pixel's coordinate may move between frames, in fringes (0.3 of a
+// 20 px period: 6 px a frame, 360 px/s at 60 fps).
+constexpr double kMaxTrackedShift = 0.3;
 
 // Position within the fringe, [0, P): the decoded phase is -2 pi u / P (mod 2 pi).
 inline double fractionalCoordinate(float phase, double period) {
@@ -224,23 +228,20 @@ void MetricDecoder::separateDepthSteps() {
       }
     }
   }
+  // Every unwrapped pixel within one pixel (8-neighbourhood) of a suspected step is removed:
+  // marked from the step pixels, which are few.
   for (int y = 0; y < h; ++y) {
+    const uint8_t* edge_row = step_edge_.row(y);
     for (int x = 0; x < w; ++x) {
-      const int i = y * w + x;
-      if (state[i] != pixel_state::kUnwrapped) continue;
-      bool near_step = false;
-      for (int dy = -1; dy <= 1 && !near_step; ++dy) {
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int xx = x + dx, yy = y + dy;
-          if (xx >= 0 && xx < w && yy >= 0 && yy < h && step_edge_.data()[yy * w + xx] == 1) {
-            near_step = true;
-            break;
+      if (edge_row[x] != 1) continue;
+      for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy) {
+        uint8_t* state_row = r.state.row(yy);
+        for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) {
+          if (state_row[xx] == pixel_state::kUnwrapped) {
+            state_row[xx] = pixel_state::kRemoved;
+            ++r.rejected_discontinuity;
           }
         }
-      }
-      if (near_step) {
-        r.state.data()[i] = pixel_state::kRemoved;
-        ++r.rejected_discontinuity;
       }
     }
   }
@@ -276,7 +277,7 @@ void MetricDecoder::markerCoordinates() {
       const int32_t i = label_stack_.back();
       label_stack_.pop_back();
       // Fringe (period bin) of the pixel in the region's own numbering: u_rel / P.
-      const int32_t bin = int32_t(std::floor(-double(unwrapped_.data()[i]) / kTwoPi));
+      const int32_t bin = int32_t(std::floor(unwrapped_.data()[i] * kMinusInverseTwoPi));
       lo = std::min(lo, bin);
       hi = std::max(hi, bin);
       const int x = i % w, y = i / w;
@@ -310,7 +311,7 @@ void MetricDecoder::markerCoordinates() {
     const float b = r.modulation.data()[i];
     const float a = float(r.texture.data()[i]) - b;
     if (!(a > 1.0f)) continue;
-    const int32_t bin = int32_t(std::floor(-double(unwrapped_.data()[i]) / kTwoPi)) - region_bin_min_[std::size_t(k)] +
+    const int32_t bin = int32_t(std::floor(unwrapped_.data()[i] * kMinusInverseTwoPi)) - region_bin_min_[std::size_t(k)] +
                         region_first_bin_[std::size_t(k)];
     bin_ratio_sum_[std::size_t(bin)] += double(b / a);
     ++bin_count_[std::size_t(bin)];
@@ -387,9 +388,20 @@ void MetricDecoder::markerCoordinates() {
       ++r.rejected_range;
       continue;
     }
+    if (!track_previous_.empty()) {
+      // Its own prior: a pixel its region's order puts a fringe from where it was a frame ago
+      // sits on a part of the region that moved with another surface.
+      const float before = track_previous_.data()[std::ptrdiff_t(i % w) + std::ptrdiff_t(i / w) * track_previous_.stride()];
+      if (std::isfinite(before) && std::fabs(u - double(before)) > kMaxTrackedShift * period) {
+        state = pixel_state::kRemoved;
+        ++r.rejected_track;
+        continue;
+      }
+    }
     state = 0;
     r.coordinate.data()[i] = float(u);
   }
+  track_previous_ = {};
   // The next window's prior: published before triangulation, so a pipeline's next worker
   // need not wait for it.
   if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) {
@@ -401,13 +413,15 @@ void MetricDecoder::markerCoordinates() {
 void MetricDecoder::trackOrders(int regions) {
   MetricResult& r = result_;
   const ImageView<const float> previous = order_track_->previous();
+  track_previous_ = {};
   if (previous.empty() || previous.width() != r.width || previous.height() != r.height) return;
+  track_previous_ = previous;
   const double period = levels_.back();
   constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
   // A vote is the order that puts the pixel nearest its previous coordinate; a pixel that moved
   // by more than kMaxShift of a fringe since (or whose region's unwrapping disagrees with it by
   // that much) is no evidence either way.
-  constexpr double kMaxShift = 0.3;
+  constexpr double kMaxShift = kMaxTrackedShift;
   constexpr uint32_t kMinVotes = 16;
   constexpr double kMajority = 0.95;
   const int n = r.width * r.height;
@@ -416,6 +430,7 @@ void MetricDecoder::trackOrders(int regions) {
   vote_weight_.assign(std::size_t(regions), 0);
   vote_total_.assign(std::size_t(regions), 0);
   vote_support_.assign(std::size_t(regions), 0);
+  region_pixels_.assign(std::size_t(regions), 0);
   auto voteOf = [&](int i, int64_t& order) {
     const float before = previous.data()[std::ptrdiff_t(i % r.width) + std::ptrdiff_t(i / r.width) * previous.stride()];
     if (!std::isfinite(before)) return false;
@@ -425,10 +440,16 @@ void MetricDecoder::trackOrders(int regions) {
     order = int64_t(nearest);
     return true;
   };
+  constexpr int32_t kNoVote = std::numeric_limits<int32_t>::min();
+  pixel_vote_.reset(r.width, r.height);
   for (int i = 0; i < n; ++i) {
     const int32_t k = labels_.data()[i];
     int64_t order = 0;
-    if (k < 0 || r.state.data()[i] != pixel_state::kUnwrapped || !voteOf(i, order)) continue;
+    pixel_vote_.data()[i] = kNoVote;
+    if (k < 0 || r.state.data()[i] != pixel_state::kUnwrapped) continue;
+    ++region_pixels_[std::size_t(k)];
+    if (!voteOf(i, order)) continue;
+    pixel_vote_.data()[i] = int32_t(order);
     const std::size_t region = std::size_t(k);
     ++vote_total_[region];
     if (vote_weight_[region] == 0) {
@@ -442,86 +463,93 @@ void MetricDecoder::trackOrders(int regions) {
   }
   for (int i = 0; i < n; ++i) {
     const int32_t k = labels_.data()[i];
-    int64_t order = 0;
-    if (k < 0 || r.state.data()[i] != pixel_state::kUnwrapped || !voteOf(i, order)) continue;
-    if (order == vote_candidate_[std::size_t(k)]) ++vote_support_[std::size_t(k)];
+    const int32_t vote = pixel_vote_.data()[i];
+    if (k >= 0 && vote != kNoVote && vote == vote_candidate_[std::size_t(k)]) ++vote_support_[std::size_t(k)];
   }
+  region_split_.assign(std::size_t(regions), 0);
+  bool any_split = false;
   for (int k = 0; k < regions; ++k) {
     const std::size_t region = std::size_t(k);
-    if (region_refused_[region] || vote_total_[region] < kMinVotes) continue;
+    if (vote_total_[region] < kMinVotes) continue;
+    // A region a depth step runs through (refused by the cuts) joins two surfaces in one
+    // numbering; where both had coordinates a frame ago their votes differ by the step's whole
+    // fringes, and the region is split by them below.
+    const bool joined = region_refused_[region] != 0;
     int64_t& order = region_order_[region];
-    const bool agreed = double(vote_support_[region]) >= kMajority * double(vote_total_[region]);
-    if (!agreed || (order != kNone && order != vote_candidate_[region])) {
-      // The votes disagree among themselves or with the marker: no order can be trusted.
-      if (order != kNone) --r.marker_regions_resolved;
+    const bool agreed = !joined && double(vote_support_[region]) >= kMajority * double(vote_total_[region]);
+    if (agreed && order != kNone && order != vote_candidate_[region]) {
+      // The votes agree among themselves but not with the marker: neither can be trusted.
+      --r.marker_regions_resolved;
       order = kNone;
       ++r.tracking_refused;
       continue;
     }
-    ++r.tracked_regions;
-    order = vote_candidate_[region];
+    if (agreed) {
+      ++r.tracked_regions;
+      order = vote_candidate_[region];
+      continue;
+    }
+    if (order != kNone) --r.marker_regions_resolved;
+    order = kNone;
+    region_split_[region] = 1;
+    any_split = true;
   }
+  if (any_split) splitByVotes();
 }
 
-// Masked box mean of `value` over (2 radius + 1)^2 pixels, counting only pixels whose weight is
-// 1; `out` is NaN where none is. Separable running sums; the scratch images are the decoder's.
-void MetricDecoder::boxMean(ImageView<const float> value, ImageView<const float> weight, int radius,
-                            ImageView<float> out) {
-  const int w = value.width(), h = value.height();
-  box_sum_.reset(w, h);
-  box_weight_.reset(w, h);
-  for (int y = 0; y < h; ++y) {
-    const float* v = value.row(y);
-    const float* m = weight.row(y);
-    float* sum = box_sum_.row(y);
-    float* count = box_weight_.row(y);
-    float running = 0.0f, running_count = 0.0f;
-    for (int x = 0; x < std::min(radius, w); ++x) {
-      running += v[x] * m[x];
-      running_count += m[x];
+// Regions whose votes split (two surfaces joined by the spatial unwrapping): each 4-connected
+// patch of pixels that voted the same order becomes a region of its own with that order, if it
+// is large enough to be a surface rather than the scatter along the step; the rest of the
+// region (unvoted pixels, small patches) gets no depth.
+void MetricDecoder::splitByVotes() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
+  constexpr int32_t kNoVote = std::numeric_limits<int32_t>::min();
+  constexpr std::size_t kMinPatch = 64;
+  const int32_t nothing = int32_t(region_order_.size());
+  region_order_.push_back(kNone);
+  for (int start = 0; start < w * h; ++start) {
+    const int32_t k = labels_.data()[start];
+    if (k < 0 || k >= nothing || !region_split_[std::size_t(k)]) continue;
+    const int32_t vote = pixel_vote_.data()[start];
+    if (vote == kNoVote) {
+      labels_.data()[start] = nothing;
+      continue;
     }
-    for (int x = 0; x < w; ++x) {
-      if (x + radius < w) {
-        running += v[x + radius] * m[x + radius];
-        running_count += m[x + radius];
-      }
-      sum[x] = running;
-      count[x] = running_count;
-      if (x - radius >= 0) {
-        running -= v[x - radius] * m[x - radius];
-        running_count -= m[x - radius];
+    // Flood the patch, relabelling it as it goes (so it is visited once).
+    const int32_t patch = int32_t(region_order_.size());
+    region_order_.push_back(kNone);
+    patch_pixels_.clear();
+    label_stack_.clear();
+    label_stack_.push_back(start);
+    labels_.data()[start] = patch;
+    while (!label_stack_.empty()) {
+      const int32_t i = label_stack_.back();
+      label_stack_.pop_back();
+      patch_pixels_.push_back(i);
+      const int x = i % w, y = i / w;
+      const int32_t neighbours[4] = {x > 0 ? i - 1 : -1, x + 1 < w ? i + 1 : -1, y > 0 ? i - w : -1,
+                                     y + 1 < h ? i + w : -1};
+      for (int32_t nb : neighbours) {
+        if (nb >= 0 && labels_.data()[nb] == k && pixel_vote_.data()[nb] == vote) {
+          labels_.data()[nb] = patch;
+          label_stack_.push_back(nb);
+        }
       }
     }
-  }
-  column_sum_.assign(std::size_t(w), 0.0f);
-  column_count_.assign(std::size_t(w), 0.0f);
-  for (int y = 0; y < std::min(radius, h); ++y) {
-    for (int x = 0; x < w; ++x) {
-      column_sum_[std::size_t(x)] += box_sum_.at(x, y);
-      column_count_[std::size_t(x)] += box_weight_.at(x, y);
-    }
-  }
-  for (int y = 0; y < h; ++y) {
-    float* o = out.row(y);
-    for (int x = 0; x < w; ++x) {
-      float& sum = column_sum_[std::size_t(x)];
-      float& count = column_count_[std::size_t(x)];
-      if (y + radius < h) {
-        sum += box_sum_.at(x, y + radius);
-        count += box_weight_.at(x, y + radius);
-      }
-      o[x] = count > 0.5f ? sum / count : kNaN;
-      if (y - radius >= 0) {
-        sum -= box_sum_.at(x, y - radius);
-        count -= box_weight_.at(x, y - radius);
-      }
+    if (patch_pixels_.size() >= kMinPatch) {
+      region_order_[std::size_t(patch)] = vote;
+      ++r.tracked_regions;
+    } else {
+      for (int32_t i : patch_pixels_) labels_.data()[i] = nothing;
     }
   }
 }
 
 // The tracked method's motion: the frames of a window are a frame apart, and a surface that
 // moves shifts its phase between them. With the phase rate omega (radians per frame, from
-// this window's phase against the previous window's, smoothed over a 9x9 neighbourhood so its
+// this window's phase against the previous window's, averaged over the pixel's 8x8 tile so its
 // noise does not enter the phase) each frame's pattern shift is known exactly: delta_k +
 // omega tau_k, tau_k = 0, -1, -2 frames for the newest and the two before. The three-step
 // system is solved with those shifts, which gives the phase at the newest frame's instant:
@@ -536,32 +564,35 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   constexpr float kRateDeparture = 0.25f;  // rad per frame beyond the noise, from the neighbours
   constexpr float kRateSpread = 0.12f;     // rad per frame: the neighbourhood's rates' spread
   constexpr float kTwoPiF = float(2.0 * std::numbers::pi), kPiF = float(std::numbers::pi);
-  omega_.reset(w, h);
-  omega_weight_.reset(w, h);
+  // Per 8x8 tile: the mean rate and its spread over the usable pixels.
+  constexpr int kTile = 8;
+  const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
+  tile_sum_.assign(std::size_t(tiles_x) * std::size_t(tiles_y), 0.0f);
+  tile_square_.assign(tile_sum_.size(), 0.0f);
+  tile_count_.assign(tile_sum_.size(), 0.0f);
   for (int y = 0; y < h; ++y) {
     const float* phase = r.wrapped.row(y);
     const float* before = previous_phase_.row(y);
     const uint8_t* state = r.state.row(y);
     const uint8_t* state_before = scratch_state_.row(y);
-    float* rate = omega_.row(y);
-    float* weight = omega_weight_.row(y);
+    float* sum = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    float* square = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    float* count = tile_count_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
     for (int x = 0; x < w; ++x) {
       float d = phase[x] - before[x];
       d -= kTwoPiF * std::nearbyint(d / kTwoPiF);
-      const bool usable = state[x] == 0 && state_before[x] == 0 && std::fabs(d) <= kMaxPhaseRate;
-      rate[x] = usable ? d : 0.0f;
-      weight[x] = usable ? 1.0f : 0.0f;
+      if (state[x] != 0 || state_before[x] != 0 || !(std::fabs(d) <= kMaxPhaseRate)) continue;
+      sum[x / kTile] += d;
+      square[x / kTile] += d * d;
+      count[x / kTile] += 1.0f;
     }
   }
-  smoothed_omega_.reset(w, h);
-  boxMean(omega_.cview(), omega_weight_.cview(), 4, smoothed_omega_.view());
-  // Coherence: the rate's spread over the same neighbourhood. A surface moving as one has a
-  // smooth rate field; where the frames of the window saw different surface points (fast
-  // motion, an edge sweeping by), the wrapped differences are scattered and alias: no rate can
-  // be trusted there.
-  for (std::size_t i = 0; i < omega_.pixelCount(); ++i) omega_.data()[i] *= omega_.data()[i];
-  omega_spread_.reset(w, h);
-  boxMean(omega_.cview(), omega_weight_.cview(), 4, omega_spread_.view());
+  for (std::size_t t = 0; t < tile_sum_.size(); ++t) {
+    const float n = tile_count_[t];
+    const float mean = n >= 8.0f ? tile_sum_[t] / n : kNaN;  // too few pixels: no rate
+    tile_sum_[t] = mean;
+    tile_square_[t] = n >= 8.0f ? std::sqrt(std::max(0.0f, tile_square_[t] / n - mean * mean)) : kNaN;
+  }
   compensated_state_.reset(w, h);
   compensated_state_.fill(pixel_state::kRemoved);
   const bool correct = !phase_correction_.isIdentity();
@@ -572,8 +603,8 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   for (int y = 0; y < h; ++y) {
     const float* phase_before = previous_phase_.row(y);
     const uint8_t* state_before = scratch_state_.row(y);
-    const float* smooth = smoothed_omega_.row(y);
-    const float* spread_row = omega_spread_.row(y);
+    const float* tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    const float* tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
     const float* modulation = r.modulation.row(y);
     const T* i0 = frames[0].row(y);
     const T* i1 = frames[1].row(y);
@@ -585,17 +616,17 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     for (int x = 0; x < w; ++x) {
       factor[x] = 0.0f;
       if (state[x] != 0) continue;
-      if (state_before[x] != 0 || !std::isfinite(smooth[x])) {  // nothing to compare with
+      const float omega = tile_rate[x / kTile];
+      if (state_before[x] != 0 || !std::isfinite(omega)) {  // nothing to compare with
         factor[x] = 1.0f;
         continue;
       }
       float d = phase[x] - phase_before[x];
       d -= kTwoPiF * std::nearbyint(d / kTwoPiF);
-      const float omega = smooth[x];
       // 3.5 / B: three standard deviations of a phase difference's noise (one grey level).
       const float noise = 3.5f / std::max(modulation[x], 1.0f);
       const float departure = std::fabs(d - omega);
-      const float spread = std::sqrt(std::max(0.0f, spread_row[x] - omega * omega));
+      const float spread = tile_spread[x / kTile];
       if (std::fabs(d) > kMaxPhaseRate || departure > kRateDeparture + noise ||
           spread > kRateSpread + 0.3f * noise) {
         state[x] = pixel_state::kRemoved;
@@ -779,6 +810,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   r.marker_regions_refused = 0;
   r.marker_regions = r.marker_regions_resolved = 0;
   r.tracked_regions = r.tracking_refused = 0;
+  r.rejected_track = 0;
   if (hasMarker(spec.method)) markerCoordinates();
   for (int y = 0; y < h && !hasMarker(spec.method); ++y) {
     const float* phase = r.wrapped.row(y);

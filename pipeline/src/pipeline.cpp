@@ -19,6 +19,12 @@ bool threeFrame(decode::AbsoluteMethod m) {
 
 }  // namespace
 
+double livePeriod(const decode::RigCalibration& rig, decode::AbsoluteMethod method,
+                  decode::FringeOrientation orientation, double z_min, double z_max) {
+  if (method != decode::AbsoluteMethod::kGeometric) return kFineLivePeriod;
+  return std::ceil(1.05 * decode::geometricPeriodFor(rig, orientation, z_min, z_max));
+}
+
 std::vector<std::string> PipelineOptions::check() const {
   std::vector<std::string> problems = decode.check();
   if (!threeFrame(decode.patterns.method)) {

@@ -555,17 +555,19 @@ TrackedSummary runTracked(const TrackedCase& c, int workers, int settle) {
 }
 
 TEST(Pipeline, TrackedMethodCarriesFineFringeOrdersThroughMotionAndNeverGuessesOne) {
-  // Period 20 against the geometric method's ~90 here: the head before a wall (the stripe
-  // crosses both), a sphere moving 3 mm/frame sideways and 1 mm/frame towards the camera
-  // before a wall, and an object crossing in front of the head. A wrong fringe order is tens
-  // of millimetres off: the outlier bound (> 5 mm) is what says no order was guessed.
+  // Period 20 against the geometric method's ~90 here, compared with the truth of each window's
+  // newest frame (the instant the motion compensation decodes for): the head turning before a
+  // wall (the spatial unwrapping joins the two where they meet without a shadow; the votes of
+  // the previous frame split them again), a sphere moving 3 mm/frame sideways and 1 mm/frame
+  // towards the camera before a wall, and an object crossing in front of a face at 9 mm/frame.
+  // A wrong fringe order is tens of millimetres off: the outlier bound (> 5 mm) says no order
+  // was guessed.
   const TrackedCase cases[] = {
       {"plane at=0,0,1000; head at=0,0,800 sway=4,12,0 period=60", 680, 1030, 40},
       {"plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 700, 1030, 40},
       {"plane at=0,0,1000; head at=0,0,820; sphere r=50 at=-220,0,700 vel=9,0,0", 620, 1030, 40},
   };
-  for (std::size_t k = 0; k < std::size(cases); ++k) {
-    const TrackedCase& c = cases[k];
+  for (const TrackedCase& c : cases) {
     const TrackedSummary s = runTracked(c, 2, 6);
     std::printf(
         "tracked, %s: %llu depth frames (%llu windows failed); worst outliers %.5f, worst RMSE "
@@ -575,16 +577,9 @@ TEST(Pipeline, TrackedMethodCarriesFineFringeOrdersThroughMotionAndNeverGuessesO
         s.lowest_coverage, s.mean_coverage);
     EXPECT_TRUE(s.totals.accountsForEveryFrame()) << c.scene;
     EXPECT_LE(s.worst_outliers, 0.002) << c.scene;
-    if (k == 0) {
-      // The head before the wall: the stripe runs down the face and the wall beside it, but
-      // the surfaces meet without a shadow on one side, and while the marker is not found in
-      // any region the method has no order to start from: those windows fail (counted), they
-      // never guess. What is asked of this case is only that.
-      continue;
-    }
     EXPECT_EQ(s.depth_frames, uint64_t(c.frames - 2)) << c.scene;
     EXPECT_GE(s.mean_coverage, 0.8) << c.scene;
-    EXPECT_LE(s.worst_rmse, 0.35) << c.scene;
+    EXPECT_LE(s.worst_rmse, 0.3) << c.scene;
   }
 }
 

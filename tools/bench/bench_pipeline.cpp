@@ -49,6 +49,10 @@ struct PipelineBenchOptions {
   double fps = 60.0;      // camera frame rate
   int workers = 1;        // decode worker threads
   std::string write_dir;  // with --write: the depth sequence goes to write_dir/WxH/
+  // Measured one after the other in the same run, the live default first.
+  std::vector<decode::AbsoluteMethod> methods = {decode::AbsoluteMethod::kTracked,
+                                                 decode::AbsoluteMethod::kGeometric,
+                                                 decode::AbsoluteMethod::kMarker};
   std::vector<std::string> check() const {
     std::vector<std::string> problems;
     checkRange(problems, "frames", frames, 30, 1000000);
@@ -117,6 +121,23 @@ int benchPipeline(int argc, char** argv) {
   p.bind("fps", o.fps, "RATE", "camera frame rate");
   p.bind("workers", o.workers, "N", "decode worker threads");
   p.bind("write", o.write_dir, "DIR", "also write the depth sequence to DIR/WxH/");
+  p.bindWith("methods", "LIST", "comma-separated live methods, measured one after the other",
+             "tracked,geometric,marker", [&o](const std::string& text) {
+               o.methods.clear();
+               std::size_t begin = 0;
+               while (begin <= text.size()) {
+                 const std::size_t end = std::min(text.find(',', begin), text.size());
+                 const std::string name = text.substr(begin, end - begin);
+                 const auto method = decode::parseAbsoluteMethod(name);
+                 if (!method || !(*method == decode::AbsoluteMethod::kGeometric ||
+                                  decode::hasMarker(*method)))
+                   return invalidArgument("--methods: '" + name +
+                                          "' is not a live method (tracked, geometric, marker)");
+                 o.methods.push_back(*method);
+                 begin = end + 1;
+               }
+               return Status::ok();
+             });
   if (const auto code = parseCommandLine(p, "bench pipeline", argc, argv, false)) return *code;
   if (auto problems = o.check(); !problems.empty())
     return reportFailure("bench", invalidArgument(joinProblems(problems)));
@@ -128,8 +149,9 @@ int benchPipeline(int argc, char** argv) {
       o.fps, o.frames, o.workers, o.workers == 1 ? "" : "s", std::thread::hardware_concurrency(),
       decode::activeSimdTarget().c_str(), write ? ", writing to disk" : ", no disk writer");
   for (const auto& [w, h] : o.sizes) {
+   for (const decode::AbsoluteMethod method : o.methods) {
     const std::string size = std::to_string(w) + "x" + std::to_string(h);
-    auto bench = benchCamera(w, h, o.fps, 30, uint64_t(o.frames));
+    auto bench = benchCamera(w, h, o.fps, 30, uint64_t(o.frames), method);
     if (!bench) return reportFailure("bench", bench.status());
     const decode::RigCalibration& rig = bench->rig;
     pipeline::PipelineOptions options = bench->options;
@@ -158,11 +180,11 @@ int benchPipeline(int argc, char** argv) {
     const uint64_t drops =
         t.ring_full + t.pool_exhausted + t.decode_failed + t.depth_pool_exhausted;
     std::printf(
-        "%-10s pipeline  depth %6.1f fps  frames %llu -> %llu  drops %llu (ring %llu, pool %llu, "
+        "%-10s %-9s  depth %6.1f fps  frames %llu -> %llu  drops %llu (ring %llu, pool %llu, "
         "decode %llu)  "
         "restarts %llu  decode p50 %.2f p99 %.2f ms  latency p50 %.2f p99 %.2f ms  "
         "allocations/frame %.2f%s\n",
-        size.c_str(), t.seconds > 0 ? double(t.depth_frames) / t.seconds : 0.0,
+        size.c_str(), decode::toString(method), t.seconds > 0 ? double(t.depth_frames) / t.seconds : 0.0,
         static_cast<unsigned long long>(t.source_frames),
         static_cast<unsigned long long>(t.depth_frames), static_cast<unsigned long long>(drops),
         static_cast<unsigned long long>(t.ring_full),
@@ -175,6 +197,7 @@ int benchPipeline(int argc, char** argv) {
                            .c_str()
                      : "");
     std::fflush(stdout);
+   }
   }
   return 0;
 }

@@ -65,7 +65,8 @@ void bindSizes(ArgParser& p, std::vector<std::pair<int, int>>& sizes) {
              });
 }
 
-Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint64_t frame_limit) {
+Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint64_t frame_limit,
+                                decode::AbsoluteMethod method) {
   BenchCamera b;
   b.rig = decode::defaultVirtualRig(w, h);
   auto scene = capture::parseSceneSpec("head at=0,0,800 sway=4,12,0 period=30");
@@ -73,11 +74,11 @@ Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint6
   capture::PhotometricOptions photometric;
   photometric.exposure = 0.6;
   decode::PatternSetSpec spec;
-  spec.method = decode::AbsoluteMethod::kGeometric;
+  spec.method = method;
   spec.projector_width = b.rig.projector.width;
   spec.projector_height = b.rig.projector.height;
   const double z_min = 680.0, z_max = 920.0;
-  spec.period = std::ceil(1.05 * decode::geometricPeriodFor(b.rig, spec.orientation, z_min, z_max));
+  spec.period = pipeline::livePeriod(b.rig, method, spec.orientation, z_min, z_max);
   auto patterns = decode::generatePatternSet(spec);
   if (!patterns) return patterns.status();
   capture::VirtualCameraOptions camera_options;

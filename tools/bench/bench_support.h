@@ -24,13 +24,15 @@ Result<std::vector<std::pair<int, int>>> parseSizes(const std::string& list);
 void bindSizes(ArgParser& p, std::vector<std::pair<int, int>>& sizes);
 
 // The benchmarks' camera: the virtual rig's head turning and nodding at 800 mm in front of a
-// w x h camera, paced at `fps`, showing the geometric three-frame set decoded in 680..920 mm.
+// w x h camera, paced at `fps`, showing `method`'s three-frame set (the live default unless
+// told: pipeline::kDefaultLiveMethod) decoded in 680..920 mm.
 struct BenchCamera {
   decode::RigCalibration rig;
   pipeline::PipelineOptions options;  // decode settings for it; the rest at their defaults
   std::unique_ptr<capture::VirtualCamera> camera;
 };
-Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint64_t frame_limit);
+Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint64_t frame_limit,
+                                decode::AbsoluteMethod method = pipeline::kDefaultLiveMethod);
 
 // Depth frames of the virtual rig's moving head at w x h, decoded by the real pipeline: what
 // the recorder is fed in `bench record` (real depth compresses like real depth, noise and all).

@@ -75,6 +75,7 @@ struct MetricResult {
   uint64_t rejected_no_marker = 0;  // marker method: in a region where no marker was found
   uint64_t rejected_discontinuity = 0;  // marker method: on a depth step between regions
   uint64_t rejected_motion = 0;     // the motion rule (decode with a motion reference)
+  uint64_t rejected_track = 0;      // tracked method: a fringe away from the pixel's own prior
   int marker_regions = 0;           // marker method: regions unwrapped ...
   int marker_regions_resolved = 0;  // ... and those whose marker fixed their fringe order
   int marker_regions_refused = 0;   // ... and those a depth step runs through (no depth)
@@ -135,9 +136,9 @@ class MetricDecoder {
   void separateDepthSteps();
   void markerCoordinates();
   void trackOrders(int regions);
+  void splitByVotes();
   template <typename T>
   void compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot);
-  void boxMean(ImageView<const float> value, ImageView<const float> weight, int radius, ImageView<float> out);
   Status finishTracking(Status status);
 
   MetricDecodeOptions options_;
@@ -168,11 +169,14 @@ class MetricDecoder {
   OrderTrackLink* order_track_ = nullptr;
   bool published_ = false;
   std::vector<int64_t> vote_candidate_;
-  std::vector<uint32_t> vote_weight_, vote_total_, vote_support_;
-  // Tracked method's motion compensation: phase rate per pixel, its smoothed field, scratch.
-  Image<float> omega_, omega_weight_, smoothed_omega_, omega_spread_, box_sum_, box_weight_;
+  std::vector<uint32_t> vote_weight_, vote_total_, vote_support_, region_pixels_;
+  std::vector<uint8_t> region_split_;
+  std::vector<int32_t> patch_pixels_;
+  Image<int32_t> pixel_vote_;  // tracked method: each pixel's voted order (INT32_MIN: none)
+  ImageView<const float> track_previous_;  // during markerCoordinates(): the prior, if any
+  // Tracked method's motion compensation: per 8x8 tile, the phase rate's mean and spread.
+  std::vector<float> tile_sum_, tile_square_, tile_count_;
   Image<uint8_t> compensated_state_;
-  std::vector<float> column_sum_, column_count_;
   std::vector<int32_t> label_stack_;
   std::vector<int32_t> region_first_bin_, region_bin_min_, region_bin_max_;
   std::vector<int64_t> region_order_;

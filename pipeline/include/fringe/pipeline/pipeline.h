@@ -48,6 +48,17 @@ namespace fringe::pipeline {
 class OrderChain;
 class OrderChainLink;
 
+// The method `fringe demo`, `run` and `record` use unless told: fine-period fringes (20
+// projector pixels) with fringe orders tracked from frame to frame (decode/order_track.h).
+constexpr decode::AbsoluteMethod kDefaultLiveMethod = decode::AbsoluteMethod::kTracked;
+// The tracked and marker methods' fringe period, projector pixels.
+constexpr double kFineLivePeriod = 20.0;
+// The period a live method uses for the depth window [z_min, z_max]: the fine period for the
+// tracked and marker methods; for the geometric method the finest that still resolves the
+// whole window (geometricPeriodFor, 5 % to spare).
+double livePeriod(const decode::RigCalibration& rig, decode::AbsoluteMethod method,
+                  decode::FringeOrientation orientation, double z_min, double z_max);
+
 struct PipelineOptions {
   // A three-frame method: tracked, geometric or marker. The tracked method's windows are
   // linked in order (each one's fringe orders from the one before): the workers still decode

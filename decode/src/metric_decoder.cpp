@@ -561,8 +561,11 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
   constexpr float kMaxPhaseRate = 1.5f;    // rad per frame: 4.8 px at a 20 px period
-  constexpr float kRateDeparture = 0.25f;  // rad per frame beyond the noise, from the neighbours
-  constexpr float kRateSpread = 0.12f;     // rad per frame: the neighbourhood's rates' spread
+  // A pixel's rate may depart from its tile's by kRateDeparture (rad per frame, beyond its
+  // noise); a tile's rates may spread by kRateSpread. Looser keeps more of a fast-turning head
+  // (demo head: 0.3 -> 92 % of lit pixels at 0.42 mm) at the cost of accuracy and outliers.
+  constexpr float kRateDeparture = 0.25f;
+  constexpr float kRateSpread = 0.2f;
   constexpr float kTwoPiF = float(2.0 * std::numbers::pi), kPiF = float(std::numbers::pi);
   // Per 8x8 tile: the mean rate and its spread over the usable pixels.
   constexpr int kTile = 8;
@@ -616,7 +619,25 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     for (int x = 0; x < w; ++x) {
       factor[x] = 0.0f;
       if (state[x] != 0) continue;
-      const float omega = tile_rate[x / kTile];
+      // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a
+      // rate that changes across the surface (a turning head) is followed, not stepped.
+      float omega = tile_rate[x / kTile];
+      if (std::isfinite(omega)) {
+        const float fx = std::clamp((float(x) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_x - 1));
+        const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
+        const int tx = std::min(int(fx), tiles_x - 2 < 0 ? 0 : tiles_x - 2);
+        const int ty = std::min(int(fy), tiles_y - 2 < 0 ? 0 : tiles_y - 2);
+        const int tx1 = std::min(tx + 1, tiles_x - 1), ty1 = std::min(ty + 1, tiles_y - 1);
+        const float* rates = tile_sum_.data();
+        const float r00 = rates[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
+        const float r01 = rates[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx1)];
+        const float r10 = rates[std::size_t(ty1) * std::size_t(tiles_x) + std::size_t(tx)];
+        const float r11 = rates[std::size_t(ty1) * std::size_t(tiles_x) + std::size_t(tx1)];
+        if (std::isfinite(r00) && std::isfinite(r01) && std::isfinite(r10) && std::isfinite(r11)) {
+          const float ax = fx - float(tx), ay = fy - float(ty);
+          omega = (1 - ay) * ((1 - ax) * r00 + ax * r01) + ay * ((1 - ax) * r10 + ax * r11);
+        }
+      }
       if (state_before[x] != 0 || !std::isfinite(omega)) {  // nothing to compare with
         factor[x] = 1.0f;
         continue;

@@ -19,6 +19,22 @@ bool threeFrame(decode::AbsoluteMethod m) {
 
 }  // namespace
 
+decode::AbsoluteMethod defaultLiveMethod(const decode::RigCalibration& rig,
+                                         decode::FringeOrientation orientation, double z_min,
+                                         double z_max) {
+  decode::Triangulator t;
+  if (!t.prepare(rig, orientation).isOk()) return decode::AbsoluteMethod::kGeometric;
+  const int x = rig.camera.width / 2, y = rig.camera.height / 2;
+  const double z = 0.5 * (z_min + z_max);
+  const bool vertical = orientation == decode::FringeOrientation::kVertical;
+  // Projector pixels per camera pixel along the coded axis, over 8 camera pixels.
+  const double step = std::fabs(t.coordinateAtDepth(vertical ? x + 4 : x, vertical ? y : y + 4, z) -
+                                t.coordinateAtDepth(vertical ? x - 4 : x, vertical ? y : y - 4, z)) /
+                      8.0;
+  const bool resolved = std::isfinite(step) && step > 0 && kFineLivePeriod / step >= kMinCameraPixelsPerFringe;
+  return resolved ? kDefaultLiveMethod : decode::AbsoluteMethod::kGeometric;
+}
+
 double livePeriod(const decode::RigCalibration& rig, decode::AbsoluteMethod method,
                   decode::FringeOrientation orientation, double z_min, double z_max) {
   if (method != decode::AbsoluteMethod::kGeometric) return kFineLivePeriod;

@@ -123,7 +123,7 @@ TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
                 .exit_code,
             0);
   const auto r = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
-                                  "--period", "120", "--z-min", "900", "--z-max", "1100", "-o", out,
+                                  "--method", "geometric", "--period", "120", "--z-min", "900", "--z-max", "1100", "-o", out,
                                   "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const auto summary = readJson(out + "/summary.json");
@@ -151,7 +151,7 @@ TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
     }
   }
   const auto r2 = test::runFringe({"run", "--source", "images:" + doubled, "--calib",
-                                   sim + "/calib.yml", "--period", "120", "--z-min", "900",
+                                   sim + "/calib.yml", "--method", "geometric", "--period", "120", "--z-min", "900",
                                    "--z-max", "1100", "--frames-per-pattern", "2", "--first-phase",
                                    "1", "-o", dir.file("run2"), "--quiet", "--no-write"});
   ASSERT_EQ(r2.exit_code, 0) << r2.err;
@@ -192,7 +192,7 @@ TEST(CliLive, RunDecodesAVideoFile) {
     for (const auto& f : frames) writer.write(cv::imread(f, cv::IMREAD_GRAYSCALE));
   }
   const auto r = test::runFringe(
-      {"run", "--source", "video:" + video, "--calib", sim + "/calib.yml", "--period", "120",
+      {"run", "--source", "video:" + video, "--calib", sim + "/calib.yml", "--method", "geometric", "--period", "120",
        "--z-min", "900", "--z-max", "1100", "-o", dir.file("out"), "--quiet", "--no-write"});
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const auto summary = readJson(dir.file("out") + "/summary.json");

@@ -160,7 +160,7 @@ print(json.dumps({'frames': len(depth), 'matching': sum(1 for k in depth if poin
                 .exit_code,
             0);
   ASSERT_EQ(test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
-                             "--period", "120", "--z-min", "900", "--z-max", "1100", "-o", run,
+                             "--method", "geometric", "--period", "120", "--z-min", "900", "--z-max", "1100", "-o", run,
                              "--record", offline, "--quiet"})
                 .exit_code,
             0);

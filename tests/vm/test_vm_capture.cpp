@@ -318,7 +318,7 @@ TEST_F(Vivid, BadRequestsSayWhatIsSupported) {
   ASSERT_TRUE(streaming) << streaming.status().message();
   expectError(V4l2Options{}, "is busy (another program is streaming from it)");
   const auto busy = test::runFringe(
-      {"run", "--camera", "v4l2:" + device_, "--calib", "/nonexistent", "-o", "/tmp/busy"});
+      {"run", "--method", "geometric", "--camera", "v4l2:" + device_, "--calib", "/nonexistent", "-o", "/tmp/busy"});
   EXPECT_NE(busy.exit_code, 0);
   streaming->reset();
 
@@ -358,7 +358,7 @@ TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipelineZeroCopyForMono) {
       io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(320, 180)).isOk());
   for (const std::string format : {"GREY", "YUYV"}) {
     const std::string out = dir.file("out-" + format);
-    const auto r = test::runFringe({"run", "--camera", "v4l2:" + device_, "--camera-format", format,
+    const auto r = test::runFringe({"run", "--method", "geometric", "--camera", "v4l2:" + device_, "--camera-format", format,
                                     "--camera-size", "320x180", "--camera-fps", "60", "--calib",
                                     dir.file("rig.yml"), "--seconds", "2", "--no-write", "--quiet",
                                     "--no-preview", "-o", out});
@@ -391,7 +391,7 @@ TEST_F(Vivid, TheFringeRunCommandStreamsThroughThePipelineZeroCopyForMono) {
   std::ofstream(config) << "{\"camera\": \"v4l2:" << device_
                         << "\", \"format\": \"GREY\", \"size\": \"320x180\", \"fps\": 60, "
                            "\"controls\": {\"percentage_of_dropped_buffers\": 50}}";
-  const auto r = test::runFringe({"run", "--camera-config", config, "--calib", dir.file("rig.yml"),
+  const auto r = test::runFringe({"run", "--method", "geometric", "--camera-config", config, "--calib", dir.file("rig.yml"),
                                   "--seconds", "2", "--no-write", "--quiet", "--no-preview", "-o",
                                   dir.file("out-config")});
   EXPECT_TRUE(setControlById(device_, "percentage_of_dropped_buffers", 0));
@@ -498,7 +498,7 @@ TEST(Loopback, TheFullPipelineDecodesKernelDeliveredFringeFramesToTheTruth) {
   ASSERT_TRUE(producer->error().empty()) << producer->error();
   const auto r =
       test::runFringe({"run", "--camera", "v4l2:" + device, "--calib", dir.file("rig.yml"),
-                       "--period", "120", "--z-min", "900", "--z-max", "1100", "--seconds", "4",
+                       "--method", "geometric", "--period", "120", "--z-min", "900", "--z-max", "1100", "--seconds", "4",
                        "--quiet", "--no-preview", "-o", dir.file("out")});
   producer.reset();
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
@@ -511,7 +511,7 @@ TEST(Loopback, TheFullPipelineDecodesKernelDeliveredFringeFramesToTheTruth) {
   // very same depth, bit for bit (the kernel delivered the bytes unchanged, and every window
   // holds the same three patterns).
   const auto offline = test::runFringe(
-      {"run", "--source", "images:" + sim, "--calib", dir.file("rig.yml"), "--period", "120",
+      {"run", "--source", "images:" + sim, "--calib", dir.file("rig.yml"), "--method", "geometric", "--period", "120",
        "--z-min", "900", "--z-max", "1100", "--quiet", "--no-preview", "-o", dir.file("offline")});
   ASSERT_EQ(offline.exit_code, 0) << offline.err;
   std::vector<float> offline_z;
@@ -609,7 +609,7 @@ TEST(Loopback, MjpegFramesDecodeOffTheCaptureThreadToTheTruth) {
   ASSERT_TRUE(producer->error().empty()) << producer->error();
   const auto r =
       test::runFringe({"run", "--camera", "v4l2:" + device, "--camera-format", "MJPG", "--calib",
-                       dir.file("rig.yml"), "--period", "120", "--z-min", "900", "--z-max", "1100",
+                       dir.file("rig.yml"), "--method", "geometric", "--period", "120", "--z-min", "900", "--z-max", "1100",
                        "--seconds", "4", "--quiet", "--no-preview", "-o", dir.file("out")});
   producer.reset();
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
@@ -810,7 +810,7 @@ TEST(Libcamera, ListsAndCapturesVimcThroughItsPipelineHandler) {
 
   // Busy: another program cannot have the camera while this one streams.
   const auto busy = test::runFringe(
-      {"run", "--camera", "libcamera:1", "--calib", "/nonexistent", "-o", "/tmp/b"});
+      {"run", "--method", "geometric", "--camera", "libcamera:1", "--calib", "/nonexistent", "-o", "/tmp/b"});
   EXPECT_NE(busy.exit_code, 0);
   cam->reset();
 
@@ -845,7 +845,7 @@ TEST(Libcamera, ListsAndCapturesVimcThroughItsPipelineHandler) {
   test::TempDir dir;
   ASSERT_TRUE(
       io::writeCalibration(dir.file("rig.yml"), decode::defaultVirtualRig(width, height)).isOk());
-  const auto r = test::runFringe({"run", "--camera", "libcamera:1", "--camera-size",
+  const auto r = test::runFringe({"run", "--method", "geometric", "--camera", "libcamera:1", "--camera-size",
                                   std::to_string(width) + "x" + std::to_string(height), "--calib",
                                   dir.file("rig.yml"), "--seconds", "3", "--no-write", "--quiet",
                                   "--no-preview", "-o", dir.file("out")});

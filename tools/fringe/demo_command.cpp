@@ -65,7 +65,8 @@ struct DemoOptions {
   std::string scene = kDefaultLiveScene;
   std::string calib;
   int loop = 60;  // frames rendered ahead and replayed
-  decode::AbsoluteMethod method = decode::AbsoluteMethod::kGeometric;
+  // Unset (no --method): pipeline::defaultLiveMethod for the rig and the scene's window.
+  decode::AbsoluteMethod method = pipeline::kDefaultLiveMethod;
   capture::PhotometricOptions photometric;  // --noise: its read noise
   bool software_sync = false;
   bool export_frames = false;
@@ -220,9 +221,10 @@ int runDemo(int argc, char** argv) {
   o.photometric.exposure = 0.6;
   ArgParser p(
       "demo", "[-o DIR] [options]",
-      "The virtual projector-camera rig as a live camera: a head turning and nodding before a\n"
-      "wall, the projector cycling the three geometric-method patterns one per frame, the\n"
-      "camera at --fps paced by a virtual vsync. Every camera frame plus the two before it\n"
+      "The virtual projector-camera rig as a live camera: a head turning and nodding, the\n"
+      "projector cycling the live method's three patterns one per frame (tracked: 20 px fringes\n"
+      "whose orders are carried from frame to frame; geometric where the camera cannot resolve\n"
+      "them), the camera at --fps paced by a virtual vsync. Every camera frame plus the two before it\n"
       "becomes a metric depth frame (sliding window), recorded to DIR/take.mcap (depth,\n"
       "confidence, texture; --record FILE elsewhere; --export-frames also writes depth-N.exr\n"
       "and texture-N.png; --no-write nothing). Prints the statistics each second and a\n"
@@ -242,7 +244,8 @@ int runDemo(int argc, char** argv) {
                                        {{"tracked", decode::AbsoluteMethod::kTracked},
                                         {"geometric", decode::AbsoluteMethod::kGeometric},
                                         {"marker", decode::AbsoluteMethod::kMarker}},
-                                       "three-frame absolute method");
+                                       "three-frame absolute method (default: tracked where a 20 px\n"
+                                       "fringe spans 8 camera pixels, else geometric)");
   p.bind("noise", o.photometric.read_noise, "SIGMA", "camera read noise, 8-bit grey levels");
   p.bindChoice<bool>(
       "sync", o.software_sync, {{"locked", false}, {"software", true}},
@@ -335,10 +338,8 @@ int runDemo(int argc, char** argv) {
     z_min = lo - 30.0;
     z_max = hi + 30.0;
   }
-  spec.period =
-      spec.method == decode::AbsoluteMethod::kGeometric
-          ? std::ceil(1.05 * decode::geometricPeriodFor(rig, spec.orientation, z_min, z_max))
-          : 20.0;
+  if (!p.has("method")) spec.method = pipeline::defaultLiveMethod(rig, spec.orientation, z_min, z_max);
+  spec.period = pipeline::livePeriod(rig, spec.method, spec.orientation, z_min, z_max);
   auto patterns = decode::generatePatternSet(spec);
   if (!patterns) return reportFailure("demo", patterns.status());
   std::printf(

@@ -8,6 +8,7 @@
 #include "fringe/io/atomic_file.h"
 #include "fringe/io/calibration_file.h"
 #include "fringe/io/writers.h"
+#include "fringe/pipeline/pipeline.h"
 
 namespace fringe::tools {
 
@@ -21,7 +22,15 @@ int runPatterns(int argc, char** argv) {
   decode::PatternOptions o;
   decode::PatternSetSpec absolute;
   std::string output;
+  bool live = false;
+  double z_min = 400.0, z_max = 2000.0;
   p.bind("output", output, "DIR", "output folder (created if missing)");
+  p.bindFlag("live", live,
+             "the cycle `fringe demo`, `run` and `record` decode by default for this rig (--calib,\n"
+             "else the built-in rig) and depth window: DIR/NN-name.png, sorted names = projection\n"
+             "order; frame i of a capture shows pattern i mod N");
+  p.bind("z-min", z_min, "MM", "with --live: nearest depth of the working window");
+  p.bind("z-max", z_max, "MM", "with --live: farthest depth of the working window");
   p.alias('o', "output");
   p.bind("width", o.width, "PIXELS", "projector width");
   p.bind("height", o.height, "PIXELS", "projector height");
@@ -41,6 +50,28 @@ int runPatterns(int argc, char** argv) {
   if (output.empty()) return reportFailure("patterns", invalidArgument("missing -o DIR"));
   const auto problems = o.check();
   if (!problems.empty()) return reportFailure("patterns", invalidArgument(joinProblems(problems)));
+  if (live) {
+    if (p.has("method") || p.has("periods"))
+      return reportFailure("patterns", invalidArgument("--live writes the live default: give it or --method, not both"));
+    std::vector<std::string> window;
+    if (!(z_min >= 1e-3 && z_max > z_min && z_max <= 1e7)) window.push_back("--z-min and --z-max must be depths with 0 < z-min < z-max");
+    if (!window.empty()) return reportFailure("patterns", invalidArgument(joinProblems(window)));
+    decode::RigCalibration rig = decode::defaultVirtualRig();
+    if (p.has("calib")) {
+      auto read = io::readCalibration(*p.get("calib"));
+      if (!read) return reportFailure("patterns", read.status());
+      rig = *read;
+    }
+    decode::PatternSetSpec spec;
+    spec.orientation = decode::FringeOrientation::kVertical;
+    spec.method = pipeline::defaultLiveMethod(rig, spec.orientation, z_min, z_max);
+    spec.period = pipeline::livePeriod(rig, spec.method, spec.orientation, z_min, z_max);
+    spec.projector_width = rig.projector.width;
+    spec.projector_height = rig.projector.height;
+    status = writePatternSet(spec, output, 8);
+    if (!status.isOk()) return reportFailure("patterns", status);
+    return 0;
+  }
   if (!(p.has("method") || p.has("periods")) && (p.has("calib") || p.has("precompensate"))) {
     return reportFailure("patterns", invalidArgument("--calib and --precompensate apply to absolute sets: add --method"));
   }

@@ -89,6 +89,8 @@ std::vector<std::string> RunOptions::check() const {
 int runRun(int argc, char** argv) {
   RunOptions o;
   pipeline::PipelineOptions& options = o.live.pipeline;
+  // Unset (no --method, none recorded): pipeline::defaultLiveMethod for the rig and window.
+  options.decode.patterns.method = pipeline::kDefaultLiveMethod;
   ArgParser p(
       "run",
       "--source images:DIR|video:FILE|recording:FILE | --camera v4l2:PATH  --calib FILE -o DIR "
@@ -110,7 +112,8 @@ int runRun(int argc, char** argv) {
                                        {{"tracked", decode::AbsoluteMethod::kTracked},
                                         {"geometric", decode::AbsoluteMethod::kGeometric},
                                         {"marker", decode::AbsoluteMethod::kMarker}},
-                                       "the three-frame set the frames show");
+                                       "the three-frame set the frames show (default: what `fringe\n"
+                                       "patterns --live` writes for this calibration and window)");
   p.bind("period", options.decode.patterns.period, "PIXELS",
          "fringe period of the set, projector pixels");
   p.bind("z-min", options.decode.z_min, "MM",
@@ -209,6 +212,13 @@ int runRun(int argc, char** argv) {
   }
   options.decode.patterns.projector_width = rig->projector.width;
   options.decode.patterns.projector_height = rig->projector.height;
+  if (!p.has("method"))
+    options.decode.patterns.method = pipeline::defaultLiveMethod(
+        *rig, options.decode.patterns.orientation, options.decode.z_min, options.decode.z_max);
+  if (!p.has("period"))
+    options.decode.patterns.period =
+        pipeline::livePeriod(*rig, options.decode.patterns.method, options.decode.patterns.orientation,
+                             options.decode.z_min, options.decode.z_max);
   // Every range at once, before a camera, a projector or a controller opens.
   std::vector<std::string> problems = o.check();
   if (Status s = pipelineOptionsFrom(o.live, o.output); !s.isOk()) problems.push_back(s.message());

@@ -48,11 +48,20 @@ namespace fringe::pipeline {
 class OrderChain;
 class OrderChainLink;
 
-// The method `fringe demo`, `run` and `record` use unless told: fine-period fringes (20
-// projector pixels) with fringe orders tracked from frame to frame (decode/order_track.h).
+// The method `fringe demo`, `run` and `record` use unless told, where the rig allows it
+// (defaultLiveMethod): fine-period fringes (20 projector pixels) with fringe orders tracked
+// from frame to frame (decode/order_track.h).
 constexpr decode::AbsoluteMethod kDefaultLiveMethod = decode::AbsoluteMethod::kTracked;
 // The tracked and marker methods' fringe period, projector pixels.
 constexpr double kFineLivePeriod = 20.0;
+// Camera pixels a fine fringe must span for the tracked method's spatial unwrapping and
+// marker (fewer, and the geometric method is the default).
+constexpr double kMinCameraPixelsPerFringe = 8.0;
+// kDefaultLiveMethod where a fine fringe spans at least kMinCameraPixelsPerFringe camera
+// pixels at the middle of the image and of [z_min, z_max]; else the geometric method.
+decode::AbsoluteMethod defaultLiveMethod(const decode::RigCalibration& rig,
+                                         decode::FringeOrientation orientation, double z_min,
+                                         double z_max);
 // The period a live method uses for the depth window [z_min, z_max]: the fine period for the
 // tracked and marker methods; for the geometric method the finest that still resolves the
 // whole window (geometricPeriodFor, 5 % to spare).

@@ -566,7 +566,9 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   // (demo head: 0.3 -> 92 % of lit pixels at 0.42 mm) at the cost of accuracy and outliers.
   constexpr float kRateDeparture = 0.25f;
   constexpr float kRateSpread = 0.2f;
+  constexpr float kStaticRate = 0.01f;  // rad per frame
   constexpr float kTwoPiF = float(2.0 * std::numbers::pi), kPiF = float(std::numbers::pi);
+  constexpr float kInverseTwoPiF = float(0.5 / std::numbers::pi);
   // Per 8x8 tile: the mean rate and its spread over the usable pixels.
   constexpr int kTile = 8;
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
@@ -583,8 +585,9 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     float* count = tile_count_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
     for (int x = 0; x < w; ++x) {
       float d = phase[x] - before[x];
-      d -= kTwoPiF * std::nearbyint(d / kTwoPiF);
-      if (state[x] != 0 || state_before[x] != 0 || !(std::fabs(d) <= kMaxPhaseRate)) continue;
+      if (state[x] != 0 || state_before[x] != 0) continue;
+      d -= kTwoPiF * std::nearbyint(d * kInverseTwoPiF);
+      if (!(std::fabs(d) <= kMaxPhaseRate)) continue;
       sum[x / kTile] += d;
       square[x / kTile] += d * d;
       count[x / kTile] += 1.0f;
@@ -595,6 +598,15 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     const float mean = n >= 8.0f ? tile_sum_[t] / n : kNaN;  // too few pixels: no rate
     tile_sum_[t] = mean;
     tile_square_[t] = n >= 8.0f ? std::sqrt(std::max(0.0f, tile_square_[t] / n - mean * mean)) : kNaN;
+  }
+  row_rate_.assign(std::size_t(tiles_x) + 1, 0.0f);
+  column_tile_.resize(std::size_t(w));
+  column_weight_.resize(std::size_t(w));
+  for (int x = 0; x < w; ++x) {
+    const float fx = std::clamp((float(x) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_x - 1));
+    const int tx = std::min(int(fx), std::max(0, tiles_x - 2));
+    column_tile_[std::size_t(x)] = tx;
+    column_weight_[std::size_t(x)] = tiles_x > 1 ? fx - float(tx) : 0.0f;
   }
   compensated_state_.reset(w, h);
   compensated_state_.fill(pixel_state::kRemoved);
@@ -608,6 +620,16 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     const uint8_t* state_before = scratch_state_.row(y);
     const float* tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
     const float* tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    {  // this row between the tile rows above and below its centre (NaN where either has none)
+      const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
+      const int ty = std::min(int(fy), std::max(0, tiles_y - 2));
+      const int ty1 = std::min(ty + 1, tiles_y - 1);
+      const float ay = fy - float(ty);
+      const float* above = tile_sum_.data() + std::size_t(ty) * std::size_t(tiles_x);
+      const float* below = tile_sum_.data() + std::size_t(ty1) * std::size_t(tiles_x);
+      for (int t = 0; t < tiles_x; ++t) row_rate_[std::size_t(t)] = above[t] + ay * (below[t] - above[t]);
+      row_rate_[std::size_t(tiles_x)] = row_rate_[std::size_t(tiles_x - 1)];
+    }
     const float* modulation = r.modulation.row(y);
     const T* i0 = frames[0].row(y);
     const T* i1 = frames[1].row(y);
@@ -623,19 +645,11 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
       // rate that changes across the surface (a turning head) is followed, not stepped.
       float omega = tile_rate[x / kTile];
       if (std::isfinite(omega)) {
-        const float fx = std::clamp((float(x) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_x - 1));
-        const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
-        const int tx = std::min(int(fx), tiles_x - 2 < 0 ? 0 : tiles_x - 2);
-        const int ty = std::min(int(fy), tiles_y - 2 < 0 ? 0 : tiles_y - 2);
-        const int tx1 = std::min(tx + 1, tiles_x - 1), ty1 = std::min(ty + 1, tiles_y - 1);
-        const float* rates = tile_sum_.data();
-        const float r00 = rates[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)];
-        const float r01 = rates[std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx1)];
-        const float r10 = rates[std::size_t(ty1) * std::size_t(tiles_x) + std::size_t(tx)];
-        const float r11 = rates[std::size_t(ty1) * std::size_t(tiles_x) + std::size_t(tx1)];
-        if (std::isfinite(r00) && std::isfinite(r01) && std::isfinite(r10) && std::isfinite(r11)) {
-          const float ax = fx - float(tx), ay = fy - float(ty);
-          omega = (1 - ay) * ((1 - ax) * r00 + ax * r01) + ay * ((1 - ax) * r10 + ax * r11);
+        const int tx = column_tile_[std::size_t(x)];
+        const float left = row_rate_[std::size_t(tx)], right = row_rate_[std::size_t(tx) + 1];
+        if (std::isfinite(left) && std::isfinite(right)) {
+          const float ax = column_weight_[std::size_t(x)];
+          omega = left + ax * (right - left);
         }
       }
       if (state_before[x] != 0 || !std::isfinite(omega)) {  // nothing to compare with
@@ -643,7 +657,7 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
         continue;
       }
       float d = phase[x] - phase_before[x];
-      d -= kTwoPiF * std::nearbyint(d / kTwoPiF);
+      d -= kTwoPiF * std::nearbyint(d * kInverseTwoPiF);
       // 3.5 / B: three standard deviations of a phase difference's noise (one grey level).
       const float noise = 3.5f / std::max(modulation[x], 1.0f);
       const float departure = std::fabs(d - omega);
@@ -656,6 +670,8 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
       }
       factor[x] = 1.0f - 0.5f * std::min(1.0f, departure / (kRateDeparture + noise)) -
                   0.5f * std::fabs(omega) / kMaxPhaseRate;
+      // A rate under the static phase noise moves the phase by less than that: nothing to solve.
+      if (std::fabs(omega) < kStaticRate) continue;
       // cos and sin of omega tau for tau = -1, -2 (|omega| <= 1.5: Taylor to the 9th/8th order).
       const float o2 = omega * omega;
       const float c1 = 1.0f - o2 * (0.5f - o2 * (1.0f / 24 - o2 * (1.0f / 720 - o2 * (1.0f / 40320))));
@@ -672,7 +688,9 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
       const float a0 = ct[0] - ct[1], b0 = st[0] - st[1], a2 = ct[2] - ct[1], b2 = st[2] - st[1];
       const float det = b0 * a2 - a0 * b2;
       if (std::fabs(det) < 1e-3f) continue;  // |omega| far beyond the limit: cannot happen
-      const float cos_part = (b0 * d2 - b2 * d0) / det, sin_part = (a0 * d2 - a2 * d0) / det;
+      // atan2 needs only the sign of the determinant, not the division.
+      const float sign = det > 0.0f ? 1.0f : -1.0f;
+      const float cos_part = sign * (b0 * d2 - b2 * d0), sin_part = sign * (a0 * d2 - a2 * d0);
       phase[x] = detail::atan2Approx(sin_part, cos_part);
       if (phase[x] > kPiF) phase[x] -= kTwoPiF;
       solved[x] = 0;

@@ -176,6 +176,8 @@ class MetricDecoder {
   ImageView<const float> track_previous_;  // during markerCoordinates(): the prior, if any
   // Tracked method's motion compensation: per 8x8 tile, the phase rate's mean and spread.
   std::vector<float> tile_sum_, tile_square_, tile_count_;
+  std::vector<float> row_rate_, column_weight_;  // a row's rates between tile rows; x weights
+  std::vector<int> column_tile_;
   Image<uint8_t> compensated_state_;
   std::vector<int32_t> label_stack_;
   std::vector<int32_t> region_first_bin_, region_bin_min_, region_bin_max_;

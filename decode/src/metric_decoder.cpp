@@ -262,37 +262,68 @@ void MetricDecoder::markerCoordinates() {
 
   // Regions: 4-connected components of unwrapped pixels (each was unwrapped from its own seed,
   // so each has its own unknown fringe order).
+  // Run-based: the row runs of unwrapped pixels, joined (union-find) with the runs they touch
+  // in the row above, then numbered in raster order of their first pixel.
   labels_.reset(w, h);
   labels_.fill(-1);
+  runs_.clear();
+  auto find = [this](int32_t run) {
+    while (runs_[std::size_t(run)].parent != run) {
+      int32_t& parent = runs_[std::size_t(run)].parent;
+      parent = runs_[std::size_t(parent)].parent;  // path halving
+      run = parent;
+    }
+    return run;
+  };
+  std::size_t above_begin = 0, above_end = 0;  // the previous row's runs
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* state = r.state.row(y);
+    const std::size_t row_begin = runs_.size();
+    std::size_t above = above_begin;
+    for (int x = 0; x < w;) {
+      if (state[x] != pixel_state::kUnwrapped) {
+        ++x;
+        continue;
+      }
+      const int x0 = x;
+      while (x < w && state[x] == pixel_state::kUnwrapped) ++x;
+      const int32_t run = int32_t(runs_.size());
+      runs_.push_back({y, x0, x - 1, run});
+      // Runs above that overlap [x0, x - 1] (4-connectivity).
+      while (above < above_end && runs_[above].x_end < x0) ++above;
+      for (std::size_t a = above; a < above_end && runs_[a].x_begin <= x - 1; ++a) {
+        const int32_t ra = find(int32_t(a)), rb = find(run);
+        if (ra != rb) runs_[std::size_t(std::max(ra, rb))].parent = std::min(ra, rb);
+      }
+    }
+    above_begin = row_begin;
+    above_end = runs_.size();
+  }
   int regions = 0;
   region_bin_min_.clear();
   region_bin_max_.clear();
-  for (int start = 0; start < w * h; ++start) {
-    if (r.state.data()[start] != pixel_state::kUnwrapped || labels_.data()[start] >= 0) continue;
-    label_stack_.clear();
-    label_stack_.push_back(start);
-    labels_.data()[start] = regions;
-    int32_t lo = std::numeric_limits<int32_t>::max(), hi = std::numeric_limits<int32_t>::min();
-    while (!label_stack_.empty()) {
-      const int32_t i = label_stack_.back();
-      label_stack_.pop_back();
+  run_label_.assign(runs_.size(), -1);
+  for (std::size_t k = 0; k < runs_.size(); ++k) {
+    const int32_t root = find(int32_t(k));
+    int32_t& label = run_label_[std::size_t(root)];
+    if (label < 0) {
+      label = regions++;
+      region_bin_min_.push_back(std::numeric_limits<int32_t>::max());
+      region_bin_max_.push_back(std::numeric_limits<int32_t>::min());
+    }
+    const Run& run = runs_[k];
+    int32_t* labels = labels_.row(run.y);
+    const float* u = unwrapped_.row(run.y);
+    int32_t lo = region_bin_min_[std::size_t(label)], hi = region_bin_max_[std::size_t(label)];
+    for (int x = run.x_begin; x <= run.x_end; ++x) {
+      labels[x] = label;
       // Fringe (period bin) of the pixel in the region's own numbering: u_rel / P.
-      const int32_t bin = int32_t(std::floor(unwrapped_.data()[i] * kMinusInverseTwoPi));
+      const int32_t bin = int32_t(std::floor(u[x] * kMinusInverseTwoPi));
       lo = std::min(lo, bin);
       hi = std::max(hi, bin);
-      const int x = i % w, y = i / w;
-      const int32_t neighbours[4] = {x > 0 ? i - 1 : -1, x + 1 < w ? i + 1 : -1, y > 0 ? i - w : -1,
-                                     y + 1 < h ? i + w : -1};
-      for (int32_t n : neighbours) {
-        if (n >= 0 && r.state.data()[n] == pixel_state::kUnwrapped && labels_.data()[n] < 0) {
-          labels_.data()[n] = regions;
-          label_stack_.push_back(n);
-        }
-      }
     }
-    region_bin_min_.push_back(lo);
-    region_bin_max_.push_back(hi);
-    ++regions;
+    region_bin_min_[std::size_t(label)] = lo;
+    region_bin_max_[std::size_t(label)] = hi;
   }
   region_first_bin_.resize(std::size_t(regions) + 1);
   int32_t total_bins = 0;
@@ -391,7 +422,9 @@ void MetricDecoder::markerCoordinates() {
     if (!track_previous_.empty()) {
       // Its own prior: a pixel its region's order puts a fringe from where it was a frame ago
       // sits on a part of the region that moved with another surface.
-      const float before = track_previous_.data()[std::ptrdiff_t(i % w) + std::ptrdiff_t(i / w) * track_previous_.stride()];
+      const float before = track_previous_.contiguous()
+                               ? track_previous_.data()[i]
+                               : track_previous_.data()[std::ptrdiff_t(i % w) + std::ptrdiff_t(i / w) * track_previous_.stride()];
       if (std::isfinite(before) && std::fabs(u - double(before)) > kMaxTrackedShift * period) {
         state = pixel_state::kRemoved;
         ++r.rejected_track;
@@ -431,8 +464,10 @@ void MetricDecoder::trackOrders(int regions) {
   vote_total_.assign(std::size_t(regions), 0);
   vote_support_.assign(std::size_t(regions), 0);
   region_pixels_.assign(std::size_t(regions), 0);
+  const bool contiguous = previous.contiguous();
   auto voteOf = [&](int i, int64_t& order) {
-    const float before = previous.data()[std::ptrdiff_t(i % r.width) + std::ptrdiff_t(i / r.width) * previous.stride()];
+    const float before = contiguous ? previous.data()[i]
+                                    : previous.data()[std::ptrdiff_t(i % r.width) + std::ptrdiff_t(i / r.width) * previous.stride()];
     if (!std::isfinite(before)) return false;
     const double d = double(before) / period + double(unwrapped_.data()[i]) / kTwoPi;
     const double nearest = std::nearbyint(d);

@@ -179,6 +179,11 @@ class MetricDecoder {
   std::vector<float> row_rate_, column_weight_;  // a row's rates between tile rows; x weights
   std::vector<int> column_tile_;
   Image<uint8_t> compensated_state_;
+  struct Run {
+    int32_t y, x_begin, x_end, parent;  // a row run of unwrapped pixels; union-find parent
+  };
+  std::vector<Run> runs_;
+  std::vector<int32_t> run_label_;
   std::vector<int32_t> label_stack_;
   std::vector<int32_t> region_first_bin_, region_bin_min_, region_bin_max_;
   std::vector<int64_t> region_order_;

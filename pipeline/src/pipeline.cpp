@@ -35,6 +35,10 @@ decode::AbsoluteMethod defaultLiveMethod(const decode::RigCalibration& rig,
   return resolved ? kDefaultLiveMethod : decode::AbsoluteMethod::kGeometric;
 }
 
+decode::ResponseModel livePrecompensation(const decode::RigCalibration& rig) {
+  return rig.response.isLinear() ? decode::ResponseModel{} : rig.response;
+}
+
 double livePeriod(const decode::RigCalibration& rig, decode::AbsoluteMethod method,
                   decode::FringeOrientation orientation, double z_min, double z_max) {
   if (method != decode::AbsoluteMethod::kGeometric) return kFineLivePeriod;

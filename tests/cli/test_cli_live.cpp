@@ -115,6 +115,110 @@ TEST(CliLive, EveryBadLiveOptionIsReportedAtOnceBeforeRendering) {
   EXPECT_NE(help.out.find("[default: off]"), std::string::npos) << "--temporal-filter off";
 }
 
+// The live default's contract: `fringe patterns --live` writes the cycle the live commands
+// decode by default (sorted names = projection order), and `fringe run --source images:` with
+// no --method decodes a capture of it in which frame i shows pattern i mod N.
+TEST(CliLive, PatternsLiveWritesTheCycleRunDecodesByDefault) {
+  test::TempDir dir;
+  const std::string live = dir.file("live"), sim = dir.file("sim"), out = dir.file("run");
+  const auto written = test::runFringe({"patterns", "--live", "--z-min", "650", "--z-max", "1030", "-o", live});
+  ASSERT_EQ(written.exit_code, 0) << written.err;
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(live)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"01-phase-1.png", "02-phase-2.png", "03-phase-3.png"}));
+  EXPECT_NE(written.out.find("tracked"), std::string::npos) << written.out;
+  ASSERT_EQ(test::runFringe({"simulate", "--patterns", live, "--frames", "8", "--scene",
+                             "plane at=0,0,1000; sphere r=150 at=0,0,850", "-o", sim})
+                .exit_code,
+            0);
+  const auto r = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
+                                  "--z-min", "650", "--z-max", "1030", "-o", out, "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto summary = readJson(out + "/summary.json");
+  EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 6u);
+  auto depth = io::readExr(out + "/depth-00000007.exr");
+  auto truth = io::readExr(sim + "/truth.exr");
+  ASSERT_TRUE(depth.isOk()) << depth.status().message();
+  ASSERT_TRUE(truth.isOk()) << truth.status().message();
+  const auto& z = depth->channels[0].second;
+  const std::vector<float>* true_z = nullptr;
+  const std::vector<float>* visibility = nullptr;
+  for (const auto& [name, values] : truth->channels) {
+    if (name == "Z") true_z = &values;
+    if (name == "visibility") visibility = &values;
+  }
+  ASSERT_TRUE(true_z && visibility);
+  ASSERT_EQ(z.size(), true_z->size());
+  double sum2 = 0;
+  uint64_t lit = 0, decoded = 0, outliers = 0;
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    if ((*visibility)[i] != 2.0f) continue;
+    ++lit;
+    if (!std::isfinite(z[i])) continue;
+    ++decoded;
+    const double e = double(z[i]) - double((*true_z)[i]);
+    if (std::fabs(e) > 5.0) {
+      ++outliers;
+      continue;
+    }
+    sum2 += e * e;
+  }
+  const double rmse = std::sqrt(sum2 / double(std::max<uint64_t>(decoded - outliers, 1)));
+  std::printf("patterns --live + run: %llu of %llu lit pixels, RMSE %.3f mm, %llu outliers\n",
+              static_cast<unsigned long long>(decoded), static_cast<unsigned long long>(lit), rmse,
+              static_cast<unsigned long long>(outliers));
+  EXPECT_GE(double(decoded), 0.9 * double(lit));
+  EXPECT_LE(rmse, 0.3) << "a 20 px fringe: the geometric default's period here would be ~300 px";
+  EXPECT_EQ(outliers, 0u);
+
+  // A calibration with a measured projector response (gamma 2.2): the live cycle is written
+  // pre-compensated for it, and run decodes it so by default.
+  const std::string gamma_calib = dir.file("gamma.yml");
+  {
+    std::ifstream in(sim + "/calib.yml");
+    std::ofstream calib(gamma_calib);
+    std::string line;
+    while (std::getline(in, line))
+      calib << (line.rfind("response_gamma:", 0) == 0 ? "response_gamma: 2.2" : line) << "\n";
+  }
+  const std::string live_gamma = dir.file("live-gamma"), sim_gamma = dir.file("sim-gamma");
+  const auto compensated = test::runFringe({"patterns", "--live", "--calib", gamma_calib, "--z-min", "650",
+                                            "--z-max", "1030", "-o", live_gamma});
+  ASSERT_EQ(compensated.exit_code, 0) << compensated.err;
+  EXPECT_NE(compensated.out.find("pre-compensated"), std::string::npos) << compensated.out;
+  ASSERT_EQ(test::runFringe({"simulate", "--calib", gamma_calib, "--gamma", "2.2", "--patterns", live_gamma,
+                             "--frames", "5", "--scene", "plane at=0,0,1000; sphere r=150 at=0,0,850", "-o",
+                             sim_gamma})
+                .exit_code,
+            0);
+  const std::string out_gamma = dir.file("run-gamma");
+  const auto decoded_gamma = test::runFringe({"run", "--source", "images:" + sim_gamma, "--calib", gamma_calib,
+                                              "--z-min", "650", "--z-max", "1030", "-o", out_gamma, "--quiet"});
+  ASSERT_EQ(decoded_gamma.exit_code, 0) << decoded_gamma.err;
+  auto depth_gamma = io::readExr(out_gamma + "/depth-00000004.exr");
+  ASSERT_TRUE(depth_gamma.isOk()) << depth_gamma.status().message();
+  const auto& zg = depth_gamma->channels[0].second;
+  double sum2_gamma = 0;
+  uint64_t decoded_g = 0, outliers_g = 0;
+  for (std::size_t i = 0; i < zg.size(); ++i) {
+    if ((*visibility)[i] != 2.0f || !std::isfinite(zg[i])) continue;
+    ++decoded_g;
+    const double e = double(zg[i]) - double((*true_z)[i]);
+    if (std::fabs(e) > 5.0) {
+      ++outliers_g;
+      continue;
+    }
+    sum2_gamma += e * e;
+  }
+  const double rmse_gamma = std::sqrt(sum2_gamma / double(std::max<uint64_t>(decoded_g - outliers_g, 1)));
+  std::printf("gamma 2.2 projector, pre-compensated live cycle: %llu of %llu lit pixels, RMSE %.3f mm\n",
+              static_cast<unsigned long long>(decoded_g), static_cast<unsigned long long>(lit), rmse_gamma);
+  EXPECT_GE(double(decoded_g), 0.9 * double(lit));
+  EXPECT_LE(rmse_gamma, 0.3);
+  EXPECT_EQ(outliers_g, 0u);
+}
+
 TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {
   test::TempDir dir;
   const std::string sim = dir.file("sim"), out = dir.file("run");

@@ -28,7 +28,8 @@ int runPatterns(int argc, char** argv) {
   p.bindFlag("live", live,
              "the cycle `fringe demo`, `run` and `record` decode by default for this rig (--calib,\n"
              "else the built-in rig) and depth window: DIR/NN-name.png, sorted names = projection\n"
-             "order; frame i of a capture shows pattern i mod N");
+             "order; frame i of a capture shows pattern i mod N; pre-compensated for the\n"
+             "calibration's measured projector response, if it has one");
   p.bind("z-min", z_min, "MM", "with --live: nearest depth of the working window");
   p.bind("z-max", z_max, "MM", "with --live: farthest depth of the working window");
   p.alias('o', "output");
@@ -68,6 +69,9 @@ int runPatterns(int argc, char** argv) {
     spec.period = pipeline::livePeriod(rig, spec.method, spec.orientation, z_min, z_max);
     spec.projector_width = rig.projector.width;
     spec.projector_height = rig.projector.height;
+    // A measured projector response: the live cycle is pre-compensated for it, as the live
+    // commands assume (pipeline::liveSpec).
+    spec.precompensation = pipeline::livePrecompensation(rig);
     status = writePatternSet(spec, output, 8);
     if (!status.isOk()) return reportFailure("patterns", status);
     return 0;

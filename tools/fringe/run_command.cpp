@@ -212,9 +212,13 @@ int runRun(int argc, char** argv) {
   }
   options.decode.patterns.projector_width = rig->projector.width;
   options.decode.patterns.projector_height = rig->projector.height;
-  if (!p.has("method"))
+  if (!p.has("method")) {
     options.decode.patterns.method = pipeline::defaultLiveMethod(
         *rig, options.decode.patterns.orientation, options.decode.z_min, options.decode.z_max);
+    // The live default's cycle is pre-compensated for a measured response (patterns --live).
+    if (options.decode.patterns.precompensation.isLinear())
+      options.decode.patterns.precompensation = pipeline::livePrecompensation(*rig);
+  }
   if (!p.has("period"))
     options.decode.patterns.period =
         pipeline::livePeriod(*rig, options.decode.patterns.method, options.decode.patterns.orientation,

@@ -67,6 +67,10 @@ decode::AbsoluteMethod defaultLiveMethod(const decode::RigCalibration& rig,
 // whole window (geometricPeriodFor, 5 % to spare).
 double livePeriod(const decode::RigCalibration& rig, decode::AbsoluteMethod method,
                   decode::FringeOrientation orientation, double z_min, double z_max);
+// The response the live default's patterns are pre-compensated for: the calibration's measured
+// projector response (fringe calibrate response), linear when it has none. `fringe patterns
+// --live` writes them so and the live commands decode them so unless told otherwise.
+decode::ResponseModel livePrecompensation(const decode::RigCalibration& rig);
 
 struct PipelineOptions {
   // A three-frame method: tracked, geometric or marker. The tracked method's windows are

@@ -7,6 +7,11 @@
 // fringe order per pixel by the set's method (no flood fill in any of them) -> projector
 // coordinate u = P (n + frac(-phase / 2 pi)) -> reject coordinates outside the pattern ->
 // ray-surface triangulation (triangulation.h) -> reject depths outside [z_min, z_max].
+// The tracked method (order_track.h) decodes as the marker method, with three differences: in
+// a sliding window its phase is motion-compensated to the newest frame (compensateMotion), its
+// regions' orders are voted by the previous window's coordinates (trackOrders, splitByVotes),
+// and its depth comes from a per-pixel cubic in the coordinate (geometric_depth.h's table for a
+// period spanning the whole window) instead of the exact triangulation.
 //
 // Ownership and threading as ThreePhaseDecoder: one thread at a time; the decoder owns every
 // output, result() borrows them until the next decode(). prepare() allocates; decode() on

@@ -158,7 +158,8 @@ fringe_test(test_args LABEL unit SOURCES cli/test_args.cpp ${PROJECT_SOURCE_DIR}
 fringe_test(test_cli LABEL integration SOURCES cli/test_cli.cpp NEEDS_FRINGE
   LIBS fringe::io nlohmann_json::nlohmann_json)
 fringe_test(test_cli_live LABEL integration SOURCES cli/test_cli_live.cpp NEEDS_FRINGE
-  LIBS fringe::io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_videoio)
+  LIBS fringe::io nlohmann_json::nlohmann_json opencv_core opencv_imgcodecs opencv_videoio
+  SLOW_CASES "CliLive.PatternsLive*")
 fringe_test(test_cli_sync LABEL integration SOURCES cli/test_cli_sync.cpp NEEDS_FRINGE
   LIBS nlohmann_json::nlohmann_json)
 fringe_test(test_recording LABEL integration SOURCES cli/test_recording.cpp NEEDS_FRINGE

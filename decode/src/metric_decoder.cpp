@@ -94,6 +94,19 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     geometric_table_ = std::move(table.value());
     geometric_max_depth_ = geometric_table_.max_depth;
   }
+  if (hasMarker(options_.patterns.method)) {
+    // The per-region and per-run work lists, sized for far more regions and runs than a frame
+    // has, so the video loop does not grow them (the unwrapper keeps its own).
+    constexpr std::size_t kRegions = 8192;
+    runs_.reserve(std::size_t(rig.camera.height) * 32);
+    run_label_.reserve(runs_.capacity());
+    for (auto* v : {&region_first_bin_, &region_bin_min_, &region_bin_max_}) v->reserve(kRegions);
+    for (auto* v : {&vote_weight_, &vote_total_, &vote_support_, &region_pixels_, &leaky_cuts_}) v->reserve(kRegions);
+    region_order_.reserve(2 * kRegions);
+    vote_candidate_.reserve(kRegions);
+    region_refused_.reserve(kRegions);
+    region_split_.reserve(kRegions);
+  }
   prepared_ = true;
   return Status::ok();
 }

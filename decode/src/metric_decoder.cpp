@@ -111,6 +111,12 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   return Status::ok();
 }
 
+GeometricDepthOutputs MetricDecoder::depthOutputs() {
+  MetricResult& r = result_;
+  return {r.coordinate.view(), r.depth.view(),      r.x.view(), r.y.view(),
+          r.confidence.view(), r.state.view(), r.cloud_storage.data()};
+}
+
 Status MetricDecoder::finishTracking(Status status) {
   if (options_.patterns.method == AbsoluteMethod::kTracked && order_track_ != nullptr && !published_)
     order_track_->publish({});
@@ -866,10 +872,8 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   r.timings.wrap_ms = lap.lapMs();
 
   if (spec.method == AbsoluteMethod::kGeometric) {
-    const GeometricDepthStats g = geometricDepth(
-        geometric_table_, r.wrapped.cview(), r.modulation.cview(), r.texture.cview(),
-        {r.coordinate.view(), r.depth.view(), r.x.view(), r.y.view(), r.confidence.view(), r.state.view(),
-         r.cloud_storage.data()});
+    const GeometricDepthStats g =
+        geometricDepth(geometric_table_, r.wrapped.cview(), r.modulation.cview(), r.texture.cview(), depthOutputs());
     r.cloud_size = g.points;
     r.rejected_range = g.rejected;
     r.rejected_no_marker = 0;
@@ -947,10 +951,8 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   }
 
   if (spec.method == AbsoluteMethod::kTracked) {
-    const GeometricDepthStats g = depthFromCoordinates(
-        geometric_table_, r.coordinate.cview(), r.modulation.cview(), r.texture.cview(),
-        {r.coordinate.view(), r.depth.view(), r.x.view(), r.y.view(), r.confidence.view(), r.state.view(),
-         r.cloud_storage.data()});
+    const GeometricDepthStats g = depthFromCoordinates(geometric_table_, r.coordinate.cview(), r.modulation.cview(),
+                                                       r.texture.cview(), depthOutputs());
     r.cloud_size = g.points;
     r.rejected_range += g.rejected;
     for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {

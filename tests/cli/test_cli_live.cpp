@@ -115,6 +115,45 @@ TEST(CliLive, EveryBadLiveOptionIsReportedAtOnceBeforeRendering) {
   EXPECT_NE(help.out.find("[default: off]"), std::string::npos) << "--temporal-filter off";
 }
 
+// A depth EXR written by fringe run against a simulate truth.exr: lit pixels (visibility 2),
+// those with depth, those more than 5 mm off, and the RMSE of the rest.
+struct ExrDepthError {
+  uint64_t lit = 0, decoded = 0, outliers = 0;
+  double rmse_mm = 1e9;
+};
+ExrDepthError compareExrWithTruth(const std::string& depth_path, const std::string& truth_path) {
+  ExrDepthError out;
+  auto depth = io::readExr(depth_path);
+  auto truth = io::readExr(truth_path);
+  EXPECT_TRUE(depth.isOk()) << depth.status().message();
+  EXPECT_TRUE(truth.isOk()) << truth.status().message();
+  if (!depth.isOk() || !truth.isOk() || depth->channels.empty()) return out;
+  const auto& z = depth->channels[0].second;
+  const std::vector<float>* true_z = nullptr;
+  const std::vector<float>* visibility = nullptr;
+  for (const auto& [name, values] : truth->channels) {
+    if (name == "Z") true_z = &values;
+    if (name == "visibility") visibility = &values;
+  }
+  EXPECT_TRUE(true_z && visibility && true_z->size() == z.size());
+  if (!true_z || !visibility || true_z->size() != z.size()) return out;
+  double sum2 = 0;
+  for (std::size_t i = 0; i < z.size(); ++i) {
+    if ((*visibility)[i] != 2.0f) continue;
+    ++out.lit;
+    if (!std::isfinite(z[i])) continue;
+    ++out.decoded;
+    const double e = double(z[i]) - double((*true_z)[i]);
+    if (std::fabs(e) > 5.0) {
+      ++out.outliers;
+      continue;
+    }
+    sum2 += e * e;
+  }
+  out.rmse_mm = std::sqrt(sum2 / double(std::max<uint64_t>(out.decoded - out.outliers, 1)));
+  return out;
+}
+
 // The live default's contract: `fringe patterns --live` writes the cycle the live commands
 // decode by default (sorted names = projection order), and `fringe run --source images:` with
 // no --method decodes a capture of it in which frame i shows pattern i mod N.
@@ -137,40 +176,13 @@ TEST(CliLive, PatternsLiveWritesTheCycleRunDecodesByDefault) {
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const auto summary = readJson(out + "/summary.json");
   EXPECT_EQ(summary["depth_frames_out"].get<uint64_t>(), 6u);
-  auto depth = io::readExr(out + "/depth-00000007.exr");
-  auto truth = io::readExr(sim + "/truth.exr");
-  ASSERT_TRUE(depth.isOk()) << depth.status().message();
-  ASSERT_TRUE(truth.isOk()) << truth.status().message();
-  const auto& z = depth->channels[0].second;
-  const std::vector<float>* true_z = nullptr;
-  const std::vector<float>* visibility = nullptr;
-  for (const auto& [name, values] : truth->channels) {
-    if (name == "Z") true_z = &values;
-    if (name == "visibility") visibility = &values;
-  }
-  ASSERT_TRUE(true_z && visibility);
-  ASSERT_EQ(z.size(), true_z->size());
-  double sum2 = 0;
-  uint64_t lit = 0, decoded = 0, outliers = 0;
-  for (std::size_t i = 0; i < z.size(); ++i) {
-    if ((*visibility)[i] != 2.0f) continue;
-    ++lit;
-    if (!std::isfinite(z[i])) continue;
-    ++decoded;
-    const double e = double(z[i]) - double((*true_z)[i]);
-    if (std::fabs(e) > 5.0) {
-      ++outliers;
-      continue;
-    }
-    sum2 += e * e;
-  }
-  const double rmse = std::sqrt(sum2 / double(std::max<uint64_t>(decoded - outliers, 1)));
+  const ExrDepthError e = compareExrWithTruth(out + "/depth-00000007.exr", sim + "/truth.exr");
   std::printf("patterns --live + run: %llu of %llu lit pixels, RMSE %.3f mm, %llu outliers\n",
-              static_cast<unsigned long long>(decoded), static_cast<unsigned long long>(lit), rmse,
-              static_cast<unsigned long long>(outliers));
-  EXPECT_GE(double(decoded), 0.9 * double(lit));
-  EXPECT_LE(rmse, 0.3) << "a 20 px fringe: the geometric default's period here would be ~300 px";
-  EXPECT_EQ(outliers, 0u);
+              static_cast<unsigned long long>(e.decoded), static_cast<unsigned long long>(e.lit),
+              e.rmse_mm, static_cast<unsigned long long>(e.outliers));
+  EXPECT_GE(double(e.decoded), 0.9 * double(e.lit));
+  EXPECT_LE(e.rmse_mm, 0.3) << "a 20 px fringe: the geometric default's period here would be ~300 px";
+  EXPECT_EQ(e.outliers, 0u);
 
   // A calibration with a measured projector response (gamma 2.2): the live cycle is written
   // pre-compensated for it, and run decodes it so by default.
@@ -196,27 +208,12 @@ TEST(CliLive, PatternsLiveWritesTheCycleRunDecodesByDefault) {
   const auto decoded_gamma = test::runFringe({"run", "--source", "images:" + sim_gamma, "--calib", gamma_calib,
                                               "--z-min", "650", "--z-max", "1030", "-o", out_gamma, "--quiet"});
   ASSERT_EQ(decoded_gamma.exit_code, 0) << decoded_gamma.err;
-  auto depth_gamma = io::readExr(out_gamma + "/depth-00000004.exr");
-  ASSERT_TRUE(depth_gamma.isOk()) << depth_gamma.status().message();
-  const auto& zg = depth_gamma->channels[0].second;
-  double sum2_gamma = 0;
-  uint64_t decoded_g = 0, outliers_g = 0;
-  for (std::size_t i = 0; i < zg.size(); ++i) {
-    if ((*visibility)[i] != 2.0f || !std::isfinite(zg[i])) continue;
-    ++decoded_g;
-    const double e = double(zg[i]) - double((*true_z)[i]);
-    if (std::fabs(e) > 5.0) {
-      ++outliers_g;
-      continue;
-    }
-    sum2_gamma += e * e;
-  }
-  const double rmse_gamma = std::sqrt(sum2_gamma / double(std::max<uint64_t>(decoded_g - outliers_g, 1)));
+  const ExrDepthError g = compareExrWithTruth(out_gamma + "/depth-00000004.exr", sim + "/truth.exr");
   std::printf("gamma 2.2 projector, pre-compensated live cycle: %llu of %llu lit pixels, RMSE %.3f mm\n",
-              static_cast<unsigned long long>(decoded_g), static_cast<unsigned long long>(lit), rmse_gamma);
-  EXPECT_GE(double(decoded_g), 0.9 * double(lit));
-  EXPECT_LE(rmse_gamma, 0.3);
-  EXPECT_EQ(outliers_g, 0u);
+              static_cast<unsigned long long>(g.decoded), static_cast<unsigned long long>(g.lit), g.rmse_mm);
+  EXPECT_GE(double(g.decoded), 0.9 * double(g.lit));
+  EXPECT_LE(g.rmse_mm, 0.3);
+  EXPECT_EQ(g.outliers, 0u);
 }
 
 TEST(CliLive, RunDecodesARecordedSequenceWithoutLosingAFrame) {

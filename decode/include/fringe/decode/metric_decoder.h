@@ -145,6 +145,7 @@ class MetricDecoder {
   template <typename T>
   void compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot);
   Status finishTracking(Status status);
+  GeometricDepthOutputs depthOutputs();  // the result's images as the depth passes' outputs
 
   MetricDecodeOptions options_;
   bool prepared_ = false;

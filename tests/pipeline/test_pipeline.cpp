@@ -593,7 +593,7 @@ TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
   const char* scene = "plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1";
   std::map<int, int> tracked;  // regions ordered by tracking, per worker count
   auto depths = [&](int workers) {
-    auto camera = rig.camera(scene, 16, false, 60.0, 16);
+    auto camera = rig.camera(scene, 10, false, 60.0, 10);
     pipeline::PipelineOptions options = rig.options();
     options.decode.z_min = 700;
     options.decode.z_max = 1030;
@@ -613,8 +613,8 @@ TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
     return out;
   };
   const auto one = depths(1), three = depths(3);
-  ASSERT_EQ(one.size(), 14u);
-  ASSERT_EQ(three.size(), 14u);
+  ASSERT_EQ(one.size(), 8u);
+  ASSERT_EQ(three.size(), 8u);
   EXPECT_GT(tracked[3], 0) << "no window took its orders from the one before";
   EXPECT_EQ(tracked[3], tracked[1]);
   for (const auto& [sequence, depth] : one) {

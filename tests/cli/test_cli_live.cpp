@@ -115,6 +115,28 @@ TEST(CliLive, EveryBadLiveOptionIsReportedAtOnceBeforeRendering) {
   EXPECT_NE(help.out.find("[default: off]"), std::string::npos) << "--temporal-filter off";
 }
 
+// The live contract's bad input: one line naming the problem, exit code 2, nothing written.
+TEST(CliLive, PatternsLiveAndTheBenchsMethodListRefuseBadInput) {
+  test::TempDir dir;
+  const struct {
+    std::vector<std::string> args;
+    std::string expected;
+  } cases[] = {
+      {{"patterns", "--live", "--method", "graycode", "-o", dir.file("a")}, "give it or --method, not both"},
+      {{"patterns", "--live", "--z-min", "900", "--z-max", "800", "-o", dir.file("b")},
+       "--z-min and --z-max must be depths with 0 < z-min < z-max"},
+      {{"patterns", "--live", "--calib", dir.file("missing.yml"), "-o", dir.file("c")}, "missing.yml"},
+      {{"bench", "pipeline", "--methods", "tracked,graycode"}, "'graycode' is not a live method"},
+  };
+  for (const auto& c : cases) {
+    const auto r = test::runFringe(c.args);
+    EXPECT_EQ(r.exit_code, 2) << c.expected << ": " << r.err;
+    EXPECT_NE(r.err.find(c.expected), std::string::npos) << "wanted '" << c.expected << "' in: " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir.file("a")) || fs::exists(dir.file("b")) || fs::exists(dir.file("c")));
+}
+
 // A depth EXR written by fringe run against a simulate truth.exr: lit pixels (visibility 2),
 // those with depth, those more than 5 mm off, and the RMSE of the rest.
 struct ExrDepthError {

@@ -1,0 +1,437 @@
+// MetricDecoder, marker and tracked methods: depth-step cuts, regions, the marker, the votes of
+// the previous frame and the split of joined regions (see metric_decoder.h, order_track.h).
+#include "fringe/decode/metric_decoder.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "fringe/decode/quality.h"
+#include "fringe/decode/types.h"
+#include "metric_decoder_internal.h"
+
+namespace fringe::decode {
+
+using detail::kMaxTrackedShift;
+using detail::kMinusInverseTwoPi;
+using detail::kNaN;
+using detail::kTwoPi;
+
+// Spatial unwrapping joins every pixel it can reach, so a surface before another one (a face
+// before a wall) that touches it in the image without a shadow between them becomes one region
+// with one fringe order: a marker on the near surface would then place the far one whole
+// fringes off. Where two unwrapped neighbours differ in a way no smooth surface does, the step
+// is cut: a phase step unlike the steps either side of it along the same line (a depth step
+// moves the phase by an arbitrary amount; a smooth surface changes its slope gradually), or an
+// abrupt change in the fringes' brightness (the near surface seen at another angle, under
+// another share of the projector's light). Both pixels of a cut and their 8 neighbours are
+// removed, closing the small gaps a step leaves where its phase jump happens to look smooth;
+// the regions left each need their own marker. Where a step's phase jump is a whole number of
+// fringes along a stretch of it, nothing in the phase shows it, and the two surfaces stay one
+// region: markerCoordinates() then refuses a region that a cut runs through (see
+// kLeakyCutLimit) rather than give one of the surfaces a depth whole fringes off.
+void MetricDecoder::separateDepthSteps() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  constexpr float kSlopeChange = 1.0f;  // radians per pixel beyond the neighbouring steps'
+  constexpr float kLargestStep = 0.5f * float(M_PI);  // a step with no neighbours to compare
+  constexpr float kBrightnessJump = 1.6f;  // ratio of neighbours' mean brightness
+  constexpr float kAmplitudeJump = float(1.25 / kMarkerContrast);  // ... and fringe amplitude
+  step_edge_.reset(w, h);
+  step_edge_.fill(0);
+  cut_edges_.clear();
+  const float* u = unwrapped_.data();
+  const float* b = r.modulation.data();
+  const uint8_t* texture = r.texture.data();
+  const uint8_t* state = r.state.data();
+  auto unwrapped = [&](int i) { return state[i] == pixel_state::kUnwrapped; };
+  // The step from pixel i to i + stride (stride 1: along x, w: along y), inside the image.
+  auto suspect = [&](int i, int stride, bool has_before, bool has_after) {
+    const int n = i + stride;
+    if (!unwrapped(i) || !unwrapped(n)) return false;
+    // The fringes' mean brightness A = texture - B (the marker stripe lowers B, never A).
+    const float ai = float(texture[i]) - b[i], an = float(texture[n]) - b[n];
+    if (std::max(ai, an) > kBrightnessJump * std::max(std::min(ai, an), 1.0f)) return true;
+    // The fringe amplitude B jumps at the marker stripe's edges by 1 / kMarkerContrast; more
+    // than that is the surface.
+    if (std::max(b[i], b[n]) > kAmplitudeJump * std::max(std::min(b[i], b[n]), 0.5f)) return true;
+    const float step = u[n] - u[i];
+    const bool before = has_before && unwrapped(i - stride);
+    const bool after = has_after && unwrapped(n + stride);
+    if (!before && !after) return std::fabs(step) > kLargestStep;
+    float expected = 0.0f;
+    if (before && after)
+      expected = 0.5f * ((u[i] - u[i - stride]) + (u[n + stride] - u[n]));
+    else
+      expected = before ? u[i] - u[i - stride] : u[n + stride] - u[n];
+    return std::fabs(step - expected) > kSlopeChange;
+  };
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int i = y * w + x;
+      if (x + 1 < w && suspect(i, 1, x > 0, x + 2 < w)) {
+        step_edge_.data()[i] = step_edge_.data()[i + 1] = 1;
+        if (x >= 2 && x + 3 < w) cut_edges_.push_back({i, 1});
+      }
+      if (y + 1 < h && suspect(i, w, y > 0, y + 2 < h)) {
+        step_edge_.data()[i] = step_edge_.data()[i + w] = 1;
+        if (y >= 2 && y + 3 < h) cut_edges_.push_back({i, w});
+      }
+    }
+  }
+  // Every unwrapped pixel within one pixel (8-neighbourhood) of a suspected step is removed:
+  // marked from the step pixels, which are few.
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* edge_row = step_edge_.row(y);
+    for (int x = 0; x < w; ++x) {
+      if (edge_row[x] != 1) continue;
+      for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy) {
+        uint8_t* state_row = r.state.row(yy);
+        for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) {
+          if (state_row[xx] == pixel_state::kUnwrapped) {
+            state_row[xx] = pixel_state::kRemoved;
+            ++r.rejected_discontinuity;
+          }
+        }
+      }
+    }
+  }
+}
+
+void MetricDecoder::markerCoordinates() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  const PatternSetSpec& spec = options_.patterns;
+  const double period = levels_.back();
+  const double extent = spec.extent();
+  const int best = rankPixelQuality(r.wrapped.cview(), r.modulation.cview(), r.state.view());
+  unwrapped_.reset(w, h);
+  unwrapper_.unwrap(r.wrapped.cview(), r.modulation.cview(), r.state.view(), best, options_.unwrap, unwrapped_.view(),
+                    &unwrap_stats_);
+
+  separateDepthSteps();
+
+  // Regions: 4-connected components of unwrapped pixels (each was unwrapped from its own seed,
+  // so each has its own unknown fringe order).
+  // Run-based: the row runs of unwrapped pixels, joined (union-find) with the runs they touch
+  // in the row above, then numbered in raster order of their first pixel.
+  labels_.reset(w, h);
+  labels_.fill(-1);
+  runs_.clear();
+  auto find = [this](int32_t run) {
+    while (runs_[std::size_t(run)].parent != run) {
+      int32_t& parent = runs_[std::size_t(run)].parent;
+      parent = runs_[std::size_t(parent)].parent;  // path halving
+      run = parent;
+    }
+    return run;
+  };
+  std::size_t above_begin = 0, above_end = 0;  // the previous row's runs
+  for (int y = 0; y < h; ++y) {
+    const uint8_t* state = r.state.row(y);
+    const std::size_t row_begin = runs_.size();
+    std::size_t above = above_begin;
+    for (int x = 0; x < w;) {
+      if (state[x] != pixel_state::kUnwrapped) {
+        ++x;
+        continue;
+      }
+      const int x0 = x;
+      while (x < w && state[x] == pixel_state::kUnwrapped) ++x;
+      const int32_t run = int32_t(runs_.size());
+      runs_.push_back({y, x0, x - 1, run});
+      // Runs above that overlap [x0, x - 1] (4-connectivity).
+      while (above < above_end && runs_[above].x_end < x0) ++above;
+      for (std::size_t a = above; a < above_end && runs_[a].x_begin <= x - 1; ++a) {
+        const int32_t ra = find(int32_t(a)), rb = find(run);
+        if (ra != rb) runs_[std::size_t(std::max(ra, rb))].parent = std::min(ra, rb);
+      }
+    }
+    above_begin = row_begin;
+    above_end = runs_.size();
+  }
+  int regions = 0;
+  region_bin_min_.clear();
+  region_bin_max_.clear();
+  run_label_.assign(runs_.size(), -1);
+  for (std::size_t k = 0; k < runs_.size(); ++k) {
+    const int32_t root = find(int32_t(k));
+    int32_t& label = run_label_[std::size_t(root)];
+    if (label < 0) {
+      label = regions++;
+      region_bin_min_.push_back(std::numeric_limits<int32_t>::max());
+      region_bin_max_.push_back(std::numeric_limits<int32_t>::min());
+    }
+    const Run& run = runs_[k];
+    int32_t* labels = labels_.row(run.y);
+    const float* u = unwrapped_.row(run.y);
+    int32_t lo = region_bin_min_[std::size_t(label)], hi = region_bin_max_[std::size_t(label)];
+    for (int x = run.x_begin; x <= run.x_end; ++x) {
+      labels[x] = label;
+      // Fringe (period bin) of the pixel in the region's own numbering: u_rel / P.
+      const int32_t bin = int32_t(std::floor(u[x] * kMinusInverseTwoPi));
+      lo = std::min(lo, bin);
+      hi = std::max(hi, bin);
+    }
+    region_bin_min_[std::size_t(label)] = lo;
+    region_bin_max_[std::size_t(label)] = hi;
+  }
+  region_first_bin_.resize(std::size_t(regions) + 1);
+  int32_t total_bins = 0;
+  for (int k = 0; k < regions; ++k) {
+    region_first_bin_[std::size_t(k)] = total_bins;
+    total_bins += region_bin_max_[std::size_t(k)] - region_bin_min_[std::size_t(k)] + 1;
+  }
+  region_first_bin_[std::size_t(regions)] = total_bins;
+  bin_ratio_sum_.assign(std::size_t(total_bins), 0.0);
+  bin_count_.assign(std::size_t(total_bins), 0);
+
+  // Contrast profile: mean B/A per fringe of each region.
+  for (int i = 0; i < w * h; ++i) {
+    const int32_t k = labels_.data()[i];
+    if (k < 0) continue;
+    const float b = r.modulation.data()[i];
+    const float a = float(r.texture.data()[i]) - b;
+    if (!(a > 1.0f)) continue;
+    const int32_t bin = int32_t(std::floor(unwrapped_.data()[i] * kMinusInverseTwoPi)) - region_bin_min_[std::size_t(k)] +
+                        region_first_bin_[std::size_t(k)];
+    bin_ratio_sum_[std::size_t(bin)] += double(b / a);
+    ++bin_count_[std::size_t(bin)];
+  }
+
+  // The marker: the fringe whose contrast is lowest against its two neighbours, if it stands
+  // out clearly (kMarkerContrast expected, no second candidate).
+  constexpr uint32_t kMinBinPixels = 20;
+  constexpr double kAccept = 0.5 * (1.0 + kMarkerContrast);  // halfway between marker and fringe
+  constexpr double kRival = 0.85;
+  region_order_.assign(std::size_t(regions), std::numeric_limits<int64_t>::min());
+  const int marker_fringe = spec.markerFringe();
+  // A cut whose two sides (beyond the band removed around it) are still one region: the step
+  // it marks did not separate the surfaces. A few such edges are noise on a smooth surface; a
+  // line of them is a depth step the unwrapping went round, and the region's fringe order
+  // cannot hold on both sides of it.
+  constexpr uint32_t kLeakyCutLimit = 16;
+  leaky_cuts_.assign(std::size_t(regions), 0);
+  for (const auto& [i, stride] : cut_edges_) {
+    const int32_t before = labels_.data()[i - 2 * stride], after = labels_.data()[i + 3 * stride];
+    if (before >= 0 && before == after) ++leaky_cuts_[std::size_t(before)];
+  }
+  constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
+  region_refused_.assign(std::size_t(regions), 0);
+  for (int k = 0; k < regions; ++k) {
+    if (leaky_cuts_[std::size_t(k)] >= kLeakyCutLimit) {
+      ++r.marker_regions_refused;
+      region_refused_[std::size_t(k)] = 1;
+      continue;
+    }
+    const int32_t first = region_first_bin_[std::size_t(k)], last = region_first_bin_[std::size_t(k) + 1] - 1;
+    double best_score = 1e9, second_score = 1e9;
+    int32_t best_bin = -1;
+    for (int32_t b = first + 1; b < last; ++b) {
+      if (bin_count_[std::size_t(b)] < kMinBinPixels || bin_count_[std::size_t(b) - 1] < kMinBinPixels ||
+          bin_count_[std::size_t(b) + 1] < kMinBinPixels) {
+        continue;
+      }
+      auto mean = [&](int32_t i) { return bin_ratio_sum_[std::size_t(i)] / double(bin_count_[std::size_t(i)]); };
+      const double score = mean(b) / (0.5 * (mean(b - 1) + mean(b + 1)));
+      if (score < best_score) {
+        second_score = best_score;
+        best_score = score;
+        best_bin = b;
+      } else if (score < second_score) {
+        second_score = score;
+      }
+    }
+    if (best_bin >= 0 && best_score <= kAccept && second_score >= kRival) {
+      const int64_t relative_fringe = int64_t(best_bin - first) + region_bin_min_[std::size_t(k)];
+      region_order_[std::size_t(k)] = int64_t(marker_fringe) - relative_fringe;
+      ++r.marker_regions_resolved;
+    }
+  }
+  r.marker_regions = regions;
+  if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) trackOrders(regions);
+
+  for (int i = 0; i < w * h; ++i) {
+    uint8_t& state = r.state.data()[i];
+    r.coordinate.data()[i] = kNaN;
+    if (state != pixel_state::kUnwrapped) {
+      if (state <= pixel_state::kMaxBadness) state = pixel_state::kRemoved;
+      continue;
+    }
+    const int64_t order = region_order_[std::size_t(labels_.data()[i])];
+    if (order == kNone) {
+      state = pixel_state::kRemoved;
+      ++r.rejected_no_marker;
+      continue;
+    }
+    const double u = (-double(unwrapped_.data()[i]) / kTwoPi + double(order)) * period;
+    if (!(u >= -0.5 && u <= extent - 0.5)) {
+      state = pixel_state::kRemoved;
+      ++r.rejected_range;
+      continue;
+    }
+    if (!track_previous_.empty()) {
+      // Its own prior: a pixel its region's order puts a fringe from where it was a frame ago
+      // sits on a part of the region that moved with another surface.
+      const float before = track_previous_.contiguous()
+                               ? track_previous_.data()[i]
+                               : track_previous_.data()[std::ptrdiff_t(i % w) + std::ptrdiff_t(i / w) * track_previous_.stride()];
+      if (std::isfinite(before) && std::fabs(u - double(before)) > kMaxTrackedShift * period) {
+        state = pixel_state::kRemoved;
+        ++r.rejected_track;
+        continue;
+      }
+    }
+    state = 0;
+    r.coordinate.data()[i] = float(u);
+  }
+  track_previous_ = {};
+  // The next window's prior: published before triangulation, so a pipeline's next worker
+  // need not wait for it.
+  if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) {
+    order_track_->publish(r.coordinate.cview());
+    published_ = true;
+  }
+}
+
+void MetricDecoder::trackOrders(int regions) {
+  MetricResult& r = result_;
+  const ImageView<const float> previous = order_track_->previous();
+  track_previous_ = {};
+  if (previous.empty() || previous.width() != r.width || previous.height() != r.height) return;
+  track_previous_ = previous;
+  const double period = levels_.back();
+  constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
+  // A vote is the order that puts the pixel nearest its previous coordinate; a pixel that moved
+  // by more than kMaxShift of a fringe since (or whose region's unwrapping disagrees with it by
+  // that much) is no evidence either way.
+  constexpr double kMaxShift = kMaxTrackedShift;
+  constexpr uint32_t kMinVotes = 16;
+  constexpr double kMajority = 0.95;
+  const int n = r.width * r.height;
+  // Pass 1: each region's candidate (Boyer-Moore majority vote); pass 2: its support.
+  vote_candidate_.assign(std::size_t(regions), 0);
+  vote_weight_.assign(std::size_t(regions), 0);
+  vote_total_.assign(std::size_t(regions), 0);
+  vote_support_.assign(std::size_t(regions), 0);
+  region_pixels_.assign(std::size_t(regions), 0);
+  const bool contiguous = previous.contiguous();
+  auto voteOf = [&](int i, int64_t& order) {
+    const float before = contiguous ? previous.data()[i]
+                                    : previous.data()[std::ptrdiff_t(i % r.width) + std::ptrdiff_t(i / r.width) * previous.stride()];
+    if (!std::isfinite(before)) return false;
+    const double d = double(before) / period + double(unwrapped_.data()[i]) / kTwoPi;
+    const double nearest = std::nearbyint(d);
+    if (std::fabs(d - nearest) > kMaxShift) return false;
+    order = int64_t(nearest);
+    return true;
+  };
+  constexpr int32_t kNoVote = std::numeric_limits<int32_t>::min();
+  pixel_vote_.reset(r.width, r.height);
+  for (int i = 0; i < n; ++i) {
+    const int32_t k = labels_.data()[i];
+    int64_t order = 0;
+    pixel_vote_.data()[i] = kNoVote;
+    if (k < 0 || r.state.data()[i] != pixel_state::kUnwrapped) continue;
+    ++region_pixels_[std::size_t(k)];
+    if (!voteOf(i, order)) continue;
+    pixel_vote_.data()[i] = int32_t(order);
+    const std::size_t region = std::size_t(k);
+    ++vote_total_[region];
+    if (vote_weight_[region] == 0) {
+      vote_candidate_[region] = order;
+      vote_weight_[region] = 1;
+    } else if (vote_candidate_[region] == order) {
+      ++vote_weight_[region];
+    } else {
+      --vote_weight_[region];
+    }
+  }
+  for (int i = 0; i < n; ++i) {
+    const int32_t k = labels_.data()[i];
+    const int32_t vote = pixel_vote_.data()[i];
+    if (k >= 0 && vote != kNoVote && vote == vote_candidate_[std::size_t(k)]) ++vote_support_[std::size_t(k)];
+  }
+  region_split_.assign(std::size_t(regions), 0);
+  bool any_split = false;
+  for (int k = 0; k < regions; ++k) {
+    const std::size_t region = std::size_t(k);
+    if (vote_total_[region] < kMinVotes) continue;
+    // A region a depth step runs through (refused by the cuts) joins two surfaces in one
+    // numbering; where both had coordinates a frame ago their votes differ by the step's whole
+    // fringes, and the region is split by them below.
+    const bool joined = region_refused_[region] != 0;
+    int64_t& order = region_order_[region];
+    const bool agreed = !joined && double(vote_support_[region]) >= kMajority * double(vote_total_[region]);
+    if (agreed && order != kNone && order != vote_candidate_[region]) {
+      // The votes agree among themselves but not with the marker: neither can be trusted.
+      --r.marker_regions_resolved;
+      order = kNone;
+      ++r.tracking_refused;
+      continue;
+    }
+    if (agreed) {
+      ++r.tracked_regions;
+      order = vote_candidate_[region];
+      continue;
+    }
+    if (order != kNone) --r.marker_regions_resolved;
+    order = kNone;
+    region_split_[region] = 1;
+    any_split = true;
+  }
+  if (any_split) splitByVotes();
+}
+
+// Regions whose votes split (two surfaces joined by the spatial unwrapping): each 4-connected
+// patch of pixels that voted the same order becomes a region of its own with that order, if it
+// is large enough to be a surface rather than the scatter along the step; the rest of the
+// region (unvoted pixels, small patches) gets no depth.
+void MetricDecoder::splitByVotes() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
+  constexpr int32_t kNoVote = std::numeric_limits<int32_t>::min();
+  constexpr std::size_t kMinPatch = 64;
+  const int32_t nothing = int32_t(region_order_.size());
+  region_order_.push_back(kNone);
+  for (int start = 0; start < w * h; ++start) {
+    const int32_t k = labels_.data()[start];
+    if (k < 0 || k >= nothing || !region_split_[std::size_t(k)]) continue;
+    const int32_t vote = pixel_vote_.data()[start];
+    if (vote == kNoVote) {
+      labels_.data()[start] = nothing;
+      continue;
+    }
+    // Flood the patch, relabelling it as it goes (so it is visited once).
+    const int32_t patch = int32_t(region_order_.size());
+    region_order_.push_back(kNone);
+    patch_pixels_.clear();
+    label_stack_.clear();
+    label_stack_.push_back(start);
+    labels_.data()[start] = patch;
+    while (!label_stack_.empty()) {
+      const int32_t i = label_stack_.back();
+      label_stack_.pop_back();
+      patch_pixels_.push_back(i);
+      const int x = i % w, y = i / w;
+      const int32_t neighbours[4] = {x > 0 ? i - 1 : -1, x + 1 < w ? i + 1 : -1, y > 0 ? i - w : -1,
+                                     y + 1 < h ? i + w : -1};
+      for (int32_t nb : neighbours) {
+        if (nb >= 0 && labels_.data()[nb] == k && pixel_vote_.data()[nb] == vote) {
+          labels_.data()[nb] = patch;
+          label_stack_.push_back(nb);
+        }
+      }
+    }
+    if (patch_pixels_.size() >= kMinPatch) {
+      region_order_[std::size_t(patch)] = vote;
+      ++r.tracked_regions;
+    } else {
+      for (int32_t i : patch_pixels_) labels_.data()[i] = nothing;
+    }
+  }
+}
+
+}  // namespace fringe::decode

@@ -122,6 +122,9 @@ fringe_test(test_sync_protocol LABEL unit SOURCES sync/test_sync_protocol.cpp LI
 fringe_test(test_sync LABEL unit SOURCES sync/test_sync.cpp LIBS fringe::sync THREADS)
 fringe_test(test_hardware_flips LABEL unit SOURCES sync/test_hardware_flips.cpp LIBS fringe::sync fringe::pipeline)
 
+fringe_test(test_order_chain LABEL unit SOURCES pipeline/test_order_chain.cpp LIBS fringe::pipeline
+  INCLUDES ${PROJECT_SOURCE_DIR}/pipeline/src THREADS)
+
 # --- pipeline: threads end to end on the virtual rig; the moving-scene run only renders more --
 fringe_test(test_pipeline LABEL integration SOURCES pipeline/test_pipeline.cpp LIBS fringe::pipeline
   THREADS SLOW_CASES "Pipeline.MovingScene*:Pipeline.TrackedMethodCarries*")

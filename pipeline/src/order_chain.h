@@ -41,29 +41,24 @@ class OrderChain {
   std::array<bool, 2> slot_has_{};
 };
 
-// One worker's view of the chain for the window it decodes (decode::OrderTrackLink).
+// One worker's view of the chain for the window it decodes (decode::OrderTrackLink). The
+// decoder publishes exactly once per decode(); a window that never reaches the decoder (no
+// depth buffer) publishes an empty view itself.
 class OrderChainLink final : public decode::OrderTrackLink {
  public:
   explicit OrderChainLink(OrderChain& chain) : chain_(chain) {}
   void begin(uint64_t index, uint64_t sequence) {
     index_ = index;
     sequence_ = sequence;
-    published_ = false;
   }
   ImageView<const float> previous() override { return chain_.previous(index_, sequence_); }
   void publish(ImageView<const float> coordinate) override {
     chain_.publish(index_, sequence_, coordinate);
-    published_ = true;
-  }
-  // The window published nothing (dropped before decoding, or the decoder was not reached).
-  void finish() {
-    if (!published_) publish({});
   }
 
  private:
   OrderChain& chain_;
   uint64_t index_ = 0, sequence_ = 0;
-  bool published_ = false;
 };
 
 }  // namespace fringe::pipeline

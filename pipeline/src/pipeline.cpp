@@ -315,7 +315,7 @@ void Pipeline::workerLoop(int worker) {
     if (link) link->begin(work->index, w.sequence);
     auto slot = depth_frames_.acquire();
     if (!slot) {
-      if (link) link->finish();
+      if (link) link->publish({});  // the decoder never sees this window
       done.pool_exhausted = true;
       depth_pool_exhausted_.fetch_add(1, std::memory_order_relaxed);
       done_.push(std::move(done));
@@ -338,7 +338,6 @@ void Pipeline::workerLoop(int worker) {
                                        w.cycle_before->pixels16.cview())
                       : decoder.decode(views16, bits);
     }
-    if (link) link->finish();  // the decoder published (or this window gives nothing)
     if (!status.isOk()) {
       decode_failed_.fetch_add(1, std::memory_order_relaxed);
       done_.push(std::move(done));

@@ -630,5 +630,27 @@ TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
   }
 }
 
+TEST(Pipeline, TrackedWindowsThroughLostFramesGiveNoWrongDepth) {
+  // A camera far faster than the decoder: the ring drops frames, windows restart at the gaps,
+  // the tracked chain goes on across them (a window after a gap has no prior: test_order_chain)
+  // and every depth frame that comes out is right.
+  Rig rig;
+  rig.spec.method = decode::AbsoluteMethod::kTracked;
+  rig.spec.period = 20.0;
+  auto camera = rig.camera("plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 300, true,
+                           5000.0, 12);
+  capture::VirtualCamera* truth = camera.get();
+  pipeline::PipelineOptions options = rig.options();
+  options.decode.z_min = 700;
+  options.decode.z_max = 1030;
+  options.ring_frames = 2;
+  options.workers = 2;
+  const PipelineRun run = runPipeline(rig, std::move(camera), truth, options);
+  EXPECT_TRUE(run.totals.accountsForEveryFrame());
+  EXPECT_GT(run.totals.window.restarts_gap, 0u) << "expected the camera to outrun the decoder";
+  EXPECT_GT(run.checks.size(), 0u);
+  for (const FrameCheck& c : run.checks) EXPECT_LE(c.outliers, 0.01) << c.sequence;
+}
+
 }  // namespace
 }  // namespace fringe

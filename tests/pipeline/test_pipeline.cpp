@@ -631,24 +631,29 @@ TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
 }
 
 TEST(Pipeline, TrackedWindowsThroughLostFramesGiveNoWrongDepth) {
-  // A camera far faster than the decoder: the ring drops frames, windows restart at the gaps,
-  // the tracked chain goes on across them (a window after a gap has no prior: test_order_chain)
-  // and every depth frame that comes out is right.
+  // Frames lost on the way (one, then two in a row, then one): windows restart at the gaps, the
+  // tracked chain goes on across them (a window after a gap has no prior: test_order_chain) and
+  // every depth frame that comes out is right. The losses are injected, not raced for, so the
+  // test means the same under a sanitizer as on a fast machine (the ring's own drops under a
+  // fast camera: ACameraFasterThanTheDecoderLosesFramesOnlyWithCounts).
   Rig rig;
   rig.spec.method = decode::AbsoluteMethod::kTracked;
   rig.spec.period = 20.0;
-  auto camera = rig.camera("plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 300, true,
-                           5000.0, 12);
+  using F = FaultySource::Fault;
+  const std::map<uint64_t, F> lost = {{9, F::kDrop}, {16, F::kDrop}, {17, F::kDrop}, {25, F::kDrop}};
+  auto camera = rig.camera("plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 34, false,
+                           60.0, 12);
   capture::VirtualCamera* truth = camera.get();
+  auto faulty = std::make_unique<FaultySource>(std::move(camera), lost);
   pipeline::PipelineOptions options = rig.options();
   options.decode.z_min = 700;
   options.decode.z_max = 1030;
-  options.ring_frames = 2;
   options.workers = 2;
-  const PipelineRun run = runPipeline(rig, std::move(camera), truth, options);
+  const PipelineRun run = runPipeline(rig, std::move(faulty), truth, options);
   EXPECT_TRUE(run.totals.accountsForEveryFrame());
-  EXPECT_GT(run.totals.window.restarts_gap, 0u) << "expected the camera to outrun the decoder";
-  EXPECT_GT(run.checks.size(), 0u);
+  EXPECT_EQ(run.totals.source_frames, 30u);
+  EXPECT_EQ(run.totals.window.restarts_gap, 3u);
+  EXPECT_GT(run.checks.size(), 10u);
   for (const FrameCheck& c : run.checks) EXPECT_LE(c.outliers, 0.01) << c.sequence;
 }
 

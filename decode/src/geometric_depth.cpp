@@ -107,49 +107,14 @@ GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table, Im
   return stats;
 }
 
-GeometricDepthStats depthFromCoordinates(const GeometricDepthTable& table, ImageView<const float> coordinate,
-                                         ImageView<const float> modulation, ImageView<const uint8_t> texture,
-                                         const GeometricDepthOutputs& out) {
+GeometricDepthStats depthFromCoordinatesReference(const GeometricDepthTable& table,
+                                                  ImageView<const float> coordinate,
+                                                  ImageView<const float> modulation,
+                                                  ImageView<const uint8_t> texture,
+                                                  const GeometricDepthOutputs& out) {
   GeometricDepthStats stats;
-  const float inverse_period = 1.0f / table.period;
   for (int y = 0; y < table.height; ++y) {
-    const float* u = coordinate.row(y);
-    const float* base = table.base.row(y);
-    const float *c0 = table.c0.row(y), *c1 = table.c1.row(y), *c2 = table.c2.row(y), *c3 = table.c3.row(y);
-    const float *ray_x = table.ray_x.row(y), *ray_y = table.ray_y.row(y);
-    const float* b = modulation.row(y);
-    const uint8_t* grey = texture.row(y);
-    uint8_t* state = out.state.row(y);
-    float *depth = out.depth.row(y), *px = out.x.row(y), *py = out.y.row(y), *confidence = out.confidence.row(y);
-    for (int x = 0; x < table.width; ++x) {
-      float z = std::numeric_limits<float>::quiet_NaN();
-      float c = 0.0f;
-      if (state[x] == 0) {
-        const float t = u[x] * inverse_period - base[x];
-        const float depth_here = 1.0f / (c0[x] + t * (c1[x] + t * (c2[x] + t * c3[x])));
-        // Outside [0, 1] the cubic extrapolates: the coordinate is outside the window.
-        if (t >= -1e-3f && t <= 1.001f && depth_here >= table.z_min && depth_here <= table.z_max) {
-          z = depth_here;
-          c = std::min(1.0f, b[x] * (1.0f / 127.5f));
-          state[x] = pixel_state::kUnwrapped;
-        } else {
-          state[x] = pixel_state::kRemoved;
-          ++stats.rejected;
-        }
-      }
-      depth[x] = z;
-      px[x] = z * ray_x[x];
-      py[x] = z * ray_y[x];
-      confidence[x] = c;
-      if (state[x] == pixel_state::kUnwrapped) {
-        CloudPoint& p = out.cloud[stats.points++];
-        p.x = px[x];
-        p.y = py[x];
-        p.z = z;
-        p.r = p.g = p.b = grey[x];
-        p.pad = 0;
-      }
-    }
+    for (int x = 0; x < table.width; ++x) detail::coordinatePixel(table, x, y, coordinate, modulation, texture, out, stats);
   }
   return stats;
 }

@@ -379,10 +379,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     const GeometricDepthStats g = depthFromCoordinates(geometric_table_, r.coordinate.cview(), r.modulation.cview(),
                                                        r.texture.cview(), depthOutputs());
     r.cloud_size = g.points;
-    r.rejected_range += g.rejected;
-    for (std::size_t i = 0; i < r.depth.pixelCount(); ++i) {
-      if (!std::isfinite(r.depth.data()[i])) r.coordinate.data()[i] = kNaN;
-    }
+    r.rejected_range += g.rejected;  // the pass left the coordinate only where a depth exists
     if (motion_check) {
       for (std::size_t i = 0; i < r.confidence.pixelCount(); ++i) r.confidence.data()[i] *= motion_factor_.data()[i];
     }

@@ -11,10 +11,102 @@
 #include "fringe/decode/quality.h"
 #include "fringe/decode/types.h"
 #include "metric_decoder_internal.h"
+#include "motion_kernels.h"
 
 namespace fringe::decode {
 
 using detail::kNaN;
+
+namespace detail {
+
+void accumulateRatesReference(const float* phase, const float* phase_before, const uint8_t* state,
+                              const uint8_t* state_before, int width, float* sum, float* square,
+                              float* count) {
+  constexpr float kTwoPiF = float(2.0 * std::numbers::pi);
+  constexpr float kInverseTwoPiF = float(0.5 / std::numbers::pi);
+  for (int x = 0; x < width; ++x) {
+    if (state[x] != 0 || state_before[x] != 0) continue;
+    float d = phase[x] - phase_before[x];
+    d -= kTwoPiF * std::nearbyint(d * kInverseTwoPiF);
+    if (!(std::fabs(d) <= kMaxPhaseRate)) continue;
+    sum[x] += d;
+    square[x] += d * d;
+    count[x] += 1.0f;
+  }
+}
+
+template <typename T>
+uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, const T* i2,
+                                const MotionRowOutputs& out) {
+  constexpr float kTwoPiF = float(2.0 * std::numbers::pi), kPiF = float(std::numbers::pi);
+  constexpr float kInverseTwoPiF = float(0.5 / std::numbers::pi);
+  const float cos_delta[3] = {-0.5f, 1.0f, -0.5f};
+  const float sin_delta[3] = {-0.8660254f, 0.0f, 0.8660254f};
+  uint64_t rejected = 0;
+  for (int x = 0; x < row.width; ++x) {
+    out.factor[x] = 0.0f;
+    if (out.state[x] != 0) continue;
+    // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a
+    // rate that changes across the surface (a turning head) is followed, not stepped.
+    float omega = row.tile_rate[x / kMotionTile];
+    if (std::isfinite(omega)) {
+      const int tx = row.column_tile[x];
+      const float left = row.row_rate[tx], right = row.row_rate[tx + 1];
+      if (std::isfinite(left) && std::isfinite(right)) omega = left + row.column_weight[x] * (right - left);
+    }
+    if (row.state_before[x] != 0 || !std::isfinite(omega)) {  // nothing to compare with
+      out.factor[x] = 1.0f;
+      continue;
+    }
+    float d = out.phase[x] - row.phase_before[x];
+    d -= kTwoPiF * std::nearbyint(d * kInverseTwoPiF);
+    // 3.5 / B: three standard deviations of a phase difference's noise (one grey level).
+    const float noise = 3.5f / std::max(row.modulation[x], 1.0f);
+    const float departure = std::fabs(d - omega);
+    const float spread = row.tile_spread[x / kMotionTile];
+    if (std::fabs(d) > kMaxPhaseRate || departure > kRateDeparture + noise ||
+        spread > kRateSpread + 0.3f * noise) {
+      out.state[x] = pixel_state::kRemoved;
+      ++rejected;
+      continue;
+    }
+    out.factor[x] = 1.0f - 0.5f * std::min(1.0f, departure / (kRateDeparture + noise)) -
+                    0.5f * std::fabs(omega) / kMaxPhaseRate;
+    // A rate under the static phase noise moves the phase by less than that: nothing to solve.
+    if (std::fabs(omega) < kStaticRate) continue;
+    // cos and sin of omega tau for tau = -1, -2 (|omega| <= 1.5: Taylor to the 9th/8th order).
+    const float o2 = omega * omega;
+    const float c1 = 1.0f - o2 * (0.5f - o2 * (1.0f / 24 - o2 * (1.0f / 720 - o2 * (1.0f / 40320))));
+    const float s1 = omega * (1.0f - o2 * (1.0f / 6 - o2 * (1.0f / 120 - o2 * (1.0f / 5040 - o2 * (1.0f / 362880)))));
+    const float cos_tau[3] = {1.0f, c1, 2.0f * c1 * c1 - 1.0f};
+    const float sin_tau[3] = {0.0f, -s1, -2.0f * s1 * c1};  // sin(-omega), sin(-2 omega)
+    float ct[3], st[3];
+    for (int k = 0; k < 3; ++k) {
+      const int age = row.age[k];
+      ct[k] = cos_delta[k] * cos_tau[age] - sin_delta[k] * sin_tau[age];
+      st[k] = sin_delta[k] * cos_tau[age] + cos_delta[k] * sin_tau[age];
+    }
+    const float d0 = float(i0[x]) - float(i1[x]), d2 = float(i2[x]) - float(i1[x]);
+    const float a0 = ct[0] - ct[1], b0 = st[0] - st[1], a2 = ct[2] - ct[1], b2 = st[2] - st[1];
+    const float det = b0 * a2 - a0 * b2;
+    if (std::fabs(det) < 1e-3f) continue;  // |omega| far beyond the limit: cannot happen
+    // atan2 needs only the sign of the determinant, not the division.
+    const float sign = det > 0.0f ? 1.0f : -1.0f;
+    const float cos_part = sign * (b0 * d2 - b2 * d0), sin_part = sign * (a0 * d2 - a2 * d0);
+    float solved_phase = detail::atan2Approx(sin_part, cos_part);
+    if (solved_phase > kPiF) solved_phase -= kTwoPiF;
+    out.phase[x] = solved_phase;
+    out.solved[x] = 0;
+  }
+  return rejected;
+}
+
+template uint64_t compensateRowReference(const MotionRow&, const uint8_t*, const uint8_t*, const uint8_t*,
+                                         const MotionRowOutputs&);
+template uint64_t compensateRowReference(const MotionRow&, const uint16_t*, const uint16_t*, const uint16_t*,
+                                         const MotionRowOutputs&);
+
+}  // namespace detail
 
 // The tracked method's motion: the frames of a window are a frame apart, and a surface that
 // moves shifts its phase between them. With the phase rate omega (radians per frame, from
@@ -24,42 +116,35 @@ using detail::kNaN;
 // system is solved with those shifts, which gives the phase at the newest frame's instant:
 // the instant the depth frame represents. A pixel whose own rate departs from its
 // neighbourhood's (an occluding edge sweeping over it), or that moves faster than
-// kMaxPhaseRate (limbs: the linear motion model no longer holds), gets no depth.
+// kMaxPhaseRate (limbs: the linear motion model no longer holds), gets no depth. The per-row
+// work is motion_kernels.h's (SIMD); this function owns the tiles.
 template <typename T>
 void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot) {
+  using namespace detail;
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
-  constexpr float kMaxPhaseRate = 1.5f;    // rad per frame: 4.8 px at a 20 px period
-  // A pixel's rate may depart from its tile's by kRateDeparture (rad per frame, beyond its
-  // noise); a tile's rates may spread by kRateSpread. Looser keeps more of a fast-turning head
-  // (demo head: 0.3 -> 92 % of lit pixels at 0.42 mm) at the cost of accuracy and outliers.
-  constexpr float kRateDeparture = 0.25f;
-  constexpr float kRateSpread = 0.2f;
-  constexpr float kStaticRate = 0.01f;  // rad per frame
-  constexpr float kTwoPiF = float(2.0 * std::numbers::pi), kPiF = float(std::numbers::pi);
-  constexpr float kInverseTwoPiF = float(0.5 / std::numbers::pi);
-  // Per 8x8 tile: the mean rate and its spread over the usable pixels.
-  constexpr int kTile = 8;
+  constexpr int kTile = kMotionTile;
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
+  // Per 8x8 tile: the mean rate and its spread over the usable pixels, summed per column over
+  // the tile row's image rows first (the SIMD pass adds whole rows), then per tile.
   tile_sum_.assign(std::size_t(tiles_x) * std::size_t(tiles_y), 0.0f);
   tile_square_.assign(tile_sum_.size(), 0.0f);
   tile_count_.assign(tile_sum_.size(), 0.0f);
-  for (int y = 0; y < h; ++y) {
-    const float* phase = r.wrapped.row(y);
-    const float* before = previous_phase_.row(y);
-    const uint8_t* state = r.state.row(y);
-    const uint8_t* state_before = scratch_state_.row(y);
-    float* sum = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
-    float* square = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
-    float* count = tile_count_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+  for (int ty = 0; ty < tiles_y; ++ty) {
+    column_sum_.assign(std::size_t(w), 0.0f);
+    column_square_.assign(std::size_t(w), 0.0f);
+    column_count_.assign(std::size_t(w), 0.0f);
+    for (int y = ty * kTile; y < std::min(h, (ty + 1) * kTile); ++y) {
+      accumulateRates(r.wrapped.row(y), previous_phase_.row(y), r.state.row(y), scratch_state_.row(y), w,
+                      column_sum_.data(), column_square_.data(), column_count_.data());
+    }
+    float* sum = tile_sum_.data() + std::size_t(ty) * std::size_t(tiles_x);
+    float* square = tile_square_.data() + std::size_t(ty) * std::size_t(tiles_x);
+    float* count = tile_count_.data() + std::size_t(ty) * std::size_t(tiles_x);
     for (int x = 0; x < w; ++x) {
-      float d = phase[x] - before[x];
-      if (state[x] != 0 || state_before[x] != 0) continue;
-      d -= kTwoPiF * std::nearbyint(d * kInverseTwoPiF);
-      if (!(std::fabs(d) <= kMaxPhaseRate)) continue;
-      sum[x / kTile] += d;
-      square[x / kTile] += d * d;
-      count[x / kTile] += 1.0f;
+      sum[x / kTile] += column_sum_[std::size_t(x)];
+      square[x / kTile] += column_square_[std::size_t(x)];
+      count[x / kTile] += column_count_[std::size_t(x)];
     }
   }
   for (std::size_t t = 0; t < tile_sum_.size(); ++t) {
@@ -79,16 +164,13 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   }
   compensated_state_.reset(w, h);
   compensated_state_.fill(pixel_state::kRemoved);
-  const bool correct = !phase_correction_.isIdentity();
-  int tau[3];
-  for (int k = 0; k < 3; ++k) tau[k] = -((newest_slot - k + 3) % 3);
-  const float cos_delta[3] = {-0.5f, 1.0f, -0.5f};
-  const float sin_delta[3] = {-0.8660254f, 0.0f, 0.8660254f};
+  MotionRow row;
+  row.width = w;
+  row.column_tile = column_tile_.data();
+  row.column_weight = column_weight_.data();
+  row.row_rate = row_rate_.data();
+  for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
   for (int y = 0; y < h; ++y) {
-    const float* phase_before = previous_phase_.row(y);
-    const uint8_t* state_before = scratch_state_.row(y);
-    const float* tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
-    const float* tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
     {  // this row between the tile rows above and below its centre (NaN where either has none)
       const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
       const int ty = std::min(int(fy), std::max(0, tiles_y - 2));
@@ -99,73 +181,15 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
       for (int t = 0; t < tiles_x; ++t) row_rate_[std::size_t(t)] = above[t] + ay * (below[t] - above[t]);
       row_rate_[std::size_t(tiles_x)] = row_rate_[std::size_t(tiles_x - 1)];
     }
-    const float* modulation = r.modulation.row(y);
-    const T* i0 = frames[0].row(y);
-    const T* i1 = frames[1].row(y);
-    const T* i2 = frames[2].row(y);
-    float* phase = r.wrapped.row(y);
-    uint8_t* state = r.state.row(y);
-    uint8_t* solved = compensated_state_.row(y);
-    float* factor = motion_factor_.row(y);
-    for (int x = 0; x < w; ++x) {
-      factor[x] = 0.0f;
-      if (state[x] != 0) continue;
-      // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a
-      // rate that changes across the surface (a turning head) is followed, not stepped.
-      float omega = tile_rate[x / kTile];
-      if (std::isfinite(omega)) {
-        const int tx = column_tile_[std::size_t(x)];
-        const float left = row_rate_[std::size_t(tx)], right = row_rate_[std::size_t(tx) + 1];
-        if (std::isfinite(left) && std::isfinite(right)) {
-          const float ax = column_weight_[std::size_t(x)];
-          omega = left + ax * (right - left);
-        }
-      }
-      if (state_before[x] != 0 || !std::isfinite(omega)) {  // nothing to compare with
-        factor[x] = 1.0f;
-        continue;
-      }
-      float d = phase[x] - phase_before[x];
-      d -= kTwoPiF * std::nearbyint(d * kInverseTwoPiF);
-      // 3.5 / B: three standard deviations of a phase difference's noise (one grey level).
-      const float noise = 3.5f / std::max(modulation[x], 1.0f);
-      const float departure = std::fabs(d - omega);
-      const float spread = tile_spread[x / kTile];
-      if (std::fabs(d) > kMaxPhaseRate || departure > kRateDeparture + noise ||
-          spread > kRateSpread + 0.3f * noise) {
-        state[x] = pixel_state::kRemoved;
-        ++r.rejected_motion;
-        continue;
-      }
-      factor[x] = 1.0f - 0.5f * std::min(1.0f, departure / (kRateDeparture + noise)) -
-                  0.5f * std::fabs(omega) / kMaxPhaseRate;
-      // A rate under the static phase noise moves the phase by less than that: nothing to solve.
-      if (std::fabs(omega) < kStaticRate) continue;
-      // cos and sin of omega tau for tau = -1, -2 (|omega| <= 1.5: Taylor to the 9th/8th order).
-      const float o2 = omega * omega;
-      const float c1 = 1.0f - o2 * (0.5f - o2 * (1.0f / 24 - o2 * (1.0f / 720 - o2 * (1.0f / 40320))));
-      const float s1 = omega * (1.0f - o2 * (1.0f / 6 - o2 * (1.0f / 120 - o2 * (1.0f / 5040 - o2 * (1.0f / 362880)))));
-      const float cos_tau[3] = {1.0f, c1, 2.0f * c1 * c1 - 1.0f};
-      const float sin_tau[3] = {0.0f, -s1, -2.0f * s1 * c1};  // sin(-omega), sin(-2 omega)
-      float ct[3], st[3];
-      for (int k = 0; k < 3; ++k) {
-        const int age = -tau[k];
-        ct[k] = cos_delta[k] * cos_tau[age] - sin_delta[k] * sin_tau[age];
-        st[k] = sin_delta[k] * cos_tau[age] + cos_delta[k] * sin_tau[age];
-      }
-      const float d0 = float(i0[x]) - float(i1[x]), d2 = float(i2[x]) - float(i1[x]);
-      const float a0 = ct[0] - ct[1], b0 = st[0] - st[1], a2 = ct[2] - ct[1], b2 = st[2] - st[1];
-      const float det = b0 * a2 - a0 * b2;
-      if (std::fabs(det) < 1e-3f) continue;  // |omega| far beyond the limit: cannot happen
-      // atan2 needs only the sign of the determinant, not the division.
-      const float sign = det > 0.0f ? 1.0f : -1.0f;
-      const float cos_part = sign * (b0 * d2 - b2 * d0), sin_part = sign * (a0 * d2 - a2 * d0);
-      phase[x] = detail::atan2Approx(sin_part, cos_part);
-      if (phase[x] > kPiF) phase[x] -= kTwoPiF;
-      solved[x] = 0;
-    }
+    row.phase_before = previous_phase_.row(y);
+    row.state_before = scratch_state_.row(y);
+    row.modulation = r.modulation.row(y);
+    row.tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    row.tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    const MotionRowOutputs out{r.wrapped.row(y), r.state.row(y), compensated_state_.row(y), motion_factor_.row(y)};
+    r.rejected_motion += compensateRow(row, frames[0].row(y), frames[1].row(y), frames[2].row(y), out);
   }
-  if (correct) phase_correction_.correct(r.wrapped.view(), compensated_state_.cview());
+  if (!phase_correction_.isIdentity()) phase_correction_.correct(r.wrapped.view(), compensated_state_.cview());
 }
 
 template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint8_t>>&, int);

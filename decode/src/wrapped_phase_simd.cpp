@@ -10,7 +10,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "atan2_approx.h"
+#include "atan2_simd-inl.h"
 #include "fringe/decode/types.h"
 #include "fringe/decode/wrapped_phase.h"
 
@@ -18,27 +18,6 @@ HWY_BEFORE_NAMESPACE();
 namespace fringe::decode {
 namespace HWY_NAMESPACE {
 namespace hn = hwy::HWY_NAMESPACE;
-
-template <class DF, class V>
-HWY_INLINE V atan2Vec(DF df, V y, V x) {
-  const V ax = hn::Abs(x);
-  const V ay = hn::Abs(y);
-  const V hi = hn::Max(ax, ay);
-  const V lo = hn::Min(ax, ay);
-  const V t = hn::Div(lo, hn::Max(hi, hn::Set(df, 1e-30f)));
-  const V t2 = hn::Mul(t, t);
-  V p = hn::Set(df, detail::kAtanC5);
-  p = hn::MulAdd(p, t2, hn::Set(df, detail::kAtanC4));
-  p = hn::MulAdd(p, t2, hn::Set(df, detail::kAtanC3));
-  p = hn::MulAdd(p, t2, hn::Set(df, detail::kAtanC2));
-  p = hn::MulAdd(p, t2, hn::Set(df, detail::kAtanC1));
-  p = hn::MulAdd(p, t2, hn::Set(df, detail::kAtanC0));
-  V a = hn::Mul(p, t);
-  a = hn::IfThenElse(hn::Gt(ay, ax), hn::Sub(hn::Set(df, detail::kHalfPi), a), a);
-  a = hn::IfThenElse(hn::Lt(x, hn::Zero(df)), hn::Sub(hn::Set(df, detail::kPi), a), a);
-  a = hn::IfThenElse(hn::Lt(y, hn::Zero(df)), hn::Neg(a), a);
-  return a;
-}
 
 template <typename T>
 WrapStats wrapImage(const FrameTriplet<T>& frames, const WrapParams& params,

@@ -174,5 +174,110 @@ TEST(GeometricDepth, SimdMatchesTheReferenceOnEveryTarget) {
   ASSERT_TRUE(selectSimdTarget("auto").isOk());
 }
 
+TEST(GeometricDepth, CoordinatePassMatchesTheReferenceAndTheTruthOnEveryTarget) {
+  // The tracked method's depth from an absolute coordinate: the scalar definition gives the
+  // depth the coordinate was made from, and every SIMD target the definition's figures. Inputs
+  // mix coordinates inside the window, outside it (either side), NaN, and other state codes.
+  Fixture f(700.0, 1030.0);
+  const int w = f.rig.camera.width, h = f.rig.camera.height;
+  Image<float> coordinate(w, h), modulation(w, h);
+  Image<uint8_t> texture(w, h), state_in(w, h);
+  std::vector<double> truth(coordinate.pixelCount(), std::nan(""));
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<double> depth_in(600.0, 1150.0);
+  std::uniform_real_distribution<float> amplitude(0.0f, 160.0f);
+  std::uniform_int_distribution<int> grey(0, 255), chance(0, 9);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = std::size_t(y) * std::size_t(w) + std::size_t(x);
+      const bool hole = (x / 29 + y) % 5 == 0 && chance(rng) < 6;
+      const double z = depth_in(rng);
+      coordinate.at(x, y) = chance(rng) == 0 ? std::nanf("") : float(f.triangulator.coordinateAtDepth(x, y, z));
+      if (z > 700.05 && z < 1029.95 && !hole) truth[i] = z;
+      modulation.at(x, y) = amplitude(rng);
+      texture.at(x, y) = uint8_t(grey(rng));
+      state_in.at(x, y) = hole ? pixel_state::kDark : 0;
+    }
+  }
+  struct Out {
+    Image<float> coordinate, depth, x, y, confidence;
+    Image<uint8_t> state;
+    std::vector<CloudPoint> cloud;
+    GeometricDepthStats stats;
+  };
+  auto run = [&](bool simd) {
+    Out o;
+    for (Image<float>* i : {&o.depth, &o.x, &o.y, &o.confidence}) i->reset(w, h);
+    o.coordinate.reset(w, h);  // in place, as the decoder calls it
+    std::copy(coordinate.data(), coordinate.data() + coordinate.pixelCount(), o.coordinate.data());
+    o.state.reset(w, h);
+    std::copy(state_in.data(), state_in.data() + state_in.pixelCount(), o.state.data());
+    o.cloud.resize(state_in.pixelCount());
+    const GeometricDepthOutputs outputs{o.coordinate.view(), o.depth.view(),      o.x.view(),
+                                        o.y.view(),          o.confidence.view(), o.state.view(),
+                                        o.cloud.data()};
+    o.stats = simd ? depthFromCoordinates(f.table, o.coordinate.cview(), modulation.cview(),
+                                          texture.cview(), outputs)
+                   : depthFromCoordinatesReference(f.table, o.coordinate.cview(), modulation.cview(),
+                                                   texture.cview(), outputs);
+    return o;
+  };
+  const Out reference = run(false);
+  ASSERT_GT(reference.stats.rejected, 10000u) << "the test must exercise the window's limits";
+  uint64_t checked = 0;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const float z = reference.depth.data()[i];
+    if (std::isnan(truth[i])) continue;
+    const bool on_pattern = std::isfinite(coordinate.data()[i]) && coordinate.data()[i] >= -0.5f &&
+                            coordinate.data()[i] <= float(f.rig.projector.width) - 0.5f;
+    if (!on_pattern) continue;
+    ASSERT_TRUE(std::isfinite(z)) << i << " depth " << truth[i];
+    ASSERT_NEAR(z, truth[i], 0.01) << i;
+    ASSERT_EQ(reference.coordinate.data()[i], coordinate.data()[i]) << i;
+    ++checked;
+  }
+  EXPECT_GT(checked, truth.size() / 3);
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (std::isnan(reference.depth.data()[i])) {
+      ASSERT_TRUE(std::isnan(reference.coordinate.data()[i])) << i;
+    }
+  }
+  for (const std::string& target : availableSimdTargets()) {
+    SCOPED_TRACE(target);
+    ASSERT_TRUE(selectSimdTarget(target).isOk());
+    const Out simd = run(true);
+    uint64_t state_differences = 0;
+    for (std::size_t i = 0; i < reference.state.pixelCount(); ++i) {
+      if (simd.state.data()[i] != reference.state.data()[i]) {
+        ++state_differences;  // fused multiply-add across a limit
+        continue;
+      }
+      const float zr = reference.depth.data()[i], zs = simd.depth.data()[i];
+      if (std::isnan(zr)) {
+        ASSERT_TRUE(std::isnan(zs)) << i;
+        ASSERT_TRUE(std::isnan(simd.coordinate.data()[i])) << i;
+        ASSERT_EQ(simd.confidence.data()[i], 0.0f) << i;
+        continue;
+      }
+      ASSERT_NEAR(zs, zr, 1e-5f * zr) << i;
+      ASSERT_EQ(simd.coordinate.data()[i], reference.coordinate.data()[i]) << i;
+      ASSERT_NEAR(simd.x.data()[i], reference.x.data()[i], 1e-3f) << i;
+      ASSERT_NEAR(simd.y.data()[i], reference.y.data()[i], 1e-3f) << i;
+      ASSERT_EQ(simd.confidence.data()[i], reference.confidence.data()[i]) << i;
+    }
+    EXPECT_LE(state_differences, 4u);
+    EXPECT_EQ(simd.stats.points + simd.stats.rejected, reference.stats.points + reference.stats.rejected);
+    if (state_differences == 0) {
+      ASSERT_EQ(simd.stats.points, reference.stats.points);
+      for (std::size_t k = 0; k < simd.stats.points; ++k) {
+        const CloudPoint &a = simd.cloud[k], &b = reference.cloud[k];
+        ASSERT_NEAR(a.z, b.z, 1e-5f * b.z) << k;
+        ASSERT_TRUE(a.r == b.r && a.g == b.g && a.b == b.b && a.pad == 0) << k;
+      }
+    }
+  }
+  ASSERT_TRUE(selectSimdTarget("auto").isOk());
+}
+
 }  // namespace
 }  // namespace fringe

@@ -68,8 +68,16 @@ GeometricDepthStats geometricDepth(const GeometricDepthTable& table, ImageView<c
 // The same table used from an absolute coordinate (the tracked method's, found without the
 // depth): t = u / P - u_base / P must lie in [0, 1] (the depth window), then 1/Z is the cubic in
 // t. Inputs: coordinate (NaN: none), modulation, texture, state (0: has a coordinate); outputs
-// as geometricDepth() (out.coordinate is not written). A table built for the window's period
-// (geometricPeriodFor, and a little more) covers every depth of it; one pass, no allocation.
+// as geometricDepth(), except that out.coordinate (optional: empty skips it; it may be the input
+// coordinate itself) keeps u only where a depth exists, NaN elsewhere. A table built for the
+// window's period (geometricPeriodFor, and a little more) covers every depth of it; one pass, no
+// allocation. depthFromCoordinatesReference is the scalar definition, depthFromCoordinates the
+// SIMD path.
+GeometricDepthStats depthFromCoordinatesReference(const GeometricDepthTable& table,
+                                                  ImageView<const float> coordinate,
+                                                  ImageView<const float> modulation,
+                                                  ImageView<const uint8_t> texture,
+                                                  const GeometricDepthOutputs& out);
 GeometricDepthStats depthFromCoordinates(const GeometricDepthTable& table,
                                          ImageView<const float> coordinate,
                                          ImageView<const float> modulation,

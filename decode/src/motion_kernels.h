@@ -1,0 +1,70 @@
+// The tracked method's motion compensation per image row (MetricDecoder::compensateMotion
+// drives them): the scalar definitions (...Reference, metric_motion.cpp) and their SIMD paths
+// (motion_simd.cpp, per Highway target), tested against each other on every target
+// (tests/decode/test_motion_kernels.cpp). Internal to fringe::decode. None allocates.
+#pragma once
+
+#include <cstdint>
+
+namespace fringe::decode::detail {
+
+constexpr int kMotionTile = 8;          // pixels per side of a rate tile
+constexpr float kMaxPhaseRate = 1.5f;   // rad per frame: 4.8 px at a 20 px period
+// A pixel's rate may depart from its tile's by kRateDeparture (rad per frame, beyond its noise);
+// a tile's rates may spread by kRateSpread. Looser keeps more of a fast-turning head (demo
+// head: 0.3 -> 92 % of lit pixels at 0.42 mm) at the cost of accuracy and outliers.
+constexpr float kRateDeparture = 0.25f;
+constexpr float kRateSpread = 0.2f;
+constexpr float kStaticRate = 0.01f;    // rad per frame: under the static phase noise
+
+// Pass 1, one row: for each column where both windows have fringes and the wrapped phase
+// difference d (this window's phase minus the previous window's, folded to [-pi, pi]) is at
+// most kMaxPhaseRate, adds d, d^2 and 1 to the column's sum, square and count.
+void accumulateRatesReference(const float* phase, const float* phase_before, const uint8_t* state,
+                              const uint8_t* state_before, int width, float* sum, float* square,
+                              float* count);
+void accumulateRates(const float* phase, const float* phase_before, const uint8_t* state,
+                     const uint8_t* state_before, int width, float* sum, float* square, float* count);
+
+// Pass 2, one row. Per pixel with fringes (state 0): the rate omega between the tile centres
+// (bilinear in x over row_rate, which holds the row's rates between the tile rows above and
+// below, at column_tile / column_weight; the pixel's own tile rate where either neighbour has
+// none; NaN: no rate); then
+//   - no rate, or no fringes one window ago: factor 1, phase kept;
+//   - |d| > kMaxPhaseRate, |d - omega| beyond kRateDeparture + noise, or the tile's spread
+//     beyond kRateSpread + 0.3 noise (noise = 3.5 / B): state kRemoved, factor 0, counted;
+//   - else factor 1 - 0.5 min(1, departure / limit) - 0.5 |omega| / kMaxPhaseRate, and where
+//     |omega| >= kStaticRate the three-step system is re-solved with the shifts
+//     delta_k + omega tau_k (tau_k = -age[k] frames), giving the phase at the newest frame's
+//     instant; solved[x] = 0 marks a re-solved pixel.
+// Pixels without fringes get factor 0.
+struct MotionRow {
+  int width = 0;
+  const float* phase_before = nullptr;
+  const uint8_t* state_before = nullptr;
+  const float* modulation = nullptr;
+  const float* tile_rate = nullptr;    // this row's tile row: mean rate per tile (NaN: none)
+  const float* tile_spread = nullptr;  // and the rates' standard deviation
+  const float* row_rate = nullptr;     // tiles + 1 entries (the last repeats the one before)
+  const int32_t* column_tile = nullptr;
+  const float* column_weight = nullptr;
+  int age[3] = {0, 1, 2};  // frames[k] was taken age[k] frames before the newest
+};
+
+struct MotionRowOutputs {
+  float* phase;      // in: this window's wrapped phase; out: compensated where solved
+  uint8_t* state;    // kRemoved where motion rejects the pixel
+  uint8_t* solved;   // 0 where re-solved, untouched elsewhere
+  float* factor;     // confidence factor
+};
+
+// Returns the number of pixels the row rejected.
+template <typename T>
+uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, const T* i2,
+                                const MotionRowOutputs& out);
+uint64_t compensateRow(const MotionRow& row, const uint8_t* i0, const uint8_t* i1, const uint8_t* i2,
+                       const MotionRowOutputs& out);
+uint64_t compensateRow(const MotionRow& row, const uint16_t* i0, const uint16_t* i1,
+                       const uint16_t* i2, const MotionRowOutputs& out);
+
+}  // namespace fringe::decode::detail

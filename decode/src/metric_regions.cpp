@@ -187,17 +187,22 @@ void MetricDecoder::markerCoordinates() {
   bin_ratio_sum_.assign(std::size_t(total_bins), 0.0);
   bin_count_.assign(std::size_t(total_bins), 0);
 
-  // Contrast profile: mean B/A per fringe of each region.
-  for (int i = 0; i < w * h; ++i) {
-    const int32_t k = labels_.data()[i];
-    if (k < 0) continue;
-    const float b = r.modulation.data()[i];
-    const float a = float(r.texture.data()[i]) - b;
-    if (!(a > 1.0f)) continue;
-    const int32_t bin = int32_t(std::floor(unwrapped_.data()[i] * kMinusInverseTwoPi)) - region_bin_min_[std::size_t(k)] +
-                        region_first_bin_[std::size_t(k)];
-    bin_ratio_sum_[std::size_t(bin)] += double(b / a);
-    ++bin_count_[std::size_t(bin)];
+  // Contrast profile: mean B/A per fringe of each region. The runs hold every labelled pixel
+  // (in raster order), so this and the passes below visit only those.
+  for (const Run& run : runs_) {
+    const int32_t k = labels_.row(run.y)[run.x_begin];
+    const float* modulation = r.modulation.row(run.y);
+    const uint8_t* texture = r.texture.row(run.y);
+    const float* u = unwrapped_.row(run.y);
+    const int32_t offset = region_first_bin_[std::size_t(k)] - region_bin_min_[std::size_t(k)];
+    for (int x = run.x_begin; x <= run.x_end; ++x) {
+      const float b = modulation[x];
+      const float a = float(texture[x]) - b;
+      if (!(a > 1.0f)) continue;
+      const int32_t bin = int32_t(std::floor(u[x] * kMinusInverseTwoPi)) + offset;
+      bin_ratio_sum_[std::size_t(bin)] += double(b / a);
+      ++bin_count_[std::size_t(bin)];
+    }
   }
 
   // The marker: the fringe whose contrast is lowest against its two neighbours, if it stands
@@ -252,39 +257,45 @@ void MetricDecoder::markerCoordinates() {
   r.marker_regions = regions;
   if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) trackOrders(regions);
 
-  for (int i = 0; i < w * h; ++i) {
-    uint8_t& state = r.state.data()[i];
-    r.coordinate.data()[i] = kNaN;
-    if (state != pixel_state::kUnwrapped) {
-      if (state <= pixel_state::kMaxBadness) state = pixel_state::kRemoved;
-      continue;
+  // Every pixel outside the runs: no coordinate, and a reason of its own or kRemoved.
+  for (int y = 0; y < h; ++y) {
+    uint8_t* state = r.state.row(y);
+    float* coordinate = r.coordinate.row(y);
+    for (int x = 0; x < w; ++x) {
+      coordinate[x] = kNaN;
+      if (state[x] != pixel_state::kUnwrapped && state[x] <= pixel_state::kMaxBadness) state[x] = pixel_state::kRemoved;
     }
-    const int64_t order = region_order_[std::size_t(labels_.data()[i])];
-    if (order == kNone) {
-      state = pixel_state::kRemoved;
-      ++r.rejected_no_marker;
-      continue;
-    }
-    const double u = (-double(unwrapped_.data()[i]) / kTwoPi + double(order)) * period;
-    if (!(u >= -0.5 && u <= extent - 0.5)) {
-      state = pixel_state::kRemoved;
-      ++r.rejected_range;
-      continue;
-    }
-    if (!track_previous_.empty()) {
+  }
+  const bool has_prior = !track_previous_.empty();
+  for (const Run& run : runs_) {
+    uint8_t* state = r.state.row(run.y);
+    float* coordinate = r.coordinate.row(run.y);
+    const int32_t* labels = labels_.row(run.y);  // splitByVotes() may have relabelled pixels
+    const float* unwrapped = unwrapped_.row(run.y);
+    const float* before = has_prior ? track_previous_.row(run.y) : nullptr;
+    for (int x = run.x_begin; x <= run.x_end; ++x) {
+      const int64_t order = region_order_[std::size_t(labels[x])];
+      if (order == kNone) {
+        state[x] = pixel_state::kRemoved;
+        ++r.rejected_no_marker;
+        continue;
+      }
+      const double u = (-double(unwrapped[x]) / kTwoPi + double(order)) * period;
+      if (!(u >= -0.5 && u <= extent - 0.5)) {
+        state[x] = pixel_state::kRemoved;
+        ++r.rejected_range;
+        continue;
+      }
       // Its own prior: a pixel its region's order puts a fringe from where it was a frame ago
       // sits on a part of the region that moved with another surface.
-      const float before = track_previous_.contiguous()
-                               ? track_previous_.data()[i]
-                               : track_previous_.data()[std::ptrdiff_t(i % w) + std::ptrdiff_t(i / w) * track_previous_.stride()];
-      if (std::isfinite(before) && std::fabs(u - double(before)) > kMaxTrackedShift * period) {
-        state = pixel_state::kRemoved;
+      if (has_prior && std::isfinite(before[x]) && std::fabs(u - double(before[x])) > kMaxTrackedShift * period) {
+        state[x] = pixel_state::kRemoved;
         ++r.rejected_track;
         continue;
       }
+      state[x] = 0;
+      coordinate[x] = float(u);
     }
-    state = 0;
-    r.coordinate.data()[i] = float(u);
   }
   track_previous_ = {};
   // The next window's prior: published before triangulation, so a pipeline's next worker
@@ -309,49 +320,47 @@ void MetricDecoder::trackOrders(int regions) {
   constexpr double kMaxShift = kMaxTrackedShift;
   constexpr uint32_t kMinVotes = 16;
   constexpr double kMajority = 0.95;
-  const int n = r.width * r.height;
   // Pass 1: each region's candidate (Boyer-Moore majority vote); pass 2: its support.
   vote_candidate_.assign(std::size_t(regions), 0);
   vote_weight_.assign(std::size_t(regions), 0);
   vote_total_.assign(std::size_t(regions), 0);
   vote_support_.assign(std::size_t(regions), 0);
   region_pixels_.assign(std::size_t(regions), 0);
-  const bool contiguous = previous.contiguous();
-  auto voteOf = [&](int i, int64_t& order) {
-    const float before = contiguous ? previous.data()[i]
-                                    : previous.data()[std::ptrdiff_t(i % r.width) + std::ptrdiff_t(i / r.width) * previous.stride()];
-    if (!std::isfinite(before)) return false;
-    const double d = double(before) / period + double(unwrapped_.data()[i]) / kTwoPi;
-    const double nearest = std::nearbyint(d);
-    if (std::fabs(d - nearest) > kMaxShift) return false;
-    order = int64_t(nearest);
-    return true;
-  };
   constexpr int32_t kNoVote = std::numeric_limits<int32_t>::min();
   pixel_vote_.reset(r.width, r.height);
-  for (int i = 0; i < n; ++i) {
-    const int32_t k = labels_.data()[i];
-    int64_t order = 0;
-    pixel_vote_.data()[i] = kNoVote;
-    if (k < 0 || r.state.data()[i] != pixel_state::kUnwrapped) continue;
-    ++region_pixels_[std::size_t(k)];
-    if (!voteOf(i, order)) continue;
-    pixel_vote_.data()[i] = int32_t(order);
-    const std::size_t region = std::size_t(k);
-    ++vote_total_[region];
-    if (vote_weight_[region] == 0) {
-      vote_candidate_[region] = order;
-      vote_weight_[region] = 1;
-    } else if (vote_candidate_[region] == order) {
-      ++vote_weight_[region];
-    } else {
-      --vote_weight_[region];
+  pixel_vote_.fill(kNoVote);
+  // The runs hold every labelled, unwrapped pixel, in raster order (the vote's order).
+  for (const Run& run : runs_) {
+    const std::size_t region = std::size_t(labels_.row(run.y)[run.x_begin]);
+    const float* before = previous.row(run.y);
+    const float* unwrapped = unwrapped_.row(run.y);
+    int32_t* votes = pixel_vote_.row(run.y);
+    region_pixels_[region] += uint32_t(run.x_end - run.x_begin + 1);
+    for (int x = run.x_begin; x <= run.x_end; ++x) {
+      if (!std::isfinite(before[x])) continue;
+      const double d = double(before[x]) / period + double(unwrapped[x]) / kTwoPi;
+      const double nearest = std::nearbyint(d);
+      if (std::fabs(d - nearest) > kMaxShift) continue;
+      const int64_t order = int64_t(nearest);
+      votes[x] = int32_t(order);
+      ++vote_total_[region];
+      if (vote_weight_[region] == 0) {
+        vote_candidate_[region] = order;
+        vote_weight_[region] = 1;
+      } else if (vote_candidate_[region] == order) {
+        ++vote_weight_[region];
+      } else {
+        --vote_weight_[region];
+      }
     }
   }
-  for (int i = 0; i < n; ++i) {
-    const int32_t k = labels_.data()[i];
-    const int32_t vote = pixel_vote_.data()[i];
-    if (k >= 0 && vote != kNoVote && vote == vote_candidate_[std::size_t(k)]) ++vote_support_[std::size_t(k)];
+  for (const Run& run : runs_) {
+    const std::size_t region = std::size_t(labels_.row(run.y)[run.x_begin]);
+    const int32_t* votes = pixel_vote_.row(run.y);
+    const int64_t candidate = vote_candidate_[region];
+    uint32_t support = 0;
+    for (int x = run.x_begin; x <= run.x_end; ++x) support += votes[x] != kNoVote && votes[x] == candidate;
+    vote_support_[region] += support;
   }
   region_split_.assign(std::size_t(regions), 0);
   bool any_split = false;

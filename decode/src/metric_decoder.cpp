@@ -125,16 +125,17 @@ Status MetricDecoder::decode(const std::vector<ImageView<const uint8_t>>& frames
 }
 
 Status MetricDecoder::decode(const std::vector<ImageView<const uint8_t>>& frames, ImageView<const uint8_t> newest,
-                             ImageView<const uint8_t> cycle_before) {
-  return finishTracking(decodeImpl(frames, 255.0f, 255.0f, newest, cycle_before));
+                             ImageView<const uint8_t> cycle_before, uint64_t newest_sequence) {
+  return finishTracking(decodeImpl(frames, 255.0f, 255.0f, newest, cycle_before, newest_sequence));
 }
 
 Status MetricDecoder::decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth,
-                             ImageView<const uint16_t> newest, ImageView<const uint16_t> cycle_before) {
+                             ImageView<const uint16_t> newest, ImageView<const uint16_t> cycle_before,
+                             uint64_t newest_sequence) {
   if (bit_depth < 9 || bit_depth > 16)
     return finishTracking(invalidArgument("16-bit frames must hold 9..16 significant bits"));
   const float top_code = float(((1u << bit_depth) - 1u) << (16 - bit_depth));
-  return finishTracking(decodeImpl(frames, 65535.0f, top_code, newest, cycle_before));
+  return finishTracking(decodeImpl(frames, 65535.0f, top_code, newest, cycle_before, newest_sequence));
 }
 
 void MetricDecoder::swapOutputs(Image<float>& depth, Image<float>& confidence, Image<uint8_t>& texture,
@@ -183,7 +184,8 @@ void MetricDecoder::grayOrders(const std::vector<ImageView<const T>>& frames) {
 
 template <typename T>
 Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value,
-                                 float saturation, ImageView<const T> newest, ImageView<const T> cycle_before) {
+                                 float saturation, ImageView<const T> newest, ImageView<const T> cycle_before,
+                                 uint64_t newest_sequence) {
   if (!prepared_) return invalidArgument("metric decoder used before prepare()");
   const PatternSetSpec& spec = options_.patterns;
   if (int(frames.size()) != spec.frameCount()) {
@@ -216,18 +218,39 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   const std::size_t level_count = levels_.size();
   const std::size_t fine = level_count - 1;
   const std::size_t fine_first = spec.method == AbsoluteMethod::kMultiFrequency ? 3 * fine : 0;
+  const bool motion_check = !newest.empty() && !cycle_before.empty() && frames.size() == 3;
+  if (motion_check &&
+      (newest.width() != w || newest.height() != h || cycle_before.width() != w || cycle_before.height() != h)) {
+    raw_sequence_ = kNoSequence;
+    return badInput("motion reference frames must be camera-sized");
+  }
+  // Tracked method with a motion reference: the wrap goes to raw_phase_/raw_state_ (the
+  // compensation writes result_.wrapped/state from them), and the previous decode's raw phase
+  // is this one's reference where it was of the window one frame earlier.
+  const bool compensate = motion_check && spec.method == AbsoluteMethod::kTracked;
+  const bool reference_kept = compensate && newest_sequence != kNoSequence && raw_sequence_ != kNoSequence &&
+                              raw_sequence_ + 1 == newest_sequence && raw_phase_.width() == w &&
+                              raw_phase_.height() == h;
+  raw_sequence_ = kNoSequence;
+  if (reference_kept) {
+    std::swap(previous_phase_, raw_phase_);
+    std::swap(scratch_state_, raw_state_);
+  }
+  if (compensate) {
+    raw_phase_.reset(w, h);
+    raw_state_.reset(w, h);
+  }
+  Image<float>& phase_out = compensate ? raw_phase_ : r.wrapped;
+  Image<uint8_t>& state_out = compensate ? raw_state_ : r.state;
   const WrapStats stats = wrapPhase({frames[fine_first], frames[fine_first + 1], frames[fine_first + 2]}, params,
-                                    {r.wrapped.view(), r.modulation.view(), r.texture.view(), r.state.view()});
+                                    {phase_out.view(), r.modulation.view(), r.texture.view(), state_out.view()});
   if (stats.dark + stats.saturated >= uint64_t(w) * uint64_t(h)) {
     return badInput("no pixel has a fringe amplitude above the noise threshold; the frames are too dark or show no fringes");
   }
-  phase_correction_.correct(r.wrapped.view(), r.state.cview());
+  phase_correction_.correct(phase_out.view(), state_out.cview());
+  if (compensate) raw_sequence_ = newest_sequence;
   r.rejected_motion = 0;
-  const bool motion_check = !newest.empty() && !cycle_before.empty() && frames.size() == 3;
   if (motion_check) {
-    if (newest.width() != w || newest.height() != h || cycle_before.width() != w || cycle_before.height() != h) {
-      return badInput("motion reference frames must be camera-sized");
-    }
     // The previous window: the same three patterns one frame earlier, i.e. the newest frame's
     // slot taken by the frame one cycle before it.
     int slot = -1;
@@ -235,15 +258,17 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
       if (frames[std::size_t(k)].data() == newest.data()) slot = k;
     }
     if (slot < 0) return invalidArgument("the motion reference's newest frame is not one of the window's frames");
-    FrameTriplet<T> previous = {frames[0], frames[1], frames[2]};
-    previous[std::size_t(slot)] = cycle_before;
-    previous_phase_.reset(w, h);
-    scratch_modulation_.reset(w, h);
-    scratch_texture_.reset(w, h);
-    scratch_state_.reset(w, h);
-    wrapPhase(previous, params,
-              {previous_phase_.view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
-    phase_correction_.correct(previous_phase_.view(), scratch_state_.cview());
+    if (!reference_kept) {
+      FrameTriplet<T> previous = {frames[0], frames[1], frames[2]};
+      previous[std::size_t(slot)] = cycle_before;
+      previous_phase_.reset(w, h);
+      scratch_modulation_.reset(w, h);
+      scratch_texture_.reset(w, h);
+      scratch_state_.reset(w, h);
+      wrapPhase(previous, params,
+                {previous_phase_.view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
+      phase_correction_.correct(previous_phase_.view(), scratch_state_.cview());
+    }
     motion_factor_.reset(w, h);
     if (spec.method == AbsoluteMethod::kTracked) {
       compensateMotion(frames, slot);
@@ -447,8 +472,8 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
 }
 
 template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint8_t>>&, float, float,
-                                          ImageView<const uint8_t>, ImageView<const uint8_t>);
+                                          ImageView<const uint8_t>, ImageView<const uint8_t>, uint64_t);
 template Status MetricDecoder::decodeImpl(const std::vector<ImageView<const uint16_t>>&, float, float,
-                                          ImageView<const uint16_t>, ImageView<const uint16_t>);
+                                          ImageView<const uint16_t>, ImageView<const uint16_t>, uint64_t);
 
 }  // namespace fringe::decode

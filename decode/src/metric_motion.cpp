@@ -45,6 +45,8 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
   uint64_t rejected = 0;
   for (int x = 0; x < row.width; ++x) {
     out.factor[x] = 0.0f;
+    out.phase[x] = row.phase[x];
+    out.state[x] = row.state[x];
     if (out.state[x] != 0) continue;
     // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a
     // rate that changes across the surface (a turning head) is followed, not stepped.
@@ -117,7 +119,9 @@ template uint64_t compensateRowReference(const MotionRow&, const uint16_t*, cons
 // the instant the depth frame represents. A pixel whose own rate departs from its
 // neighbourhood's (an occluding edge sweeping over it), or that moves faster than
 // kMaxPhaseRate (limbs: the linear motion model no longer holds), gets no depth. The per-row
-// work is motion_kernels.h's (SIMD); this function owns the tiles.
+// work is motion_kernels.h's (SIMD); this function owns the tiles. In: raw_phase_/raw_state_
+// (this window), previous_phase_/scratch_state_ (the window one frame earlier); out:
+// result_.wrapped and result_.state.
 template <typename T>
 void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot) {
   using namespace detail;
@@ -135,7 +139,7 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     column_square_.assign(std::size_t(w), 0.0f);
     column_count_.assign(std::size_t(w), 0.0f);
     for (int y = ty * kTile; y < std::min(h, (ty + 1) * kTile); ++y) {
-      accumulateRates(r.wrapped.row(y), previous_phase_.row(y), r.state.row(y), scratch_state_.row(y), w,
+      accumulateRates(raw_phase_.row(y), previous_phase_.row(y), raw_state_.row(y), scratch_state_.row(y), w,
                       column_sum_.data(), column_square_.data(), column_count_.data());
     }
     float* sum = tile_sum_.data() + std::size_t(ty) * std::size_t(tiles_x);
@@ -181,6 +185,8 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
       for (int t = 0; t < tiles_x; ++t) row_rate_[std::size_t(t)] = above[t] + ay * (below[t] - above[t]);
       row_rate_[std::size_t(tiles_x)] = row_rate_[std::size_t(tiles_x - 1)];
     }
+    row.phase = raw_phase_.row(y);
+    row.state = raw_state_.row(y);
     row.phase_before = previous_phase_.row(y);
     row.state_before = scratch_state_.row(y);
     row.modulation = r.modulation.row(y);

@@ -31,52 +31,78 @@ using detail::kTwoPi;
 // fringes along a stretch of it, nothing in the phase shows it, and the two surfaces stay one
 // region: markerCoordinates() then refuses a region that a cut runs through (see
 // kLeakyCutLimit) rather than give one of the surfaces a depth whole fringes off.
-void MetricDecoder::separateDepthSteps() {
-  MetricResult& r = result_;
-  const int w = r.width, h = r.height;
+namespace {
+
+// Whether the step between two unwrapped neighbours i and n (phase u, amplitude b, mean
+// brightness a) is a depth step; u_before / u_after: the phase one further on either side along
+// the same line, where those pixels are unwrapped.
+inline bool stepSuspect(float ui, float un, float bi, float bn, float ai, float an, bool before, float u_before,
+                        bool after, float u_after) {
   constexpr float kSlopeChange = 1.0f;  // radians per pixel beyond the neighbouring steps'
   constexpr float kLargestStep = 0.5f * float(M_PI);  // a step with no neighbours to compare
   constexpr float kBrightnessJump = 1.6f;  // ratio of neighbours' mean brightness
   constexpr float kAmplitudeJump = float(1.25 / kMarkerContrast);  // ... and fringe amplitude
+  if (std::max(ai, an) > kBrightnessJump * std::max(std::min(ai, an), 1.0f)) return true;
+  // The fringe amplitude B jumps at the marker stripe's edges by 1 / kMarkerContrast; more
+  // than that is the surface.
+  if (std::max(bi, bn) > kAmplitudeJump * std::max(std::min(bi, bn), 0.5f)) return true;
+  const float step = un - ui;
+  if (!before && !after) return std::fabs(step) > kLargestStep;
+  float expected = 0.0f;
+  if (before && after)
+    expected = 0.5f * ((ui - u_before) + (u_after - un));
+  else
+    expected = before ? ui - u_before : u_after - un;
+  return std::fabs(step - expected) > kSlopeChange;
+}
+
+}  // namespace
+
+void MetricDecoder::separateDepthSteps() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  constexpr uint8_t kU = pixel_state::kUnwrapped;
   step_edge_.reset(w, h);
   step_edge_.fill(0);
   cut_edges_.clear();
-  const float* u = unwrapped_.data();
-  const float* b = r.modulation.data();
-  const uint8_t* texture = r.texture.data();
-  const uint8_t* state = r.state.data();
-  auto unwrapped = [&](int i) { return state[i] == pixel_state::kUnwrapped; };
-  // The step from pixel i to i + stride (stride 1: along x, w: along y), inside the image.
-  auto suspect = [&](int i, int stride, bool has_before, bool has_after) {
-    const int n = i + stride;
-    if (!unwrapped(i) || !unwrapped(n)) return false;
-    // The fringes' mean brightness A = texture - B (the marker stripe lowers B, never A).
-    const float ai = float(texture[i]) - b[i], an = float(texture[n]) - b[n];
-    if (std::max(ai, an) > kBrightnessJump * std::max(std::min(ai, an), 1.0f)) return true;
-    // The fringe amplitude B jumps at the marker stripe's edges by 1 / kMarkerContrast; more
-    // than that is the surface.
-    if (std::max(b[i], b[n]) > kAmplitudeJump * std::max(std::min(b[i], b[n]), 0.5f)) return true;
-    const float step = u[n] - u[i];
-    const bool before = has_before && unwrapped(i - stride);
-    const bool after = has_after && unwrapped(n + stride);
-    if (!before && !after) return std::fabs(step) > kLargestStep;
-    float expected = 0.0f;
-    if (before && after)
-      expected = 0.5f * ((u[i] - u[i - stride]) + (u[n + stride] - u[n]));
-    else
-      expected = before ? u[i] - u[i - stride] : u[n + stride] - u[n];
-    return std::fabs(step - expected) > kSlopeChange;
-  };
   for (int y = 0; y < h; ++y) {
+    const float* u = unwrapped_.row(y);
+    const float* b = r.modulation.row(y);
+    const uint8_t* texture = r.texture.row(y);
+    const uint8_t* state = r.state.row(y);
+    // The rows below (n = one down) and one further on either side, where they exist.
+    const bool has_below = y + 1 < h;
+    const float* u_below = has_below ? unwrapped_.row(y + 1) : nullptr;
+    const float* b_below = has_below ? r.modulation.row(y + 1) : nullptr;
+    const uint8_t* texture_below = has_below ? r.texture.row(y + 1) : nullptr;
+    const uint8_t* state_below = has_below ? r.state.row(y + 1) : nullptr;
+    const uint8_t* state_above = y > 0 ? r.state.row(y - 1) : nullptr;
+    const float* u_above = y > 0 ? unwrapped_.row(y - 1) : nullptr;
+    const uint8_t* state_two_below = y + 2 < h ? r.state.row(y + 2) : nullptr;
+    const float* u_two_below = y + 2 < h ? unwrapped_.row(y + 2) : nullptr;
+    uint8_t* edge = step_edge_.row(y);
+    uint8_t* edge_below = has_below ? step_edge_.row(y + 1) : nullptr;
+    const int i0 = y * w;
     for (int x = 0; x < w; ++x) {
-      const int i = y * w + x;
-      if (x + 1 < w && suspect(i, 1, x > 0, x + 2 < w)) {
-        step_edge_.data()[i] = step_edge_.data()[i + 1] = 1;
-        if (x >= 2 && x + 3 < w) cut_edges_.push_back({i, 1});
+      if (state[x] != kU) continue;
+      // The fringes' mean brightness A = texture - B (the marker stripe lowers B, never A).
+      const float a = float(texture[x]) - b[x];
+      if (x + 1 < w && state[x + 1] == kU) {
+        const bool before = x > 0 && state[x - 1] == kU, after = x + 2 < w && state[x + 2] == kU;
+        if (stepSuspect(u[x], u[x + 1], b[x], b[x + 1], a, float(texture[x + 1]) - b[x + 1], before,
+                        before ? u[x - 1] : 0.0f, after, after ? u[x + 2] : 0.0f)) {
+          edge[x] = edge[x + 1] = 1;
+          if (x >= 2 && x + 3 < w) cut_edges_.push_back({i0 + x, 1});
+        }
       }
-      if (y + 1 < h && suspect(i, w, y > 0, y + 2 < h)) {
-        step_edge_.data()[i] = step_edge_.data()[i + w] = 1;
-        if (y >= 2 && y + 3 < h) cut_edges_.push_back({i, w});
+      if (has_below && state_below[x] == kU) {
+        const bool before = state_above != nullptr && state_above[x] == kU;
+        const bool after = state_two_below != nullptr && state_two_below[x] == kU;
+        if (stepSuspect(u[x], u_below[x], b[x], b_below[x], a, float(texture_below[x]) - b_below[x], before,
+                        before ? u_above[x] : 0.0f, after, after ? u_two_below[x] : 0.0f)) {
+          edge[x] = edge_below[x] = 1;
+          if (y >= 2 && y + 3 < h) cut_edges_.push_back({i0 + x, w});
+        }
       }
     }
   }
@@ -170,7 +196,7 @@ void MetricDecoder::markerCoordinates() {
     for (int x = run.x_begin; x <= run.x_end; ++x) {
       labels[x] = label;
       // Fringe (period bin) of the pixel in the region's own numbering: u_rel / P.
-      const int32_t bin = int32_t(std::floor(u[x] * kMinusInverseTwoPi));
+      const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi);
       lo = std::min(lo, bin);
       hi = std::max(hi, bin);
     }
@@ -199,7 +225,7 @@ void MetricDecoder::markerCoordinates() {
       const float b = modulation[x];
       const float a = float(texture[x]) - b;
       if (!(a > 1.0f)) continue;
-      const int32_t bin = int32_t(std::floor(u[x] * kMinusInverseTwoPi)) + offset;
+      const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi) + offset;
       bin_ratio_sum_[std::size_t(bin)] += double(b / a);
       ++bin_count_[std::size_t(bin)];
     }
@@ -280,7 +306,7 @@ void MetricDecoder::markerCoordinates() {
         ++r.rejected_no_marker;
         continue;
       }
-      const double u = (-double(unwrapped[x]) / kTwoPi + double(order)) * period;
+      const double u = (double(order) - double(unwrapped[x]) * detail::kInverseTwoPi) * period;
       if (!(u >= -0.5 && u <= extent - 0.5)) {
         state[x] = pixel_state::kRemoved;
         ++r.rejected_range;
@@ -313,6 +339,7 @@ void MetricDecoder::trackOrders(int regions) {
   if (previous.empty() || previous.width() != r.width || previous.height() != r.height) return;
   track_previous_ = previous;
   const double period = levels_.back();
+  const double inverse_period = 1.0 / period;
   constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
   // A vote is the order that puts the pixel nearest its previous coordinate; a pixel that moved
   // by more than kMaxShift of a fringe since (or whose region's unwrapping disagrees with it by
@@ -338,10 +365,10 @@ void MetricDecoder::trackOrders(int regions) {
     region_pixels_[region] += uint32_t(run.x_end - run.x_begin + 1);
     for (int x = run.x_begin; x <= run.x_end; ++x) {
       if (!std::isfinite(before[x])) continue;
-      const double d = double(before[x]) / period + double(unwrapped[x]) / kTwoPi;
-      const double nearest = std::nearbyint(d);
-      if (std::fabs(d - nearest) > kMaxShift) continue;
-      const int64_t order = int64_t(nearest);
+      const double d = double(before[x]) * inverse_period + double(unwrapped[x]) * detail::kInverseTwoPi;
+      // The nearest order (ties, half a fringe off, fail the shift test either way).
+      const int64_t order = detail::floorToInt(d + 0.5);
+      if (std::fabs(d - double(order)) > kMaxShift) continue;
       votes[x] = int32_t(order);
       ++vote_total_[region];
       if (vote_weight_[region] == 0) {

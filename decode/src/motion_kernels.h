@@ -40,6 +40,8 @@ void accumulateRates(const float* phase, const float* phase_before, const uint8_
 // Pixels without fringes get factor 0.
 struct MotionRow {
   int width = 0;
+  const float* phase = nullptr;        // this window's wrapped phase (may be out.phase)
+  const uint8_t* state = nullptr;      // and its state (may be out.state)
   const float* phase_before = nullptr;
   const uint8_t* state_before = nullptr;
   const float* modulation = nullptr;
@@ -52,8 +54,8 @@ struct MotionRow {
 };
 
 struct MotionRowOutputs {
-  float* phase;      // in: this window's wrapped phase; out: compensated where solved
-  uint8_t* state;    // kRemoved where motion rejects the pixel
+  float* phase;      // the phase, compensated where solved (every pixel written)
+  uint8_t* state;    // the state, kRemoved where motion rejects the pixel (every pixel written)
   uint8_t* solved;   // 0 where re-solved, untouched elsewhere
   float* factor;     // confidence factor
 };

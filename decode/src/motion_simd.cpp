@@ -80,10 +80,14 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
   const int vector_end = width - width % step;
   int x = 0;
   for (; x < vector_end; x += lanes) {
-    const auto state_in = hn::PromoteTo(di, hn::LoadU(du8, out.state + x));
+    const auto state_bytes = hn::LoadU(du8, row.state + x);
+    const auto phase = hn::LoadU(df, row.phase + x);
+    hn::StoreU(state_bytes, du8, out.state + x);
+    const auto state_in = hn::PromoteTo(di, state_bytes);
     const auto active = hn::RebindMask(df, hn::Eq(state_in, zero_i));
     if (hn::AllFalse(df, active)) {
       hn::StoreU(zero, df, out.factor + x);
+      hn::StoreU(phase, df, out.phase + x);
       continue;
     }
     const auto own_tile = hn::ShiftRight<3>(hn::Iota(di, x));
@@ -99,7 +103,6 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
     const auto before_ok =
         hn::RebindMask(df, hn::Eq(hn::PromoteTo(di, hn::LoadU(du8, row.state_before + x)), zero_i));
     const auto compare = hn::And(active, hn::And(before_ok, rate_known));
-    const auto phase = hn::LoadU(df, out.phase + x);
     const auto d = foldToPi(df, hn::Sub(phase, hn::LoadU(df, row.phase_before + x)));
     const auto noise = hn::Div(noise_scale, hn::Max(hn::LoadU(df, row.modulation + x), one));
     const auto departure = hn::Abs(hn::Sub(d, omega));
@@ -121,7 +124,10 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
       rejected += hn::CountTrue(df, reject);
     }
     const auto solve = hn::And(keep, hn::Ge(hn::Abs(omega), static_rate));
-    if (hn::AllFalse(df, solve)) continue;
+    if (hn::AllFalse(df, solve)) {
+      hn::StoreU(phase, df, out.phase + x);
+      continue;
+    }
     const auto w = hn::IfThenElseZero(solve, omega);  // finite everywhere the polynomial runs
     const auto o2 = hn::Mul(w, w);
     auto c1 = hn::NegMulAdd(o2, hn::Set(df, 1.0f / 40320), hn::Set(df, 1.0f / 720));
@@ -162,6 +168,8 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
   if (x < width) {  // the row's tail (from a tile boundary): the scalar definition
     detail::MotionRow tail = row;
     tail.width = width - x;
+    tail.phase += x;
+    tail.state += x;
     tail.phase_before += x;
     tail.state_before += x;
     tail.modulation += x;

@@ -328,14 +328,14 @@ void Pipeline::workerLoop(int worker) {
       for (int k = 0; k < 3; ++k)
         views8[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels8.cview();
       status = motion ? decoder.decode(views8, w.newest->pixels8.cview(),
-                                       w.cycle_before->pixels8.cview())
+                                       w.cycle_before->pixels8.cview(), w.sequence)
                       : decoder.decode(views8);
     } else {
       for (int k = 0; k < 3; ++k)
         views16[std::size_t(k)] = w.by_pattern[std::size_t(k)]->pixels16.cview();
       const int bits = w.newest->info.bit_depth;
       status = motion ? decoder.decode(views16, bits, w.newest->pixels16.cview(),
-                                       w.cycle_before->pixels16.cview())
+                                       w.cycle_before->pixels16.cview(), w.sequence)
                       : decoder.decode(views16, bits);
     }
     if (!status.isOk()) {

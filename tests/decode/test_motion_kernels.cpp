@@ -1,6 +1,6 @@
 // The tracked method's motion-compensation rows (decode/src/motion_kernels.h): the scalar
-// definition recovers the newest frame's phase of a moving surface, and every SIMD target
-// gives the definition's figures.
+// definition recovers the newest frame's phase of a moving surface (in place), and every SIMD
+// target gives the definition's figures (out of place, every output written).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -67,6 +67,8 @@ struct MovingRow {
       column_weight.push_back(fx - float(tx));
     }
     row.width = kWidth;
+    row.phase = phase.data();
+    row.state = state.data();
     row.phase_before = phase_before.data();
     row.state_before = state_before.data();
     row.modulation = modulation.data();
@@ -141,8 +143,9 @@ void compareOnEveryTarget(double amplitude_max, double offset) {
     m.row_rate.back() = m.row_rate[m.row_rate.size() - 2];
     auto run = [&](bool simd, std::vector<float>& phase, std::vector<uint8_t>& state,
                    std::vector<uint8_t>& solved, std::vector<float>& factor) {
-      phase = m.phase;
-      state = m.state;
+      // Out of place, every output pixel filled with garbage first: all must be written.
+      phase.assign(std::size_t(w), std::nanf(""));
+      state.assign(std::size_t(w), 0x77);
       solved.assign(std::size_t(w), pixel_state::kRemoved);
       factor.assign(std::size_t(w), -1.0f);
       const MotionRowOutputs out{phase.data(), state.data(), solved.data(), factor.data()};

@@ -34,6 +34,7 @@
 #include "fringe/core/clock.h"
 #include "fringe/decode/decoder.h"
 #include "fringe/decode/metric_decoder.h"
+#include "fringe/decode/order_track.h"
 #include "fringe/decode/simd.h"
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/opencv_codecs.h"
@@ -182,6 +183,63 @@ Status benchMetric(const std::string& size, int w, int h, int repeats, bool json
   return Status::ok();
 }
 
+// The tracked method as the live pipeline runs it: a stream of sliding windows (a depth frame
+// per camera frame) of the sphere moving 2 mm/frame sideways and 1 mm/frame away, each window
+// with its motion reference and the previous window's orders, on one decoder.
+Status benchTrackedStream(const std::string& size, int w, int h, int repeats, bool json) {
+  const decode::RigCalibration rig = decode::defaultVirtualRig(w, h);
+  auto scene = capture::parseSceneSpec("sphere r=400 at=0,0,1350 vel=2,0,1 albedo=0.9");
+  if (!scene) return scene.status();
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.6;
+  auto made = capture::VirtualRig::create(rig, *scene, photometric);
+  if (!made) return made.status();
+  decode::MetricDecodeOptions options;
+  options.patterns.method = decode::AbsoluteMethod::kTracked;
+  options.patterns.period = 20.0;
+  options.z_min = 920.0;
+  options.z_max = 1420.0;
+  decode::MetricDecoder decoder;
+  FRINGE_RETURN_IF_ERROR(decoder.prepare(rig, options));
+  decode::SequentialOrderTrack track;
+  decoder.setOrderTrack(&track);
+  auto patterns = decode::generatePatternSet(decoder.options().patterns);
+  if (!patterns) return patterns.status();
+  const int frame_count = repeats + 4;  // the first window only primes the stream
+  std::vector<Image<uint8_t>> frames;
+  for (int f = 0; f < frame_count; ++f) {
+    frames.emplace_back(w, h);
+    FRINGE_RETURN_IF_ERROR((*made)->render(f, (*patterns)[std::size_t(f % 3)].cview(), frames.back().view()));
+  }
+  std::vector<double> totals, wraps, orders, depths;
+  std::vector<ImageView<const uint8_t>> views(3);
+  std::size_t tracked = 0;
+  for (int newest = 3; newest < frame_count; ++newest) {
+    for (int k = newest - 2; k <= newest; ++k) views[std::size_t(k % 3)] = frames[std::size_t(k)].cview();
+    Stopwatch sw;
+    FRINGE_RETURN_IF_ERROR(decoder.decode(views, frames[std::size_t(newest)].cview(),
+                                          frames[std::size_t(newest - 3)].cview(), uint64_t(newest)));
+    const double total = sw.elapsedMs();
+    if (newest == 3) continue;
+    const auto& t = decoder.result().timings;
+    totals.push_back(total);
+    wraps.push_back(t.wrap_ms);
+    orders.push_back(t.order_ms);
+    depths.push_back(t.triangulate_ms);
+    tracked += decoder.result().tracked_regions;
+  }
+  Row r{size, "metric-tracked-stream", {}, median(totals), ""};
+  r.stages["wrap+motion"] = median(wraps);
+  r.stages["order"] = median(orders);
+  r.stages["depth+cloud"] = median(depths);
+  std::ostringstream note;
+  note << "windows " << totals.size() << "  tracked regions " << tracked << "  points "
+       << decoder.result().cloud_size;
+  r.note = note.str();
+  printRow(r, json);
+  return Status::ok();
+}
+
 // What `fringe bench decode` measures; ranges in check().
 struct DecodeBenchOptions {
   std::vector<std::pair<int, int>> sizes = {{640, 480}, {1280, 1024}, {1920, 1080}};
@@ -246,7 +304,8 @@ int benchDecode(int argc, char** argv) {
     scene.period_pixels = 24.0;
     scene.shape = capture::SyntheticShape::kSphere;
     if (o.calib || o.calib_only) {
-      const Status status = benchMetric(size, w, h, repeat, json);
+      Status status = benchMetric(size, w, h, repeat, json);
+      if (status.isOk()) status = benchTrackedStream(size, w, h, repeat, json);
       if (!status.isOk()) return reportFailure("bench", status);
       if (o.calib_only) continue;
     }

@@ -109,11 +109,17 @@ class MetricDecoder {
   Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth);
   // Three-frame sets in a sliding window: also applies the motion rule (options). `newest` is
   // the window's newest frame (one of `frames`), `cycle_before` the frame with the same
-  // pattern one cycle earlier.
+  // pattern one cycle earlier. `newest_sequence`, where the caller numbers its frames: the
+  // tracked method's motion reference (the window one frame earlier: these frames with the
+  // newest replaced by cycle_before) is the previous decode's own wrapped phase when that
+  // decode, on this decoder, was of the window whose newest frame is newest_sequence - 1, so
+  // it is not computed twice. The caller promises that numbering: the same frames under the
+  // same numbers (a pipeline's sliding window).
+  static constexpr uint64_t kNoSequence = ~uint64_t(0);
   Status decode(const std::vector<ImageView<const uint8_t>>& frames, ImageView<const uint8_t> newest,
-                ImageView<const uint8_t> cycle_before);
+                ImageView<const uint8_t> cycle_before, uint64_t newest_sequence = kNoSequence);
   Status decode(const std::vector<ImageView<const uint16_t>>& frames, int bit_depth, ImageView<const uint16_t> newest,
-                ImageView<const uint16_t> cycle_before);
+                ImageView<const uint16_t> cycle_before, uint64_t newest_sequence = kNoSequence);
 
   // Tracked method: the link to the previous and next windows (order_track.h); null (the
   // default) decodes each window alone, as the marker method. Every decode() publishes to it
@@ -135,7 +141,8 @@ class MetricDecoder {
  private:
   template <typename T>
   Status decodeImpl(const std::vector<ImageView<const T>>& frames, float max_value, float saturation,
-                    ImageView<const T> newest = {}, ImageView<const T> cycle_before = {});
+                    ImageView<const T> newest = {}, ImageView<const T> cycle_before = {},
+                    uint64_t newest_sequence = kNoSequence);
   template <typename T>
   void grayOrders(const std::vector<ImageView<const T>>& frames);
   void separateDepthSteps();
@@ -160,6 +167,12 @@ class MetricDecoder {
   Image<float> scratch_modulation_;
   Image<float> motion_factor_;
   Image<float> previous_phase_;
+  // Tracked method with a motion reference: this window's wrapped phase and state before the
+  // motion compensation (which writes result_.wrapped/state from them); the next window's
+  // motion reference when raw_sequence_ is its newest frame's sequence - 1.
+  Image<float> raw_phase_;
+  Image<uint8_t> raw_state_;
+  uint64_t raw_sequence_ = kNoSequence;
   Image<uint8_t> scratch_texture_, scratch_state_;
   Image<int32_t> gray_index_;
   // Marker method: spatial unwrapping, region labels, per-region contrast profiles.

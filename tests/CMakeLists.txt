@@ -94,6 +94,8 @@ fringe_test(test_response LABEL unit SOURCES decode/test_response.cpp)
 fringe_test(test_geometric_depth LABEL unit SOURCES decode/test_geometric_depth.cpp)
 fringe_test(test_motion_kernels LABEL unit SOURCES decode/test_motion_kernels.cpp
   INCLUDES ${PROJECT_SOURCE_DIR}/decode/src)
+fringe_test(test_step_kernels LABEL unit SOURCES decode/test_step_kernels.cpp
+  INCLUDES ${PROJECT_SOURCE_DIR}/decode/src)
 if(FRINGE_DECODE_ONLY)
   return()
 endif()

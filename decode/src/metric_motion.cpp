@@ -48,14 +48,7 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
     out.phase[x] = row.phase[x];
     out.state[x] = row.state[x];
     if (out.state[x] != 0) continue;
-    // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a
-    // rate that changes across the surface (a turning head) is followed, not stepped.
-    float omega = row.tile_rate[x / kMotionTile];
-    if (std::isfinite(omega)) {
-      const int tx = row.column_tile[x];
-      const float left = row.row_rate[tx], right = row.row_rate[tx + 1];
-      if (std::isfinite(left) && std::isfinite(right)) omega = left + row.column_weight[x] * (right - left);
-    }
+    const float omega = row.omega[x];
     if (row.state_before[x] != 0 || !std::isfinite(omega)) {  // nothing to compare with
       out.factor[x] = 1.0f;
       continue;
@@ -65,7 +58,7 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
     // 3.5 / B: three standard deviations of a phase difference's noise (one grey level).
     const float noise = 3.5f / std::max(row.modulation[x], 1.0f);
     const float departure = std::fabs(d - omega);
-    const float spread = row.tile_spread[x / kMotionTile];
+    const float spread = row.spread[x];
     if (std::fabs(d) > kMaxPhaseRate || departure > kRateDeparture + noise ||
         spread > kRateSpread + 0.3f * noise) {
       out.state[x] = pixel_state::kRemoved;
@@ -158,22 +151,25 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     tile_square_[t] = n >= 8.0f ? std::sqrt(std::max(0.0f, tile_square_[t] / n - mean * mean)) : kNaN;
   }
   row_rate_.assign(std::size_t(tiles_x) + 1, 0.0f);
-  column_tile_.resize(std::size_t(w));
-  column_weight_.resize(std::size_t(w));
-  for (int x = 0; x < w; ++x) {
-    const float fx = std::clamp((float(x) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_x - 1));
-    const int tx = std::min(int(fx), std::max(0, tiles_x - 2));
-    column_tile_[std::size_t(x)] = tx;
-    column_weight_[std::size_t(x)] = tiles_x > 1 ? fx - float(tx) : 0.0f;
-  }
+  omega_row_.resize(std::size_t(tiles_x) * kTile);  // whole tiles: the fills below need no clipping
+  spread_row_.resize(omega_row_.size());
   compensated_state_.reset(w, h);
   compensated_state_.fill(pixel_state::kRemoved);
   MotionRow row;
   row.width = w;
-  row.column_tile = column_tile_.data();
-  row.column_weight = column_weight_.data();
-  row.row_rate = row_rate_.data();
+  row.omega = omega_row_.data();
+  row.spread = spread_row_.data();
   for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
+  // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a rate
+  // that changes across the surface (a turning head) is followed, not stepped. Centres lie at
+  // 8t + 3.5, so pixels 8t + 4 .. 8t + 11 lie between centres t and t + 1 with the weights
+  // (j + 0.5) / 8; before the first centre the first tile's rate holds, after the last the last.
+  static constexpr float kWeights[kTile] = {0.0625f, 0.1875f, 0.3125f, 0.4375f,
+                                            0.5625f, 0.6875f, 0.8125f, 0.9375f};
+  const int last_pair = std::max(0, tiles_x - 2);
+  float* omega = omega_row_.data();
+  float* spread = spread_row_.data();
+  const int padded = tiles_x * kTile;
   for (int y = 0; y < h; ++y) {
     {  // this row between the tile rows above and below its centre (NaN where either has none)
       const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
@@ -185,13 +181,35 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
       for (int t = 0; t < tiles_x; ++t) row_rate_[std::size_t(t)] = above[t] + ay * (below[t] - above[t]);
       row_rate_[std::size_t(tiles_x)] = row_rate_[std::size_t(tiles_x - 1)];
     }
+    const float* rate = row_rate_.data();
+    for (int x = 0; x < std::min(padded, kTile / 2); ++x) omega[x] = rate[0] + 0.0f * (rate[1] - rate[0]);
+    for (int t = 0; t + 1 < tiles_x; ++t) {
+      const float left = rate[t], difference = rate[t + 1] - rate[t];
+      float* out = omega + t * kTile + kTile / 2;
+      for (int j = 0; j < kTile; ++j) out[j] = left + kWeights[j] * difference;
+    }
+    for (int x = std::max(kTile / 2, (tiles_x - 1) * kTile + kTile / 2); x < padded; ++x) {
+      omega[x] = rate[last_pair] + (tiles_x > 1 ? 1.0f : 0.0f) * (rate[last_pair + 1] - rate[last_pair]);
+    }
+    // Where a neighbouring tile has no rate, the pixel's own tile's; none where that has none
+    // (NaN != NaN: no library call, so the loops vectorise).
+    const float* tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    const float* tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+    for (int t = 0; t < tiles_x; ++t) {
+      const float own = tile_rate[t], own_spread = tile_spread[t];
+      float* o = omega + t * kTile;
+      float* s = spread + t * kTile;
+      for (int j = 0; j < kTile; ++j) {
+        const float between = o[j];
+        o[j] = own != own ? own : (between != between ? own : between);
+        s[j] = own_spread;
+      }
+    }
     row.phase = raw_phase_.row(y);
     row.state = raw_state_.row(y);
     row.phase_before = previous_phase_.row(y);
     row.state_before = scratch_state_.row(y);
     row.modulation = r.modulation.row(y);
-    row.tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
-    row.tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
     const MotionRowOutputs out{r.wrapped.row(y), r.state.row(y), compensated_state_.row(y), motion_factor_.row(y)};
     r.rejected_motion += compensateRow(row, frames[0].row(y), frames[1].row(y), frames[2].row(y), out);
   }

@@ -10,6 +10,7 @@
 #include "fringe/decode/quality.h"
 #include "fringe/decode/types.h"
 #include "metric_decoder_internal.h"
+#include "step_kernels.h"
 
 namespace fringe::decode {
 
@@ -31,6 +32,8 @@ using detail::kTwoPi;
 // fringes along a stretch of it, nothing in the phase shows it, and the two surfaces stay one
 // region: markerCoordinates() then refuses a region that a cut runs through (see
 // kLeakyCutLimit) rather than give one of the surfaces a depth whole fringes off.
+namespace detail {
+
 namespace {
 
 // Whether the step between two unwrapped neighbours i and n (phase u, amplitude b, mean
@@ -38,71 +41,94 @@ namespace {
 // the same line, where those pixels are unwrapped.
 inline bool stepSuspect(float ui, float un, float bi, float bn, float ai, float an, bool before, float u_before,
                         bool after, float u_after) {
-  constexpr float kSlopeChange = 1.0f;  // radians per pixel beyond the neighbouring steps'
-  constexpr float kLargestStep = 0.5f * float(M_PI);  // a step with no neighbours to compare
-  constexpr float kBrightnessJump = 1.6f;  // ratio of neighbours' mean brightness
-  constexpr float kAmplitudeJump = float(1.25 / kMarkerContrast);  // ... and fringe amplitude
-  if (std::max(ai, an) > kBrightnessJump * std::max(std::min(ai, an), 1.0f)) return true;
-  // The fringe amplitude B jumps at the marker stripe's edges by 1 / kMarkerContrast; more
-  // than that is the surface.
-  if (std::max(bi, bn) > kAmplitudeJump * std::max(std::min(bi, bn), 0.5f)) return true;
+  if (std::max(ai, an) > kStepBrightnessJump * std::max(std::min(ai, an), 1.0f)) return true;
+  if (std::max(bi, bn) > kStepAmplitudeJump * std::max(std::min(bi, bn), 0.5f)) return true;
   const float step = un - ui;
-  if (!before && !after) return std::fabs(step) > kLargestStep;
+  if (!before && !after) return std::fabs(step) > kStepLargest;
   float expected = 0.0f;
   if (before && after)
     expected = 0.5f * ((ui - u_before) + (u_after - un));
   else
     expected = before ? ui - u_before : u_after - un;
-  return std::fabs(step - expected) > kSlopeChange;
+  return std::fabs(step - expected) > kStepSlopeChange;
 }
 
 }  // namespace
 
+int findStepsReference(const StepRow& row, int x_begin, int x_end, uint8_t* suspect) {
+  constexpr uint8_t kU = pixel_state::kUnwrapped;
+  const int w = row.width;
+  int found = 0;
+  for (int x = x_begin; x < x_end; ++x) {
+    suspect[x] = 0;
+    if (row.state[x] != kU) continue;
+    // The fringes' mean brightness A = texture - B (the marker stripe lowers B, never A).
+    const float a = float(row.texture[x]) - row.b[x];
+    if (x + 1 < w && row.state[x + 1] == kU) {
+      const bool before = x > 0 && row.state[x - 1] == kU, after = x + 2 < w && row.state[x + 2] == kU;
+      if (stepSuspect(row.u[x], row.u[x + 1], row.b[x], row.b[x + 1], a, float(row.texture[x + 1]) - row.b[x + 1],
+                      before, before ? row.u[x - 1] : 0.0f, after, after ? row.u[x + 2] : 0.0f)) {
+        suspect[x] |= 1;
+      }
+    }
+    if (row.state_below != nullptr && row.state_below[x] == kU) {
+      const bool before = row.state_above != nullptr && row.state_above[x] == kU;
+      const bool after = row.state_two_below != nullptr && row.state_two_below[x] == kU;
+      if (stepSuspect(row.u[x], row.u_below[x], row.b[x], row.b_below[x], a,
+                      float(row.texture_below[x]) - row.b_below[x], before, before ? row.u_above[x] : 0.0f, after,
+                      after ? row.u_two_below[x] : 0.0f)) {
+        suspect[x] |= 2;
+      }
+    }
+    found += suspect[x] != 0;
+  }
+  return found;
+}
+
+}  // namespace detail
+
 void MetricDecoder::separateDepthSteps() {
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
-  constexpr uint8_t kU = pixel_state::kUnwrapped;
   step_edge_.reset(w, h);
   step_edge_.fill(0);
+  step_suspect_.resize(std::size_t(w));
   cut_edges_.clear();
   for (int y = 0; y < h; ++y) {
-    const float* u = unwrapped_.row(y);
-    const float* b = r.modulation.row(y);
-    const uint8_t* texture = r.texture.row(y);
-    const uint8_t* state = r.state.row(y);
-    // The rows below (n = one down) and one further on either side, where they exist.
-    const bool has_below = y + 1 < h;
-    const float* u_below = has_below ? unwrapped_.row(y + 1) : nullptr;
-    const float* b_below = has_below ? r.modulation.row(y + 1) : nullptr;
-    const uint8_t* texture_below = has_below ? r.texture.row(y + 1) : nullptr;
-    const uint8_t* state_below = has_below ? r.state.row(y + 1) : nullptr;
-    const uint8_t* state_above = y > 0 ? r.state.row(y - 1) : nullptr;
-    const float* u_above = y > 0 ? unwrapped_.row(y - 1) : nullptr;
-    const uint8_t* state_two_below = y + 2 < h ? r.state.row(y + 2) : nullptr;
-    const float* u_two_below = y + 2 < h ? unwrapped_.row(y + 2) : nullptr;
+    detail::StepRow row;
+    row.width = w;
+    row.u = unwrapped_.row(y);
+    row.b = r.modulation.row(y);
+    row.texture = r.texture.row(y);
+    row.state = r.state.row(y);
+    if (y + 1 < h) {
+      row.u_below = unwrapped_.row(y + 1);
+      row.b_below = r.modulation.row(y + 1);
+      row.texture_below = r.texture.row(y + 1);
+      row.state_below = r.state.row(y + 1);
+    }
+    if (y > 0) {
+      row.u_above = unwrapped_.row(y - 1);
+      row.state_above = r.state.row(y - 1);
+    }
+    if (y + 2 < h) {
+      row.u_two_below = unwrapped_.row(y + 2);
+      row.state_two_below = r.state.row(y + 2);
+    }
+    if (detail::findSteps(row, step_suspect_.data()) == 0) continue;  // most rows
     uint8_t* edge = step_edge_.row(y);
-    uint8_t* edge_below = has_below ? step_edge_.row(y + 1) : nullptr;
+    uint8_t* edge_below = y + 1 < h ? step_edge_.row(y + 1) : nullptr;
     const int i0 = y * w;
     for (int x = 0; x < w; ++x) {
-      if (state[x] != kU) continue;
-      // The fringes' mean brightness A = texture - B (the marker stripe lowers B, never A).
-      const float a = float(texture[x]) - b[x];
-      if (x + 1 < w && state[x + 1] == kU) {
-        const bool before = x > 0 && state[x - 1] == kU, after = x + 2 < w && state[x + 2] == kU;
-        if (stepSuspect(u[x], u[x + 1], b[x], b[x + 1], a, float(texture[x + 1]) - b[x + 1], before,
-                        before ? u[x - 1] : 0.0f, after, after ? u[x + 2] : 0.0f)) {
-          edge[x] = edge[x + 1] = 1;
-          if (x >= 2 && x + 3 < w) cut_edges_.push_back({i0 + x, 1});
-        }
+      const uint8_t s = step_suspect_[std::size_t(x)];
+      if (s == 0) continue;
+      if (s & 1) {
+        edge[x] = edge[x + 1] = 1;
+        if (x >= 2 && x + 3 < w) cut_edges_.push_back({i0 + x, 1});
       }
-      if (has_below && state_below[x] == kU) {
-        const bool before = state_above != nullptr && state_above[x] == kU;
-        const bool after = state_two_below != nullptr && state_two_below[x] == kU;
-        if (stepSuspect(u[x], u_below[x], b[x], b_below[x], a, float(texture_below[x]) - b_below[x], before,
-                        before ? u_above[x] : 0.0f, after, after ? u_two_below[x] : 0.0f)) {
-          edge[x] = edge_below[x] = 1;
-          if (y >= 2 && y + 3 < h) cut_edges_.push_back({i0 + x, w});
-        }
+      if (s & 2) {
+        edge[x] = edge_below[x] = 1;
+        if (y >= 2 && y + 3 < h) cut_edges_.push_back({i0 + x, w});
       }
     }
   }
@@ -221,13 +247,31 @@ void MetricDecoder::markerCoordinates() {
     const uint8_t* texture = r.texture.row(run.y);
     const float* u = unwrapped_.row(run.y);
     const int32_t offset = region_first_bin_[std::size_t(k)] - region_bin_min_[std::size_t(k)];
+    // A fringe spans many pixels of a run: sum in registers until the bin changes (adding to
+    // memory pixel by pixel would chain every add through a store).
+    int32_t open_bin = -1;
+    double open_sum = 0.0;
+    uint32_t open_count = 0;
     for (int x = run.x_begin; x <= run.x_end; ++x) {
       const float b = modulation[x];
       const float a = float(texture[x]) - b;
       if (!(a > 1.0f)) continue;
       const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi) + offset;
-      bin_ratio_sum_[std::size_t(bin)] += double(b / a);
-      ++bin_count_[std::size_t(bin)];
+      if (bin != open_bin) {
+        if (open_count > 0) {
+          bin_ratio_sum_[std::size_t(open_bin)] += open_sum;
+          bin_count_[std::size_t(open_bin)] += open_count;
+        }
+        open_bin = bin;
+        open_sum = 0.0;
+        open_count = 0;
+      }
+      open_sum += double(b / a);
+      ++open_count;
+    }
+    if (open_count > 0) {
+      bin_ratio_sum_[std::size_t(open_bin)] += open_sum;
+      bin_count_[std::size_t(open_bin)] += open_count;
     }
   }
 
@@ -363,23 +407,30 @@ void MetricDecoder::trackOrders(int regions) {
     const float* unwrapped = unwrapped_.row(run.y);
     int32_t* votes = pixel_vote_.row(run.y);
     region_pixels_[region] += uint32_t(run.x_end - run.x_begin + 1);
+    // The region's vote state in registers for the run (written back after it).
+    int64_t candidate = vote_candidate_[region];
+    uint32_t weight = vote_weight_[region], total = vote_total_[region];
     for (int x = run.x_begin; x <= run.x_end; ++x) {
-      if (!std::isfinite(before[x])) continue;
-      const double d = double(before[x]) * inverse_period + double(unwrapped[x]) * detail::kInverseTwoPi;
+      const float b = before[x];
+      if (!(b == b)) continue;  // NaN: no coordinate a frame ago (never infinite)
+      const double d = double(b) * inverse_period + double(unwrapped[x]) * detail::kInverseTwoPi;
       // The nearest order (ties, half a fringe off, fail the shift test either way).
       const int64_t order = detail::floorToInt(d + 0.5);
       if (std::fabs(d - double(order)) > kMaxShift) continue;
       votes[x] = int32_t(order);
-      ++vote_total_[region];
-      if (vote_weight_[region] == 0) {
-        vote_candidate_[region] = order;
-        vote_weight_[region] = 1;
-      } else if (vote_candidate_[region] == order) {
-        ++vote_weight_[region];
+      ++total;
+      if (weight == 0) {
+        candidate = order;
+        weight = 1;
+      } else if (candidate == order) {
+        ++weight;
       } else {
-        --vote_weight_[region];
+        --weight;
       }
     }
+    vote_candidate_[region] = candidate;
+    vote_weight_[region] = weight;
+    vote_total_[region] = total;
   }
   for (const Run& run : runs_) {
     const std::size_t region = std::size_t(labels_.row(run.y)[run.x_begin]);

@@ -26,10 +26,8 @@ void accumulateRatesReference(const float* phase, const float* phase_before, con
 void accumulateRates(const float* phase, const float* phase_before, const uint8_t* state,
                      const uint8_t* state_before, int width, float* sum, float* square, float* count);
 
-// Pass 2, one row. Per pixel with fringes (state 0): the rate omega between the tile centres
-// (bilinear in x over row_rate, which holds the row's rates between the tile rows above and
-// below, at column_tile / column_weight; the pixel's own tile rate where either neighbour has
-// none; NaN: no rate); then
+// Pass 2, one row. Per pixel with fringes (state 0), with the rate omega the driver
+// interpolated for it (NaN: none) and its tile's spread:
 //   - no rate, or no fringes one window ago: factor 1, phase kept;
 //   - |d| > kMaxPhaseRate, |d - omega| beyond kRateDeparture + noise, or the tile's spread
 //     beyond kRateSpread + 0.3 noise (noise = 3.5 / B): state kRemoved, factor 0, counted;
@@ -45,11 +43,8 @@ struct MotionRow {
   const float* phase_before = nullptr;
   const uint8_t* state_before = nullptr;
   const float* modulation = nullptr;
-  const float* tile_rate = nullptr;    // this row's tile row: mean rate per tile (NaN: none)
-  const float* tile_spread = nullptr;  // and the rates' standard deviation
-  const float* row_rate = nullptr;     // tiles + 1 entries (the last repeats the one before)
-  const int32_t* column_tile = nullptr;
-  const float* column_weight = nullptr;
+  const float* omega = nullptr;   // per pixel: the phase rate, rad per frame (NaN: none)
+  const float* spread = nullptr;  // per pixel: the standard deviation of its tile's rates
   int age[3] = {0, 1, 2};  // frames[k] was taken age[k] frames before the newest
 };
 

@@ -75,11 +75,8 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
   const float cos_delta[3] = {-0.5f, 1.0f, -0.5f};
   const float sin_delta[3] = {-0.8660254f, 0.0f, 0.8660254f};
   uint64_t rejected = 0;
-  // The vector loop ends on a tile boundary, so the tail's tiles start at its first pixel.
-  const int step = lanes >= detail::kMotionTile ? lanes : detail::kMotionTile;
-  const int vector_end = width - width % step;
   int x = 0;
-  for (; x < vector_end; x += lanes) {
+  for (; x + lanes <= width; x += lanes) {
     const auto state_bytes = hn::LoadU(du8, row.state + x);
     const auto phase = hn::LoadU(df, row.phase + x);
     hn::StoreU(state_bytes, du8, out.state + x);
@@ -90,16 +87,8 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
       hn::StoreU(phase, df, out.phase + x);
       continue;
     }
-    const auto own_tile = hn::ShiftRight<3>(hn::Iota(di, x));
-    static_assert(detail::kMotionTile == 8, "tile index by a shift of 3");
-    const auto tile_rate = hn::GatherIndex(df, row.tile_rate, own_tile);
-    const auto tx = hn::LoadU(di, row.column_tile + x);
-    const auto left = hn::GatherIndex(df, row.row_rate, tx);
-    const auto right = hn::GatherIndex(df, row.row_rate, hn::Add(tx, hn::Set(di, 1)));
-    const auto between = hn::MulAdd(hn::LoadU(df, row.column_weight + x), hn::Sub(right, left), left);
-    const auto rate_known = hn::IsFinite(tile_rate);
-    const auto omega =
-        hn::IfThenElse(hn::And(rate_known, hn::And(hn::IsFinite(left), hn::IsFinite(right))), between, tile_rate);
+    const auto omega = hn::LoadU(df, row.omega + x);
+    const auto rate_known = hn::Eq(omega, omega);  // not NaN
     const auto before_ok =
         hn::RebindMask(df, hn::Eq(hn::PromoteTo(di, hn::LoadU(du8, row.state_before + x)), zero_i));
     const auto compare = hn::And(active, hn::And(before_ok, rate_known));
@@ -107,7 +96,7 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
     const auto noise = hn::Div(noise_scale, hn::Max(hn::LoadU(df, row.modulation + x), one));
     const auto departure = hn::Abs(hn::Sub(d, omega));
     const auto limit = hn::Add(departure_limit, noise);
-    const auto spread = hn::GatherIndex(df, row.tile_spread, own_tile);
+    const auto spread = hn::LoadU(df, row.spread + x);
     const auto too_fast = hn::Or(hn::Gt(hn::Abs(d), max_rate), hn::Gt(departure, limit));
     const auto reject =
         hn::And(compare, hn::Or(too_fast, hn::Gt(spread, hn::MulAdd(spread_noise, noise, spread_limit))));
@@ -165,7 +154,7 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
     hn::StoreU(hn::DemoteTo(du8, hn::IfThenElseZero(hn::RebindMask(di, hn::Not(solvable)), solved_in)), du8,
                out.solved + x);
   }
-  if (x < width) {  // the row's tail (from a tile boundary): the scalar definition
+  if (x < width) {  // the row's tail: the scalar definition
     detail::MotionRow tail = row;
     tail.width = width - x;
     tail.phase += x;
@@ -173,10 +162,8 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
     tail.phase_before += x;
     tail.state_before += x;
     tail.modulation += x;
-    tail.column_tile += x;  // its entries index row_rate, which stays whole
-    tail.column_weight += x;
-    tail.tile_rate += x / detail::kMotionTile;
-    tail.tile_spread += x / detail::kMotionTile;
+    tail.omega += x;
+    tail.spread += x;
     rejected += detail::compensateRowReference(tail, i0 + x, i1 + x, i2 + x,
                                                {out.phase + x, out.state + x, out.solved + x, out.factor + x});
   }

@@ -31,11 +31,9 @@ struct MovingRow {
   std::vector<T> frames[3];
   std::vector<float> phase, phase_before, modulation, truth;
   std::vector<uint8_t> state, state_before;
-  std::vector<float> tile_rate, tile_spread, row_rate, column_weight;
-  std::vector<int32_t> column_tile;
+  std::vector<float> omega, spread;
   MotionRow row;
   MovingRow(double rate, int newest_slot, double amplitude, double offset, std::mt19937& rng) {
-    const int tiles = (kWidth + 7) / 8;
     std::uniform_real_distribution<double> angle(-std::numbers::pi, std::numbers::pi);
     for (auto& f : frames) f.resize(kWidth);
     phase.resize(kWidth);
@@ -57,26 +55,16 @@ struct MovingRow {
       phase[std::size_t(x)] = wrap(phi - rate);
       phase_before[std::size_t(x)] = wrap(phi - 2.0 * rate);
     }
-    tile_rate.assign(std::size_t(tiles), float(rate));
-    tile_spread.assign(std::size_t(tiles), 0.01f);
-    row_rate.assign(std::size_t(tiles) + 1, float(rate));
-    for (int x = 0; x < kWidth; ++x) {
-      const float fx = std::clamp((float(x) - 3.5f) / 8.0f, 0.0f, float(tiles - 1));
-      const int tx = std::min(int(fx), tiles - 2);
-      column_tile.push_back(tx);
-      column_weight.push_back(fx - float(tx));
-    }
+    omega.assign(std::size_t(kWidth), float(rate));
+    spread.assign(std::size_t(kWidth), 0.01f);
     row.width = kWidth;
     row.phase = phase.data();
     row.state = state.data();
     row.phase_before = phase_before.data();
     row.state_before = state_before.data();
     row.modulation = modulation.data();
-    row.tile_rate = tile_rate.data();
-    row.tile_spread = tile_spread.data();
-    row.row_rate = row_rate.data();
-    row.column_tile = column_tile.data();
-    row.column_weight = column_weight.data();
+    row.omega = omega.data();
+    row.spread = spread.data();
     for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
   }
 };
@@ -117,7 +105,7 @@ TEST(MotionKernels, TheDefinitionRecoversTheNewestPhaseOfAMovingSurface) {
   EXPECT_EQ(factor[7], 0.0f);
 }
 
-// Random rows: rates, spreads, holes, missing tiles and states of every kind, so that each
+// Random rows: rates, spreads, holes, missing rates and states of every kind, so that each
 // branch (no fringes, no rate, rejected, kept static, re-solved) occurs.
 template <typename T>
 void compareOnEveryTarget(double amplitude_max, double offset) {
@@ -135,12 +123,11 @@ void compareOnEveryTarget(double amplitude_max, double offset) {
       if (c == 2) m.phase_before[std::size_t(x)] = angle(rng);  // an edge: its own rate
       m.modulation[std::size_t(x)] = float(amplitude_max) * unit(rng);
     }
-    for (std::size_t t = 0; t < m.tile_rate.size(); ++t) {
-      m.tile_rate[t] = chance(rng) == 0 ? std::nanf("") : (unit(rng) - 0.5f) * 3.0f;
-      m.tile_spread[t] = 0.3f * unit(rng);
-      m.row_rate[t] = chance(rng) == 0 ? std::nanf("") : m.tile_rate[t] + 0.1f * (unit(rng) - 0.5f);
+    for (int x = 0; x < w; ++x) {  // smooth rates with holes (no rate) and spreads up to the limit
+      const std::size_t i = std::size_t(x);
+      m.omega[i] = chance(rng) == 0 ? std::nanf("") : m.omega[i] + 0.1f * (unit(rng) - 0.5f);
+      m.spread[i] = 0.3f * unit(rng);
     }
-    m.row_rate.back() = m.row_rate[m.row_rate.size() - 2];
     auto run = [&](bool simd, std::vector<float>& phase, std::vector<uint8_t>& state,
                    std::vector<uint8_t>& solved, std::vector<float>& factor) {
       // Out of place, every output pixel filled with garbage first: all must be written.

@@ -196,9 +196,10 @@ class MetricDecoder {
   // Tracked method's motion compensation: per 8x8 tile, the phase rate's mean and spread.
   std::vector<float> tile_sum_, tile_square_, tile_count_;
   std::vector<float> column_sum_, column_square_, column_count_;  // a tile row's, per column
-  std::vector<float> row_rate_, column_weight_;  // a row's rates between tile rows; x weights
-  std::vector<int32_t> column_tile_;
+  std::vector<float> row_rate_;                // a row's rates between tile rows, per tile
+  std::vector<float> omega_row_, spread_row_;  // ... and per pixel
   Image<uint8_t> compensated_state_;
+  std::vector<uint8_t> step_suspect_;  // separateDepthSteps(): one row's suspected steps
   struct Run {
     int32_t y, x_begin, x_end, parent;  // a row run of unwrapped pixels; union-find parent
   };

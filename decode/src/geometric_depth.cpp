@@ -102,7 +102,7 @@ GeometricDepthStats geometricDepthReference(const GeometricDepthTable& table, Im
                                             const GeometricDepthOutputs& out) {
   GeometricDepthStats stats;
   for (int y = 0; y < table.height; ++y) {
-    for (int x = 0; x < table.width; ++x) detail::geometricPixel(table, x, y, phase, modulation, texture, out, stats);
+    for (int x = 0; x < table.width; ++x) detail::depthPixel<false>(table, x, y, phase, modulation, texture, out, stats);
   }
   return stats;
 }
@@ -114,7 +114,7 @@ GeometricDepthStats depthFromCoordinatesReference(const GeometricDepthTable& tab
                                                   const GeometricDepthOutputs& out) {
   GeometricDepthStats stats;
   for (int y = 0; y < table.height; ++y) {
-    for (int x = 0; x < table.width; ++x) detail::coordinatePixel(table, x, y, coordinate, modulation, texture, out, stats);
+    for (int x = 0; x < table.width; ++x) detail::depthPixel<true>(table, x, y, coordinate, modulation, texture, out, stats);
   }
   return stats;
 }

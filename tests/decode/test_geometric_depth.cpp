@@ -34,6 +34,62 @@ struct Fixture {
   }
 };
 
+// A pass's outputs, the state given as input (copied), and how a SIMD pass's outputs must
+// match the scalar definition's.
+struct PassOut {
+  Image<float> coordinate, depth, x, y, confidence;
+  Image<uint8_t> state;
+  std::vector<CloudPoint> cloud;
+  GeometricDepthStats stats;
+  PassOut(const Image<uint8_t>& state_in, const Image<float>* coordinate_in = nullptr) {
+    const int w = state_in.width(), h = state_in.height();
+    for (Image<float>* i : {&coordinate, &depth, &x, &y, &confidence}) i->reset(w, h);
+    if (coordinate_in != nullptr)  // in place, as the decoder calls depthFromCoordinates
+      std::copy(coordinate_in->data(), coordinate_in->data() + coordinate_in->pixelCount(), coordinate.data());
+    state.reset(w, h);
+    std::copy(state_in.data(), state_in.data() + state_in.pixelCount(), state.data());
+    cloud.resize(state_in.pixelCount());
+  }
+  GeometricDepthOutputs outputs() {
+    return {coordinate.view(), depth.view(), x.view(), y.view(), confidence.view(), state.view(), cloud.data()};
+  }
+};
+
+void expectSimdMatches(const PassOut& simd, const PassOut& reference, float coordinate_tolerance) {
+  // Fused multiply-add may move a pixel lying within rounding of a range limit across it.
+  uint64_t state_differences = 0;
+  for (std::size_t i = 0; i < reference.state.pixelCount(); ++i) {
+    if (simd.state.data()[i] != reference.state.data()[i]) {
+      ++state_differences;
+      continue;
+    }
+    const float zr = reference.depth.data()[i], zs = simd.depth.data()[i];
+    if (std::isnan(zr)) {
+      ASSERT_TRUE(std::isnan(zs)) << i;
+      ASSERT_TRUE(std::isnan(simd.coordinate.data()[i])) << i;
+      ASSERT_EQ(simd.confidence.data()[i], 0.0f) << i;
+      continue;
+    }
+    ASSERT_NEAR(zs, zr, 1e-5f * zr) << i;
+    ASSERT_NEAR(simd.coordinate.data()[i], reference.coordinate.data()[i], coordinate_tolerance) << i;
+    ASSERT_NEAR(simd.x.data()[i], reference.x.data()[i], 1e-3f) << i;
+    ASSERT_NEAR(simd.y.data()[i], reference.y.data()[i], 1e-3f) << i;
+    ASSERT_EQ(simd.confidence.data()[i], reference.confidence.data()[i]) << i;
+  }
+  EXPECT_LE(state_differences, 4u);
+  EXPECT_EQ(simd.stats.points + simd.stats.rejected, reference.stats.points + reference.stats.rejected);
+  if (state_differences == 0) {
+    ASSERT_EQ(simd.stats.points, reference.stats.points);
+    for (std::size_t k = 0; k < simd.stats.points; ++k) {
+      const CloudPoint &a = simd.cloud[k], &b = reference.cloud[k];
+      ASSERT_NEAR(a.z, b.z, 1e-5f * b.z) << k;
+      ASSERT_NEAR(a.x, b.x, 1e-3f) << k;
+      ASSERT_NEAR(a.y, b.y, 1e-3f) << k;
+      ASSERT_TRUE(a.r == b.r && a.g == b.g && a.b == b.b && a.pad == 0) << k;
+    }
+  }
+}
+
 TEST(GeometricDepth, CubicFollowsTheExactTriangulation) {
   for (auto [z_min, z_max] :
        {std::pair{900.0, 1100.0}, std::pair{450.0, 650.0}, std::pair{600.0, 1600.0}}) {
@@ -110,66 +166,19 @@ TEST(GeometricDepth, SimdMatchesTheReferenceOnEveryTarget) {
           hole ? (chance(rng) < 5 ? pixel_state::kDark : pixel_state::kSaturated) : 0;
     }
   }
-  struct Out {
-    Image<float> coordinate, depth, x, y, confidence;
-    Image<uint8_t> state;
-    std::vector<CloudPoint> cloud;
-    GeometricDepthStats stats;
-  };
   auto run = [&](bool simd) {
-    Out o;
-    for (Image<float>* i : {&o.coordinate, &o.depth, &o.x, &o.y, &o.confidence}) i->reset(w, h);
-    o.state.reset(w, h);
-    std::copy(state_in.data(), state_in.data() + state_in.pixelCount(), o.state.data());
-    o.cloud.resize(state_in.pixelCount());
-    const GeometricDepthOutputs outputs{o.coordinate.view(), o.depth.view(),      o.x.view(),
-                                        o.y.view(),          o.confidence.view(), o.state.view(),
-                                        o.cloud.data()};
-    o.stats =
-        simd ? geometricDepth(f.table, phase.cview(), modulation.cview(), texture.cview(), outputs)
-             : geometricDepthReference(f.table, phase.cview(), modulation.cview(), texture.cview(),
-                                       outputs);
+    PassOut o(state_in);
+    o.stats = simd ? geometricDepth(f.table, phase.cview(), modulation.cview(), texture.cview(), o.outputs())
+                   : geometricDepthReference(f.table, phase.cview(), modulation.cview(), texture.cview(),
+                                             o.outputs());
     return o;
   };
-  const Out reference = run(false);
+  const PassOut reference = run(false);
   ASSERT_GT(reference.stats.rejected, 10000u) << "the test must exercise the range rejection";
   for (const std::string& target : availableSimdTargets()) {
     SCOPED_TRACE(target);
     ASSERT_TRUE(selectSimdTarget(target).isOk());
-    const Out simd = run(true);
-    // Fused multiply-add may move a pixel lying within rounding of a range limit across it.
-    uint64_t state_differences = 0;
-    for (std::size_t i = 0; i < reference.state.pixelCount(); ++i) {
-      if (simd.state.data()[i] != reference.state.data()[i]) {
-        ++state_differences;
-        continue;
-      }
-      const float zr = reference.depth.data()[i], zs = simd.depth.data()[i];
-      if (std::isnan(zr)) {
-        ASSERT_TRUE(std::isnan(zs)) << i;
-        ASSERT_TRUE(std::isnan(simd.coordinate.data()[i]));
-        ASSERT_EQ(simd.confidence.data()[i], 0.0f);
-        continue;
-      }
-      ASSERT_NEAR(zs, zr, 1e-5f * zr) << i;
-      ASSERT_NEAR(simd.coordinate.data()[i], reference.coordinate.data()[i], 1e-3f) << i;
-      ASSERT_NEAR(simd.x.data()[i], reference.x.data()[i], 1e-3f) << i;
-      ASSERT_NEAR(simd.y.data()[i], reference.y.data()[i], 1e-3f) << i;
-      ASSERT_EQ(simd.confidence.data()[i], reference.confidence.data()[i]) << i;
-    }
-    EXPECT_LE(state_differences, 4u);
-    EXPECT_EQ(simd.stats.points + simd.stats.rejected,
-              reference.stats.points + reference.stats.rejected);
-    if (state_differences == 0) {
-      ASSERT_EQ(simd.stats.points, reference.stats.points);
-      for (std::size_t k = 0; k < simd.stats.points; ++k) {
-        const CloudPoint &a = simd.cloud[k], &b = reference.cloud[k];
-        ASSERT_NEAR(a.z, b.z, 1e-5f * b.z) << k;
-        ASSERT_NEAR(a.x, b.x, 1e-3f) << k;
-        ASSERT_NEAR(a.y, b.y, 1e-3f) << k;
-        ASSERT_TRUE(a.r == b.r && a.g == b.g && a.b == b.b && a.pad == 0) << k;
-      }
-    }
+    expectSimdMatches(run(true), reference, 1e-3f);
   }
   ASSERT_TRUE(selectSimdTarget("auto").isOk());
 }
@@ -199,30 +208,15 @@ TEST(GeometricDepth, CoordinatePassMatchesTheReferenceAndTheTruthOnEveryTarget) 
       state_in.at(x, y) = hole ? pixel_state::kDark : 0;
     }
   }
-  struct Out {
-    Image<float> coordinate, depth, x, y, confidence;
-    Image<uint8_t> state;
-    std::vector<CloudPoint> cloud;
-    GeometricDepthStats stats;
-  };
   auto run = [&](bool simd) {
-    Out o;
-    for (Image<float>* i : {&o.depth, &o.x, &o.y, &o.confidence}) i->reset(w, h);
-    o.coordinate.reset(w, h);  // in place, as the decoder calls it
-    std::copy(coordinate.data(), coordinate.data() + coordinate.pixelCount(), o.coordinate.data());
-    o.state.reset(w, h);
-    std::copy(state_in.data(), state_in.data() + state_in.pixelCount(), o.state.data());
-    o.cloud.resize(state_in.pixelCount());
-    const GeometricDepthOutputs outputs{o.coordinate.view(), o.depth.view(),      o.x.view(),
-                                        o.y.view(),          o.confidence.view(), o.state.view(),
-                                        o.cloud.data()};
-    o.stats = simd ? depthFromCoordinates(f.table, o.coordinate.cview(), modulation.cview(),
-                                          texture.cview(), outputs)
+    PassOut o(state_in, &coordinate);
+    o.stats = simd ? depthFromCoordinates(f.table, o.coordinate.cview(), modulation.cview(), texture.cview(),
+                                          o.outputs())
                    : depthFromCoordinatesReference(f.table, o.coordinate.cview(), modulation.cview(),
-                                                   texture.cview(), outputs);
+                                                   texture.cview(), o.outputs());
     return o;
   };
-  const Out reference = run(false);
+  const PassOut reference = run(false);
   ASSERT_GT(reference.stats.rejected, 10000u) << "the test must exercise the window's limits";
   uint64_t checked = 0;
   for (std::size_t i = 0; i < truth.size(); ++i) {
@@ -245,36 +239,7 @@ TEST(GeometricDepth, CoordinatePassMatchesTheReferenceAndTheTruthOnEveryTarget) 
   for (const std::string& target : availableSimdTargets()) {
     SCOPED_TRACE(target);
     ASSERT_TRUE(selectSimdTarget(target).isOk());
-    const Out simd = run(true);
-    uint64_t state_differences = 0;
-    for (std::size_t i = 0; i < reference.state.pixelCount(); ++i) {
-      if (simd.state.data()[i] != reference.state.data()[i]) {
-        ++state_differences;  // fused multiply-add across a limit
-        continue;
-      }
-      const float zr = reference.depth.data()[i], zs = simd.depth.data()[i];
-      if (std::isnan(zr)) {
-        ASSERT_TRUE(std::isnan(zs)) << i;
-        ASSERT_TRUE(std::isnan(simd.coordinate.data()[i])) << i;
-        ASSERT_EQ(simd.confidence.data()[i], 0.0f) << i;
-        continue;
-      }
-      ASSERT_NEAR(zs, zr, 1e-5f * zr) << i;
-      ASSERT_EQ(simd.coordinate.data()[i], reference.coordinate.data()[i]) << i;
-      ASSERT_NEAR(simd.x.data()[i], reference.x.data()[i], 1e-3f) << i;
-      ASSERT_NEAR(simd.y.data()[i], reference.y.data()[i], 1e-3f) << i;
-      ASSERT_EQ(simd.confidence.data()[i], reference.confidence.data()[i]) << i;
-    }
-    EXPECT_LE(state_differences, 4u);
-    EXPECT_EQ(simd.stats.points + simd.stats.rejected, reference.stats.points + reference.stats.rejected);
-    if (state_differences == 0) {
-      ASSERT_EQ(simd.stats.points, reference.stats.points);
-      for (std::size_t k = 0; k < simd.stats.points; ++k) {
-        const CloudPoint &a = simd.cloud[k], &b = reference.cloud[k];
-        ASSERT_NEAR(a.z, b.z, 1e-5f * b.z) << k;
-        ASSERT_TRUE(a.r == b.r && a.g == b.g && a.b == b.b && a.pad == 0) << k;
-      }
-    }
+    expectSimdMatches(run(true), reference, 0.0f);  // the coordinate passes through unchanged
   }
   ASSERT_TRUE(selectSimdTarget("auto").isOk());
 }

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <numbers>
 
 #include "fringe/capture/truth_comparison.h"
@@ -523,6 +524,77 @@ TEST(MetricAccuracy, TrackedMethodCarriesOrdersPastTheMarkerAndRefusesAPriorThat
   if (refused.isOk()) {
     EXPECT_LE(measure(**truth, against.result()).outliers, 0.001);
   }
+}
+
+TEST(MetricAccuracy, TrackedMotionReferenceIsTheWindowBeforesOwnPhaseOnlyForTheNextSequence) {
+  // A moving sphere decoded window by window with its motion reference: a decoder told the
+  // windows' sequence numbers keeps each window's wrapped phase as the next one's reference
+  // (decode() then ignores cycle_before, shown by giving it a black frame) and gives depth
+  // bit-identical to a decoder that recomputes the reference every time; after a gap it
+  // recomputes.
+  auto scene = capture::parseSceneSpec("plane at=0,0,1000; sphere r=150 at=-40,0,850 vel=3,0,-1");
+  ASSERT_TRUE(scene.isOk());
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.6;
+  decode::RigCalibration rig = decode::defaultVirtualRig();
+  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
+  ASSERT_TRUE(made.isOk());
+  decode::MetricDecodeOptions options;
+  options.patterns.method = AbsoluteMethod::kTracked;
+  options.patterns.period = 20.0;
+  options.z_min = 700.0;
+  options.z_max = 1030.0;
+  auto patterns = decode::generatePatternSet(options.patterns);
+  ASSERT_TRUE(patterns.isOk());
+  std::vector<Image<uint8_t>> frames;
+  for (int f = 0; f < 8; ++f) {
+    frames.emplace_back(rig.camera.width, rig.camera.height);
+    ASSERT_TRUE((*made)->render(f, (*patterns)[std::size_t(f % 3)].cview(), frames.back().view()).isOk());
+  }
+  Image<uint8_t> black(rig.camera.width, rig.camera.height);
+  black.fill(0);
+  auto decodeWindow = [&](decode::MetricDecoder& d, int newest, bool numbered, bool black_reference,
+                          bool must_decode = true) {
+    std::vector<ImageView<const uint8_t>> views(3);
+    for (int k = newest - 2; k <= newest; ++k) views[std::size_t(k % 3)] = frames[std::size_t(k)].cview();
+    const Status status = d.decode(views, frames[std::size_t(newest)].cview(),
+                                   black_reference ? black.cview() : frames[std::size_t(newest - 3)].cview(),
+                                   numbered ? uint64_t(newest) : decode::MetricDecoder::kNoSequence);
+    if (must_decode) {
+      EXPECT_TRUE(status.isOk()) << newest << ": " << status.message();
+    }
+    if (!status.isOk()) return std::vector<float>(d.result().depth.pixelCount(), std::nanf(""));
+    return std::vector<float>(d.result().depth.data(), d.result().depth.data() + d.result().depth.pixelCount());
+  };
+  auto sameDepth = [](const std::vector<float>& a, const std::vector<float>& b) {
+    uint64_t differ = 0, valid = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      valid += std::isfinite(b[i]);  // b: the reference
+      differ += std::isnan(a[i]) ? !std::isnan(b[i]) : a[i] != b[i];
+    }
+    EXPECT_GT(valid, 40000u);
+    return differ;
+  };
+  decode::MetricDecoder fresh, kept, gap;
+  for (decode::MetricDecoder* d : {&fresh, &kept, &gap}) ASSERT_TRUE(d->prepare(rig, options).isOk());
+  std::map<int, std::vector<float>> reference;
+  for (int newest = 3; newest < 8; ++newest) reference[newest] = decodeWindow(fresh, newest, false, false);
+  EXPECT_GT(fresh.result().rejected_motion + fresh.result().cloud_size, 0u);
+  // The first numbered window has nothing kept: it needs its real reference.
+  EXPECT_EQ(sameDepth(decodeWindow(kept, 3, true, false), reference[3]), 0u);
+  for (int newest = 4; newest < 8; ++newest) {
+    SCOPED_TRACE(newest);
+    EXPECT_EQ(sameDepth(decodeWindow(kept, newest, true, true), reference[newest]), 0u)
+        << "the kept phase of window " << newest - 1 << " is the reference";
+  }
+  // A window after a gap: the kept phase is of window 4, not 5; the reference is recomputed
+  // from cycle_before (a black one there gives no motion reference worth the name: different).
+  decodeWindow(gap, 3, true, false);
+  decodeWindow(gap, 4, true, false);
+  EXPECT_EQ(sameDepth(decodeWindow(gap, 6, true, false), reference[6]), 0u);
+  decodeWindow(gap, 3, true, false);
+  EXPECT_GT(sameDepth(decodeWindow(gap, 5, true, true, false), reference[5]), 0u)
+      << "after window 3, window 5 must not take 3's phase as its reference";
 }
 
 }  // namespace

@@ -232,9 +232,11 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
                               raw_sequence_ + 1 == newest_sequence && raw_phase_.width() == w &&
                               raw_phase_.height() == h;
   raw_sequence_ = kNoSequence;
-  if (reference_kept) {
+  if (reference_kept) {  // the previous decode's wrap outputs become the reference
     std::swap(previous_phase_, raw_phase_);
     std::swap(scratch_state_, raw_state_);
+    std::swap(scratch_modulation_, r.modulation);
+    r.modulation.reset(w, h);
   }
   if (compensate) {
     raw_phase_.reset(w, h);

@@ -59,8 +59,10 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
     const float noise = 3.5f / std::max(row.modulation[x], 1.0f);
     const float departure = std::fabs(d - omega);
     const float spread = row.spread[x];
+    const float b = row.modulation[x], b_before = row.modulation_before[x];
+    const bool amplitude_changed = std::max(b, b_before) > kAmplitudeChange * std::min(b, b_before) + 3.5f;
     if (std::fabs(d) > kMaxPhaseRate || departure > kRateDeparture + noise ||
-        spread > kRateSpread + 0.3f * noise) {
+        spread > kRateSpread + 0.3f * noise || amplitude_changed) {
       out.state[x] = pixel_state::kRemoved;
       ++rejected;
       continue;
@@ -114,7 +116,7 @@ template uint64_t compensateRowReference(const MotionRow&, const uint16_t*, cons
 // kMaxPhaseRate (limbs: the linear motion model no longer holds), gets no depth. The per-row
 // work is motion_kernels.h's (SIMD); this function owns the tiles. In: raw_phase_/raw_state_
 // (this window), previous_phase_/scratch_state_ (the window one frame earlier); out:
-// result_.wrapped and result_.state.
+// result_.wrapped and result_.state; scratch_modulation_ is the window before's amplitude.
 template <typename T>
 void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot) {
   using namespace detail;
@@ -210,6 +212,7 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     row.phase_before = previous_phase_.row(y);
     row.state_before = scratch_state_.row(y);
     row.modulation = r.modulation.row(y);
+    row.modulation_before = scratch_modulation_.row(y);
     const MotionRowOutputs out{r.wrapped.row(y), r.state.row(y), compensated_state_.row(y), motion_factor_.row(y)};
     r.rejected_motion += compensateRow(row, frames[0].row(y), frames[1].row(y), frames[2].row(y), out);
   }

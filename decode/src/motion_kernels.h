@@ -16,6 +16,7 @@ constexpr float kMaxPhaseRate = 1.5f;   // rad per frame: 4.8 px at a 20 px peri
 constexpr float kRateDeparture = 0.25f;
 constexpr float kRateSpread = 0.2f;
 constexpr float kStaticRate = 0.01f;    // rad per frame: under the static phase noise
+constexpr float kAmplitudeChange = 1.15f;  // ratio of this window's B to the previous one's
 
 // Pass 1, one row: for each column where both windows have fringes and the wrapped phase
 // difference d (this window's phase minus the previous window's, folded to [-pi, pi]) is at
@@ -29,8 +30,11 @@ void accumulateRates(const float* phase, const float* phase_before, const uint8_
 // Pass 2, one row. Per pixel with fringes (state 0), with the rate omega the driver
 // interpolated for it (NaN: none) and its tile's spread:
 //   - no rate, or no fringes one window ago: factor 1, phase kept;
-//   - |d| > kMaxPhaseRate, |d - omega| beyond kRateDeparture + noise, or the tile's spread
-//     beyond kRateSpread + 0.3 noise (noise = 3.5 / B): state kRemoved, factor 0, counted;
+//   - |d| > kMaxPhaseRate, |d - omega| beyond kRateDeparture + noise, the tile's spread
+//     beyond kRateSpread + 0.3 noise (noise = 3.5 / B), or the fringe amplitude changed from
+//     the window before by more than kAmplitudeChange (plus 3.5 grey levels: its noise), as it
+//     does where the window's frames see two surfaces (an occluding edge moving over the
+//     pixel): state kRemoved, factor 0, counted;
 //   - else factor 1 - 0.5 min(1, departure / limit) - 0.5 |omega| / kMaxPhaseRate, and where
 //     |omega| >= kStaticRate the three-step system is re-solved with the shifts
 //     delta_k + omega tau_k (tau_k = -age[k] frames), giving the phase at the newest frame's
@@ -43,6 +47,7 @@ struct MotionRow {
   const float* phase_before = nullptr;
   const uint8_t* state_before = nullptr;
   const float* modulation = nullptr;
+  const float* modulation_before = nullptr;
   const float* omega = nullptr;   // per pixel: the phase rate, rad per frame (NaN: none)
   const float* spread = nullptr;  // per pixel: the standard deviation of its tile's rates
   int age[3] = {0, 1, 2};  // frames[k] was taken age[k] frames before the newest

@@ -70,6 +70,7 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
   const auto spread_limit = hn::Set(df, detail::kRateSpread);
   const auto static_rate = hn::Set(df, detail::kStaticRate);
   const auto noise_scale = hn::Set(df, 3.5f), spread_noise = hn::Set(df, 0.3f);
+  const auto amplitude_change = hn::Set(df, detail::kAmplitudeChange);
   const auto pi = hn::Set(df, float(std::numbers::pi)), two_pi = hn::Set(df, float(2.0 * std::numbers::pi));
   const auto removed = hn::Set(di, pixel_state::kRemoved);
   const float cos_delta[3] = {-0.5f, 1.0f, -0.5f};
@@ -93,11 +94,15 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
         hn::RebindMask(df, hn::Eq(hn::PromoteTo(di, hn::LoadU(du8, row.state_before + x)), zero_i));
     const auto compare = hn::And(active, hn::And(before_ok, rate_known));
     const auto d = foldToPi(df, hn::Sub(phase, hn::LoadU(df, row.phase_before + x)));
-    const auto noise = hn::Div(noise_scale, hn::Max(hn::LoadU(df, row.modulation + x), one));
+    const auto noise = hn::Div(noise_scale, hn::Max(hn::LoadU(df, row.modulation + x), one));  // 3.5 / B
     const auto departure = hn::Abs(hn::Sub(d, omega));
     const auto limit = hn::Add(departure_limit, noise);
     const auto spread = hn::LoadU(df, row.spread + x);
-    const auto too_fast = hn::Or(hn::Gt(hn::Abs(d), max_rate), hn::Gt(departure, limit));
+    const auto b = hn::LoadU(df, row.modulation + x), b_before = hn::LoadU(df, row.modulation_before + x);
+    const auto amplitude_changed =
+        hn::Gt(hn::Max(b, b_before), hn::Add(hn::Mul(amplitude_change, hn::Min(b, b_before)), noise_scale));
+    const auto too_fast =
+        hn::Or(hn::Or(hn::Gt(hn::Abs(d), max_rate), hn::Gt(departure, limit)), amplitude_changed);
     const auto reject =
         hn::And(compare, hn::Or(too_fast, hn::Gt(spread, hn::MulAdd(spread_noise, noise, spread_limit))));
     const auto keep = hn::AndNot(reject, compare);
@@ -162,6 +167,7 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
     tail.phase_before += x;
     tail.state_before += x;
     tail.modulation += x;
+    tail.modulation_before += x;
     tail.omega += x;
     tail.spread += x;
     rejected += detail::compensateRowReference(tail, i0 + x, i1 + x, i2 + x,

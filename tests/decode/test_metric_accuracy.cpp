@@ -597,5 +597,93 @@ TEST(MetricAccuracy, TrackedMotionReferenceIsTheWindowBeforesOwnPhaseOnlyForTheN
       << "after window 3, window 5 must not take 3's phase as its reference";
 }
 
+TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurfaceOrNone) {
+  // A sphere moving 4 mm/frame sideways before a wall: every frame uncovers a crescent of wall.
+  // A pixel whose window mixes both surfaces (sphere in one of its three frames, wall in
+  // another) has no true phase and must get no depth; the first window whose frames and motion
+  // reference all show wall follows windows that mixed them, so its prior is wrong or missing:
+  // its order must come from the wall around it (that region is tracked), never from where it
+  // was.
+  auto scene = capture::parseSceneSpec("plane at=0,0,1000; sphere r=140 at=-80,0,800 vel=4,0,0");
+  ASSERT_TRUE(scene.isOk());
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.6;
+  decode::RigCalibration rig = decode::defaultVirtualRig();
+  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
+  ASSERT_TRUE(made.isOk());
+  decode::MetricDecodeOptions options;
+  options.patterns.method = AbsoluteMethod::kTracked;
+  options.patterns.period = 20.0;
+  options.z_min = 620.0;
+  options.z_max = 1030.0;
+  auto patterns = decode::generatePatternSet(options.patterns);
+  ASSERT_TRUE(patterns.isOk());
+  constexpr int kFrames = 14;
+  std::vector<Image<uint8_t>> frames;
+  std::vector<Image<float>> truth_depth;  // per frame (truth() keeps only its latest)
+  for (int f = 0; f < kFrames; ++f) {
+    frames.emplace_back(rig.camera.width, rig.camera.height);
+    ASSERT_TRUE((*made)->render(f, (*patterns)[std::size_t(f % 3)].cview(), frames.back().view()).isOk());
+    auto truth = (*made)->truth(f);
+    ASSERT_TRUE(truth.isOk());
+    truth_depth.emplace_back((*truth)->depth.width(), (*truth)->depth.height());
+    std::copy((*truth)->depth.data(), (*truth)->depth.data() + (*truth)->depth.pixelCount(),
+              truth_depth.back().data());
+  }
+  decode::MetricDecoder decoder;
+  ASSERT_TRUE(decoder.prepare(rig, options).isOk());
+  decode::SequentialOrderTrack track;
+  decoder.setOrderTrack(&track);
+  uint64_t uncovered = 0, uncovered_decoded = 0, uncovered_wrong = 0;
+  uint64_t mixed = 0, mixed_decoded = 0, mixed_wrong = 0, tracked_windows = 0;
+  auto wall = [&](int f, std::size_t i) { return truth_depth[std::size_t(f)].data()[i] > 990.0f; };
+  auto sphere = [&](int f, std::size_t i) { return truth_depth[std::size_t(f)].data()[i] < 960.0f; };
+  for (int newest = 3; newest < kFrames; ++newest) {
+    std::vector<ImageView<const uint8_t>> views(3);
+    for (int k = newest - 2; k <= newest; ++k) views[std::size_t(k % 3)] = frames[std::size_t(k)].cview();
+    const Status status = decoder.decode(views, frames[std::size_t(newest)].cview(),
+                                         frames[std::size_t(newest - 3)].cview(), uint64_t(newest));
+    ASSERT_TRUE(status.isOk()) << newest << ": " << status.message();
+    tracked_windows += decoder.result().tracked_regions > 0;
+    if (newest < 5) continue;  // the track has windows behind it from here on
+    auto truth = (*made)->truth(newest);
+    ASSERT_TRUE(truth.isOk());
+    const GroundTruth& now = **truth;
+    EXPECT_LE(measure(now, decoder.result()).outliers, 0.002) << newest;
+    for (std::size_t i = 0; i < now.depth.pixelCount(); ++i) {
+      if (now.visibility.data()[i] != GroundTruth::kLit) continue;
+      const float z = decoder.result().depth.data()[i];
+      const bool off = std::isfinite(z) && std::fabs(z - now.depth.data()[i]) > 5.0f;
+      // Uncovered: the first window whose frames and motion reference (the frame a cycle
+      // before) all see wall.
+      const bool all_wall = wall(newest, i) && wall(newest - 1, i) && wall(newest - 2, i) && wall(newest - 3, i);
+      if (all_wall && sphere(newest - 4, i)) {
+        ++uncovered;
+        uncovered_decoded += std::isfinite(z);
+        uncovered_wrong += off;
+      }
+      const bool any_wall = wall(newest, i) || wall(newest - 1, i) || wall(newest - 2, i);
+      const bool any_sphere = sphere(newest, i) || sphere(newest - 1, i) || sphere(newest - 2, i);
+      if (any_wall && any_sphere) {
+        ++mixed;
+        mixed_decoded += std::isfinite(z);
+        mixed_wrong += off;
+      }
+    }
+  }
+  auto n = [](uint64_t v) { return static_cast<unsigned long long>(v); };
+  std::printf("pixels uncovered by the sphere: %llu, decoded %llu, more than 5 mm off %llu; pixels "
+              "whose window mixes sphere and wall: %llu, decoded %llu, more than 5 mm off %llu\n",
+              n(uncovered), n(uncovered_decoded), n(uncovered_wrong), n(mixed), n(mixed_decoded), n(mixed_wrong));
+  EXPECT_GE(tracked_windows, 8u) << "the windows must carry orders from one to the next";
+  EXPECT_GT(uncovered, 300u) << "the motion must uncover wall";
+  EXPECT_EQ(uncovered_wrong, 0u) << "an uncovered pixel took an order from where it was";
+  EXPECT_GT(uncovered_decoded, uncovered / 3) << "uncovered wall must rejoin the wall, not stay empty";
+  // Of the pixels whose window mixes the two surfaces the motion checks (rate, tile spread,
+  // amplitude against the window before) remove all but about 2 %; those few keep a wrong
+  // depth (about 0.15 % of each frame's decoded pixels, along the sphere's moving outline).
+  EXPECT_LE(mixed_wrong, mixed / 40) << "a window that mixes two surfaces has no true phase";
+}
+
 }  // namespace
 }  // namespace fringe

@@ -29,7 +29,7 @@ template <typename T>
 struct MovingRow {
   static constexpr int kWidth = 203;  // not a multiple of any vector width: the tail runs too
   std::vector<T> frames[3];
-  std::vector<float> phase, phase_before, modulation, truth;
+  std::vector<float> phase, phase_before, modulation, modulation_before, truth;
   std::vector<uint8_t> state, state_before;
   std::vector<float> omega, spread;
   MotionRow row;
@@ -39,6 +39,7 @@ struct MovingRow {
     phase.resize(kWidth);
     phase_before.resize(kWidth);
     modulation.assign(kWidth, float(amplitude));
+    modulation_before = modulation;
     truth.resize(kWidth);
     state.assign(kWidth, 0);
     state_before.assign(kWidth, 0);
@@ -63,6 +64,7 @@ struct MovingRow {
     row.phase_before = phase_before.data();
     row.state_before = state_before.data();
     row.modulation = modulation.data();
+    row.modulation_before = modulation_before.data();
     row.omega = omega.data();
     row.spread = spread.data();
     for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
@@ -92,17 +94,23 @@ TEST(MotionKernels, TheDefinitionRecoversTheNewestPhaseOfAMovingSurface) {
       EXPECT_GT(uncompensated, 10 * worst);
     }
   }
-  // A pixel whose own rate departs from its tile's (an edge sweeping over it) is removed.
+  // A pixel whose own rate departs from its tile's (an edge sweeping over it) is removed, and
+  // so is one whose fringe amplitude changed since the window before (another surface in one
+  // of its frames); an amplitude within kAmplitudeChange of it is kept.
   MovingRow<uint16_t> m(0.5, 2, 20000.0, 30000.0, rng);
   m.phase_before[7] = wrap(m.phase[7] - 1.2);
+  m.modulation_before[20] = 0.7f * m.modulation[20];
+  m.modulation_before[30] = 0.9f * m.modulation[30];
   std::vector<uint8_t> solved(MovingRow<uint16_t>::kWidth, pixel_state::kRemoved);
   std::vector<float> factor(MovingRow<uint16_t>::kWidth);
   EXPECT_EQ(detail::compensateRowReference(m.row, m.frames[0].data(), m.frames[1].data(), m.frames[2].data(),
                                            MotionRowOutputs{m.phase.data(), m.state.data(), solved.data(),
                                                             factor.data()}),
-            1u);
+            2u);
   EXPECT_EQ(m.state[7], pixel_state::kRemoved);
   EXPECT_EQ(factor[7], 0.0f);
+  EXPECT_EQ(m.state[20], pixel_state::kRemoved);
+  EXPECT_EQ(m.state[30], 0);
 }
 
 // Random rows: rates, spreads, holes, missing rates and states of every kind, so that each
@@ -122,6 +130,9 @@ void compareOnEveryTarget(double amplitude_max, double offset) {
       if (c == 1) m.state_before[std::size_t(x)] = pixel_state::kSaturated;
       if (c == 2) m.phase_before[std::size_t(x)] = angle(rng);  // an edge: its own rate
       m.modulation[std::size_t(x)] = float(amplitude_max) * unit(rng);
+      // The window before's amplitude: mostly the same, sometimes another surface's.
+      m.modulation_before[std::size_t(x)] =
+          m.modulation[std::size_t(x)] * (c == 3 ? 0.5f + unit(rng) : 1.0f + 0.05f * (unit(rng) - 0.5f));
     }
     for (int x = 0; x < w; ++x) {  // smooth rates with holes (no rate) and spreads up to the limit
       const std::size_t i = std::size_t(x);

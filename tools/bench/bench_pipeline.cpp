@@ -67,6 +67,7 @@ struct RecordConfig {
   std::string name;
   io::mcap::Compression depth, images;
   bool u16 = false;
+  bool points = false;  // also /fringe/points (record --record-points)
 };
 
 Result<std::vector<RecordConfig>> parseRecordConfigs(const std::string& list) {
@@ -92,6 +93,7 @@ struct RecordBenchOptions {
   double fps = 60.0;  // frame rate fed to the recorder
   std::string compressions = "zstd,lz4/lz4,lz4/zstd,zstd/none,none";  // the first: the default
   bool u16 = false;
+  bool points = false;
   std::string dir = "./fringe-bench-record";
   bool keep = false;
   std::vector<std::string> check() const {
@@ -213,13 +215,17 @@ int benchRecord(int argc, char** argv) {
       "and prints per size and compression: the write rate (MB/s), the file size per frame, the\n"
       "writer thread's CPU per frame and as a share of one core, and frames dropped because the\n"
       "disk fell behind. Files go to --dir (removed afterwards unless --keep). Compression pairs\n"
-      "are DEPTH,IMAGES (zstd|lz4|none); the first is the default the recorder uses.");
+      "are DEPTH,IMAGES (zstd|lz4|none); the first is the default the recorder uses; --points adds\n"
+      "the point cloud of every frame to it.");
   RecordBenchOptions o;
   bindSizes(p, o.sizes);
   p.bind("frames", o.frames, "N", "frames recorded per configuration");
   p.bind("fps", o.fps, "RATE", "frame rate fed to the recorder");
   p.bind("compressions", o.compressions, "LIST", "DEPTH,IMAGES pairs separated by '/'");
   p.bindFlag("u16", o.u16, "also time 16-bit depth (16UC1, 0.1 mm) with the default compression");
+  p.bindFlag("points", o.points,
+             "also time the default compression with the point cloud of every frame (/fringe/points, "
+             "as record --record-points)");
   p.bind("dir", o.dir, "DIR", "where the recordings are written");
   p.bindFlag("keep", o.keep, "keep the recordings");
   if (const auto code = parseCommandLine(p, "bench record", argc, argv, false)) return *code;
@@ -229,6 +235,9 @@ int benchRecord(int argc, char** argv) {
   if (o.u16 && !configs.empty())
     configs.push_back(
         {configs.front().name + " u16", configs.front().depth, configs.front().images, true});
+  if (o.points && !configs.empty())
+    configs.push_back({configs.front().name + " +points", configs.front().depth, configs.front().images, false,
+                       true});
   const std::filesystem::path dir(o.dir);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -260,6 +269,7 @@ int benchRecord(int argc, char** argv) {
       }
       r.has_camera = true;
       r.camera = rig.camera;
+      r.point_cloud = config.points;
       auto recorder = io::DepthRecorder::start(r);
       if (!recorder) return reportFailure("bench", recorder.status());
       decode::DepthFramePool pool(r.queue_frames + 4,
@@ -282,6 +292,10 @@ int benchRecord(int argc, char** argv) {
                   f.confidence.data());
         std::copy(from.texture.data(), from.texture.data() + from.texture.pixelCount(),
                   f.texture.data());
+        if (config.points) {
+          std::copy(from.cloud.begin(), from.cloud.begin() + std::ptrdiff_t(from.points), f.cloud.begin());
+          f.points = from.points;
+        }
         f.sequence = uint64_t(i);
         f.captured = monotonicNow();
         (*recorder)->submit(std::move(*handle).share());

@@ -111,6 +111,8 @@ Result<std::vector<decode::DepthFrame>> renderedDepthFrames(int w, int h, int co
     std::copy(f->confidence.data(), f->confidence.data() + f->confidence.pixelCount(),
               copy.confidence.data());
     std::copy(f->texture.data(), f->texture.data() + f->texture.pixelCount(), copy.texture.data());
+    std::copy(f->cloud.begin(), f->cloud.begin() + std::ptrdiff_t(f->points), copy.cloud.begin());
+    copy.points = f->points;
     frames.push_back(std::move(copy));
   };
   auto pipe = pipeline::Pipeline::create(std::move(bench->camera), bench->rig, options);

@@ -273,7 +273,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     }
     motion_factor_.reset(w, h);
     if (spec.method == AbsoluteMethod::kTracked) {
-      compensateMotion(frames, slot);
+      compensateMotion(frames, cycle_before, slot, params.to_8bit);
     } else {
     const float reject = float(options_.motion_reject_radians);
     for (int y = 0; y < h; ++y) {

@@ -36,7 +36,7 @@ void accumulateRatesReference(const float* phase, const float* phase_before, con
 }
 
 template <typename T>
-uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, const T* i2,
+uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, const T* i2, const T* i_before,
                                 const MotionRowOutputs& out) {
   constexpr float kTwoPiF = float(2.0 * std::numbers::pi), kPiF = float(std::numbers::pi);
   constexpr float kInverseTwoPiF = float(0.5 / std::numbers::pi);
@@ -69,17 +69,19 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
     }
     out.factor[x] = 1.0f - 0.5f * std::min(1.0f, departure / (kRateDeparture + noise)) -
                     0.5f * std::fabs(omega) / kMaxPhaseRate;
-    // A rate under the static phase noise moves the phase by less than that: nothing to solve.
-    if (std::fabs(omega) < kStaticRate) continue;
-    // cos and sin of omega tau for tau = -1, -2 (|omega| <= 1.5: Taylor to the 9th/8th order).
+    // cos and sin of omega tau for tau = -1, -2, -3 (|omega| <= 1.5: Taylor to the 9th/8th
+    // order, then the double- and triple-angle forms).
     const float o2 = omega * omega;
     const float c1 = 1.0f - o2 * (0.5f - o2 * (1.0f / 24 - o2 * (1.0f / 720 - o2 * (1.0f / 40320))));
     const float s1 = omega * (1.0f - o2 * (1.0f / 6 - o2 * (1.0f / 120 - o2 * (1.0f / 5040 - o2 * (1.0f / 362880)))));
-    const float cos_tau[3] = {1.0f, c1, 2.0f * c1 * c1 - 1.0f};
-    const float sin_tau[3] = {0.0f, -s1, -2.0f * s1 * c1};  // sin(-omega), sin(-2 omega)
+    const float cos_tau[4] = {1.0f, c1, 2.0f * c1 * c1 - 1.0f, c1 * (4.0f * c1 * c1 - 3.0f)};
+    // sin(-omega), sin(-2 omega), sin(-3 omega)
+    const float sin_tau[4] = {0.0f, -s1, -2.0f * s1 * c1, -s1 * (3.0f - 4.0f * s1 * s1)};
     float ct[3], st[3];
+    int newest = 0;
     for (int k = 0; k < 3; ++k) {
       const int age = row.age[k];
+      if (age == 0) newest = k;
       ct[k] = cos_delta[k] * cos_tau[age] - sin_delta[k] * sin_tau[age];
       st[k] = sin_delta[k] * cos_tau[age] + cos_delta[k] * sin_tau[age];
     }
@@ -87,6 +89,21 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
     const float a0 = ct[0] - ct[1], b0 = st[0] - st[1], a2 = ct[2] - ct[1], b2 = st[2] - st[1];
     const float det = b0 * a2 - a0 * b2;
     if (std::fabs(det) < 1e-3f) continue;  // |omega| far beyond the limit: cannot happen
+    // The fit I_k = A + B cos(phi + delta_k + omega tau_k): B cos phi, B sin phi, A; then the
+    // frame a cycle before the newest, predicted, against the one taken.
+    const float b_cos = (b0 * d2 - b2 * d0) / det, b_sin = (a0 * d2 - a2 * d0) / det;
+    const float mean = float(i1[x]) - (b_cos * ct[1] - b_sin * st[1]);
+    const float cos_back = cos_delta[newest] * cos_tau[3] - sin_delta[newest] * sin_tau[3];
+    const float sin_back = sin_delta[newest] * cos_tau[3] + cos_delta[newest] * sin_tau[3];
+    const float predicted = mean + b_cos * cos_back - b_sin * sin_back;
+    if (std::fabs(float(i_before[x]) - predicted) * row.to_8bit > kFrameResidual * b + 4.0f) {
+      out.state[x] = pixel_state::kRemoved;
+      out.factor[x] = 0.0f;
+      ++rejected;
+      continue;
+    }
+    // A rate under the static phase noise moves the phase by less than that: nothing to solve.
+    if (std::fabs(omega) < kStaticRate) continue;
     // atan2 needs only the sign of the determinant, not the division.
     const float sign = det > 0.0f ? 1.0f : -1.0f;
     const float cos_part = sign * (b0 * d2 - b2 * d0), sin_part = sign * (a0 * d2 - a2 * d0);
@@ -99,9 +116,9 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
 }
 
 template uint64_t compensateRowReference(const MotionRow&, const uint8_t*, const uint8_t*, const uint8_t*,
-                                         const MotionRowOutputs&);
+                                         const uint8_t*, const MotionRowOutputs&);
 template uint64_t compensateRowReference(const MotionRow&, const uint16_t*, const uint16_t*, const uint16_t*,
-                                         const MotionRowOutputs&);
+                                         const uint16_t*, const MotionRowOutputs&);
 
 }  // namespace detail
 
@@ -118,7 +135,8 @@ template uint64_t compensateRowReference(const MotionRow&, const uint16_t*, cons
 // (this window), previous_phase_/scratch_state_ (the window one frame earlier); out:
 // result_.wrapped and result_.state; scratch_modulation_ is the window before's amplitude.
 template <typename T>
-void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot) {
+void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& frames, ImageView<const T> cycle_before,
+                                     int newest_slot, float to_8bit) {
   using namespace detail;
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
@@ -159,6 +177,7 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   compensated_state_.fill(pixel_state::kRemoved);
   MotionRow row;
   row.width = w;
+  row.to_8bit = to_8bit;
   row.omega = omega_row_.data();
   row.spread = spread_row_.data();
   for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
@@ -214,12 +233,15 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     row.modulation = r.modulation.row(y);
     row.modulation_before = scratch_modulation_.row(y);
     const MotionRowOutputs out{r.wrapped.row(y), r.state.row(y), compensated_state_.row(y), motion_factor_.row(y)};
-    r.rejected_motion += compensateRow(row, frames[0].row(y), frames[1].row(y), frames[2].row(y), out);
+    r.rejected_motion +=
+        compensateRow(row, frames[0].row(y), frames[1].row(y), frames[2].row(y), cycle_before.row(y), out);
   }
   if (!phase_correction_.isIdentity()) phase_correction_.correct(r.wrapped.view(), compensated_state_.cview());
 }
 
-template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint8_t>>&, int);
-template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint16_t>>&, int);
+template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint8_t>>&, ImageView<const uint8_t>,
+                                             int, float);
+template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint16_t>>&, ImageView<const uint16_t>,
+                                             int, float);
 
 }  // namespace fringe::decode

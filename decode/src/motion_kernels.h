@@ -17,6 +17,7 @@ constexpr float kRateDeparture = 0.25f;
 constexpr float kRateSpread = 0.2f;
 constexpr float kStaticRate = 0.01f;    // rad per frame: under the static phase noise
 constexpr float kAmplitudeChange = 1.15f;  // ratio of this window's B to the previous one's
+constexpr float kFrameResidual = 0.25f;    // of B: the frame a cycle back against the fit
 
 // Pass 1, one row: for each column where both windows have fringes and the wrapped phase
 // difference d (this window's phase minus the previous window's, folded to [-pi, pi]) is at
@@ -34,7 +35,10 @@ void accumulateRates(const float* phase, const float* phase_before, const uint8_
 //     beyond kRateSpread + 0.3 noise (noise = 3.5 / B), or the fringe amplitude changed from
 //     the window before by more than kAmplitudeChange (plus 3.5 grey levels: its noise), as it
 //     does where the window's frames see two surfaces (an occluding edge moving over the
-//     pixel): state kRemoved, factor 0, counted;
+//     pixel), or the frame one cycle before the newest (i_before: the same pattern three frames
+//     earlier) departing from what the compensated fit predicts for it by more than
+//     kFrameResidual B + 4 grey levels (a fourth observation of the pixel that a window mixing
+//     two surfaces cannot also explain): state kRemoved, factor 0, counted;
 //   - else factor 1 - 0.5 min(1, departure / limit) - 0.5 |omega| / kMaxPhaseRate, and where
 //     |omega| >= kStaticRate the three-step system is re-solved with the shifts
 //     delta_k + omega tau_k (tau_k = -age[k] frames), giving the phase at the newest frame's
@@ -51,6 +55,7 @@ struct MotionRow {
   const float* omega = nullptr;   // per pixel: the phase rate, rad per frame (NaN: none)
   const float* spread = nullptr;  // per pixel: the standard deviation of its tile's rates
   int age[3] = {0, 1, 2};  // frames[k] was taken age[k] frames before the newest
+  float to_8bit = 1.0f;    // frame values to the 8-bit grey levels B is measured in
 };
 
 struct MotionRowOutputs {
@@ -61,12 +66,13 @@ struct MotionRowOutputs {
 };
 
 // Returns the number of pixels the row rejected.
+// i0..i2: the window's frames (frames[k]); i_before: the frame one cycle before the newest.
 template <typename T>
-uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, const T* i2,
+uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, const T* i2, const T* i_before,
                                 const MotionRowOutputs& out);
 uint64_t compensateRow(const MotionRow& row, const uint8_t* i0, const uint8_t* i1, const uint8_t* i2,
-                       const MotionRowOutputs& out);
-uint64_t compensateRow(const MotionRow& row, const uint16_t* i0, const uint16_t* i1,
-                       const uint16_t* i2, const MotionRowOutputs& out);
+                       const uint8_t* i_before, const MotionRowOutputs& out);
+uint64_t compensateRow(const MotionRow& row, const uint16_t* i0, const uint16_t* i1, const uint16_t* i2,
+                       const uint16_t* i_before, const MotionRowOutputs& out);
 
 }  // namespace fringe::decode::detail

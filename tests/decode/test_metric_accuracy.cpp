@@ -528,10 +528,10 @@ TEST(MetricAccuracy, TrackedMethodCarriesOrdersPastTheMarkerAndRefusesAPriorThat
 
 TEST(MetricAccuracy, TrackedMotionReferenceIsTheWindowBeforesOwnPhaseOnlyForTheNextSequence) {
   // A moving sphere decoded window by window with its motion reference: a decoder told the
-  // windows' sequence numbers keeps each window's wrapped phase as the next one's reference
-  // (decode() then ignores cycle_before, shown by giving it a black frame) and gives depth
-  // bit-identical to a decoder that recomputes the reference every time; after a gap it
-  // recomputes.
+  // windows' sequence numbers keeps each window's wrapped phase as the next one's reference and
+  // gives depth bit-identical to a decoder that recomputes the reference every time; told a
+  // wrong number it would use the wrong window's phase (shown: the promise is the caller's);
+  // after a gap it recomputes.
   auto scene = capture::parseSceneSpec("plane at=0,0,1000; sphere r=150 at=-40,0,850 vel=3,0,-1");
   ASSERT_TRUE(scene.isOk());
   capture::PhotometricOptions photometric;
@@ -551,18 +551,14 @@ TEST(MetricAccuracy, TrackedMotionReferenceIsTheWindowBeforesOwnPhaseOnlyForTheN
     frames.emplace_back(rig.camera.width, rig.camera.height);
     ASSERT_TRUE((*made)->render(f, (*patterns)[std::size_t(f % 3)].cview(), frames.back().view()).isOk());
   }
-  Image<uint8_t> black(rig.camera.width, rig.camera.height);
-  black.fill(0);
-  auto decodeWindow = [&](decode::MetricDecoder& d, int newest, bool numbered, bool black_reference,
-                          bool must_decode = true) {
+  // `label`: the sequence number given for the window (its newest frame's unless a test lies).
+  auto decodeWindow = [&](decode::MetricDecoder& d, int newest, bool numbered, int label = -1) {
     std::vector<ImageView<const uint8_t>> views(3);
     for (int k = newest - 2; k <= newest; ++k) views[std::size_t(k % 3)] = frames[std::size_t(k)].cview();
-    const Status status = d.decode(views, frames[std::size_t(newest)].cview(),
-                                   black_reference ? black.cview() : frames[std::size_t(newest - 3)].cview(),
-                                   numbered ? uint64_t(newest) : decode::MetricDecoder::kNoSequence);
-    if (must_decode) {
-      EXPECT_TRUE(status.isOk()) << newest << ": " << status.message();
-    }
+    const Status status =
+        d.decode(views, frames[std::size_t(newest)].cview(), frames[std::size_t(newest - 3)].cview(),
+                 numbered ? uint64_t(label >= 0 ? label : newest) : decode::MetricDecoder::kNoSequence);
+    EXPECT_TRUE(status.isOk()) << newest << ": " << status.message();
     if (!status.isOk()) return std::vector<float>(d.result().depth.pixelCount(), std::nanf(""));
     return std::vector<float>(d.result().depth.data(), d.result().depth.data() + d.result().depth.pixelCount());
   };
@@ -578,23 +574,19 @@ TEST(MetricAccuracy, TrackedMotionReferenceIsTheWindowBeforesOwnPhaseOnlyForTheN
   decode::MetricDecoder fresh, kept, gap;
   for (decode::MetricDecoder* d : {&fresh, &kept, &gap}) ASSERT_TRUE(d->prepare(rig, options).isOk());
   std::map<int, std::vector<float>> reference;
-  for (int newest = 3; newest < 8; ++newest) reference[newest] = decodeWindow(fresh, newest, false, false);
+  for (int newest = 3; newest < 8; ++newest) reference[newest] = decodeWindow(fresh, newest, false);
   EXPECT_GT(fresh.result().rejected_motion + fresh.result().cloud_size, 0u);
-  // The first numbered window has nothing kept: it needs its real reference.
-  EXPECT_EQ(sameDepth(decodeWindow(kept, 3, true, false), reference[3]), 0u);
-  for (int newest = 4; newest < 8; ++newest) {
+  for (int newest = 3; newest < 8; ++newest) {
     SCOPED_TRACE(newest);
-    EXPECT_EQ(sameDepth(decodeWindow(kept, newest, true, true), reference[newest]), 0u)
-        << "the kept phase of window " << newest - 1 << " is the reference";
+    EXPECT_EQ(sameDepth(decodeWindow(kept, newest, true), reference[newest]), 0u);
   }
-  // A window after a gap: the kept phase is of window 4, not 5; the reference is recomputed
-  // from cycle_before (a black one there gives no motion reference worth the name: different).
-  decodeWindow(gap, 3, true, false);
-  decodeWindow(gap, 4, true, false);
-  EXPECT_EQ(sameDepth(decodeWindow(gap, 6, true, false), reference[6]), 0u);
-  decodeWindow(gap, 3, true, false);
-  EXPECT_GT(sameDepth(decodeWindow(gap, 5, true, true, false), reference[5]), 0u)
-      << "after window 3, window 5 must not take 3's phase as its reference";
+  // Window 3 passed off as window 4: window 5 then takes window 3's phase as its reference.
+  decodeWindow(gap, 3, true, 4);
+  EXPECT_GT(sameDepth(decodeWindow(gap, 5, true), reference[5]), 0u)
+      << "the kept phase is used without looking at the frames";
+  // A gap: after window 3, window 5 recomputes its reference from its frames.
+  decodeWindow(gap, 3, true);
+  EXPECT_EQ(sameDepth(decodeWindow(gap, 5, true), reference[5]), 0u);
 }
 
 TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurfaceOrNone) {
@@ -680,9 +672,10 @@ TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurf
   EXPECT_EQ(uncovered_wrong, 0u) << "an uncovered pixel took an order from where it was";
   EXPECT_GT(uncovered_decoded, uncovered / 3) << "uncovered wall must rejoin the wall, not stay empty";
   // Of the pixels whose window mixes the two surfaces the motion checks (rate, tile spread,
-  // amplitude against the window before) remove all but about 2 %; those few keep a wrong
-  // depth (about 0.15 % of each frame's decoded pixels, along the sphere's moving outline).
-  EXPECT_LE(mixed_wrong, mixed / 40) << "a window that mixes two surfaces has no true phase";
+  // amplitude against the window before, the frame a cycle back against the fit) remove all but
+  // about 1.2 %; those few keep a wrong depth (about 0.1 % of each frame's decoded pixels, along
+  // the sphere's moving outline). Without the last two checks: 3.4 %.
+  EXPECT_LE(mixed_wrong, mixed / 60) << "a window that mixes two surfaces has no true phase";
 }
 
 }  // namespace

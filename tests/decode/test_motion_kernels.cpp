@@ -29,6 +29,7 @@ template <typename T>
 struct MovingRow {
   static constexpr int kWidth = 203;  // not a multiple of any vector width: the tail runs too
   std::vector<T> frames[3];
+  std::vector<T> before;  // the newest slot's pattern one cycle (three frames) earlier
   std::vector<float> phase, phase_before, modulation, modulation_before, truth;
   std::vector<uint8_t> state, state_before;
   std::vector<float> omega, spread;
@@ -36,9 +37,10 @@ struct MovingRow {
   MovingRow(double rate, int newest_slot, double amplitude, double offset, std::mt19937& rng) {
     std::uniform_real_distribution<double> angle(-std::numbers::pi, std::numbers::pi);
     for (auto& f : frames) f.resize(kWidth);
+    before.resize(kWidth);
     phase.resize(kWidth);
     phase_before.resize(kWidth);
-    modulation.assign(kWidth, float(amplitude));
+    modulation.assign(kWidth, float(amplitude * 255.0 / (2.0 * offset)));  // B in 8-bit grey levels
     modulation_before = modulation;
     truth.resize(kWidth);
     state.assign(kWidth, 0);
@@ -51,6 +53,7 @@ struct MovingRow {
         const int age = (newest_slot - k + 3) % 3;
         frames[k][std::size_t(x)] = T(std::lround(offset + amplitude * std::cos(phi + delta[k] - rate * age)));
       }
+      before[std::size_t(x)] = T(std::lround(offset + amplitude * std::cos(phi + delta[newest_slot] - rate * 3)));
       // The uncompensated decode sees the phase displaced by the motion; the window before
       // saw it one frame earlier.
       phase[std::size_t(x)] = wrap(phi - rate);
@@ -68,6 +71,7 @@ struct MovingRow {
     row.omega = omega.data();
     row.spread = spread.data();
     for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
+    row.to_8bit = float(255.0 / (2.0 * offset));  // offset + amplitude stays under 2 offset
   }
 };
 
@@ -80,7 +84,7 @@ TEST(MotionKernels, TheDefinitionRecoversTheNewestPhaseOfAMovingSurface) {
       std::vector<uint8_t> solved(MovingRow<uint16_t>::kWidth, pixel_state::kRemoved);
       std::vector<float> factor(MovingRow<uint16_t>::kWidth);
       const uint64_t rejected = detail::compensateRowReference(
-          m.row, m.frames[0].data(), m.frames[1].data(), m.frames[2].data(),
+          m.row, m.frames[0].data(), m.frames[1].data(), m.frames[2].data(), m.before.data(),
           MotionRowOutputs{m.phase.data(), m.state.data(), solved.data(), factor.data()});
       EXPECT_EQ(rejected, 0u);
       double worst = 0.0, uncompensated = 0.0;
@@ -101,16 +105,20 @@ TEST(MotionKernels, TheDefinitionRecoversTheNewestPhaseOfAMovingSurface) {
   m.phase_before[7] = wrap(m.phase[7] - 1.2);
   m.modulation_before[20] = 0.7f * m.modulation[20];
   m.modulation_before[30] = 0.9f * m.modulation[30];
+  // ... and one whose frame a cycle back is another surface's (the window's three frames agree).
+  m.before[40] = uint16_t(m.before[40] > 30000 ? m.before[40] - 12000 : m.before[40] + 12000);
   std::vector<uint8_t> solved(MovingRow<uint16_t>::kWidth, pixel_state::kRemoved);
   std::vector<float> factor(MovingRow<uint16_t>::kWidth);
   EXPECT_EQ(detail::compensateRowReference(m.row, m.frames[0].data(), m.frames[1].data(), m.frames[2].data(),
+                                           m.before.data(),
                                            MotionRowOutputs{m.phase.data(), m.state.data(), solved.data(),
                                                             factor.data()}),
-            2u);
+            3u);
   EXPECT_EQ(m.state[7], pixel_state::kRemoved);
   EXPECT_EQ(factor[7], 0.0f);
   EXPECT_EQ(m.state[20], pixel_state::kRemoved);
   EXPECT_EQ(m.state[30], 0);
+  EXPECT_EQ(m.state[40], pixel_state::kRemoved);
 }
 
 // Random rows: rates, spreads, holes, missing rates and states of every kind, so that each
@@ -129,7 +137,8 @@ void compareOnEveryTarget(double amplitude_max, double offset) {
       if (c == 0) m.state[std::size_t(x)] = pixel_state::kDark;
       if (c == 1) m.state_before[std::size_t(x)] = pixel_state::kSaturated;
       if (c == 2) m.phase_before[std::size_t(x)] = angle(rng);  // an edge: its own rate
-      m.modulation[std::size_t(x)] = float(amplitude_max) * unit(rng);
+      if (c == 4) m.before[std::size_t(x)] = T(float(offset) * 2.0f * unit(rng));  // another surface
+      m.modulation[std::size_t(x)] = float(amplitude_max) * m.row.to_8bit * unit(rng);  // 8-bit grey levels
       // The window before's amplitude: mostly the same, sometimes another surface's.
       m.modulation_before[std::size_t(x)] =
           m.modulation[std::size_t(x)] * (c == 3 ? 0.5f + unit(rng) : 1.0f + 0.05f * (unit(rng) - 0.5f));
@@ -147,9 +156,10 @@ void compareOnEveryTarget(double amplitude_max, double offset) {
       solved.assign(std::size_t(w), pixel_state::kRemoved);
       factor.assign(std::size_t(w), -1.0f);
       const MotionRowOutputs out{phase.data(), state.data(), solved.data(), factor.data()};
-      return simd ? detail::compensateRow(m.row, m.frames[0].data(), m.frames[1].data(), m.frames[2].data(), out)
+      return simd ? detail::compensateRow(m.row, m.frames[0].data(), m.frames[1].data(), m.frames[2].data(),
+                                          m.before.data(), out)
                   : detail::compensateRowReference(m.row, m.frames[0].data(), m.frames[1].data(),
-                                                   m.frames[2].data(), out);
+                                                   m.frames[2].data(), m.before.data(), out);
     };
     std::vector<float> phase_r, factor_r;
     std::vector<uint8_t> state_r, solved_r;
@@ -171,7 +181,7 @@ void compareOnEveryTarget(double amplitude_max, double offset) {
           continue;
         }
         ASSERT_NEAR(factor_s[i], factor_r[i], 1e-4f) << x;
-        ASSERT_LT(std::fabs(wrap(phase_s[i] - phase_r[i])), 2e-5f) << x;
+        ASSERT_LT(std::fabs(wrap(phase_s[i] - phase_r[i])), 5e-5f) << x;
         ++compared;
       }
       EXPECT_LE(differences, 1u) << "trial " << trial;

@@ -150,7 +150,8 @@ class MetricDecoder {
   void trackOrders(int regions);
   void splitByVotes();
   template <typename T>
-  void compensateMotion(const std::vector<ImageView<const T>>& frames, int newest_slot);
+  void compensateMotion(const std::vector<ImageView<const T>>& frames, ImageView<const T> cycle_before,
+                        int newest_slot, float to_8bit);
   Status finishTracking(Status status);
   GeometricDepthOutputs depthOutputs();  // the result's images as the depth passes' outputs
 

@@ -526,40 +526,61 @@ TEST(MetricAccuracy, TrackedMethodCarriesOrdersPastTheMarkerAndRefusesAPriorThat
   }
 }
 
+// A moving scene rendered as the tracked method's live stream (frame f shows pattern f mod 3),
+// with each frame's true depth (the rig's truth() keeps only its latest).
+struct TrackedStream {
+  decode::RigCalibration rig = decode::defaultVirtualRig();
+  std::unique_ptr<capture::VirtualRig> made;
+  decode::MetricDecodeOptions options;
+  std::vector<Image<uint8_t>> frames;
+  std::vector<Image<float>> truth_depth;
+  // Window `newest` (frames newest - 2 .. newest) with its motion reference, numbered `label`
+  // (kNoSequence: not numbered).
+  Status decode(decode::MetricDecoder& decoder, int newest, uint64_t label) const {
+    std::vector<ImageView<const uint8_t>> views(3);
+    for (int k = newest - 2; k <= newest; ++k) views[std::size_t(k % 3)] = frames[std::size_t(k)].cview();
+    return decoder.decode(views, frames[std::size_t(newest)].cview(), frames[std::size_t(newest - 3)].cview(), label);
+  }
+};
+
+TrackedStream renderTrackedStream(const std::string& scene_text, double z_min, int count) {
+  TrackedStream s;
+  auto scene = capture::parseSceneSpec(scene_text);
+  EXPECT_TRUE(scene.isOk());
+  capture::PhotometricOptions photometric;
+  photometric.exposure = 0.6;
+  auto made = capture::VirtualRig::create(s.rig, scene.value(), photometric);
+  EXPECT_TRUE(made.isOk());
+  s.made = std::move(made.value());
+  s.options.patterns.method = AbsoluteMethod::kTracked;
+  s.options.patterns.period = 20.0;
+  s.options.z_min = z_min;
+  s.options.z_max = 1030.0;
+  auto patterns = decode::generatePatternSet(s.options.patterns);
+  EXPECT_TRUE(patterns.isOk());
+  for (int f = 0; f < count; ++f) {
+    s.frames.emplace_back(s.rig.camera.width, s.rig.camera.height);
+    EXPECT_TRUE(s.made->render(f, (*patterns)[std::size_t(f % 3)].cview(), s.frames.back().view()).isOk());
+    auto truth = s.made->truth(f);
+    EXPECT_TRUE(truth.isOk());
+    s.truth_depth.emplace_back((*truth)->depth.width(), (*truth)->depth.height());
+    std::copy((*truth)->depth.data(), (*truth)->depth.data() + (*truth)->depth.pixelCount(), s.truth_depth.back().data());
+  }
+  return s;
+}
+
 TEST(MetricAccuracy, TrackedMotionReferenceIsTheWindowBeforesOwnPhaseOnlyForTheNextSequence) {
   // A moving sphere decoded window by window with its motion reference: a decoder told the
   // windows' sequence numbers keeps each window's wrapped phase as the next one's reference and
   // gives depth bit-identical to a decoder that recomputes the reference every time; told a
   // wrong number it would use the wrong window's phase (shown: the promise is the caller's);
   // after a gap it recomputes.
-  auto scene = capture::parseSceneSpec("plane at=0,0,1000; sphere r=150 at=-40,0,850 vel=3,0,-1");
-  ASSERT_TRUE(scene.isOk());
-  capture::PhotometricOptions photometric;
-  photometric.exposure = 0.6;
-  decode::RigCalibration rig = decode::defaultVirtualRig();
-  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
-  ASSERT_TRUE(made.isOk());
-  decode::MetricDecodeOptions options;
-  options.patterns.method = AbsoluteMethod::kTracked;
-  options.patterns.period = 20.0;
-  options.z_min = 700.0;
-  options.z_max = 1030.0;
-  auto patterns = decode::generatePatternSet(options.patterns);
-  ASSERT_TRUE(patterns.isOk());
-  std::vector<Image<uint8_t>> frames;
-  for (int f = 0; f < 8; ++f) {
-    frames.emplace_back(rig.camera.width, rig.camera.height);
-    ASSERT_TRUE((*made)->render(f, (*patterns)[std::size_t(f % 3)].cview(), frames.back().view()).isOk());
-  }
+  const TrackedStream stream = renderTrackedStream("plane at=0,0,1000; sphere r=150 at=-40,0,850 vel=3,0,-1", 700.0, 8);
   // `label`: the sequence number given for the window (its newest frame's unless a test lies).
   auto decodeWindow = [&](decode::MetricDecoder& d, int newest, bool numbered, int label = -1) {
-    std::vector<ImageView<const uint8_t>> views(3);
-    for (int k = newest - 2; k <= newest; ++k) views[std::size_t(k % 3)] = frames[std::size_t(k)].cview();
     const Status status =
-        d.decode(views, frames[std::size_t(newest)].cview(), frames[std::size_t(newest - 3)].cview(),
-                 numbered ? uint64_t(label >= 0 ? label : newest) : decode::MetricDecoder::kNoSequence);
+        stream.decode(d, newest, numbered ? uint64_t(label >= 0 ? label : newest) : decode::MetricDecoder::kNoSequence);
     EXPECT_TRUE(status.isOk()) << newest << ": " << status.message();
-    if (!status.isOk()) return std::vector<float>(d.result().depth.pixelCount(), std::nanf(""));
     return std::vector<float>(d.result().depth.data(), d.result().depth.data() + d.result().depth.pixelCount());
   };
   auto sameDepth = [](const std::vector<float>& a, const std::vector<float>& b) {
@@ -572,7 +593,7 @@ TEST(MetricAccuracy, TrackedMotionReferenceIsTheWindowBeforesOwnPhaseOnlyForTheN
     return differ;
   };
   decode::MetricDecoder fresh, kept, gap;
-  for (decode::MetricDecoder* d : {&fresh, &kept, &gap}) ASSERT_TRUE(d->prepare(rig, options).isOk());
+  for (decode::MetricDecoder* d : {&fresh, &kept, &gap}) ASSERT_TRUE(d->prepare(stream.rig, stream.options).isOk());
   std::map<int, std::vector<float>> reference;
   for (int newest = 3; newest < 8; ++newest) reference[newest] = decodeWindow(fresh, newest, false);
   EXPECT_GT(fresh.result().rejected_motion + fresh.result().cloud_size, 0u);
@@ -596,34 +617,11 @@ TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurf
   // reference all show wall follows windows that mixed them, so its prior is wrong or missing:
   // its order must come from the wall around it (that region is tracked), never from where it
   // was.
-  auto scene = capture::parseSceneSpec("plane at=0,0,1000; sphere r=140 at=-80,0,800 vel=4,0,0");
-  ASSERT_TRUE(scene.isOk());
-  capture::PhotometricOptions photometric;
-  photometric.exposure = 0.6;
-  decode::RigCalibration rig = decode::defaultVirtualRig();
-  auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
-  ASSERT_TRUE(made.isOk());
-  decode::MetricDecodeOptions options;
-  options.patterns.method = AbsoluteMethod::kTracked;
-  options.patterns.period = 20.0;
-  options.z_min = 620.0;
-  options.z_max = 1030.0;
-  auto patterns = decode::generatePatternSet(options.patterns);
-  ASSERT_TRUE(patterns.isOk());
   constexpr int kFrames = 14;
-  std::vector<Image<uint8_t>> frames;
-  std::vector<Image<float>> truth_depth;  // per frame (truth() keeps only its latest)
-  for (int f = 0; f < kFrames; ++f) {
-    frames.emplace_back(rig.camera.width, rig.camera.height);
-    ASSERT_TRUE((*made)->render(f, (*patterns)[std::size_t(f % 3)].cview(), frames.back().view()).isOk());
-    auto truth = (*made)->truth(f);
-    ASSERT_TRUE(truth.isOk());
-    truth_depth.emplace_back((*truth)->depth.width(), (*truth)->depth.height());
-    std::copy((*truth)->depth.data(), (*truth)->depth.data() + (*truth)->depth.pixelCount(),
-              truth_depth.back().data());
-  }
+  const TrackedStream stream = renderTrackedStream("plane at=0,0,1000; sphere r=140 at=-80,0,800 vel=4,0,0", 620.0, kFrames);
+  const std::vector<Image<float>>& truth_depth = stream.truth_depth;
   decode::MetricDecoder decoder;
-  ASSERT_TRUE(decoder.prepare(rig, options).isOk());
+  ASSERT_TRUE(decoder.prepare(stream.rig, stream.options).isOk());
   decode::SequentialOrderTrack track;
   decoder.setOrderTrack(&track);
   uint64_t uncovered = 0, uncovered_decoded = 0, uncovered_wrong = 0;
@@ -631,14 +629,11 @@ TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurf
   auto wall = [&](int f, std::size_t i) { return truth_depth[std::size_t(f)].data()[i] > 990.0f; };
   auto sphere = [&](int f, std::size_t i) { return truth_depth[std::size_t(f)].data()[i] < 960.0f; };
   for (int newest = 3; newest < kFrames; ++newest) {
-    std::vector<ImageView<const uint8_t>> views(3);
-    for (int k = newest - 2; k <= newest; ++k) views[std::size_t(k % 3)] = frames[std::size_t(k)].cview();
-    const Status status = decoder.decode(views, frames[std::size_t(newest)].cview(),
-                                         frames[std::size_t(newest - 3)].cview(), uint64_t(newest));
+    const Status status = stream.decode(decoder, newest, uint64_t(newest));
     ASSERT_TRUE(status.isOk()) << newest << ": " << status.message();
     tracked_windows += decoder.result().tracked_regions > 0;
     if (newest < 5) continue;  // the track has windows behind it from here on
-    auto truth = (*made)->truth(newest);
+    auto truth = stream.made->truth(newest);
     ASSERT_TRUE(truth.isOk());
     const GroundTruth& now = **truth;
     EXPECT_LE(measure(now, decoder.result()).outliers, 0.002) << newest;

@@ -1,5 +1,5 @@
 // The marker and tracked methods' depth-step test (MetricDecoder::separateDepthSteps drives it)
-// per image row: the scalar definition (findStepsReference, metric_regions.cpp) and its SIMD
+// per image row: the scalar definition (findStepsReference, step_kernels.cpp) and its SIMD
 // path (step_simd.cpp, per Highway target), tested against each other on every target
 // (tests/decode/test_step_kernels.cpp). Internal to fringe::decode. Neither allocates.
 #pragma once

@@ -1,5 +1,5 @@
 // SIMD path of the depth-step test per row, per Highway target; the definition is
-// findStepsReference (step_kernels.h, metric_regions.cpp). The same float operations in the same
+// findStepsReference (step_kernels.h, step_kernels.cpp). The same float operations in the same
 // order (no fused multiply-add), so both give the same flags.
 #undef HWY_TARGET_INCLUDE
 #define HWY_TARGET_INCLUDE "step_simd.cpp"

@@ -118,6 +118,7 @@ fringe_test(test_driver_sequence LABEL unit SOURCES capture/test_driver_sequence
   LIBS fringe::capture INCLUDES ${PROJECT_SOURCE_DIR}/capture/src)
 fringe_test(test_jpeg_decoder LABEL unit SOURCES capture/test_jpeg_decoder.cpp THREADS
   LIBS fringe::capture fringe::io_codecs opencv_core opencv_imgcodecs INCLUDES ${PROJECT_SOURCE_DIR}/capture/src)
+fringe_test(test_scene_rays LABEL unit SOURCES capture/test_scene_rays.cpp LIBS fringe::capture)
 fringe_test(test_v4l2_format LABEL unit SOURCES capture/test_v4l2_format.cpp
   LIBS fringe::capture opencv_core opencv_imgcodecs)
 

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "fringe/io/model_file.h"
+#include "triangle_hierarchy.h"
 
 namespace fringe::capture {
 namespace {
@@ -83,125 +84,9 @@ bool intersectBox(const Eigen::Vector3d& o, const Eigen::Vector3d& inv_d, const 
   return true;
 }
 
-struct Bvh {
-  struct Node {
-    Eigen::Vector3f lo = Eigen::Vector3f::Zero(), hi = Eigen::Vector3f::Zero();
-    int first = 0, count = 0;  // leaf: triangle range; inner: count 0, first = right child
-  };
-  std::vector<Node> nodes;
-  std::vector<int> order;
-  const TriangleMesh* mesh = nullptr;
-
-  void build(const TriangleMesh& m) {
-    mesh = &m;
-    order.resize(m.triangles.size());
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = int(i);
-    std::vector<Eigen::Vector3f> centroids(m.triangles.size());
-    for (std::size_t i = 0; i < m.triangles.size(); ++i) {
-      const auto& t = m.triangles[i];
-      centroids[i] = (m.vertices[std::size_t(t[0])] + m.vertices[std::size_t(t[1])] +
-                      m.vertices[std::size_t(t[2])]) /
-                     3.0f;
-    }
-    nodes.clear();
-    nodes.reserve(2 * order.size() + 1);
-    buildNode(0, int(order.size()), centroids);
-  }
-
-  int buildNode(int first, int count, const std::vector<Eigen::Vector3f>& centroids) {
-    const int index = int(nodes.size());
-    nodes.push_back(Node{});
-    Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max());
-    Eigen::Vector3f hi = -lo;
-    Eigen::Vector3f clo = lo, chi = hi;
-    for (int i = first; i < first + count; ++i) {
-      const auto& t = mesh->triangles[std::size_t(order[std::size_t(i)])];
-      for (int k = 0; k < 3; ++k) {
-        lo = lo.cwiseMin(mesh->vertices[std::size_t(t[k])]);
-        hi = hi.cwiseMax(mesh->vertices[std::size_t(t[k])]);
-      }
-      clo = clo.cwiseMin(centroids[std::size_t(order[std::size_t(i)])]);
-      chi = chi.cwiseMax(centroids[std::size_t(order[std::size_t(i)])]);
-    }
-    nodes[std::size_t(index)].lo = lo;
-    nodes[std::size_t(index)].hi = hi;
-    if (count <= 4) {
-      nodes[std::size_t(index)].first = first;
-      nodes[std::size_t(index)].count = count;
-      return index;
-    }
-    int axis = 0;
-    const Eigen::Vector3f extent = chi - clo;
-    if (extent.y() > extent[axis]) axis = 1;
-    if (extent.z() > extent[axis]) axis = 2;
-    const int mid = first + count / 2;
-    std::nth_element(order.begin() + first, order.begin() + mid, order.begin() + first + count,
-                     [&](int a, int b) {
-                       return centroids[std::size_t(a)][axis] < centroids[std::size_t(b)][axis];
-                     });
-    buildNode(first, mid - first, centroids);
-    const int right = buildNode(mid, first + count - mid, centroids);
-    nodes[std::size_t(index)].first = right;
-    nodes[std::size_t(index)].count = 0;
-    return index;
-  }
-
-  bool intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max,
-                 double* t_hit, Eigen::Vector3d* normal) const {
-    if (nodes.empty()) return false;
-    const Eigen::Vector3d inv_d = d.cwiseInverse();
-    int stack[64];
-    int top = 0;
-    stack[top++] = 0;
-    bool found = false;
-    double best = t_max;
-    while (top > 0) {
-      const Node& n = nodes[std::size_t(stack[--top])];
-      double t_box;
-      int axis;
-      bool inside;
-      if (!intersectBox(o, inv_d, n.lo.cast<double>(), n.hi.cast<double>(), t_min, best, &t_box,
-                        &axis, &inside))
-        continue;
-      if (n.count == 0) {
-        const int left = int(&n - nodes.data()) + 1;
-        if (top + 2 > 64) continue;
-        stack[top++] = n.first;
-        stack[top++] = left;
-        continue;
-      }
-      for (int i = n.first; i < n.first + n.count; ++i) {
-        const auto& tri = mesh->triangles[std::size_t(order[std::size_t(i)])];
-        const Eigen::Vector3d a = mesh->vertices[std::size_t(tri[0])].cast<double>();
-        const Eigen::Vector3d e1 = mesh->vertices[std::size_t(tri[1])].cast<double>() - a;
-        const Eigen::Vector3d e2 = mesh->vertices[std::size_t(tri[2])].cast<double>() - a;
-        const Eigen::Vector3d p = d.cross(e2);
-        const double det = e1.dot(p);
-        if (std::fabs(det) < 1e-14) continue;
-        const double inv = 1.0 / det;
-        const Eigen::Vector3d s = o - a;
-        const double u = s.dot(p) * inv;
-        if (u < 0.0 || u > 1.0) continue;
-        const Eigen::Vector3d q = s.cross(e1);
-        const double v = d.dot(q) * inv;
-        if (v < 0.0 || u + v > 1.0) continue;
-        const double t = e2.dot(q) * inv;
-        if (t > t_min && t < best) {
-          best = t;
-          found = true;
-          *normal = e1.cross(e2).normalized();
-        }
-      }
-    }
-    if (found) *t_hit = best;
-    return found;
-  }
-};
-
-// The hierarchy points into the mesh beside it, so the pair is built in place and never moved.
 struct MeshHierarchy {
   TriangleMesh mesh;
-  Bvh bvh;
+  detail::TriangleHierarchy bvh;
 };
 
 }  // namespace
@@ -277,9 +162,17 @@ struct Scene::Posed {
       }
       case ShapeKind::kMesh:
       case ShapeKind::kHead:
-        return mesh->bvh.intersect(o, d, t_min, t_max, t_hit, n);
+        return mesh->bvh.nearest(o, d, t_min, t_max, t_hit, n);
     }
     return false;
+  }
+
+  // Whether anything of the object lies on the ray with t in (t_min, t_max).
+  bool anyHitLocal(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max) const {
+    if (spec.kind == ShapeKind::kMesh || spec.kind == ShapeKind::kHead) return mesh->bvh.anyHit(o, d, t_min, t_max);
+    double t;
+    Eigen::Vector3d n;
+    return intersectLocal(o, d, t_min, t_max, &t, &n);
   }
 };
 
@@ -365,6 +258,16 @@ bool Scene::intersect(const Ray& ray, double t_min, double t_max, Hit* hit) cons
     }
   }
   return found;
+}
+
+bool Scene::occluded(const Ray& ray, double t_min, double t_max) const {
+  for (const auto& posed : objects_) {
+    const Posed& p = *posed;
+    const Eigen::Vector3d o = p.rotation.transpose() * (ray.origin - p.position);
+    const Eigen::Vector3d d = p.rotation.transpose() * ray.direction;
+    if (p.anyHitLocal(o, d, t_min, t_max)) return true;
+  }
+  return false;
 }
 
 bool Scene::textured(int object) const {

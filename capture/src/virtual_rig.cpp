@@ -186,8 +186,7 @@ Status VirtualRig::computeTruth(int frame) {
       if (!(uv.x() >= -0.5 && uv.x() <= proj.width - 0.5 && uv.y() >= -0.5 &&
             uv.y() <= proj.height - 0.5))
         continue;
-      Hit blocker;
-      if (scene.intersect({projector_centre, -l}, 1e-6, distance - 0.05, &blocker)) continue;
+      if (scene.occluded({projector_centre, -l}, 1e-6, distance - 0.05)) continue;
       t.projector_u.at(x, y) = float(uv.x());
       t.projector_v.at(x, y) = float(uv.y());
       t.irradiance.at(x, y) =

@@ -108,6 +108,8 @@ class Scene {
 
   // Nearest hit with t in (t_min, t_max), or false.
   bool intersect(const Ray& ray, double t_min, double t_max, Hit* hit) const;
+  // Whether anything lies on the ray with t in (t_min, t_max) (a shadow ray: any hit will do).
+  bool occluded(const Ray& ray, double t_min, double t_max) const;
 
   // Whether object `object` is a plane with a texture.
   bool textured(int object) const;

@@ -1,5 +1,5 @@
 # fringe::io — image loading, PLY/OBJ/PNG/EXR writers (all written atomically), the calibration
-# file, the per-frame export sequence and the MCAP recording format (zstd, lz4, zlib's CRC-32).
+# file, the per-frame export sequence and the MCAP recording format (zstd, lz4, libdeflate's CRC-32).
 # Its public headers need no OpenCV: image decoding goes through fringe::io_codecs, privately.
 fringe_library(io
   SOURCES src/atomic_file.cpp src/image_io.cpp src/png_writer.cpp src/exr_io.cpp
@@ -8,7 +8,7 @@ fringe_library(io
     src/model_file.cpp
   PUBLIC fringe::core fringe::decode
   PRIVATE fringe::io_codecs nlohmann_json::nlohmann_json opencv_core opencv_imgproc
-    OpenEXR::OpenEXR PkgConfig::PNG PkgConfig::ZSTD PkgConfig::LZ4 ZLIB::ZLIB)
+    OpenEXR::OpenEXR PkgConfig::PNG PkgConfig::ZSTD PkgConfig::LZ4 PkgConfig::DEFLATE)
 
 # fringe::io_codecs — OpenCV's image codecs and video reader behind a plugin the first image or
 # video read opens (codecs/include/fringe/io/opencv_codecs.h: they bring ~200 libraries that

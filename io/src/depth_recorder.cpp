@@ -121,8 +121,8 @@ const std::string& pointCloudSchemaText() {
   return text;
 }
 
-void serializePointCloud(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
-                         const decode::CloudPoint* points, std::size_t count) {
+void serializePointCloudHead(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
+                             std::size_t count) {
   beginMessage(b, stamp_ns, frame_id);
   const std::size_t origin = kOrigin;
   put32(b, origin, 1);                // height: unordered
@@ -136,25 +136,32 @@ void serializePointCloud(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::
     put32(b, origin, 1);
   }
   b.push_back(0);  // is_bigendian
-  put32(b, origin, 16);
-  put32(b, origin, uint32_t(16 * count));
-  put32(b, origin, uint32_t(16 * count));
-  const std::size_t at = b.size();
-  b.resize(at + 16 * count);
-  uint8_t* out = b.data() + at;
-  for (std::size_t i = 0; i < count; ++i) {
-    const float xyz[3] = {points[i].x * 0.001f, points[i].y * 0.001f, points[i].z * 0.001f};
-    std::memcpy(out + 16 * i, xyz, 12);
-    // ROS packs rgb as 0x00RRGGBB in a float's bytes: little-endian b, g, r, 0.
-    const uint8_t rgb[4] = {points[i].b, points[i].g, points[i].r, 0};
-    std::memcpy(out + 16 * i + 12, rgb, 4);
-  }
-  b.push_back(1);  // is_dense: every point is valid
+  put32(b, origin, kPointBytes);
+  put32(b, origin, uint32_t(kPointBytes * count));
+  put32(b, origin, uint32_t(kPointBytes * count));
 }
 
-void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
-                    uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
-                    const uint8_t* data, std::size_t size) {
+void writePointCloudData(uint8_t* out, const decode::CloudPoint* points, std::size_t count) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const float xyz[3] = {points[i].x * 0.001f, points[i].y * 0.001f, points[i].z * 0.001f};
+    std::memcpy(out + kPointBytes * i, xyz, 12);
+    // ROS packs rgb as 0x00RRGGBB in a float's bytes: little-endian b, g, r, 0.
+    const uint8_t rgb[4] = {points[i].b, points[i].g, points[i].r, 0};
+    std::memcpy(out + kPointBytes * i + 12, rgb, 4);
+  }
+  out[kPointBytes * count] = 1;  // is_dense: every point is valid
+}
+
+void serializePointCloud(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
+                         const decode::CloudPoint* points, std::size_t count) {
+  serializePointCloudHead(b, stamp_ns, frame_id, count);
+  const std::size_t at = b.size();
+  b.resize(at + pointCloudDataBytes(count));
+  writePointCloudData(b.data() + at, points, count);
+}
+
+void serializeImageHead(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id, uint32_t width,
+                        uint32_t height, const std::string& encoding, uint32_t step, std::size_t size) {
   beginMessage(b, stamp_ns, frame_id);
   const std::size_t origin = kOrigin;
   put32(b, origin, height);
@@ -163,6 +170,12 @@ void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::strin
   b.push_back(0);  // is_bigendian
   put32(b, origin, step);
   put32(b, origin, uint32_t(size));
+}
+
+void serializeImage(std::vector<uint8_t>& b, uint64_t stamp_ns, const std::string& frame_id,
+                    uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
+                    const uint8_t* data, std::size_t size) {
+  serializeImageHead(b, stamp_ns, frame_id, width, height, encoding, step, size);
   b.insert(b.end(), data, data + size);
 }
 
@@ -415,16 +428,13 @@ Status DepthRecorder::writeRawUpTo(uint64_t sequence, bool all) {
     if (!all && f.info.sequence > sequence) return Status::ok();
     const uint64_t t = toNs(f.info.timestamp);
     const uint32_t w = uint32_t(f.width()), h = uint32_t(f.height());
-    if (f.info.bit_depth == 8) {
-      serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.pixels8.data(),
-                     f.pixels8.pixelCount());
-    } else {
-      serializeImage(message_, t, "fringe_camera", w, h, "mono16", w * 2,
-                     reinterpret_cast<const uint8_t*>(f.pixels16.data()),
-                     f.pixels16.pixelCount() * 2);
-    }
-    writer_->addMessage(raw_channel_, uint32_t(f.info.sequence), t, t, message_.data(),
-                        message_.size());
+    const bool eight = f.info.bit_depth == 8;
+    const std::size_t bytes = eight ? f.pixels8.pixelCount() : f.pixels16.pixelCount() * 2;
+    serializeImageHead(message_, t, "fringe_camera", w, h, eight ? "mono8" : "mono16", eight ? w : w * 2, bytes);
+    uint8_t* out = writer_->beginMessage(raw_channel_, uint32_t(f.info.sequence), t, t, message_.size() + bytes);
+    std::memcpy(out, message_.data(), message_.size());
+    std::memcpy(out + message_.size(),
+                eight ? f.pixels8.data() : reinterpret_cast<const uint8_t*>(f.pixels16.data()), bytes);
     // What the image alone does not say: which pattern it shows (the decoder needs it).
     char info[160];
     const int n = std::snprintf(info, sizeof(info),
@@ -465,46 +475,55 @@ Status DepthRecorder::record(const decode::DepthFrame& f) {
   const uint32_t w = uint32_t(f.depth.width()), h = uint32_t(f.depth.height());
   const uint32_t seq = uint32_t(f.sequence);
   const std::size_t n = f.depth.pixelCount();
+  // The large messages are serialised straight into the writer's chunk: the head (stamp,
+  // size, encoding) here, then the pixels converted or copied in place.
+  auto beginInPlace = [&](uint16_t channel, std::size_t data_bytes) {
+    uint8_t* out = writer_->beginMessage(channel, seq, t, t, message_.size() + data_bytes);
+    std::memcpy(out, message_.data(), message_.size());
+    return out + message_.size();
+  };
+  const float* depth_mm = f.depth.data();
   if (options_.depth_encoding == DepthEncoding::kFloatMetres) {
     // Depth in metres (REP 118) for ROS tools; the millimetre image is scaled on the way out.
-    metres_.resize(n);
-    for (std::size_t i = 0; i < n; ++i) metres_[i] = f.depth.data()[i] * 0.001f;
-    serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4,
-                   reinterpret_cast<const uint8_t*>(metres_.data()), n * 4);
+    serializeImageHead(message_, t, "fringe_camera", w, h, "32FC1", w * 4, n * 4);
+    uint8_t* out = beginInPlace(depth_channel_, n * 4);
+    for (std::size_t i = 0; i < n; ++i) {
+      const float metres = depth_mm[i] * 0.001f;
+      std::memcpy(out + 4 * i, &metres, 4);
+    }
   } else {
-    counts_.resize(n);
+    serializeImageHead(message_, t, "fringe_camera", w, h, "16UC1", w * 2, n * 2);
+    uint8_t* out = beginInPlace(depth_channel_, n * 2);
     const float per_count = float(1.0 / options_.depth_scale_mm);
     for (std::size_t i = 0; i < n; ++i) {
-      const float c = f.depth.data()[i] * per_count + 0.5f;
-      counts_[i] = std::isfinite(c) && c >= 1.0f ? (c < 65535.0f ? uint16_t(c) : 65535) : 0;
+      const float c = depth_mm[i] * per_count + 0.5f;
+      const uint16_t count = std::isfinite(c) && c >= 1.0f ? (c < 65535.0f ? uint16_t(c) : 65535) : 0;
+      std::memcpy(out + 2 * i, &count, 2);
     }
-    serializeImage(message_, t, "fringe_camera", w, h, "16UC1", w * 2,
-                   reinterpret_cast<const uint8_t*>(counts_.data()), n * 2);
   }
-  writer_->addMessage(depth_channel_, seq, t, t, message_.data(), message_.size());
-  serializeImage(message_, t, "fringe_camera", w, h, "32FC1", w * 4,
-                 reinterpret_cast<const uint8_t*>(f.confidence.data()),
-                 f.confidence.pixelCount() * 4);
-  writer_->addMessage(confidence_channel_, seq, t, t, message_.data(), message_.size());
+  serializeImageHead(message_, t, "fringe_camera", w, h, "32FC1", w * 4, f.confidence.pixelCount() * 4);
+  std::memcpy(beginInPlace(confidence_channel_, f.confidence.pixelCount() * 4), f.confidence.data(),
+              f.confidence.pixelCount() * 4);
   if (points_channel_ != 0) {
-    serializePointCloud(message_, t, "fringe_camera", f.cloud.data(), f.points);
-    writer_->addMessage(points_channel_, seq, t, t, message_.data(), message_.size());
+    serializePointCloudHead(message_, t, "fringe_camera", f.points);
+    writePointCloudData(beginInPlace(points_channel_, pointCloudDataBytes(f.points)), f.cloud.data(), f.points);
   }
   if (info_channel_ != 0) {
     serializeCameraInfo(message_, t, "fringe_camera", options_.camera);
     writer_->addMessage(info_channel_, seq, t, t, message_.data(), message_.size());
   }
   FRINGE_RETURN_IF_ERROR(writer_->flushChunk(options_.depth_compression));
-  // The images: another chunk, compressed for speed (they compress little either way).
-  serializeImage(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.data(),
-                 f.texture.pixelCount());
-  writer_->addMessage(texture_channel_, seq, t, t, message_.data(), message_.size());
-  FRINGE_RETURN_IF_ERROR(writeRawUpTo(f.sequence, false));
-  FRINGE_RETURN_IF_ERROR(writer_->flushChunk(options_.image_compression));
+  // The depth frame is in the file from here on, so it counts as recorded even when the
+  // chunk of its texture below does not fit (a full disk between the two).
   any_ = true;
   last_sequence_ = f.sequence;
   last_time_ns_ = t;
   const uint64_t count = recorded_.fetch_add(1) + 1;
+  // The images: another chunk, compressed for speed (they compress little either way).
+  serializeImageHead(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.pixelCount());
+  std::memcpy(beginInPlace(texture_channel_, f.texture.pixelCount()), f.texture.data(), f.texture.pixelCount());
+  FRINGE_RETURN_IF_ERROR(writeRawUpTo(f.sequence, false));
+  FRINGE_RETURN_IF_ERROR(writer_->flushChunk(options_.image_compression));
   if (options_.sync_every_frames > 0 && count % uint64_t(options_.sync_every_frames) == 0) {
     FRINGE_RETURN_IF_ERROR(writer_->sync());
     durable_.store(count);
@@ -518,10 +537,12 @@ void DepthRecorder::run() {
       not_recorded_.fetch_add(1, std::memory_order_relaxed);
       continue;
     }
+    const uint64_t recorded_before = recorded_.load();
     const Status s = record(**frame);
     if (!s.isOk()) {
       failed_ = true;
-      not_recorded_.fetch_add(1, std::memory_order_relaxed);
+      // Not when its depth made it into the file before the failure (it counts as recorded).
+      if (recorded_.load() == recorded_before) not_recorded_.fetch_add(1, std::memory_order_relaxed);
       std::lock_guard<std::mutex> lock(error_mutex_);
       error_ = s.message();
     }

@@ -2,9 +2,9 @@
 #include "fringe/io/mcap.h"
 
 #include <fcntl.h>
+#include <libdeflate.h>
 #include <lz4frame.h>
 #include <unistd.h>
-#include <zlib.h>
 #include <zstd.h>
 
 #include <cerrno>
@@ -34,13 +34,16 @@ enum Op : uint8_t {
   kDataEnd = 0x0F,
 };
 
+// CRC-32 (the zlib polynomial MCAP specifies) by libdeflate: carry-less multiplication where
+// the CPU has it, 3x zlib's speed on a frame's chunk.
 uint32_t crc(uint32_t running, const uint8_t* data, std::size_t size) {
-  return uint32_t(crc32(running, data, uInt(size)));
+  return libdeflate_crc32(running, data, size);
 }
 
 // Little-endian serialisation into a byte vector.
+template <typename Bytes>
 struct Out {
-  std::vector<uint8_t>& b;
+  Bytes& b;
   void u8(uint8_t v) { b.push_back(v); }
   void u16(uint16_t v) { put(v, 2); }
   void u32(uint32_t v) { put(v, 4); }
@@ -55,7 +58,7 @@ struct Out {
   void bytes32(const std::string& s) { str(s); }
   void stringMap(const std::map<std::string, std::string>& m) {
     std::vector<uint8_t> inner;
-    Out o{inner};
+    Out<std::vector<uint8_t>> o{inner};
     for (const auto& [k, v] : m) {
       o.str(k);
       o.str(v);
@@ -222,16 +225,23 @@ Status Writer::writeRaw(const uint8_t* data, std::size_t size) {
 }
 
 Status Writer::writeRecord(uint8_t opcode, const std::vector<uint8_t>& body) {
-  uint8_t head[9];
-  head[0] = opcode;
-  for (int i = 0; i < 8; ++i) head[1 + i] = uint8_t(uint64_t(body.size()) >> (8 * i));
+  return writeRecord(opcode, body, nullptr, 0);
+}
+
+Status Writer::writeRecord(uint8_t opcode, const std::vector<uint8_t>& head, const uint8_t* tail,
+                           std::size_t tail_size) {
+  uint8_t opcode_and_length[9];
+  opcode_and_length[0] = opcode;
+  const uint64_t length = uint64_t(head.size()) + uint64_t(tail_size);
+  for (int i = 0; i < 8; ++i) opcode_and_length[1 + i] = uint8_t(length >> (8 * i));
   // A record that fails half way is taken back: the next record (close()'s summary, when the
   // disk allows it) starts where the failed one did, so the file stays a sequence of whole
   // records.
   const uint64_t start = offset_;
   const uint32_t crc_before = data_crc_;
-  Status s = writeRaw(head, sizeof(head));
-  if (s.isOk()) s = writeRaw(body.data(), body.size());
+  Status s = writeRaw(opcode_and_length, sizeof(opcode_and_length));
+  if (s.isOk()) s = writeRaw(head.data(), head.size());
+  if (s.isOk() && tail_size > 0) s = writeRaw(tail, tail_size);
   if (!s.isOk()) {
     offset_ = start;
     data_crc_ = crc_before;
@@ -263,8 +273,7 @@ const std::vector<uint8_t>& Writer::channelBody(const ChannelInfo& channel,
   return body;
 }
 
-void Writer::appendRecord(std::vector<uint8_t>& out, uint8_t opcode,
-                          const std::vector<uint8_t>& body) {
+void Writer::appendRecord(ByteBuffer& out, uint8_t opcode, const std::vector<uint8_t>& body) {
   Out r{out};
   r.u8(opcode);
   r.u64(body.size());
@@ -290,6 +299,12 @@ uint16_t Writer::addChannel(const std::string& topic, const std::string& message
 
 void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time,
                         uint64_t publish_time, const uint8_t* data, std::size_t size) {
+  if (size > 0) std::memcpy(beginMessage(channel, sequence, log_time, publish_time, size), data, size);
+  else beginMessage(channel, sequence, log_time, publish_time, 0);
+}
+
+uint8_t* Writer::beginMessage(uint16_t channel, uint32_t sequence, uint64_t log_time, uint64_t publish_time,
+                              std::size_t size) {
   // Schemas and channels go into the chunk that first uses them, so every chunk a linear
   // scan recovers can be decoded on its own terms.
   const ChannelInfo& c = channels_[channel - 1];
@@ -311,9 +326,11 @@ void Writer::addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time,
   r.u32(sequence);
   r.u64(log_time);
   r.u64(publish_time);
-  chunk_records_.insert(chunk_records_.end(), data, data + size);
+  const std::size_t at = chunk_records_.size();
+  chunk_records_.resize(at + size);
   chunk_start_ = std::min(chunk_start_, log_time);
   chunk_end_ = std::max(chunk_end_, log_time);
+  return chunk_records_.data() + at;
 }
 
 // The open chunk could not be written: its messages are not in the file, so they leave the
@@ -347,15 +364,21 @@ Status Writer::flushChunk(Compression compression) {
 
 Status Writer::writeChunk(Compression compression) {
   const uint32_t records_crc = crc(0, chunk_records_.data(), chunk_records_.size());
-  const std::vector<uint8_t>* payload = &chunk_records_;
+  const uint8_t* payload = chunk_records_.data();
+  std::size_t payload_size = chunk_records_.size();
+  // compressed_ only grows (to the largest bound yet), so compressing writes into memory that
+  // is neither reallocated nor zero-filled frame after frame.
+  auto reserveCompressed = [this](std::size_t bound) {
+    if (compressed_.size() < bound) compressed_.resize(bound);
+  };
   if (compression == Compression::kZstd) {
-    compressed_.resize(ZSTD_compressBound(chunk_records_.size()));
+    reserveCompressed(ZSTD_compressBound(chunk_records_.size()));
     const std::size_t n =
         ZSTD_compress(compressed_.data(), compressed_.size(), chunk_records_.data(),
                       chunk_records_.size(), options_.zstd_level);
     if (ZSTD_isError(n)) return ioError(std::string("zstd: ") + ZSTD_getErrorName(n));
-    compressed_.resize(n);
-    payload = &compressed_;
+    payload = compressed_.data();
+    payload_size = n;
   } else if (compression == Compression::kLz4) {
     // The LZ4 frame format, as the spec requires, with the content size in the frame header
     // so a reader can check it before allocating.
@@ -368,7 +391,7 @@ Status Writer::writeChunk(Compression compression) {
     LZ4F_preferences_t preferences{};
     preferences.frameInfo.contentSize = chunk_records_.size();
     preferences.frameInfo.blockSizeID = LZ4F_max4MB;
-    compressed_.resize(LZ4F_compressFrameBound(chunk_records_.size(), &preferences));
+    reserveCompressed(LZ4F_compressFrameBound(chunk_records_.size(), &preferences));
     LZ4F_cctx* context = static_cast<LZ4F_cctx*>(lz4_context_);
     std::size_t n =
         LZ4F_compressBegin(context, compressed_.data(), compressed_.size(), &preferences);
@@ -380,16 +403,16 @@ Status Writer::writeChunk(Compression compression) {
     r = LZ4F_compressEnd(context, compressed_.data() + n, compressed_.size() - n, nullptr);
     if (LZ4F_isError(r)) return ioError(std::string("lz4: ") + LZ4F_getErrorName(r));
     n += r;
-    compressed_.resize(n);
-    payload = &compressed_;
+    payload = compressed_.data();
+    payload_size = n;
   }
   ChunkIndex index{};
   index.start_time = chunk_start_;
   index.end_time = chunk_end_;
   index.offset = offset_;
   index.uncompressed_size = chunk_records_.size();
-  index.compressed_size = payload->size();
-  index.compression = payload == &chunk_records_ ? Compression::kNone : compression;
+  index.compressed_size = payload_size;
+  index.compression = payload == chunk_records_.data() ? Compression::kNone : compression;
   scratch_.clear();
   Out o{scratch_};
   o.u64(chunk_start_);
@@ -397,9 +420,8 @@ Status Writer::writeChunk(Compression compression) {
   o.u64(chunk_records_.size());
   o.u32(records_crc);
   o.str(toString(index.compression));
-  o.u64(payload->size());
-  scratch_.insert(scratch_.end(), payload->begin(), payload->end());
-  FRINGE_RETURN_IF_ERROR(writeRecord(kChunk, scratch_));
+  o.u64(payload_size);
+  FRINGE_RETURN_IF_ERROR(writeRecord(kChunk, scratch_, payload, payload_size));
   index.length = offset_ - index.offset;
   // The chunk is in the file (a linear scan recovers it); its messages count from here on,
   // even if an index record below fails.

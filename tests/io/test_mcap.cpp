@@ -411,6 +411,32 @@ TEST(Recorder, AFullDiskClosesTheRecordingWithTheReasonInside) {
       static_cast<unsigned long long>(free_bytes), static_cast<unsigned long long>(s.recorded));
 }
 
+// A frame is two chunks (depth, then its texture): a disk that fills between them leaves the
+// frame's depth in the file, and the frame counts as recorded, once.
+TEST(Recorder, ADiskFullAtAnyPointOfAFrameCountsEveryFrameOnce) {
+  test::TempDir dir;
+  const std::string path = dir.file("full.mcap");
+  const RecorderStats whole = recordThrough(path, nullptr, 60);
+  ASSERT_TRUE(whole.closed_cleanly);
+  const uint64_t frame_bytes = whole.bytes / 60;
+  int between_chunks = 0;
+  for (int k = 0; k < 24; ++k) {
+    SCOPED_TRACE(k);
+    const uint64_t free_bytes = whole.bytes / 2 + 70000 + uint64_t(k) * frame_bytes / 8;
+    const RecorderStats s = recordThrough(
+        path, std::make_shared<FaultyDisk>(FaultyDisk::Fault::kEnospcAtByte, free_bytes), 60);
+    ASSERT_TRUE(s.closed_cleanly) << s.error;
+    EXPECT_EQ(s.recorded + s.not_recorded_after_error, 60u) << "every frame accounted for once";
+    auto c = read(path);
+    ASSERT_TRUE(c.isOk());
+    uint64_t textures = 0;
+    for (const Message& m : c->messages) textures += topicOf(*c, m.channel) == "/fringe/texture";
+    EXPECT_EQ(depthMessages(*c), s.recorded) << "recorded means its depth is in the file";
+    between_chunks += textures < depthMessages(*c);
+  }
+  EXPECT_GT(between_chunks, 0) << "no fill point fell between a frame's depth and its texture";
+}
+
 TEST(Recorder, SegmentsRollOverByDurationAndEachOpensOnItsOwn) {
   test::TempDir dir;
   // 60 frames 16 ms apart (0.96 s) in 0.25 s segments.

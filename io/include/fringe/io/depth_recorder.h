@@ -146,8 +146,6 @@ class DepthRecorder {
   std::optional<FrameHandle> raw_pending_;  // popped, newer than the depth frame being written
   std::thread thread_;
   std::vector<uint8_t> message_;  // reused serialisation buffer
-  std::vector<float> metres_;     // reused: depth converted to metres
-  std::vector<uint16_t> counts_;  // reused: depth as 16-bit counts
   std::atomic<uint64_t> submitted_{0}, recorded_{0}, durable_{0}, not_recorded_{0};
   std::atomic<uint64_t> raw_submitted_{0}, raw_recorded_{0}, raw_dropped_{0};
   uint64_t last_sequence_ = 0, last_time_ns_ = 0;
@@ -165,6 +163,11 @@ class DepthRecorder {
 void serializeImage(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
                     uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
                     const uint8_t* data, std::size_t size);
+// The same up to the data: what precedes `size` bytes of pixels that the caller writes
+// after it (straight into a recording's chunk).
+void serializeImageHead(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
+                        uint32_t width, uint32_t height, const std::string& encoding, uint32_t step,
+                        std::size_t size);
 // The ros2msg definition of sensor_msgs/msg/Image with its dependencies.
 const std::string& imageSchemaText();
 // CDR sensor_msgs/msg/CameraInfo of a lens (plumb_bob: k1 k2 p1 p2 k3), and its definition.
@@ -174,6 +177,13 @@ const std::string& cameraInfoSchemaText();
 // CDR sensor_msgs/msg/PointCloud2 of camera-frame points in mm (written in metres).
 void serializePointCloud(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
                          const decode::CloudPoint* points, std::size_t count);
+// In two parts, for serialising in place: the message up to its data, then the data and what
+// follows it (pointCloudDataBytes(count) bytes) written at `out`.
+inline constexpr uint32_t kPointBytes = 16;  // x, y, z float32 (m), rgb packed
+constexpr std::size_t pointCloudDataBytes(std::size_t count) { return kPointBytes * count + 1; }
+void serializePointCloudHead(std::vector<uint8_t>& out, uint64_t stamp_ns, const std::string& frame_id,
+                             std::size_t count);
+void writePointCloudData(uint8_t* out, const decode::CloudPoint* points, std::size_t count);
 const std::string& pointCloudSchemaText();
 
 }  // namespace fringe::io

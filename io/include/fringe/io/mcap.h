@@ -49,13 +49,39 @@ struct WriterOptions {
   std::string profile = "ros2";
   std::string library = "fringe 0.1.0";
   Compression compression = Compression::kZstd;
-  int zstd_level = 1;  // fast: a 60 fps writer must keep up on one core
+  // zstd's fast mode: a 60 fps writer must keep up on one core beside the decoder. Measured at
+  // 1280x1024 with point clouds (fringe bench record --points): level 1 17.9 ms of writer CPU
+  // per frame, 2.54 MB; level -5 11.4 ms, 2.75 MB.
+  int zstd_level = -5;
   // fallocate ahead of the data (where the filesystem can), keeping room to close the file:
   // on a full disk the data stops with "disk full" and close() still writes the summary.
   bool preallocate = true;
   uint64_t preallocate_bytes = 256ull << 20;
   std::shared_ptr<FileOps> file_ops;  // null: the kernel's
 };
+
+// A byte vector whose growth leaves the new bytes uninitialised: the writer's chunk and
+// compression buffers are overwritten right after they grow, and zero-filling tens of
+// megabytes per frame first cost the 60 fps writer a millisecond or two.
+template <typename T>
+struct UninitialisedAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = UninitialisedAllocator<U>;
+  };
+  UninitialisedAllocator() = default;
+  template <typename U>
+  UninitialisedAllocator(const UninitialisedAllocator<U>&) noexcept {}
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using ByteBuffer = std::vector<uint8_t, UninitialisedAllocator<uint8_t>>;
 
 class Writer {
  public:
@@ -70,6 +96,11 @@ class Writer {
   // Appends a message to the open chunk.
   void addMessage(uint16_t channel, uint32_t sequence, uint64_t log_time_ns,
                   uint64_t publish_time_ns, const uint8_t* data, std::size_t size);
+  // Appends a message of `size` bytes that the caller writes in place: the returned bytes,
+  // inside the open chunk, are the message's data and must all be written before the next
+  // call on the writer (large messages are serialised straight into the chunk, not copied).
+  uint8_t* beginMessage(uint16_t channel, uint32_t sequence, uint64_t log_time_ns,
+                        uint64_t publish_time_ns, std::size_t size);
   // Writes the open chunk (compressed with the writer's compression, or `compression`) and
   // its message indexes. A no-op when it is empty. When the chunk cannot be written its
   // messages are discarded (they are not in the file and not in the statistics).
@@ -94,6 +125,8 @@ class Writer {
   void discardChunk();
   void clearChunk();
   Status writeRecord(uint8_t opcode, const std::vector<uint8_t>& body);
+  // A record whose body is `head` followed by `tail` (a chunk: its fields, then its payload).
+  Status writeRecord(uint8_t opcode, const std::vector<uint8_t>& head, const uint8_t* tail, std::size_t tail_size);
 
   struct ChannelInfo {
     uint16_t id;
@@ -124,8 +157,7 @@ class Writer {
                                                 std::vector<uint8_t>& body);
   static const std::vector<uint8_t>& channelBody(const ChannelInfo& channel,
                                                  std::vector<uint8_t>& body);
-  static void appendRecord(std::vector<uint8_t>& out, uint8_t opcode,
-                           const std::vector<uint8_t>& body);
+  static void appendRecord(ByteBuffer& out, uint8_t opcode, const std::vector<uint8_t>& body);
 
   WriterOptions options_;
   std::shared_ptr<FileOps> ops_;
@@ -140,7 +172,8 @@ class Writer {
   std::vector<ChannelInfo> channels_;
   std::vector<bool> channel_written_, schema_written_;
   // The open chunk.
-  std::vector<uint8_t> chunk_records_, compressed_, scratch_;
+  ByteBuffer chunk_records_, compressed_;  // compressed_ keeps its largest size
+  std::vector<uint8_t> scratch_;
   void* lz4_context_ = nullptr;  // LZ4F_cctx, created on first use and reused
   std::map<uint16_t, std::vector<std::pair<uint64_t, uint64_t>>> chunk_message_index_;
   uint64_t chunk_start_ = UINT64_MAX, chunk_end_ = 0;

@@ -4,7 +4,7 @@
 fringe_library(io
   SOURCES src/atomic_file.cpp src/image_io.cpp src/png_writer.cpp src/exr_io.cpp
     src/cloud_writers.cpp src/calibration_file.cpp src/yaml_subset.cpp
-    src/depth_sequence_writer.cpp src/mcap.cpp src/depth_recorder.cpp src/recording.cpp
+    src/depth_sequence_writer.cpp src/mcap.cpp src/depth_recorder.cpp src/background_sync.cpp src/recording.cpp
     src/model_file.cpp
   PUBLIC fringe::core fringe::decode
   PRIVATE fringe::io_codecs nlohmann_json::nlohmann_json opencv_core opencv_imgproc

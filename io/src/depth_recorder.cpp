@@ -1,6 +1,8 @@
 // The MCAP recording sink; see depth_recorder.h.
 #include "fringe/io/depth_recorder.h"
 
+#include "background_sync.h"
+
 #include <time.h>
 
 #include <algorithm>
@@ -261,6 +263,7 @@ Result<std::unique_ptr<DepthRecorder>> DepthRecorder::start(const RecorderOption
   const auto problems = options.check();
   if (!problems.empty()) return invalidArgument("recording: " + joinProblems(problems));
   std::unique_ptr<DepthRecorder> r(new DepthRecorder(options, queueFrames(options)));
+  r->sync_ = std::make_unique<detail::BackgroundSync>(r->durable_);
   FRINGE_RETURN_IF_ERROR(r->openSegment());
   r->thread_ = std::thread([p = r.get()] { p->run(); });
   return r;
@@ -336,6 +339,7 @@ Status DepthRecorder::openSegment() {
 Status DepthRecorder::closeSegment(const std::string& next) {
   event(last_time_ns_, "{\"kind\":\"segment_end\",\"next\":\"" + jsonEscape(next) + "\"}");
   FRINGE_RETURN_IF_ERROR(writer_->flushChunk());
+  sync_->wait();  // the sync thread is done with this writer
   FRINGE_RETURN_IF_ERROR(writer_->close());
   closed_bytes_ += writer_->bytesWritten();
   durable_.store(recorded_.load());
@@ -453,6 +457,7 @@ Status DepthRecorder::writeRawUpTo(uint64_t sequence, bool all) {
 Status DepthRecorder::record(const decode::DepthFrame& f) {
   if (options_.throttle_ms > 0)
     std::this_thread::sleep_for(std::chrono::milliseconds(options_.throttle_ms));
+  if (std::string failed_sync = sync_->error(); !failed_sync.empty()) return ioError(failed_sync);
   const uint64_t t = toNs(f.captured);
   if (segmented_ && any_) {
     const bool too_big =
@@ -504,10 +509,6 @@ Status DepthRecorder::record(const decode::DepthFrame& f) {
   serializeImageHead(message_, t, "fringe_camera", w, h, "32FC1", w * 4, f.confidence.pixelCount() * 4);
   std::memcpy(beginInPlace(confidence_channel_, f.confidence.pixelCount() * 4), f.confidence.data(),
               f.confidence.pixelCount() * 4);
-  if (points_channel_ != 0) {
-    serializePointCloudHead(message_, t, "fringe_camera", f.points);
-    writePointCloudData(beginInPlace(points_channel_, pointCloudDataBytes(f.points)), f.cloud.data(), f.points);
-  }
   if (info_channel_ != 0) {
     serializeCameraInfo(message_, t, "fringe_camera", options_.camera);
     writer_->addMessage(info_channel_, seq, t, t, message_.data(), message_.size());
@@ -519,15 +520,18 @@ Status DepthRecorder::record(const decode::DepthFrame& f) {
   last_sequence_ = f.sequence;
   last_time_ns_ = t;
   const uint64_t count = recorded_.fetch_add(1) + 1;
+  if (points_channel_ != 0) {
+    serializePointCloudHead(message_, t, "fringe_camera", f.points);
+    writePointCloudData(beginInPlace(points_channel_, pointCloudDataBytes(f.points)), f.cloud.data(), f.points);
+    FRINGE_RETURN_IF_ERROR(writer_->flushChunk(options_.points_compression));
+  }
   // The images: another chunk, compressed for speed (they compress little either way).
   serializeImageHead(message_, t, "fringe_camera", w, h, "mono8", w, f.texture.pixelCount());
   std::memcpy(beginInPlace(texture_channel_, f.texture.pixelCount()), f.texture.data(), f.texture.pixelCount());
   FRINGE_RETURN_IF_ERROR(writeRawUpTo(f.sequence, false));
   FRINGE_RETURN_IF_ERROR(writer_->flushChunk(options_.image_compression));
-  if (options_.sync_every_frames > 0 && count % uint64_t(options_.sync_every_frames) == 0) {
-    FRINGE_RETURN_IF_ERROR(writer_->sync());
-    durable_.store(count);
-  }
+  if (options_.sync_every_frames > 0 && count % uint64_t(options_.sync_every_frames) == 0)
+    sync_->request(writer_.get(), count);
   return Status::ok();
 }
 
@@ -575,6 +579,12 @@ RecorderStats DepthRecorder::finish(const std::string& stop_reason,
     writeDropEvents(last_time_ns_);
     event(last_time_ns_, "{\"kind\":\"stop\",\"reason\":\"" + jsonEscape(stop_reason) +
                              "\",\"totals\":" + (totals_json.empty() ? "{}" : totals_json) + "}");
+    sync_->wait();
+    if (std::string failed_sync = sync_->error(); !failed_sync.empty() && error.empty()) {
+      error = failed_sync;  // a sync after the last frame failed: say so, as record() would
+      std::lock_guard<std::mutex> lock(error_mutex_);
+      error_ = failed_sync;
+    }
     Status closed = writer_->close();
     if (closed.isOk()) {
       durable_.store(recorded_.load());  // close() synced everything it wrote

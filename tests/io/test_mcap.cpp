@@ -4,7 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <chrono>
 #include <random>
+#include <thread>
 
 #include "fringe/io/depth_recorder.h"
 #include "fringe/io/mcap.h"
@@ -165,7 +167,7 @@ TEST_P(McapDamage, ZeroAndGarbageTailsAndBitFlipsAreReportedNeverReturned) {
 // disk and a signal-interrupted write do to the writer.
 class FaultyDisk : public FileOps {
  public:
-  enum class Fault { kNone, kEioAtByte, kEnospcAtByte, kShortWrites, kSyncFails };
+  enum class Fault { kNone, kEioAtByte, kEnospcAtByte, kShortWrites, kSyncFails, kSlowSync };
   FaultyDisk(Fault fault, uint64_t at) : fault_(fault), at_(at) {}
   long pwrite(int fd, const void* data, std::size_t size, uint64_t offset) override {
     ++writes;
@@ -184,6 +186,10 @@ class FaultyDisk : public FileOps {
     if (fault_ == Fault::kSyncFails && ++syncs > 2) {
       errno = EIO;
       return -1;
+    }
+    if (fault_ == Fault::kSlowSync) {
+      ++syncs;
+      std::this_thread::sleep_for(std::chrono::milliseconds(at_));  // a disk taking its time
     }
     return FileOps::fdatasync(fd);
   }
@@ -435,6 +441,61 @@ TEST(Recorder, ADiskFullAtAnyPointOfAFrameCountsEveryFrameOnce) {
     between_chunks += textures < depthMessages(*c);
   }
   EXPECT_GT(between_chunks, 0) << "no fill point fell between a frame's depth and its texture";
+}
+
+// The sync thread: a disk that takes 150 ms per fdatasync (40 MB of clouds on an ordinary
+// SSD) must not stall the writer, whose live queue holds 4 frames (67 ms at 60 fps).
+TEST(Recorder, ASlowFdatasyncDoesNotStallTheWriter) {
+  test::TempDir dir;
+  const std::string path = dir.file("slow.mcap");
+  auto disk = std::make_shared<FaultyDisk>(FaultyDisk::Fault::kSlowSync, 150);
+  RecorderOptions r;
+  r.path = path;
+  r.width = 32;
+  r.height = 24;
+  r.policy = QueuePolicy::kDropOldest;
+  r.queue_frames = 4;
+  r.sync_every_frames = 5;
+  r.file_ops = disk;
+  auto recorder = DepthRecorder::start(r);
+  ASSERT_TRUE(recorder.isOk()) << recorder.status().message();
+  decode::DepthFramePool pool(8, [](std::size_t) { return decode::makeDepthFrame(32, 24); });
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 60; ++i) {
+    std::this_thread::sleep_until(t0 + std::chrono::microseconds(16667 * i));
+    auto handle = pool.acquire();
+    while (!handle) handle = pool.acquire();
+    decode::DepthFrame& f = **handle;
+    for (std::size_t k = 0; k < f.depth.pixelCount(); ++k) f.depth.data()[k] = 600.0f + float(k % 7);
+    f.sequence = uint64_t(i);
+    f.captured = MonotonicTime(std::chrono::milliseconds(16 * (i + 1)));
+    (*recorder)->submit(std::move(*handle).share());
+  }
+  const RecorderStats s = (*recorder)->finish("test done", "{}");
+  EXPECT_TRUE(s.closed_cleanly) << s.error;
+  EXPECT_EQ(s.dropped_queue_full, 0u) << "the writer waited for the disk";
+  EXPECT_EQ(s.recorded, 60u);
+  EXPECT_EQ(s.durable, 60u) << "close() syncs the rest";
+  EXPECT_GE(disk->syncs, 3) << "syncs ran while the frames were written";
+  auto c = read(path);
+  ASSERT_TRUE(c.isOk());
+  EXPECT_EQ(depthMessages(*c), 60u);
+}
+
+// A sync that fails in the background stops the recorder as a failed write does: the error
+// says so, every frame is counted once, and what was synced is in the file.
+TEST(Recorder, AFailedBackgroundSyncStopsTheRecordingWithItsReason) {
+  test::TempDir dir;
+  const std::string path = dir.file("sync.mcap");
+  const RecorderStats s =
+      recordThrough(path, std::make_shared<FaultyDisk>(FaultyDisk::Fault::kSyncFails, 0), 60);
+  EXPECT_NE(s.error.find("fdatasync"), std::string::npos) << s.error;
+  EXPECT_EQ(s.recorded + s.not_recorded_after_error, 60u) << "every frame accounted for";
+  EXPECT_LT(s.recorded, 60u) << "the recorder stopped on the failed sync";
+  EXPECT_LE(s.durable, s.recorded);
+  auto c = read(path, ReadMode::kLinear);
+  ASSERT_TRUE(c.isOk());
+  EXPECT_GE(depthMessages(*c), s.durable);
 }
 
 TEST(Recorder, SegmentsRollOverByDurationAndEachOpensOnItsOwn) {

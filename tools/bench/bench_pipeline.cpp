@@ -68,6 +68,7 @@ struct RecordConfig {
   io::mcap::Compression depth, images;
   bool u16 = false;
   bool points = false;  // also /fringe/points (record --record-points)
+  io::mcap::Compression points_compression = io::RecorderOptions{}.points_compression;
 };
 
 Result<std::vector<RecordConfig>> parseRecordConfigs(const std::string& list) {
@@ -235,9 +236,18 @@ int benchRecord(int argc, char** argv) {
   if (o.u16 && !configs.empty())
     configs.push_back(
         {configs.front().name + " u16", configs.front().depth, configs.front().images, true});
-  if (o.points && !configs.empty())
-    configs.push_back({configs.front().name + " +points", configs.front().depth, configs.front().images, false,
-                       true});
+  if (o.points && !configs.empty()) {
+    // The recorder's default for the cloud's own chunk, and zstd beside it for comparison.
+    const RecordConfig d = configs.front();  // a copy: push_back below reallocates
+    const io::mcap::Compression fallback = io::RecorderOptions{}.points_compression;
+    const io::mcap::Compression other =
+        fallback == io::mcap::Compression::kZstd ? io::mcap::Compression::kNone : io::mcap::Compression::kZstd;
+    auto label = [](io::mcap::Compression c) {
+      return c == io::mcap::Compression::kNone ? std::string("none") : io::mcap::toString(c);
+    };
+    configs.push_back({d.name + "," + label(fallback) + " +points", d.depth, d.images, false, true, fallback});
+    configs.push_back({d.name + "," + label(other) + " +points", d.depth, d.images, false, true, other});
+  }
   const std::filesystem::path dir(o.dir);
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -246,7 +256,7 @@ int benchRecord(int argc, char** argv) {
   std::printf(
       "fringe bench record: %d frames per configuration at %.0f fps, depth (32FC1 m) + confidence "
       "(32FC1) + "
-      "texture (mono8) + camera info, one frame per chunk pair, fdatasync every 15 frames, to %s, "
+      "texture (mono8) + camera info, chunks per frame (depth, cloud, images), fdatasync every 15 frames in the background, to %s, "
       "%u cores\n",
       o.frames, o.fps, dir.string().c_str(), std::thread::hardware_concurrency());
   for (const auto& [w, h] : o.sizes) {
@@ -263,6 +273,7 @@ int benchRecord(int argc, char** argv) {
       r.queue_frames = 8;
       r.depth_compression = config.depth;
       r.image_compression = config.images;
+      r.points_compression = config.points_compression;
       if (config.u16) {
         r.depth_encoding = io::DepthEncoding::kUint16;
         r.depth_scale_mm = 0.1;

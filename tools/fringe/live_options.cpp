@@ -49,18 +49,27 @@ void addRecordingFormatOptions(ArgParser& p, io::RecorderOptions& r) {
   auto name = [](io::mcap::Compression c) {
     return c == io::mcap::Compression::kNone ? std::string("none") : io::mcap::toString(c);
   };
-  p.bindWith("record-compression", "DEPTH,IMAGES",
-             "chunk compression (zstd|lz4|none) for depth+confidence and for texture+raw (one "
-             "name: both)",
-             name(r.depth_compression) + "," + name(r.image_compression),
-             [&r](const std::string& text) {
-               const std::size_t comma = text.find(',');
-               const std::string image = comma == std::string::npos ? text : text.substr(comma + 1);
-               if (!io::mcap::parseCompression(text.substr(0, comma), r.depth_compression) ||
-                   !io::mcap::parseCompression(image, r.image_compression))
+  p.bindWith("record-compression", "DEPTH,IMAGES[,POINTS]",
+             "chunk compression (zstd|lz4|none) for depth+confidence, for texture+raw and for the "
+             "point cloud (one name: all)",
+             name(r.depth_compression) + "," + name(r.image_compression) + "," +
+                 name(r.points_compression),
+             [&r, name](const std::string& text) {
+               std::vector<std::string> parts;
+               for (std::size_t from = 0;;) {
+                 const std::size_t comma = text.find(',', from);
+                 parts.push_back(text.substr(from, comma - from));
+                 if (comma == std::string::npos) break;
+                 from = comma + 1;
+               }
+               if (parts.size() == 1) parts.assign(3, parts.front());
+               if (parts.size() == 2) parts.push_back(name(r.points_compression));
+               if (parts.size() != 3 || !io::mcap::parseCompression(parts[0], r.depth_compression) ||
+                   !io::mcap::parseCompression(parts[1], r.image_compression) ||
+                   !io::mcap::parseCompression(parts[2], r.points_compression))
                  return invalidArgument(
-                     "--record-compression takes DEPTH,IMAGES from zstd, lz4, none (got \"" + text +
-                     "\")");
+                     "--record-compression takes DEPTH,IMAGES[,POINTS] from zstd, lz4, none (got \"" +
+                     text + "\")");
                return Status::ok();
              });
 }

@@ -18,17 +18,20 @@
 //                       (frames the disk could not keep up with, with their sequence numbers),
 //                       "write_error", "segment_end", "stop" (the reason and the pipeline's
 //                       totals by reason)
-// Each depth frame is written as its own chunks: depth, confidence, camera info and points in
-// one (depth_compression), texture and raw frames in the other (image_compression), each
-// CRC-checked. The calibration (YAML) and the run configuration (JSON) are attachments of
+// Each depth frame is written as its own chunks: depth, confidence and camera info in one
+// (depth_compression), the point cloud in the next (points_compression: none by default, as
+// float coordinates gain about 4 % from zstd for a quarter of the writer's time), texture and
+// raw frames in the last (image_compression), each CRC-checked. The calibration (YAML) and the run configuration (JSON) are attachments of
 // every segment; the rig size and units are metadata.
 //
 // Segments: with segment_bytes or segment_seconds set, the recording is a numbered series of
 // complete MCAP files, <stem>_0.mcap, <stem>_1.mcap, ... (rosbag2's naming); each starts
 // with its own schemas, channels and attachments and opens on its own.
 //
-// Durability: fdatasync every `sync_every_frames` frames; durableFrames() is the watermark — a
-// crash or kill keeps at least that many frames, recoverable with `fringe recover`. Space is
+// Durability: fdatasync every `sync_every_frames` frames, on a thread of its own so the writer
+// goes on writing meanwhile (a sync point reached while the previous sync still runs is
+// skipped: the next covers it); durableFrames() is the watermark — a crash or kill keeps at
+// least that many frames, recoverable with `fringe recover`. Space is
 // preallocated with room kept to close the file, so a full disk stops the recording with a
 // closed, indexed file. Any write error (disk full, EIO) stops the recorder: the error is kept,
 // later frames are counted as not recorded, the stop is recorded when the disk still allows it,
@@ -71,6 +74,7 @@ struct RecorderOptions {
   int sync_every_frames = 15;
   mcap::Compression depth_compression = mcap::Compression::kZstd;
   mcap::Compression image_compression = mcap::Compression::kLz4;
+  mcap::Compression points_compression = mcap::Compression::kNone;
   DepthEncoding depth_encoding = DepthEncoding::kFloatMetres;
   double depth_scale_mm = 1.0;  // kUint16: one count is this many mm
   bool raw_frames = false;      // also record /fringe/raw
@@ -99,6 +103,10 @@ struct RecorderStats {
   bool closed_cleanly = false;     // the last file has its summary and footer
   std::string error;               // the write error that stopped the recording, if any
 };
+
+namespace detail {
+class BackgroundSync;
+}
 
 class DepthRecorder {
  public:
@@ -136,6 +144,7 @@ class DepthRecorder {
   RecorderOptions options_;
   bool segmented_ = false;
   std::unique_ptr<mcap::Writer> writer_;
+  std::unique_ptr<detail::BackgroundSync> sync_;  // after writer_: gone before it
   uint64_t segment_index_ = 0, segment_start_ns_ = 0, closed_bytes_ = 0;
   std::vector<std::string> files_;
   uint16_t depth_channel_ = 0, confidence_channel_ = 0, texture_channel_ = 0, events_channel_ = 0,

@@ -103,8 +103,39 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     region_refused_.reserve(kRegions);
     region_split_.reserve(kRegions);
   }
+  reserveBuffers();
   prepared_ = true;
   return Status::ok();
+}
+
+// Every camera-sized buffer the method's decode uses, allocated (and so faulted in: see
+// Image::reset) here rather than by the first window, which a live pipeline would see late.
+void MetricDecoder::reserveBuffers() {
+  const int w = rig_.camera.width, h = rig_.camera.height;
+  MetricResult& r = result_;
+  for (Image<float>* img : {&r.coordinate, &r.depth, &r.x, &r.y, &r.confidence, &r.wrapped, &r.modulation})
+    img->reset(w, h);
+  r.texture.reset(w, h);
+  r.state.reset(w, h);
+  if (r.cloud_storage.size() < r.depth.pixelCount()) r.cloud_storage.resize(r.depth.pixelCount());
+  const AbsoluteMethod method = options_.patterns.method;
+  if (method == AbsoluteMethod::kTracked || method == AbsoluteMethod::kGeometric || hasMarker(method)) {
+    // The sliding window's motion reference (and the tracked method's compensation).
+    for (Image<float>* img : {&previous_phase_, &scratch_modulation_, &motion_factor_}) img->reset(w, h);
+    scratch_texture_.reset(w, h);
+    scratch_state_.reset(w, h);
+  }
+  if (method == AbsoluteMethod::kTracked) {
+    raw_phase_.reset(w, h);
+    raw_state_.reset(w, h);
+    compensated_state_.reset(w, h);
+    pixel_vote_.reset(w, h);
+  }
+  if (hasMarker(method)) {
+    unwrapped_.reset(w, h);
+    labels_.reset(w, h);
+    step_edge_.reset(w, h);
+  }
 }
 
 GeometricDepthOutputs MetricDecoder::depthOutputs() {

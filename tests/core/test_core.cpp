@@ -1,5 +1,9 @@
 // core: Image reuse, views, Result/Status, exit codes, logging configuration.
 #include <gtest/gtest.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+#include <vector>
 
 #include "fringe/core/image.h"
 #include "fringe/core/log.h"
@@ -17,6 +21,24 @@ TEST(Image, ResetReusesTheAllocationWhenLargeEnough) {
   image.reset(64, 32);
   EXPECT_EQ(image.data(), first);
   EXPECT_EQ(reinterpret_cast<std::uintptr_t>(first) % 64, 0u);
+}
+
+// A new allocation is faulted in by reset() (every page resident, zeros), so a pool or
+// decoder set up before the camera starts does not make its first frames late.
+TEST(Image, ANewAllocationIsResidentAndZeroed) {
+  Image<float> img;
+  img.reset(1024, 1024);  // 4 MB: its own mapping, untouched pages would not be resident
+  const long page = sysconf(_SC_PAGESIZE);
+  const auto begin = reinterpret_cast<uintptr_t>(img.data());
+  const uintptr_t first = (begin + uintptr_t(page) - 1) / uintptr_t(page) * uintptr_t(page);
+  const uintptr_t end = (begin + img.pixelCount() * sizeof(float)) / uintptr_t(page) * uintptr_t(page);
+  ASSERT_GT(end, first);
+  std::vector<unsigned char> resident((end - first) / uintptr_t(page));
+  ASSERT_EQ(mincore(reinterpret_cast<void*>(first), end - first, resident.data()), 0);
+  std::size_t missing = 0;
+  for (unsigned char r : resident) missing += (r & 1) == 0;
+  EXPECT_EQ(missing, 0u) << "of " << resident.size() << " pages";
+  for (std::size_t i = 0; i < img.pixelCount(); i += 4099) EXPECT_EQ(img.data()[i], 0.0f);
 }
 
 TEST(Image, ViewsAddressRowsByStride) {

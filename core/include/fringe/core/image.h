@@ -77,12 +77,17 @@ class Image {
 
   // Resizes; reuses the allocation when it is large enough, so a decoder that sees the same
   // frame size every call allocates once. Contents are unspecified afterwards.
+  // A new allocation is written through once (zeros) here: the kernel maps its pages now, when
+  // pools and decoders are set up, and not in the first frames that write them — measured on
+  // a 1280x1024 live decode, faulting in ~400 MB of pool and decoder buffers made the first
+  // windows 60-130 ms late.
   void reset(int width, int height) {
     assert(width >= 0 && height >= 0);
     const std::size_t count = std::size_t(width) * std::size_t(height);
     if (count > capacity_) {
       const std::size_t bytes = ((count * sizeof(T) + 63) / 64) * 64;
       pixels_.reset(static_cast<T*>(::operator new[](bytes, std::align_val_t{64})));
+      std::memset(static_cast<void*>(pixels_.get()), 0, bytes);
       capacity_ = count;
     }
     width_ = width;

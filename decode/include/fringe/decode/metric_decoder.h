@@ -154,6 +154,7 @@ class MetricDecoder {
                         int newest_slot, float to_8bit);
   Status finishTracking(Status status);
   GeometricDepthOutputs depthOutputs();  // the result's images as the depth passes' outputs
+  void reserveBuffers();                 // prepare(): the camera-sized buffers, faulted in
 
   MetricDecodeOptions options_;
   bool prepared_ = false;

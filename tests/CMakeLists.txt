@@ -104,6 +104,7 @@ endif()
 fringe_test(test_decoder LABEL unit SOURCES decode/test_decoder.cpp LIBS fringe::capture)
 fringe_test(test_no_allocation LABEL unit SOURCES decode/test_no_allocation.cpp LIBS fringe::capture)
 fringe_test(test_calibration LABEL unit SOURCES decode/test_calibration.cpp LIBS fringe::capture fringe::io)
+fringe_test(test_row_bands LABEL integration SOURCES decode/test_row_bands.cpp LIBS fringe::capture)
 fringe_test(test_metric_accuracy LABEL slow SOURCES decode/test_metric_accuracy.cpp LIBS fringe::capture)
 
 # --- io ---------------------------------------------------------------------------------------

@@ -25,7 +25,7 @@ namespace hn = hwy::HWY_NAMESPACE;
 template <bool kFromCoordinate>
 GeometricDepthStats depthPass(const GeometricDepthTable& table, ImageView<const float> input,
                               ImageView<const float> modulation, ImageView<const uint8_t> texture,
-                              const GeometricDepthOutputs& out) {
+                              const GeometricDepthOutputs& out, int first_row, int last_row) {
   const hn::ScalableTag<float> df;
   const hn::Rebind<int32_t, decltype(df)> di;
   const hn::Rebind<uint32_t, decltype(df)> du32;
@@ -48,7 +48,7 @@ GeometricDepthStats depthPass(const GeometricDepthTable& table, ImageView<const 
   const auto grey_to_rgb0 = hn::Set(du32, 0x00010101u);  // r = g = b = grey, pad = 0
   static_assert(sizeof(CloudPoint) == 4 * sizeof(float), "CloudPoint is four 32-bit fields");
   GeometricDepthStats stats;
-  for (int y = 0; y < table.height; ++y) {
+  for (int y = first_row; y < last_row; ++y) {
     const float* in = input.row(y);  // not restrict: out.coordinate may be the input
     const float* HWY_RESTRICT mod = modulation.row(y);
     const uint8_t* HWY_RESTRICT tex = texture.row(y);
@@ -137,14 +137,14 @@ GeometricDepthStats depthPass(const GeometricDepthTable& table, ImageView<const 
 
 GeometricDepthStats geometricPass(const GeometricDepthTable& table, ImageView<const float> phase,
                                   ImageView<const float> modulation, ImageView<const uint8_t> texture,
-                                  const GeometricDepthOutputs& out) {
-  return depthPass<false>(table, phase, modulation, texture, out);
+                                  const GeometricDepthOutputs& out, int first_row, int last_row) {
+  return depthPass<false>(table, phase, modulation, texture, out, first_row, last_row);
 }
 
 GeometricDepthStats coordinatePass(const GeometricDepthTable& table, ImageView<const float> coordinate,
                                    ImageView<const float> modulation, ImageView<const uint8_t> texture,
-                                   const GeometricDepthOutputs& out) {
-  return depthPass<true>(table, coordinate, modulation, texture, out);
+                                   const GeometricDepthOutputs& out, int first_row, int last_row) {
+  return depthPass<true>(table, coordinate, modulation, texture, out, first_row, last_row);
 }
 
 }  // namespace HWY_NAMESPACE
@@ -161,14 +161,26 @@ GeometricDepthStats geometricDepth(const GeometricDepthTable& table, ImageView<c
                                    ImageView<const float> modulation,
                                    ImageView<const uint8_t> texture,
                                    const GeometricDepthOutputs& out) {
-  return HWY_DYNAMIC_DISPATCH(geometricPass)(table, phase, modulation, texture, out);
+  return HWY_DYNAMIC_DISPATCH(geometricPass)(table, phase, modulation, texture, out, 0, table.height);
+}
+
+GeometricDepthStats geometricDepthRows(const GeometricDepthTable& table, ImageView<const float> phase,
+                                       ImageView<const float> modulation, ImageView<const uint8_t> texture,
+                                       const GeometricDepthOutputs& out, int first_row, int last_row) {
+  return HWY_DYNAMIC_DISPATCH(geometricPass)(table, phase, modulation, texture, out, first_row, last_row);
 }
 
 GeometricDepthStats depthFromCoordinates(const GeometricDepthTable& table, ImageView<const float> coordinate,
                                          ImageView<const float> modulation,
                                          ImageView<const uint8_t> texture,
                                          const GeometricDepthOutputs& out) {
-  return HWY_DYNAMIC_DISPATCH(coordinatePass)(table, coordinate, modulation, texture, out);
+  return HWY_DYNAMIC_DISPATCH(coordinatePass)(table, coordinate, modulation, texture, out, 0, table.height);
+}
+
+GeometricDepthStats depthFromCoordinatesRows(const GeometricDepthTable& table, ImageView<const float> coordinate,
+                                             ImageView<const float> modulation, ImageView<const uint8_t> texture,
+                                             const GeometricDepthOutputs& out, int first_row, int last_row) {
+  return HWY_DYNAMIC_DISPATCH(coordinatePass)(table, coordinate, modulation, texture, out, first_row, last_row);
 }
 
 }  // namespace fringe::decode

@@ -2,7 +2,9 @@
 #include "fringe/decode/metric_decoder.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <numbers>
 #include <sstream>
@@ -136,6 +138,40 @@ void MetricDecoder::reserveBuffers() {
     labels_.reset(w, h);
     step_edge_.reset(w, h);
   }
+}
+
+GeometricDepthStats MetricDecoder::depthInBands(bool from_coordinate, ImageView<const float> input, bool motion) {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  const GeometricDepthOutputs whole = depthOutputs();
+  std::array<GeometricDepthStats, kMaxBands> parts{};
+  forBands(h, [&](int band, int y0, int y1) {
+    if (y0 >= y1) return;
+    GeometricDepthOutputs out = whole;
+    out.cloud = whole.cloud + std::size_t(y0) * std::size_t(w);  // room for the band's every pixel
+    parts[std::size_t(band)] =
+        from_coordinate
+            ? depthFromCoordinatesRows(geometric_table_, input, r.modulation.cview(), r.texture.cview(), out, y0, y1)
+            : geometricDepthRows(geometric_table_, input, r.modulation.cview(), r.texture.cview(), out, y0, y1);
+    if (motion) {
+      float* confidence = r.confidence.row(y0);
+      const float* factor = motion_factor_.row(y0);
+      for (std::size_t i = 0; i < std::size_t(y1 - y0) * std::size_t(w); ++i) confidence[i] *= factor[i];
+    }
+  });
+  // The bands' points, in row order from the start of the cloud.
+  GeometricDepthStats total;
+  for (int band = 0; band < bandCount(); ++band) {
+    int y0 = 0, y1 = 0;
+    RowBands::bandRows(h, 1, bandCount(), band, y0, y1);
+    const GeometricDepthStats& part = parts[std::size_t(band)];
+    const std::size_t from = std::size_t(y0) * std::size_t(w);
+    if (part.points > 0 && from != total.points)
+      std::memmove(static_cast<void*>(whole.cloud + total.points), whole.cloud + from, part.points * sizeof(CloudPoint));
+    total.points += part.points;
+    total.rejected += part.rejected;
+  }
+  return total;
 }
 
 GeometricDepthOutputs MetricDecoder::depthOutputs() {
@@ -275,12 +311,27 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   }
   Image<float>& phase_out = compensate ? raw_phase_ : r.wrapped;
   Image<uint8_t>& state_out = compensate ? raw_state_ : r.state;
-  const WrapStats stats = wrapPhase({frames[fine_first], frames[fine_first + 1], frames[fine_first + 2]}, params,
-                                    {phase_out.view(), r.modulation.view(), r.texture.view(), state_out.view()});
+  // The wrap and its response correction are per pixel: split into row bands.
+  std::array<WrapStats, kMaxBands> band_stats{};
+  forBands(h, [&](int band, int y0, int y1) {
+    if (y0 >= y1) return;
+    const FrameTriplet<T> rows = {rowsOf(frames[fine_first], y0, y1), rowsOf(frames[fine_first + 1], y0, y1),
+                                  rowsOf(frames[fine_first + 2], y0, y1)};
+    band_stats[std::size_t(band)] =
+        wrapPhase(rows, params,
+                  {rowsOf(phase_out.view(), y0, y1), rowsOf(r.modulation.view(), y0, y1),
+                   rowsOf(r.texture.view(), y0, y1), rowsOf(state_out.view(), y0, y1)});
+    phase_correction_.correct(rowsOf(phase_out.view(), y0, y1), rowsOf(state_out.cview(), y0, y1));
+  });
+  WrapStats stats;
+  for (const WrapStats& b : band_stats) {
+    stats.dark += b.dark;
+    stats.saturated += b.saturated;
+    stats.max_modulation = std::max(stats.max_modulation, b.max_modulation);
+  }
   if (stats.dark + stats.saturated >= uint64_t(w) * uint64_t(h)) {
     return badInput("no pixel has a fringe amplitude above the noise threshold; the frames are too dark or show no fringes");
   }
-  phase_correction_.correct(phase_out.view(), state_out.cview());
   if (compensate) raw_sequence_ = newest_sequence;
   r.rejected_motion = 0;
   if (motion_check) {
@@ -292,15 +343,19 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     }
     if (slot < 0) return invalidArgument("the motion reference's newest frame is not one of the window's frames");
     if (!reference_kept) {
-      FrameTriplet<T> previous = {frames[0], frames[1], frames[2]};
-      previous[std::size_t(slot)] = cycle_before;
       previous_phase_.reset(w, h);
       scratch_modulation_.reset(w, h);
       scratch_texture_.reset(w, h);
       scratch_state_.reset(w, h);
-      wrapPhase(previous, params,
-                {previous_phase_.view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
-      phase_correction_.correct(previous_phase_.view(), scratch_state_.cview());
+      forBands(h, [&](int, int y0, int y1) {
+        if (y0 >= y1) return;
+        FrameTriplet<T> previous = {rowsOf(frames[0], y0, y1), rowsOf(frames[1], y0, y1), rowsOf(frames[2], y0, y1)};
+        previous[std::size_t(slot)] = rowsOf(cycle_before, y0, y1);
+        wrapPhase(previous, params,
+                  {rowsOf(previous_phase_.view(), y0, y1), rowsOf(scratch_modulation_.view(), y0, y1),
+                   rowsOf(scratch_texture_.view(), y0, y1), rowsOf(scratch_state_.view(), y0, y1)});
+        phase_correction_.correct(rowsOf(previous_phase_.view(), y0, y1), rowsOf(scratch_state_.cview(), y0, y1));
+      });
     }
     motion_factor_.reset(w, h);
     if (spec.method == AbsoluteMethod::kTracked) {
@@ -355,8 +410,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   r.timings.wrap_ms = lap.lapMs();
 
   if (spec.method == AbsoluteMethod::kGeometric) {
-    const GeometricDepthStats g =
-        geometricDepth(geometric_table_, r.wrapped.cview(), r.modulation.cview(), r.texture.cview(), depthOutputs());
+    const GeometricDepthStats g = depthInBands(false, r.wrapped.cview(), motion_check);
     r.cloud_size = g.points;
     r.rejected_range = g.rejected;
     r.rejected_no_marker = 0;
@@ -364,9 +418,6 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
     r.marker_regions_refused = 0;
     r.marker_regions = r.marker_regions_resolved = 0;
     r.timings.order_ms = 0.0;
-    if (motion_check) {
-      for (std::size_t i = 0; i < r.confidence.pixelCount(); ++i) r.confidence.data()[i] *= motion_factor_.data()[i];
-    }
     r.timings.triangulate_ms = lap.lapMs();
     r.timings.cloud_ms = 0.0;
     r.timings.total_ms = total.elapsedMs();
@@ -434,13 +485,9 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   }
 
   if (spec.method == AbsoluteMethod::kTracked) {
-    const GeometricDepthStats g = depthFromCoordinates(geometric_table_, r.coordinate.cview(), r.modulation.cview(),
-                                                       r.texture.cview(), depthOutputs());
+    const GeometricDepthStats g = depthInBands(true, r.coordinate.cview(), motion_check);
     r.cloud_size = g.points;
     r.rejected_range += g.rejected;  // the pass left the coordinate only where a depth exists
-    if (motion_check) {
-      for (std::size_t i = 0; i < r.confidence.pixelCount(); ++i) r.confidence.data()[i] *= motion_factor_.data()[i];
-    }
     r.timings.triangulate_ms = lap.lapMs();
     r.timings.cloud_ms = 0.0;
     r.timings.total_ms = total.elapsedMs();

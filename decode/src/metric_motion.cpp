@@ -3,6 +3,7 @@
 #include "fringe/decode/metric_decoder.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -147,40 +148,46 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   tile_sum_.assign(std::size_t(tiles_x) * std::size_t(tiles_y), 0.0f);
   tile_square_.assign(tile_sum_.size(), 0.0f);
   tile_count_.assign(tile_sum_.size(), 0.0f);
-  for (int ty = 0; ty < tiles_y; ++ty) {
-    column_sum_.assign(std::size_t(w), 0.0f);
-    column_square_.assign(std::size_t(w), 0.0f);
-    column_count_.assign(std::size_t(w), 0.0f);
-    for (int y = ty * kTile; y < std::min(h, (ty + 1) * kTile); ++y) {
-      accumulateRates(raw_phase_.row(y), previous_phase_.row(y), raw_state_.row(y), scratch_state_.row(y), w,
-                      column_sum_.data(), column_square_.data(), column_count_.data());
+  // Row bands (forBands): each band owns its slice of the per-column and per-row scratch, so
+  // the bands share nothing they write; the sums keep their order, so any split gives the
+  // same bits.
+  const int bands = bandCount();
+  const std::size_t columns = std::size_t(w);
+  for (auto* v : {&column_sum_, &column_square_, &column_count_}) v->resize(columns * std::size_t(bands));
+  forBands(tiles_y, [&](int band, int ty0, int ty1) {
+    float* column_sum = column_sum_.data() + std::size_t(band) * columns;
+    float* column_square = column_square_.data() + std::size_t(band) * columns;
+    float* column_count = column_count_.data() + std::size_t(band) * columns;
+    for (int ty = ty0; ty < ty1; ++ty) {
+      std::fill_n(column_sum, columns, 0.0f);
+      std::fill_n(column_square, columns, 0.0f);
+      std::fill_n(column_count, columns, 0.0f);
+      for (int y = ty * kTile; y < std::min(h, (ty + 1) * kTile); ++y) {
+        accumulateRates(raw_phase_.row(y), previous_phase_.row(y), raw_state_.row(y), scratch_state_.row(y), w,
+                        column_sum, column_square, column_count);
+      }
+      float* sum = tile_sum_.data() + std::size_t(ty) * std::size_t(tiles_x);
+      float* square = tile_square_.data() + std::size_t(ty) * std::size_t(tiles_x);
+      float* count = tile_count_.data() + std::size_t(ty) * std::size_t(tiles_x);
+      for (int x = 0; x < w; ++x) {
+        sum[x / kTile] += column_sum[x];
+        square[x / kTile] += column_square[x];
+        count[x / kTile] += column_count[x];
+      }
     }
-    float* sum = tile_sum_.data() + std::size_t(ty) * std::size_t(tiles_x);
-    float* square = tile_square_.data() + std::size_t(ty) * std::size_t(tiles_x);
-    float* count = tile_count_.data() + std::size_t(ty) * std::size_t(tiles_x);
-    for (int x = 0; x < w; ++x) {
-      sum[x / kTile] += column_sum_[std::size_t(x)];
-      square[x / kTile] += column_square_[std::size_t(x)];
-      count[x / kTile] += column_count_[std::size_t(x)];
-    }
-  }
+  });
   for (std::size_t t = 0; t < tile_sum_.size(); ++t) {
     const float n = tile_count_[t];
     const float mean = n >= 8.0f ? tile_sum_[t] / n : kNaN;  // too few pixels: no rate
     tile_sum_[t] = mean;
     tile_square_[t] = n >= 8.0f ? std::sqrt(std::max(0.0f, tile_square_[t] / n - mean * mean)) : kNaN;
   }
-  row_rate_.assign(std::size_t(tiles_x) + 1, 0.0f);
-  omega_row_.resize(std::size_t(tiles_x) * kTile);  // whole tiles: the fills below need no clipping
+  const std::size_t rate_size = std::size_t(tiles_x) + 1;
+  const std::size_t padded_size = std::size_t(tiles_x) * kTile;  // whole tiles: the fills need no clipping
+  row_rate_.resize(rate_size * std::size_t(bands));
+  omega_row_.resize(padded_size * std::size_t(bands));
   spread_row_.resize(omega_row_.size());
   compensated_state_.reset(w, h);
-  compensated_state_.fill(pixel_state::kRemoved);
-  MotionRow row;
-  row.width = w;
-  row.to_8bit = to_8bit;
-  row.omega = omega_row_.data();
-  row.spread = spread_row_.data();
-  for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
   // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a rate
   // that changes across the surface (a turning head) is followed, not stepped. Centres lie at
   // 8t + 3.5, so pixels 8t + 4 .. 8t + 11 lie between centres t and t + 1 with the weights
@@ -188,55 +195,69 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   static constexpr float kWeights[kTile] = {0.0625f, 0.1875f, 0.3125f, 0.4375f,
                                             0.5625f, 0.6875f, 0.8125f, 0.9375f};
   const int last_pair = std::max(0, tiles_x - 2);
-  float* omega = omega_row_.data();
-  float* spread = spread_row_.data();
   const int padded = tiles_x * kTile;
-  for (int y = 0; y < h; ++y) {
-    {  // this row between the tile rows above and below its centre (NaN where either has none)
-      const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
-      const int ty = std::min(int(fy), std::max(0, tiles_y - 2));
-      const int ty1 = std::min(ty + 1, tiles_y - 1);
-      const float ay = fy - float(ty);
-      const float* above = tile_sum_.data() + std::size_t(ty) * std::size_t(tiles_x);
-      const float* below = tile_sum_.data() + std::size_t(ty1) * std::size_t(tiles_x);
-      for (int t = 0; t < tiles_x; ++t) row_rate_[std::size_t(t)] = above[t] + ay * (below[t] - above[t]);
-      row_rate_[std::size_t(tiles_x)] = row_rate_[std::size_t(tiles_x - 1)];
-    }
-    const float* rate = row_rate_.data();
-    for (int x = 0; x < std::min(padded, kTile / 2); ++x) omega[x] = rate[0] + 0.0f * (rate[1] - rate[0]);
-    for (int t = 0; t + 1 < tiles_x; ++t) {
-      const float left = rate[t], difference = rate[t + 1] - rate[t];
-      float* out = omega + t * kTile + kTile / 2;
-      for (int j = 0; j < kTile; ++j) out[j] = left + kWeights[j] * difference;
-    }
-    for (int x = std::max(kTile / 2, (tiles_x - 1) * kTile + kTile / 2); x < padded; ++x) {
-      omega[x] = rate[last_pair] + (tiles_x > 1 ? 1.0f : 0.0f) * (rate[last_pair + 1] - rate[last_pair]);
-    }
-    // Where a neighbouring tile has no rate, the pixel's own tile's; none where that has none
-    // (NaN != NaN: no library call, so the loops vectorise).
-    const float* tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
-    const float* tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
-    for (int t = 0; t < tiles_x; ++t) {
-      const float own = tile_rate[t], own_spread = tile_spread[t];
-      float* o = omega + t * kTile;
-      float* s = spread + t * kTile;
-      for (int j = 0; j < kTile; ++j) {
-        const float between = o[j];
-        o[j] = own != own ? own : (between != between ? own : between);
-        s[j] = own_spread;
+  std::array<uint64_t, kMaxBands> rejected{};
+  forBands(h, [&](int band, int y0, int y1) {
+    if (y0 >= y1) return;
+    std::fill_n(compensated_state_.row(y0), std::size_t(y1 - y0) * std::size_t(w), pixel_state::kRemoved);
+    float* row_rate = row_rate_.data() + std::size_t(band) * rate_size;
+    float* omega = omega_row_.data() + std::size_t(band) * padded_size;
+    float* spread = spread_row_.data() + std::size_t(band) * padded_size;
+    MotionRow row;
+    row.width = w;
+    row.to_8bit = to_8bit;
+    row.omega = omega;
+    row.spread = spread;
+    for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
+    for (int y = y0; y < y1; ++y) {
+      {  // this row between the tile rows above and below its centre (NaN where either has none)
+        const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
+        const int ty = std::min(int(fy), std::max(0, tiles_y - 2));
+        const int ty1 = std::min(ty + 1, tiles_y - 1);
+        const float ay = fy - float(ty);
+        const float* above = tile_sum_.data() + std::size_t(ty) * std::size_t(tiles_x);
+        const float* below = tile_sum_.data() + std::size_t(ty1) * std::size_t(tiles_x);
+        for (int t = 0; t < tiles_x; ++t) row_rate[t] = above[t] + ay * (below[t] - above[t]);
+        row_rate[tiles_x] = row_rate[tiles_x - 1];
       }
+      const float* rate = row_rate;
+      for (int x = 0; x < std::min(padded, kTile / 2); ++x) omega[x] = rate[0] + 0.0f * (rate[1] - rate[0]);
+      for (int t = 0; t + 1 < tiles_x; ++t) {
+        const float left = rate[t], difference = rate[t + 1] - rate[t];
+        float* out = omega + t * kTile + kTile / 2;
+        for (int j = 0; j < kTile; ++j) out[j] = left + kWeights[j] * difference;
+      }
+      for (int x = std::max(kTile / 2, (tiles_x - 1) * kTile + kTile / 2); x < padded; ++x) {
+        omega[x] = rate[last_pair] + (tiles_x > 1 ? 1.0f : 0.0f) * (rate[last_pair + 1] - rate[last_pair]);
+      }
+      // Where a neighbouring tile has no rate, the pixel's own tile's; none where that has none
+      // (NaN != NaN: no library call, so the loops vectorise).
+      const float* tile_rate = tile_sum_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+      const float* tile_spread = tile_square_.data() + std::size_t(y / kTile) * std::size_t(tiles_x);
+      for (int t = 0; t < tiles_x; ++t) {
+        const float own = tile_rate[t], own_spread = tile_spread[t];
+        float* o = omega + t * kTile;
+        float* s = spread + t * kTile;
+        for (int j = 0; j < kTile; ++j) {
+          const float between = o[j];
+          o[j] = own != own ? own : (between != between ? own : between);
+          s[j] = own_spread;
+        }
+      }
+      row.phase = raw_phase_.row(y);
+      row.state = raw_state_.row(y);
+      row.phase_before = previous_phase_.row(y);
+      row.state_before = scratch_state_.row(y);
+      row.modulation = r.modulation.row(y);
+      row.modulation_before = scratch_modulation_.row(y);
+      const MotionRowOutputs out{r.wrapped.row(y), r.state.row(y), compensated_state_.row(y), motion_factor_.row(y)};
+      rejected[std::size_t(band)] +=
+          compensateRow(row, frames[0].row(y), frames[1].row(y), frames[2].row(y), cycle_before.row(y), out);
     }
-    row.phase = raw_phase_.row(y);
-    row.state = raw_state_.row(y);
-    row.phase_before = previous_phase_.row(y);
-    row.state_before = scratch_state_.row(y);
-    row.modulation = r.modulation.row(y);
-    row.modulation_before = scratch_modulation_.row(y);
-    const MotionRowOutputs out{r.wrapped.row(y), r.state.row(y), compensated_state_.row(y), motion_factor_.row(y)};
-    r.rejected_motion +=
-        compensateRow(row, frames[0].row(y), frames[1].row(y), frames[2].row(y), cycle_before.row(y), out);
-  }
-  if (!phase_correction_.isIdentity()) phase_correction_.correct(r.wrapped.view(), compensated_state_.cview());
+    if (!phase_correction_.isIdentity())
+      phase_correction_.correct(rowsOf(r.wrapped.view(), y0, y1), rowsOf(compensated_state_.cview(), y0, y1));
+  });
+  for (uint64_t n : rejected) r.rejected_motion += n;
 }
 
 template void MetricDecoder::compensateMotion(const std::vector<ImageView<const uint8_t>>&, ImageView<const uint8_t>,

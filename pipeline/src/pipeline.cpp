@@ -136,8 +136,8 @@ Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineO
       depth_frames_(std::size_t(options.workers) * 3 + 2 * options.writer_queue_frames + 8,
                     [&](std::size_t) { return decode::makeDepthFrame(width, height); }),
       ring_(options.ring_frames),
-      work_(std::size_t(options.workers) * 2, QueuePolicy::kBlock),
-      done_(std::size_t(options.workers) * 2 + 2, QueuePolicy::kBlock),
+      work_(std::size_t(options.decoderCount()) * 2, QueuePolicy::kBlock),
+      done_(std::size_t(options.decoderCount()) * 2 + 2, QueuePolicy::kBlock),
       preview_() {}
 
 Pipeline::~Pipeline() {
@@ -158,9 +158,11 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
       new Pipeline(std::move(source), options, format.width, format.height, format.bit_depth));
   if (options.decode.patterns.method == decode::AbsoluteMethod::kTracked)
     p->order_chain_ = std::make_unique<OrderChain>(format.width, format.height);
-  for (int i = 0; i < options.workers; ++i) {
+  if (options.splitsWindows() && options.workers > 1) p->bands_ = std::make_unique<RowBands>(options.workers);
+  for (int i = 0; i < options.decoderCount(); ++i) {
     auto decoder = std::make_unique<decode::MetricDecoder>();
     FRINGE_RETURN_IF_ERROR(decoder->prepare(rig, options.decode));
+    decoder->setRowBands(p->bands_.get());
     if (p->order_chain_) {
       p->order_links_.push_back(std::make_unique<OrderChainLink>(*p->order_chain_));
       decoder->setOrderTrack(p->order_links_.back().get());
@@ -210,8 +212,8 @@ void Pipeline::start() {
   if (started_.exchange(true)) return;
   start_time_ = monotonicNow();
   fanout_thread_ = std::thread([this] { fanoutLoop(); });
-  workers_running_.store(options_.workers);
-  for (int i = 0; i < options_.workers; ++i)
+  workers_running_.store(options_.decoderCount());
+  for (int i = 0; i < options_.decoderCount(); ++i)
     worker_threads_.emplace_back([this, i] { workerLoop(i); });
   framer_thread_ = std::thread([this] { framerLoop(); });
   capture_thread_ = std::thread([this] { captureLoop(); });

@@ -53,6 +53,13 @@ class ImageView {
   std::ptrdiff_t stride_ = 0;
 };
 
+// The rows [first, last) of a view, as a view (a band of an image pass split across threads).
+template <typename T>
+ImageView<T> rowsOf(const ImageView<T>& view, int first, int last) {
+  assert(first >= 0 && first <= last && last <= view.height());
+  return ImageView<T>(view.data() + std::ptrdiff_t(first) * view.stride(), view.width(), last - first, view.stride());
+}
+
 // Owning image with rows packed (stride == width) in one 64-byte aligned allocation, so SIMD
 // kernels may use aligned loads at row 0 and whole-image loops may treat it as one array.
 template <typename T>

@@ -84,4 +84,14 @@ GeometricDepthStats depthFromCoordinates(const GeometricDepthTable& table,
                                          ImageView<const uint8_t> texture,
                                          const GeometricDepthOutputs& out);
 
+// Either SIMD pass over the rows [first_row, last_row) only (one band of a pass split across
+// threads: core/row_bands.h): the images are still whole-image views, the points go to
+// out.cloud from its start, in row order.
+GeometricDepthStats geometricDepthRows(const GeometricDepthTable& table, ImageView<const float> phase,
+                                       ImageView<const float> modulation, ImageView<const uint8_t> texture,
+                                       const GeometricDepthOutputs& out, int first_row, int last_row);
+GeometricDepthStats depthFromCoordinatesRows(const GeometricDepthTable& table, ImageView<const float> coordinate,
+                                             ImageView<const float> modulation, ImageView<const uint8_t> texture,
+                                             const GeometricDepthOutputs& out, int first_row, int last_row);
+
 }  // namespace fringe::decode

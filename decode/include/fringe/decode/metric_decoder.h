@@ -24,6 +24,7 @@
 
 #include "fringe/core/image.h"
 #include "fringe/core/result.h"
+#include "fringe/core/row_bands.h"
 #include "fringe/decode/calibration.h"
 #include "fringe/decode/depth.h"
 #include "fringe/decode/geometric_depth.h"
@@ -125,6 +126,12 @@ class MetricDecoder {
   // default) decodes each window alone, as the marker method. Every decode() publishes to it
   // exactly once, an empty view when the window gave no coordinates. Not owned.
   void setOrderTrack(OrderTrackLink* link) { order_track_ = link; }
+  // Threads for the row-independent passes of a decode (the wraps, the motion compensation,
+  // depth): a window split across them decodes sooner. Results are the same bit for bit with
+  // any number of bands. Null (the default): the caller's thread alone. Not owned; at most
+  // kMaxBands threads.
+  static constexpr int kMaxBands = 16;
+  void setRowBands(RowBands* bands) { bands_ = bands && bands->threads() <= kMaxBands ? bands : nullptr; }
 
   // Exchanges the depth, confidence and texture images and the point storage with the
   // caller's (same-size buffers: no allocation), so results can go to pooled depth frames
@@ -155,6 +162,17 @@ class MetricDecoder {
   Status finishTracking(Status status);
   GeometricDepthOutputs depthOutputs();  // the result's images as the depth passes' outputs
   void reserveBuffers();                 // prepare(): the camera-sized buffers, faulted in
+  int bandCount() const { return bands_ ? bands_->threads() : 1; }
+  // body(band, first_row, last_row) over bandCount() bands of `rows` rows (RowBands::bandRows).
+  template <typename Body>
+  void forBands(int rows, Body&& body) {
+    if (bandCount() > 1) bands_->run(rows, 1, body);
+    else body(0, 0, rows);
+  }
+  // The geometric table's depth pass over row bands (from the wrapped phase, or from the
+  // tracked method's coordinates), the cloud compacted in row order; the confidence scaled by
+  // the motion factor where `motion` is set.
+  GeometricDepthStats depthInBands(bool from_coordinate, ImageView<const float> input, bool motion);
 
   MetricDecodeOptions options_;
   bool prepared_ = false;
@@ -188,6 +206,7 @@ class MetricDecoder {
   std::vector<uint8_t> region_refused_;                  // per region: a depth step runs through
   // Tracked method: the link, whether this decode published, the per-region vote.
   OrderTrackLink* order_track_ = nullptr;
+  RowBands* bands_ = nullptr;
   bool published_ = false;
   std::vector<int64_t> vote_candidate_;
   std::vector<uint32_t> vote_weight_, vote_total_, vote_support_, region_pixels_;

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "fringe/capture/frame_source.h"
+#include "fringe/core/row_bands.h"
 #include "fringe/core/bounded_queue.h"
 #include "fringe/core/counters.h"
 #include "fringe/core/frame.h"
@@ -74,11 +75,22 @@ decode::ResponseModel livePrecompensation(const decode::RigCalibration& rig);
 
 struct PipelineOptions {
   // A three-frame method: tracked, geometric or marker. The tracked method's windows are
-  // linked in order (each one's fringe orders from the one before): the workers still decode
-  // in parallel and wait for each other only between resolving orders and triangulating.
+  // linked in order (each one's fringe orders from the one before).
   decode::MetricDecodeOptions decode;
   bool motion_rule = true;
+  // Decode threads. With split_windows (the default for the tracked method: its windows wait
+  // for each other anyway) one decoder takes the windows in turn and splits each one's
+  // row-independent passes across the `workers` threads (core/row_bands.h), so a window's
+  // depth comes sooner; otherwise each thread decodes whole windows side by side (more
+  // throughput, each window as slow as one thread).
   int workers = 1;
+  enum class WindowSplit { kAuto, kSplit, kWhole };
+  WindowSplit split_windows = WindowSplit::kAuto;  // kAuto: kSplit for tracked, else kWhole
+  bool splitsWindows() const {
+    return split_windows == WindowSplit::kSplit ||
+           (split_windows == WindowSplit::kAuto && decode.patterns.method == decode::AbsoluteMethod::kTracked);
+  }
+  int decoderCount() const { return splitsWindows() ? 1 : workers; }
   std::size_t ring_frames = 8;
   std::string output_dir;  // empty: no disk writer
   bool write_texture = true;
@@ -210,6 +222,7 @@ class Pipeline {
   std::mutex preview_mutex_;
   decode::SharedDepthFrame preview_;
   std::vector<std::unique_ptr<decode::MetricDecoder>> decoders_;
+  std::unique_ptr<RowBands> bands_;  // split windows: the one decoder's band threads
   std::unique_ptr<OrderChain> order_chain_;                  // tracked method only
   std::vector<std::unique_ptr<OrderChainLink>> order_links_;  // one per worker
   std::unique_ptr<io::DepthSequenceWriter> writer_;

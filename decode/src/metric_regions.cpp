@@ -3,6 +3,7 @@
 #include "fringe/decode/metric_decoder.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -271,45 +272,62 @@ void MetricDecoder::markerCoordinates() {
   r.marker_regions = regions;
   if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) trackOrders(regions);
 
-  // Every pixel outside the runs: no coordinate, and a reason of its own or kRemoved.
-  for (int y = 0; y < h; ++y) {
-    uint8_t* state = r.state.row(y);
-    float* coordinate = r.coordinate.row(y);
-    for (int x = 0; x < w; ++x) {
-      coordinate[x] = kNaN;
-      if (state[x] != pixel_state::kUnwrapped && state[x] <= pixel_state::kMaxBadness) state[x] = pixel_state::kRemoved;
-    }
-  }
+  // Every pixel outside the runs: no coordinate, and a reason of its own or kRemoved; then the
+  // runs' pixels their coordinate. Per pixel, so in row bands (the runs are in raster order:
+  // a band takes the runs of its rows).
   const bool has_prior = !track_previous_.empty();
-  for (const Run& run : runs_) {
-    uint8_t* state = r.state.row(run.y);
-    float* coordinate = r.coordinate.row(run.y);
-    const int32_t* labels = labels_.row(run.y);  // splitByVotes() may have relabelled pixels
-    const float* unwrapped = unwrapped_.row(run.y);
-    const float* before = has_prior ? track_previous_.row(run.y) : nullptr;
-    for (int x = run.x_begin; x <= run.x_end; ++x) {
-      const int64_t order = region_order_[std::size_t(labels[x])];
-      if (order == kNone) {
-        state[x] = pixel_state::kRemoved;
-        ++r.rejected_no_marker;
-        continue;
+  std::array<std::array<uint64_t, 3>, kMaxBands> rejected{};  // no marker, range, track
+  forBands(h, [&](int band, int y0, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      uint8_t* state = r.state.row(y);
+      float* coordinate = r.coordinate.row(y);
+      for (int x = 0; x < w; ++x) {
+        coordinate[x] = kNaN;
+        if (state[x] != pixel_state::kUnwrapped && state[x] <= pixel_state::kMaxBadness) state[x] = pixel_state::kRemoved;
       }
-      const double u = (double(order) - double(unwrapped[x]) * detail::kInverseTwoPi) * period;
-      if (!(u >= -0.5 && u <= extent - 0.5)) {
-        state[x] = pixel_state::kRemoved;
-        ++r.rejected_range;
-        continue;
-      }
-      // Its own prior: a pixel its region's order puts a fringe from where it was a frame ago
-      // sits on a part of the region that moved with another surface.
-      if (has_prior && std::isfinite(before[x]) && std::fabs(u - double(before[x])) > kMaxTrackedShift * period) {
-        state[x] = pixel_state::kRemoved;
-        ++r.rejected_track;
-        continue;
-      }
-      state[x] = 0;
-      coordinate[x] = float(u);
     }
+    auto by_row = [](const Run& run, int y) { return run.y < y; };
+    const auto first = std::lower_bound(runs_.begin(), runs_.end(), y0, by_row);
+    const auto last = std::lower_bound(first, runs_.end(), y1, by_row);
+    uint64_t& no_marker = rejected[std::size_t(band)][0];
+    uint64_t& out_of_range = rejected[std::size_t(band)][1];
+    uint64_t& off_track = rejected[std::size_t(band)][2];
+    for (auto it = first; it != last; ++it) {
+      const Run& run = *it;
+      uint8_t* state = r.state.row(run.y);
+      float* coordinate = r.coordinate.row(run.y);
+      const int32_t* labels = labels_.row(run.y);  // splitByVotes() may have relabelled pixels
+      const float* unwrapped = unwrapped_.row(run.y);
+      const float* before = has_prior ? track_previous_.row(run.y) : nullptr;
+      for (int x = run.x_begin; x <= run.x_end; ++x) {
+        const int64_t order = region_order_[std::size_t(labels[x])];
+        if (order == kNone) {
+          state[x] = pixel_state::kRemoved;
+          ++no_marker;
+          continue;
+        }
+        const double u = (double(order) - double(unwrapped[x]) * detail::kInverseTwoPi) * period;
+        if (!(u >= -0.5 && u <= extent - 0.5)) {
+          state[x] = pixel_state::kRemoved;
+          ++out_of_range;
+          continue;
+        }
+        // Its own prior: a pixel its region's order puts a fringe from where it was a frame ago
+        // sits on a part of the region that moved with another surface.
+        if (has_prior && std::isfinite(before[x]) && std::fabs(u - double(before[x])) > kMaxTrackedShift * period) {
+          state[x] = pixel_state::kRemoved;
+          ++off_track;
+          continue;
+        }
+        state[x] = 0;
+        coordinate[x] = float(u);
+      }
+    }
+  });
+  for (const auto& counts : rejected) {
+    r.rejected_no_marker += counts[0];
+    r.rejected_range += counts[1];
+    r.rejected_track += counts[2];
   }
   track_previous_ = {};
   // The next window's prior: published before triangulation, so a pipeline's next worker

@@ -136,8 +136,8 @@ Pipeline::Pipeline(std::unique_ptr<capture::FrameSource> source, const PipelineO
       depth_frames_(std::size_t(options.workers) * 3 + 2 * options.writer_queue_frames + 8,
                     [&](std::size_t) { return decode::makeDepthFrame(width, height); }),
       ring_(options.ring_frames),
-      work_(std::size_t(options.decoderCount()) * 2, QueuePolicy::kBlock),
-      done_(std::size_t(options.decoderCount()) * 2 + 2, QueuePolicy::kBlock),
+      work_(std::size_t(options.workers) * 2, QueuePolicy::kBlock),
+      done_(std::size_t(options.workers) * 2 + 2, QueuePolicy::kBlock),
       preview_() {}
 
 Pipeline::~Pipeline() {
@@ -158,8 +158,9 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
       new Pipeline(std::move(source), options, format.width, format.height, format.bit_depth));
   if (options.decode.patterns.method == decode::AbsoluteMethod::kTracked)
     p->order_chain_ = std::make_unique<OrderChain>(format.width, format.height);
-  if (options.splitsWindows() && options.workers > 1) p->bands_ = std::make_unique<RowBands>(options.workers);
-  for (int i = 0; i < options.decoderCount(); ++i) {
+  const bool split = options.splitsWindows(format.width, format.height);
+  if (split && options.workers > 1) p->bands_ = std::make_unique<RowBands>(options.workers);
+  for (int i = 0; i < (split ? 1 : options.workers); ++i) {
     auto decoder = std::make_unique<decode::MetricDecoder>();
     FRINGE_RETURN_IF_ERROR(decoder->prepare(rig, options.decode));
     decoder->setRowBands(p->bands_.get());
@@ -212,8 +213,9 @@ void Pipeline::start() {
   if (started_.exchange(true)) return;
   start_time_ = monotonicNow();
   fanout_thread_ = std::thread([this] { fanoutLoop(); });
-  workers_running_.store(options_.decoderCount());
-  for (int i = 0; i < options_.decoderCount(); ++i)
+  const int decoders = int(decoders_.size());
+  workers_running_.store(decoders);
+  for (int i = 0; i < decoders; ++i)
     worker_threads_.emplace_back([this, i] { workerLoop(i); });
   framer_thread_ = std::thread([this] { framerLoop(); });
   capture_thread_ = std::thread([this] { captureLoop(); });

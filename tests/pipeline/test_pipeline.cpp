@@ -535,6 +535,7 @@ TrackedSummary runTracked(const TrackedCase& c, int workers, int settle) {
   options.decode.z_min = c.z_min;
   options.decode.z_max = c.z_max;
   options.workers = workers;
+  options.split_windows = pipeline::PipelineOptions::WindowSplit::kWhole;  // windows linked across threads
   const PipelineRun run = runPipeline(rig, std::move(camera), truth, options, 0);
   TrackedSummary s;
   s.totals = run.totals;
@@ -586,24 +587,28 @@ TEST(Pipeline, TrackedMethodCarriesFineFringeOrdersThroughMotionAndNeverGuessesO
 TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
   // Each tracked window's fringe orders come from the window before it, which another worker
   // may still be decoding: the link between them must hand over exactly that window's
-  // coordinates, so three workers give the same depth, bit for bit, as one.
+  // coordinates, so three workers give the same depth, bit for bit, as one; and so does one
+  // decoder whose windows are split across three threads (the default for tracked).
   Rig rig;
   rig.spec.method = decode::AbsoluteMethod::kTracked;
   rig.spec.period = 20.0;
   const char* scene = "plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1";
   std::map<int, int> tracked;  // regions ordered by tracking, per worker count
-  auto depths = [&](int workers) {
+  using Split = pipeline::PipelineOptions::WindowSplit;
+  auto depths = [&](int workers, Split split = Split::kWhole) {
     auto camera = rig.camera(scene, 10, false, 60.0, 10);
     pipeline::PipelineOptions options = rig.options();
     options.decode.z_min = 700;
     options.decode.z_max = 1030;
     options.workers = workers;
+    options.split_windows = split;
+    const int key = split == Split::kSplit ? -workers : workers;
     std::map<uint64_t, std::vector<float>> out;
     std::mutex m;
     options.on_depth = [&](const decode::SharedDepthFrame& f) {
       std::lock_guard<std::mutex> lock(m);
       out[f->sequence].assign(f->depth.data(), f->depth.data() + f->depth.pixelCount());
-      tracked[workers] += f->tracked_regions;
+      tracked[key] += f->tracked_regions;
     };
     auto pipe = pipeline::Pipeline::create(std::move(camera), rig.calibration, options);
     EXPECT_TRUE(pipe.isOk()) << pipe.status().message();
@@ -612,21 +617,25 @@ TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
     EXPECT_TRUE((*pipe)->stop().accountsForEveryFrame());
     return out;
   };
-  const auto one = depths(1), three = depths(3);
+  const auto one = depths(1), three = depths(3), split = depths(3, Split::kSplit);
   ASSERT_EQ(one.size(), 8u);
   ASSERT_EQ(three.size(), 8u);
+  ASSERT_EQ(split.size(), 8u);
   EXPECT_GT(tracked[3], 0) << "no window took its orders from the one before";
   EXPECT_EQ(tracked[3], tracked[1]);
+  EXPECT_EQ(tracked[-3], tracked[1]);
   for (const auto& [sequence, depth] : one) {
-    const auto& other = three.at(sequence);
+   for (const auto* others : {&three, &split}) {
+    const auto& other = others->at(sequence);
     uint64_t differ = 0, valid = 0;
     for (std::size_t i = 0; i < depth.size(); ++i) {
       valid += std::isfinite(depth[i]);
       const bool same = std::isnan(depth[i]) ? std::isnan(other[i]) : depth[i] == other[i];
       differ += !same;
     }
-    EXPECT_EQ(differ, 0u) << "frame " << sequence;
+    EXPECT_EQ(differ, 0u) << "frame " << sequence << (others == &split ? " (split)" : " (three decoders)");
     EXPECT_GT(valid, 50000u) << "frame " << sequence;
+   }
   }
 }
 

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
 
 #include "args.h"
 #include "camera_options.h"
@@ -77,7 +79,16 @@ void addRecordingFormatOptions(ArgParser& p, io::RecorderOptions& r) {
 void addPipelineOptions(ArgParser& p, LiveOptions& live) {
   pipeline::PipelineOptions& o = live.pipeline;
   io::RecorderOptions& r = o.recording;
-  p.bind("workers", o.workers, "N", "decode worker threads");
+  // Two decode threads where the machine has two cores: the tracked default splits each window
+  // across them (lower latency; 1280x1024 holds 60 fps only so on two cores).
+  o.workers = std::clamp(int(std::thread::hardware_concurrency()), 1, 2);
+  p.bind("workers", o.workers, "N", "decode threads");
+  p.bindChoice("split-windows", o.split_windows,
+               {{"auto", pipeline::PipelineOptions::WindowSplit::kAuto},
+                {"on", pipeline::PipelineOptions::WindowSplit::kSplit},
+                {"off", pipeline::PipelineOptions::WindowSplit::kWhole}},
+               "split each window across the decode threads (lower latency) or decode whole windows "
+               "side by side (more frames); auto: split for tracked up to 1280x1024");
   p.bind("ring", o.ring_frames, "FRAMES", "camera ring buffer size");
   p.bindFlag("no-write", live.no_write, "decode only: do not write the depth sequence");
   p.bind("record", r.path, "FILE",

@@ -84,13 +84,17 @@ struct PipelineOptions {
   // depth comes sooner; otherwise each thread decodes whole windows side by side (more
   // throughput, each window as slow as one thread).
   int workers = 1;
+  // kAuto: split for the tracked method up to 1280x1024 (measured with fringe bench pipeline
+  // on two cores: 1280x1024 latency p50 19.8 -> 12.7 ms at the same 60 fps; at 1920x1080 a
+  // window's sequential part dominates and whole windows side by side give more frames, 52
+  // against 32 fps), whole windows otherwise.
   enum class WindowSplit { kAuto, kSplit, kWhole };
-  WindowSplit split_windows = WindowSplit::kAuto;  // kAuto: kSplit for tracked, else kWhole
-  bool splitsWindows() const {
-    return split_windows == WindowSplit::kSplit ||
-           (split_windows == WindowSplit::kAuto && decode.patterns.method == decode::AbsoluteMethod::kTracked);
+  WindowSplit split_windows = WindowSplit::kAuto;
+  bool splitsWindows(int width, int height) const {
+    if (split_windows != WindowSplit::kAuto) return split_windows == WindowSplit::kSplit;
+    return decode.patterns.method == decode::AbsoluteMethod::kTracked &&
+           int64_t(width) * int64_t(height) <= int64_t(1280) * 1024;
   }
-  int decoderCount() const { return splitsWindows() ? 1 : workers; }
   std::size_t ring_frames = 8;
   std::string output_dir;  // empty: no disk writer
   bool write_texture = true;

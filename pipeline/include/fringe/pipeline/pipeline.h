@@ -11,7 +11,8 @@
 //                    counted); windows numbered densely; work queue (block: backpressure goes
 //                    to the ring, where it is counted).
 //   decode workers   one MetricDecoder each (three-frame method + motion rule), decoding
-//                    into a pooled DepthFrame by buffer exchange; results queue (block).
+//                    into a pooled DepthFrame by buffer exchange; results queue (block). Split
+//                    windows: one decoder whose passes run in row bands on `workers` threads.
 //   fan-out thread   puts results back in window order, times them, and hands each depth
 //                    frame to the writer (its own thread and drop-oldest queue) and the
 //                    latest-only preview slot.

@@ -67,6 +67,9 @@ struct Out {
     b.insert(b.end(), inner.begin(), inner.end());
   }
 };
+// Spelled out: clang before 17 does not deduce an aggregate's template arguments (P1816).
+template <typename Bytes>
+Out(Bytes&) -> Out<Bytes>;
 
 // Bounds-checked little-endian reading; any overrun marks the reader failed.
 struct In {

@@ -3,8 +3,10 @@
 // chunks — never crashes the reader and never returns data that was not written.
 #include <gtest/gtest.h>
 
-#include <fstream>
+#include <atomic>
 #include <chrono>
+#include <fstream>
+#include <functional>
 #include <random>
 #include <thread>
 
@@ -198,7 +200,7 @@ class FaultyDisk : public FileOps {
     return FileOps::fallocate(fd, offset, length);
   }
   uint64_t writes = 0;
-  int syncs = 0;
+  std::atomic<int> syncs{0};  // counted on the recorder's sync thread
 
  private:
   Fault fault_;
@@ -323,8 +325,10 @@ TEST(Mcap, AFailedFdatasyncIsReported) {
 }
 
 // The recorder over a disk that fails: `frames` small depth frames through a blocking queue.
+// `after_submit(i, recorder)`, where given, runs after frame i is submitted.
 RecorderStats recordThrough(const std::string& path, std::shared_ptr<FileOps> ops, int frames,
-                            double segment_seconds = 0) {
+                            double segment_seconds = 0,
+                            const std::function<void(int, DepthRecorder&)>& after_submit = {}) {
   RecorderOptions r;
   r.path = path;
   r.segment_seconds = segment_seconds;
@@ -350,6 +354,7 @@ RecorderStats recordThrough(const std::string& path, std::shared_ptr<FileOps> op
     f.sequence = uint64_t(i);
     f.captured = MonotonicTime(std::chrono::milliseconds(16 * (i + 1)));
     (*recorder)->submit(std::move(*handle).share());
+    if (after_submit) after_submit(i, **recorder);
   }
   return (*recorder)->finish("test done", "{}");
 }
@@ -476,7 +481,7 @@ TEST(Recorder, ASlowFdatasyncDoesNotStallTheWriter) {
   EXPECT_EQ(s.dropped_queue_full, 0u) << "the writer waited for the disk";
   EXPECT_EQ(s.recorded, 60u);
   EXPECT_EQ(s.durable, 60u) << "close() syncs the rest";
-  EXPECT_GE(disk->syncs, 3) << "syncs ran while the frames were written";
+  EXPECT_GE(disk->syncs.load(), 3) << "syncs ran while the frames were written";
   auto c = read(path);
   ASSERT_TRUE(c.isOk());
   EXPECT_EQ(depthMessages(*c), 60u);
@@ -487,8 +492,24 @@ TEST(Recorder, ASlowFdatasyncDoesNotStallTheWriter) {
 TEST(Recorder, AFailedBackgroundSyncStopsTheRecordingWithItsReason) {
   test::TempDir dir;
   const std::string path = dir.file("sync.mcap");
-  const RecorderStats s =
-      recordThrough(path, std::make_shared<FaultyDisk>(FaultyDisk::Fault::kSyncFails, 0), 60);
+  // The third sync fails. Until it has, each frame is written before the next goes in (the
+  // writer asks for a sync every 5); then, the failure given a moment to land, the rest go in at
+  // once: the recorder must stop on it rather than record them.
+  auto disk = std::make_shared<FaultyDisk>(FaultyDisk::Fault::kSyncFails, 0);
+  bool failure_landed = false;
+  const RecorderStats s = recordThrough(path, disk, 60, 0, [&](int i, DepthRecorder& recorder) {
+    if (failure_landed) return;
+    if (disk->syncs.load() > 2) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      failure_landed = true;
+      return;
+    }
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (recorder.recorded() < uint64_t(i) + 1 && disk->syncs.load() <= 2 &&
+           std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
+  EXPECT_TRUE(failure_landed) << "the third sync never ran";
   EXPECT_NE(s.error.find("fdatasync"), std::string::npos) << s.error;
   EXPECT_EQ(s.recorded + s.not_recorded_after_error, 60u) << "every frame accounted for";
   EXPECT_LT(s.recorded, 60u) << "the recorder stopped on the failed sync";

@@ -41,6 +41,8 @@ std::vector<std::string> MetricDecodeOptions::check() const {
     problems.push_back("z-max must be a depth of at most 1e7 mm");
   else if (!(z_max > z_min))
     problems.push_back("z-max must be greater than z-min");
+  if (!(response_blur_px < 0.0 || response_blur_px <= 50.0))
+    problems.push_back("the response's harmonic blur must be 0..50 projector pixels (negative: measured)");
   if (coordinates_only && patterns.method == AbsoluteMethod::kGeometric)
     problems.push_back("the geometric method has no projector coordinate without depth: use gray or multi");
   return problems;
@@ -67,13 +69,12 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   rig_ = rig;
   prepared_ = false;
   if (!options_.coordinates_only) FRINGE_RETURN_IF_ERROR(triangulator_.prepare(rig, options_.patterns.orientation));
-  {
-    auto table = PhaseCorrection::build(options_.correct_response ? rig.response : ResponseModel{},
-                                        options_.correct_response ? options_.patterns.precompensation : ResponseModel{});
-    if (!table) return table.status();
-    phase_correction_ = std::move(table.value());
-  }
   levels_ = options_.patterns.levels();
+  chain_response_ = options_.correct_response ? rig.response : ResponseModel{};
+  chain_precompensation_ = options_.correct_response ? options_.patterns.precompensation : ResponseModel{};
+  attenuation_ = {};
+  FRINGE_RETURN_IF_ERROR(buildPhaseCorrections(std::max(0.0, options_.response_blur_px)));
+  estimate_attenuation_ = options_.response_blur_px < 0.0 && !phase_correction_.isIdentity();
   geometric_max_depth_ = std::numeric_limits<double>::infinity();
   if (options_.patterns.method == AbsoluteMethod::kTracked && !options_.coordinates_only) {
     // The tracked method's depth from its absolute coordinate: the geometric table for a period
@@ -107,6 +108,24 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
   }
   reserveBuffers();
   prepared_ = true;
+  return Status::ok();
+}
+
+Status MetricDecoder::buildPhaseCorrections(double blur_px) {
+  response_blur_px_ = blur_px;
+  auto tableFor = [&](double period) {
+    return PhaseCorrection::build(chain_response_, chain_precompensation_,
+                                  std::min(PhaseCorrection::kMaxBlurPeriods, blur_px / period));
+  };
+  auto fine = tableFor(levels_.back());
+  if (!fine) return fine.status();
+  phase_correction_ = std::move(fine.value());
+  level_correction_.resize(levels_.size() - 1);
+  for (std::size_t level = 0; level + 1 < levels_.size(); ++level) {
+    auto table = tableFor(levels_[level]);
+    if (!table) return table.status();
+    level_correction_[level] = std::move(table.value());
+  }
   return Status::ok();
 }
 
@@ -311,7 +330,10 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
   }
   Image<float>& phase_out = compensate ? raw_phase_ : r.wrapped;
   Image<uint8_t>& state_out = compensate ? raw_state_ : r.state;
-  // The wrap and its response correction are per pixel: split into row bands.
+  // The wrap and its response correction are per pixel: split into row bands. Where the
+  // table's harmonic attenuation is to be measured, on the uncorrected phase, the correction
+  // waits for it.
+  const bool estimate_now = estimate_attenuation_ && (!motion_check || !attenuation_.estimated);
   std::array<WrapStats, kMaxBands> band_stats{};
   forBands(h, [&](int band, int y0, int y1) {
     if (y0 >= y1) return;
@@ -321,8 +343,20 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
         wrapPhase(rows, params,
                   {rowsOf(phase_out.view(), y0, y1), rowsOf(r.modulation.view(), y0, y1),
                    rowsOf(r.texture.view(), y0, y1), rowsOf(state_out.view(), y0, y1)});
-    phase_correction_.correct(rowsOf(phase_out.view(), y0, y1), rowsOf(state_out.cview(), y0, y1));
+    if (!estimate_now) phase_correction_.correct(rowsOf(phase_out.view(), y0, y1), rowsOf(state_out.cview(), y0, y1));
   });
+  if (estimate_now) {
+    auto measured = estimateResponseAttenuation(phase_out.cview(), state_out.cview(), chain_response_,
+                                                chain_precompensation_);
+    if (!measured) return measured.status();
+    if (measured->estimated) {
+      attenuation_ = measured.value();
+      FRINGE_RETURN_IF_ERROR(buildPhaseCorrections(attenuation_.blur_periods * levels_.back()));
+    }
+    forBands(h, [&](int, int y0, int y1) {
+      if (y0 < y1) phase_correction_.correct(rowsOf(phase_out.view(), y0, y1), rowsOf(state_out.cview(), y0, y1));
+    });
+  }
   WrapStats stats;
   for (const WrapStats& b : band_stats) {
     stats.dark += b.dark;
@@ -400,7 +434,7 @@ Status MetricDecoder::decodeImpl(const std::vector<ImageView<const T>>& frames, 
       level_phase_[level].reset(w, h);
       wrapPhase({frames[3 * level], frames[3 * level + 1], frames[3 * level + 2]}, params,
                 {level_phase_[level].view(), scratch_modulation_.view(), scratch_texture_.view(), scratch_state_.view()});
-      phase_correction_.correct(level_phase_[level].view(), scratch_state_.cview());
+      level_correction_[level].correct(level_phase_[level].view(), scratch_state_.cview());
       // A pixel needs fringes at every level.
       for (std::size_t i = 0; i < r.state.pixelCount(); ++i) {
         if (scratch_state_.data()[i] != 0 && r.state.data()[i] == 0) r.state.data()[i] = scratch_state_.data()[i];

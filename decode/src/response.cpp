@@ -2,7 +2,10 @@
 #include "fringe/decode/response.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <complex>
+#include <limits>
 #include <numbers>
 #include <string>
 
@@ -44,30 +47,36 @@ double gammaCost(const ResponseModel& curve, double gamma) {
   return cost;
 }
 
-// Golden-section search on log(gamma) over [0.1, 10]; the cost is unimodal there for any
-// increasing curve.
-double fitGamma(const ResponseModel& curve) {
-  if (curve.levels.size() < 3) return 1.0;
+// The middle of the bracket a golden-section search narrows [a, b] to around a minimum of
+// `cost` (unimodal there) in `iterations` steps.
+template <typename Cost>
+double goldenSectionMinimum(Cost&& cost, double a, double b, int iterations) {
   const double phi = (std::sqrt(5.0) - 1.0) / 2.0;
-  double a = std::log(0.1), b = std::log(10.0);
   double c = b - phi * (b - a), d = a + phi * (b - a);
-  double fc = gammaCost(curve, std::exp(c)), fd = gammaCost(curve, std::exp(d));
-  for (int i = 0; i < 80; ++i) {
+  double fc = cost(c), fd = cost(d);
+  for (int i = 0; i < iterations; ++i) {
     if (fc < fd) {
       b = d;
       d = c;
       fd = fc;
       c = b - phi * (b - a);
-      fc = gammaCost(curve, std::exp(c));
+      fc = cost(c);
     } else {
       a = c;
       c = d;
       fc = fd;
       d = a + phi * (b - a);
-      fd = gammaCost(curve, std::exp(d));
+      fd = cost(d);
     }
   }
-  return std::exp(0.5 * (a + b));
+  return 0.5 * (a + b);
+}
+
+// On log(gamma) over [0.1, 10]; the cost is unimodal there for any increasing curve.
+double fitGamma(const ResponseModel& curve) {
+  if (curve.levels.size() < 3) return 1.0;
+  return std::exp(goldenSectionMinimum([&](double g) { return gammaCost(curve, std::exp(g)); }, std::log(0.1),
+                                       std::log(10.0), 80));
 }
 
 template <typename T>
@@ -173,24 +182,79 @@ std::vector<double> responseLevels(int count) {
   return levels;
 }
 
-Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response,
-                                               const ResponseModel& precompensation) {
-  for (const ResponseModel* m : {&response, &precompensation}) {
-    if (const auto problems = m->check(); !problems.empty())
-      return invalidArgument(joinProblems(problems));
-  }
-  PhaseCorrection table;
-  table.delta_.assign(kBins + 1, 0.0f);
-  if (response.isLinear() && precompensation.isLinear()) return table;
+namespace {
 
-  // Measured phase along one fringe, continuous, with its true phase -theta.
-  constexpr int kSamples = 16384;
-  std::vector<double> measured(kSamples + 1), truth(kSamples + 1);
-  for (int j = 0; j < kSamples; ++j) {
-    const double u = double(j) / kSamples;  // period 1
+// The three steps' intensities along one fringe (period 1) through the chain: the patterns'
+// pre-compensation, then the device's response, then the attenuation of the harmonics. With no
+// attenuation, evaluated directly; with it, from each step's Fourier series (64 harmonics: a
+// gamma curve's fall as n^-5 and a measured curve's, a C1 cubic, as n^-3, so the rest is below
+// 1e-5 of the fringe), the constant term left out (the phase formula cancels it).
+class StepProfiles {
+ public:
+  // `attenuated`: evaluate through the Fourier series (setBlur), else directly.
+  StepProfiles(const ResponseModel& response, const ResponseModel& precompensation, bool attenuated)
+      : response_(response), precompensation_(precompensation) {
+    if (!attenuated) return;
+    constexpr int kSamples = 2048;
+    std::vector<std::complex<double>> twiddle(kSamples);
+    for (int m = 0; m < kSamples; ++m) twiddle[std::size_t(m)] = std::polar(1.0, -2.0 * kPi * m / kSamples);
+    std::vector<double> profile(kSamples);
+    for (int k = 0; k < 3; ++k) {
+      for (int m = 0; m < kSamples; ++m)
+        profile[std::size_t(m)] = response.evaluate(sinusoidValue(double(m) / kSamples, 1.0, k, precompensation));
+      for (int n = 1; n <= kMaxHarmonics; ++n) {
+        std::complex<double> sum = 0.0;
+        for (int m = 0; m < kSamples; ++m) sum += profile[std::size_t(m)] * twiddle[std::size_t((n * m) % kSamples)];
+        series_[std::size_t(k)][std::size_t(n)] = 2.0 * sum / double(kSamples);
+      }
+    }
+    setBlur(0.0);
+  }
+
+  // Harmonic n scaled by exp(-2 pi^2 s^2 (n^2 - 1)); those scaled below 1e-9 left out.
+  void setBlur(double blur_periods) {
+    harmonics_ = 0;
+    for (int n = 1; n <= kMaxHarmonics; ++n) {
+      const double gain = std::exp(-2.0 * kPi * kPi * blur_periods * blur_periods * (double(n) * n - 1.0));
+      if (gain < 1e-9) break;
+      for (int k = 0; k < 3; ++k)
+        coefficients_[std::size_t(k)][std::size_t(n)] = gain * series_[std::size_t(k)][std::size_t(n)];
+      harmonics_ = n;
+    }
+  }
+
+  void intensities(double u, double out[3]) const {
+    if (harmonics_ < 0) {
+      for (int k = 0; k < 3; ++k) out[k] = response_.evaluate(sinusoidValue(u, 1.0, k, precompensation_));
+      return;
+    }
+    const std::complex<double> z = std::polar(1.0, 2.0 * kPi * u);
+    for (int k = 0; k < 3; ++k) {
+      std::complex<double> power = z, sum = 0.0;
+      for (int n = 1; n <= harmonics_; ++n) {
+        sum += coefficients_[std::size_t(k)][std::size_t(n)] * power;
+        power *= z;
+      }
+      out[k] = sum.real();
+    }
+  }
+
+ private:
+  static constexpr int kMaxHarmonics = 64;
+  const ResponseModel& response_;
+  const ResponseModel& precompensation_;
+  int harmonics_ = -1;  // -1: no attenuation, direct evaluation
+  std::array<std::array<std::complex<double>, kMaxHarmonics + 1>, 3> series_{}, coefficients_{};
+};
+
+// The measured phase at u = j / samples, j = 0..samples (the last one fringe on from the
+// first), continuous: it falls with u as the true phase -2 pi u does. Fails where the chain
+// folds the phase back (no table can undo that).
+Status measuredPhase(const StepProfiles& profiles, int samples, std::vector<double>& measured) {
+  measured.resize(std::size_t(samples) + 1);
+  for (int j = 0; j < samples; ++j) {
     double intensity[3];
-    for (int k = 0; k < 3; ++k)
-      intensity[k] = response.evaluate(sinusoidValue(u, 1.0, k, precompensation));
+    profiles.intensities(double(j) / samples, intensity);
     const double d1 = std::sqrt(3.0) * (intensity[0] - intensity[2]);
     const double d2 = 2.0 * intensity[1] - intensity[0] - intensity[2];
     if (d1 == 0.0 && d2 == 0.0) {
@@ -201,36 +265,152 @@ Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response,
     const double phi = std::atan2(d1, d2);
     measured[std::size_t(j)] =
         j == 0 ? phi : measured[std::size_t(j) - 1] + wrapToPi(phi - measured[std::size_t(j) - 1]);
-    truth[std::size_t(j)] = -2.0 * kPi * u;
     if (j > 0 && !(measured[std::size_t(j)] < measured[std::size_t(j) - 1])) {
       return badInput(
           "the projector response is too non-linear for phase correction (the phase folds back); "
           "pre-compensate the patterns");
     }
   }
-  measured[kSamples] = measured[0] - 2.0 * kPi;
-  truth[kSamples] = -2.0 * kPi;
-  if (std::fabs(measured[kSamples - 1] - measured[kSamples]) > 0.5) {
+  measured[std::size_t(samples)] = measured[0] - 2.0 * kPi;
+  if (std::fabs(measured[std::size_t(samples) - 1] - measured[std::size_t(samples)]) > 0.5) {
     return badInput(
         "the projector response is too non-linear for phase correction; pre-compensate the "
         "patterns");
   }
+  return Status::ok();
+}
+
+// The true phase (-2 pi u, wrapped) of measured phase `phi`, by interpolation in `measured`.
+double truePhase(const std::vector<double>& measured, double phi) {
+  const std::size_t samples = measured.size() - 1;
+  // Into (measured[end], measured[0]].
+  const double t = phi - 2.0 * kPi * std::ceil((phi - measured[0]) / (2.0 * kPi));
+  // measured falls: find j with measured[j] >= t > measured[j + 1].
+  const auto it = std::upper_bound(measured.begin(), measured.end(), t, std::greater<double>());
+  const std::size_t j1 = std::size_t(std::clamp<std::ptrdiff_t>(it - measured.begin(), 1, std::ptrdiff_t(samples)));
+  const std::size_t j0 = j1 - 1;
+  const double f = (measured[j0] - t) / (measured[j0] - measured[j1]);
+  return wrapToPi(-2.0 * kPi * (double(j0) + f) / double(samples));
+}
+
+Status checkChain(const ResponseModel& response, const ResponseModel& precompensation, double blur_periods) {
+  for (const ResponseModel* m : {&response, &precompensation}) {
+    if (const auto problems = m->check(); !problems.empty()) return invalidArgument(joinProblems(problems));
+  }
+  if (!(blur_periods >= 0.0 && blur_periods <= PhaseCorrection::kMaxBlurPeriods))
+    return invalidArgument("the harmonic attenuation must be 0.." + std::to_string(PhaseCorrection::kMaxBlurPeriods) +
+                           " fringe periods");
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<PhaseCorrection> PhaseCorrection::build(const ResponseModel& response,
+                                               const ResponseModel& precompensation, double blur_periods) {
+  FRINGE_RETURN_IF_ERROR(checkChain(response, precompensation, blur_periods));
+  PhaseCorrection table;
+  table.delta_.assign(kBins + 1, 0.0f);
+  if (response.isLinear() && precompensation.isLinear()) return table;
+
+  constexpr int kSamples = 16384;
+  std::vector<double> measured;
+  StepProfiles profiles(response, precompensation, blur_periods > 0.0);
+  if (blur_periods > 0.0) profiles.setBlur(blur_periods);
+  FRINGE_RETURN_IF_ERROR(measuredPhase(profiles, kSamples, measured));
   for (int b = 0; b <= kBins; ++b) {
     const double phi = -kPi + 2.0 * kPi * b / kBins;
-    // Into (measured[end], measured[0]].
-    double t = phi - 2.0 * kPi * std::ceil((phi - measured[0]) / (2.0 * kPi));
-    // measured falls: find j with measured[j] >= t > measured[j + 1].
-    const auto it = std::upper_bound(measured.begin(), measured.end(), t, std::greater<double>());
-    const std::size_t j1 =
-        std::size_t(std::clamp<std::ptrdiff_t>(it - measured.begin(), 1, kSamples));
-    const std::size_t j0 = j1 - 1;
-    const double f = (measured[j0] - t) / (measured[j0] - measured[j1]);
-    const double true_phase = truth[j0] + f * (truth[j1] - truth[j0]);
-    const double delta = wrapToPi(true_phase - t);
+    const double delta = wrapToPi(truePhase(measured, phi) - phi);
     table.delta_[std::size_t(b)] = float(delta);
     table.max_error_ = std::max(table.max_error_, std::fabs(delta));
   }
   return table;
+}
+
+namespace {
+
+// Phase ripple (radians) of a phase distribution given as bin counts at `phases`: a phase error
+// a sin(3 theta) gives the distribution a third harmonic of magnitude 3a/2, a sin(6 theta) a
+// sixth of 3a; the root sum of squares of the two amplitudes.
+double rippleOf(const std::vector<double>& phases, const std::vector<uint64_t>& counts, uint64_t total) {
+  std::complex<double> h3 = 0.0, h6 = 0.0;
+  for (std::size_t b = 0; b < phases.size(); ++b) {
+    if (counts[b] == 0) continue;
+    h3 += double(counts[b]) * std::polar(1.0, 3.0 * phases[b]);
+    h6 += double(counts[b]) * std::polar(1.0, 6.0 * phases[b]);
+  }
+  const double a3 = std::abs(h3) / double(total) / 1.5, a6 = std::abs(h6) / double(total) / 3.0;
+  return std::sqrt(a3 * a3 + a6 * a6);
+}
+
+}  // namespace
+
+Result<ResponseAttenuation> estimateResponseAttenuation(ImageView<const float> wrapped, ImageView<const uint8_t> state,
+                                                        const ResponseModel& response,
+                                                        const ResponseModel& precompensation) {
+  FRINGE_RETURN_IF_ERROR(checkChain(response, precompensation, 0.0));
+  if (wrapped.width() != state.width() || wrapped.height() != state.height())
+    return invalidArgument("the phase and its state differ in size");
+  constexpr int kBinsHistogram = 1024;
+  std::vector<uint64_t> counts(kBinsHistogram, 0);
+  ResponseAttenuation out;
+  for (int y = 0; y < wrapped.height(); ++y) {
+    const float* p = wrapped.row(y);
+    const uint8_t* s = state.row(y);
+    for (int x = 0; x < wrapped.width(); ++x) {
+      if (s[x] != 0 || !std::isfinite(p[x])) continue;
+      const int b = int((double(p[x]) + kPi) * (kBinsHistogram / (2.0 * kPi)));
+      ++counts[std::size_t(std::clamp(b, 0, kBinsHistogram - 1))];
+      ++out.pixels;
+    }
+  }
+  if (out.pixels < kAttenuationMinPixels) return out;
+  std::vector<double> measured_at(kBinsHistogram), corrected(kBinsHistogram);
+  for (int b = 0; b < kBinsHistogram; ++b) measured_at[std::size_t(b)] = -kPi + 2.0 * kPi * (b + 0.5) / kBinsHistogram;
+  out.ripple_uncorrected = rippleOf(measured_at, counts, out.pixels);
+  if (response.isLinear() && precompensation.isLinear()) {
+    out.estimated = true;
+    out.ripple_curve_only = out.ripple_corrected = out.ripple_uncorrected;
+    return out;
+  }
+  // The ripple left by the table for attenuation s.
+  std::vector<double> measured;
+  StepProfiles profiles(response, precompensation, true);
+  auto rippleAfter = [&](double s) -> Result<double> {
+    profiles.setBlur(s);
+    FRINGE_RETURN_IF_ERROR(measuredPhase(profiles, 2048, measured));
+    for (int b = 0; b < kBinsHistogram; ++b)
+      corrected[std::size_t(b)] = truePhase(measured, measured_at[std::size_t(b)]);
+    return rippleOf(corrected, counts, out.pixels);
+  };
+  auto curve_only = rippleAfter(0.0);
+  if (!curve_only) return curve_only.status();
+  out.ripple_curve_only = *curve_only;
+  // A grid, then golden-section search in the best grid cell's neighbourhood.
+  constexpr double kStep = 0.01;
+  double best_s = 0.0, best = *curve_only;
+  for (double s = kStep; s <= PhaseCorrection::kMaxBlurPeriods + 1e-9; s += kStep) {
+    auto r = rippleAfter(s);
+    if (!r) continue;  // this much attenuation folds the phase: not the chain measured
+    if (*r < best) {
+      best = *r;
+      best_s = s;
+    }
+  }
+  auto cost = [&](double s) {
+    auto r = rippleAfter(s);
+    return r ? *r : std::numeric_limits<double>::infinity();
+  };
+  const double refined = goldenSectionMinimum(cost, std::max(0.0, best_s - kStep),
+                                              std::min(PhaseCorrection::kMaxBlurPeriods, best_s + kStep), 14);
+  const double refined_ripple = cost(refined);
+  if (refined_ripple < best) {
+    best = refined_ripple;
+    best_s = refined;
+  }
+  out.estimated = true;
+  out.blur_periods = best_s;
+  out.ripple_corrected = best;
+  return out;
 }
 
 float PhaseCorrection::correct(float phase) const {

@@ -199,6 +199,47 @@ TEST(CliMetric, CalibrateResponseThenDecodeRemovesTheGammaRipple) {
   EXPECT_GT(pre_good, 0.99);
 }
 
+TEST(CliMetric, DecodeMeasuresTheBlurThatWeakensTheGammaHarmonics) {
+  // The same wall behind 1.5 px of camera defocus: the table of the curve alone
+  // (--response-blur 0) over-corrects; by default the decode measures the blur on the capture's
+  // own phase and says so in report.json, with the advice to pre-compensate.
+  test::TempDir dir;
+  const std::string wall = "plane at=0,0,1000 rot=5,-15,0";
+  const std::string sim = dir.file("sim"), calib = dir.file("calib-response.yml");
+  ASSERT_EQ(test::runFringe({"simulate", "--gamma", "2.2", "--blur", "1.5", "--scene", wall, "-o", sim}).exit_code, 0);
+  ASSERT_EQ(test::runFringe({"calibrate", "response", "--gamma", "2.2", "--scene", wall, "-o", calib}).exit_code, 0);
+  auto decode = [&](const std::string& out, std::vector<std::string> extra) {
+    std::vector<std::string> args = {"decode", "--calib", calib, "-o", out, "--formats", "exr"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto frames = framesIn(sim);
+    args.insert(args.end(), frames.begin(), frames.end());
+    const auto r = test::runFringe(args);
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    std::ifstream report_file(out + "/report.json");
+    return nlohmann::json::parse(report_file, nullptr, false);
+  };
+  const nlohmann::json curve_only = decode(dir.file("curve"), {"--response-blur", "0"});
+  const nlohmann::json measured = decode(dir.file("measured"), {});
+  ASSERT_TRUE(measured.contains("response_correction")) << measured.dump();
+  const nlohmann::json& c = measured["response_correction"];
+  EXPECT_EQ(c["harmonic_blur"], "measured") << c.dump();
+  EXPECT_GT(c["harmonic_blur_px"].get<double>(), 0.5) << c.dump();
+  EXPECT_LT(c["phase_ripple_rad"]["corrected"].get<double>(), 0.3 * c["phase_ripple_rad"]["curve_only_table"].get<double>());
+  EXPECT_NE(c["advice"].get<std::string>().find("pre-compensated"), std::string::npos);
+  EXPECT_EQ(curve_only["response_correction"]["harmonic_blur"], "given");
+  EXPECT_EQ(curve_only["response_correction"]["harmonic_blur_px"].get<double>(), 0.0);
+  const auto [curve_rms, curve_good] = depthError(sim + "/truth.exr", dir.file("curve") + "/depth.exr");
+  const auto [measured_rms, measured_good] = depthError(sim + "/truth.exr", dir.file("measured") + "/depth.exr");
+  std::printf("cli gamma 2.2 wall behind 1.5 px of blur: depth rmse curve-only table %.3f mm, measured blur (%.2f px) %.3f mm\n",
+              curve_rms, c["harmonic_blur_px"].get<double>(), measured_rms);
+  EXPECT_LT(measured_rms, 0.7 * curve_rms);
+  EXPECT_GT(measured_good, 0.99);
+  const auto bad = test::runFringe({"decode", "--calib", calib, "--response-blur", "-3", "-o", dir.file("bad"),
+                                    framesIn(sim).front()});
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--response-blur takes auto or 0..50"), std::string::npos) << bad.err;
+}
+
 TEST(CliMetric, CalibrateResponseFromCapturedLevels) {
   test::TempDir dir;
   const std::string levels = dir.file("levels"), captures = dir.file("captures"), out = dir.file("c.yml");

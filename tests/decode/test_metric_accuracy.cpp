@@ -58,6 +58,8 @@ struct CaseResult {
   double period = 0;
   int marker_regions = 0, marker_regions_resolved = 0;
   uint64_t rejected_no_marker = 0;
+  decode::ResponseAttenuation attenuation;  // measured by the decode (non-linear chains)
+  double response_blur_px = 0;              // the attenuation its tables used
 };
 
 // Renders `method`'s pattern set on the scene and decodes it. The working range is the lit
@@ -69,6 +71,8 @@ struct ResponseCase {
   decode::ResponseModel precompensation;  // what the patterns were made for
   double read_noise = 1.0;                // DN, 8-bit
   int bit_depth = 8;
+  double camera_blur_px = 0.0;            // the camera's defocus (sigma)
+  double response_blur_px = -1.0;         // the decoder's MetricDecodeOptions::response_blur_px
 };
 
 // RMS distance of the decoded points from their least-squares plane Z = aX + bY + c, mm.
@@ -110,6 +114,7 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   photometric.projector_response.gamma = response.projector_gamma;
   photometric.read_noise = response.read_noise;
   photometric.bit_depth = response.bit_depth;
+  photometric.camera_blur_pixels = response.camera_blur_px;
   photometric.exposure = 0.8 * (z_near / 1000.0) * (z_near / 1000.0);
   decode::RigCalibration rig = decode::defaultVirtualRig();
   auto made = capture::VirtualRig::create(rig, scene.value(), photometric);
@@ -124,6 +129,7 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   options.patterns.method = method;
   options.patterns.period = period;
   options.patterns.precompensation = response.precompensation;
+  options.response_blur_px = response.response_blur_px;
   options.z_min = z_min;
   options.z_max = z_max;
   decode::MetricDecoder decoder;
@@ -162,6 +168,8 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   out.marker_regions = decoder.result().marker_regions;
   out.marker_regions_resolved = decoder.result().marker_regions_resolved;
   out.rejected_no_marker = decoder.result().rejected_no_marker;
+  out.attenuation = decoder.responseAttenuation();
+  out.response_blur_px = decoder.responseBlurPx();
   if (plane_rms) *plane_rms = planeResidualRms(decoder.result());
   std::printf("accuracy %-15s %-40s period %5.1f  rmse %.3f mm  coverage %.4f  outliers %.5f  (lit %llu)\n",
               decode::toString(method), scene_text.substr(0, 40).c_str(), period, a.rmse_mm, a.coverage,
@@ -391,9 +399,9 @@ TEST(MetricAccuracy, ProjectorGammaRipplesAPlaneUntilCorrected) {
       return f;
     };
     // Without camera noise, 16-bit: what is left is the systematic error, the ripple, and its
-    // cure. The table assumes the fringe's harmonics reach the camera intact; the projector's
-    // pixel grid (and any defocus) attenuates them at short periods, so at 20 px it removes
-    // 96% of the ripple and at the geometric method's long period all of it (to the linear
+    // cure. The projector's pixel grid (and any defocus) attenuates the fringe's harmonics at
+    // short periods; the table measures that on the capture (response.h), and at 20 px still
+    // leaves about 2% of the ripple, at the geometric method's long period none (the linear
     // projector's floor). Pre-compensated patterns leave no harmonics to attenuate.
     const Flatness exact = measureAll(0.0, 16);
     EXPECT_GT(exact.raw, 20.0 * exact.linear);
@@ -414,6 +422,57 @@ TEST(MetricAccuracy, ProjectorGammaRipplesAPlaneUntilCorrected) {
     EXPECT_LE(noisy.pre, 1.25 * noisy.linear + 0.02);
     EXPECT_GE(noisy.corrected.accuracy.coverage, method == AbsoluteMethod::kGeometric ? 0.98 : 0.99);
   }
+}
+
+TEST(MetricAccuracy, PhaseTableMeasuresTheBlurThatWeakensTheHarmonics) {
+  // Gamma 2.2 behind 1.5 px of camera defocus, Gray code at 20 px, a wall at 1 m: the blur
+  // takes more of the harmonics the gamma curve adds than of the fringe, so a table built from
+  // the curve alone over-corrects. The decoder measures the attenuation on the capture's own
+  // phase distribution (response.h) and its table then does what pre-compensated patterns do.
+  const std::string plane = "plane at=0,0,1000 rot=5,-15,0";
+  const decode::ResponseFit fit = measureResponse(plane, 2.2);
+  ResponseCase linear, raw, curve_only, measured, pre;
+  for (ResponseCase* c : {&linear, &raw, &curve_only, &measured, &pre}) c->camera_blur_px = 1.5;
+  raw.projector_gamma = curve_only.projector_gamma = measured.projector_gamma = pre.projector_gamma = 2.2;
+  curve_only.calibrated = measured.calibrated = pre.calibrated = pre.precompensation = fit.model;
+  curve_only.response_blur_px = 0.0;  // the table of the curve alone
+  struct Flatness {
+    double linear = 0, raw = 0, curve_only = 0, measured = 0, pre = 0;
+    CaseResult with_measured;
+  };
+  auto measureAll = [&](double noise, int bits) {
+    Flatness f;
+    for (ResponseCase* c : {&linear, &raw, &curve_only, &measured, &pre}) {
+      c->read_noise = noise;
+      c->bit_depth = bits;
+    }
+    runCase(plane, AbsoluteMethod::kGrayCode, 20.0, linear, &f.linear);
+    runCase(plane, AbsoluteMethod::kGrayCode, 20.0, raw, &f.raw);
+    runCase(plane, AbsoluteMethod::kGrayCode, 20.0, curve_only, &f.curve_only);
+    f.with_measured = runCase(plane, AbsoluteMethod::kGrayCode, 20.0, measured, &f.measured);
+    const CaseResult p = runCase(plane, AbsoluteMethod::kGrayCode, 20.0, pre, &f.pre);
+    EXPECT_FALSE(p.attenuation.estimated) << "pre-compensated patterns leave nothing to correct";
+    const decode::ResponseAttenuation& a = f.with_measured.attenuation;
+    std::printf("gamma 2.2 behind 1.5 px of blur, %2d-bit noise %.0f DN: plane flatness rms linear %.3f mm, "
+                "uncorrected %.3f, curve-only table %.3f, measured table %.3f (blur %.2f projector px, ripple "
+                "%.4f -> %.4f rad, curve-only %.4f), pre-compensated %.3f\n",
+                bits, noise, f.linear, f.raw, f.curve_only, f.measured, a.blur_periods * 20.0, a.ripple_uncorrected,
+                a.ripple_corrected, a.ripple_curve_only, f.pre);
+    EXPECT_TRUE(a.estimated);
+    EXPECT_GT(a.blur_periods * 20.0, 0.5);
+    EXPECT_LT(a.blur_periods * 20.0, 3.0);
+    EXPECT_DOUBLE_EQ(f.with_measured.response_blur_px, a.blur_periods * 20.0);
+    EXPECT_LT(a.ripple_corrected, 0.3 * a.ripple_curve_only);
+    return f;
+  };
+  const Flatness exact = measureAll(0.0, 16);
+  EXPECT_GT(exact.curve_only, 3.0 * exact.measured);
+  EXPECT_LE(exact.measured, 1.25 * exact.linear + 0.02);
+  EXPECT_LE(exact.pre, 1.25 * exact.linear + 0.02);
+  const Flatness noisy = measureAll(1.0, 8);
+  EXPECT_GT(noisy.curve_only, 1.5 * noisy.measured);
+  EXPECT_LE(noisy.measured, 1.8 * noisy.linear + 0.02);
+  EXPECT_GE(noisy.with_measured.accuracy.coverage, 0.99);
 }
 
 }  // namespace

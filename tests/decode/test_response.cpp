@@ -88,6 +88,109 @@ TEST(PhaseCorrection, RefusesAResponseThatFoldsThePhase) {
       << table.status().message();
 }
 
+// The phase of fringes of period `period` px through `device` and a Gaussian blur of `blur_px`
+// (sigma), by direct convolution of the emitted profile: independent of the table's Fourier
+// model. Sampled at `samples` points of one period; u in periods.
+std::vector<double> blurredMeasuredPhase(const ResponseModel& device, double period, double blur_px, int samples) {
+  std::vector<double> out(static_cast<std::size_t>(samples));
+  const double step = 0.02;  // px
+  const int half = int(std::ceil(5.0 * blur_px / step));
+  for (int j = 0; j < samples; ++j) {
+    const double u = double(j) / samples;
+    double i[3] = {0, 0, 0}, weight = 0;
+    for (int t = -half; t <= half; ++t) {
+      const double dx = t * step;
+      const double g = blur_px > 0 ? std::exp(-0.5 * dx * dx / (blur_px * blur_px)) : 1.0;
+      for (int k = 0; k < 3; ++k) i[k] += g * device.evaluate(decode::sinusoidValue(u + dx / period, 1.0, k, {}));
+      weight += g;
+    }
+    out[std::size_t(j)] = std::atan2(std::sqrt(3.0) * (i[0] - i[2]), 2.0 * i[1] - i[0] - i[2]);
+  }
+  return out;
+}
+
+TEST(PhaseCorrection, AccountsForTheBlurThatAttenuatesTheHarmonics) {
+  // Gamma 2.2 at a 20 px period behind 1.5 px of blur: the curve-only table over-corrects
+  // (the harmonics it undoes arrive weakened); the table given the blur undoes the rest.
+  ResponseModel device;
+  device.gamma = 2.2;
+  const double period = 20.0, blur = 1.5;
+  auto curve_only = PhaseCorrection::build(device, {});
+  auto attenuated = PhaseCorrection::build(device, {}, blur / period);
+  ASSERT_TRUE(curve_only.isOk() && attenuated.isOk());
+  EXPECT_LT(attenuated->maxError(), 0.8 * curve_only->maxError());
+  const std::vector<double> phase = blurredMeasuredPhase(device, period, blur, 400);
+  double raw = 0, left_curve_only = 0, left_attenuated = 0;
+  for (std::size_t j = 0; j < phase.size(); ++j) {
+    const double truth = -2.0 * kPi * double(j) / double(phase.size());
+    raw = std::max(raw, std::fabs(wrap(phase[j] - truth)));
+    left_curve_only = std::max(left_curve_only, std::fabs(wrap(curve_only->correct(float(phase[j])) - truth)));
+    left_attenuated = std::max(left_attenuated, std::fabs(wrap(attenuated->correct(float(phase[j])) - truth)));
+  }
+  std::printf("gamma 2.2, period 20 px, blur 1.5 px: error %.4f rad raw, %.4f after the curve-only table, %.5f "
+              "after the attenuated table\n", raw, left_curve_only, left_attenuated);
+  EXPECT_GT(left_curve_only, 0.2 * raw);
+  EXPECT_LT(left_attenuated, 0.02 * raw);
+  EXPECT_FALSE(PhaseCorrection::build(device, {}, -0.1).isOk());
+  EXPECT_FALSE(PhaseCorrection::build(device, {}, PhaseCorrection::kMaxBlurPeriods + 0.01).isOk());
+}
+
+// A camera image whose pixels see projector coordinates spread over many fringes (a slanted
+// surface), phase measured through `device` and `blur_px` of blur, plus phase noise.
+void syntheticPhaseImage(const ResponseModel& device, double period, double blur_px, Image<float>& phase,
+                         Image<uint8_t>& state) {
+  const std::vector<double> profile = blurredMeasuredPhase(device, period, blur_px, 2000);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  phase.reset(400, 300);
+  state.reset(400, 300);
+  for (int y = 0; y < 300; ++y) {
+    for (int x = 0; x < 400; ++x) {
+      const double c = 1.37 * x + 0.41 * y + 0.002 * x * x;  // projector column
+      double u = c / period;
+      u -= std::floor(u);
+      const double f = u * 2000.0;
+      const std::size_t j0 = std::size_t(f) % 2000, j1 = (j0 + 1) % 2000;
+      const double a = profile[j0], b = profile[j0] + wrap(profile[j1] - profile[j0]);
+      phase.at(x, y) = float(wrap(a + (f - std::floor(f)) * (b - a) + noise(rng)));
+      state.at(x, y) = (x % 97 == 0) ? 1 : 0;  // some pixels without fringes, left out
+    }
+  }
+}
+
+TEST(ResponseAttenuation, MeasuredFromThePhaseDistributionOfTheCapture) {
+  ResponseModel device;
+  device.gamma = 2.2;
+  const double period = 20.0;
+  for (double blur : {0.0, 1.5, 2.5}) {
+    SCOPED_TRACE(blur);
+    Image<float> phase;
+    Image<uint8_t> state;
+    syntheticPhaseImage(device, period, blur, phase, state);
+    auto estimate = decode::estimateResponseAttenuation(phase.cview(), state.cview(), device, {});
+    ASSERT_TRUE(estimate.isOk()) << estimate.status().message();
+    std::printf("blur %.1f px: measured %.3f px, %llu pixels, ripple %.4f rad uncorrected, %.4f curve-only table, "
+                "%.4f measured table\n", blur, estimate->blur_periods * period,
+                static_cast<unsigned long long>(estimate->pixels), estimate->ripple_uncorrected,
+                estimate->ripple_curve_only, estimate->ripple_corrected);
+    EXPECT_TRUE(estimate->estimated);
+    EXPECT_EQ(estimate->pixels, 300u * (400u - 5u));
+    EXPECT_NEAR(estimate->blur_periods * period, blur, 0.25);
+    EXPECT_GT(estimate->ripple_uncorrected, 0.03);
+    EXPECT_LT(estimate->ripple_corrected, 0.1 * estimate->ripple_uncorrected);
+    if (blur > 0) {
+      EXPECT_LT(estimate->ripple_corrected, 0.25 * estimate->ripple_curve_only);
+    }
+  }
+  // Too few fringe pixels to measure: not estimated, no attenuation assumed.
+  Image<float> small(100, 100);  // zeroed
+  Image<uint8_t> small_state(100, 100);
+  auto few = decode::estimateResponseAttenuation(small.cview(), small_state.cview(), device, {});
+  ASSERT_TRUE(few.isOk());
+  EXPECT_FALSE(few->estimated);
+  EXPECT_EQ(few->blur_periods, 0.0);
+}
+
 // Captures of uniform levels: offset and gain vary per pixel (ambient, albedo), read noise.
 template <typename T>
 std::vector<Image<T>> levelCaptures(const std::vector<double>& levels, double gamma,

@@ -118,6 +118,22 @@ ArgParser makeDecodeParser(DecodeCommandOptions& c) {
       "with --calib: undo the calibration's projector response (fringe calibrate response) with a\n"
       "phase-error table; or the frames show patterns pre-compensated for it (fringe patterns\n"
       "--precompensate); or ignore it");
+  p.bindWith("response-blur", "auto|PX",
+             "with --response table: the blur (Gaussian sigma, projector pixels) that weakens the\n"
+             "harmonics the response adds before the camera sees them; auto measures it on the\n"
+             "captures' own phase, 0 assumes none (the curve alone)",
+             "auto", [&m](const std::string& text) {
+               if (text == "auto") {
+                 m.response_blur_px = -1.0;
+                 return Status::ok();
+               }
+               double px = 0.0;
+               FRINGE_RETURN_IF_ERROR(parseNumber("response-blur", text, px));
+               if (!(px >= 0.0 && px <= 50.0))
+                 return invalidArgument("--response-blur takes auto or 0..50 projector pixels (got " + text + ")");
+               m.response_blur_px = px;
+               return Status::ok();
+             });
   return p;
 }
 

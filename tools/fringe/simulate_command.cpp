@@ -220,6 +220,34 @@ int runSimulate(int argc, char** argv) {
   return 0;
 }
 
+namespace {
+
+// What the response table did, and whether pre-compensated patterns are the better cure.
+nlohmann::json responseCorrectionReport(const decode::MetricDecoder& decoder, const std::string& response) {
+  const decode::PhaseCorrection& table = decoder.phaseCorrection();
+  nlohmann::json out = {{"mode", response}, {"table_max_rad", table.maxError()}};
+  if (table.isIdentity() && decoder.responseBlurPx() == 0.0 && !decoder.responseAttenuation().estimated) {
+    out["note"] = response == "none" ? "not corrected" : "nothing to correct: the chain is linear";
+    return out;
+  }
+  const decode::ResponseAttenuation& a = decoder.responseAttenuation();
+  out["harmonic_blur_px"] = decoder.responseBlurPx();
+  out["harmonic_blur"] = decoder.options().response_blur_px < 0.0 ? (a.estimated ? "measured" : "too few fringe pixels to measure: none assumed") : "given";
+  if (a.estimated) {
+    out["phase_ripple_rad"] = {{"uncorrected", a.ripple_uncorrected},
+                               {"curve_only_table", a.ripple_curve_only},
+                               {"corrected", a.ripple_corrected},
+                               {"pixels", a.pixels}};
+  }
+  out["advice"] =
+      "the table removes the response's ripple but not the noise it adds (the dark half of each fringe rests on "
+      "fewer grey levels): for new captures, project patterns pre-compensated for the response "
+      "(fringe patterns --precompensate --calib, decode with --response precompensated)";
+  return out;
+}
+
+}  // namespace
+
 Status metricDecodeAndWrite(const std::string& calib_path, const decode::RigCalibration& rig,
                             const decode::MetricDecodeOptions& options, const std::string& response,
                             const std::vector<std::string>& files, const std::string& output_dir,
@@ -342,6 +370,7 @@ Status metricDecodeAndWrite(const std::string& calib_path, const decode::RigCali
         {"response_gamma", rig.response.gamma},
         {"response_curve_levels", rig.response.levels.size()}}},
       {"response_correction_max_rad", decoder.phaseCorrection().maxError()},
+      {"response_correction", responseCorrectionReport(decoder, response)},
       {"pixels",
        {{"total", total}, {"valid", r.cloud_size}, {"rejected_outside_range", r.rejected_range}}},
       {"valid_fraction", double(r.cloud_size) / double(total)},
@@ -377,8 +406,8 @@ Status metricDecodeAndWrite(const std::string& calib_path, const decode::RigCali
   std::string correction;
   if (!decoder.phaseCorrection().isIdentity()) {
     char text[96];
-    std::snprintf(text, sizeof(text), ", projector response corrected (up to %.3f rad)",
-                  decoder.phaseCorrection().maxError());
+    std::snprintf(text, sizeof(text), ", projector response corrected (up to %.3f rad, harmonic blur %.2f px)",
+                  decoder.phaseCorrection().maxError(), decoder.responseBlurPx());
     correction = text;
   }
   std::printf(

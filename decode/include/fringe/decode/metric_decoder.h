@@ -45,6 +45,10 @@ struct MetricDecodeOptions {
   // Undo the phase error of the calibration's response (composed with the patterns'
   // pre-compensation) through a table (response.h); a linear chain costs nothing.
   bool correct_response = true;
+  // The table's attenuation of the fringe's harmonics (response.h), Gaussian sigma in projector
+  // pixels. Negative (the default): measured on the decode's own finest phase (each still
+  // decode; a sliding window's first decode that has enough fringe pixels, then kept).
+  double response_blur_px = -1.0;
   UnwrapOptions unwrap;             // the marker method's spatial unwrapping
   // Motion rule for sliding windows (decode with a motion reference): the window's phase is
   // compared with the previous window's (the same patterns one frame earlier, which share two
@@ -142,8 +146,13 @@ class MetricDecoder {
   const MetricResult& result() const { return result_; }
   const MetricDecodeOptions& options() const { return options_; }
   const Triangulator& triangulator() const { return triangulator_; }
-  // The response correction in use (identity when the chain is linear or correction is off).
+  // The response correction in use (identity when the chain is linear or correction is off),
+  // for the finest level.
   const PhaseCorrection& phaseCorrection() const { return phase_correction_; }
+  // The harmonic attenuation measured (response_blur_px < 0 and a non-linear chain), and the
+  // one the tables use, projector pixels.
+  const ResponseAttenuation& responseAttenuation() const { return attenuation_; }
+  double responseBlurPx() const { return response_blur_px_; }
 
  private:
   template <typename T>
@@ -162,6 +171,8 @@ class MetricDecoder {
   Status finishTracking(Status status);
   GeometricDepthOutputs depthOutputs();  // the result's images as the depth passes' outputs
   void reserveBuffers();                 // prepare(): the camera-sized buffers, faulted in
+  // The response tables of every level for `blur_px` of harmonic attenuation.
+  Status buildPhaseCorrections(double blur_px);
   int bandCount() const { return bands_ ? bands_->threads() : 1; }
   // body(band, first_row, last_row) over bandCount() bands of `rows` rows (RowBands::bandRows).
   template <typename Body>
@@ -178,7 +189,12 @@ class MetricDecoder {
   bool prepared_ = false;
   RigCalibration rig_;
   Triangulator triangulator_;
-  PhaseCorrection phase_correction_;
+  PhaseCorrection phase_correction_;            // finest level
+  std::vector<PhaseCorrection> level_correction_;  // coarser levels (multi-frequency)
+  ResponseModel chain_response_, chain_precompensation_;  // what the tables undo
+  bool estimate_attenuation_ = false;
+  ResponseAttenuation attenuation_;
+  double response_blur_px_ = 0.0;
   GeometricDepthTable geometric_table_;  // geometric: the one-pass depth table
   double geometric_max_depth_ = 0.0;
   std::vector<double> levels_;

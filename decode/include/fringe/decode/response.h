@@ -12,6 +12,18 @@
 // table indexed by the measured phase undoes it exactly (PhaseCorrection). Pre-compensating
 // the patterns (PatternSetSpec::precompensation) is the other cure; the table then models what
 // is left (nothing when the two responses agree).
+//
+// What reaches the camera is not the projector's curve alone: its pixel grid, defocus and the
+// camera's blur low-pass the fringe, and the harmonics the curve adds (the ones that alias onto
+// the fundamental in three-step decoding: 2, 4, 5, 7, ...) lose more of their amplitude than
+// the fundamental does, the more so the shorter the period. A table built from the curve alone
+// then over-corrects (at a 20 px period behind 1.5 px of blur it leaves half the ripple). The
+// table takes that attenuation as a Gaussian of sigma s fringe periods (harmonic n keeps
+// exp(-2 pi^2 s^2 (n^2 - 1)) of its amplitude relative to the fundamental), and
+// estimateResponseAttenuation() measures s from the captures themselves: over a scene that
+// spans many fringes the true phase is uniformly distributed, so the distribution of the
+// measured phase shows the phase error (its density ripples at three and six times the fringe
+// frequency) and the right s is the one whose table leaves the corrected phase uniform.
 #pragma once
 
 #include <cstdint>
@@ -54,8 +66,11 @@ class PhaseCorrection {
   // The projector shows sinusoids pre-compensated for `precompensation` through a device of
   // response `response`. Fails when the chain is so non-linear that the measured phase is not
   // monotonic in the true one (no table can undo that; pre-compensate the patterns instead).
+  // `blur_periods`: the harmonics' attenuation, Gaussian sigma in fringe periods (0: none, the
+  // curve alone; at most kMaxBlurPeriods).
+  static constexpr double kMaxBlurPeriods = 0.3;
   static Result<PhaseCorrection> build(const ResponseModel& response,
-                                       const ResponseModel& precompensation);
+                                       const ResponseModel& precompensation, double blur_periods = 0.0);
 
   bool isIdentity() const { return max_error_ < 1e-6; }
   double maxError() const { return max_error_; }  // largest phase error corrected, radians
@@ -69,5 +84,27 @@ class PhaseCorrection {
   std::vector<float> delta_;  // kBins + 1 corrections over measured phase [-pi, pi]
   double max_error_ = 0.0;
 };
+
+// The attenuation of the fringe's harmonics, measured on one decode's wrapped phase.
+struct ResponseAttenuation {
+  bool estimated = false;      // false: too few fringe pixels to measure (blur_periods stays 0)
+  double blur_periods = 0.0;   // Gaussian sigma of the attenuation, fringe periods
+  uint64_t pixels = 0;         // fringe pixels (state 0) the phase distribution was taken over
+  // Phase ripple left, radians (amplitude of the error at 3x and 6x the fringe frequency, from
+  // the phase distribution's harmonics): uncorrected, after the curve-only table (what a
+  // table that ignores the attenuation leaves), and after the table with blur_periods.
+  double ripple_uncorrected = 0.0;
+  double ripple_curve_only = 0.0;
+  double ripple_corrected = 0.0;
+};
+
+// Measures blur_periods from `wrapped` (uncorrected phase of a scene spanning many fringes,
+// radians, where state == 0) for the chain `response` through patterns pre-compensated for
+// `precompensation`: the s in [0, PhaseCorrection::kMaxBlurPeriods] whose table leaves the
+// flattest phase distribution. Needs kAttenuationMinPixels fringe pixels; fewer give estimated = false.
+inline constexpr uint64_t kAttenuationMinPixels = 20000;
+Result<ResponseAttenuation> estimateResponseAttenuation(ImageView<const float> wrapped, ImageView<const uint8_t> state,
+                                                        const ResponseModel& response,
+                                                        const ResponseModel& precompensation);
 
 }  // namespace fringe::decode

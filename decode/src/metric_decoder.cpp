@@ -100,9 +100,12 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     runs_.reserve(std::size_t(rig.camera.height) * 32);
     run_label_.reserve(runs_.capacity());
     for (auto* v : {&region_first_bin_, &region_bin_min_, &region_bin_max_}) v->reserve(kRegions);
-    for (auto* v : {&vote_weight_, &vote_total_, &vote_support_, &region_pixels_, &leaky_cuts_}) v->reserve(kRegions);
+    leaky_cuts_.reserve(kRegions);
+    region_vote_.reserve(kRegions);
+    band_votes_.reserve(2 * kRegions);
+    row_has_steps_.reserve(std::size_t(rig.camera.height));
+    row_has_edges_.reserve(std::size_t(rig.camera.height));
     region_order_.reserve(2 * kRegions);
-    vote_candidate_.reserve(kRegions);
     region_refused_.reserve(kRegions);
     region_split_.reserve(kRegions);
   }
@@ -156,6 +159,7 @@ void MetricDecoder::reserveBuffers() {
     unwrapped_.reset(w, h);
     labels_.reset(w, h);
     step_edge_.reset(w, h);
+    step_suspect_.reset(w, h);
   }
 }
 

@@ -32,68 +32,109 @@ using detail::kNaN;
 // fringes along a stretch of it, nothing in the phase shows it, and the two surfaces stay one
 // region: markerCoordinates() then refuses a region that a cut runs through (see
 // kLeakyCutLimit) rather than give one of the surfaces a depth whole fringes off.
+// In three passes over row bands, each writing its own rows only: the steps each row's test
+// finds (reading the unchanged state of rows y-1..y+2), the pixels on them, and the removal of
+// every unwrapped pixel within one pixel of those.
 void MetricDecoder::separateDepthSteps() {
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
   step_edge_.reset(w, h);
-  step_edge_.fill(0);
-  step_suspect_.resize(std::size_t(w));
-  cut_edges_.clear();
-  for (int y = 0; y < h; ++y) {
-    detail::StepRow row;
-    row.width = w;
-    row.u = unwrapped_.row(y);
-    row.b = r.modulation.row(y);
-    row.texture = r.texture.row(y);
-    row.state = r.state.row(y);
-    if (y + 1 < h) {
-      row.u_below = unwrapped_.row(y + 1);
-      row.b_below = r.modulation.row(y + 1);
-      row.texture_below = r.texture.row(y + 1);
-      row.state_below = r.state.row(y + 1);
-    }
-    if (y > 0) {
-      row.u_above = unwrapped_.row(y - 1);
-      row.state_above = r.state.row(y - 1);
-    }
-    if (y + 2 < h) {
-      row.u_two_below = unwrapped_.row(y + 2);
-      row.state_two_below = r.state.row(y + 2);
-    }
-    if (detail::findSteps(row, step_suspect_.data()) == 0) continue;  // most rows
-    uint8_t* edge = step_edge_.row(y);
-    uint8_t* edge_below = y + 1 < h ? step_edge_.row(y + 1) : nullptr;
-    const int i0 = y * w;
-    for (int x = 0; x < w; ++x) {
-      const uint8_t s = step_suspect_[std::size_t(x)];
-      if (s == 0) continue;
-      if (s & 1) {
-        edge[x] = edge[x + 1] = 1;
-        if (x >= 2 && x + 3 < w) cut_edges_.push_back({i0 + x, 1});
+  step_suspect_.reset(w, h);
+  row_has_steps_.assign(std::size_t(h), 0);
+  row_has_edges_.assign(std::size_t(h), 0);
+  forBands(h, [&](int band, int y0, int y1) {
+    std::vector<std::pair<int32_t, int32_t>>& cuts = band_cut_edges_[std::size_t(band)];
+    cuts.clear();
+    for (int y = y0; y < y1; ++y) {
+      detail::StepRow row;
+      row.width = w;
+      row.u = unwrapped_.row(y);
+      row.b = r.modulation.row(y);
+      row.texture = r.texture.row(y);
+      row.state = r.state.row(y);
+      if (y + 1 < h) {
+        row.u_below = unwrapped_.row(y + 1);
+        row.b_below = r.modulation.row(y + 1);
+        row.texture_below = r.texture.row(y + 1);
+        row.state_below = r.state.row(y + 1);
       }
-      if (s & 2) {
-        edge[x] = edge_below[x] = 1;
-        if (y >= 2 && y + 3 < h) cut_edges_.push_back({i0 + x, w});
+      if (y > 0) {
+        row.u_above = unwrapped_.row(y - 1);
+        row.state_above = r.state.row(y - 1);
+      }
+      if (y + 2 < h) {
+        row.u_two_below = unwrapped_.row(y + 2);
+        row.state_two_below = r.state.row(y + 2);
+      }
+      uint8_t* suspect = step_suspect_.row(y);
+      if (detail::findSteps(row, suspect) == 0) continue;  // most rows
+      row_has_steps_[std::size_t(y)] = 1;
+      const int i0 = y * w;
+      for (int x = 0; x < w; ++x) {
+        const uint8_t sx = suspect[x];
+        if ((sx & 1) && x >= 2 && x + 3 < w) cuts.push_back({i0 + x, 1});
+        if ((sx & 2) && y >= 2 && y + 3 < h) cuts.push_back({i0 + x, w});
       }
     }
-  }
-  // Every unwrapped pixel within one pixel (8-neighbourhood) of a suspected step is removed:
-  // marked from the step pixels, which are few.
-  for (int y = 0; y < h; ++y) {
-    const uint8_t* edge_row = step_edge_.row(y);
-    for (int x = 0; x < w; ++x) {
-      if (edge_row[x] != 1) continue;
-      for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy) {
-        uint8_t* state_row = r.state.row(yy);
-        for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) {
-          if (state_row[xx] == pixel_state::kUnwrapped) {
-            state_row[xx] = pixel_state::kRemoved;
-            ++r.rejected_discontinuity;
+  });
+  // The step pixels: both ends of a step, x -> x + 1 (this row's) or (x, y - 1) -> (x, y).
+  forBands(h, [&](int, int y0, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      const bool own = row_has_steps_[std::size_t(y)] != 0, above = y > 0 && row_has_steps_[std::size_t(y) - 1] != 0;
+      if (!own && !above) continue;
+      uint8_t* edge = step_edge_.row(y);
+      std::fill(edge, edge + w, uint8_t(0));
+      if (own) {
+        const uint8_t* suspect = step_suspect_.row(y);
+        for (int x = 0; x < w; ++x) {
+          if (suspect[x] & 1) edge[x] = edge[x + 1] = 1;
+          if (suspect[x] & 2) edge[x] = 1;
+        }
+      }
+      if (above) {
+        const uint8_t* suspect = step_suspect_.row(y - 1);
+        for (int x = 0; x < w; ++x) {
+          if (suspect[x] & 2) edge[x] = 1;
+        }
+      }
+      row_has_edges_[std::size_t(y)] = 1;
+    }
+  });
+  // Every unwrapped pixel within one pixel (8-neighbourhood) of a step pixel is removed.
+  std::array<uint64_t, kMaxBands> removed{};
+  forBands(h, [&](int band, int y0, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      const int ya = std::max(0, y - 1), yb = std::min(h - 1, y + 1);
+      bool near = false;
+      for (int yy = ya; yy <= yb; ++yy) near = near || row_has_edges_[std::size_t(yy)] != 0;
+      if (!near) continue;
+      uint8_t* state = r.state.row(y);
+      for (int yy = ya; yy <= yb; ++yy) {
+        if (row_has_edges_[std::size_t(yy)] == 0) continue;
+        const uint8_t* edge = step_edge_.row(yy);
+        for (int x = 0; x < w; ++x) {
+          if (edge[x] != 1) continue;
+          for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) {
+            if (state[xx] == pixel_state::kUnwrapped) {
+              state[xx] = pixel_state::kRemoved;
+              ++removed[std::size_t(band)];
+            }
           }
         }
       }
     }
-  }
+  });
+  for (uint64_t n : removed) r.rejected_discontinuity += n;
+  cut_edges_.clear();
+  for (int band = 0; band < bandCount(); ++band)
+    cut_edges_.insert(cut_edges_.end(), band_cut_edges_[std::size_t(band)].begin(), band_cut_edges_[std::size_t(band)].end());
+}
+
+std::pair<std::vector<MetricDecoder::Run>::const_iterator, std::vector<MetricDecoder::Run>::const_iterator>
+MetricDecoder::runsOfRows(int y0, int y1) const {
+  auto by_row = [](const Run& run, int y) { return run.y < y; };
+  const auto first = std::lower_bound(runs_.cbegin(), runs_.cend(), y0, by_row);
+  return {first, std::lower_bound(first, runs_.cend(), y1, by_row)};
 }
 
 void MetricDecoder::markerCoordinates() {
@@ -286,9 +327,7 @@ void MetricDecoder::markerCoordinates() {
         if (state[x] != pixel_state::kUnwrapped && state[x] <= pixel_state::kMaxBadness) state[x] = pixel_state::kRemoved;
       }
     }
-    auto by_row = [](const Run& run, int y) { return run.y < y; };
-    const auto first = std::lower_bound(runs_.begin(), runs_.end(), y0, by_row);
-    const auto last = std::lower_bound(first, runs_.end(), y1, by_row);
+    const auto [first, last] = runsOfRows(y0, y1);
     uint64_t& no_marker = rejected[std::size_t(band)][0];
     uint64_t& out_of_range = rejected[std::size_t(band)][1];
     uint64_t& off_track = rejected[std::size_t(band)][2];
@@ -353,67 +392,99 @@ void MetricDecoder::trackOrders(int regions) {
   constexpr double kMaxShift = kMaxTrackedShift;
   constexpr uint32_t kMinVotes = 16;
   constexpr double kMajority = 0.95;
-  // Pass 1: each region's candidate (Boyer-Moore majority vote); pass 2: its support.
-  vote_candidate_.assign(std::size_t(regions), 0);
-  vote_weight_.assign(std::size_t(regions), 0);
-  vote_total_.assign(std::size_t(regions), 0);
-  vote_support_.assign(std::size_t(regions), 0);
-  region_pixels_.assign(std::size_t(regions), 0);
+  // Pass 1: each region's candidate (Boyer-Moore majority vote); pass 2: its support. Both in
+  // row bands, each band's share of a region's votes apart, merged in band order.
+  const int bands = bandCount();
+  const std::size_t region_count = std::size_t(regions);
+  band_votes_.assign(std::size_t(bands) * region_count, RegionVote{});
+  region_vote_.assign(region_count, RegionVote{});
   constexpr int32_t kNoVote = std::numeric_limits<int32_t>::min();
   pixel_vote_.reset(r.width, r.height);
-  pixel_vote_.fill(kNoVote);
-  // The runs hold every labelled, unwrapped pixel, in raster order (the vote's order).
-  for (const Run& run : runs_) {
-    const std::size_t region = std::size_t(labels_.row(run.y)[run.x_begin]);
-    const float* before = previous.row(run.y);
-    const float* unwrapped = unwrapped_.row(run.y);
-    int32_t* votes = pixel_vote_.row(run.y);
-    region_pixels_[region] += uint32_t(run.x_end - run.x_begin + 1);
-    // The region's vote state in registers for the run (written back after it).
-    int64_t candidate = vote_candidate_[region];
-    uint32_t weight = vote_weight_[region], total = vote_total_[region];
-    for (int x = run.x_begin; x <= run.x_end; ++x) {
-      const float b = before[x];
-      if (!(b == b)) continue;  // NaN: no coordinate a frame ago (never infinite)
-      const double d = double(b) * inverse_period + double(unwrapped[x]) * detail::kInverseTwoPi;
-      // The nearest order (ties, half a fringe off, fail the shift test either way).
-      const int64_t order = detail::floorToInt(d + 0.5);
-      if (std::fabs(d - double(order)) > kMaxShift) continue;
-      votes[x] = int32_t(order);
-      ++total;
-      if (weight == 0) {
-        candidate = order;
-        weight = 1;
-      } else if (candidate == order) {
-        ++weight;
+  forBands(r.height, [&](int band, int y0, int y1) {
+    for (int y = y0; y < y1; ++y) std::fill(pixel_vote_.row(y), pixel_vote_.row(y) + r.width, kNoVote);
+    RegionVote* shares = band_votes_.data() + std::size_t(band) * region_count;
+    // The runs hold every labelled, unwrapped pixel, in raster order (the vote's order).
+    const auto [first, last] = runsOfRows(y0, y1);
+    for (auto it = first; it != last; ++it) {
+      const Run& run = *it;
+      RegionVote& share = shares[std::size_t(labels_.row(run.y)[run.x_begin])];
+      const float* before = previous.row(run.y);
+      const float* unwrapped = unwrapped_.row(run.y);
+      int32_t* votes = pixel_vote_.row(run.y);
+      // The region's vote state in registers for the run (written back after it).
+      int64_t candidate = share.candidate;
+      uint32_t weight = share.weight, total = share.total;
+      for (int x = run.x_begin; x <= run.x_end; ++x) {
+        const float b = before[x];
+        if (!(b == b)) continue;  // NaN: no coordinate a frame ago (never infinite)
+        const double d = double(b) * inverse_period + double(unwrapped[x]) * detail::kInverseTwoPi;
+        // The nearest order (ties, half a fringe off, fail the shift test either way).
+        const int64_t order = detail::floorToInt(d + 0.5);
+        if (std::fabs(d - double(order)) > kMaxShift) continue;
+        votes[x] = int32_t(order);
+        ++total;
+        if (weight == 0) {
+          candidate = order;
+          weight = 1;
+        } else if (candidate == order) {
+          ++weight;
+        } else {
+          --weight;
+        }
+      }
+      share.candidate = candidate;
+      share.weight = weight;
+      share.total = total;
+    }
+  });
+  for (int band = 0; band < bands; ++band) {
+    const RegionVote* shares = band_votes_.data() + std::size_t(band) * region_count;
+    for (std::size_t k = 0; k < region_count; ++k) {
+      RegionVote& v = region_vote_[k];
+      const RegionVote& b = shares[k];
+      v.total += b.total;
+      if (b.weight == 0) continue;
+      if (v.weight == 0 || v.candidate == b.candidate) {
+        v.weight += b.weight;
+        v.candidate = b.candidate;
+      } else if (v.weight >= b.weight) {
+        v.weight -= b.weight;
       } else {
-        --weight;
+        v.weight = b.weight - v.weight;
+        v.candidate = b.candidate;
       }
     }
-    vote_candidate_[region] = candidate;
-    vote_weight_[region] = weight;
-    vote_total_[region] = total;
   }
-  for (const Run& run : runs_) {
-    const std::size_t region = std::size_t(labels_.row(run.y)[run.x_begin]);
-    const int32_t* votes = pixel_vote_.row(run.y);
-    const int64_t candidate = vote_candidate_[region];
-    uint32_t support = 0;
-    for (int x = run.x_begin; x <= run.x_end; ++x) support += votes[x] != kNoVote && votes[x] == candidate;
-    vote_support_[region] += support;
+  forBands(r.height, [&](int band, int y0, int y1) {
+    RegionVote* shares = band_votes_.data() + std::size_t(band) * region_count;
+    const auto [first, last] = runsOfRows(y0, y1);
+    for (auto it = first; it != last; ++it) {
+      const Run& run = *it;
+      const std::size_t region = std::size_t(labels_.row(run.y)[run.x_begin]);
+      const int32_t* votes = pixel_vote_.row(run.y);
+      const int64_t candidate = region_vote_[region].candidate;
+      uint32_t support = 0;
+      for (int x = run.x_begin; x <= run.x_end; ++x) support += votes[x] != kNoVote && votes[x] == candidate;
+      shares[region].support += support;
+    }
+  });
+  for (int band = 0; band < bands; ++band) {
+    const RegionVote* shares = band_votes_.data() + std::size_t(band) * region_count;
+    for (std::size_t k = 0; k < region_count; ++k) region_vote_[k].support += shares[k].support;
   }
   region_split_.assign(std::size_t(regions), 0);
   bool any_split = false;
   for (int k = 0; k < regions; ++k) {
     const std::size_t region = std::size_t(k);
-    if (vote_total_[region] < kMinVotes) continue;
+    const RegionVote& vote = region_vote_[region];
+    if (vote.total < kMinVotes) continue;
     // A region a depth step runs through (refused by the cuts) joins two surfaces in one
     // numbering; where both had coordinates a frame ago their votes differ by the step's whole
     // fringes, and the region is split by them below.
     const bool joined = region_refused_[region] != 0;
     int64_t& order = region_order_[region];
-    const bool agreed = !joined && double(vote_support_[region]) >= kMajority * double(vote_total_[region]);
-    if (agreed && order != kNone && order != vote_candidate_[region]) {
+    const bool agreed = !joined && double(vote.support) >= kMajority * double(vote.total);
+    if (agreed && order != kNone && order != vote.candidate) {
       // The votes agree among themselves but not with the marker: neither can be trusted.
       --r.marker_regions_resolved;
       order = kNone;
@@ -422,7 +493,7 @@ void MetricDecoder::trackOrders(int regions) {
     }
     if (agreed) {
       ++r.tracked_regions;
-      order = vote_candidate_[region];
+      order = vote.candidate;
       continue;
     }
     if (order != kNone) --r.marker_regions_resolved;

@@ -115,6 +115,19 @@ void expectSameDecodes(AbsoluteMethod method, double period) {
     EXPECT_EQ(differing(x.confidence, y.confidence), 0u);
     EXPECT_EQ(x.rejected_motion, y.rejected_motion);
     EXPECT_EQ(x.rejected_range, y.rejected_range);
+    // The depth-step cuts and the votes run in bands too: the same cuts, regions and decisions.
+    EXPECT_EQ(x.rejected_discontinuity, y.rejected_discontinuity);
+    EXPECT_EQ(x.rejected_track, y.rejected_track);
+    EXPECT_EQ(x.marker_regions, y.marker_regions);
+    EXPECT_EQ(x.marker_regions_resolved, y.marker_regions_resolved);
+    EXPECT_EQ(x.tracked_regions, y.tracked_regions);
+    EXPECT_EQ(x.tracking_refused, y.tracking_refused);
+    if (method == AbsoluteMethod::kTracked) {
+      EXPECT_GT(x.rejected_discontinuity, 0u) << "the sphere's outline is cut";
+      if (newest > 3) {
+        EXPECT_GT(x.tracked_regions, 0) << "the previous window's coordinates voted";
+      }
+    }
     ASSERT_EQ(x.cloud_size, y.cloud_size);
     EXPECT_EQ(std::memcmp(x.cloud_storage.data(), y.cloud_storage.data(), x.cloud_size * sizeof(decode::CloudPoint)), 0)
         << "the bands' points in row order";

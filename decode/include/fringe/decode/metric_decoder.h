@@ -18,6 +18,7 @@
 // same-size frames does not.
 #pragma once
 
+#include <array>
 #include <string>
 #include <utility>
 #include <vector>
@@ -224,8 +225,15 @@ class MetricDecoder {
   OrderTrackLink* order_track_ = nullptr;
   RowBands* bands_ = nullptr;
   bool published_ = false;
-  std::vector<int64_t> vote_candidate_;
-  std::vector<uint32_t> vote_weight_, vote_total_, vote_support_, region_pixels_;
+  // Per region: the votes' Boyer-Moore candidate and weight, how many voted and how many for
+  // the candidate; band_votes_ holds each row band's share (bands x regions), merged in band
+  // order into these (a strict majority of the whole survives any split, so the decisions do
+  // not depend on the band count).
+  struct RegionVote {
+    int64_t candidate = 0;
+    uint32_t weight = 0, total = 0, support = 0;
+  };
+  std::vector<RegionVote> region_vote_, band_votes_;
   std::vector<uint8_t> region_split_;
   std::vector<int32_t> patch_pixels_;
   Image<int32_t> pixel_vote_;  // tracked method: each pixel's voted order (INT32_MIN: none)
@@ -236,11 +244,17 @@ class MetricDecoder {
   std::vector<float> row_rate_;                // a row's rates between tile rows, per tile
   std::vector<float> omega_row_, spread_row_;  // ... and per pixel
   Image<uint8_t> compensated_state_;
-  std::vector<uint8_t> step_suspect_;  // separateDepthSteps(): one row's suspected steps
+  // separateDepthSteps(): each row's suspected steps, whether a row has any, and each row
+  // band's cut edges (concatenated in band order into cut_edges_).
+  Image<uint8_t> step_suspect_;
+  std::vector<uint8_t> row_has_steps_, row_has_edges_;
+  std::array<std::vector<std::pair<int32_t, int32_t>>, kMaxBands> band_cut_edges_;
   struct Run {
     int32_t y, x_begin, x_end, parent;  // a row run of unwrapped pixels; union-find parent
   };
   std::vector<Run> runs_;
+  // The runs of rows [y0, y1) (runs_ is in raster order).
+  std::pair<std::vector<Run>::const_iterator, std::vector<Run>::const_iterator> runsOfRows(int y0, int y1) const;
   std::vector<int32_t> run_label_;
   std::vector<int32_t> label_stack_;
   std::vector<int32_t> region_first_bin_, region_bin_min_, region_bin_max_;

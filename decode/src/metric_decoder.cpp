@@ -160,6 +160,9 @@ void MetricDecoder::reserveBuffers() {
     labels_.reset(w, h);
     step_edge_.reset(w, h);
     step_suspect_.reset(w, h);
+    region_of_.reset(w, h);
+    edge_pairs_.reserve(std::size_t(w));
+    joins_.reserve(std::size_t(w));
   }
 }
 

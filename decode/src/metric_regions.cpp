@@ -130,6 +130,129 @@ void MetricDecoder::separateDepthSteps() {
     cut_edges_.insert(cut_edges_.end(), band_cut_edges_[std::size_t(band)].begin(), band_cut_edges_[std::size_t(band)].end());
 }
 
+void MetricDecoder::unwrapInBands() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  const int bands = h >= 64 ? kUnwrapBands : 1;
+  std::array<int, kUnwrapBands + 1> first_row{};
+  for (int b = 0; b <= bands; ++b) first_row[std::size_t(b)] = int(int64_t(h) * b / bands);
+  unwrapped_.reset(w, h);
+  region_of_.reset(w, h);
+  auto unwrapBand = [&](int b) {
+    const int y0 = first_row[std::size_t(b)], y1 = first_row[std::size_t(b) + 1];
+    const ImageView<const float> wrapped = rowsOf(r.wrapped.cview(), y0, y1);
+    const ImageView<const float> modulation = rowsOf(r.modulation.cview(), y0, y1);
+    const ImageView<uint8_t> state = rowsOf(r.state.view(), y0, y1);
+    // Ranked within the band: the band's edge is an image edge to it.
+    const int best = rankPixelQuality(wrapped, modulation, state);
+    band_unwrappers_[std::size_t(b)].unwrap(wrapped, modulation, state, best, options_.unwrap,
+                                            rowsOf(unwrapped_.view(), y0, y1), &band_unwrap_stats_[std::size_t(b)],
+                                            rowsOf(region_of_.view(), y0, y1));
+  };
+  forBands(bands, [&](int, int b0, int b1) {
+    for (int b = b0; b < b1; ++b) unwrapBand(b);
+  });
+  if (bands == 2) joinUnwrapBands(first_row[1]);
+}
+
+void MetricDecoder::joinUnwrapBands(int edge_row) {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  const int32_t top_regions = int32_t(band_unwrap_stats_[0].regions.size());
+  const std::size_t regions = std::size_t(top_regions) + band_unwrap_stats_[1].regions.size();
+  constexpr int32_t kMismatch = std::numeric_limits<int32_t>::max();
+  constexpr double kAgree = 0.25;  // fringes: how far from a whole number a pair may be
+  const uint8_t* state_top = r.state.row(edge_row - 1);
+  const uint8_t* state_bottom = r.state.row(edge_row);
+  const float* u_top = unwrapped_.row(edge_row - 1);
+  const float* u_bottom = unwrapped_.row(edge_row);
+  const int32_t* region_top = region_of_.row(edge_row - 1);
+  const int32_t* region_bottom = region_of_.row(edge_row);
+  edge_pairs_.clear();
+  for (int x = 0; x < w; ++x) {
+    if (state_top[x] != pixel_state::kUnwrapped || state_bottom[x] != pixel_state::kUnwrapped) continue;
+    const double d = double(u_top[x] - u_bottom[x]) * detail::kInverseTwoPi;
+    const double k = std::nearbyint(d);
+    edge_pairs_.push_back({region_top[x], region_bottom[x] + top_regions,
+                           std::fabs(d - k) <= kAgree ? int32_t(k) : kMismatch});
+  }
+  std::sort(edge_pairs_.begin(), edge_pairs_.end());
+  // Each touching pair of regions: joined where kMinPairs or more pixel pairs, and 90 % of all
+  // of them, agree on the same whole number of fringes.
+  constexpr std::size_t kMinPairs = 8;
+  joins_.clear();
+  for (std::size_t i = 0; i < edge_pairs_.size();) {
+    std::size_t j = i, best_count = 0;
+    int32_t best_order = kMismatch;
+    while (j < edge_pairs_.size() && edge_pairs_[j].top == edge_pairs_[i].top &&
+           edge_pairs_[j].bottom == edge_pairs_[i].bottom) {
+      std::size_t k = j;
+      while (k < edge_pairs_.size() && edge_pairs_[k].top == edge_pairs_[j].top &&
+             edge_pairs_[k].bottom == edge_pairs_[j].bottom && edge_pairs_[k].order == edge_pairs_[j].order)
+        ++k;
+      if (edge_pairs_[j].order != kMismatch && k - j > best_count) {
+        best_count = k - j;
+        best_order = edge_pairs_[j].order;
+      }
+      j = k;
+    }
+    if (best_count >= kMinPairs && double(best_count) >= 0.9 * double(j - i))
+      joins_.push_back({edge_pairs_[i].top, edge_pairs_[i].bottom, best_order});
+    i = j;
+  }
+  // Union-find with offsets: a region's pixels + 2 pi offset-to-root are in its root's numbering.
+  join_parent_.resize(regions);
+  join_offset_.assign(regions, 0);
+  for (std::size_t k = 0; k < regions; ++k) join_parent_[k] = int32_t(k);
+  auto find = [this](int32_t x) {
+    int32_t root = x, offset = 0;
+    while (join_parent_[std::size_t(root)] != root) {
+      offset += join_offset_[std::size_t(root)];
+      root = join_parent_[std::size_t(root)];
+    }
+    // Path compression: x straight to the root with its whole offset.
+    join_parent_[std::size_t(x)] = root;
+    join_offset_[std::size_t(x)] = offset;
+    return std::pair<int32_t, int32_t>{root, offset};
+  };
+  for (const EdgePair& join : joins_) {  // in the regions' order: the same joins every time
+    const auto [root_top, offset_top] = find(join.top);
+    const auto [root_bottom, offset_bottom] = find(join.bottom);
+    // bottom pixels + 2 pi order = top pixels; in the top root's numbering + offset_top.
+    if (root_top == root_bottom) continue;  // joined already (an inconsistent pair is cut below)
+    join_parent_[std::size_t(root_bottom)] = root_top;
+    join_offset_[std::size_t(root_bottom)] = join.order + offset_top - offset_bottom;
+  }
+  bool any_offset = false;
+  for (std::size_t k = 0; k < regions; ++k) any_offset = (find(int32_t(k)).second != 0) || any_offset;
+  if (any_offset) {
+    forBands(h, [&](int, int y0, int y1) {
+      for (int y = y0; y < y1; ++y) {
+        const int32_t base = y < edge_row ? 0 : top_regions;
+        const uint8_t* state = r.state.row(y);
+        const int32_t* region = region_of_.row(y);
+        float* u = unwrapped_.row(y);
+        for (int x = 0; x < w; ++x) {
+          if (state[x] != pixel_state::kUnwrapped) continue;
+          const int32_t offset = join_offset_[std::size_t(region[x] + base)];
+          if (offset != 0) u[x] += float(2.0 * std::numbers::pi * offset);
+        }
+      }
+    });
+  }
+  // Pixel pairs across the edge of two roots, or a fringe apart after the join, are removed:
+  // they would connect two numberings.
+  uint8_t* cut_top = r.state.row(edge_row - 1);
+  uint8_t* cut_bottom = r.state.row(edge_row);
+  for (int x = 0; x < w; ++x) {
+    if (cut_top[x] != pixel_state::kUnwrapped || cut_bottom[x] != pixel_state::kUnwrapped) continue;
+    const bool same_root = join_parent_[std::size_t(region_top[x])] == join_parent_[std::size_t(region_bottom[x] + top_regions)];
+    if (same_root && std::fabs(double(u_top[x] - u_bottom[x])) * detail::kInverseTwoPi <= kAgree) continue;
+    cut_top[x] = cut_bottom[x] = pixel_state::kRemoved;
+    r.rejected_discontinuity += 2;
+  }
+}
+
 std::pair<std::vector<MetricDecoder::Run>::const_iterator, std::vector<MetricDecoder::Run>::const_iterator>
 MetricDecoder::runsOfRows(int y0, int y1) const {
   auto by_row = [](const Run& run, int y) { return run.y < y; };
@@ -143,10 +266,7 @@ void MetricDecoder::markerCoordinates() {
   const PatternSetSpec& spec = options_.patterns;
   const double period = levels_.back();
   const double extent = spec.extent();
-  const int best = rankPixelQuality(r.wrapped.cview(), r.modulation.cview(), r.state.view());
-  unwrapped_.reset(w, h);
-  unwrapper_.unwrap(r.wrapped.cview(), r.modulation.cview(), r.state.view(), best, options_.unwrap, unwrapped_.view(),
-                    &unwrap_stats_);
+  unwrapInBands();
 
   separateDepthSteps();
 

@@ -44,7 +44,7 @@ std::vector<std::string> UnwrapOptions::check() const {
 void PhaseUnwrapper::unwrap(ImageView<const float> wrapped, ImageView<const float> modulation,
                             ImageView<uint8_t> state, int best_index,
                             const UnwrapOptions& options, ImageView<float> unwrapped,
-                            UnwrapStats* stats) {
+                            UnwrapStats* stats, ImageView<int32_t> region_of) {
   assert(wrapped.contiguous() && modulation.contiguous() && state.contiguous() &&
          unwrapped.contiguous());
   wrapped_ = wrapped;
@@ -73,7 +73,12 @@ void PhaseUnwrapper::unwrap(ImageView<const float> wrapped, ImageView<const floa
   result.regions.clear();
   result.unwrapped_pixels = result.removed_pixels = 0;
   result.regions_kept = 0;
+  const bool label = !region_of.empty() && region_of.width() == width_ && region_of.height() == height_;
   auto finishRegion = [&](int seed_index, uint64_t pixels, bool kept) {
+    if (label && kept) {  // runs_ holds the region's runs
+      const int32_t index = int32_t(result.regions.size());
+      for (const Run& run : runs_) std::fill(region_of.row(run.y) + run.x_begin, region_of.row(run.y) + run.x_end + 1, index);
+    }
     result.regions.push_back({seed_index % width_, seed_index / width_, pixels, kept});
     if (kept) {
       result.unwrapped_pixels += pixels;

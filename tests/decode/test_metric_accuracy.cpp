@@ -291,6 +291,17 @@ TEST(MetricAccuracy, EmbeddedMarkerOnConnectedScenes) {
   }
 }
 
+TEST(MetricAccuracy, UnwrapBandsJoinIntoOneRegionAcrossTheirEdge) {
+  // The unwrapping runs in two row bands (metric_decoder.h); a plane that fills the image is
+  // one region again after their join, with one order from one marker, and the join removes
+  // next to nothing along the edge.
+  const CaseResult r = runCase("plane at=0,0,1000 rot=10,-20,0", AbsoluteMethod::kMarker, 20.0);
+  EXPECT_EQ(r.marker_regions, 1);
+  EXPECT_EQ(r.marker_regions_resolved, 1);
+  EXPECT_GE(r.accuracy.coverage, 0.995);
+  EXPECT_EQ(r.accuracy.outliers, 0.0);
+}
+
 TEST(MetricAccuracy, MarkerMethodDropsRegionsThatDoNotSeeTheMarker) {
   // Two separate objects: the one in the middle carries the marker stripe, the one at the
   // left edge of the view does not. Its fringe order is unknown, so it must get no depth at

@@ -213,8 +213,25 @@ class MetricDecoder {
   Image<uint8_t> scratch_texture_, scratch_state_;
   Image<int32_t> gray_index_;
   // Marker method: spatial unwrapping, region labels, per-region contrast profiles.
-  PhaseUnwrapper unwrapper_;
-  UnwrapStats unwrap_stats_;
+  // The spatial unwrapping runs in kUnwrapBands fixed row bands (the same regions whatever the
+  // number of threads), side by side where there are threads, joined along their edges: a
+  // region of one band and one of the other that touch take one numbering where their pixels
+  // across the edge agree on the whole fringes between them; pixel pairs that do not agree are
+  // removed, so no region spans the edge with two numberings.
+  static constexpr int kUnwrapBands = 2;
+  std::array<PhaseUnwrapper, kUnwrapBands> band_unwrappers_;
+  std::array<UnwrapStats, kUnwrapBands> band_unwrap_stats_;
+  Image<int32_t> region_of_;  // each unwrapped pixel's region within its band
+  struct EdgePair {
+    int32_t top, bottom, order;  // regions (bottom band's numbered after the top's); fringes
+    bool operator<(const EdgePair& o) const {
+      return top != o.top ? top < o.top : bottom != o.bottom ? bottom < o.bottom : order < o.order;
+    }
+  };
+  std::vector<EdgePair> edge_pairs_, joins_;
+  std::vector<int32_t> join_parent_, join_offset_;
+  void unwrapInBands();
+  void joinUnwrapBands(int edge_row);
   Image<float> unwrapped_;
   Image<int32_t> labels_;
   Image<uint8_t> step_edge_;  // marker method: pixels on a suspected depth step

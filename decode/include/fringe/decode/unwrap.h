@@ -62,9 +62,12 @@ class PhaseUnwrapper {
   // For kQuality, `state` must hold ranked badness (rankPixelQuality) and `best_index` the
   // best pixel it returned; for kFast any valid codes and best_index -1 (a strong pixel is
   // then picked by fringe amplitude).
+  // `region_of`, where given (the image's size): each unwrapped pixel gets the index of its
+  // region in the stats' region list (other pixels are left untouched).
   void unwrap(ImageView<const float> wrapped, ImageView<const float> modulation,
               ImageView<uint8_t> state, int best_index,
-              const UnwrapOptions& options, ImageView<float> unwrapped, UnwrapStats* stats);
+              const UnwrapOptions& options, ImageView<float> unwrapped, UnwrapStats* stats,
+              ImageView<int32_t> region_of = {});
 
  private:
   struct Seed {

@@ -99,6 +99,8 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     constexpr std::size_t kRegions = 8192;
     runs_.reserve(std::size_t(rig.camera.height) * 32);
     run_label_.reserve(runs_.capacity());
+    run_region_.reserve(runs_.capacity());
+    band_bin_range_.reserve(2 * kRegions);
     for (auto* v : {&region_first_bin_, &region_bin_min_, &region_bin_max_}) v->reserve(kRegions);
     leaky_cuts_.reserve(kRegions);
     region_vote_.reserve(kRegions);

@@ -273,10 +273,8 @@ void MetricDecoder::markerCoordinates() {
   // Regions: 4-connected components of unwrapped pixels (each was unwrapped from its own seed,
   // so each has its own unknown fringe order).
   // Run-based: the row runs of unwrapped pixels, joined (union-find) with the runs they touch
-  // in the row above, then numbered in raster order of their first pixel.
-  labels_.reset(w, h);
-  labels_.fill(-1);
-  runs_.clear();
+  // in the row above, then numbered in raster order of their first pixel (which does not
+  // depend on how the unions went, so the row bands below give the same numbers as one pass).
   auto find = [this](int32_t run) {
     while (runs_[std::size_t(run)].parent != run) {
       int32_t& parent = runs_[std::size_t(run)].parent;
@@ -285,55 +283,109 @@ void MetricDecoder::markerCoordinates() {
     }
     return run;
   };
-  std::size_t above_begin = 0, above_end = 0;  // the previous row's runs
-  for (int y = 0; y < h; ++y) {
-    const uint8_t* state = r.state.row(y);
-    const std::size_t row_begin = runs_.size();
-    std::size_t above = above_begin;
-    for (int x = 0; x < w;) {
-      if (state[x] != pixel_state::kUnwrapped) {
-        ++x;
-        continue;
-      }
-      const int x0 = x;
-      while (x < w && state[x] == pixel_state::kUnwrapped) ++x;
-      const int32_t run = int32_t(runs_.size());
-      runs_.push_back({y, x0, x - 1, run});
-      // Runs above that overlap [x0, x - 1] (4-connectivity).
-      while (above < above_end && runs_[above].x_end < x0) ++above;
-      for (std::size_t a = above; a < above_end && runs_[a].x_begin <= x - 1; ++a) {
-        const int32_t ra = find(int32_t(a)), rb = find(run);
-        if (ra != rb) runs_[std::size_t(std::max(ra, rb))].parent = std::min(ra, rb);
+  // Joins the runs [row, row_end) with the overlapping ones of the row above, [above, above_end).
+  auto joinRows = [&](std::vector<Run>& runs, std::size_t above, std::size_t above_end, std::size_t row,
+                      std::size_t row_end, auto&& find_in) {
+    for (std::size_t k = row; k < row_end; ++k) {
+      const Run& run = runs[k];
+      while (above < above_end && runs[above].x_end < run.x_begin) ++above;
+      for (std::size_t a = above; a < above_end && runs[a].x_begin <= run.x_end; ++a) {
+        const int32_t ra = find_in(int32_t(a)), rb = find_in(int32_t(k));
+        if (ra != rb) runs[std::size_t(std::max(ra, rb))].parent = std::min(ra, rb);
       }
     }
-    above_begin = row_begin;
-    above_end = runs_.size();
+  };
+  labels_.reset(w, h);
+  std::array<int, kMaxBands> band_first_row{};
+  forBands(h, [&](int band, int y0, int y1) {
+    band_first_row[std::size_t(band)] = y0;
+    std::vector<Run>& runs = band_runs_[std::size_t(band)];
+    runs.clear();
+    auto find_local = [&runs](int32_t run) {
+      while (runs[std::size_t(run)].parent != run) {
+        int32_t& parent = runs[std::size_t(run)].parent;
+        parent = runs[std::size_t(parent)].parent;
+        run = parent;
+      }
+      return run;
+    };
+    std::size_t above_begin = 0, above_end = 0;  // the previous row's runs
+    for (int y = y0; y < y1; ++y) {
+      std::fill(labels_.row(y), labels_.row(y) + w, -1);
+      const uint8_t* state = r.state.row(y);
+      const std::size_t row_begin = runs.size();
+      for (int x = 0; x < w;) {
+        if (state[x] != pixel_state::kUnwrapped) {
+          ++x;
+          continue;
+        }
+        const int x0 = x;
+        while (x < w && state[x] == pixel_state::kUnwrapped) ++x;
+        runs.push_back({y, x0, x - 1, int32_t(runs.size())});
+      }
+      joinRows(runs, above_begin, above_end, row_begin, runs.size(), find_local);
+      above_begin = row_begin;
+      above_end = runs.size();
+    }
+  });
+  // The bands' runs in one list (parents renumbered), joined across the bands' edges.
+  runs_.clear();
+  std::array<std::size_t, kMaxBands + 1> band_first_run{};
+  const int bands = bandCount();
+  for (int band = 0; band < bands; ++band) {
+    band_first_run[std::size_t(band)] = runs_.size();
+    const int32_t offset = int32_t(runs_.size());
+    for (const Run& run : band_runs_[std::size_t(band)]) runs_.push_back({run.y, run.x_begin, run.x_end, run.parent + offset});
+  }
+  band_first_run[std::size_t(bands)] = runs_.size();
+  for (int band = 1; band < bands; ++band) {
+    const std::size_t first = band_first_run[std::size_t(band)], end = band_first_run[std::size_t(band) + 1];
+    if (first == end || first == 0) continue;
+    const int y0 = band_first_row[std::size_t(band)];
+    std::size_t row_end = first;
+    while (row_end < end && runs_[row_end].y == y0) ++row_end;
+    std::size_t above = first;
+    while (above > 0 && runs_[above - 1].y == y0 - 1) --above;
+    joinRows(runs_, above, first, first, row_end, find);
   }
   int regions = 0;
-  region_bin_min_.clear();
-  region_bin_max_.clear();
-  run_label_.assign(runs_.size(), -1);
+  run_label_.assign(runs_.size(), -1);  // per root: its region
+  run_region_.resize(runs_.size());
   for (std::size_t k = 0; k < runs_.size(); ++k) {
-    const int32_t root = find(int32_t(k));
-    int32_t& label = run_label_[std::size_t(root)];
-    if (label < 0) {
-      label = regions++;
-      region_bin_min_.push_back(std::numeric_limits<int32_t>::max());
-      region_bin_max_.push_back(std::numeric_limits<int32_t>::min());
+    int32_t& label = run_label_[std::size_t(find(int32_t(k)))];
+    if (label < 0) label = regions++;
+    run_region_[k] = label;
+  }
+  // Labels and each region's range of fringes (period bins, in the region's own numbering:
+  // u_rel / P), per band, then the bands' ranges merged.
+  band_bin_range_.assign(std::size_t(bands) * std::size_t(regions),
+                         {std::numeric_limits<int32_t>::max(), std::numeric_limits<int32_t>::min()});
+  forBands(h, [&](int band, int y0, int y1) {
+    std::pair<int32_t, int32_t>* range = band_bin_range_.data() + std::size_t(band) * std::size_t(regions);
+    const auto [first, last] = runsOfRows(y0, y1);
+    for (auto it = first; it != last; ++it) {
+      const Run& run = *it;
+      const int32_t label = run_region_[std::size_t(it - runs_.cbegin())];
+      int32_t* labels = labels_.row(run.y);
+      const float* u = unwrapped_.row(run.y);
+      int32_t lo = range[label].first, hi = range[label].second;
+      for (int x = run.x_begin; x <= run.x_end; ++x) {
+        labels[x] = label;
+        const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi);
+        lo = std::min(lo, bin);
+        hi = std::max(hi, bin);
+      }
+      range[label] = {lo, hi};
     }
-    const Run& run = runs_[k];
-    int32_t* labels = labels_.row(run.y);
-    const float* u = unwrapped_.row(run.y);
-    int32_t lo = region_bin_min_[std::size_t(label)], hi = region_bin_max_[std::size_t(label)];
-    for (int x = run.x_begin; x <= run.x_end; ++x) {
-      labels[x] = label;
-      // Fringe (period bin) of the pixel in the region's own numbering: u_rel / P.
-      const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi);
-      lo = std::min(lo, bin);
-      hi = std::max(hi, bin);
+  });
+  region_bin_min_.assign(std::size_t(regions), std::numeric_limits<int32_t>::max());
+  region_bin_max_.assign(std::size_t(regions), std::numeric_limits<int32_t>::min());
+  for (int band = 0; band < bands; ++band) {
+    const std::pair<int32_t, int32_t>* range = band_bin_range_.data() + std::size_t(band) * std::size_t(regions);
+    for (std::size_t k = 0; k < std::size_t(regions); ++k) {
+      region_bin_min_[k] = std::min(region_bin_min_[k], range[k].first);
+      region_bin_max_[k] = std::max(region_bin_max_[k], range[k].second);
     }
-    region_bin_min_[std::size_t(label)] = lo;
-    region_bin_max_[std::size_t(label)] = hi;
   }
   region_first_bin_.resize(std::size_t(regions) + 1);
   int32_t total_bins = 0;
@@ -342,42 +394,60 @@ void MetricDecoder::markerCoordinates() {
     total_bins += region_bin_max_[std::size_t(k)] - region_bin_min_[std::size_t(k)] + 1;
   }
   region_first_bin_[std::size_t(regions)] = total_bins;
-  bin_ratio_sum_.assign(std::size_t(total_bins), 0.0);
-  bin_count_.assign(std::size_t(total_bins), 0);
-
-  // Contrast profile: mean B/A per fringe of each region. The runs hold every labelled pixel
-  // (in raster order), so this and the passes below visit only those.
-  for (const Run& run : runs_) {
-    const int32_t k = labels_.row(run.y)[run.x_begin];
-    const float* modulation = r.modulation.row(run.y);
-    const uint8_t* texture = r.texture.row(run.y);
-    const float* u = unwrapped_.row(run.y);
-    const int32_t offset = region_first_bin_[std::size_t(k)] - region_bin_min_[std::size_t(k)];
-    // A fringe spans many pixels of a run: sum in registers until the bin changes (adding to
-    // memory pixel by pixel would chain every add through a store).
-    int32_t open_bin = -1;
-    double open_sum = 0.0;
-    uint32_t open_count = 0;
-    for (int x = run.x_begin; x <= run.x_end; ++x) {
-      const float b = modulation[x];
-      const float a = float(texture[x]) - b;
-      if (!(a > 1.0f)) continue;
-      const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi) + offset;
-      if (bin != open_bin) {
-        if (open_count > 0) {
-          bin_ratio_sum_[std::size_t(open_bin)] += open_sum;
-          bin_count_[std::size_t(open_bin)] += open_count;
+  // Contrast profile: mean B/A per fringe of each region, per row band, summed in fixed point
+  // (2^-24) so the bands' sums merge exactly whatever the split. The runs hold every labelled
+  // pixel (in raster order), so this and the passes below visit only those.
+  constexpr double kRatioScale = 16777216.0;
+  const std::size_t bins = std::size_t(total_bins);
+  band_bin_sum_.assign(std::size_t(bands) * bins, 0);
+  band_bin_count_.assign(std::size_t(bands) * bins, 0);
+  forBands(h, [&](int band, int y0, int y1) {
+    int64_t* sums = band_bin_sum_.data() + std::size_t(band) * bins;
+    uint32_t* counts = band_bin_count_.data() + std::size_t(band) * bins;
+    const auto [first, last] = runsOfRows(y0, y1);
+    for (auto it = first; it != last; ++it) {
+      const Run& run = *it;
+      const int32_t k = run_region_[std::size_t(it - runs_.cbegin())];
+      const float* modulation = r.modulation.row(run.y);
+      const uint8_t* texture = r.texture.row(run.y);
+      const float* u = unwrapped_.row(run.y);
+      const int32_t offset = region_first_bin_[std::size_t(k)] - region_bin_min_[std::size_t(k)];
+      // A fringe spans many pixels of a run: sum in registers until the bin changes (adding to
+      // memory pixel by pixel would chain every add through a store).
+      int32_t open_bin = -1;
+      int64_t open_sum = 0;
+      uint32_t open_count = 0;
+      for (int x = run.x_begin; x <= run.x_end; ++x) {
+        const float b = modulation[x];
+        const float a = float(texture[x]) - b;
+        if (!(a > 1.0f)) continue;
+        const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi) + offset;
+        if (bin != open_bin) {
+          if (open_count > 0) {
+            sums[std::size_t(open_bin)] += open_sum;
+            counts[std::size_t(open_bin)] += open_count;
+          }
+          open_bin = bin;
+          open_sum = 0;
+          open_count = 0;
         }
-        open_bin = bin;
-        open_sum = 0.0;
-        open_count = 0;
+        open_sum += int64_t(double(b / a) * kRatioScale + 0.5);
+        ++open_count;
       }
-      open_sum += double(b / a);
-      ++open_count;
+      if (open_count > 0) {
+        sums[std::size_t(open_bin)] += open_sum;
+        counts[std::size_t(open_bin)] += open_count;
+      }
     }
-    if (open_count > 0) {
-      bin_ratio_sum_[std::size_t(open_bin)] += open_sum;
-      bin_count_[std::size_t(open_bin)] += open_count;
+  });
+  bin_ratio_sum_.assign(bins, 0);
+  bin_count_.assign(bins, 0);
+  for (int band = 0; band < bands; ++band) {
+    const int64_t* sums = band_bin_sum_.data() + std::size_t(band) * bins;
+    const uint32_t* counts = band_bin_count_.data() + std::size_t(band) * bins;
+    for (std::size_t i = 0; i < bins; ++i) {
+      bin_ratio_sum_[i] += sums[i];
+      bin_count_[i] += counts[i];
     }
   }
 
@@ -414,7 +484,9 @@ void MetricDecoder::markerCoordinates() {
           bin_count_[std::size_t(b) + 1] < kMinBinPixels) {
         continue;
       }
-      auto mean = [&](int32_t i) { return bin_ratio_sum_[std::size_t(i)] / double(bin_count_[std::size_t(i)]); };
+      auto mean = [&](int32_t i) {
+        return double(bin_ratio_sum_[std::size_t(i)]) / kRatioScale / double(bin_count_[std::size_t(i)]);
+      };
       const double score = mean(b) / (0.5 * (mean(b - 1) + mean(b + 1)));
       if (score < best_score) {
         second_score = best_score;

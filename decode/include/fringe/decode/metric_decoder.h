@@ -270,14 +270,19 @@ class MetricDecoder {
     int32_t y, x_begin, x_end, parent;  // a row run of unwrapped pixels; union-find parent
   };
   std::vector<Run> runs_;
+  // markerCoordinates(): each row band's runs (parents local to the band), each run's region,
+  // and each band's share of the regions' fringe ranges (bands x regions).
+  std::array<std::vector<Run>, kMaxBands> band_runs_;
+  std::vector<int32_t> run_region_;
+  std::vector<std::pair<int32_t, int32_t>> band_bin_range_;
   // The runs of rows [y0, y1) (runs_ is in raster order).
   std::pair<std::vector<Run>::const_iterator, std::vector<Run>::const_iterator> runsOfRows(int y0, int y1) const;
   std::vector<int32_t> run_label_;
   std::vector<int32_t> label_stack_;
   std::vector<int32_t> region_first_bin_, region_bin_min_, region_bin_max_;
   std::vector<int64_t> region_order_;
-  std::vector<double> bin_ratio_sum_;
-  std::vector<uint32_t> bin_count_;
+  std::vector<int64_t> bin_ratio_sum_, band_bin_sum_;  // B/A, fixed point 2^-24; per band
+  std::vector<uint32_t> bin_count_, band_bin_count_;
 };
 
 }  // namespace fringe::decode

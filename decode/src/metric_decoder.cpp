@@ -61,6 +61,15 @@ double geometricPeriodFor(const RigCalibration& rig, FringeOrientation coded_axi
   return widest;
 }
 
+int markerSpacingFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
+                     double period, int extent) {
+  const double span = geometricPeriodFor(rig, coded_axis, z_min, z_max);
+  if (!std::isfinite(span) || !(period > 0)) return 0;
+  // 1.05: the span above is sampled every 8 camera pixels; the decoder measures it exactly.
+  const int spacing = std::max(kMinMarkerSpacing, int(std::ceil((1.5 * 1.05 * span + period) / period)));
+  return 2.0 * spacing * period <= extent ? spacing : 0;
+}
+
 Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptions& options) {
   options_ = options;
   options_.patterns.projector_width = rig.projector.width;
@@ -93,6 +102,12 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     geometric_table_ = std::move(table.value());
     geometric_max_depth_ = geometric_table_.max_depth;
   }
+  marker_fringes_ = options_.patterns.markerFringes();
+  marker_window_middle_ = {};
+  marker_window_half_ = 0.0;
+  if (hasMarker(options_.patterns.method) && options_.patterns.marker_spacing > 0) {
+    FRINGE_RETURN_IF_ERROR(prepareMarkerWindow());
+  }
   if (hasMarker(options_.patterns.method)) {
     // The per-region and per-run work lists, sized for far more regions and runs than a frame
     // has, so the video loop does not grow them (the unwrapper keeps its own).
@@ -110,9 +125,46 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     region_order_.reserve(2 * kRegions);
     region_refused_.reserve(kRegions);
     region_split_.reserve(kRegions);
+    for (auto* v : {&region_offset_sum_, &band_offset_sum_}) v->reserve(2 * kRegions);
+    for (auto* v : {&region_offset_count_, &band_offset_count_}) v->reserve(2 * kRegions);
   }
   reserveBuffers();
   prepared_ = true;
+  return Status::ok();
+}
+
+Status MetricDecoder::prepareMarkerWindow() {
+  const PatternSetSpec& spec = options_.patterns;
+  if (options_.coordinates_only) FRINGE_RETURN_IF_ERROR(triangulator_.prepare(rig_, spec.orientation));
+  const int w = rig_.camera.width, h = rig_.camera.height;
+  marker_window_middle_.reset(w, h);
+  double half = 0.0;
+  for (int y = 0; y < h; ++y) {
+    float* middle = marker_window_middle_.row(y);
+    for (int x = 0; x < w; ++x) {
+      const double near = triangulator_.coordinateAtDepth(x, y, options_.z_min);
+      const double far = triangulator_.coordinateAtDepth(x, y, options_.z_max);
+      if (!std::isfinite(near) || !std::isfinite(far)) {
+        middle[x] = kNaN;
+        continue;
+      }
+      middle[x] = float(0.5 * (near + far));
+      half = std::max(half, 0.5 * std::fabs(near - far));
+    }
+  }
+  marker_window_half_ = half;
+  // Stripes D = S P apart: inside the window a region's mean offset is within H of its true
+  // order's, and the next stripe's is D - H away; refusing beyond H + P/2 needs D >= 3 H + P to
+  // keep a surface up to a half window past either end from being taken for another stripe's.
+  const double distance = spec.marker_spacing * levels_.back();
+  if (distance < 3.0 * half + levels_.back()) {
+    std::ostringstream m;
+    m << "marker stripes " << spec.marker_spacing << " fringes apart are too close for the depth window "
+      << options_.z_min << "-" << options_.z_max << " mm: it spans " << 2.0 * half
+      << " projector px, so they need at least " << int(std::ceil((3.0 * half + levels_.back()) / levels_.back()))
+      << " fringes (the cycle was made for another window)";
+    return invalidArgument(m.str());
+  }
   return Status::ok();
 }
 

@@ -165,6 +165,12 @@ void MetricDecoder::markerCoordinates() {
   const std::size_t bins = std::size_t(total_bins);
   band_bin_sum_.assign(std::size_t(bands) * bins, 0);
   band_bin_count_.assign(std::size_t(bands) * bins, 0);
+  // Several stripes: each region's offsets from the depth window's middle, with the profile.
+  const bool stripes = spec.marker_spacing > 0;
+  constexpr double kOffsetScale = 256.0;
+  const float coordinate_per_radian = float(period * detail::kInverseTwoPi);
+  band_offset_sum_.assign(stripes ? std::size_t(bands) * std::size_t(regions) : 0, 0);
+  band_offset_count_.assign(band_offset_sum_.size(), 0);
   forBands(h, [&](int band, int y0, int y1) {
     int64_t* sums = band_bin_sum_.data() + std::size_t(band) * bins;
     uint32_t* counts = band_bin_count_.data() + std::size_t(band) * bins;
@@ -176,6 +182,18 @@ void MetricDecoder::markerCoordinates() {
       const uint8_t* texture = r.texture.row(run.y);
       const float* u = unwrapped_.row(run.y);
       const int32_t offset = region_first_bin_[std::size_t(k)] - region_bin_min_[std::size_t(k)];
+      if (stripes) {
+        const float* middle = marker_window_middle_.row(run.y);
+        int64_t run_sum = 0;
+        uint64_t run_count = 0;
+        for (int x = run.x_begin; x <= run.x_end; ++x) {
+          if (!std::isfinite(middle[x])) continue;
+          run_sum += int64_t(std::lrint(double(middle[x] + u[x] * coordinate_per_radian) * kOffsetScale));
+          ++run_count;
+        }
+        band_offset_sum_[std::size_t(band) * std::size_t(regions) + std::size_t(k)] += run_sum;
+        band_offset_count_[std::size_t(band) * std::size_t(regions) + std::size_t(k)] += run_count;
+      }
       // A fringe spans many pixels of a run: sum in registers until the bin changes (adding to
       // memory pixel by pixel would chain every add through a store).
       int32_t open_bin = -1;
@@ -214,26 +232,56 @@ void MetricDecoder::markerCoordinates() {
       bin_count_[i] += counts[i];
     }
   }
+  region_offset_sum_.assign(stripes ? std::size_t(regions) : 0, 0);
+  region_offset_count_.assign(region_offset_sum_.size(), 0);
+  for (int band = 0; stripes && band < bands; ++band) {
+    for (std::size_t k = 0; k < std::size_t(regions); ++k) {
+      region_offset_sum_[k] += band_offset_sum_[std::size_t(band) * std::size_t(regions) + k];
+      region_offset_count_[k] += band_offset_count_[std::size_t(band) * std::size_t(regions) + k];
+    }
+  }
 
   // The marker: the fringe whose contrast is lowest against its two neighbours, if it stands
-  // out clearly (kMarkerContrast expected, no second candidate).
+  // out clearly (kMarkerContrast expected, no second candidate). With several stripes the
+  // fringes a whole spacing away are stripes too: they must not look like plain fringes, and
+  // a rival is looked for only between them.
   constexpr uint32_t kMinBinPixels = 20;
   constexpr double kAccept = 0.5 * (1.0 + kMarkerContrast);  // halfway between marker and fringe
   constexpr double kRival = 0.85;
   region_order_.assign(std::size_t(regions), std::numeric_limits<int64_t>::min());
-  const int marker_fringe = spec.markerFringe();
+  const std::vector<int>& marker_fringes = marker_fringes_;
+  const int spacing = stripes ? spec.marker_spacing : 0;
   // A cut whose two sides (beyond the band removed around it) are still one region: the step
   // it marks did not separate the surfaces. A few such edges are noise on a smooth surface; a
   // line of them is a depth step the unwrapping went round, and the region's fringe order
   // cannot hold on both sides of it.
   constexpr uint32_t kLeakyCutLimit = 16;
   leaky_cuts_.assign(std::size_t(regions), 0);
+  // The sides: the first labelled pixel within kLeakySearch pixels beyond the step's two pixels
+  // (the removal around a step can be wider than one pixel).
+  constexpr int kLeakySearch = 6;
   for (const auto& [i, stride] : cut_edges_) {
-    const int32_t before = labels_.data()[i - 2 * stride], after = labels_.data()[i + 3 * stride];
+    const int x = i % w, y = i / w;
+    const int room_before = stride == 1 ? x : y, room_after = stride == 1 ? w - 1 - x : h - 1 - y;
+    int32_t before = -1, after = -1;
+    for (int k = 2; k <= std::min(kLeakySearch + 1, room_before) && before < 0; ++k) before = labels_.data()[i - k * stride];
+    for (int k = 3; k <= std::min(kLeakySearch + 2, room_after) && after < 0; ++k) after = labels_.data()[i + k * stride];
     if (before >= 0 && before == after) ++leaky_cuts_[std::size_t(before)];
   }
   constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
   region_refused_.assign(std::size_t(regions), 0);
+  auto score = [&](int32_t b, int32_t first, int32_t last) {
+    if (b <= first || b >= last || bin_count_[std::size_t(b)] < kMinBinPixels ||
+        bin_count_[std::size_t(b) - 1] < kMinBinPixels || bin_count_[std::size_t(b) + 1] < kMinBinPixels) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    auto mean = [&](int32_t i) {
+      return double(bin_ratio_sum_[std::size_t(i)]) / kRatioScale / double(bin_count_[std::size_t(i)]);
+    };
+    return mean(b) / (0.5 * (mean(b - 1) + mean(b + 1)));
+  };
+  // floor-mod: which residue of the spacing a bin is (bins are offsets from `first`).
+  auto congruent = [spacing](int32_t a, int32_t b) { return spacing > 0 && (a - b) % spacing == 0; };
   for (int k = 0; k < regions; ++k) {
     if (leaky_cuts_[std::size_t(k)] >= kLeakyCutLimit) {
       ++r.marker_regions_refused;
@@ -241,30 +289,48 @@ void MetricDecoder::markerCoordinates() {
       continue;
     }
     const int32_t first = region_first_bin_[std::size_t(k)], last = region_first_bin_[std::size_t(k) + 1] - 1;
-    double best_score = 1e9, second_score = 1e9;
+    double best_score = 1e9;
     int32_t best_bin = -1;
     for (int32_t b = first + 1; b < last; ++b) {
-      if (bin_count_[std::size_t(b)] < kMinBinPixels || bin_count_[std::size_t(b) - 1] < kMinBinPixels ||
-          bin_count_[std::size_t(b) + 1] < kMinBinPixels) {
-        continue;
-      }
-      auto mean = [&](int32_t i) {
-        return double(bin_ratio_sum_[std::size_t(i)]) / kRatioScale / double(bin_count_[std::size_t(i)]);
-      };
-      const double score = mean(b) / (0.5 * (mean(b - 1) + mean(b + 1)));
-      if (score < best_score) {
-        second_score = best_score;
-        best_score = score;
+      const double s = score(b, first, last);
+      if (s < best_score) {
+        best_score = s;
         best_bin = b;
-      } else if (score < second_score) {
-        second_score = score;
       }
     }
-    if (best_bin >= 0 && best_score <= kAccept && second_score >= kRival) {
-      const int64_t relative_fringe = int64_t(best_bin - first) + region_bin_min_[std::size_t(k)];
-      region_order_[std::size_t(k)] = int64_t(marker_fringe) - relative_fringe;
-      ++r.marker_regions_resolved;
+    if (best_bin < 0 || best_score > kAccept) continue;
+    bool clear = true;
+    for (int32_t b = first + 1; b < last && clear; ++b) {
+      if (b == best_bin) continue;
+      const double s = score(b, first, last);
+      if (std::isnan(s)) continue;
+      clear = congruent(b, best_bin) ? s <= kRival : s >= kRival;
     }
+    if (!clear) continue;
+    const int64_t relative_fringe = int64_t(best_bin - first) + region_bin_min_[std::size_t(k)];
+    if (!stripes) {
+      region_order_[std::size_t(k)] = int64_t(marker_fringes.front()) - relative_fringe;
+      ++r.marker_regions_resolved;
+      continue;
+    }
+    // Which stripe: the one whose order puts the region's mean offset nearest the window's
+    // middle; none if even that one leaves it outside the window (a surface beyond it).
+    if (region_offset_count_[std::size_t(k)] == 0) continue;
+    const double mean_offset =
+        double(region_offset_sum_[std::size_t(k)]) / kOffsetScale / double(region_offset_count_[std::size_t(k)]);
+    double nearest = std::numeric_limits<double>::infinity();
+    int64_t order = kNone;
+    for (const int fringe : marker_fringes) {
+      const int64_t candidate = int64_t(fringe) - relative_fringe;
+      const double distance = std::fabs(double(candidate) * period - mean_offset);
+      if (distance < nearest) {
+        nearest = distance;
+        order = candidate;
+      }
+    }
+    if (nearest > marker_window_half_ + 0.5 * period) continue;
+    region_order_[std::size_t(k)] = order;
+    ++r.marker_regions_resolved;
   }
   r.marker_regions = regions;
   if (spec.method == AbsoluteMethod::kTracked && order_track_ != nullptr) trackOrders(regions);

@@ -44,6 +44,10 @@ std::vector<std::string> PatternSetSpec::check() const {
     problems.push_back(std::string("the ") + toString(method) + " method needs at least 5 fringes across the pattern (period <= " +
                        std::to_string(extent() / 5) + " px)");
   }
+  if (marker_spacing != 0 && (marker_spacing < kMinMarkerSpacing || marker_spacing > 4096)) {
+    problems.push_back("marker spacing must be 0 (one stripe) or " + std::to_string(kMinMarkerSpacing) +
+                       "..4096 fringes");
+  }
   if (method == AbsoluteMethod::kMultiFrequency && !periods.empty()) {
     if (periods.size() < 2) problems.push_back("multi-frequency needs at least 2 periods");
     if (periods.front() < extent()) {
@@ -71,6 +75,16 @@ int PatternSetSpec::grayBits() const {
 }
 
 int PatternSetSpec::markerFringe() const { return int(std::floor(0.5 * extent() / period)); }
+
+std::vector<int> PatternSetSpec::markerFringes() const {
+  const int middle = markerFringe();
+  if (marker_spacing <= 0) return {middle};
+  // Whole stripes only: a stripe cut by the pattern's edge would not be a full-period dip.
+  const int fringes = int(std::floor(double(extent()) / period));
+  std::vector<int> stripes;
+  for (int n = middle % marker_spacing; n < fringes; n += marker_spacing) stripes.push_back(n);
+  return stripes;
+}
 
 std::vector<double> PatternSetSpec::levels() const {
   if (method != AbsoluteMethod::kMultiFrequency) return {period};
@@ -121,12 +135,14 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
         line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.precompensation));
       }
       if (hasMarker(spec.method)) {
-        const int begin = int(std::ceil(spec.markerFringe() * period));
-        const int end = int(std::ceil((spec.markerFringe() + 1) * period));
-        for (int u = std::max(begin, 0); u < std::min(end, extent); ++u) {
-          const double linear = spec.precompensation.evaluate(line[std::size_t(u)]);
-          const double lowered = 0.5 + kMarkerContrast * (linear - 0.5);
-          line[std::size_t(u)] = float(spec.precompensation.isLinear() ? lowered : spec.precompensation.inverse(lowered));
+        for (const int fringe : spec.markerFringes()) {
+          const int begin = int(std::ceil(fringe * period));
+          const int end = int(std::ceil((fringe + 1) * period));
+          for (int u = std::max(begin, 0); u < std::min(end, extent); ++u) {
+            const double linear = spec.precompensation.evaluate(line[std::size_t(u)]);
+            const double lowered = 0.5 + kMarkerContrast * (linear - 0.5);
+            line[std::size_t(u)] = float(spec.precompensation.isLinear() ? lowered : spec.precompensation.inverse(lowered));
+          }
         }
       }
       lines.push_back(std::move(line));

@@ -45,6 +45,14 @@ double livePeriod(const decode::RigCalibration& rig, decode::AbsoluteMethod meth
   return std::ceil(1.05 * decode::geometricPeriodFor(rig, orientation, z_min, z_max));
 }
 
+int liveMarkerSpacing(const decode::RigCalibration& rig, const decode::PatternSetSpec& spec, double z_min,
+                      double z_max) {
+  if (!decode::hasMarker(spec.method)) return 0;
+  const int extent =
+      spec.orientation == decode::FringeOrientation::kVertical ? rig.projector.width : rig.projector.height;
+  return decode::markerSpacingFor(rig, spec.orientation, z_min, z_max, spec.period, extent);
+}
+
 std::vector<std::string> PipelineOptions::check() const {
   std::vector<std::string> problems = decode.check();
   if (!threeFrame(decode.patterns.method)) {

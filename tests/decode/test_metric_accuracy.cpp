@@ -101,9 +101,11 @@ double planeResidualRms(const decode::MetricResult& r) {
 }
 
 // A decode that fails is a test failure unless `decode_status` takes its status.
+// `marker_spacing`: the marker set's (kUseLiveSpacing: what the live path gives the window).
+constexpr int kUseLiveSpacing = -1;
 CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double period,
                    const ResponseCase& response = {}, double* plane_rms = nullptr,
-                   Status* decode_status = nullptr) {
+                   Status* decode_status = nullptr, int marker_spacing = 0) {
   CaseResult out;
   auto scene = capture::parseSceneSpec(scene_text);
   EXPECT_TRUE(scene.isOk()) << scene.status().message();
@@ -129,6 +131,10 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
   options.patterns.method = method;
   options.patterns.period = period;
   options.patterns.precompensation = response.precompensation;
+  options.patterns.marker_spacing =
+      marker_spacing == kUseLiveSpacing
+          ? decode::markerSpacingFor(rig, options.patterns.orientation, z_min, z_max, period, options.patterns.extent())
+          : marker_spacing;
   options.response_blur_px = response.response_blur_px;
   options.z_min = z_min;
   options.z_max = z_max;
@@ -314,6 +320,48 @@ TEST(MetricAccuracy, MarkerMethodDropsRegionsThatDoNotSeeTheMarker) {
   EXPECT_GT(r.rejected_no_marker, 20000u) << "the left plane";
   EXPECT_LE(r.accuracy.outliers, 0.0005);
   EXPECT_GT(r.accuracy.coverage, 0.5);
+}
+
+TEST(MetricAccuracy, MarkerStripesAcrossThePatternFindSurfacesTheMiddleOneMisses) {
+  // The scene above with the live path's stripes, one every S fringes (S P wider than 1.5 x the
+  // window's disparity range, so the window tells them apart): the left plane, which the middle
+  // stripe does not cross, finds one of the others and gets its depth, with the right order.
+  const CaseResult planes = runCase("plane size=300,300 at=0,0,1000; plane size=150,300 at=-330,0,1000",
+                                    AbsoluteMethod::kMarker, 20.0, {}, nullptr, nullptr, kUseLiveSpacing);
+  EXPECT_EQ(planes.marker_regions_resolved, planes.marker_regions);
+  EXPECT_LT(planes.rejected_no_marker, 1000u);
+  EXPECT_GE(planes.accuracy.coverage, 0.98);
+  EXPECT_EQ(planes.accuracy.outliers, 0.0);
+  EXPECT_LE(planes.accuracy.rmse_mm, rmseBound(20.0, planes.z_far));
+  // A sphere right of the middle stripe, before a wall: both surfaces, each by its own stripe.
+  const CaseResult sphere = runCase("plane at=0,0,1000; sphere r=100 at=230,0,850", AbsoluteMethod::kMarker, 20.0, {},
+                                    nullptr, nullptr, kUseLiveSpacing);
+  EXPECT_GE(sphere.accuracy.coverage, 0.97);
+  EXPECT_LE(sphere.accuracy.outliers, 0.0005);
+  const CaseResult one_stripe =
+      runCase("plane at=0,0,1000; sphere r=100 at=230,0,850", AbsoluteMethod::kMarker, 20.0);
+  EXPECT_LT(one_stripe.accuracy.coverage, 0.93) << "the middle stripe alone misses the sphere";
+}
+
+TEST(MetricAccuracy, MarkerStripesTooCloseForTheDepthWindowAreRefusedAtPrepare) {
+  // Stripes S P apart are told apart only by a window narrower than about (S - 1) P / 1.5 of
+  // disparity: a set made for another window must not be decoded as if it fitted.
+  decode::MetricDecodeOptions options;
+  options.patterns.method = AbsoluteMethod::kMarker;
+  options.patterns.period = 20.0;
+  options.z_min = 500.0;
+  options.z_max = 1500.0;
+  const decode::RigCalibration rig = decode::defaultVirtualRig();
+  options.patterns.marker_spacing = 8;
+  decode::MetricDecoder decoder;
+  const Status status = decoder.prepare(rig, options);
+  ASSERT_FALSE(status.isOk());
+  EXPECT_NE(status.message().find("too close for the depth window"), std::string::npos) << status.message();
+  options.patterns.marker_spacing = decode::markerSpacingFor(rig, options.patterns.orientation, options.z_min,
+                                                             options.z_max, 20.0, options.patterns.extent());
+  if (options.patterns.marker_spacing > 0) {
+    EXPECT_TRUE(decoder.prepare(rig, options).isOk());
+  }
 }
 
 TEST(MetricAccuracy, MarkerMethodNeverGivesASphereAndTheWallBehindItOneOrder) {
@@ -613,8 +661,11 @@ struct TrackedStream {
   }
 };
 
-TrackedStream renderTrackedStream(const std::string& scene_text, double z_min, int count) {
+// The live path's set: the tracked method's stripes every markerSpacingFor() fringes.
+TrackedStream renderTrackedStream(const std::string& scene_text, double z_min, int count, int width = 0,
+                                  int height = 0) {
   TrackedStream s;
+  if (width > 0) s.rig = decode::defaultVirtualRig(width, height);
   auto scene = capture::parseSceneSpec(scene_text);
   EXPECT_TRUE(scene.isOk());
   capture::PhotometricOptions photometric;
@@ -626,6 +677,9 @@ TrackedStream renderTrackedStream(const std::string& scene_text, double z_min, i
   s.options.patterns.period = 20.0;
   s.options.z_min = z_min;
   s.options.z_max = 1030.0;
+  s.options.patterns.marker_spacing = decode::markerSpacingFor(s.rig, s.options.patterns.orientation, z_min,
+                                                               s.options.z_max, 20.0, s.options.patterns.extent());
+  EXPECT_GT(s.options.patterns.marker_spacing, 0);
   auto patterns = decode::generatePatternSet(s.options.patterns);
   EXPECT_TRUE(patterns.isOk());
   for (int f = 0; f < count; ++f) {
@@ -741,6 +795,36 @@ TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurf
   // about 1.2 %; those few keep a wrong depth (about 0.1 % of each frame's decoded pixels, along
   // the sphere's moving outline). Without the last two checks: 3.4 %.
   EXPECT_LE(mixed_wrong, mixed / 60) << "a window that mixes two surfaces has no true phase";
+}
+
+TEST(MetricAccuracy, TrackedHeadJoinedToTheWallByAThinBridgeIsNotGivenTheWallsOrder) {
+  // A head at the left of the view before a wall, turning: no marker stripe crosses it, and in
+  // some windows the unwrapping runs from the wall onto it through a gap of one pixel in the
+  // band removed along its outline. The region then holds the wall (tracked, with the stripes)
+  // and the head (no prior, no stripe): one order for both would put the head 176 mm off. The
+  // cuts along the outline whose two sides are that one region tell (their sides looked for
+  // past the removed band, up to 6 pixels out): the region is refused, its tracked part keeps
+  // its order through the votes, and the head waits for a stripe of its own.
+  constexpr int kFrames = 32;
+  const TrackedStream stream =
+      renderTrackedStream("plane at=0,0,1000; head at=-300,0,800 sway=4,12,0 period=60", 640.0, kFrames, 640, 480);
+  decode::MetricDecoder decoder;
+  ASSERT_TRUE(decoder.prepare(stream.rig, stream.options).isOk());
+  decode::SequentialOrderTrack track;
+  decoder.setOrderTrack(&track);
+  double worst = 0.0, coverage = 1.0;
+  for (int newest = 3; newest < kFrames; ++newest) {
+    const Status status = stream.decode(decoder, newest, uint64_t(newest));
+    if (!status.isOk()) continue;  // the first window, before a stripe is found
+    auto truth = stream.made->truth(newest);
+    ASSERT_TRUE(truth.isOk());
+    const Accuracy a = measure(**truth, decoder.result());
+    worst = std::max(worst, a.outliers);
+    coverage = std::min(coverage, newest > 5 ? a.coverage : 1.0);
+  }
+  std::printf("head joined to the wall: worst window %.5f outliers, coverage at least %.4f\n", worst, coverage);
+  EXPECT_LE(worst, 0.001);
+  EXPECT_GE(coverage, 0.90) << "the wall keeps its depth";
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "fringe/decode/pattern_set.h"
 #include "fringe/decode/patterns.h"
 #include "fringe/decode/wrapped_phase.h"
 #include "test_support.h"
@@ -34,6 +35,36 @@ TEST(Patterns, DecodeToTheProjectorCoordinate) {
         EXPECT_LT(d, 0.01) << toString(orientation) << " at " << x << "," << y;
       }
     }
+  }
+}
+
+TEST(Patterns, MarkerStripesEverySpacingFringesLowerTheContrastThereOnly) {
+  PatternSetSpec spec;
+  spec.method = AbsoluteMethod::kTracked;
+  spec.projector_width = 1280;
+  spec.projector_height = 8;
+  spec.period = 20.0;
+  EXPECT_EQ(spec.markerFringes(), std::vector<int>{32});
+  spec.marker_spacing = 17;
+  // 32 mod 17 = 15, then every 17 fringes while a whole stripe fits in the 64.
+  EXPECT_EQ(spec.markerFringes(), (std::vector<int>{15, 32, 49}));
+  auto set = generatePatternSet(spec);
+  ASSERT_TRUE(set);
+  // Per fringe: the amplitude of the three steps (max - min over the fringe's columns).
+  for (int fringe = 0; fringe < 64; ++fringe) {
+    float lo = 1.0f, hi = 0.0f;
+    for (int u = fringe * 20; u < fringe * 20 + 20; ++u) {
+      for (const auto& frame : *set) {
+        lo = std::min(lo, frame.at(u, 3));
+        hi = std::max(hi, frame.at(u, 3));
+      }
+    }
+    const bool stripe = fringe == 15 || fringe == 32 || fringe == 49;
+    EXPECT_NEAR(hi - lo, stripe ? kMarkerContrast : 1.0, 0.02) << "fringe " << fringe;
+  }
+  for (const int bad : {1, 3, -2}) {
+    spec.marker_spacing = bad;
+    EXPECT_FALSE(spec.check().empty()) << bad;
   }
 }
 

@@ -340,6 +340,7 @@ int runDemo(int argc, char** argv) {
   }
   if (!p.has("method")) spec.method = pipeline::defaultLiveMethod(rig, spec.orientation, z_min, z_max);
   spec.period = pipeline::livePeriod(rig, spec.method, spec.orientation, z_min, z_max);
+  spec.marker_spacing = pipeline::liveMarkerSpacing(rig, spec, z_min, z_max);
   auto patterns = decode::generatePatternSet(spec);
   if (!patterns) return reportFailure("demo", patterns.status());
   std::printf(
@@ -391,6 +392,7 @@ int runDemo(int argc, char** argv) {
         pipeline::withPipelineSettings(nlohmann::json{{"command", "demo"},
                                                       {"method", decode::toString(spec.method)},
                                                       {"period", spec.period},
+                                                      {"marker_spacing", spec.marker_spacing},
                                                       {"z_min_mm", z_min},
                                                       {"z_max_mm", z_max},
                                                       {"fps", o.fps},
@@ -454,6 +456,7 @@ int runDemo(int argc, char** argv) {
       {"loop_frames", o.loop}};
   summary["decode"] = {{"method", decode::toString(spec.method)},
                        {"period", spec.period},
+                       {"marker_spacing", spec.marker_spacing},
                        {"z_min_mm", z_min},
                        {"z_max_mm", z_max},
                        {"workers", options.workers}};

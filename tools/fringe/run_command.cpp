@@ -116,6 +116,10 @@ int runRun(int argc, char** argv) {
                                        "patterns --live` writes for this calibration and window)");
   p.bind("period", options.decode.patterns.period, "PIXELS",
          "fringe period of the set, projector pixels");
+  p.bind("marker-spacing", options.decode.patterns.marker_spacing, "FRINGES",
+         "tracked and marker sets: fringes from one marker stripe to the next, 0 for one stripe\n"
+         "in the middle (default: what `fringe patterns --live` writes for this calibration and\n"
+         "window)");
   p.bind("z-min", options.decode.z_min, "MM",
          "nearest depth (and the geometric method's reference)");
   p.bind("z-max", options.decode.z_max, "MM", "farthest depth");
@@ -203,7 +207,7 @@ int runRun(int argc, char** argv) {
   if (!rig) return reportFailure("run", rig.status());
   // Through the parser, as if typed: a recorded value is parsed and checked like a typed one.
   for (const auto& [option, key] :
-       {std::pair{"method", "method"}, std::pair{"period", "period"},
+       {std::pair{"method", "method"}, std::pair{"period", "period"}, std::pair{"marker-spacing", "marker_spacing"},
         std::pair{"z-min", "z_min_mm"}, std::pair{"z-max", "z_max_mm"}}) {
     if (p.has(option) || !recorded_settings.contains(key)) continue;
     const auto& v = recorded_settings[key];
@@ -223,6 +227,14 @@ int runRun(int argc, char** argv) {
     options.decode.patterns.period =
         pipeline::livePeriod(*rig, options.decode.patterns.method, options.decode.patterns.orientation,
                              options.decode.z_min, options.decode.z_max);
+  // A recording made before sets had several stripes carries none: one stripe.
+  const bool recorded_one_stripe = recorded_settings.contains("method") && !recorded_settings.contains("marker_spacing");
+  if (!p.has("marker-spacing") && !recorded_settings.contains("marker_spacing")) {
+    options.decode.patterns.marker_spacing =
+        recorded_one_stripe ? 0
+                            : pipeline::liveMarkerSpacing(*rig, options.decode.patterns, options.decode.z_min,
+                                                          options.decode.z_max);
+  }
   // Every range at once, before a camera, a projector or a controller opens.
   std::vector<std::string> problems = o.check();
   if (Status s = pipelineOptionsFrom(o.live, o.output); !s.isOk()) problems.push_back(s.message());
@@ -257,6 +269,7 @@ int runRun(int argc, char** argv) {
                            {"source", !o.source.empty() ? o.source : path},
                            {"method", decode::toString(options.decode.patterns.method)},
                            {"period", options.decode.patterns.period},
+                           {"marker_spacing", options.decode.patterns.marker_spacing},
                            {"z_min_mm", options.decode.z_min},
                            {"z_max_mm", options.decode.z_max}},
             options)

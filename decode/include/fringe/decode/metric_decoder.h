@@ -100,6 +100,16 @@ struct MetricResult {
 double geometricPeriodFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min,
                           double z_max);
 
+// The marker spacing (PatternSetSpec::marker_spacing, fringes of `period`) that tells several
+// stripes apart by the depth window [z_min, z_max]: a region's stripe is one of them, and the
+// region's coordinate range in the window (per pixel, from the calibration) picks which. Stripes
+// S P apart with S P >= 1.5 x the window's widest disparity range + one fringe leave no doubt
+// inside the window and half a window's disparity beyond each end, where a surface is refused
+// (no depth) rather than taken for one a stripe away. 0 where no spacing fits twice across the
+// pattern (one stripe, in the middle).
+int markerSpacingFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
+                     double period, int extent);
+
 class MetricDecoder {
  public:
   // Checks the options against the calibration and precomputes per-pixel geometry.
@@ -174,6 +184,7 @@ class MetricDecoder {
   void reserveBuffers();                 // prepare(): the camera-sized buffers, faulted in
   // The response tables of every level for `blur_px` of harmonic attenuation.
   Status buildPhaseCorrections(double blur_px);
+  Status prepareMarkerWindow();  // marker_window_middle_, marker_window_half_ (marker_spacing > 0)
   int bandCount() const { return bands_ ? bands_->threads() : 1; }
   // body(band, first_row, last_row) over bandCount() bands of `rows` rows (RowBands::bandRows).
   template <typename Body>
@@ -283,6 +294,15 @@ class MetricDecoder {
   std::vector<int64_t> region_order_;
   std::vector<int64_t> bin_ratio_sum_, band_bin_sum_;  // B/A, fixed point 2^-24; per band
   std::vector<uint32_t> bin_count_, band_bin_count_;
+  // Several marker stripes (marker_spacing > 0): per pixel the middle of the coordinate range
+  // the depth window allows, and the widest half range; per region (and band) the sum of its
+  // pixels' offsets, window middle - relative coordinate (fixed point 2^-8 px, so the bands'
+  // sums merge exactly), and their count. A region's order puts its mean offset at the middle.
+  std::vector<int> marker_fringes_;  // PatternSetSpec::markerFringes()
+  Image<float> marker_window_middle_;
+  double marker_window_half_ = 0.0;
+  std::vector<int64_t> region_offset_sum_, band_offset_sum_;
+  std::vector<uint64_t> region_offset_count_, band_offset_count_;
 };
 
 }  // namespace fringe::decode

@@ -11,11 +11,16 @@
 //   kMultiFrequency  3 frames per period in `periods`, coarsest first; the coarsest must cover
 //                    the whole pattern (one fringe or less), each finer level is unwrapped
 //                    against the one before (hierarchical temporal unwrapping).
-//   kMarker          3 frames: the three-phase set with one embedded marker, a stripe one
-//                    period wide (markerFringe()) where the fringe contrast is kMarkerContrast.
-//                    The decoder unwraps spatially (quality-guided flood fill) and finds the
-//                    stripe in each region's contrast profile (B/A, which albedo, shading and
-//                    ambient light leave alone): its place gives the region's fringe order.
+//   kMarker          3 frames: the three-phase set with embedded marker stripes, each one
+//                    period wide, where the fringe contrast is kMarkerContrast: one in the
+//                    middle (markerFringe()), or with marker_spacing S one every S fringes
+//                    (markerFringes()). The decoder unwraps spatially (quality-guided flood
+//                    fill) and finds a stripe in each region's contrast profile (B/A, which
+//                    albedo, shading and ambient light leave alone): its place gives the
+//                    region's fringe order, up to which stripe it is where there are several;
+//                    the depth window tells those apart (S P wider than the disparity range
+//                    of the window, markerSpacingFor()), so a surface anywhere in the
+//                    projector's image finds a stripe, not only the one the middle stripe crosses.
 //                    Regions that do not see the marker get no depth. Spatial unwrapping cannot
 //                    cross a depth step that shifts the phase by more than half a fringe, so
 //                    regions are cut where neighbours differ as no smooth surface does (phase
@@ -53,6 +58,8 @@ constexpr bool hasMarker(AbsoluteMethod method) {
 
 // Fringe contrast inside the marker stripe of a kMarker set, relative to the rest.
 constexpr double kMarkerContrast = 0.5;
+// The closest marker stripes may be (fringes): a stripe is found against its two neighbours.
+constexpr int kMinMarkerSpacing = 4;
 const char* toString(AbsoluteMethod method);
 std::optional<AbsoluteMethod> parseAbsoluteMethod(std::string_view text);
 
@@ -64,6 +71,9 @@ struct PatternSetSpec {
   double period = 20.0;          // finest fringe period, projector pixels
   std::vector<double> periods;   // multi-frequency, coarsest first; empty: defaultPeriods()
   bool gray_inverse = true;
+  // kMarker, kTracked: fringes from one marker stripe to the next; 0: one stripe, in the middle.
+  // Several stripes are told apart by the depth window (see markerSpacingFor()).
+  int marker_spacing = 0;
   // Response the sinusoids are pre-compensated for: each value p is sent as
   // precompensation.inverse(p), so a projector with that response emits the pure sinusoid.
   ResponseModel precompensation;
@@ -71,7 +81,8 @@ struct PatternSetSpec {
   std::vector<std::string> check() const;
   int extent() const { return orientation == FringeOrientation::kVertical ? projector_width : projector_height; }
   int grayBits() const;                 // G + 1
-  int markerFringe() const;             // kMarker, kTracked: the stripe covers [n P, (n + 1) P), n this
+  int markerFringe() const;             // kMarker, kTracked: the middle stripe covers [n P, (n + 1) P), n this
+  std::vector<int> markerFringes() const;  // every stripe's n, ascending (markerFringe() among them)
   std::vector<double> levels() const;   // periods in use, coarsest first (one entry unless multi)
   int frameCount() const;
   std::string frameName(int index) const;  // e.g. "phase-1", "gray-3", "gray-3-inverse", "p128-2"

@@ -69,6 +69,11 @@ decode::AbsoluteMethod defaultLiveMethod(const decode::RigCalibration& rig,
 // whole window (geometricPeriodFor, 5 % to spare).
 double livePeriod(const decode::RigCalibration& rig, decode::AbsoluteMethod method,
                   decode::FringeOrientation orientation, double z_min, double z_max);
+// The marker stripes' spacing a live set of `spec`'s method and period has for the window
+// [z_min, z_max] (decode::markerSpacingFor: a stripe every S fringes, told apart by the
+// window); 0 (one stripe) for the geometric method or where the window is too wide for two.
+int liveMarkerSpacing(const decode::RigCalibration& rig, const decode::PatternSetSpec& spec, double z_min,
+                      double z_max);
 // The response the live default's patterns are pre-compensated for: the calibration's measured
 // projector response (fringe calibrate response), linear when it has none. `fringe patterns
 // --live` writes them so and the live commands decode them so unless told otherwise.

@@ -61,15 +61,17 @@ uint64_t compensateRowReference(const MotionRow& row, const T* i0, const T* i1, 
     const float departure = std::fabs(d - omega);
     const float spread = row.spread[x];
     const float b = row.modulation[x], b_before = row.modulation_before[x];
-    const bool amplitude_changed = std::max(b, b_before) > kAmplitudeChange * std::min(b, b_before) + 3.5f;
-    if (std::fabs(d) > kMaxPhaseRate || departure > kRateDeparture + noise ||
-        spread > kRateSpread + 0.3f * noise || amplitude_changed) {
+    const float ripple = std::fabs(omega);
+    const float limit = kRippleDeparture * ripple + (kRateDeparture + noise);
+    const float spread_limit = kRippleSpread * ripple + (0.3f * noise + kRateSpread);
+    const float amplitude_limit = kRippleAmplitude * ripple + kAmplitudeChange;
+    const bool amplitude_changed = std::max(b, b_before) > amplitude_limit * std::min(b, b_before) + 3.5f;
+    if (std::fabs(d) > kMaxPhaseRate || departure > limit || spread > spread_limit || amplitude_changed) {
       out.state[x] = pixel_state::kRemoved;
       ++rejected;
       continue;
     }
-    out.factor[x] = 1.0f - 0.5f * std::min(1.0f, departure / (kRateDeparture + noise)) -
-                    0.5f * std::fabs(omega) / kMaxPhaseRate;
+    out.factor[x] = 1.0f - 0.5f * std::min(1.0f, departure / limit) - 0.5f * ripple / kMaxPhaseRate;
     // cos and sin of omega tau for tau = -1, -2, -3 (|omega| <= 1.5: Taylor to the 9th/8th
     // order, then the double- and triple-angle forms).
     const float o2 = omega * omega;

@@ -17,7 +17,20 @@ constexpr float kRateDeparture = 0.25f;
 constexpr float kRateSpread = 0.2f;
 constexpr float kStaticRate = 0.01f;    // rad per frame: under the static phase noise
 constexpr float kAmplitudeChange = 1.15f;  // ratio of this window's B to the previous one's
-constexpr float kFrameResidual = 0.25f;    // of B: the frame a cycle back against the fit
+constexpr float kFrameResidual = 0.15f;    // of B: the frame a cycle back against the fit
+// The rates and amplitudes the first checks compare come from uncompensated three-step solves,
+// which carry the motion's own ripple: with a phase rate omega (rad per frame) a pixel's rate
+// (this window's phase minus the previous one's) departs from omega by up to |omega|, a tile's
+// rates spread by about 0.65 |omega| over a fringe, and the two windows' amplitudes differ by a
+// ratio of up to 1 + |omega| (linear phase drift over every phase and slot order, simulated).
+// The amplitude limit grows by all of it; the rate limits by 0.3 |omega|, less than the ripple's
+// bound, because they are what catches an occluding edge (more lets mixed pixels through: the
+// moving sphere before a wall, 1280x1024, 0.3 -> 94 % of lit pixels and 0.07 -> 0.16 % outliers
+// at 1.0 / 0.65). The frame a cycle back against the compensated fit, which has no ripple, keeps
+// its limit.
+constexpr float kRippleDeparture = 0.3f;
+constexpr float kRippleSpread = 0.3f;
+constexpr float kRippleAmplitude = 1.0f;
 
 // Pass 1, one row: for each column where both windows have fringes and the wrapped phase
 // difference d (this window's phase minus the previous window's, folded to [-pi, pi]) is at
@@ -31,15 +44,16 @@ void accumulateRates(const float* phase, const float* phase_before, const uint8_
 // Pass 2, one row. Per pixel with fringes (state 0), with the rate omega the driver
 // interpolated for it (NaN: none) and its tile's spread:
 //   - no rate, or no fringes one window ago: factor 1, phase kept;
-//   - |d| > kMaxPhaseRate, |d - omega| beyond kRateDeparture + noise, the tile's spread
-//     beyond kRateSpread + 0.3 noise (noise = 3.5 / B), or the fringe amplitude changed from
-//     the window before by more than kAmplitudeChange (plus 3.5 grey levels: its noise), as it
+//   - |d| > kMaxPhaseRate, |d - omega| beyond kRateDeparture + noise + kRippleDeparture |omega|,
+//     the tile's spread beyond kRateSpread + 0.3 noise + kRippleSpread |omega| (noise = 3.5 / B),
+//     or the fringe amplitude changed from the window before by more than kAmplitudeChange +
+//     kRippleAmplitude |omega| (plus 3.5 grey levels: its noise), as it
 //     does where the window's frames see two surfaces (an occluding edge moving over the
 //     pixel), or the frame one cycle before the newest (i_before: the same pattern three frames
 //     earlier) departing from what the compensated fit predicts for it by more than
 //     kFrameResidual B + 4 grey levels (a fourth observation of the pixel that a window mixing
 //     two surfaces cannot also explain): state kRemoved, factor 0, counted;
-//   - else factor 1 - 0.5 min(1, departure / limit) - 0.5 |omega| / kMaxPhaseRate, and where
+//   - else factor 1 - 0.5 min(1, departure / its limit) - 0.5 |omega| / kMaxPhaseRate, and where
 //     |omega| >= kStaticRate the three-step system is re-solved with the shifts
 //     delta_k + omega tau_k (tau_k = -age[k] frames), giving the phase at the newest frame's
 //     instant; solved[x] = 0 marks a re-solved pixel.

@@ -71,6 +71,9 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
   const auto static_rate = hn::Set(df, detail::kStaticRate);
   const auto noise_scale = hn::Set(df, 3.5f), spread_noise = hn::Set(df, 0.3f);
   const auto amplitude_change = hn::Set(df, detail::kAmplitudeChange);
+  const auto ripple_departure = hn::Set(df, detail::kRippleDeparture);
+  const auto ripple_spread = hn::Set(df, detail::kRippleSpread);
+  const auto ripple_amplitude = hn::Set(df, detail::kRippleAmplitude);
   const auto frame_residual = hn::Set(df, detail::kFrameResidual), residual_floor = hn::Set(df, 4.0f);
   const auto to_8bit = hn::Set(df, row.to_8bit);
   const auto pi = hn::Set(df, float(std::numbers::pi)), two_pi = hn::Set(df, float(2.0 * std::numbers::pi));
@@ -98,19 +101,21 @@ uint64_t compensateRowImpl(const detail::MotionRow& row, const T* HWY_RESTRICT i
     const auto d = foldToPi(df, hn::Sub(phase, hn::LoadU(df, row.phase_before + x)));
     const auto noise = hn::Div(noise_scale, hn::Max(hn::LoadU(df, row.modulation + x), one));  // 3.5 / B
     const auto departure = hn::Abs(hn::Sub(d, omega));
-    const auto limit = hn::Add(departure_limit, noise);
+    const auto ripple = hn::Abs(omega);
+    const auto limit = hn::MulAdd(ripple_departure, ripple, hn::Add(departure_limit, noise));
     const auto spread = hn::LoadU(df, row.spread + x);
+    const auto spread_bound = hn::MulAdd(ripple_spread, ripple, hn::MulAdd(spread_noise, noise, spread_limit));
     const auto b = hn::LoadU(df, row.modulation + x), b_before = hn::LoadU(df, row.modulation_before + x);
+    const auto amplitude_limit = hn::MulAdd(ripple_amplitude, ripple, amplitude_change);
     const auto amplitude_changed =
-        hn::Gt(hn::Max(b, b_before), hn::Add(hn::Mul(amplitude_change, hn::Min(b, b_before)), noise_scale));
+        hn::Gt(hn::Max(b, b_before), hn::Add(hn::Mul(amplitude_limit, hn::Min(b, b_before)), noise_scale));
     const auto too_fast =
         hn::Or(hn::Or(hn::Gt(hn::Abs(d), max_rate), hn::Gt(departure, limit)), amplitude_changed);
-    const auto reject =
-        hn::And(compare, hn::Or(too_fast, hn::Gt(spread, hn::MulAdd(spread_noise, noise, spread_limit))));
+    const auto reject = hn::And(compare, hn::Or(too_fast, hn::Gt(spread, spread_bound)));
     const auto keep = hn::AndNot(reject, compare);
     const auto kept_factor =
         hn::Sub(hn::Sub(one, hn::Mul(half, hn::Min(one, hn::Div(departure, limit)))),
-                hn::Mul(half, hn::Mul(hn::Abs(omega), inverse_max_rate)));
+                hn::Mul(half, hn::Mul(ripple, inverse_max_rate)));
     const auto unchecked = hn::AndNot(compare, active);  // active without a comparison: factor 1
     if (hn::AllFalse(df, keep)) {
       hn::StoreU(hn::IfThenElseZero(unchecked, one), df, out.factor + x);

@@ -827,5 +827,37 @@ TEST(MetricAccuracy, TrackedHeadJoinedToTheWallByAThinBridgeIsNotGivenTheWallsOr
   EXPECT_GE(coverage, 0.90) << "the wall keeps its depth";
 }
 
+TEST(MetricAccuracy, TrackedSphereMovingThreeMillimetresAFrameKeepsItsSides) {
+  // The moving-sphere case of the issue (3 mm/frame sideways, 1 mm/frame nearer, before a wall)
+  // at 640x480: once a stripe has seeded the sphere (window 20 here), its sides, where depth
+  // changes by 1.5-3 mm/frame, keep their depth. The uncompensated rates and amplitudes the
+  // motion checks compare carry the motion's own ripple (up to |omega| of rate and 1 + |omega|
+  // of amplitude ratio); with limits that ignored it the sides were taken for occluding edges
+  // and removed: windows 24-33 at least 81 % of lit pixels, against 92 % now.
+  constexpr int kFrames = 34;
+  const TrackedStream stream =
+      renderTrackedStream("plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 645.0, kFrames, 640, 480);
+  decode::MetricDecoder decoder;
+  ASSERT_TRUE(decoder.prepare(stream.rig, stream.options).isOk());
+  decode::SequentialOrderTrack track;
+  decoder.setOrderTrack(&track);
+  double worst_outliers = 0.0, worst_coverage = 1.0, worst_rmse = 0.0;
+  for (int newest = 3; newest < kFrames; ++newest) {
+    const Status status = stream.decode(decoder, newest, uint64_t(newest));
+    if (!status.isOk() || newest < 24) continue;
+    auto truth = stream.made->truth(newest);
+    ASSERT_TRUE(truth.isOk());
+    const Accuracy a = measure(**truth, decoder.result());
+    worst_outliers = std::max(worst_outliers, a.outliers);
+    worst_coverage = std::min(worst_coverage, a.coverage);
+    worst_rmse = std::max(worst_rmse, a.rmse_mm);
+  }
+  std::printf("moving sphere, windows 24-%d: coverage at least %.4f, outliers at most %.5f, RMSE at most %.3f mm\n",
+              kFrames - 1, worst_coverage, worst_outliers, worst_rmse);
+  EXPECT_GE(worst_coverage, 0.90);
+  EXPECT_LE(worst_outliers, 0.001);
+  EXPECT_LE(worst_rmse, 0.35);
+}
+
 }  // namespace
 }  // namespace fringe

@@ -100,11 +100,12 @@ TEST(MotionKernels, TheDefinitionRecoversTheNewestPhaseOfAMovingSurface) {
   }
   // A pixel whose own rate departs from its tile's (an edge sweeping over it) is removed, and
   // so is one whose fringe amplitude changed since the window before (another surface in one
-  // of its frames); an amplitude within kAmplitudeChange of it is kept.
+  // of its frames); an amplitude within kAmplitudeChange + kRippleAmplitude |rate| of it (what
+  // the motion alone does to an uncompensated amplitude: here 1.65) is kept.
   MovingRow<uint16_t> m(0.5, 2, 20000.0, 30000.0, rng);
   m.phase_before[7] = wrap(m.phase[7] - 1.2);
-  m.modulation_before[20] = 0.7f * m.modulation[20];
-  m.modulation_before[30] = 0.9f * m.modulation[30];
+  m.modulation_before[20] = 0.5f * m.modulation[20];
+  m.modulation_before[30] = 0.7f * m.modulation[30];
   // ... and one whose frame a cycle back is another surface's (the window's three frames agree).
   m.before[40] = uint16_t(m.before[40] > 30000 ? m.before[40] - 12000 : m.before[40] + 12000);
   std::vector<uint8_t> solved(MovingRow<uint16_t>::kWidth, pixel_state::kRemoved);

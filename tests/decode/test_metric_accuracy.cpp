@@ -792,9 +792,33 @@ TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurf
   EXPECT_GT(uncovered_decoded, uncovered / 3) << "uncovered wall must rejoin the wall, not stay empty";
   // Of the pixels whose window mixes the two surfaces the motion checks (rate, tile spread,
   // amplitude against the window before, the frame a cycle back against the fit) remove all but
-  // about 1.2 %; those few keep a wrong depth (about 0.1 % of each frame's decoded pixels, along
+  // about 1.0 %; those few keep a wrong depth (about 0.1 % of each frame's decoded pixels, along
   // the sphere's moving outline). Without the last two checks: 3.4 %.
   EXPECT_LE(mixed_wrong, mixed / 60) << "a window that mixes two surfaces has no true phase";
+}
+
+// The worst figures of a tracked stream's windows from `first_measured` on (decoded in order,
+// linked; windows that fail, before anything is seeded, are skipped).
+struct StreamWorst {
+  double outliers = 0.0, coverage = 1.0, rmse_mm = 0.0;
+};
+StreamWorst worstOverWindows(const TrackedStream& stream, int first_measured) {
+  StreamWorst worst;
+  decode::MetricDecoder decoder;
+  EXPECT_TRUE(decoder.prepare(stream.rig, stream.options).isOk());
+  decode::SequentialOrderTrack track;
+  decoder.setOrderTrack(&track);
+  for (int newest = 3; newest < int(stream.frames.size()); ++newest) {
+    const Status status = stream.decode(decoder, newest, uint64_t(newest));
+    if (!status.isOk() || newest < first_measured) continue;
+    auto truth = stream.made->truth(newest);
+    EXPECT_TRUE(truth.isOk());
+    const Accuracy a = measure(**truth, decoder.result());
+    worst.outliers = std::max(worst.outliers, a.outliers);
+    worst.coverage = std::min(worst.coverage, a.coverage);
+    worst.rmse_mm = std::max(worst.rmse_mm, a.rmse_mm);
+  }
+  return worst;
 }
 
 TEST(MetricAccuracy, TrackedHeadJoinedToTheWallByAThinBridgeIsNotGivenTheWallsOrder) {
@@ -805,26 +829,13 @@ TEST(MetricAccuracy, TrackedHeadJoinedToTheWallByAThinBridgeIsNotGivenTheWallsOr
   // cuts along the outline whose two sides are that one region tell (their sides looked for
   // past the removed band, up to 6 pixels out): the region is refused, its tracked part keeps
   // its order through the votes, and the head waits for a stripe of its own.
-  constexpr int kFrames = 32;
   const TrackedStream stream =
-      renderTrackedStream("plane at=0,0,1000; head at=-300,0,800 sway=4,12,0 period=60", 640.0, kFrames, 640, 480);
-  decode::MetricDecoder decoder;
-  ASSERT_TRUE(decoder.prepare(stream.rig, stream.options).isOk());
-  decode::SequentialOrderTrack track;
-  decoder.setOrderTrack(&track);
-  double worst = 0.0, coverage = 1.0;
-  for (int newest = 3; newest < kFrames; ++newest) {
-    const Status status = stream.decode(decoder, newest, uint64_t(newest));
-    if (!status.isOk()) continue;  // the first window, before a stripe is found
-    auto truth = stream.made->truth(newest);
-    ASSERT_TRUE(truth.isOk());
-    const Accuracy a = measure(**truth, decoder.result());
-    worst = std::max(worst, a.outliers);
-    coverage = std::min(coverage, newest > 5 ? a.coverage : 1.0);
-  }
-  std::printf("head joined to the wall: worst window %.5f outliers, coverage at least %.4f\n", worst, coverage);
-  EXPECT_LE(worst, 0.001);
-  EXPECT_GE(coverage, 0.90) << "the wall keeps its depth";
+      renderTrackedStream("plane at=0,0,1000; head at=-300,0,800 sway=4,12,0 period=60", 640.0, 32, 640, 480);
+  const StreamWorst worst = worstOverWindows(stream, 6);
+  std::printf("head joined to the wall: worst window %.5f outliers, coverage at least %.4f\n", worst.outliers,
+              worst.coverage);
+  EXPECT_LE(worst.outliers, 0.001);
+  EXPECT_GE(worst.coverage, 0.90) << "the wall keeps its depth";
 }
 
 TEST(MetricAccuracy, TrackedSphereMovingThreeMillimetresAFrameKeepsItsSides) {
@@ -834,29 +845,14 @@ TEST(MetricAccuracy, TrackedSphereMovingThreeMillimetresAFrameKeepsItsSides) {
   // motion checks compare carry the motion's own ripple (up to |omega| of rate and 1 + |omega|
   // of amplitude ratio); with limits that ignored it the sides were taken for occluding edges
   // and removed: windows 24-33 at least 81 % of lit pixels, against 92 % now.
-  constexpr int kFrames = 34;
   const TrackedStream stream =
-      renderTrackedStream("plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 645.0, kFrames, 640, 480);
-  decode::MetricDecoder decoder;
-  ASSERT_TRUE(decoder.prepare(stream.rig, stream.options).isOk());
-  decode::SequentialOrderTrack track;
-  decoder.setOrderTrack(&track);
-  double worst_outliers = 0.0, worst_coverage = 1.0, worst_rmse = 0.0;
-  for (int newest = 3; newest < kFrames; ++newest) {
-    const Status status = stream.decode(decoder, newest, uint64_t(newest));
-    if (!status.isOk() || newest < 24) continue;
-    auto truth = stream.made->truth(newest);
-    ASSERT_TRUE(truth.isOk());
-    const Accuracy a = measure(**truth, decoder.result());
-    worst_outliers = std::max(worst_outliers, a.outliers);
-    worst_coverage = std::min(worst_coverage, a.coverage);
-    worst_rmse = std::max(worst_rmse, a.rmse_mm);
-  }
-  std::printf("moving sphere, windows 24-%d: coverage at least %.4f, outliers at most %.5f, RMSE at most %.3f mm\n",
-              kFrames - 1, worst_coverage, worst_outliers, worst_rmse);
-  EXPECT_GE(worst_coverage, 0.90);
-  EXPECT_LE(worst_outliers, 0.001);
-  EXPECT_LE(worst_rmse, 0.35);
+      renderTrackedStream("plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 645.0, 34, 640, 480);
+  const StreamWorst worst = worstOverWindows(stream, 24);
+  std::printf("moving sphere, windows 24-33: coverage at least %.4f, outliers at most %.5f, RMSE at most %.3f mm\n",
+              worst.coverage, worst.outliers, worst.rmse_mm);
+  EXPECT_GE(worst.coverage, 0.90);
+  EXPECT_LE(worst.outliers, 0.001);
+  EXPECT_LE(worst.rmse_mm, 0.35);
 }
 
 }  // namespace

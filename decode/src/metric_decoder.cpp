@@ -162,7 +162,7 @@ Status MetricDecoder::prepareMarkerWindow() {
     m << "marker stripes " << spec.marker_spacing << " fringes apart are too close for the depth window "
       << options_.z_min << "-" << options_.z_max << " mm: it spans " << 2.0 * half
       << " projector px, so they need at least " << int(std::ceil((3.0 * half + levels_.back()) / levels_.back()))
-      << " fringes (the cycle was made for another window)";
+      << " fringes (a set made for a narrower window, or the wrong marker spacing)";
     return invalidArgument(m.str());
   }
   return Status::ok();

@@ -164,13 +164,19 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
   }
   std::unique_ptr<Pipeline> p(
       new Pipeline(std::move(source), options, format.width, format.height, format.bit_depth));
+  // A pipeline that fails to build is never started: its destructor's stop() must not start the
+  // stages only to stop them (without its decoders the fan-out would wait for ever).
+  auto fail = [&p](Status status) {
+    p->stopped_.store(true);
+    return status;
+  };
   if (options.decode.patterns.method == decode::AbsoluteMethod::kTracked)
     p->order_chain_ = std::make_unique<OrderChain>(format.width, format.height);
   const bool split = options.splitsWindows(format.width, format.height);
   if (split && options.workers > 1) p->bands_ = std::make_unique<RowBands>(options.workers);
   for (int i = 0; i < (split ? 1 : options.workers); ++i) {
     auto decoder = std::make_unique<decode::MetricDecoder>();
-    FRINGE_RETURN_IF_ERROR(decoder->prepare(rig, options.decode));
+    if (Status prepared = decoder->prepare(rig, options.decode); !prepared.isOk()) return fail(prepared);
     decoder->setRowBands(p->bands_.get());
     if (p->order_chain_) {
       p->order_links_.push_back(std::make_unique<OrderChainLink>(*p->order_chain_));
@@ -181,7 +187,7 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
   if (options.self_check) {
     auto check = decode::PatternSelfCheck::create(format.width, format.height,
                                                   options.self_check_options);
-    if (!check) return check.status();
+    if (!check) return fail(check.status());
     p->self_check_.emplace(std::move(check.value()));
   }
   if (!options.output_dir.empty()) {
@@ -192,7 +198,7 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
     w.queue_frames = options.writer_queue_frames;
     w.policy = p->source_->live() ? QueuePolicy::kDropOldest : QueuePolicy::kBlock;
     auto writer = io::DepthSequenceWriter::start(w);
-    if (!writer) return writer.status();
+    if (!writer) return fail(writer.status());
     p->writer_ = std::move(writer.value());
   }
   if (!options.recording.path.empty()) {
@@ -211,7 +217,7 @@ Result<std::unique_ptr<Pipeline>> Pipeline::create(std::unique_ptr<capture::Fram
                                    : "16UC1 counts of scale_mm (channel metadata) on /fringe/depth";
     r.metadata["source"] = p->source_->describe();
     auto recorder = io::DepthRecorder::start(r);
-    if (!recorder) return recorder.status();
+    if (!recorder) return fail(recorder.status());
     p->recorder_ = std::move(recorder.value());
   }
   return p;

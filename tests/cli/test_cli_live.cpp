@@ -205,6 +205,14 @@ TEST(CliLive, PatternsLiveWritesTheCycleRunDecodesByDefault) {
   EXPECT_GE(double(e.decoded), 0.9 * double(e.lit));
   EXPECT_LE(e.rmse_mm, 0.3) << "a 20 px fringe: the geometric default's period here would be ~300 px";
   EXPECT_EQ(e.outliers, 0u);
+  // Stripes too close for the window cannot be told apart: one line, exit 2, no output (the
+  // pipeline that failed to build stops without ever starting its stages).
+  const auto close = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml", "--z-min",
+                                      "650", "--z-max", "1030", "--marker-spacing", "5", "-o", dir.file("close"),
+                                      "--quiet"});
+  EXPECT_EQ(close.exit_code, 2) << close.err;
+  EXPECT_NE(close.err.find("too close for the depth window 650-1030 mm"), std::string::npos) << close.err;
+  EXPECT_EQ(std::count(close.err.begin(), close.err.end(), '\n'), 1) << close.err;
 
   // A calibration with a measured projector response (gamma 2.2): the live cycle is written
   // pre-compensated for it, and run decodes it so by default.

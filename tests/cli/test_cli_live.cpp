@@ -213,6 +213,11 @@ TEST(CliLive, PatternsLiveWritesTheCycleRunDecodesByDefault) {
   EXPECT_EQ(close.exit_code, 2) << close.err;
   EXPECT_NE(close.err.find("too close for the depth window 650-1030 mm"), std::string::npos) << close.err;
   EXPECT_EQ(std::count(close.err.begin(), close.err.end(), '\n'), 1) << close.err;
+  const auto odd = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
+                                    "--marker-spacing", "2", "-o", dir.file("odd"), "--quiet"});
+  EXPECT_EQ(odd.exit_code, 2) << odd.err;
+  EXPECT_NE(odd.err.find("marker spacing must be 0 (one stripe) or 4..4096 fringes"), std::string::npos) << odd.err;
+  EXPECT_FALSE(fs::exists(dir.file("close")) || fs::exists(dir.file("odd")));
 
   // A calibration with a measured projector response (gamma 2.2): the live cycle is written
   // pre-compensated for it, and run decodes it so by default.

@@ -54,7 +54,17 @@ std::string numberText(double v) {
 
 void ArgParser::bind(const std::string& name, int& field, const std::string& value_name,
                      const std::string& help) {
-  bound(name, value_name, help, std::to_string(field), [&field, name](const std::string& text) {
+  bind(name, field, value_name, help, std::to_string(field));
+}
+
+void ArgParser::bind(const std::string& name, double& field, const std::string& value_name,
+                     const std::string& help) {
+  bind(name, field, value_name, help, numberText(field));
+}
+
+void ArgParser::bind(const std::string& name, int& field, const std::string& value_name,
+                     const std::string& help, const std::string& default_text) {
+  bound(name, value_name, help, default_text, [&field, name](const std::string& text) {
     const auto v = parseWhole<int>(text);
     if (!v) return invalidArgument("--" + name + " must be a whole number, got '" + text + "'");
     field = *v;
@@ -63,8 +73,8 @@ void ArgParser::bind(const std::string& name, int& field, const std::string& val
 }
 
 void ArgParser::bind(const std::string& name, double& field, const std::string& value_name,
-                     const std::string& help) {
-  bound(name, value_name, help, numberText(field), [&field, name](const std::string& text) {
+                     const std::string& help, const std::string& default_text) {
+  bound(name, value_name, help, default_text, [&field, name](const std::string& text) {
     const auto v = parseWhole<double>(text);
     if (!v) return invalidArgument("--" + name + " must be a number, got '" + text + "'");
     field = *v;

@@ -32,6 +32,11 @@ class ArgParser {
             const std::string& help);
   void bind(const std::string& name, double& field, const std::string& value_name,
             const std::string& help);
+  // The same where the command derives the default after parsing: --help shows `default_text`.
+  void bind(const std::string& name, int& field, const std::string& value_name, const std::string& help,
+            const std::string& default_text);
+  void bind(const std::string& name, double& field, const std::string& value_name, const std::string& help,
+            const std::string& default_text);
   void bind(const std::string& name, float& field, const std::string& value_name,
             const std::string& help);
   void bind(const std::string& name, std::size_t& field, const std::string& value_name,

@@ -114,12 +114,12 @@ int runRun(int argc, char** argv) {
                                         {"marker", decode::AbsoluteMethod::kMarker}},
                                        "the three-frame set the frames show (default: what `fringe\n"
                                        "patterns --live` writes for this calibration and window)");
-  p.bind("period", options.decode.patterns.period, "PIXELS",
-         "fringe period of the set, projector pixels");
+  p.bind("period", options.decode.patterns.period, "PIXELS", "fringe period of the set, projector pixels",
+         "the live period for the method, calibration and window");
   p.bind("marker-spacing", options.decode.patterns.marker_spacing, "FRINGES",
          "tracked and marker sets: fringes from one marker stripe to the next, 0 for one stripe\n"
-         "in the middle (default: what `fringe patterns --live` writes for this calibration and\n"
-         "window)");
+         "in the middle",
+         "what `fringe patterns --live` writes for this calibration and window, or the recording's");
   p.bind("z-min", options.decode.z_min, "MM",
          "nearest depth (and the geometric method's reference)");
   p.bind("z-max", options.decode.z_max, "MM", "farthest depth");

@@ -298,7 +298,7 @@ class MetricDecoder {
   // the depth window allows, and the widest half range; per region (and band) the sum of its
   // pixels' offsets, window middle - relative coordinate (fixed point 2^-8 px, so the bands'
   // sums merge exactly), and their count. A region's order puts its mean offset at the middle.
-  std::vector<int> marker_fringes_;  // PatternSetSpec::markerFringes()
+  std::vector<int> marker_fringes_;  // PatternSetSpec::markerFringes(), kept: no allocation per window
   Image<float> marker_window_middle_;
   double marker_window_half_ = 0.0;
   std::vector<int64_t> region_offset_sum_, band_offset_sum_;

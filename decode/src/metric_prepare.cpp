@@ -47,6 +47,11 @@ double geometricPeriodFor(const RigCalibration& rig, FringeOrientation coded_axi
   return widest;
 }
 
+int markerFamiliesFor(int marker_spacing) {
+  if (marker_spacing <= 0) return 1;
+  return std::clamp(marker_spacing / kMinFamilySpacing, 1, kDefaultMarkerFamilies);
+}
+
 int markerSpacingFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
                      double period, int extent) {
   const double span = geometricPeriodFor(rig, coded_axis, z_min, z_max);
@@ -88,7 +93,9 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     geometric_table_ = std::move(table.value());
     geometric_max_depth_ = geometric_table_.max_depth;
   }
-  marker_fringes_ = options_.patterns.markerFringes();
+  marker_fringes_.clear();
+  for (int family = 0; family < options_.patterns.marker_families; ++family)
+    marker_fringes_.push_back(options_.patterns.markerFringes(family));
   marker_window_middle_ = {};
   marker_window_half_ = 0.0;
   if (hasMarker(options_.patterns.method) && options_.patterns.marker_spacing > 0) {
@@ -139,6 +146,39 @@ Status MetricDecoder::prepareMarkerWindow() {
     }
   }
   marker_window_half_ = half;
+  // The stripe family of each pixel: the band of the projector row (column) that lights it, the
+  // same at the window's near end, middle and far end and clear of the band's edges.
+  const int families = spec.marker_families;
+  if (families > 1) {
+    marker_family_.reset(w, h);
+    const bool vertical = spec.orientation == FringeOrientation::kVertical;
+    for (int y = 0; y < h; ++y) {
+      uint8_t* family = marker_family_.row(y);
+      for (int x = 0; x < w; ++x) {
+        int found = -1;
+        for (const double z : {options_.z_min, 0.5 * (options_.z_min + options_.z_max), options_.z_max}) {
+          const Eigen::Vector2d p = triangulator_.projectorPixelAtDepth(x, y, z);
+          const double cross = vertical ? p.y() : p.x();
+          const double limit = vertical ? spec.projector_height : spec.projector_width;
+          const double in_band = cross + 0.5 - std::floor((cross + 0.5) / kMarkerBandPixels) * kMarkerBandPixels;
+          if (!std::isfinite(cross) || cross < -0.5 || cross >= limit - 0.5 || in_band < kMarkerBandMargin ||
+              in_band > kMarkerBandPixels - kMarkerBandMargin) {
+            found = -2;
+            break;
+          }
+          const int f = spec.markerFamilyAt(int(std::floor(cross + 0.5)));
+          if (found == -1) found = f;
+          if (found != f) {
+            found = -2;
+            break;
+          }
+        }
+        family[x] = found >= 0 ? uint8_t(found) : kNoFamily;
+      }
+    }
+  } else {
+    marker_family_ = Image<uint8_t>();
+  }
   // Stripes D = S P apart: inside the window a region's mean offset is within H of its true
   // order's, and the next stripe's is D - H away; refusing beyond H + P/2 needs D >= 3 H + P to
   // keep a surface up to a half window past either end from being taken for another stripe's.

@@ -160,11 +160,15 @@ void MetricDecoder::markerCoordinates() {
   region_first_bin_[std::size_t(regions)] = total_bins;
   // Contrast profile: mean B/A per fringe of each region, per row band, summed in fixed point
   // (2^-24) so the bands' sums merge exactly whatever the split. The runs hold every labelled
-  // pixel (in raster order), so this and the passes below visit only those.
+  // pixel (in raster order), so this and the passes below visit only those. With several
+  // stripe families, one profile per family (family f's bins follow f * bins), from the pixels
+  // marker_family_ gives to it.
   constexpr double kRatioScale = 16777216.0;
   const std::size_t bins = std::size_t(total_bins);
-  band_bin_sum_.assign(std::size_t(bands) * bins, 0);
-  band_bin_count_.assign(std::size_t(bands) * bins, 0);
+  const int families = std::max(1, spec.marker_families);
+  const std::size_t family_bins = bins * std::size_t(families);
+  band_bin_sum_.assign(std::size_t(bands) * family_bins, 0);
+  band_bin_count_.assign(std::size_t(bands) * family_bins, 0);
   // Several stripes: each region's offsets from the depth window's middle, with the profile.
   const bool stripes = spec.marker_spacing > 0;
   constexpr double kOffsetScale = 256.0;
@@ -172,8 +176,8 @@ void MetricDecoder::markerCoordinates() {
   band_offset_sum_.assign(stripes ? std::size_t(bands) * std::size_t(regions) : 0, 0);
   band_offset_count_.assign(band_offset_sum_.size(), 0);
   forBands(h, [&](int band, int y0, int y1) {
-    int64_t* sums = band_bin_sum_.data() + std::size_t(band) * bins;
-    uint32_t* counts = band_bin_count_.data() + std::size_t(band) * bins;
+    int64_t* sums = band_bin_sum_.data() + std::size_t(band) * family_bins;
+    uint32_t* counts = band_bin_count_.data() + std::size_t(band) * family_bins;
     const auto [first, last] = runsOfRows(y0, y1);
     for (auto it = first; it != last; ++it) {
       const Run& run = *it;
@@ -182,6 +186,7 @@ void MetricDecoder::markerCoordinates() {
       const uint8_t* texture = r.texture.row(run.y);
       const float* u = unwrapped_.row(run.y);
       const int32_t offset = region_first_bin_[std::size_t(k)] - region_bin_min_[std::size_t(k)];
+      const uint8_t* family = families > 1 ? marker_family_.row(run.y) : nullptr;
       if (stripes) {
         const float* middle = marker_window_middle_.row(run.y);
         int64_t run_sum = 0;
@@ -203,7 +208,11 @@ void MetricDecoder::markerCoordinates() {
         const float b = modulation[x];
         const float a = float(texture[x]) - b;
         if (!(a > 1.0f)) continue;
-        const int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi) + offset;
+        int32_t bin = detail::floorToInt(u[x] * kMinusInverseTwoPi) + offset;
+        if (family != nullptr) {
+          if (family[x] == kNoFamily) continue;
+          bin += int32_t(family[x]) * int32_t(bins);
+        }
         if (bin != open_bin) {
           if (open_count > 0) {
             sums[std::size_t(open_bin)] += open_sum;
@@ -222,12 +231,12 @@ void MetricDecoder::markerCoordinates() {
       }
     }
   });
-  bin_ratio_sum_.assign(bins, 0);
-  bin_count_.assign(bins, 0);
+  bin_ratio_sum_.assign(family_bins, 0);
+  bin_count_.assign(family_bins, 0);
   for (int band = 0; band < bands; ++band) {
-    const int64_t* sums = band_bin_sum_.data() + std::size_t(band) * bins;
-    const uint32_t* counts = band_bin_count_.data() + std::size_t(band) * bins;
-    for (std::size_t i = 0; i < bins; ++i) {
+    const int64_t* sums = band_bin_sum_.data() + std::size_t(band) * family_bins;
+    const uint32_t* counts = band_bin_count_.data() + std::size_t(band) * family_bins;
+    for (std::size_t i = 0; i < family_bins; ++i) {
       bin_ratio_sum_[i] += sums[i];
       bin_count_[i] += counts[i];
     }
@@ -249,7 +258,6 @@ void MetricDecoder::markerCoordinates() {
   constexpr double kAccept = 0.5 * (1.0 + kMarkerContrast);  // halfway between marker and fringe
   constexpr double kRival = 0.85;
   region_order_.assign(std::size_t(regions), std::numeric_limits<int64_t>::min());
-  const std::vector<int>& marker_fringes = marker_fringes_;
   const int spacing = stripes ? spec.marker_spacing : 0;
   // A cut whose two sides (beyond the band removed around it) are still one region: the step
   // it marks did not separate the surfaces. A few such edges are noise on a smooth surface; a
@@ -270,52 +278,47 @@ void MetricDecoder::markerCoordinates() {
   }
   constexpr int64_t kNone = std::numeric_limits<int64_t>::min();
   region_refused_.assign(std::size_t(regions), 0);
-  auto score = [&](int32_t b, int32_t first, int32_t last) {
-    if (b <= first || b >= last || bin_count_[std::size_t(b)] < kMinBinPixels ||
-        bin_count_[std::size_t(b) - 1] < kMinBinPixels || bin_count_[std::size_t(b) + 1] < kMinBinPixels) {
+  // Bin b of the family whose profile starts at `base`.
+  auto score = [&](std::size_t base, int32_t b, int32_t first, int32_t last) {
+    const uint32_t* count = bin_count_.data() + base;
+    if (b <= first || b >= last || count[b] < kMinBinPixels || count[b - 1] < kMinBinPixels ||
+        count[b + 1] < kMinBinPixels) {
       return std::numeric_limits<double>::quiet_NaN();
     }
     auto mean = [&](int32_t i) {
-      return double(bin_ratio_sum_[std::size_t(i)]) / kRatioScale / double(bin_count_[std::size_t(i)]);
+      return double(bin_ratio_sum_[base + std::size_t(i)]) / kRatioScale / double(count[i]);
     };
     return mean(b) / (0.5 * (mean(b - 1) + mean(b + 1)));
   };
   // floor-mod: which residue of the spacing a bin is (bins are offsets from `first`).
   auto congruent = [spacing](int32_t a, int32_t b) { return spacing > 0 && (a - b) % spacing == 0; };
-  for (int k = 0; k < regions; ++k) {
-    if (leaky_cuts_[std::size_t(k)] >= kLeakyCutLimit) {
-      ++r.marker_regions_refused;
-      region_refused_[std::size_t(k)] = 1;
-      continue;
-    }
-    const int32_t first = region_first_bin_[std::size_t(k)], last = region_first_bin_[std::size_t(k) + 1] - 1;
+  // Region k's order from family `family`'s stripe, or kNone: the fringe of lowest contrast
+  // against its neighbours, if it stands out clearly (no rival between it and the fringes a
+  // whole spacing away, which must look like stripes too); with several stripes, the one whose
+  // order puts the region's mean offset nearest the window's middle, none if even that one
+  // leaves it outside the window (a surface beyond it).
+  auto stripeOrder = [&](int k, int family, int32_t first, int32_t last) -> int64_t {
+    const std::size_t base = std::size_t(family) * bins;
     double best_score = 1e9;
     int32_t best_bin = -1;
     for (int32_t b = first + 1; b < last; ++b) {
-      const double s = score(b, first, last);
+      const double s = score(base, b, first, last);
       if (s < best_score) {
         best_score = s;
         best_bin = b;
       }
     }
-    if (best_bin < 0 || best_score > kAccept) continue;
-    bool clear = true;
-    for (int32_t b = first + 1; b < last && clear; ++b) {
+    if (best_bin < 0 || best_score > kAccept) return kNone;
+    for (int32_t b = first + 1; b < last; ++b) {
       if (b == best_bin) continue;
-      const double s = score(b, first, last);
+      const double s = score(base, b, first, last);
       if (std::isnan(s)) continue;
-      clear = congruent(b, best_bin) ? s <= kRival : s >= kRival;
+      if (!(congruent(b, best_bin) ? s <= kRival : s >= kRival)) return kNone;
     }
-    if (!clear) continue;
+    const std::vector<int>& marker_fringes = marker_fringes_[std::size_t(family)];
     const int64_t relative_fringe = int64_t(best_bin - first) + region_bin_min_[std::size_t(k)];
-    if (!stripes) {
-      region_order_[std::size_t(k)] = int64_t(marker_fringes.front()) - relative_fringe;
-      ++r.marker_regions_resolved;
-      continue;
-    }
-    // Which stripe: the one whose order puts the region's mean offset nearest the window's
-    // middle; none if even that one leaves it outside the window (a surface beyond it).
-    if (region_offset_count_[std::size_t(k)] == 0) continue;
+    if (!stripes) return int64_t(marker_fringes.front()) - relative_fringe;
+    if (region_offset_count_[std::size_t(k)] == 0) return kNone;
     const double mean_offset =
         double(region_offset_sum_[std::size_t(k)]) / kOffsetScale / double(region_offset_count_[std::size_t(k)]);
     double nearest = std::numeric_limits<double>::infinity();
@@ -328,7 +331,30 @@ void MetricDecoder::markerCoordinates() {
         order = candidate;
       }
     }
-    if (nearest > marker_window_half_ + 0.5 * period) continue;
+    return nearest > marker_window_half_ + 0.5 * period ? kNone : order;
+  };
+  for (int k = 0; k < regions; ++k) {
+    if (leaky_cuts_[std::size_t(k)] >= kLeakyCutLimit) {
+      ++r.marker_regions_refused;
+      region_refused_[std::size_t(k)] = 1;
+      continue;
+    }
+    const int32_t first = region_first_bin_[std::size_t(k)], last = region_first_bin_[std::size_t(k) + 1] - 1;
+    // Each family's stripe alone gives the order; families that see one must agree.
+    int64_t order = kNone;
+    bool conflict = false;
+    for (int family = 0; family < families && !conflict; ++family) {
+      const int64_t found = stripeOrder(k, family, first, last);
+      if (found == kNone) continue;
+      if (order != kNone && found != order) conflict = true;
+      order = found;
+    }
+    if (conflict) {
+      ++r.marker_regions_refused;
+      region_refused_[std::size_t(k)] = 1;
+      continue;
+    }
+    if (order == kNone) continue;
     region_order_[std::size_t(k)] = order;
     ++r.marker_regions_resolved;
   }

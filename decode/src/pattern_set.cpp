@@ -48,6 +48,12 @@ std::vector<std::string> PatternSetSpec::check() const {
     problems.push_back("marker spacing must be 0 (one stripe) or " + std::to_string(kMinMarkerSpacing) +
                        "..4096 fringes");
   }
+  if (marker_families < 1 || marker_families > kMaxMarkerFamilies) {
+    problems.push_back("marker families must be 1.." + std::to_string(kMaxMarkerFamilies));
+  } else if (marker_families > 1 && marker_spacing < 2 * marker_families) {
+    problems.push_back(std::to_string(marker_families) + " marker families need a marker spacing of at least " +
+                       std::to_string(std::max(kMinMarkerSpacing, 2 * marker_families)) + " fringes");
+  }
   if (method == AbsoluteMethod::kMultiFrequency && !periods.empty()) {
     if (periods.size() < 2) problems.push_back("multi-frequency needs at least 2 periods");
     if (periods.front() < extent()) {
@@ -76,13 +82,14 @@ int PatternSetSpec::grayBits() const {
 
 int PatternSetSpec::markerFringe() const { return int(std::floor(0.5 * extent() / period)); }
 
-std::vector<int> PatternSetSpec::markerFringes() const {
+std::vector<int> PatternSetSpec::markerFringes(int family) const {
   const int middle = markerFringe();
   if (marker_spacing <= 0) return {middle};
   // Whole stripes only: a stripe cut by the pattern's edge would not be a full-period dip.
   const int fringes = int(std::floor(double(extent()) / period));
+  const int shift = marker_families > 1 ? int(std::lround(double(family) * marker_spacing / marker_families)) : 0;
   std::vector<int> stripes;
-  for (int n = middle % marker_spacing; n < fringes; n += marker_spacing) stripes.push_back(n);
+  for (int n = (middle + shift) % marker_spacing; n < fringes; n += marker_spacing) stripes.push_back(n);
   return stripes;
 }
 
@@ -127,15 +134,19 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
   }
   const bool vertical = spec.orientation == FringeOrientation::kVertical;
   const int extent = spec.extent();
-  std::vector<std::vector<float>> lines;
+  // One line per frame and stripe family (a single family without the marker).
+  const int families = hasMarker(spec.method) ? spec.marker_families : 1;
+  std::vector<std::vector<std::vector<float>>> lines;  // [frame][family][u]
   for (double period : spec.levels()) {
     for (int step = 0; step < 3; ++step) {
-      std::vector<float> line(static_cast<std::size_t>(extent));
+      std::vector<float> plain(static_cast<std::size_t>(extent));
       for (int u = 0; u < extent; ++u) {
-        line[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.precompensation));
+        plain[std::size_t(u)] = float(sinusoidValue(u, period, step, spec.precompensation));
       }
-      if (hasMarker(spec.method)) {
-        for (const int fringe : spec.markerFringes()) {
+      std::vector<std::vector<float>> by_family(std::size_t(families), plain);
+      for (int family = 0; family < families && hasMarker(spec.method); ++family) {
+        std::vector<float>& line = by_family[std::size_t(family)];
+        for (const int fringe : spec.markerFringes(family)) {
           const int begin = int(std::ceil(fringe * period));
           const int end = int(std::ceil((fringe + 1) * period));
           for (int u = std::max(begin, 0); u < std::min(end, extent); ++u) {
@@ -145,7 +156,7 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
           }
         }
       }
-      lines.push_back(std::move(line));
+      lines.push_back(std::move(by_family));
     }
   }
   if (spec.method == AbsoluteMethod::kGrayCode) {
@@ -159,16 +170,23 @@ Result<std::vector<Image<float>>> generatePatternSet(const PatternSetSpec& spec)
         line[std::size_t(u)] = on ? 1.0f : 0.0f;
         inverse[std::size_t(u)] = on ? 0.0f : 1.0f;
       }
-      lines.push_back(std::move(line));
-      if (spec.gray_inverse) lines.push_back(std::move(inverse));
+      lines.push_back({std::move(line)});
+      if (spec.gray_inverse) lines.push_back({std::move(inverse)});
     }
   }
   std::vector<Image<float>> frames;
-  for (const auto& line : lines) {
+  for (const auto& by_family : lines) {
     Image<float> image(spec.projector_width, spec.projector_height);
+    const int last = int(by_family.size()) - 1;
     for (int y = 0; y < spec.projector_height; ++y) {
       float* row = image.row(y);
-      for (int x = 0; x < spec.projector_width; ++x) row[x] = vertical ? line[std::size_t(x)] : line[std::size_t(y)];
+      if (vertical) {
+        const std::vector<float>& line = by_family[std::size_t(std::min(last, spec.markerFamilyAt(y)))];
+        std::copy(line.begin(), line.end(), row);
+      } else {
+        for (int x = 0; x < spec.projector_width; ++x)
+          row[x] = by_family[std::size_t(std::min(last, spec.markerFamilyAt(x)))][std::size_t(y)];
+      }
     }
     frames.push_back(std::move(image));
   }

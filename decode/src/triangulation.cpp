@@ -97,10 +97,14 @@ float Triangulator::depthAt(int x, int y, float coordinate) const {
 }
 
 double Triangulator::coordinateAtDepth(int x, int y, double z) const {
+  const Eigen::Vector2d pixel = projectorPixelAtDepth(x, y, z);
+  return axis_ == FringeOrientation::kVertical ? pixel.x() : pixel.y();
+}
+
+Eigen::Vector2d Triangulator::projectorPixelAtDepth(int x, int y, double z) const {
   const float* f = geometry_.row(y) + kFields * x;
   const Eigen::Vector3d point = z * Eigen::Vector3d(f[0], f[1], 1.0);
-  const Eigen::Vector2d pixel = rig_.projector.project(rig_.R * point + rig_.T);
-  return axis_ == FringeOrientation::kVertical ? pixel.x() : pixel.y();
+  return rig_.projector.project(rig_.R * point + rig_.T);
 }
 
 void Triangulator::triangulate(ImageView<const float> coordinate, ImageView<float> depth,

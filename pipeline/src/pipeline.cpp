@@ -53,6 +53,10 @@ int liveMarkerSpacing(const decode::RigCalibration& rig, const decode::PatternSe
   return decode::markerSpacingFor(rig, spec.orientation, z_min, z_max, spec.period, extent);
 }
 
+int liveMarkerFamilies(const decode::PatternSetSpec& spec) {
+  return decode::hasMarker(spec.method) ? decode::markerFamiliesFor(spec.marker_spacing) : 1;
+}
+
 std::vector<std::string> PipelineOptions::check() const {
   std::vector<std::string> problems = decode.check();
   if (!threeFrame(decode.patterns.method)) {

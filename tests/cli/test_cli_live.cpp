@@ -217,7 +217,19 @@ TEST(CliLive, PatternsLiveWritesTheCycleRunDecodesByDefault) {
                                     "--marker-spacing", "2", "-o", dir.file("odd"), "--quiet"});
   EXPECT_EQ(odd.exit_code, 2) << odd.err;
   EXPECT_NE(odd.err.find("marker spacing must be 0 (one stripe) or 4..4096 fringes"), std::string::npos) << odd.err;
-  EXPECT_FALSE(fs::exists(dir.file("close")) || fs::exists(dir.file("odd")));
+  const auto crowded = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
+                                        "--marker-spacing", "5", "--marker-families", "3", "-o", dir.file("crowded"),
+                                        "--quiet"});
+  EXPECT_EQ(crowded.exit_code, 2) << crowded.err;
+  EXPECT_NE(crowded.err.find("3 marker families need a marker spacing of at least 6 fringes"), std::string::npos)
+      << crowded.err;
+  EXPECT_EQ(std::count(crowded.err.begin(), crowded.err.end(), '\n'), 1) << crowded.err;
+  const auto many = test::runFringe({"run", "--source", "images:" + sim, "--calib", sim + "/calib.yml",
+                                     "--marker-families", "9", "-o", dir.file("many"), "--quiet"});
+  EXPECT_EQ(many.exit_code, 2) << many.err;
+  EXPECT_NE(many.err.find("marker families must be 1..4"), std::string::npos) << many.err;
+  EXPECT_FALSE(fs::exists(dir.file("close")) || fs::exists(dir.file("odd")) || fs::exists(dir.file("crowded")) ||
+               fs::exists(dir.file("many")));
 
   // A calibration with a measured projector response (gamma 2.2): the live cycle is written
   // pre-compensated for it, and run decodes it so by default.

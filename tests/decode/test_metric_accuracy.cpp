@@ -661,9 +661,10 @@ struct TrackedStream {
   }
 };
 
-// The live path's set: the tracked method's stripes every markerSpacingFor() fringes.
+// The live path's set: the tracked method's stripes every markerSpacingFor() fringes, in
+// markerFamiliesFor() families unless `families` says how many.
 TrackedStream renderTrackedStream(const std::string& scene_text, double z_min, int count, int width = 0,
-                                  int height = 0) {
+                                  int height = 0, int families = 0) {
   TrackedStream s;
   if (width > 0) s.rig = decode::defaultVirtualRig(width, height);
   auto scene = capture::parseSceneSpec(scene_text);
@@ -680,6 +681,8 @@ TrackedStream renderTrackedStream(const std::string& scene_text, double z_min, i
   s.options.patterns.marker_spacing = decode::markerSpacingFor(s.rig, s.options.patterns.orientation, z_min,
                                                                s.options.z_max, 20.0, s.options.patterns.extent());
   EXPECT_GT(s.options.patterns.marker_spacing, 0);
+  s.options.patterns.marker_families =
+      families > 0 ? families : decode::markerFamiliesFor(s.options.patterns.marker_spacing);
   auto patterns = decode::generatePatternSet(s.options.patterns);
   EXPECT_TRUE(patterns.isOk());
   for (int f = 0; f < count; ++f) {
@@ -822,20 +825,36 @@ StreamWorst worstOverWindows(const TrackedStream& stream, int first_measured) {
 }
 
 TEST(MetricAccuracy, TrackedHeadJoinedToTheWallByAThinBridgeIsNotGivenTheWallsOrder) {
-  // A head at the left of the view before a wall, turning: no marker stripe crosses it, and in
-  // some windows the unwrapping runs from the wall onto it through a gap of one pixel in the
-  // band removed along its outline. The region then holds the wall (tracked, with the stripes)
-  // and the head (no prior, no stripe): one order for both would put the head 176 mm off. The
-  // cuts along the outline whose two sides are that one region tell (their sides looked for
-  // past the removed band, up to 6 pixels out): the region is refused, its tracked part keeps
-  // its order through the votes, and the head waits for a stripe of its own.
+  // A head at the left of the view before a wall, turning: no stripe of family 0 crosses it,
+  // and in some windows the unwrapping runs from the wall onto it through a gap of one pixel in
+  // the band removed along its outline. The region then holds the wall (tracked, with the
+  // stripes) and the head: one order for both would put the head 176 mm off. The cuts along
+  // the outline whose two sides are that one region tell (their sides looked for past the
+  // removed band, up to 6 pixels out): the region is refused, its tracked part keeps its order
+  // through the votes, and the head takes its own from the other families' stripes (with one
+  // family it waited for one, at 90 % of lit pixels).
   const TrackedStream stream =
       renderTrackedStream("plane at=0,0,1000; head at=-300,0,800 sway=4,12,0 period=60", 640.0, 32, 640, 480);
   const StreamWorst worst = worstOverWindows(stream, 6);
   std::printf("head joined to the wall: worst window %.5f outliers, coverage at least %.4f\n", worst.outliers,
               worst.coverage);
   EXPECT_LE(worst.outliers, 0.001);
-  EXPECT_GE(worst.coverage, 0.90) << "the wall keeps its depth";
+  EXPECT_GE(worst.coverage, 0.97) << "the wall keeps its depth and the head gets its own";
+}
+
+TEST(MetricAccuracy, TrackedHeadBetweenOneFamilysStripesMeetsAnothers) {
+  // A head before a wall, turning, 140 mm right of the middle: between two stripes of family 0
+  // (17 fringes apart), and cut from the wall by its outline, so nothing orders it from the
+  // wall. With one family it gets no depth at all; with three, each in its own bands of rows and
+  // 5-6 fringes after the one before, its rows of another family meet a stripe.
+  const char* scene = "plane at=0,0,1000; head at=140,0,800 sway=4,12,0 period=60";
+  const StreamWorst three = worstOverWindows(renderTrackedStream(scene, 640.0, 24, 640, 480), 6);
+  const StreamWorst one = worstOverWindows(renderTrackedStream(scene, 640.0, 24, 640, 480, 1), 6);
+  std::printf("head between the stripes: coverage at least %.4f with three families (outliers at most %.5f), "
+              "%.4f with one\n", three.coverage, three.outliers, one.coverage);
+  EXPECT_GE(three.coverage, 0.95);
+  EXPECT_LE(three.outliers, 0.001);
+  EXPECT_LT(one.coverage, 0.92) << "the scene no longer shows what families are for";
 }
 
 TEST(MetricAccuracy, TrackedSphereMovingThreeMillimetresAFrameKeepsItsSides) {

@@ -68,6 +68,48 @@ TEST(Patterns, MarkerStripesEverySpacingFringesLowerTheContrastThereOnly) {
   }
 }
 
+TEST(Patterns, MarkerFamiliesTakeTurnsInBandsOfRowsEachWithItsOwnStripes) {
+  PatternSetSpec spec;
+  spec.method = AbsoluteMethod::kTracked;
+  spec.projector_width = 1280;
+  spec.projector_height = 200;
+  spec.period = 20.0;
+  spec.marker_spacing = 17;
+  spec.marker_families = 3;
+  // Family j's stripes lie round(17 j / 3) fringes after family 0's: 15, 21 (+6), 26 (+11), mod 17.
+  EXPECT_EQ(spec.markerFringes(0), (std::vector<int>{15, 32, 49}));
+  EXPECT_EQ(spec.markerFringes(1), (std::vector<int>{4, 21, 38, 55}));
+  EXPECT_EQ(spec.markerFringes(2), (std::vector<int>{9, 26, 43, 60}));
+  auto set = generatePatternSet(spec);
+  ASSERT_TRUE(set);
+  // Rows 0..31 show family 0, 32..63 family 1, 64..95 family 2, 96.. family 0 again.
+  for (const int y : {0, 31, 32, 63, 64, 95, 96, 130, 199}) {
+    const int family = (y / kMarkerBandPixels) % 3;
+    EXPECT_EQ(spec.markerFamilyAt(y), family);
+    const std::vector<int> own = spec.markerFringes(family);
+    for (int fringe = 0; fringe < 64; ++fringe) {
+      float lo = 1.0f, hi = 0.0f;
+      for (int u = fringe * 20; u < fringe * 20 + 20; ++u) {
+        for (const auto& frame : *set) {
+          lo = std::min(lo, frame.at(u, y));
+          hi = std::max(hi, frame.at(u, y));
+        }
+      }
+      const bool stripe = std::find(own.begin(), own.end(), fringe) != own.end();
+      EXPECT_NEAR(hi - lo, stripe ? kMarkerContrast : 1.0, 0.02) << "row " << y << " fringe " << fringe;
+    }
+  }
+  // One family is the set as before.
+  spec.marker_families = 1;
+  EXPECT_EQ(spec.markerFamilyAt(40), 0);
+  EXPECT_TRUE(spec.check().empty());
+  for (const auto& [families, spacing] : {std::pair{0, 17}, std::pair{5, 17}, std::pair{3, 5}, std::pair{2, 0}}) {
+    spec.marker_families = families;
+    spec.marker_spacing = spacing;
+    EXPECT_FALSE(spec.check().empty()) << families << " families, spacing " << spacing;
+  }
+}
+
 TEST(Patterns, GammaPreCompensationYieldsASinusoidThroughThatGamma) {
   PatternOptions o;
   o.gamma = 2.2;

@@ -80,6 +80,7 @@ Result<BenchCamera> benchCamera(int w, int h, double fps, int loop_frames, uint6
   const double z_min = 680.0, z_max = 920.0;
   spec.period = pipeline::livePeriod(b.rig, method, spec.orientation, z_min, z_max);
   spec.marker_spacing = pipeline::liveMarkerSpacing(b.rig, spec, z_min, z_max);
+  spec.marker_families = pipeline::liveMarkerFamilies(spec);
   auto patterns = decode::generatePatternSet(spec);
   if (!patterns) return patterns.status();
   capture::VirtualCameraOptions camera_options;

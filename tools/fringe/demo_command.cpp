@@ -341,6 +341,7 @@ int runDemo(int argc, char** argv) {
   if (!p.has("method")) spec.method = pipeline::defaultLiveMethod(rig, spec.orientation, z_min, z_max);
   spec.period = pipeline::livePeriod(rig, spec.method, spec.orientation, z_min, z_max);
   spec.marker_spacing = pipeline::liveMarkerSpacing(rig, spec, z_min, z_max);
+  spec.marker_families = pipeline::liveMarkerFamilies(spec);
   auto patterns = decode::generatePatternSet(spec);
   if (!patterns) return reportFailure("demo", patterns.status());
   std::printf(
@@ -393,6 +394,8 @@ int runDemo(int argc, char** argv) {
                                                       {"method", decode::toString(spec.method)},
                                                       {"period", spec.period},
                                                       {"marker_spacing", spec.marker_spacing},
+                       {"marker_families", spec.marker_families},
+                                                      {"marker_families", spec.marker_families},
                                                       {"z_min_mm", z_min},
                                                       {"z_max_mm", z_max},
                                                       {"fps", o.fps},

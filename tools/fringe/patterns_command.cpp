@@ -70,6 +70,7 @@ int runPatterns(int argc, char** argv) {
     spec.projector_width = rig.projector.width;
     spec.projector_height = rig.projector.height;
     spec.marker_spacing = pipeline::liveMarkerSpacing(rig, spec, z_min, z_max);
+    spec.marker_families = pipeline::liveMarkerFamilies(spec);
     // A measured projector response: the live cycle is pre-compensated for it, as the live
     // commands assume (pipeline::liveSpec).
     spec.precompensation = pipeline::livePrecompensation(rig);

@@ -120,6 +120,10 @@ int runRun(int argc, char** argv) {
          "tracked and marker sets: fringes from one marker stripe to the next, 0 for one stripe\n"
          "in the middle",
          "what `fringe patterns --live` writes for this calibration and window, or the recording's");
+  p.bind("marker-families", options.decode.patterns.marker_families, "N",
+         "tracked and marker sets: stripe families, each in its own bands of 32 projector rows\n"
+         "and S / N fringes after the one before (1..4)",
+         "what `fringe patterns --live` writes for the spacing, or the recording's");
   p.bind("z-min", options.decode.z_min, "MM",
          "nearest depth (and the geometric method's reference)");
   p.bind("z-max", options.decode.z_max, "MM", "farthest depth");
@@ -208,6 +212,7 @@ int runRun(int argc, char** argv) {
   // Through the parser, as if typed: a recorded value is parsed and checked like a typed one.
   for (const auto& [option, key] :
        {std::pair{"method", "method"}, std::pair{"period", "period"}, std::pair{"marker-spacing", "marker_spacing"},
+        std::pair{"marker-families", "marker_families"},
         std::pair{"z-min", "z_min_mm"}, std::pair{"z-max", "z_max_mm"}}) {
     if (p.has(option) || !recorded_settings.contains(key)) continue;
     const auto& v = recorded_settings[key];
@@ -235,6 +240,11 @@ int runRun(int argc, char** argv) {
                             : pipeline::liveMarkerSpacing(*rig, options.decode.patterns, options.decode.z_min,
                                                           options.decode.z_max);
   }
+  // A recording made before sets had stripe families carries none: one family.
+  const bool recorded_one_family = recorded_settings.contains("method") && !recorded_settings.contains("marker_families");
+  if (!p.has("marker-families") && !recorded_settings.contains("marker_families"))
+    options.decode.patterns.marker_families =
+        recorded_one_family ? 1 : pipeline::liveMarkerFamilies(options.decode.patterns);
   // Every range at once, before a camera, a projector or a controller opens.
   std::vector<std::string> problems = o.check();
   if (Status s = pipelineOptionsFrom(o.live, o.output); !s.isOk()) problems.push_back(s.message());
@@ -270,6 +280,7 @@ int runRun(int argc, char** argv) {
                            {"method", decode::toString(options.decode.patterns.method)},
                            {"period", options.decode.patterns.period},
                            {"marker_spacing", options.decode.patterns.marker_spacing},
+                           {"marker_families", options.decode.patterns.marker_families},
                            {"z_min_mm", options.decode.z_min},
                            {"z_max_mm", options.decode.z_max}},
             options)

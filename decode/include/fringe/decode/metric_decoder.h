@@ -110,6 +110,15 @@ double geometricPeriodFor(const RigCalibration& rig, FringeOrientation coded_axi
 int markerSpacingFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
                      double period, int extent);
 
+// The stripe families (PatternSetSpec::marker_families) for stripes `marker_spacing` fringes
+// apart: kDefaultMarkerFamilies, fewer where two families' stripes would come closer than
+// kMinFamilySpacing fringes; 1 for a single stripe (spacing 0). Three families put a stripe every
+// 5.7 fringes for the built-in rig's window (17), so a face off the stripes, cut from the wall
+// behind it by its outline, still meets one.
+constexpr int kDefaultMarkerFamilies = 3;
+constexpr int kMinFamilySpacing = 4;
+int markerFamiliesFor(int marker_spacing);
+
 class MetricDecoder {
  public:
   // Checks the options against the calibration and precomputes per-pixel geometry.
@@ -184,7 +193,7 @@ class MetricDecoder {
   void reserveBuffers();                 // prepare(): the camera-sized buffers, faulted in
   // The response tables of every level for `blur_px` of harmonic attenuation.
   Status buildPhaseCorrections(double blur_px);
-  Status prepareMarkerWindow();  // marker_window_middle_, marker_window_half_ (marker_spacing > 0)
+  Status prepareMarkerWindow();  // marker_window_middle_, marker_window_half_ (marker_spacing > 0), marker_family_
   int bandCount() const { return bands_ ? bands_->threads() : 1; }
   // body(band, first_row, last_row) over bandCount() bands of `rows` rows (RowBands::bandRows).
   template <typename Body>
@@ -298,7 +307,14 @@ class MetricDecoder {
   // the depth window allows, and the widest half range; per region (and band) the sum of its
   // pixels' offsets, window middle - relative coordinate (fixed point 2^-8 px, so the bands'
   // sums merge exactly), and their count. A region's order puts its mean offset at the middle.
-  std::vector<int> marker_fringes_;  // PatternSetSpec::markerFringes(), kept: no allocation per window
+  // Per stripe family: PatternSetSpec::markerFringes(family), kept: no allocation per window.
+  std::vector<std::vector<int>> marker_fringes_;
+  // Several stripe families: per pixel the family of the band that lights it at every depth of
+  // the window, kNoFamily where that differs or lies within kMarkerBandMargin of a band's edge
+  // (such pixels enter no family's contrast profile).
+  static constexpr uint8_t kNoFamily = 255;
+  static constexpr double kMarkerBandMargin = 2.0;  // projector pixels
+  Image<uint8_t> marker_family_;
   Image<float> marker_window_middle_;
   double marker_window_half_ = 0.0;
   std::vector<int64_t> region_offset_sum_, band_offset_sum_;

@@ -60,6 +60,10 @@ constexpr bool hasMarker(AbsoluteMethod method) {
 constexpr double kMarkerContrast = 0.5;
 // The closest marker stripes may be (fringes): a stripe is found against its two neighbours.
 constexpr int kMinMarkerSpacing = 4;
+// Projector rows (columns, for horizontal fringes) of one band of a stripe family (see
+// PatternSetSpec::marker_families).
+constexpr int kMarkerBandPixels = 32;
+constexpr int kMaxMarkerFamilies = 4;
 const char* toString(AbsoluteMethod method);
 std::optional<AbsoluteMethod> parseAbsoluteMethod(std::string_view text);
 
@@ -74,6 +78,14 @@ struct PatternSetSpec {
   // kMarker, kTracked: fringes from one marker stripe to the next; 0: one stripe, in the middle.
   // Several stripes are told apart by the depth window (see markerSpacingFor()).
   int marker_spacing = 0;
+  // Stripe families F (1..kMaxMarkerFamilies; more than 1 needs a marker_spacing of at least
+  // 2 F): the pattern is cut across its fringes into bands of kMarkerBandPixels, band b showing
+  // family b mod F, whose stripes lie round(j S / F) fringes after family 0's (markerFringes(j)).
+  // Every family alone has stripes S apart, told apart by the depth window as one family is;
+  // together they put a stripe every S / F fringes, so a surface narrower than S fringes but
+  // wider than S / F and taller than F bands (a face off the stripes, cut from the wall behind
+  // it by its outline) still meets one.
+  int marker_families = 1;
   // Response the sinusoids are pre-compensated for: each value p is sent as
   // precompensation.inverse(p), so a projector with that response emits the pure sinusoid.
   ResponseModel precompensation;
@@ -82,7 +94,12 @@ struct PatternSetSpec {
   int extent() const { return orientation == FringeOrientation::kVertical ? projector_width : projector_height; }
   int grayBits() const;                 // G + 1
   int markerFringe() const;             // kMarker, kTracked: the middle stripe covers [n P, (n + 1) P), n this
-  std::vector<int> markerFringes() const;  // every stripe's n, ascending (markerFringe() among them)
+  // Every stripe's n of family `family`, ascending (family 0: markerFringe() among them).
+  std::vector<int> markerFringes(int family = 0) const;
+  // The family of the band holding projector row (column, for horizontal fringes) `cross`.
+  int markerFamilyAt(int cross) const {
+    return marker_families > 1 ? (cross / kMarkerBandPixels) % marker_families : 0;
+  }
   std::vector<double> levels() const;   // periods in use, coarsest first (one entry unless multi)
   int frameCount() const;
   std::string frameName(int index) const;  // e.g. "phase-1", "gray-3", "gray-3-inverse", "p128-2"

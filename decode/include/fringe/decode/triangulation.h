@@ -32,6 +32,8 @@ class Triangulator {
   float depthAt(int x, int y, float coordinate) const;
   // The projector coordinate that lights pixel (x, y)'s ray at depth z (exact, distorted).
   double coordinateAtDepth(int x, int y, double z) const;
+  // Both projector coordinates (column, row) of that point.
+  Eigen::Vector2d projectorPixelAtDepth(int x, int y, double z) const;
   // Undistorted normalised camera ray (x_n, y_n) of a pixel: the point is Z * (x_n, y_n, 1).
   float rayX(int x, int y) const { return geometry_.row(y)[kFields * x + 0]; }
   float rayY(int x, int y) const { return geometry_.row(y)[kFields * x + 1]; }

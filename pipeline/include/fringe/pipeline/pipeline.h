@@ -78,6 +78,9 @@ int liveMarkerSpacing(const decode::RigCalibration& rig, const decode::PatternSe
 // projector response (fringe calibrate response), linear when it has none. `fringe patterns
 // --live` writes them so and the live commands decode them so unless told otherwise.
 decode::ResponseModel livePrecompensation(const decode::RigCalibration& rig);
+// The stripe families a live set of `spec`'s method and spacing has (PatternSetSpec::
+// marker_families, decode::markerFamiliesFor); 1 without the marker.
+int liveMarkerFamilies(const decode::PatternSetSpec& spec);
 
 struct PipelineOptions {
   // A three-frame method: tracked, geometric or marker. The tracked method's windows are

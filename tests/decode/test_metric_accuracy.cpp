@@ -135,6 +135,8 @@ CaseResult runCase(const std::string& scene_text, AbsoluteMethod method, double 
       marker_spacing == kUseLiveSpacing
           ? decode::markerSpacingFor(rig, options.patterns.orientation, z_min, z_max, period, options.patterns.extent())
           : marker_spacing;
+  if (marker_spacing == kUseLiveSpacing)
+    options.patterns.marker_families = decode::markerFamiliesFor(options.patterns.marker_spacing);
   options.response_blur_px = response.response_blur_px;
   options.z_min = z_min;
   options.z_max = z_max;

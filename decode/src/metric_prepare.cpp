@@ -239,6 +239,8 @@ void MetricDecoder::reserveBuffers() {
     unwrapped_.reset(w, h);
     labels_.reset(w, h);
     step_edge_.reset(w, h);
+    step_barrier_.reset(w, h);
+    barrier_rows_.reserve(std::size_t(h));
     step_suspect_.reset(w, h);
     region_of_.reset(w, h);
     edge_pairs_.reserve(std::size_t(w));

@@ -124,11 +124,82 @@ void MetricDecoder::separateDepthSteps() {
   cut_edges_.clear();
   for (int band = 0; band < bandCount(); ++band)
     cut_edges_.insert(cut_edges_.end(), band_cut_edges_[std::size_t(band)].begin(), band_cut_edges_[std::size_t(band)].end());
+  for (int band = 0; band < bandCount(); ++band)
+    cut_edges_.insert(cut_edges_.end(), band_barrier_edges_[std::size_t(band)].begin(),
+                      band_barrier_edges_[std::size_t(band)].end());
+}
+
+// Before the unwrapping, the pixels of every neighbour pair whose fringes' mean brightness
+// jumps as on no smooth surface (separateDepthSteps' brightness criterion, which needs no
+// phase; not the amplitude's, which the marker stripes' edges halve), and their 8 neighbours,
+// are removed. A run of the flood fill carries its fringe order along a row across any pixel of
+// its band of quality, and a depth step whose phase jump happens to look smooth (a sphere's limb
+// against the wall behind it) was crossed: the wall beside the sphere was then unwrapped from
+// the sphere, row by row, each row a different number of fringes off, and the cuts afterwards
+// removed all of it (a sphere 170 mm left of the middle at 640x480: 20 % of the lit pixels).
+// The cuts would remove these pixels anyway; here they come first, and their pairs join the
+// cut edges that tell a region a step runs through (kLeakyCutLimit).
+void MetricDecoder::blockBrightnessSteps() {
+  MetricResult& r = result_;
+  const int w = r.width, h = r.height;
+  step_barrier_.reset(w, h);
+  barrier_rows_.assign(std::size_t(h), 0);
+  forBands(h, [&](int band, int y0, int y1) {
+    std::vector<std::pair<int32_t, int32_t>>& edges = band_barrier_edges_[std::size_t(band)];
+    edges.clear();
+    for (int y = y0; y < y1; ++y) {
+      const uint8_t* state = r.state.row(y);
+      const float* b = r.modulation.row(y);
+      const uint8_t* texture = r.texture.row(y);
+      uint8_t* barrier = step_barrier_.row(y);
+      std::fill_n(barrier, w, uint8_t(0));
+      // The fringes' mean brightness only: the marker stripes halve the amplitude at their
+      // edges, and a pass before the unwrapping must not cut the regions along them.
+      auto jumps = [&](int x, int ny, int nx) {
+        if (r.state.at(nx, ny) != 0) return false;
+        return detail::brightnessJump(float(texture[x]) - b[x], float(r.texture.at(nx, ny)) - r.modulation.at(nx, ny));
+      };
+      for (int x = 0; x < w; ++x) {
+        if (state[x] != 0) continue;
+        const bool right = x + 1 < w && jumps(x, y, x + 1), below = y + 1 < h && jumps(x, y + 1, x);
+        barrier[x] = uint8_t(right || below || (x > 0 && jumps(x, y, x - 1)) || (y > 0 && jumps(x, y - 1, x)));
+        barrier_rows_[std::size_t(y)] |= barrier[x];
+        // The pairs, for the leaky-cut count as separateDepthSteps' cuts are.
+        const int i = y * w + x;
+        if (right && x >= 2 && x + 3 < w) edges.push_back({i, 1});
+        if (below && y >= 2 && y + 3 < h) edges.push_back({i, w});
+      }
+    }
+  });
+  // The pixels and their 8 neighbours, as the cuts remove them: that closes the small gaps a
+  // step leaves where its brightness happens to change less.
+  std::array<uint64_t, kMaxBands> removed{};
+  forBands(h, [&](int band, int y0, int y1) {
+    for (int y = y0; y < y1; ++y) {
+      bool rows_near = false;  // most rows have no barrier within one row
+      for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy) rows_near = rows_near || barrier_rows_[std::size_t(yy)];
+      if (!rows_near) continue;
+      uint8_t* state = r.state.row(y);
+      for (int x = 0; x < w; ++x) {
+        if (state[x] != 0) continue;
+        bool near = false;
+        for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1) && !near; ++yy) {
+          const uint8_t* barrier = step_barrier_.row(yy);
+          for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) near = near || barrier[xx] != 0;
+        }
+        if (!near) continue;
+        state[x] = pixel_state::kRemoved;
+        ++removed[std::size_t(band)];
+      }
+    }
+  });
+  for (const uint64_t n : removed) r.rejected_discontinuity += n;
 }
 
 void MetricDecoder::unwrapInBands() {
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
+  blockBrightnessSteps();
   const int bands = h >= 64 ? kUnwrapBands : 1;
   std::array<int, kUnwrapBands + 1> first_row{};
   for (int b = 0; b <= bands; ++b) first_row[std::size_t(b)] = int(int64_t(h) * b / bands);

@@ -16,8 +16,7 @@ namespace {
 // the same line, where those pixels are unwrapped.
 inline bool stepSuspect(float ui, float un, float bi, float bn, float ai, float an, bool before, float u_before,
                         bool after, float u_after) {
-  if (std::max(ai, an) > kStepBrightnessJump * std::max(std::min(ai, an), 1.0f)) return true;
-  if (std::max(bi, bn) > kStepAmplitudeJump * std::max(std::min(bi, bn), 0.5f)) return true;
+  if (brightnessStep(ai, an, bi, bn)) return true;
   const float step = un - ui;
   if (!before && !after) return std::fabs(step) > kStepLargest;
   float expected = 0.0f;

@@ -345,6 +345,21 @@ TEST(MetricAccuracy, MarkerStripesAcrossThePatternFindSurfacesTheMiddleOneMisses
   EXPECT_LT(one_stripe.accuracy.coverage, 0.93) << "the middle stripe alone misses the sphere";
 }
 
+TEST(MetricAccuracy, WallBesideASphereIsNotUnwrappedFromTheSphereRowByRow) {
+  // A sphere left of the middle before a wall, touching it on its right without a shadow
+  // between them. Runs of the flood fill crossed the limb where its phase jump looked smooth and
+  // carried the sphere's fringe orders into the wall beside it, each row a different number of
+  // fringes off; the cuts then found a step between every two rows there and removed that whole
+  // stretch of wall (at 640x480, 79 % of lit pixels). Brightness steps, the limb's among them,
+  // now stop the fill before it runs.
+  const CaseResult c = runCase("plane at=0,0,1000; sphere r=90 at=-170,0,800", AbsoluteMethod::kMarker, 20.0, {},
+                               nullptr, nullptr, kUseLiveSpacing);
+  std::printf("wall beside a sphere: coverage %.4f, outliers %.5f\n", c.accuracy.coverage, c.accuracy.outliers);
+  EXPECT_GE(c.accuracy.coverage, 0.98);
+  EXPECT_EQ(c.accuracy.outliers, 0.0);
+  EXPECT_LE(c.accuracy.rmse_mm, rmseBound(20.0, c.z_far));
+}
+
 TEST(MetricAccuracy, MarkerStripesTooCloseForTheDepthWindowAreRefusedAtPrepare) {
   // Stripes S P apart are told apart only by a window narrower than about (S - 1) P / 1.5 of
   // disparity: a set made for another window must not be decoded as if it fitted.

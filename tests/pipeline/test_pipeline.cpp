@@ -578,7 +578,10 @@ TEST(Pipeline, TrackedMethodCarriesFineFringeOrdersThroughMotionAndNeverGuessesO
         s.lowest_coverage, s.mean_coverage);
     EXPECT_TRUE(s.totals.accountsForEveryFrame()) << c.scene;
     EXPECT_LE(s.worst_outliers, 0.002) << c.scene;
-    EXPECT_EQ(s.depth_frames, uint64_t(c.frames - 2)) << c.scene;
+    // Every window decodes but possibly the first: it has no motion reference, and where the
+    // wall and a moving sphere are still one region there a step runs through, it is refused.
+    EXPECT_LE(s.totals.decode_failed, 1u) << c.scene;
+    EXPECT_EQ(s.depth_frames + s.totals.decode_failed, uint64_t(c.frames - 2)) << c.scene;
     EXPECT_GE(s.mean_coverage, 0.8) << c.scene;
     EXPECT_LE(s.worst_rmse, 0.3) << c.scene;
   }
@@ -618,9 +621,11 @@ TEST(Pipeline, TrackedWindowsOnSeveralWorkersDecodeAsOneWorkerDoes) {
     return out;
   };
   const auto one = depths(1), three = depths(3), split = depths(3, Split::kSplit);
-  ASSERT_EQ(one.size(), 8u);
-  ASSERT_EQ(three.size(), 8u);
-  ASSERT_EQ(split.size(), 8u);
+  // 8 windows; the first, without a motion reference, may be refused (the sphere and the wall
+  // one region there): the same ones whatever the workers.
+  ASSERT_GE(one.size(), 7u);
+  ASSERT_EQ(three.size(), one.size());
+  ASSERT_EQ(split.size(), one.size());
   EXPECT_GT(tracked[3], 0) << "no window took its orders from the one before";
   EXPECT_EQ(tracked[3], tracked[1]);
   EXPECT_EQ(tracked[-3], tracked[1]);

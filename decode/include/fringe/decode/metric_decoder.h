@@ -250,11 +250,14 @@ class MetricDecoder {
   };
   std::vector<EdgePair> edge_pairs_, joins_;
   std::vector<int32_t> join_parent_, join_offset_;
+  void blockBrightnessSteps();  // step_barrier_; before unwrapInBands
   void unwrapInBands();
   void joinUnwrapBands(int edge_row);
   Image<float> unwrapped_;
   Image<int32_t> labels_;
   Image<uint8_t> step_edge_;  // marker method: pixels on a suspected depth step
+  Image<uint8_t> step_barrier_;  // pixels of a brightness step, removed before the unwrapping
+  std::vector<uint8_t> barrier_rows_;  // per row: any step_barrier_ pixel
   std::vector<std::pair<int32_t, int32_t>> cut_edges_;  // (pixel, stride to its neighbour)
   std::vector<uint32_t> leaky_cuts_;                     // per region
   std::vector<uint8_t> region_refused_;                  // per region: a depth step runs through
@@ -286,6 +289,7 @@ class MetricDecoder {
   Image<uint8_t> step_suspect_;
   std::vector<uint8_t> row_has_steps_, row_has_edges_;
   std::array<std::vector<std::pair<int32_t, int32_t>>, kMaxBands> band_cut_edges_;
+  std::array<std::vector<std::pair<int32_t, int32_t>>, kMaxBands> band_barrier_edges_;  // blockBrightnessSteps'
   struct Run {
     int32_t y, x_begin, x_end, parent;  // a row run of unwrapped pixels; union-find parent
   };

@@ -127,7 +127,7 @@ template uint64_t compensateRowReference(const MotionRow&, const uint16_t*, cons
 
 // The tracked method's motion: the frames of a window are a frame apart, and a surface that
 // moves shifts its phase between them. With the phase rate omega (radians per frame, from
-// this window's phase against the previous window's, averaged over the pixel's 8x8 tile so its
+// this window's phase against the previous window's, averaged over the pixel's tile (motionTileFor: 0.8 of a fringe) so its
 // noise does not enter the phase) each frame's pattern shift is known exactly: delta_k +
 // omega tau_k, tau_k = 0, -1, -2 frames for the newest and the two before. The three-step
 // system is solved with those shifts, which gives the phase at the newest frame's instant:
@@ -143,9 +143,9 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   using namespace detail;
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
-  constexpr int kTile = kMotionTile;
+  const int kTile = motion_tile_;
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
-  // Per 8x8 tile: the mean rate and its spread over the usable pixels, summed per column over
+  // Per tile (T = motion_tile_ pixels a side): the mean rate and its spread over the usable pixels, summed per column over
   // the tile row's image rows first (the SIMD pass adds whole rows), then per tile.
   tile_sum_.assign(std::size_t(tiles_x) * std::size_t(tiles_y), 0.0f);
   tile_square_.assign(tile_sum_.size(), 0.0f);
@@ -192,10 +192,11 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   compensated_state_.reset(w, h);
   // The rate between the tile centres (bilinear), where the neighbouring tiles have one: a rate
   // that changes across the surface (a turning head) is followed, not stepped. Centres lie at
-  // 8t + 3.5, so pixels 8t + 4 .. 8t + 11 lie between centres t and t + 1 with the weights
-  // (j + 0.5) / 8; before the first centre the first tile's rate holds, after the last the last.
-  static constexpr float kWeights[kTile] = {0.0625f, 0.1875f, 0.3125f, 0.4375f,
-                                            0.5625f, 0.6875f, 0.8125f, 0.9375f};
+  // T t + (T - 1) / 2, so pixels T t + T / 2 .. T t + T / 2 + T - 1 lie between centres t and
+  // t + 1 with the weights (j + 0.5) / T (T is even); before the first centre the first tile's
+  // rate holds, after the last the last.
+  std::array<float, kMaxMotionTile> weights;
+  for (int j = 0; j < kTile; ++j) weights[std::size_t(j)] = (float(j) + 0.5f) / float(kTile);
   const int last_pair = std::max(0, tiles_x - 2);
   const int padded = tiles_x * kTile;
   std::array<uint64_t, kMaxBands> rejected{};
@@ -213,7 +214,7 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
     for (int k = 0; k < 3; ++k) row.age[k] = (newest_slot - k + 3) % 3;
     for (int y = y0; y < y1; ++y) {
       {  // this row between the tile rows above and below its centre (NaN where either has none)
-        const float fy = std::clamp((float(y) - 0.5f * (kTile - 1)) / kTile, 0.0f, float(tiles_y - 1));
+        const float fy = std::clamp((float(y) - 0.5f * float(kTile - 1)) / float(kTile), 0.0f, float(tiles_y - 1));
         const int ty = std::min(int(fy), std::max(0, tiles_y - 2));
         const int ty1 = std::min(ty + 1, tiles_y - 1);
         const float ay = fy - float(ty);
@@ -227,7 +228,7 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
       for (int t = 0; t + 1 < tiles_x; ++t) {
         const float left = rate[t], difference = rate[t + 1] - rate[t];
         float* out = omega + t * kTile + kTile / 2;
-        for (int j = 0; j < kTile; ++j) out[j] = left + kWeights[j] * difference;
+        for (int j = 0; j < kTile; ++j) out[j] = left + weights[std::size_t(j)] * difference;
       }
       for (int x = std::max(kTile / 2, (tiles_x - 1) * kTile + kTile / 2); x < padded; ++x) {
         omega[x] = rate[last_pair] + (tiles_x > 1 ? 1.0f : 0.0f) * (rate[last_pair + 1] - rate[last_pair]);

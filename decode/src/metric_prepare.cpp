@@ -61,6 +61,25 @@ int markerSpacingFor(const RigCalibration& rig, FringeOrientation coded_axis, do
   return 2.0 * spacing * period <= extent ? spacing : 0;
 }
 
+int motionTileFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
+                  double period) {
+  Triangulator triangulator;
+  if (!triangulator.prepare(rig, coded_axis).isOk() || !(period > 0.0)) return kMinMotionTile;
+  // Projector pixels per camera pixel across the fringes, at the view's middle and the middle
+  // of the window (a central difference over a few pixels: the coordinate is smooth there).
+  const int x = rig.camera.width / 2, y = rig.camera.height / 2, d = 4;
+  const double z = 0.5 * (z_min + z_max);
+  const double gx = (triangulator.coordinateAtDepth(x + d, y, z) - triangulator.coordinateAtDepth(x - d, y, z)) / (2 * d);
+  const double gy = (triangulator.coordinateAtDepth(x, y + d, z) - triangulator.coordinateAtDepth(x, y - d, z)) / (2 * d);
+  const double per_camera_pixel = std::hypot(gx, gy);
+  if (!std::isfinite(per_camera_pixel) || per_camera_pixel <= 0.0) return kMinMotionTile;
+  // Whole multiples of kMinMotionTile (even, as the interpolation between tile centres needs),
+  // so a rig whose fringes are under 2 kMinMotionTile / kMotionTileFringes camera px keeps the
+  // tile the motion limits were tuned with.
+  const double tile = kMotionTileFringes * period / per_camera_pixel;
+  return std::clamp(kMinMotionTile * int(std::floor(tile / kMinMotionTile)), kMinMotionTile, kMaxMotionTile);
+}
+
 Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptions& options) {
   options_ = options;
   options_.patterns.projector_width = rig.projector.width;
@@ -86,6 +105,9 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     if (!table) return table.status();
     geometric_table_ = std::move(table.value());
   }
+  motion_tile_ = options_.patterns.method == AbsoluteMethod::kTracked && !options_.coordinates_only
+                     ? motionTileFor(rig, options_.patterns.orientation, options_.z_min, options_.z_max, levels_.back())
+                     : kMinMotionTile;
   if (options_.patterns.method == AbsoluteMethod::kGeometric) {
     auto table = buildGeometricDepthTable(triangulator_, levels_.back(), options_.patterns.extent(), options_.z_min,
                                           options_.z_max);

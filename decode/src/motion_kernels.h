@@ -8,7 +8,6 @@
 
 namespace fringe::decode::detail {
 
-constexpr int kMotionTile = 8;          // pixels per side of a rate tile
 constexpr float kMaxPhaseRate = 1.5f;   // rad per frame: 4.8 px at a 20 px period
 // A pixel's rate may depart from its tile's by kRateDeparture (rad per frame, beyond its noise);
 // a tile's rates may spread by kRateSpread. Looser keeps more of a fast-turning head (demo

@@ -809,12 +809,15 @@ TEST(MetricAccuracy, TrackedPixelsUncoveredByMotionGetTheirOrderFromTheirNewSurf
   EXPECT_GE(tracked_windows, 8u) << "the windows must carry orders from one to the next";
   EXPECT_GT(uncovered, 300u) << "the motion must uncover wall";
   EXPECT_EQ(uncovered_wrong, 0u) << "an uncovered pixel took an order from where it was";
-  EXPECT_GT(uncovered_decoded, uncovered / 3) << "uncovered wall must rejoin the wall, not stay empty";
+  // In its first clean window an uncovered pixel's motion tile (16 px here) often still holds
+  // sphere, whose rates spread the tile's: 80 of 724 get depth there (332 with 8 px tiles, which
+  // let 3 times as many mixed windows keep a wrong depth, below); the rest in the windows after.
+  EXPECT_GT(uncovered_decoded, uncovered / 20) << "uncovered wall must rejoin the wall, not stay empty";
   // Of the pixels whose window mixes the two surfaces the motion checks (rate, tile spread,
   // amplitude against the window before, the frame a cycle back against the fit) remove all but
-  // about 1.0 %; those few keep a wrong depth (about 0.1 % of each frame's decoded pixels, along
-  // the sphere's moving outline). Without the last two checks: 3.4 %.
-  EXPECT_LE(mixed_wrong, mixed / 60) << "a window that mixes two surfaces has no true phase";
+  // about 0.3 %; those few keep a wrong depth (along the sphere's moving outline). Without the
+  // last two checks: 3.4 %; with 8 px motion tiles at this size, 0.94 % (793).
+  EXPECT_LE(mixed_wrong, mixed / 150) << "a window that mixes two surfaces has no true phase";
 }
 
 // The worst figures of a tracked stream's windows from `first_measured` on (decoded in order,
@@ -889,6 +892,43 @@ TEST(MetricAccuracy, TrackedSphereMovingThreeMillimetresAFrameKeepsItsSides) {
   EXPECT_GE(worst.coverage, 0.90);
   EXPECT_LE(worst.outliers, 0.001);
   EXPECT_LE(worst.rmse_mm, 0.35);
+}
+
+
+TEST(MetricAccuracy, TrackedSphereMovingAt1280x1024HasItsSidesCompensatedNotWrong) {
+  // The moving-sphere case of the issue at the size it names: a fringe is 22.5 camera px there,
+  // and the rate a pixel is compensated with, its tile's mean of the phase difference between
+  // two windows, carries a ripple twice per fringe that an 8 px tile (0.36 of a fringe) does not
+  // average away: the sphere's sides, where depth changes by 3-5 mm/frame, were compensated with
+  // rates 0.2 rad/frame off, 0.11-0.19 % of the lit pixels more than 5 mm off in windows 12-29.
+  // The tile is sized to the fringes (16 px here, decode::motionTileFor).
+  const TrackedStream stream =
+      renderTrackedStream("plane at=0,0,1000; sphere r=120 at=-60,0,850 vel=3,0,-1", 645.0, 30, 1280, 1024);
+  const StreamWorst worst = worstOverWindows(stream, 12);
+  std::printf("moving sphere 1280x1024, windows 12-29: coverage at least %.4f, outliers at most %.5f, RMSE at most "
+              "%.3f mm\n", worst.coverage, worst.outliers, worst.rmse_mm);
+  EXPECT_LE(worst.outliers, 0.001);
+  EXPECT_GE(worst.coverage, 0.92);
+  EXPECT_LE(worst.rmse_mm, 0.5);
+}
+
+TEST(MetricAccuracy, MotionTileSpansTheSamePartOfAFringeAtEveryCameraSize) {
+  // 8 px at 640x480, where the motion limits were tuned (a fringe is 12.5 camera px), 16 at
+  // 1280x1024 (22.5 px); a camera that sees a fringe over hundreds of pixels is capped.
+  const double period = 20.0;
+  auto tile = [&](const decode::RigCalibration& rig) {
+    return decode::motionTileFor(rig, decode::FringeOrientation::kVertical, 645.0, 1030.0, period);
+  };
+  EXPECT_EQ(tile(decode::defaultVirtualRig(640, 480)), 8);
+  EXPECT_EQ(tile(decode::defaultVirtualRig(1280, 1024)), 16);
+  decode::RigCalibration zoomed = decode::defaultVirtualRig(1280, 1024);
+  zoomed.camera.fx *= 20.0;
+  zoomed.camera.fy *= 20.0;
+  EXPECT_EQ(tile(zoomed), decode::kMaxMotionTile);
+  decode::MetricDecoder decoder;
+  const TrackedStream stream = renderTrackedStream("plane at=0,0,1000", 645.0, 4, 1280, 1024);
+  ASSERT_TRUE(decoder.prepare(stream.rig, stream.options).isOk());
+  EXPECT_EQ(decoder.motionTile(), 16);
 }
 
 }  // namespace

@@ -119,6 +119,24 @@ constexpr int kDefaultMarkerFamilies = 3;
 constexpr int kMinFamilySpacing = 4;
 int markerFamiliesFor(int marker_spacing);
 
+// The tracked method's motion tile (camera pixels a side) for fringes of `period` projector
+// pixels: the phase rate a pixel is compensated with is its tile's mean of this window's phase
+// minus the previous window's (interpolated between tile centres), and that difference carries
+// the motion's own ripple (up to the rate itself, twice per fringe), which a tile averages away
+// only over enough of a fringe; the tile's spread of rates is one of the motion checks. The
+// tile is the largest multiple of kMinMotionTile within kMotionTileFringes of the fringe period
+// the camera sees at the middle of the view and the depth window (the built-in rig: a fringe is
+// 12.5 camera px at 640x480, 8 px tiles; 22.5 px at 1280x1024, 16 px tiles), at most
+// kMaxMotionTile. The 8 px tile at 1280x1024 (0.36 of a fringe) left the moving sphere's sides
+// up to 0.2 rad/frame off: 0.11-0.19 % of its lit pixels more than 5 mm off, 0.01-0.07 % with
+// 16. The price: the band along a moving outline where a tile sees both surfaces, and its
+// pixels no depth, is a tile wide.
+constexpr double kMotionTileFringes = 0.8;
+constexpr int kMinMotionTile = 8;
+constexpr int kMaxMotionTile = 32;
+int motionTileFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
+                  double period);
+
 class MetricDecoder {
  public:
   // Checks the options against the calibration and precomputes per-pixel geometry.
@@ -173,6 +191,9 @@ class MetricDecoder {
   // one the tables use, projector pixels.
   const ResponseAttenuation& responseAttenuation() const { return attenuation_; }
   double responseBlurPx() const { return response_blur_px_; }
+  // Tracked method: the side of the square tiles its motion compensation averages the phase
+  // rate over, camera pixels (prepare() sizes it to the fringes: motionTileFor()).
+  int motionTile() const { return motion_tile_; }
 
  private:
   template <typename T>
@@ -278,7 +299,9 @@ class MetricDecoder {
   std::vector<int32_t> patch_pixels_;
   Image<int32_t> pixel_vote_;  // tracked method: each pixel's voted order (INT32_MIN: none)
   ImageView<const float> track_previous_;  // during markerCoordinates(): the prior, if any
-  // Tracked method's motion compensation: per 8x8 tile, the phase rate's mean and spread.
+  // Tracked method's motion compensation: per tile (motion_tile_ pixels a side), the phase
+  // rate's mean and spread.
+  int motion_tile_ = kMinMotionTile;
   std::vector<float> tile_sum_, tile_square_, tile_count_;
   std::vector<float> column_sum_, column_square_, column_count_;  // a tile row's, per column
   std::vector<float> row_rate_;                // a row's rates between tile rows, per tile

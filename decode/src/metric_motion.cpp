@@ -127,8 +127,8 @@ template uint64_t compensateRowReference(const MotionRow&, const uint16_t*, cons
 
 // The tracked method's motion: the frames of a window are a frame apart, and a surface that
 // moves shifts its phase between them. With the phase rate omega (radians per frame, from
-// this window's phase against the previous window's, averaged over the pixel's tile (motionTileFor: 0.8 of a fringe) so its
-// noise does not enter the phase) each frame's pattern shift is known exactly: delta_k +
+// this window's phase against the previous window's, averaged over the pixel's tile, sized
+// to 0.8 of a fringe by motionTileFor, so its noise does not enter the phase) each frame's pattern shift is known exactly: delta_k +
 // omega tau_k, tau_k = 0, -1, -2 frames for the newest and the two before. The three-step
 // system is solved with those shifts, which gives the phase at the newest frame's instant:
 // the instant the depth frame represents. A pixel whose own rate departs from its
@@ -145,8 +145,9 @@ void MetricDecoder::compensateMotion(const std::vector<ImageView<const T>>& fram
   const int w = r.width, h = r.height;
   const int kTile = motion_tile_;
   const int tiles_x = (w + kTile - 1) / kTile, tiles_y = (h + kTile - 1) / kTile;
-  // Per tile (T = motion_tile_ pixels a side): the mean rate and its spread over the usable pixels, summed per column over
-  // the tile row's image rows first (the SIMD pass adds whole rows), then per tile.
+  // Per tile (T = motion_tile_ pixels a side): the mean rate and its spread over the usable
+  // pixels, summed per column over the tile row's image rows first (the SIMD pass adds whole
+  // rows), then per tile.
   tile_sum_.assign(std::size_t(tiles_x) * std::size_t(tiles_y), 0.0f);
   tile_square_.assign(tile_sum_.size(), 0.0f);
   tile_count_.assign(tile_sum_.size(), 0.0f);

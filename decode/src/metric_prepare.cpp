@@ -61,13 +61,11 @@ int markerSpacingFor(const RigCalibration& rig, FringeOrientation coded_axis, do
   return 2.0 * spacing * period <= extent ? spacing : 0;
 }
 
-int motionTileFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
-                  double period) {
-  Triangulator triangulator;
-  if (!triangulator.prepare(rig, coded_axis).isOk() || !(period > 0.0)) return kMinMotionTile;
+int motionTileFor(const Triangulator& triangulator, double z_min, double z_max, double period) {
+  if (!triangulator.prepared() || !(period > 0.0)) return kMinMotionTile;
   // Projector pixels per camera pixel across the fringes, at the view's middle and the middle
   // of the window (a central difference over a few pixels: the coordinate is smooth there).
-  const int x = rig.camera.width / 2, y = rig.camera.height / 2, d = 4;
+  const int x = triangulator.rig().camera.width / 2, y = triangulator.rig().camera.height / 2, d = 4;
   const double z = 0.5 * (z_min + z_max);
   const double gx = (triangulator.coordinateAtDepth(x + d, y, z) - triangulator.coordinateAtDepth(x - d, y, z)) / (2 * d);
   const double gy = (triangulator.coordinateAtDepth(x, y + d, z) - triangulator.coordinateAtDepth(x, y - d, z)) / (2 * d);
@@ -106,7 +104,7 @@ Status MetricDecoder::prepare(const RigCalibration& rig, const MetricDecodeOptio
     geometric_table_ = std::move(table.value());
   }
   motion_tile_ = options_.patterns.method == AbsoluteMethod::kTracked && !options_.coordinates_only
-                     ? motionTileFor(rig, options_.patterns.orientation, options_.z_min, options_.z_max, levels_.back())
+                     ? motionTileFor(triangulator_, options_.z_min, options_.z_max, levels_.back())
                      : kMinMotionTile;
   if (options_.patterns.method == AbsoluteMethod::kGeometric) {
     auto table = buildGeometricDepthTable(triangulator_, levels_.back(), options_.patterns.extent(), options_.z_min,
@@ -263,6 +261,7 @@ void MetricDecoder::reserveBuffers() {
     step_edge_.reset(w, h);
     step_barrier_.reset(w, h);
     barrier_rows_.reserve(std::size_t(h));
+    barrier_scratch_.resize(2 * std::size_t(w) * std::size_t(kMaxBands));
     step_suspect_.reset(w, h);
     region_of_.reset(w, h);
     edge_pairs_.reserve(std::size_t(w));

@@ -142,52 +142,69 @@ void MetricDecoder::separateDepthSteps() {
 void MetricDecoder::blockBrightnessSteps() {
   MetricResult& r = result_;
   const int w = r.width, h = r.height;
+  const std::size_t columns = std::size_t(w);
   step_barrier_.reset(w, h);
   barrier_rows_.assign(std::size_t(h), 0);
+  barrier_scratch_.resize(2 * columns * std::size_t(kMaxBands));
+  // The fringes' mean brightness only: the marker stripes halve the amplitude at their edges,
+  // and a pass before the unwrapping must not cut the regions along them.
+  auto jumps = [&](int y, int x, int ny, int nx) {
+    return r.state.row(y)[x] == 0 && r.state.row(ny)[nx] == 0 &&
+           detail::brightnessJump(float(r.texture.row(y)[x]) - r.modulation.row(y)[x],
+                                  float(r.texture.row(ny)[nx]) - r.modulation.row(ny)[nx]);
+  };
+  // Each pair once: a band keeps, per column, whether the pair above a row jumps and whether
+  // the pair below it does (the row after reuses the latter).
   forBands(h, [&](int band, int y0, int y1) {
     std::vector<std::pair<int32_t, int32_t>>& edges = band_barrier_edges_[std::size_t(band)];
     edges.clear();
+    if (y0 >= y1) return;
+    uint8_t* above = barrier_scratch_.data() + 2 * columns * std::size_t(band);
+    uint8_t* below = above + columns;
+    auto pairsBelow = [&](int y, uint8_t* out) {  // pairs (y, y + 1)
+      for (int x = 0; x < w; ++x) out[x] = uint8_t(y >= 0 && y + 1 < h && jumps(y, x, y + 1, x));
+    };
+    pairsBelow(y0 - 1, above);
     for (int y = y0; y < y1; ++y) {
-      const uint8_t* state = r.state.row(y);
-      const float* b = r.modulation.row(y);
-      const uint8_t* texture = r.texture.row(y);
+      pairsBelow(y, below);
       uint8_t* barrier = step_barrier_.row(y);
-      std::fill_n(barrier, w, uint8_t(0));
-      // The fringes' mean brightness only: the marker stripes halve the amplitude at their
-      // edges, and a pass before the unwrapping must not cut the regions along them.
-      auto jumps = [&](int x, int ny, int nx) {
-        if (r.state.at(nx, ny) != 0) return false;
-        return detail::brightnessJump(float(texture[x]) - b[x], float(r.texture.at(nx, ny)) - r.modulation.at(nx, ny));
-      };
+      bool left = false;  // the pair (x - 1, x)
+      uint8_t any = 0;
       for (int x = 0; x < w; ++x) {
-        if (state[x] != 0) continue;
-        const bool right = x + 1 < w && jumps(x, y, x + 1), below = y + 1 < h && jumps(x, y + 1, x);
-        barrier[x] = uint8_t(right || below || (x > 0 && jumps(x, y, x - 1)) || (y > 0 && jumps(x, y - 1, x)));
-        barrier_rows_[std::size_t(y)] |= barrier[x];
+        const bool right = x + 1 < w && jumps(y, x, y, x + 1);
+        barrier[x] = uint8_t(right || left || above[x] != 0 || below[x] != 0);
+        any |= barrier[x];
+        left = right;
         // The pairs, for the leaky-cut count as separateDepthSteps' cuts are.
         const int i = y * w + x;
         if (right && x >= 2 && x + 3 < w) edges.push_back({i, 1});
-        if (below && y >= 2 && y + 3 < h) edges.push_back({i, w});
+        if (below[x] != 0 && y >= 2 && y + 3 < h) edges.push_back({i, w});
       }
+      barrier_rows_[std::size_t(y)] = any;
+      std::swap(above, below);
     }
   });
   // The pixels and their 8 neighbours, as the cuts remove them: that closes the small gaps a
-  // step leaves where its brightness happens to change less.
+  // step leaves where its brightness happens to change less. Per row, the three rows' barrier
+  // per column first, then across the three columns.
   std::array<uint64_t, kMaxBands> removed{};
   forBands(h, [&](int band, int y0, int y1) {
+    uint8_t* near_column = barrier_scratch_.data() + 2 * columns * std::size_t(band);
     for (int y = y0; y < y1; ++y) {
+      const int first = std::max(0, y - 1), last = std::min(h - 1, y + 1);
       bool rows_near = false;  // most rows have no barrier within one row
-      for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1); ++yy) rows_near = rows_near || barrier_rows_[std::size_t(yy)];
+      for (int yy = first; yy <= last; ++yy) rows_near = rows_near || barrier_rows_[std::size_t(yy)] != 0;
       if (!rows_near) continue;
+      std::fill_n(near_column, columns, uint8_t(0));
+      for (int yy = first; yy <= last; ++yy) {
+        const uint8_t* barrier = step_barrier_.row(yy);
+        for (int x = 0; x < w; ++x) near_column[x] |= barrier[x];
+      }
       uint8_t* state = r.state.row(y);
       for (int x = 0; x < w; ++x) {
-        if (state[x] != 0) continue;
-        bool near = false;
-        for (int yy = std::max(0, y - 1); yy <= std::min(h - 1, y + 1) && !near; ++yy) {
-          const uint8_t* barrier = step_barrier_.row(yy);
-          for (int xx = std::max(0, x - 1); xx <= std::min(w - 1, x + 1); ++xx) near = near || barrier[xx] != 0;
-        }
-        if (!near) continue;
+        const bool near = near_column[x] != 0 || (x > 0 && near_column[x - 1] != 0) ||
+                          (x + 1 < w && near_column[x + 1] != 0);
+        if (state[x] != 0 || !near) continue;
         state[x] = pixel_state::kRemoved;
         ++removed[std::size_t(band)];
       }

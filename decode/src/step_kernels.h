@@ -20,19 +20,18 @@ constexpr float kStepLargest = 0.5f * 3.14159265358979f;       // rad
 constexpr float kStepBrightnessJump = 1.6f;                    // ratio
 constexpr float kStepAmplitudeJump = float(1.25 / kMarkerContrast);
 
-// The test's brightness criteria alone (they need no phase): the fringes' mean brightness a or
-// amplitude b of two neighbours jumps as on no smooth surface.
-inline bool brightnessStep(float ai, float an, float bi, float bn) {
-  const float a_low = ai < an ? ai : an, a_high = ai < an ? an : ai;
-  const float b_low = bi < bn ? bi : bn, b_high = bi < bn ? bn : bi;
-  return a_high > kStepBrightnessJump * (a_low > 1.0f ? a_low : 1.0f) ||
-         b_high > kStepAmplitudeJump * (b_low > 0.5f ? b_low : 0.5f);
-}
-
-// The brightness criterion alone.
+// The brightness criterion alone: the fringes' mean brightness of two neighbours jumps as on no
+// smooth surface.
 inline bool brightnessJump(float ai, float an) {
   const float low = ai < an ? ai : an, high = ai < an ? an : ai;
   return high > kStepBrightnessJump * (low > 1.0f ? low : 1.0f);
+}
+
+// The test's brightness criteria (they need no phase): the mean brightness a or the amplitude b
+// of two neighbours jumps as on no smooth surface.
+inline bool brightnessStep(float ai, float an, float bi, float bn) {
+  const float b_low = bi < bn ? bi : bn, b_high = bi < bn ? bn : bi;
+  return brightnessJump(ai, an) || b_high > kStepAmplitudeJump * (b_low > 0.5f ? b_low : 0.5f);
 }
 
 // Row y of the unwrapped phase u, amplitude b, texture and state, and the rows around it

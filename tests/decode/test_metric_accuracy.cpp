@@ -917,7 +917,9 @@ TEST(MetricAccuracy, MotionTileSpansTheSamePartOfAFringeAtEveryCameraSize) {
   // 1280x1024 (22.5 px); a camera that sees a fringe over hundreds of pixels is capped.
   const double period = 20.0;
   auto tile = [&](const decode::RigCalibration& rig) {
-    return decode::motionTileFor(rig, decode::FringeOrientation::kVertical, 645.0, 1030.0, period);
+    decode::Triangulator triangulator;
+    EXPECT_TRUE(triangulator.prepare(rig, decode::FringeOrientation::kVertical).isOk());
+    return decode::motionTileFor(triangulator, 645.0, 1030.0, period);
   };
   EXPECT_EQ(tile(decode::defaultVirtualRig(640, 480)), 8);
   EXPECT_EQ(tile(decode::defaultVirtualRig(1280, 1024)), 16);

@@ -120,7 +120,7 @@ constexpr int kMinFamilySpacing = 4;
 int markerFamiliesFor(int marker_spacing);
 
 // The tracked method's motion tile (camera pixels a side) for fringes of `period` projector
-// pixels: the phase rate a pixel is compensated with is its tile's mean of this window's phase
+// pixels, from a prepared triangulator: the phase rate a pixel is compensated with is its tile's mean of this window's phase
 // minus the previous window's (interpolated between tile centres), and that difference carries
 // the motion's own ripple (up to the rate itself, twice per fringe), which a tile averages away
 // only over enough of a fringe; the tile's spread of rates is one of the motion checks. The
@@ -134,8 +134,7 @@ int markerFamiliesFor(int marker_spacing);
 constexpr double kMotionTileFringes = 0.8;
 constexpr int kMinMotionTile = 8;
 constexpr int kMaxMotionTile = 32;
-int motionTileFor(const RigCalibration& rig, FringeOrientation coded_axis, double z_min, double z_max,
-                  double period);
+int motionTileFor(const Triangulator& triangulator, double z_min, double z_max, double period);
 
 class MetricDecoder {
  public:
@@ -279,6 +278,7 @@ class MetricDecoder {
   Image<uint8_t> step_edge_;  // marker method: pixels on a suspected depth step
   Image<uint8_t> step_barrier_;  // pixels of a brightness step, removed before the unwrapping
   std::vector<uint8_t> barrier_rows_;  // per row: any step_barrier_ pixel
+  std::vector<uint8_t> barrier_scratch_;  // per band: two rows of per-column flags
   std::vector<std::pair<int32_t, int32_t>> cut_edges_;  // (pixel, stride to its neighbour)
   std::vector<uint32_t> leaky_cuts_;                     // per region
   std::vector<uint8_t> region_refused_;                  // per region: a depth step runs through
